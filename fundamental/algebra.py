@@ -1,0 +1,182 @@
+"""The algebras GEROME-B runs on: symbolic (Poly over matrix symbols), numeric (numpy), and
+the pair of both that the pivot planner uses.
+
+An algebra answers what the elimination asks of a block: multiply, subtract, is it zero,
+what kind of pivot is it (``identity``, ``primitive`` = a word of declared-invertible symbols,
+``composite`` = anything else square and invertible, ``None`` = not a pivot), and its inverse.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from .errors import SingularPivot
+from .expr import Atom, Poly, Sym, same_size
+
+PIVOT_RTOL = 1e-9
+
+
+def dim(expr, sizes: dict) -> int:
+    return int(sp.sympify(expr).subs(sizes))
+
+
+class Evaluator:
+    """Numeric values of Polys, given arrays for the symbols; inverses are cached."""
+
+    def __init__(self, arrays: dict, sizes: dict):
+        self.arrays = dict(arrays)  # Sym name -> ndarray
+        self.sizes = sizes
+        self._inv = {}
+
+    def atom(self, a: Atom) -> np.ndarray:
+        if a.inv:
+            if a.sym.name not in self._inv:
+                self._inv[a.sym.name] = np.linalg.inv(self.arrays[a.sym.name])
+            x = self._inv[a.sym.name]
+        else:
+            x = self.arrays[a.sym.name]
+        return x.T if a.T else x
+
+    def __call__(self, p: Poly) -> np.ndarray:
+        out = np.zeros((dim(p.rows, self.sizes), dim(p.cols, self.sizes)))
+        for w, c in p.terms.items():
+            c = float(c)
+            if not w:
+                out += c * np.eye(out.shape[0])
+                continue
+            acc = self.atom(w[0])
+            for a in w[1:]:
+                acc = acc @ self.atom(a)
+            out += c * acc
+        return out
+
+
+def numeric_rank(a: np.ndarray, rtol=PIVOT_RTOL) -> int:
+    if a.size == 0:
+        return 0
+    s = np.linalg.svd(a, compute_uv=False)
+    return int(np.sum(s > rtol * max(s[0], 1e-300)))
+
+
+@dataclass
+class Definition:
+    """A named intermediate: ``sym := block^{-1}``, the inverse of a composite pivot block."""
+
+    sym: Sym
+    block: Poly
+    column: str
+    row: str
+
+
+class SymbolicAlgebra:
+    """Blocks are Polys; a composite pivot gets a name and a definition line."""
+
+    def __init__(self, system):
+        self.pivot_names = system.pivot_names
+        self.taken = set(system.parameters)
+        self.definitions: list[Definition] = []
+
+    def mul(self, a, b):
+        return a @ b
+
+    def sub(self, a, b):
+        return a - b
+
+    def is_zero(self, a):
+        return a.is_zero()
+
+    def kind(self, a):
+        if not same_size(a.rows, a.cols):
+            return None
+        s = a.single()
+        if s is not None and s[1] == ():
+            return "identity"
+        if a.word_inverse() is not None:
+            return "primitive"
+        return "composite"
+
+    def _name(self, var) -> tuple[str, str]:
+        base = self.pivot_names.get(var.name) or (("C_" if var.kind == "displacement" else "K_") + var.name)
+        name, k = base, 2
+        while name in self.taken:
+            name, k = f"{base}{k}", k + 1
+        self.taken.add(name)
+        head, _, sub = name.partition("_")
+        latex = head if not sub else f"{head}_{{{sp.latex(sp.Symbol(sub))}}}"
+        return name, latex
+
+    def inverse(self, a, var, row: str):
+        inv = a.word_inverse()
+        if inv is not None:
+            return inv
+        # Name the inverse of the block with its sign taken out, so definitions read positively.
+        negative = sum(1 for c in a.terms.values() if c.could_extract_minus_sign())
+        sign = -1 if 2 * negative > len(a.terms) else 1
+        block = a.scale(sign)
+        name, latex = self._name(var)
+        symmetric = block.T().terms == block.terms
+        sym = Sym(name, a.rows, a.cols, symmetric=symmetric, invertible=True, latex=latex)
+        self.definitions.append(Definition(sym, block, var.name, row))
+        return Poly.atom(Atom(sym), sign)
+
+
+class NumericAlgebra:
+    """Blocks are numpy arrays; a singular pivot raises SingularPivot naming the block."""
+
+    definitions = ()
+
+    def mul(self, a, b):
+        return a @ b
+
+    def sub(self, a, b):
+        return a - b
+
+    def is_zero(self, a):
+        return not np.any(a)
+
+    def kind(self, a):
+        if a.shape[0] != a.shape[1]:
+            return None
+        if np.array_equal(a, np.eye(a.shape[0])):
+            return "identity"
+        return "composite" if numeric_rank(a) == a.shape[0] else None
+
+    def inverse(self, a, var, row: str):
+        r = numeric_rank(a)
+        if r < a.shape[0]:
+            raise SingularPivot(f"pivot block (row {row}, column {var.name}) of size {a.shape[0]} "
+                                f"is singular: numeric rank {r}", block=(row, var.name), rank=r, size=a.shape[0])
+        return np.linalg.inv(a)
+
+
+class PairAlgebra:
+    """A symbolic block with its numeric twin at generic sizes (random generic values).
+
+    Structure (zero, identity, word) is decided symbolically; whether a composite block is
+    generically invertible is decided on the twin, a Schwartz-Zippel style check.
+    """
+
+    def __init__(self, symbolic: SymbolicAlgebra):
+        self.s = symbolic
+        self.definitions = symbolic.definitions
+
+    def mul(self, a, b):
+        return (a[0] @ b[0], a[1] @ b[1])
+
+    def sub(self, a, b):
+        return (a[0] - b[0], a[1] - b[1])
+
+    def is_zero(self, a):
+        return a[0].is_zero()
+
+    def kind(self, a):
+        k = self.s.kind(a[0])
+        if k == "composite" and numeric_rank(a[1]) < a[1].shape[0]:
+            return None
+        return k
+
+    def inverse(self, a, var, row: str):
+        return (self.s.inverse(a[0], var, row), np.linalg.inv(a[1]))

@@ -1,0 +1,113 @@
+"""The ``fundamental`` command.
+
+    fundamental derive grasp [--levels L] [--no-preload] [--inputs a,b] [--latex F] [--markdown F]
+                             [--trace] [--check N]
+    fundamental compare grasp [--levels L] [--no-preload] --random N --seed S [--sizes n_c=9,...]
+
+Exit codes: 0 success, 1 a comparison above its tolerance, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import models
+from .canonical import canonical_form
+from .compare import DEFAULT_TOL, compare
+from .errors import FundamentalError
+from .params import parse_sizes
+
+
+def _model_args(p: argparse.ArgumentParser):
+    p.add_argument("model", choices=["grasp"], help="the model to build (grasp: the FGE of MATH.md 1)")
+    p.add_argument("--levels", default="soft_synergy_elastic",
+                   help="a named stack (rigid, elastic, hard_synergy, soft_synergy, soft_synergy_elastic) "
+                        "or comma-separated levels (elastic_joints,synergy,elastic_synergy); "
+                        "default soft_synergy_elastic")
+    p.add_argument("--no-preload", action="store_true", help="drop the preload terms Q, U, Sigma")
+    p.add_argument("--planar", action="store_true", help="planar grasp (n_w = 3) instead of spatial (n_w = 6)")
+    p.add_argument("--object-jacobian", action="store_true", help="keep the object Jacobian J_o as a symbol")
+    p.add_argument("--inputs", help="comma-separated input variables (default: w_e and the last command)")
+
+
+def _build(args):
+    levels = args.levels if "," not in args.levels and args.levels in models.NAMED_STACKS else [
+        lv for lv in args.levels.split(",") if lv]
+    system = models.grasp(levels, preload=not args.no_preload, n_w=3 if args.planar else 6,
+                          object_jacobian=args.object_jacobian)
+    inputs = tuple(i.strip() for i in args.inputs.split(",")) if args.inputs else None
+    return system, canonical_form(system, inputs)
+
+
+def _write(path: str, text: str, what: str):
+    Path(path).write_text(text)
+    print(f"wrote {what} to {path}")
+
+
+def _run_compare(cf, n, seed, sizes, tol) -> int:
+    report = compare(cf, n, seed, sizes, tol)
+    print(report.table(cf.system.named_blocks))
+    return 0 if report.ok else 1
+
+
+def cmd_derive(args) -> int:
+    system, cf = _build(args)
+    print(cf.text())
+    if args.trace:
+        print()
+        print(cf.trace())
+    if args.latex:
+        from .printing import latex_document
+        _write(args.latex, latex_document(cf, "fundamental " + " ".join(sys.argv[1:])), "LaTeX")
+    if args.markdown:
+        _write(args.markdown, cf.markdown(), "Markdown")
+    if args.check:
+        print()
+        return _run_compare(cf, args.check, args.seed, parse_sizes(args.sizes) if args.sizes else None, args.tol)
+    return 0
+
+
+def cmd_compare(args) -> int:
+    _, cf = _build(args)
+    return _run_compare(cf, args.random, args.seed, parse_sizes(args.sizes) if args.sizes else None, args.tol)
+
+
+def parser() -> argparse.ArgumentParser:
+    top = argparse.ArgumentParser(prog="fundamental", description=__doc__.split("\n")[0])
+    sub = top.add_subparsers(dest="command", required=True)
+
+    d = sub.add_parser("derive", help="derive a canonical form with GEROME-B and print its maps")
+    _model_args(d)
+    d.add_argument("--latex", metavar="FILE", help="write a standalone LaTeX document of the formulas")
+    d.add_argument("--markdown", metavar="FILE", help="write the formulas as Markdown")
+    d.add_argument("--trace", action="store_true", help="print the pivot plan (step, column, row, pivot)")
+    d.add_argument("--check", type=int, default=0, metavar="N",
+                   help="then compare against the dense numeric solve on N random instances")
+    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--sizes", help="sizes for --check, e.g. n_c=9,n_q=8,n_s=2,n_w=6")
+    d.add_argument("--tol", type=float, default=DEFAULT_TOL)
+    d.set_defaults(func=cmd_derive)
+
+    c = sub.add_parser("compare", help="symbolic maps against the dense numeric solve on random instances")
+    _model_args(c)
+    c.add_argument("--random", type=int, default=20, metavar="N", help="number of random instances (default 20)")
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--sizes", help="e.g. n_c=9,n_q=8,n_s=2,n_w=6 (default: those, filtered to the model)")
+    c.add_argument("--tol", type=float, default=DEFAULT_TOL, help=f"relative tolerance (default {DEFAULT_TOL:g})")
+    c.set_defaults(func=cmd_compare)
+    return top
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except FundamentalError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Jinja2 templates shipped with fundamental (installed as the data package fundamental.templates)."""
