@@ -142,7 +142,7 @@ class NumericAlgebra:
             return None
         if np.array_equal(a, np.eye(a.shape[0])):
             return "identity"
-        return "composite" if numeric_rank(a) == a.shape[0] else None
+        return "composite"  # invertibility is checked by ``inverse``, which names the block
 
     def inverse(self, a, var, row: str):
         r = numeric_rank(a)

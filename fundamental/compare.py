@@ -4,9 +4,10 @@
 * ``replay``: the same pivot plan run on numpy (GEROME-B's numeric twin);
 * the reference: a dense solve of the whole numeric coefficient matrix.
 
-Errors are relative per block, ||A - B||_F / ||B||_F, except that a block much smaller than
-the instance's largest map is measured against that largest norm (a zero map compares an
-absolute round-off to the scale of the problem, not to itself).
+Errors are relative per block, ||A - B||_F / ||B||_F, except for blocks that are numerically
+zero (norm below 1e-6 of the instance's largest map, e.g. R_f when n_c = n_w): those are
+measured against the largest map norm, so that round-off in an exact cancellation is compared
+to the scale of the problem, not to itself.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from .canonical import NumericForm, numeric_canonical_form
 from .errors import ParameterError
 from .params import bind, random_params
 
-SMALL = 1e-9
+SMALL = 1e-6
 DEFAULT_TOL = 1e-8
 DEFAULT_SIZES = {6: {"n_c": 9, "n_q": 8, "n_s": 2}, 3: {"n_c": 4, "n_q": 4, "n_s": 2}}
 
@@ -41,7 +42,8 @@ def errors(a: NumericForm, ref: NumericForm) -> dict:
     out = {}
     for o, i in ref.pairs():
         b = ref.map(o, i)
-        denom = max(np.linalg.norm(b), SMALL * scale, 1e-300)
+        nb = np.linalg.norm(b)
+        denom = max(nb if nb >= SMALL * scale else scale, 1e-300)
         out[o, i] = float(np.linalg.norm(a.map(o, i) - b) / denom)
     return out
 

@@ -236,10 +236,17 @@ def from_sympy(expr, syms: dict) -> Poly:
         return from_sympy(expr.arg, syms).T()
     if isinstance(expr, (sp.Inverse, sp.MatPow)):
         base, exp = (expr.arg, -1) if isinstance(expr, sp.Inverse) else expr.args
-        inv = from_sympy(base, syms).word_inverse() if exp == -1 else None
-        if inv is None:
-            raise ModelError(f"only inverses of declared-invertible symbols may appear in a block, got {expr}")
-        return inv
+        if not (sp.sympify(exp).is_Integer and exp != 0):
+            raise ModelError(f"only integer powers may appear in a block, got {expr}")
+        p = from_sympy(base, syms)
+        if exp < 0:
+            p = p.word_inverse()
+            if p is None:
+                raise ModelError(f"only inverses of declared-invertible symbols may appear in a block, got {expr}")
+        out = p
+        for _ in range(abs(int(exp)) - 1):
+            out = out @ p
+        return out
     raise ModelError(f"unsupported expression in a block: {expr!r}")
 
 

@@ -79,8 +79,10 @@ class Stuck(Exception):
 
 def check_inputs(system, inputs) -> tuple:
     """Validate an input choice: known, distinct names whose sizes add up to n_cols - n_rows."""
+    if isinstance(inputs, str):
+        raise InadmissibleInputs(f"inputs must be a non-empty sequence of variable names, got the string {inputs!r}")
     inputs = tuple(system.default_inputs if inputs is None else inputs)
-    if isinstance(inputs, str) or not inputs:
+    if not inputs:
         raise InadmissibleInputs(f"inputs must be a non-empty sequence of variable names, got {inputs!r}")
     for name in inputs:
         system.variable(name)
@@ -90,7 +92,7 @@ def check_inputs(system, inputs) -> tuple:
     if sp.expand(total - system.n_inputs) != 0:
         raise InadmissibleInputs(
             f"inputs ({', '.join(inputs)}) have total size {total}, but {system.title} has "
-            f"{system.n_inputs} independent variables ({system.n_cols} columns - {system.n_rows} rows)")
+            f"{system.n_inputs} independent variables (columns {system.n_cols}, rows {system.n_rows})")
     return inputs
 
 
@@ -220,12 +222,13 @@ def plan(system, inputs=None, generic_sizes=None, policies=None) -> tuple[Result
 
 def _inadmissible(system, inputs, stuck: Stuck, ev: Evaluator) -> InadmissibleInputs:
     """Explain a failed elimination: which columns had no pivot, and Phi_D's numeric rank."""
-    dense = dense(system, ev)
+    phi = dense(system, ev)
     cols = column_slices(system, ev.sizes)
-    dep = np.hstack([dense[:, cols[v.name]] for v in system.variables if v.name not in inputs])
+    dep = np.hstack([phi[:, cols[v.name]] for v in system.variables if v.name not in inputs])
     rank, n = numeric_rank(dep), dep.shape[1]
     left = ", ".join(system.equations[r].name for r in stuck.rows)
-    sizes = ", ".join(f"{k}={v}" for k, v in sorted(ev.sizes.items(), key=str))
+    every = {**system.fixed_sizes, **{str(k): v for k, v in ev.sizes.items()}}
+    sizes = ", ".join(f"{k}={v}" for k, v in sorted(every.items()))
     if rank < n:
         return InadmissibleInputs(
             f"inputs ({', '.join(inputs)}) are not admissible: no pivot exists in block column(s) "
@@ -270,13 +273,20 @@ def replay(system, inputs, steps, ev: Evaluator) -> Result:
     """Run a recorded pivot plan on numbers (the numeric twin of a symbolic derivation)."""
     index = {v.name: j for j, v in enumerate(system.variables)}
     rindex = {e.name: i for i, e in enumerate(system.equations)}
-    order = iter(steps)
+    done = []
+
+    def singular(s):
+        return SingularPivot(f"step {s.index}: pivot block (row {s.row}, column {s.column}) is zero "
+                             f"on these numbers", block=(s.row, s.column), rank=0)
 
     def choose(cands, rows):
-        s = next(order)
+        s = steps[len(done)]
         k, r = index[s.column], rindex[s.row]
-        if (k, r) not in {(c[0], c[1]) for c in cands}:
-            raise SingularPivot(f"step {s.index}: pivot block (row {s.row}, column {s.column}) is zero "
-                                f"or singular on these numbers", block=(s.row, s.column), rank=0)
+        if k not in rows[r]:
+            raise singular(s)
+        done.append(s)
         return (k, r, "identity" if s.kind == "identity" else "composite")
-    return eliminate(system, inputs, NumericAlgebra(), _table(system, ev), choose)
+    try:
+        return eliminate(system, inputs, NumericAlgebra(), _table(system, ev), choose)
+    except Stuck:
+        raise singular(steps[len(done)]) from None

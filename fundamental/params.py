@@ -42,9 +42,11 @@ def bind(system, params: dict) -> tuple[dict, dict]:
                     raise ParameterError(f"{name}: expected shape {_dims(p)}, got {a.shape}")
             elif dim.is_Symbol:
                 if dim in sizes and sizes[dim] != got:
+                    first = source[dim]
                     raise ParameterError(
-                        f"{name}: expected shape {_dims(p)} with {dim} = {sizes[dim]} (from {source[dim]}), "
-                        f"got {a.shape}")
+                        f"size conflict on {dim}: {first} {arrays[first].shape} (expected "
+                        f"{_dims(expected[first])}) gives {dim} = {sizes[dim]}, but {name} {a.shape} "
+                        f"(expected {_dims(p)}) gives {dim} = {got}")
                 sizes.setdefault(dim, got)
                 source.setdefault(dim, name)
         if not np.all(np.isfinite(a)):

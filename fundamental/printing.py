@@ -96,7 +96,8 @@ def factor(terms) -> Sum | Prod:
     group = factor([terms[i] for i in idx])
     rest = factor([t for i, t in enumerate(terms) if i not in idx])
     flat = lambda t: t.terms if isinstance(t, Sum) else (t,)  # noqa: E731
-    return Sum(flat(group) + flat(rest))
+    parts = flat(group) + flat(rest)
+    return Sum(tuple(sorted(parts, key=lambda t: bool(t.factors))))  # identity first, as I - ...
 
 
 def tree(p: Poly):
