@@ -33,8 +33,10 @@ def _model_args(p: argparse.ArgumentParser):
 
 
 def _build(args):
-    levels = args.levels if "," not in args.levels and args.levels in models.NAMED_STACKS else [
-        lv for lv in args.levels.split(",") if lv]
+    # one name is a named stack unless it is a level; a comma-separated list is levels
+    levels = args.levels
+    if "," in levels or levels in models.LEVELS:
+        levels = [lv.strip() for lv in levels.split(",") if lv.strip()]
     system = models.grasp(levels, preload=not args.no_preload, n_w=3 if args.planar else 6,
                           object_jacobian=args.object_jacobian)
     inputs = tuple(i.strip() for i in args.inputs.split(",")) if args.inputs else None

@@ -107,7 +107,7 @@ def compare(cf, n: int, seed: int = 0, sizes: dict | None = None, tol: float = D
     if not tol > 0:
         raise ParameterError(f"the tolerance must be positive, got {tol}")
     system = cf.system
-    sizes = default_sizes(system) if sizes is None else dict(sizes)
+    sizes = {**default_sizes(system), **(sizes or {})}  # given sizes override the defaults
     rng = np.random.default_rng(seed)
     report = Report(system.title, n, seed, sizes, tol)
     methods = {"symbolic": cf.evaluate, "replay": lambda p: replayed(cf, p)}

@@ -33,6 +33,9 @@ class Sym:
     invertible: bool = False
     latex: str = field(default="", compare=False)
 
+    def __hash__(self):  # names are unique within a system; hashing sizes is needless work
+        return hash(self.name)
+
     def tex(self) -> str:
         return self.latex or sp.latex(sp.MatrixSymbol(self.name, 1, 1))
 
@@ -47,6 +50,9 @@ class Atom:
     sym: Sym
     T: bool = False
     inv: bool = False
+
+    def __hash__(self):  # atoms are hashed millions of times by the printer's grouping
+        return hash((self.sym.name, self.T, self.inv))
 
     @property
     def shape(self):

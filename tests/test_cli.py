@@ -1,0 +1,74 @@
+"""The command line, run in-process and as a real subprocess."""
+
+import subprocess
+import sys
+
+import pytest
+
+from fundamental.cli import main
+
+
+def test_derive_prints_definitions_and_named_blocks(capsys):
+    assert main(["derive", "grasp", "--levels", "soft_synergy_elastic", "--no-preload"]) == 0
+    out = capsys.readouterr().out
+    assert "K := (" in out and "C_u := (G K G^T)^-1" in out
+    assert "M[f, sigma_r] = (I - K G^T C_u G) K J S   # controllable_internal_forces R_f" in out
+
+
+def test_derive_writes_files_only_where_asked(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    tex, md = tmp_path / "out" / "fge.tex", tmp_path / "fge.md"
+    tex.parent.mkdir()
+    assert main(["derive", "grasp", "--inputs", "w_e,sigma_r", "--latex", str(tex), "--markdown", str(md),
+                 "--trace"]) == 0
+    out = capsys.readouterr().out
+    assert "policy" in out and "column u" in out  # the trace
+    assert "\\documentclass" in tex.read_text() and "$$" in md.read_text()
+    assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()) == ["fge.md", "fge.tex"]
+
+
+def test_derive_with_check_is_the_main_job(capsys):
+    assert main(["derive", "grasp", "--check", "3", "--seed", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "worst error" in out and "PASS" in out
+
+
+@pytest.mark.parametrize("levels", ["rigid", "elastic", "hard_synergy", "soft_synergy",
+                                    "elastic_joints,synergy,elastic_synergy"])
+def test_compare_passes(levels, capsys):
+    assert main(["compare", "grasp", "--levels", levels, "--random", "3", "--seed", "2",
+                 "--sizes", "n_c=7,n_q=5"]) == 0
+    out = capsys.readouterr().out
+    assert "controllable_internal_forces" in out and "PASS" in out
+
+
+def test_compare_planar_and_given_sizes(capsys):
+    assert main(["compare", "grasp", "--planar", "--no-preload", "--random", "2",
+                 "--sizes", "n_c=4,n_q=4,n_s=1,n_w=3"]) == 0
+    assert "n_c=4, n_q=4, n_s=1" in capsys.readouterr().out
+
+
+def test_compare_fails_above_its_tolerance(capsys):
+    assert main(["compare", "grasp", "--random", "2", "--tol", "1e-30"]) == 1
+    assert "FAIL" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["compare", "grasp", "--levels", "soft"], "unknown stack 'soft'"),
+    (["compare", "grasp", "--sizes", "n_c=9,n_x=2"], "unknown size(s) ['n_x']"),
+    (["compare", "grasp", "--sizes", "n_c=nine"], "expected name=integer"),
+    (["compare", "grasp", "--sizes", "n_w=3"], "n_w is fixed to 6"),
+    (["compare", "grasp", "--random", "0"], "at least 1"),
+    (["compare", "grasp", "--tol", "-1"], "must be positive"),
+    (["derive", "grasp", "--inputs", "u,q"], "total size"),
+])
+def test_bad_input_exits_2_with_a_message(argv, message, capsys):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_console_entry_point_runs():
+    r = subprocess.run([sys.executable, "-m", "fundamental", "derive", "grasp", "--levels", "elastic"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "grasp_compliance" in r.stdout
