@@ -240,22 +240,23 @@ def _inadmissible(system, inputs, stuck: Stuck, ev: Evaluator) -> InadmissibleIn
         f"(rows left: {left}); GEROME-B does not combine rows")
 
 
-def column_slices(system, sizes) -> dict:
+def _slices(items, sizes) -> dict:
     out, at = {}, 0
-    for v in system.variables:
-        n = int(sp.sympify(v.size).subs(sizes))
-        out[v.name] = slice(at, at + n)
+    for item in items:
+        n = int(sp.sympify(item.size).subs(sizes))
+        out[item.name] = slice(at, at + n)
         at += n
     return out
+
+
+def column_slices(system, sizes) -> dict:
+    """Where each variable's block column sits in the dense matrix."""
+    return _slices(system.variables, sizes)
 
 
 def row_slices(system, sizes) -> dict:
-    out, at = {}, 0
-    for e in system.equations:
-        n = int(sp.sympify(e.size).subs(sizes))
-        out[e.name] = slice(at, at + n)
-        at += n
-    return out
+    """Where each equation's block row sits in the dense matrix."""
+    return _slices(system.equations, sizes)
 
 
 def dense(system, ev: Evaluator) -> np.ndarray:

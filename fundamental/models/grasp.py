@@ -124,15 +124,19 @@ def grasp(levels="soft_synergy_elastic", preload=True, n_w=6, object_jacobian=Fa
               Equation("object_congruence", n_c, "object contact-frame congruence", "congruence")]
     tail = []
 
+    def elastic(row, x, size, K, ref_meaning):
+        """An elastic level on the command pair (x, y): y + K x - K x_r = 0, command x_r."""
+        x_r = f"{x}_r"
+        displacements.append(Variable(x_r, size, "displacement", ref_meaning))
+        tail.append(Equation(row, size, f"{dual} = {K.name} ({x_r} - {x})", "constitutive"))
+        blocks.update({(row, dual): I(size), (row, x): K, (row, x_r): -K})
+        return x_r
+
     command, dual = "q", "tau"
     for level in stack:
         if level == "elastic_joints":
-            K_q = param("K_q", n_q, n_q, "spd", "joint stiffness")
-            displacements.append(Variable("q_r", n_q, "displacement", "joint reference displacements"))
-            tail.append(Equation("joint_elasticity", n_q, "tau = K_q (q_r - q)", "constitutive"))
-            blocks.update({("joint_elasticity", "tau"): I(n_q), ("joint_elasticity", "q"): K_q,
-                           ("joint_elasticity", "q_r"): -K_q})
-            command = "q_r"
+            command = elastic("joint_elasticity", "q", n_q, param("K_q", n_q, n_q, "spd", "joint stiffness"),
+                              "joint reference displacements")
         elif level == "synergy":
             S = param("S", n_q, n_s, meaning="synergy matrix")
             forces.append(Variable("eta", n_s, "force", "synergy generalized forces"))
@@ -146,12 +150,8 @@ def grasp(levels="soft_synergy_elastic", preload=True, n_w=6, object_jacobian=Fa
                     "Sigma", n_s, n_s, meaning="d(S^T tau)/dsigma at the reference")
             command, dual = "sigma", "eta"
         elif level == "elastic_synergy":
-            K_s = param("K_sigma", n_s, n_s, "spd", "synergy stiffness")
-            displacements.append(Variable("sigma_r", n_s, "displacement", "synergy references"))
-            tail.append(Equation("synergy_elasticity", n_s, "eta = K_sigma (sigma_r - sigma)", "constitutive"))
-            blocks.update({("synergy_elasticity", "eta"): I(n_s), ("synergy_elasticity", "sigma"): K_s,
-                           ("synergy_elasticity", "sigma_r"): -K_s})
-            command = "sigma_r"
+            command = elastic("synergy_elasticity", "sigma", n_s,
+                              param("K_sigma", n_s, n_s, "spd", "synergy stiffness"), "synergy references")
 
     # Inputs last (w_e, then the command), as in MATH.md 1.3.
     cmd_var = next(v for v in displacements if v.name == command)
