@@ -1,1 +1,13 @@
-"""Embedded C evaluators for canonical forms (CasADi + Jinja2). Filled in by the codegen issue."""
+"""Embedded C evaluators for canonical forms, generated through CasADi and Jinja2.
+
+    codegen.generate(cf, sizes=..., structure=..., outputs=..., name=..., out_dir=...)
+    ev = codegen.load(out_dir); ev(params).named("controllable_internal_forces")
+
+``graph`` lowers a canonical form to a CasADi function (solves, never inverses); ``emit``
+writes the C sources from the templates; ``build`` compiles and loads them.
+"""
+
+from .build import Evaluator, load
+from .emit import generate
+
+__all__ = ["generate", "load", "Evaluator"]

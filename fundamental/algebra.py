@@ -14,7 +14,7 @@ import numpy as np
 import sympy as sp
 
 from .errors import SingularPivot
-from .expr import Atom, Poly, Sym, same_size
+from .expr import Atom, Poly, Sym, is_spd, same_size
 
 PIVOT_RTOL = 1e-9
 
@@ -118,7 +118,7 @@ class SymbolicAlgebra:
         block = a.scale(sign)
         name, latex = self._name(var)
         symmetric = block.T().terms == block.terms
-        sym = Sym(name, a.rows, a.cols, symmetric=symmetric, invertible=True, latex=latex)
+        sym = Sym(name, a.rows, a.cols, symmetric=symmetric, invertible=True, spd=is_spd(block), latex=latex)
         self.definitions.append(Definition(sym, block, var.name, row))
         return Poly.atom(Atom(sym), sign)
 

@@ -57,7 +57,7 @@ class Parameter:
 
     def sym(self) -> Sym:
         spd = self.structure == "spd"
-        return Sym(self.name, self.rows, self.cols, symmetric=spd, invertible=spd)
+        return Sym(self.name, self.rows, self.cols, symmetric=spd, invertible=spd, spd=spd)
 
     def sympy(self) -> sp.MatrixSymbol:
         return sp.MatrixSymbol(self.name, self.rows, self.cols)

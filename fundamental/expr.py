@@ -23,7 +23,8 @@ from .errors import ModelError
 class Sym:
     """A matrix symbol: a model parameter or a named intermediate of the elimination.
 
-    ``symmetric`` lets ``X^T`` normalize to ``X``; ``invertible`` lets ``X`` be a pivot.
+    ``symmetric`` lets ``X^T`` normalize to ``X``; ``invertible`` lets ``X`` be a pivot;
+    ``spd`` says it is symmetric positive definite (declared, or proved by ``is_spd``).
     """
 
     name: str
@@ -31,6 +32,7 @@ class Sym:
     cols: object
     symmetric: bool = False
     invertible: bool = False
+    spd: bool = False
     latex: str = field(default="", compare=False)
 
     def __hash__(self):  # names are unique within a system; hashing sizes is needless work
@@ -72,6 +74,22 @@ class Atom:
 
     def is_square_invertible(self) -> bool:
         return self.sym.invertible and same_size(self.sym.rows, self.sym.cols)
+
+
+def _congruence(word: tuple) -> bool:
+    """word = w A w^T with A an SPD atom (or its inverse), or w w^T: positive semidefinite."""
+    k = len(word)
+    for i in range(k // 2):
+        if word[k - 1 - i] != word[i].transpose():
+            return False
+    return k % 2 == 0 or word[k // 2].sym.spd
+
+
+def is_spd(p: "Poly") -> bool:
+    """A proof that a square, invertible block is SPD: a positive sum of congruences is
+    positive semidefinite, and a nonsingular PSD matrix is positive definite. (That the block
+    is invertible is the pivot's own condition, checked where it is chosen.)"""
+    return bool(p.terms) and all(c.is_positive and _congruence(w) for w, c in p.terms.items())
 
 
 def same_size(a, b) -> bool:

@@ -1,0 +1,189 @@
+"""C sources from CasADi and the templates: one .c and one .h per evaluator, a test program
+with values computed in Python at generation time, CMakeLists.txt, a Makefile and a README.
+
+CasADi writes the numerical core; this module tidies it into a self-contained C99 translation
+unit (static helpers, a name prefix, no exported CasADi API, unused parameters cast away) and
+the templates wrap it in the documented entry points. Same inputs, same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+import keyword
+import re
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+import fundamental
+from fundamental.errors import ParameterError
+from fundamental.params import random_params, size_values
+from fundamental.templating import render
+
+from . import graph
+
+MANIFEST = ".fundamental-codegen.json"
+# Above this many SX instructions flattened code bloats (compile time grows faster than
+# linear and the instruction cache overflows): use compact kernel calls (see benchmarks).
+AUTO_SX_LIMIT = 60_000
+C_KEYWORDS = set("""auto break case char const continue default do double else enum extern float for goto if
+inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void
+volatile while _Bool _Complex _Imaginary""".split())
+PIVOT_RTOL = 1e-12
+
+
+def check_name(name: str) -> str:
+    """A valid, non-reserved C identifier, refused (with a suggestion) otherwise."""
+    ok = re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name or "") and name not in C_KEYWORDS
+    if not ok or name.startswith("casadi") or keyword.iskeyword(name):
+        suggestion = re.sub(r"[^A-Za-z0-9_]", "_", name or "evaluator").lstrip("_0123456789") or "evaluator"
+        if suggestion in C_KEYWORDS or suggestion.startswith("casadi"):
+            suggestion = "fge_" + suggestion
+        raise ParameterError(f"name {name!r} is not a valid C identifier for the evaluator "
+                             f"(letters, digits, underscores, starting with a letter; no C keyword); "
+                             f"try {suggestion!r}")
+    return name
+
+
+def check_out_dir(out_dir, files: list, force: bool) -> Path:
+    """Refuse a directory holding files this generator did not write, unless ``force``."""
+    if out_dir is None:
+        raise ParameterError("out_dir is required: the generator writes only where it is asked to")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"output directory {out} exists and is not a directory")
+    if out.exists() and not force:
+        ours = set()
+        if (out / MANIFEST).exists():
+            ours = set(json.loads((out / MANIFEST).read_text()).get("files", [])) | {MANIFEST}
+        foreign = sorted(p.name for p in out.iterdir() if p.name not in ours and not _is_build_product(p))
+        if foreign:
+            raise ParameterError(f"output directory {out} holds files the generator did not write: "
+                                 f"{foreign[:5]}{' ...' if len(foreign) > 5 else ''}; choose an empty directory "
+                                 f"or pass force=True (--force)")
+    return out
+
+
+def _is_build_product(p: Path) -> bool:
+    return p.suffix in (".so", ".o") or p.name in ("build", "test_runner")
+
+
+def choose_shape(cf, sizes, structure, outputs, shape, name):
+    """Build the graph in the requested shape; ``auto`` keeps SX unless it is too large."""
+    if shape not in graph.SHAPES:
+        raise ParameterError(f"shape must be one of {graph.SHAPES}, got {shape!r}")
+    if shape in ("sx", "mx"):
+        return graph.build(cf, sizes, structure, outputs, shape, name)
+    fn, spec = graph.build(cf, sizes, structure, outputs, "sx", name)
+    if fn.n_instructions() > AUTO_SX_LIMIT:
+        return graph.build(cf, sizes, structure, outputs, "mx", name)
+    return fn, spec
+
+
+def core_source(fn: ca.Function, prefix: str) -> tuple[str, int]:
+    """CasADi's C for ``fn``, tidied into static functions; returns (code, top function index)."""
+    cg = ca.CodeGenerator(f"{prefix}core.c", {"with_header": False, "with_export": False, "verbose": False,
+                                              "casadi_int": "int", "casadi_real": "double", "main": False,
+                                              "mex": False, "cpp": False, "indent": 2})
+    cg.add(fn)
+    src = cg.dump()
+    api = re.search(rf"^int {re.escape(fn.name())}\(const casadi_real\*\* arg.*?\n\}}\n", src, flags=re.M | re.S)
+    top = int(re.search(r"return casadi_f(\d+)\(arg, res, iw, w, mem\);", api.group(0)).group(1))
+    src = src[:api.start()]
+    src = re.sub(r"/\* Configuration this file was compiled with \*/.*?(?=\nstatic const|\n/\*)", "", src,
+                 flags=re.S)
+    src = re.sub(r"^(casadi_real|casadi_int|void|int) (casadi_\w+\()", r"static \1 \2", src, flags=re.M)
+    src = re.sub(r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
+                 r"casadi_real\* w, int mem\) \{\n)", r"\1  (void)arg; (void)res; (void)iw; (void)w; (void)mem;\n",
+                 src)
+    return _drop_unused_constants(src).rstrip() + "\n", top
+
+
+def _drop_unused_constants(src: str) -> str:
+    """Sparsity patterns CasADi wrote for its (dropped) introspection API are unused here."""
+    for m in list(re.finditer(r"^static const casadi_(?:int|real) (casadi_\w+)\[\d+\] =[^;]*;\n", src, flags=re.M)):
+        name = m.group(1)
+        uses = len(re.findall(rf"\b{name}\b", src))
+        if uses <= 2:  # its #define and its declaration
+            src = src.replace(m.group(0), "")
+            src = re.sub(rf"^#define {name} CASADI_PREFIX\(\w+\)\n", "", src, flags=re.M)
+    return src
+
+
+def test_instance(cf, spec, structure, seed: int) -> dict:
+    """Random admissible parameters shaped by the declared structure."""
+    sizes = {k: v for k, v in spec.sizes.items() if k not in cf.system.fixed_sizes}
+    p = random_params(cf.system, sizes, np.random.default_rng(seed))
+    for name, kind in structure.items():
+        if kind == "diagonal":
+            p[name] = np.diag(np.abs(np.diag(p[name])) + 0.5)
+        elif kind == "zero":
+            p[name] = np.zeros_like(p[name])
+    return p
+
+
+def pack(spec_input, a: np.ndarray) -> np.ndarray:
+    """The values the C entry point reads for one input: nonzeros of its pattern, column-major."""
+    if spec_input.structure == "diagonal":
+        return np.diag(a).copy()
+    if spec_input.structure == "symmetric":
+        return np.concatenate([a[j:, j] for j in range(a.shape[0])])
+    return a.flatten(order="F")
+
+
+def c_array(values) -> str:
+    return ", ".join(repr(float(v)) for v in np.ravel(values)) or "0.0"
+
+
+def generate(cf, sizes, structure=None, outputs="named", name="evaluator", out_dir=None, shape="auto",
+             seed=0, force=False, command=None) -> Path:
+    """Write a C evaluator of ``cf`` at the given sizes into ``out_dir`` and return its path."""
+    name = check_name(name)
+    size_values(cf.system, sizes)  # sizes that do not fit the system fail here, before any work
+    resolved = graph.resolve_structure(cf.system, structure)
+    files = [f"{name}.h", f"{name}.c", f"test_{name}.c", "CMakeLists.txt", "Makefile", "README.md"]
+    out = check_out_dir(out_dir, files, force)
+    fn, spec = choose_shape(cf, sizes, resolved, outputs, shape, name)
+    core, top = core_source(fn, f"{name}_")
+    params = test_instance(cf, spec, resolved, seed)
+    expected = graph.reference_values(cf, spec, params)
+    ctx = dict(
+        spec=spec, name=name, NAME=name.upper(), version=fundamental.__version__,
+        command=command or f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
+                           f"outputs={outputs!r}, name={name!r}, shape={shape!r})",
+        core=core, top=top, sz_w=fn.sz_w(), sz_iw=fn.sz_iw(), sz_arg=fn.sz_arg(), sz_res=fn.sz_res(),
+        pivot_rtol=PIVOT_RTOL, structure=resolved,
+        test_inputs={i.name: c_array(pack(i, params[i.name])) for i in spec.inputs},
+        test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},
+        n_instructions=fn.n_instructions(),
+        in_params=", ".join(f"const double *{i.name}" for i in spec.inputs),
+        out_params=", ".join(f"double *{o.name}" for o in spec.outputs),
+    )
+    rendered = {
+        f"{name}.h": render("evaluator.h.j2", **ctx),
+        f"{name}.c": render("evaluator.c.j2", **ctx),
+        f"test_{name}.c": render("test_evaluator.c.j2", **ctx),
+        "CMakeLists.txt": render("CMakeLists.txt.j2", **ctx),
+        "Makefile": render("Makefile.j2", **ctx),
+        "README.md": render("README.md.j2", **ctx),
+        MANIFEST: render("manifest.json.j2",
+                         manifest=json.dumps(manifest(spec, files, resolved), indent=2, sort_keys=True)),
+    }
+    out.mkdir(parents=True, exist_ok=True)  # only now: a failure above leaves nothing behind
+    for fname, text in rendered.items():
+        (out / fname).write_text(text)
+    return out
+
+
+def manifest(spec, files, structure) -> dict:
+    """What ``build.load`` needs to call the evaluator from Python."""
+    return {
+        "zero": sorted(n for n, k in structure.items() if k == "zero"),
+        "name": spec.name, "shape": spec.shape, "title": spec.title, "files": files,
+        "inputs_of_map": list(spec.inputs_of_map), "sizes": spec.sizes,
+        "inputs": [dict(name=i.name, rows=i.rows, cols=i.cols, structure=i.structure) for i in spec.inputs],
+        "outputs": [dict(name=o.name, out=o.out, inp=o.inp, rows=o.rows, cols=o.cols, physical=o.physical)
+                    for o in spec.outputs],
+        "n_pivots": spec.n_pivots,
+    }

@@ -1,0 +1,405 @@
+"""Lowering a canonical form to a CasADi graph: products, sums, transposes, identities, and
+solves with factorizations computed once, never an explicit inverse.
+
+The maps are lowered from the printer's factored trees (``fundamental.printing.tree``), the
+same forms a paper shows, evaluated right to left so that every intermediate has as many
+columns as the input it is applied to. A named intermediate ``C := X^{-1}`` becomes one
+factorization of ``X`` (Cholesky where ``X`` is proved SPD, Householder QR otherwise) and a
+triangular solve wherever ``C`` multiplies something. Factorizations and solves are small SX
+functions: inlined into flattened scalar code (shape ``sx``), or called as kernels from a
+matrix graph (shape ``mx``). Each factorization also reports its pivots, so that the C
+wrapper can return an error code for a singular block instead of NaNs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+from fundamental import printing
+from fundamental.errors import ModelError, ParameterError
+from fundamental.expr import Atom
+from fundamental.params import size_values
+from fundamental.printing import PHYSICAL_SYMBOLS, Prod, Sum
+
+STRUCTURES = ("dense", "diagonal", "symmetric", "zero")
+SHAPES = ("sx", "mx", "auto")
+
+
+@dataclass(frozen=True)
+class InputSpec:
+    name: str
+    rows: int
+    cols: int
+    structure: str
+    meaning: str
+
+    @property
+    def sparsity(self) -> ca.Sparsity:
+        if self.structure == "diagonal":
+            return ca.Sparsity.diag(self.rows)
+        if self.structure == "symmetric":
+            return ca.Sparsity.lower(self.rows)
+        return ca.Sparsity.dense(self.rows, self.cols)
+
+    @property
+    def nnz(self) -> int:
+        return self.sparsity.nnz()
+
+    @property
+    def layout(self) -> str:
+        return {"dense": f"{self.rows} x {self.cols}, column-major",
+                "diagonal": f"the {self.rows} diagonal entries of a {self.rows} x {self.rows} diagonal matrix",
+                "symmetric": f"the lower triangle of a symmetric {self.rows} x {self.rows} matrix, "
+                             f"column by column ({self.nnz} values)"}[self.structure]
+
+
+@dataclass(frozen=True)
+class OutputSpec:
+    name: str  # C identifier
+    out: str
+    inp: str
+    rows: int
+    cols: int
+    physical: str
+    formula: str
+
+
+@dataclass(frozen=True)
+class FactorSpec:
+    name: str
+    n: int
+    method: str  # cholesky | qr
+    formula: str
+    offset: int  # of its pivots in the health output
+
+
+@dataclass
+class Spec:
+    """What the generated evaluator takes and returns (the typed spec the templates read)."""
+
+    name: str
+    shape: str
+    title: str
+    inputs_of_map: tuple
+    sizes: dict
+    inputs: list = field(default_factory=list)
+    outputs: list = field(default_factory=list)
+    factors: list = field(default_factory=list)
+
+    @property
+    def n_pivots(self) -> int:
+        return sum(f.n for f in self.factors)
+
+
+# -- argument checks --------------------------------------------------------------------
+def resolve_structure(system, structure) -> dict:
+    """{parameter: structure}; every parameter not named is dense."""
+    structure = dict(structure or {})
+    for name, kind in structure.items():
+        if name not in system.parameters:
+            raise ParameterError(f"structure names unknown parameter {name!r}; {system.title} has "
+                                 f"{sorted(system.parameters)}")
+        if kind not in STRUCTURES:
+            raise ParameterError(f"structure {name}={kind!r}: unknown structure; choose from {STRUCTURES}")
+        p = system.parameters[name]
+        if kind in ("diagonal", "symmetric") and sp.sympify(p.rows) != sp.sympify(p.cols):
+            raise ParameterError(f"structure {name}={kind}: {name} is not square ({p.rows} x {p.cols})")
+        if kind == "zero" and p.structure == "spd":
+            raise ParameterError(f"structure {name}=zero: {name} is a stiffness and must be invertible")
+    return {name: structure.get(name, "dense") for name in system.parameters}
+
+
+def resolve_outputs(cf, outputs) -> list:
+    """'named', 'all', or pairs (out, inp) / strings 'out:inp' -> list of (out, inp)."""
+    if outputs in (None, "named"):
+        pairs = [cf.system.named_blocks[n] for n in cf.names]
+        if not pairs:
+            raise ParameterError(f"no named block has its input among ({', '.join(cf.inputs)}); "
+                                 f"pass outputs='all' or a list of 'out:inp' pairs")
+        return pairs
+    if outputs == "all":
+        return [(o, i) for o in cf.outputs for i in cf.inputs]
+    if isinstance(outputs, str):
+        outputs = [o for o in outputs.split(",") if o]
+    pairs = []
+    for item in outputs:
+        o, sep, i = item.partition(":") if isinstance(item, str) else (item[0], ":", item[1])
+        if not sep:
+            raise ParameterError(f"output {item!r}: write it as out:inp (e.g. f:sigma_r)")
+        if o not in cf.outputs or i not in cf.inputs:
+            raise ParameterError(f"output {o}:{i} is not a map of this canonical form: outputs are "
+                                 f"{cf.outputs}, inputs {cf.inputs}")
+        pairs.append((o, i))
+    if len(set(pairs)) != len(pairs):
+        raise ParameterError(f"outputs {outputs} name a map twice")
+    return pairs
+
+
+# -- factorizations as SX kernels ---------------------------------------------------------
+def _cholesky(n: int) -> ca.Function:
+    X = ca.SX.sym("X", n, n)
+    L = ca.SX.zeros(n, n)
+    d = ca.SX.zeros(n, 1)
+    for j in range(n):
+        s = X[j, j] - sum((L[j, k] ** 2 for k in range(j)), ca.SX(0))
+        d[j] = s
+        L[j, j] = ca.sqrt(s)
+        for i in range(j + 1, n):
+            L[i, j] = (X[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))) / L[j, j]
+    return ca.Function(f"cholesky_{n}", [X], [L, d], ["X"], ["L", "pivots"])
+
+
+def _householder(n: int) -> ca.Function:
+    """X = Q R; packs the reflectors v_k (below and on the diagonal) with beta_k and R."""
+    X = ca.SX.sym("X", n, n)
+    A = ca.SX(X)
+    V = ca.SX.zeros(n, n)
+    beta = ca.SX.zeros(n, 1)
+    piv = ca.SX.zeros(n, 1)
+    for k in range(n):
+        x = A[k:, k]
+        norm = ca.sqrt(ca.sumsqr(x))
+        alpha = -ca.if_else(x[0] >= 0, 1, -1) * norm
+        v = ca.vertcat(x[0] - alpha, x[1:]) if n - k > 1 else x - alpha
+        vtv = ca.sumsqr(v)
+        b = ca.if_else(vtv > 0, 2 / vtv, 0)
+        A[k:, k:] = A[k:, k:] - b * ca.mtimes(v, ca.mtimes(v.T, A[k:, k:]))
+        A[k, k] = alpha
+        V[k:, k] = v
+        beta[k] = b
+        piv[k] = ca.fabs(alpha)
+    R = ca.triu(A)
+    return ca.Function(f"householder_{n}", [X], [ca.horzcat(V, R), beta, piv], ["X"], ["VR", "beta", "pivots"])
+
+
+def _lower_solve(L, B):
+    n = L.shape[0]
+    Y = [None] * n
+    for i in range(n):
+        acc = B[i, :]
+        for k in range(i):
+            acc = acc - L[i, k] * Y[k]
+        Y[i] = acc / L[i, i]
+    return ca.vertcat(*Y)
+
+
+def _upper_solve(U, B):
+    n = U.shape[0]
+    Y = [None] * n
+    for i in reversed(range(n)):
+        acc = B[i, :]
+        for k in range(i + 1, n):
+            acc = acc - U[i, k] * Y[k]
+        Y[i] = acc / U[i, i]
+    return ca.vertcat(*Y)
+
+
+def _cholesky_solve(n: int, m: int) -> ca.Function:
+    L, B = ca.SX.sym("L", n, n), ca.SX.sym("B", n, m)
+    x = _upper_solve(L.T, _lower_solve(L, B))
+    return ca.Function(f"cholesky_solve_{n}_{m}", [L, B], [x])
+
+
+def _householder_solve(n: int, m: int, transpose: bool) -> ca.Function:
+    VR, beta, B = ca.SX.sym("VR", n, 2 * n), ca.SX.sym("beta", n, 1), ca.SX.sym("B", n, m)
+    V, R = VR[:, :n], VR[:, n:]
+
+    def reflect(Y, k):
+        v = V[k:, k]
+        return ca.vertcat(Y[:k, :], Y[k:, :] - beta[k] * ca.mtimes(v, ca.mtimes(v.T, Y[k:, :])))
+
+    Y = B
+    if not transpose:  # X x = B: x = R^{-1} Q^T B
+        for k in range(n):
+            Y = reflect(Y, k)
+        x = _upper_solve(R, Y)
+    else:  # X^T x = B: x = Q R^{-T} B
+        Y = _lower_solve(R.T, Y)
+        for k in reversed(range(n)):
+            Y = reflect(Y, k)
+        x = Y
+    return ca.Function(f"householder_solve_{n}_{m}{'_t' if transpose else ''}", [VR, beta, B], [x])
+
+
+class Factor:
+    """One factorization of a named intermediate's block X, and solves with it."""
+
+    def __init__(self, lowering, X, method: str):
+        self.lowering, self.method, self.n = lowering, method, X.shape[0]
+        if method == "cholesky":
+            self.L, self.pivots = lowering.kernel(("chol", self.n), lambda: _cholesky(self.n))(X)
+        else:
+            self.VR, self.beta, self.pivots = lowering.kernel(("qr", self.n), lambda: _householder(self.n))(X)
+
+    def solve(self, B, transpose: bool = False):
+        n, m = self.n, B.shape[1]
+        if self.method == "cholesky":  # X symmetric: X^T = X
+            return self.lowering.kernel(("chols", n, m), lambda: _cholesky_solve(n, m))(self.L, B)
+        f = self.lowering.kernel(("qrs", n, m, transpose), lambda: _householder_solve(n, m, transpose))
+        return f(self.VR, self.beta, B)
+
+
+# -- the lowering ------------------------------------------------------------------------
+class Lowering:
+    """Evaluates factored trees on CasADi symbols, memoizing every product suffix."""
+
+    def __init__(self, cf, sizes: dict, structure: dict, shape: str):
+        self.cf, self.sizes, self.structure = cf, sizes, structure
+        self.X = ca.SX if shape == "sx" else ca.MX
+        self.inline = shape == "sx"
+        self.kernels, self.memo = {}, {}
+        self.symbols, self.values, self.factors = {}, {}, {}
+        for name, p in cf.system.parameters.items():
+            r, c = self.dim(p.rows), self.dim(p.cols)
+            kind = structure[name]
+            if kind == "zero":
+                self.values[name] = self.X(r, c)
+                continue
+            spec = InputSpec(name, r, c, kind, p.meaning)
+            sym = self.X.sym(name, spec.sparsity)
+            self.symbols[name] = (spec, sym)
+            self.values[name] = ca.tril2symm(sym) if kind == "symmetric" else sym
+
+    def dim(self, d) -> int:
+        return int(sp.sympify(d).subs(self.sizes))
+
+    def kernel(self, key, make):
+        if key not in self.kernels:
+            self.kernels[key] = make()
+        f = self.kernels[key]
+        if self.inline:
+            return lambda *args: _as_tuple(f.call(list(args)))
+        return lambda *args: _as_tuple(f(*args))
+
+    # sizes of tree nodes
+    def rows(self, node) -> int:
+        if isinstance(node, Atom):
+            return self.dim(node.shape[0])
+        return self.rows_of(node.terms[0].factors) if isinstance(node, Sum) else self.rows_of(node.factors)
+
+    def rows_of(self, fs):
+        for f in fs:
+            return self.rows(f)
+        return None
+
+    def cols(self, node):
+        if isinstance(node, Atom):
+            return self.dim(node.shape[1])
+        for t in node.terms:
+            if t.factors:
+                return self.cols(t.factors[-1])
+        return None
+
+    def define(self, d):
+        X = self.value_of(printing.tree(d.block), self.dim(d.block.rows))
+        method = "cholesky" if d.sym.spd else "qr"
+        self.factors[d.sym.name] = Factor(self, X, method)
+
+    def value_of(self, node, n: int):
+        """The matrix of a tree (Sum or Prod) with ``n`` rows."""
+        if isinstance(node, Sum):
+            return sum((self.apply_term(t, (), n) for t in node.terms[1:]), self.apply_term(node.terms[0], (), n))
+        return self.apply_term(node, (), n)
+
+    def apply_term(self, t: Prod, rest: tuple, n: int):
+        return float(t.coeff) * self.apply(t.factors + rest, n)
+
+    def apply(self, fs: tuple, n: int):
+        """The product of the factors ``fs`` (a tuple of Atoms and Sums); ``n`` its rows."""
+        key = (fs, n)  # the empty product is an identity of n rows
+        if key in self.memo:
+            return self.memo[key]
+        if not fs:
+            value = self.X(ca.DM.eye(n))
+        else:
+            head, rest = fs[0], fs[1:]
+            if isinstance(head, Sum):
+                value = sum((self.apply_term(t, rest, n) for t in head.terms[1:]),
+                            self.apply_term(head.terms[0], rest, n))
+            elif head.sym.name in self.factors:
+                if head.inv:  # C^{-1} would be X itself; the printer never writes it
+                    raise ModelError(f"the inverse of the named intermediate {head.sym.name} appears in a map")
+                right = self.apply(rest, self.dim(head.shape[1]))
+                value = self.factors[head.sym.name].solve(right, transpose=head.T)
+            elif head.inv:  # K^{-1} of a declared stiffness: a solve, not an inverse
+                right = self.apply(rest, self.dim(head.shape[1]))
+                value = self.parameter_solve(head.sym.name, right)
+            else:
+                value = self.atom(head)
+                if rest:
+                    value = ca.mtimes(value, self.apply(rest, self.cols(head)))
+        self.memo[key] = value
+        return value
+
+    def atom(self, a: Atom):
+        v = self.values[a.sym.name]
+        return v.T if a.T else v
+
+    def parameter_solve(self, name: str, right):
+        """K^{-1} B for a stiffness K: reciprocals if diagonal, else one Cholesky factor."""
+        v = self.values[name]
+        if self.structure[name] == "diagonal":
+            return ca.mtimes(ca.diag(1 / ca.diag(v)), right)
+        key = ("parameter", name)
+        if key not in self.factors:
+            self.factors[key] = Factor(self, ca.densify(v), "cholesky")
+        return self.factors[key].solve(right)
+
+
+def _as_tuple(r):
+    if isinstance(r, (list, tuple)):
+        return r[0] if len(r) == 1 else tuple(r)
+    return r
+
+
+def c_name(out: str, inp: str, physical: str) -> str:
+    return PHYSICAL_SYMBOLS.get(physical, "") or f"M_{out}_{inp}"
+
+
+def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evaluator"):
+    """The CasADi function of the chosen maps and its Spec (before any C is written)."""
+    system = cf.system
+    sizes = size_values(system, sizes)
+    structure = resolve_structure(system, structure)
+    pairs = resolve_outputs(cf, outputs)
+    if shape not in ("sx", "mx"):
+        raise ParameterError(f"shape must be sx or mx here, got {shape!r}")
+    low = Lowering(cf, sizes, structure, shape)
+    for d in cf.definitions:
+        low.define(d)
+    named = {v: k for k, v in system.named_blocks.items()}
+    spec = Spec(name, shape, system.title, cf.inputs,
+                {**system.fixed_sizes, **{str(k): v for k, v in sizes.items()}})
+    outs = []
+    for o, i in pairs:
+        poly = cf.poly(o, i)
+        r, c = low.dim(poly.rows), low.dim(poly.cols)
+        value = low.X(r, c) if poly.is_zero() else low.value_of(printing.tree(poly), r)
+        outs.append(ca.densify(value))
+        physical = named.get((o, i), "")
+        spec.outputs.append(OutputSpec(c_name(o, i, physical), o, i, r, c, physical, printing.text(poly)))
+    offset = 0
+    health = []
+    formulas = {d.sym.name: printing.text(d.block) for d in cf.definitions}
+    for key, f in low.factors.items():
+        # a named intermediate C := X^{-1} factors X; a stiffness K^{-1} factors K
+        label, formula = (key, formulas[key]) if isinstance(key, str) else (key[1], key[1])
+        spec.factors.append(FactorSpec(label, f.n, f.method, formula, offset))
+        health.append(f.pivots)
+        offset += f.n
+    spec.inputs = [s for s, _ in low.symbols.values()]
+    ins = [sym for _, sym in low.symbols.values()]
+    pivots = ca.vertcat(*health) if health else low.X(0, 1)
+    fn = ca.Function(f"{name}_core", ins, outs + [pivots],
+                     [s.name for s in spec.inputs], [s.name for s in spec.outputs] + ["pivots"])
+    return fn, spec
+
+
+def reference_values(cf, spec: Spec, params: dict) -> dict:
+    """Expected outputs for ``params`` by the symbolic path (cf.evaluate), for the test program."""
+    num = cf.evaluate(params)
+    return {o.name: np.asarray(num.map(o.out, o.inp), dtype=float) for o in spec.outputs}
