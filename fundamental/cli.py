@@ -3,6 +3,10 @@
     fundamental derive grasp [--levels L] [--no-preload] [--inputs a,b] [--latex F] [--markdown F]
                              [--trace] [--check N]
     fundamental compare grasp [--levels L] [--no-preload] --random N --seed S [--sizes n_c=9,...]
+                              [--backend c]
+    fundamental codegen grasp [--levels L] [--no-preload] --sizes n_c=12,n_q=16,n_s=2 --out DIR
+                              [--structure K_c=diagonal,...] [--outputs named|all|f:sigma_r,...]
+                              [--name NAME] [--shape sx|mx|auto] [--force]
 
 Exit codes: 0 success, 1 a comparison above its tolerance, 2 bad input.
 """
@@ -48,10 +52,48 @@ def _write(path: str, text: str, what: str):
     print(f"wrote {what} to {path}")
 
 
-def _run_compare(cf, n, seed, sizes, tol) -> int:
-    report = compare(cf, n, seed, sizes, tol)
+def _run_compare(cf, n, seed, sizes, tol, backend="python") -> int:
+    if backend == "c":
+        import tempfile
+
+        import codegen
+        from .compare import default_sizes
+
+        with tempfile.TemporaryDirectory(prefix="fundamental-compare-") as tmp:
+            at = {**default_sizes(cf.system), **(sizes or {})}
+            out = codegen.generate(cf, sizes=at, outputs="all", name="compare_eval", out_dir=tmp)
+            report = compare(cf, n, seed, sizes, tol, extra={"c": codegen.load(out)})
+    else:
+        report = compare(cf, n, seed, sizes, tol)
     print(report.table(cf.system.named_blocks))
     return 0 if report.ok else 1
+
+
+def parse_structure(text: str) -> dict:
+    """'K_c=diagonal,K_q=diagonal' -> {'K_c': 'diagonal', 'K_q': 'diagonal'}."""
+    out = {}
+    for item in filter(None, (t.strip() for t in (text or "").split(","))):
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise FundamentalError(f"--structure: expected name=kind items, got {item!r}")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def cmd_codegen(args) -> int:
+    import codegen
+
+    _, cf = _build(args)
+    command = "fundamental " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["codegen"] else None
+    out = codegen.generate(cf, sizes=parse_sizes(args.sizes), structure=parse_structure(args.structure),
+                           outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
+                           seed=args.seed, force=args.force, command=command)
+    meta = codegen.build.read_manifest(out)
+    print(f"wrote {args.name}.h, {args.name}.c, test_{args.name}.c, CMakeLists.txt, Makefile, README.md to {out}")
+    print(f"shape {meta['shape']}; outputs " + ", ".join(f"{o['name']} = M[{o['out']}, {o['inp']}]"
+                                                         for o in meta["outputs"]))
+    print(f"build and test: make -C {out} check")
+    return 0
 
 
 def cmd_derive(args) -> int:
@@ -73,7 +115,8 @@ def cmd_derive(args) -> int:
 
 def cmd_compare(args) -> int:
     _, cf = _build(args)
-    return _run_compare(cf, args.random, args.seed, parse_sizes(args.sizes) if args.sizes else None, args.tol)
+    return _run_compare(cf, args.random, args.seed, parse_sizes(args.sizes) if args.sizes else None, args.tol,
+                        args.backend)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -98,7 +141,22 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--sizes", help="e.g. n_c=9,n_q=8,n_s=2,n_w=6 (default: those, filtered to the model)")
     c.add_argument("--tol", type=float, default=DEFAULT_TOL, help=f"relative tolerance (default {DEFAULT_TOL:g})")
+    c.add_argument("--backend", choices=["python", "c"], default="python",
+                   help="c: also generate, compile and run a C evaluator (a third column)")
     c.set_defaults(func=cmd_compare)
+
+    g = sub.add_parser("codegen", help="generate an embedded C evaluator of canonical-form blocks")
+    _model_args(g)
+    g.add_argument("--sizes", required=True, help="e.g. n_c=12,n_q=16,n_s=2 (n_w follows --planar)")
+    g.add_argument("--structure", default="", help="e.g. K_c=diagonal,K_q=symmetric,Q=zero (default dense)")
+    g.add_argument("--outputs", default="named", help="named, all, or out:inp pairs such as f:sigma_r,u:w_e")
+    g.add_argument("--name", default="evaluator", help="C identifier prefix of the evaluator")
+    g.add_argument("--out", required=True, metavar="DIR", help="directory to write to")
+    g.add_argument("--shape", choices=["sx", "mx", "auto"], default="auto",
+                   help="sx: flattened scalar code; mx: compact kernel calls; auto: sx unless too large")
+    g.add_argument("--seed", type=int, default=0, help="seed of the test program's reference instance")
+    g.add_argument("--force", action="store_true", help="write into a directory holding other files")
+    g.set_defaults(func=cmd_codegen)
     return top
 
 
