@@ -29,7 +29,7 @@ class Evaluator:
     def __init__(self, arrays: dict, sizes: dict):
         self.arrays = dict(arrays)  # Sym name -> ndarray
         self.sizes = sizes
-        self._inv = {}
+        self._inv, self._dims = {}, {}
 
     def atom(self, a: Atom) -> np.ndarray:
         if a.inv:
@@ -40,8 +40,14 @@ class Evaluator:
             x = self.arrays[a.sym.name]
         return x.T if a.T else x
 
+    def dim(self, expr) -> int:
+        """A size as an integer; cached, since SymPy substitution costs more than the product."""
+        if expr not in self._dims:
+            self._dims[expr] = dim(expr, self.sizes)
+        return self._dims[expr]
+
     def __call__(self, p: Poly) -> np.ndarray:
-        out = np.zeros((dim(p.rows, self.sizes), dim(p.cols, self.sizes)))
+        out = np.zeros((self.dim(p.rows), self.dim(p.cols)))
         for w, c in p.terms.items():
             c = float(c)
             if not w:

@@ -1,0 +1,208 @@
+"""One evaluation of the four named blocks, six ways, side by side in one run (medians).
+
+At Allegro-hand sizes (n_c = 12, n_q = 16, n_s = 2, n_w = 6; diagonal K_c, K_q, K_sigma),
+with and without preload, and at two and three times those sizes:
+
+* generated C called in a C loop (a small C harness around the generated evaluator);
+* generated C called from Python (ctypes, one call per evaluation, packing included);
+* CasADi's virtual machine (the same casadi.Function called from Python);
+* numpy on the closed forms of MATH.md 2.2;
+* numpy dense solve of the whole FGM (what SoftGrasp does);
+* the flop count of the generated algorithm and its lower bound at one double-precision FMA
+  per cycle, from the CPU clock in /proc/cpuinfo;
+
+plus the code size and compile time of each code shape. This machine is noisy: medians.
+
+    python benchmarks/evaluate.py [--scales 1,2,3] [--repeat 7]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+import codegen
+import fundamental as F
+from codegen import emit, graph
+from codegen.build import CFLAGS, compiler
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from oracles import closed_forms_full_preload, closed_forms_no_preload  # noqa: E402
+
+ALLEGRO = {"n_c": 12, "n_q": 16, "n_s": 2}
+STRUCTURE = {"K_c": "diagonal", "K_q": "diagonal", "K_sigma": "diagonal"}
+ARITH = {getattr(ca, f"OP_{n}") for n in ("ADD", "SUB", "MUL", "DIV", "NEG", "SQRT", "FABS", "SQ", "TWICE", "INV",
+                                          "FMIN", "FMAX", "IF_ELSE_ZERO", "LT", "LE")}
+
+HARNESS = r"""
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <time.h>
+#include "NAME.h"
+INPUT_DECLS
+OUTPUT_DECLS
+static double work[UNAME_WORK_SIZE];
+static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
+int main(void) {
+  int r, k, inner = INNER;
+  double best[REPEAT];
+  for (r = 0; r < REPEAT; ++r) {
+    double t0 = now();
+    for (k = 0; k < inner; ++k) NAME_eval(ARGS, work);
+    best[r] = (now() - t0) / inner;
+  }
+  for (r = 0; r < REPEAT; ++r) printf("%.9e\n", best[r]);
+  return 0;
+}
+"""
+
+
+def flops(fn_sx: ca.Function) -> int:
+    return sum(1 for k in range(fn_sx.n_instructions()) if fn_sx.instruction_id(k) in ARITH)
+
+
+def median_time(f, repeat, inner):
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        for _ in range(inner):
+            f()
+        times.append((time.perf_counter() - t) / inner)
+    return statistics.median(times)
+
+
+def c_loop_time(out: Path, name: str, params: dict, repeat: int) -> float:
+    meta = codegen.build.read_manifest(out)
+    inputs = [graph.InputSpec(i["name"], i["rows"], i["cols"], i["structure"], "") for i in meta["inputs"]]
+    decls = "\n".join(f"static const double in_{i.name}[] = {{ {emit.c_array(emit.pack(i, params[i.name]))} }};"
+                      for i in inputs)
+    outs = "\n".join(f"static double out_{o['name']}[{o['rows'] * o['cols']}];" for o in meta["outputs"])
+    args = ", ".join([f"in_{i.name}" for i in inputs] + [f"out_{o['name']}" for o in meta["outputs"]])
+    src = (HARNESS.replace("UNAME", name.upper()).replace("NAME", name).replace("INPUT_DECLS", decls)
+           .replace("OUTPUT_DECLS", outs).replace("ARGS", args).replace("REPEAT", str(repeat))
+           .replace("INNER", "2000"))
+    (out / "bench_main.c").write_text(src)
+    exe = out / "bench"
+    subprocess.run([compiler(), *CFLAGS, "-o", str(exe), str(out / "bench_main.c"), str(out / f"{name}.c"),
+                    "-lm"], check=True)
+    lines = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split()
+    return statistics.median(float(x) for x in lines)
+
+
+def dense_solve(system, inputs, sizes):
+    """The whole FGM assembled from its blocks and solved densely, as SoftGrasp does."""
+    from fundamental import gerome
+    from fundamental.algebra import Evaluator
+
+    size_syms = {s: sizes[str(s)] for s in system.size_symbols()}
+    rs, cs = gerome.row_slices(system, size_syms), gerome.column_slices(system, size_syms)
+    blocks = [(rs[system.equations[i].name], cs[system.variables[j].name], poly)
+              for (i, j), poly in system.poly_blocks().items()]
+    n_r, n_c = max(s.stop for s in rs.values()), max(s.stop for s in cs.values())
+    dep = np.concatenate([np.arange(cs[v.name].start, cs[v.name].stop) for v in system.variables
+                          if v.name not in inputs])
+    ind = np.concatenate([np.arange(cs[n].start, cs[n].stop) for n in inputs])
+
+    def compiled(poly):
+        """Each block as the numpy expression a hand-written assembly would use."""
+        terms = []
+        for word, c in poly.terms.items():
+            terms.append((float(c), [(a.sym.name, a.T) for a in word], Evaluator({}, size_syms).dim(poly.rows)))
+
+        def value(p):
+            out = 0.0
+            for c, word, n in terms:
+                acc = np.eye(n) if not word else None
+                for name, t in word:
+                    x = p[name].T if t else p[name]
+                    acc = x if acc is None else acc @ x
+                out = out + c * acc
+            return out
+        return value
+
+    fills = [(r, c, compiled(poly)) for r, c, poly in blocks]
+
+    def run(p):
+        phi = np.zeros((n_r, n_c))
+        for r, c, value in fills:
+            phi[r, c] = value(p)
+        return -np.linalg.solve(phi[:, dep], phi[:, ind])
+    return run
+
+
+def compile_time(out: Path, name: str) -> float:
+    t = time.perf_counter()
+    subprocess.run([compiler(), *CFLAGS, "-c", "-o", str(out / "x.o"), str(out / f"{name}.c")], check=True)
+    return time.perf_counter() - t
+
+
+def row(label, value, base=None):
+    ratio = f"{base / value:8.1f}x" if base else ""
+    return f"  {label:44s} {value * 1e6:10.2f} us {ratio}"
+
+
+def bench(scale: int, preload: bool, repeat: int, mhz: float):
+    sizes = {k: v * scale for k, v in ALLEGRO.items()}
+    system = F.models.grasp("soft_synergy_elastic", preload=preload)
+    cf = F.canonical_form(system)
+    p = F.random_params(system, sizes, np.random.default_rng(0))
+    for k in STRUCTURE:
+        p[k] = np.diag(np.diag(p[k]))
+    print(f"\nsizes {sizes}, n_w 6, diagonal stiffness, {'with' if preload else 'without'} preload")
+    fn_sx, spec = graph.build(cf, sizes, STRUCTURE, "named", "sx", "bench")
+    n_flops = flops(fn_sx)
+    bound = n_flops / 2 / (mhz * 1e6)  # one FMA (2 flops) per cycle
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for shape in ("sx", "mx"):
+            out = Path(tmp) / shape
+            codegen.generate(cf, sizes=sizes, structure=STRUCTURE, outputs="named", name=f"b{shape}",
+                             out_dir=out, shape=shape)
+            lines = (out / f"b{shape}.c").read_text().count("\n")
+            ct = compile_time(out, f"b{shape}")
+            results[shape] = dict(lines=lines, compile=ct, loop=c_loop_time(out, f"b{shape}", p, repeat),
+                                  ev=codegen.load(out))
+        ev = results["sx"]["ev"]
+        fn_vm = graph.build(cf, sizes, STRUCTURE, "named", "mx", "vm")[0]
+        vm_args = [ca.DM(i.sparsity, emit.pack(i, p[i.name])) for i in spec.inputs]
+        closed = (lambda: closed_forms_full_preload(p)) if preload else (
+            lambda: closed_forms_no_preload("soft_synergy_elastic", p))
+        dense = dense_solve(system, cf.inputs, sizes)
+        t_dense = median_time(lambda: dense(p), repeat, 20)
+        print(row("numpy dense solve of the whole FGM (SoftGrasp)", t_dense))
+        print(row("numpy on the closed forms (MATH.md 2.2)", median_time(closed, repeat, 50), t_dense))
+        print(row("CasADi virtual machine (MX, from Python)", median_time(lambda: fn_vm(*vm_args), repeat, 200), t_dense))
+        print(row("generated C from Python (ctypes)", median_time(lambda: ev(p), repeat, 200), t_dense))
+        for shape in ("sx", "mx"):
+            print(row(f"generated C in a C loop ({shape})", results[shape]["loop"], t_dense))
+        print(row(f"flop bound: {n_flops} flops at 1 FMA/cycle, {mhz:.0f} MHz", bound, t_dense))
+        best = min(results[s]["loop"] for s in results)
+        print(f"  best generated C / flop bound: {best / bound:.1f}x")
+        for shape in ("sx", "mx"):
+            r = results[shape]
+            print(f"  shape {shape}: {r['lines']:8d} lines of C, compile {r['compile']:6.2f} s (gcc -O2)")
+        chosen = emit.choose_shape(cf, sizes, graph.resolve_structure(system, STRUCTURE), "named", "auto", "a")[1]
+        print(f"  auto picks {chosen.shape}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--scales", default="1,2,3")
+    ap.add_argument("--repeat", type=int, default=7)
+    args = ap.parse_args()
+    mhz = float(next(line.split(":")[1] for line in open("/proc/cpuinfo") if line.startswith("cpu MHz")))
+    for scale in (int(s) for s in args.scales.split(",")):
+        for preload in (False, True):
+            bench(scale, preload, args.repeat, mhz)
+
+
+if __name__ == "__main__":
+    main()
