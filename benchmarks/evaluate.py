@@ -11,9 +11,10 @@ with and without preload, and at two and three times those sizes:
 * the flop count of the generated algorithm and its lower bound at one double-precision FMA
   per cycle, from the CPU clock in /proc/cpuinfo;
 
-plus the code size and compile time of each code shape. This machine is noisy: medians.
+plus the code size and compile time of each code shape (a compile past --cap is given up).
+This machine is noisy: medians.
 
-    python benchmarks/evaluate.py [--scales 1,2,3] [--repeat 7]
+    python benchmarks/evaluate.py [--scales 1,2,3] [--repeat 7] [--cap 120]
 """
 
 from __future__ import annotations
@@ -138,9 +139,14 @@ def dense_solve(system, inputs, sizes):
     return run
 
 
-def compile_time(out: Path, name: str) -> float:
+def compile_time(out: Path, name: str, cap: float):
+    """Seconds to compile the evaluator with gcc -O2, or None past the cap."""
     t = time.perf_counter()
-    subprocess.run([compiler(), *CFLAGS, "-c", "-o", str(out / "x.o"), str(out / f"{name}.c")], check=True)
+    try:
+        subprocess.run([compiler(), *CFLAGS, "-c", "-o", str(out / "x.o"), str(out / f"{name}.c")], check=True,
+                       timeout=cap)
+    except subprocess.TimeoutExpired:
+        return None
     return time.perf_counter() - t
 
 
@@ -149,7 +155,7 @@ def row(label, value, base=None):
     return f"  {label:44s} {value * 1e6:10.2f} us {ratio}"
 
 
-def bench(scale: int, preload: bool, repeat: int, mhz: float):
+def bench(scale: int, preload: bool, repeat: int, mhz: float, cap: float):
     sizes = {k: v * scale for k, v in ALLEGRO.items()}
     system = F.models.grasp("soft_synergy_elastic", preload=preload)
     cf = F.canonical_form(system)
@@ -167,10 +173,10 @@ def bench(scale: int, preload: bool, repeat: int, mhz: float):
             codegen.generate(cf, sizes=sizes, structure=STRUCTURE, outputs="named", name=f"b{shape}",
                              out_dir=out, shape=shape)
             lines = (out / f"b{shape}.c").read_text().count("\n")
-            ct = compile_time(out, f"b{shape}")
-            results[shape] = dict(lines=lines, compile=ct, loop=c_loop_time(out, f"b{shape}", p, repeat),
-                                  ev=codegen.load(out))
-        ev = results["sx"]["ev"]
+            ct = compile_time(out, f"b{shape}", cap)
+            loop = c_loop_time(out, f"b{shape}", p, repeat) if ct is not None else None
+            results[shape] = dict(lines=lines, compile=ct, loop=loop, ev=codegen.load(out) if ct is not None else None)
+        ev = results["sx"]["ev"] or results["mx"]["ev"]
         fn_vm = graph.build(cf, sizes, STRUCTURE, "named", "mx", "vm")[0]
         vm_args = [ca.DM(i.sparsity, emit.pack(i, p[i.name])) for i in spec.inputs]
         closed = (lambda: closed_forms_full_preload(p)) if preload else (
@@ -182,13 +188,16 @@ def bench(scale: int, preload: bool, repeat: int, mhz: float):
         print(row("CasADi virtual machine (MX, from Python)", median_time(lambda: fn_vm(*vm_args), repeat, 200), t_dense))
         print(row("generated C from Python (ctypes)", median_time(lambda: ev(p), repeat, 200), t_dense))
         for shape in ("sx", "mx"):
-            print(row(f"generated C in a C loop ({shape})", results[shape]["loop"], t_dense))
+            loop = results[shape]["loop"]
+            print(row(f"generated C in a C loop ({shape})", loop, t_dense) if loop else
+                  f"  {'generated C in a C loop (' + shape + ')':44s}   not built (compile > {cap:.0f} s)")
         print(row(f"flop bound: {n_flops} flops at 1 FMA/cycle, {mhz:.0f} MHz", bound, t_dense))
-        best = min(results[s]["loop"] for s in results)
-        print(f"  best generated C / flop bound: {best / bound:.1f}x")
+        best = min(results[s]["loop"] for s in results if results[s]["loop"])
+        print(f"  best generated C / flop bound: {best / bound:.1f}x; numpy dense solve / best C: {t_dense / best:.0f}x")
         for shape in ("sx", "mx"):
             r = results[shape]
-            print(f"  shape {shape}: {r['lines']:8d} lines of C, compile {r['compile']:6.2f} s (gcc -O2)")
+            ct = f"{r['compile']:6.2f} s" if r["compile"] is not None else f"> {cap:.0f} s"
+            print(f"  shape {shape}: {r['lines']:8d} lines of C, compile {ct} (gcc -O2)")
         chosen = emit.choose_shape(cf, sizes, graph.resolve_structure(system, STRUCTURE), "named", "auto", "a")[1]
         print(f"  auto picks {chosen.shape}")
 
@@ -197,11 +206,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scales", default="1,2,3")
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--cap", type=float, default=120.0, help="seconds before a compile is given up")
     args = ap.parse_args()
     mhz = float(next(line.split(":")[1] for line in open("/proc/cpuinfo") if line.startswith("cpu MHz")))
     for scale in (int(s) for s in args.scales.split(",")):
         for preload in (False, True):
-            bench(scale, preload, args.repeat, mhz)
+            bench(scale, preload, args.repeat, mhz, args.cap)
 
 
 if __name__ == "__main__":

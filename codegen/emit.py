@@ -97,7 +97,30 @@ def core_source(fn: ca.Function, prefix: str) -> tuple[str, int]:
     src = re.sub(r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
                  r"casadi_real\* w, int mem\) \{\n)", r"\1  (void)arg; (void)res; (void)iw; (void)w; (void)mem;\n",
                  src)
-    return _drop_unused_constants(src).rstrip() + "\n", top
+    keep = f"casadi_f{top}"  # called by the template's entry point, not in the core itself
+    return _drop_unused_constants(_drop_unused_functions(_drop_unused_constants(src), keep)).rstrip() + "\n", top
+
+
+def _drop_unused_functions(src: str, keep: str) -> str:
+    """CasADi's runtime brings helpers (e.g. of its QR solver) that this evaluator never calls;
+    static and unused, they would fail -Werror. Drop them, until none is left."""
+    while True:
+        for m in re.finditer(r"^static [\w *]+?\b(casadi_\w+)\(", src, flags=re.M):
+            name = m.group(1)
+            if name == keep or len(re.findall(rf"\b{name}\b", src)) > 2:  # more than #define and definition
+                continue
+            body = src.index("{", m.end())
+            depth, i = 0, body
+            while True:
+                depth += {"{": 1, "}": -1}.get(src[i], 0)
+                i += 1
+                if depth == 0:
+                    break
+            src = src[:m.start()] + src[i:].lstrip("\n")
+            src = re.sub(rf"^#define {name} CASADI_PREFIX\(\w+\)\n", "", src, flags=re.M)
+            break
+        else:
+            return src
 
 
 def _drop_unused_constants(src: str) -> str:
@@ -153,7 +176,7 @@ def generate(cf, sizes, structure=None, outputs="named", name="evaluator", out_d
         command=command or f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
                            f"outputs={outputs!r}, name={name!r}, shape={shape!r})",
         core=core, top=top, sz_w=fn.sz_w(), sz_iw=fn.sz_iw(), sz_arg=fn.sz_arg(), sz_res=fn.sz_res(),
-        pivot_rtol=PIVOT_RTOL, structure=resolved,
+        pivot_rtol=PIVOT_RTOL, residual_rtol=graph.RESIDUAL_RTOL, structure=resolved,
         test_inputs={i.name: c_array(pack(i, params[i.name])) for i in spec.inputs},
         test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},
         n_instructions=fn.n_instructions(),

@@ -7,8 +7,9 @@ columns as the input it is applied to. A named intermediate ``C := X^{-1}`` beco
 factorization of ``X`` (Cholesky where ``X`` is proved SPD, Householder QR otherwise) and a
 triangular solve wherever ``C`` multiplies something. Factorizations and solves are small SX
 functions: inlined into flattened scalar code (shape ``sx``), or called as kernels from a
-matrix graph (shape ``mx``). Each factorization also reports its pivots, so that the C
-wrapper can return an error code for a singular block instead of NaNs.
+matrix graph (shape ``mx``; large ones there become CasADi linear solvers). Each factorization
+reports its pivots (or its solves their residuals), so that the C wrapper can return an error
+code for a singular block instead of NaNs.
 """
 
 from __future__ import annotations
@@ -74,7 +75,7 @@ class FactorSpec:
     n: int
     method: str  # cholesky | qr
     formula: str
-    offset: int  # of its pivots in the health output
+    offset: int  # of its pivots in the pivots output; -1 for a linear-solver factor
 
 
 @dataclass
@@ -90,9 +91,15 @@ class Spec:
     outputs: list = field(default_factory=list)
     factors: list = field(default_factory=list)
 
+    n_residuals: int = 0
+
+    @property
+    def kernel_factors(self) -> list:
+        return [f for f in self.factors if f.offset >= 0]
+
     @property
     def n_pivots(self) -> int:
-        return sum(f.n for f in self.factors)
+        return sum(f.n for f in self.kernel_factors)
 
 
 # -- argument checks --------------------------------------------------------------------
@@ -225,11 +232,26 @@ def _householder_solve(n: int, m: int, transpose: bool) -> ca.Function:
     return ca.Function(f"householder_solve_{n}_{m}{'_t' if transpose else ''}", [VR, beta, B], [x])
 
 
+# In matrix graphs (shape mx) a factorization larger than this is no flattened kernel but a
+# CasADi linear solver (loops in C): a flattened 48 x 48 QR alone is ~300k lines of C.
+FLAT_KERNEL_MAX = 12
+RESIDUAL_RTOL = 1e-8
+
+
 class Factor:
-    """One factorization of a named intermediate's block X, and solves with it."""
+    """One factorization of a named intermediate's block X, and solves with it.
+
+    Flattened kernels factor X once and report its pivots. Linear-solver factors (large X in
+    a matrix graph) are refactored per solve and checked a posteriori: the relative residual
+    ||X x - B|| / (||X|| ||x|| + ||B||) of each solve is reported instead.
+    """
 
     def __init__(self, lowering, X, method: str):
-        self.lowering, self.method, self.n = lowering, method, X.shape[0]
+        self.lowering, self.method, self.n, self.X = lowering, method, X.shape[0], X
+        self.linsol = not lowering.inline and self.n > FLAT_KERNEL_MAX
+        self.pivots, self.residuals = None, []
+        if self.linsol:
+            return
         if method == "cholesky":
             self.L, self.pivots = lowering.kernel(("chol", self.n), lambda: _cholesky(self.n))(X)
         else:
@@ -237,6 +259,12 @@ class Factor:
 
     def solve(self, B, transpose: bool = False):
         n, m = self.n, B.shape[1]
+        if self.linsol:
+            A = self.X.T if transpose and self.method != "cholesky" else self.X
+            x = ca.solve(A, B, "ldl" if self.method == "cholesky" else "qr")
+            scale = ca.norm_fro(A) * ca.norm_fro(x) + ca.norm_fro(B)
+            self.residuals.append(ca.norm_fro(ca.mtimes(A, x) - B) / scale)
+            return x
         if self.method == "cholesky":  # X symmetric: X^T = X
             return self.lowering.kernel(("chols", n, m), lambda: _cholesky_solve(n, m))(self.L, B)
         f = self.lowering.kernel(("qrs", n, m, transpose), lambda: _householder_solve(n, m, transpose))
@@ -382,20 +410,24 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
         outs.append(ca.densify(value))
         physical = named.get((o, i), "")
         spec.outputs.append(OutputSpec(c_name(o, i, physical), o, i, r, c, physical, printing.text(poly)))
-    offset = 0
-    health = []
+    offset, pivots, residuals = 0, [], []
     formulas = {d.sym.name: printing.text(d.block) for d in cf.definitions}
     for key, f in low.factors.items():
         # a named intermediate C := X^{-1} factors X; a stiffness K^{-1} factors K
         label, formula = (key, formulas[key]) if isinstance(key, str) else (key[1], key[1])
-        spec.factors.append(FactorSpec(label, f.n, f.method, formula, offset))
-        health.append(f.pivots)
-        offset += f.n
+        method = f"{'ldl' if f.method == 'cholesky' else 'qr'} linear solver" if f.linsol else f.method
+        spec.factors.append(FactorSpec(label, f.n, method, formula, offset if not f.linsol else -1))
+        if f.linsol:
+            residuals += f.residuals
+        else:
+            pivots.append(f.pivots)
+            offset += f.n
+    spec.n_residuals = len(residuals)
     spec.inputs = [s for s, _ in low.symbols.values()]
     ins = [sym for _, sym in low.symbols.values()]
-    pivots = ca.vertcat(*health) if health else low.X(0, 1)
-    fn = ca.Function(f"{name}_core", ins, outs + [pivots],
-                     [s.name for s in spec.inputs], [s.name for s in spec.outputs] + ["pivots"])
+    health = [ca.vertcat(*pivots) if pivots else low.X(0, 1), ca.vertcat(*residuals) if residuals else low.X(0, 1)]
+    fn = ca.Function(f"{name}_core", ins, outs + health,
+                     [s.name for s in spec.inputs], [s.name for s in spec.outputs] + ["pivots", "residuals"])
     return fn, spec
 
 
