@@ -24,9 +24,9 @@ from fundamental.templating import render
 from . import graph
 
 MANIFEST = ".fundamental-codegen.json"
-# Above this many SX instructions flattened code bloats (compile time grows faster than
-# linear and the instruction cache overflows): use compact kernel calls (see benchmarks).
-AUTO_SX_LIMIT = 60_000
+# Above this many SX instructions flattened code bloats: gcc -O2 took 2 s for 13k, 9 s for 52k
+# and 21 s for 73k instructions here (benchmarks/evaluate.py); use compact kernel calls.
+AUTO_SX_LIMIT = 50_000
 C_KEYWORDS = set("""auto break case char const continue default do double else enum extern float for goto if
 inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void
 volatile while _Bool _Complex _Imaginary""".split())

@@ -90,7 +90,6 @@ class Spec:
     inputs: list = field(default_factory=list)
     outputs: list = field(default_factory=list)
     factors: list = field(default_factory=list)
-
     n_residuals: int = 0
 
     @property
@@ -232,9 +231,10 @@ def _householder_solve(n: int, m: int, transpose: bool) -> ca.Function:
     return ca.Function(f"householder_solve_{n}_{m}{'_t' if transpose else ''}", [VR, beta, B], [x])
 
 
-# In matrix graphs (shape mx) a factorization larger than this is no flattened kernel but a
-# CasADi linear solver (loops in C): a flattened 48 x 48 QR alone is ~300k lines of C.
-FLAT_KERNEL_MAX = 12
+# In matrix graphs (shape mx) a factorization costing more flops than this is no flattened
+# kernel but a CasADi linear solver (loops in C): a flattened 48 x 48 QR alone is ~300k lines.
+FLAT_KERNEL_FLOPS = 25_000
+FACTOR_FLOPS = {"cholesky": lambda n: 2 * n**3 / 3, "qr": lambda n: 8 * n**3 / 3}
 RESIDUAL_RTOL = 1e-8
 
 
@@ -248,7 +248,7 @@ class Factor:
 
     def __init__(self, lowering, X, method: str):
         self.lowering, self.method, self.n, self.X = lowering, method, X.shape[0], X
-        self.linsol = not lowering.inline and self.n > FLAT_KERNEL_MAX
+        self.linsol = not lowering.inline and FACTOR_FLOPS[method](self.n) > FLAT_KERNEL_FLOPS
         self.pivots, self.residuals = None, []
         if self.linsol:
             return
@@ -314,6 +314,14 @@ class Lowering:
             return self.rows(f)
         return None
 
+    def width(self, fs: tuple) -> int:
+        """Columns of a product of factors."""
+        for f in reversed(fs):
+            c = self.cols(f)
+            if c is not None:
+                return c
+        return None
+
     def cols(self, node):
         if isinstance(node, Atom):
             return self.dim(node.shape[1])
@@ -346,8 +354,16 @@ class Lowering:
         else:
             head, rest = fs[0], fs[1:]
             if isinstance(head, Sum):
-                value = sum((self.apply_term(t, rest, n) for t in head.terms[1:]),
-                            self.apply_term(head.terms[0], rest, n))
+                width = self.cols(head)
+                if rest and self.width(rest) < width:
+                    # distribute over a thin right-hand side: every term stays thin
+                    value = sum((self.apply_term(t, rest, n) for t in head.terms[1:]),
+                                self.apply_term(head.terms[0], rest, n))
+                else:  # the sum's matrix once (shared by every product it starts), then the rest
+                    value = self.apply((head,), n) if rest else sum(
+                        (self.apply_term(t, (), n) for t in head.terms[1:]), self.apply_term(head.terms[0], (), n))
+                    if rest:
+                        value = ca.mtimes(value, self.apply(rest, width))
             elif head.sym.name in self.factors:
                 if head.inv:  # C^{-1} would be X itself; the printer never writes it
                     raise ModelError(f"the inverse of the named intermediate {head.sym.name} appears in a map")

@@ -171,3 +171,26 @@ def test_default_inputs_per_stack():
                 "soft_synergy": ("w_e", "sigma"), "soft_synergy_elastic": ("w_e", "sigma_r")}
     for stack, inputs in expected.items():
         assert canonical(stack, True, 6).inputs == inputs
+
+
+@pytest.mark.parametrize("preload", [False, True])
+@pytest.mark.parametrize("stack", STACKS)
+def test_blocks_proved_spd_are_positive_definite(stack, preload):
+    """The SPD proof (positive sums of congruences) behind codegen's Cholesky: every block it
+    accepts is numerically positive definite; with preload (Q, U generic) it accepts none
+    that involves them."""
+    from fundamental.algebra import Evaluator
+    from fundamental.params import bind
+
+    cf = canonical(stack, preload)
+    sys, p = _params(stack, preload, (9, 8, 2, 6, 13))
+    sizes, arrays = bind(sys, p)
+    ev = Evaluator(arrays, sizes)
+    for d in cf.definitions:
+        block = ev(d.block)
+        ev.arrays[d.sym.name] = np.linalg.inv(block)
+        if d.sym.spd:
+            assert np.allclose(block, block.T) and np.linalg.eigvalsh(block).min() > 0, d.sym.name
+            assert not ({"Q", "U", "Sigma"} & {a.sym.name for a in d.block.atoms()})
+    if not preload:
+        assert all(d.sym.spd for d in cf.definitions)
