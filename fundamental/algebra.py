@@ -1,7 +1,7 @@
 """The algebras GEROME-B runs on: symbolic (Poly over matrix symbols), numeric (numpy), and
 the pair of both that the pivot planner uses.
 
-An algebra answers what the elimination asks of a block: multiply, subtract, is it zero,
+An algebra answers what the elimination asks of a block: multiply, subtract, negate, is it zero,
 what kind of pivot is it (``identity``, ``primitive`` = a word of declared-invertible symbols,
 ``composite`` = anything else square and invertible, ``None`` = not a pivot), and its inverse.
 """
@@ -75,6 +75,7 @@ class Definition:
     block: Poly
     column: str
     row: str
+    sign: int = 1  # the pivot block was sign * block
 
 
 class SymbolicAlgebra:
@@ -90,6 +91,9 @@ class SymbolicAlgebra:
 
     def sub(self, a, b):
         return a - b
+
+    def neg(self, a):
+        return -a
 
     def is_zero(self, a):
         return a.is_zero()
@@ -125,7 +129,7 @@ class SymbolicAlgebra:
         name, latex = self._name(var)
         symmetric = block.T().terms == block.terms
         sym = Sym(name, a.rows, a.cols, symmetric=symmetric, invertible=True, spd=is_spd(block), latex=latex)
-        self.definitions.append(Definition(sym, block, var.name, row))
+        self.definitions.append(Definition(sym, block, var.name, row, sign))
         return Poly.atom(Atom(sym), sign)
 
 
@@ -139,6 +143,9 @@ class NumericAlgebra:
 
     def sub(self, a, b):
         return a - b
+
+    def neg(self, a):
+        return -a
 
     def is_zero(self, a):
         return not np.any(a)
@@ -174,6 +181,9 @@ class PairAlgebra:
 
     def sub(self, a, b):
         return (a[0] - b[0], a[1] - b[1])
+
+    def neg(self, a):
+        return (-a[0], -a[1])
 
     def is_zero(self, a):
         return a[0].is_zero()

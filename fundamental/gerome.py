@@ -128,8 +128,8 @@ def eliminate(system, inputs, algebra, rows, choose) -> Result:
             rows[r] = {b: algebra.mul(inv, x) for b, x in rows[r].items()}
         named = ""
         if len(algebra.definitions) > n_defs:  # the pivot is (+/-) the inverse of a new name
-            sign = -1 if inv[0].single()[0] == -1 else 1
-            named = ("-" if sign < 0 else "") + algebra.definitions[-1].sym.name + "^-1"
+            d = algebra.definitions[-1]
+            named = ("-" if d.sign < 0 else "") + d.sym.name + "^-1"
         steps.append(Step(len(steps) + 1, var.name, row_name, kind, _describe(pivot), named))
         for j in list(rows):
             if j == r or k not in rows[j]:
@@ -137,7 +137,7 @@ def eliminate(system, inputs, algebra, rows, choose) -> Result:
             c = rows[j].pop(k)
             for b, x in rows[r].items():
                 y = algebra.mul(c, x)
-                new = algebra.sub(rows[j][b], y) if b in rows[j] else algebra.sub(_zero_like(algebra, y), y)
+                new = algebra.sub(rows[j][b], y) if b in rows[j] else algebra.neg(y)
                 if algebra.is_zero(new):
                     rows[j].pop(b, None)
                 else:
@@ -148,16 +148,8 @@ def eliminate(system, inputs, algebra, rows, choose) -> Result:
     maps = {}
     for k, r in pivots.items():
         for b, x in rows[r].items():
-            maps[names[k], names[b]] = algebra.sub(_zero_like(algebra, x), x)
+            maps[names[k], names[b]] = algebra.neg(x)
     return Result(tuple(inputs), tuple(names[k] for k in dependents), steps, maps)
-
-
-def _zero_like(algebra, x):
-    if isinstance(algebra, PairAlgebra):
-        return (x[0].scale(0), np.zeros_like(x[1]))
-    if isinstance(algebra, NumericAlgebra):
-        return np.zeros_like(x)
-    return x.scale(0)
 
 
 def _describe(pivot) -> str:
