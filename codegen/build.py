@@ -15,7 +15,7 @@ import numpy as np
 
 from fundamental.errors import ParameterError, SingularPivot
 
-from .emit import MANIFEST, pack
+from .emit import MANIFEST
 
 CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 CODES = {1: "a pivot block is singular", 2: "an output is not finite", 3: "the numerical core failed"}
@@ -127,9 +127,8 @@ class Evaluator:
             if not np.all(np.isfinite(a)):
                 raise ParameterError(f"{i.name}: non-finite values")
             stack = a[None] if batch is None else a
-            for m in stack:
-                _check_structure(i, m)
-            out.append(np.ascontiguousarray(np.stack([pack(i, m) for m in stack]).ravel()))
+            _check_structure(i, stack)
+            out.append(np.ascontiguousarray(_pack_stack(i, stack).ravel()))
         return out
 
     def _zero_inputs(self):
@@ -171,11 +170,22 @@ class Evaluator:
 
 
 def _check_structure(i: _Input, a: np.ndarray):
-    """Nothing is silently truncated: a declared pattern must hold what it drops."""
-    if i.structure == "diagonal" and np.any(a - np.diag(np.diag(a))):
+    """Nothing is silently truncated: a declared pattern must hold what it drops (a: a stack)."""
+    at = np.swapaxes(a, 1, 2)
+    if i.structure == "diagonal" and np.any(a * (1 - np.eye(i.rows))):
         raise ParameterError(f"{i.name} was declared diagonal but has off-diagonal entries")
-    if i.structure == "symmetric" and np.linalg.norm(a - a.T) > 1e-12 * max(np.linalg.norm(a), 1e-300):
+    if i.structure == "symmetric" and np.abs(a - at).max() > 1e-12 * max(np.abs(a).max(), 1e-300):
         raise ParameterError(f"{i.name} was declared symmetric but is not")
+
+
+def _pack_stack(i: _Input, a: np.ndarray) -> np.ndarray:
+    """emit.pack for a stack of matrices at once: (count, values) in the C layout."""
+    if i.structure == "diagonal":
+        return np.diagonal(a, axis1=1, axis2=2)
+    if i.structure == "symmetric":
+        cols, rows = np.triu_indices(i.rows)  # column-major lower triangle: (row >= col), by column
+        return a[:, rows, cols]
+    return np.swapaxes(a, 1, 2).reshape(a.shape[0], -1)
 
 
 def load(out_dir) -> Evaluator:

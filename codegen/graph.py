@@ -279,7 +279,7 @@ class Lowering:
         self.cf, self.sizes, self.structure = cf, sizes, structure
         self.X = ca.SX if shape == "sx" else ca.MX
         self.inline = shape == "sx"
-        self.kernels, self.memo = {}, {}
+        self.kernels, self.memo, self._dims = {}, {}, {}
         self.symbols, self.values, self.factors = {}, {}, {}
         for name, p in cf.system.parameters.items():
             r, c = self.dim(p.rows), self.dim(p.cols)
@@ -293,7 +293,9 @@ class Lowering:
             self.values[name] = ca.tril2symm(sym) if kind == "symmetric" else sym
 
     def dim(self, d) -> int:
-        return int(sp.sympify(d).subs(self.sizes))
+        if d not in self._dims:
+            self._dims[d] = int(sp.sympify(d).subs(self.sizes))
+        return self._dims[d]
 
     def kernel(self, key, make):
         if key not in self.kernels:
@@ -304,16 +306,6 @@ class Lowering:
         return lambda *args: _as_tuple(f(*args))
 
     # sizes of tree nodes
-    def rows(self, node) -> int:
-        if isinstance(node, Atom):
-            return self.dim(node.shape[0])
-        return self.rows_of(node.terms[0].factors) if isinstance(node, Sum) else self.rows_of(node.factors)
-
-    def rows_of(self, fs):
-        for f in fs:
-            return self.rows(f)
-        return None
-
     def width(self, fs: tuple) -> int:
         """Columns of a product of factors."""
         for f in reversed(fs):
