@@ -259,16 +259,55 @@ class Factor:
 
     def solve(self, B, transpose: bool = False):
         n, m = self.n, B.shape[1]
-        if self.linsol:
-            A = self.X.T if transpose and self.method != "cholesky" else self.X
-            x = ca.solve(A, B, "ldl" if self.method == "cholesky" else "qr")
-            scale = ca.norm_fro(A) * ca.norm_fro(x) + ca.norm_fro(B)
-            self.residuals.append(ca.norm_fro(ca.mtimes(A, x) - B) / scale)
+        if self.linsol:  # a placeholder now; solves are merged per factor in ``resolve``
+            x = ca.MX.sym(f"{PLACEHOLDER}{len(self.lowering.pending)}", n, m)
+            self.lowering.pending.append((x, self, B, transpose and self.method != "cholesky"))
             return x
         if self.method == "cholesky":  # X symmetric: X^T = X
             return self.lowering.kernel(("chols", n, m), lambda: _cholesky_solve(n, m))(self.L, B)
         f = self.lowering.kernel(("qrs", n, m, transpose), lambda: _householder_solve(n, m, transpose))
         return f(self.VR, self.beta, B)
+
+
+PLACEHOLDER = "_solve_"
+
+
+def resolve(pending: list, exprs: list) -> list:
+    """Replace the placeholders of linear-solver solves by real solves, one per factor and
+    dependency level: all right-hand sides of one factorization that do not depend on each
+    other's results share one call (a linear solver refactors at every call)."""
+    index = {x.name(): k for k, (x, *_rest) in enumerate(pending)}
+    deps = [{index[v.name()] for v in ca.symvar(ca.vertcat(ca.vec(f.X), ca.vec(B))) if v.name() in index}
+            for _, f, B, _ in pending]
+    level = [None] * len(pending)
+
+    def depth(k):
+        if level[k] is None:
+            level[k] = 1 + max((depth(j) for j in deps[k]), default=-1)
+        return level[k]
+    for k in range(len(pending)):
+        depth(k)
+    names, values = [], []
+    for lv in sorted(set(level)):
+        groups = {}
+        for k in (k for k in range(len(pending)) if level[k] == lv):
+            _, f, _, transpose = pending[k]
+            groups.setdefault((id(f), transpose), []).append(k)
+        for ks in groups.values():
+            f, transpose = pending[ks[0]][1], pending[ks[0]][3]
+            A, Bs = f.X.T if transpose else f.X, [pending[k][2] for k in ks]
+            if names:
+                A, *Bs = ca.graph_substitute([A, *Bs], names, values)
+            B = ca.horzcat(*Bs)
+            x = ca.solve(A, B, "ldl" if f.method == "cholesky" else "qr")
+            scale = ca.norm_fro(A) * ca.norm_fro(x) + ca.norm_fro(B)
+            f.residuals.append(ca.norm_fro(ca.mtimes(A, x) - B) / scale)
+            at = 0
+            for k, Bk in zip(ks, Bs):
+                names.append(pending[k][0])
+                values.append(x[:, at:at + Bk.shape[1]])
+                at += Bk.shape[1]
+    return ca.graph_substitute(exprs, names, values) if names else exprs
 
 
 # -- the lowering ------------------------------------------------------------------------
@@ -279,7 +318,7 @@ class Lowering:
         self.cf, self.sizes, self.structure = cf, sizes, structure
         self.X = ca.SX if shape == "sx" else ca.MX
         self.inline = shape == "sx"
-        self.kernels, self.memo, self._dims = {}, {}, {}
+        self.kernels, self.memo, self._dims, self.pending = {}, {}, {}, []
         self.symbols, self.values, self.factors = {}, {}, {}
         for name, p in cf.system.parameters.items():
             r, c = self.dim(p.rows), self.dim(p.cols)
@@ -418,6 +457,12 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
         outs.append(ca.densify(value))
         physical = named.get((o, i), "")
         spec.outputs.append(OutputSpec(c_name(o, i, physical), o, i, r, c, physical, printing.text(poly)))
+    # the kernels' pivots may depend on linear-solver results too: resolve them with the outputs
+    kernel_pivots = [f.pivots for f in low.factors.values() if not f.linsol]
+    if low.pending:
+        resolved = resolve(low.pending, outs + kernel_pivots)
+        outs, kernel_pivots = resolved[:len(outs)], resolved[len(outs):]
+    kernel_pivots = iter(kernel_pivots)
     offset, pivots, residuals = 0, [], []
     formulas = {d.sym.name: printing.text(d.block) for d in cf.definitions}
     for key, f in low.factors.items():
@@ -428,7 +473,7 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
         if f.linsol:
             residuals += f.residuals
         else:
-            pivots.append(f.pivots)
+            pivots.append(next(kernel_pivots))
             offset += f.n
     spec.n_residuals = len(residuals)
     spec.inputs = [s for s, _ in low.symbols.values()]

@@ -238,3 +238,23 @@ def test_cli_codegen_and_compare_with_c_backend(tmp_path, capsys):
     assert re.search(r"symbolic\s+replay\s+c", text) and "PASS" in text
     assert main(["codegen", "grasp", "--sizes", "n_c=8,n_q=6,n_s=1", "--out", str(tmp_path / "z"),
                  "--name", "bad-name"]) == 2
+
+
+def test_linear_solver_factors_merge_their_solves_and_report_residuals(tmp_path, monkeypatch):
+    """Large factorizations in matrix graphs are CasADi linear solvers: still exact, one solve
+    per factor and dependency level, and a singular instance still returns the error code."""
+    monkeypatch.setattr(codegen.graph, "FLAT_KERNEL_FLOPS", 0)
+    stack, sizes = "soft_synergy_elastic", {"n_c": 9, "n_q": 8, "n_s": 2}
+    for preload in (False, True):
+        cf = canonical(stack, preload)
+        fn, spec = codegen.graph.build(cf, sizes, None, "named", "mx", "ls")
+        assert all("linear solver" in f.method for f in spec.factors)
+        assert spec.n_residuals <= 2 * len(spec.factors)  # merged: not one per use
+        d = tmp_path / f"ls{preload}"
+        codegen.generate(cf, sizes=sizes, outputs="named", name="ls", out_dir=d, shape="mx")
+        r = subprocess.run(["make", "-s", "check"], cwd=d, capture_output=True, text=True)
+        assert r.returncode == 0 and "singular instance: return code 1" in r.stdout, r.stdout + r.stderr
+        sys = system(stack, preload)
+        p = structured(sys, sizes, None, 8)
+        got, ref = codegen.load(d)(p), F.numeric_canonical_form(sys, p)
+        assert_blocks_close([(pq, got.map(*pq), ref.map(*pq)) for pq in got.pairs()], tolerance(sys, p))
