@@ -135,6 +135,22 @@ def test_generation_is_deterministic(tmp_path):
     assert a == b and len(a) == 7
 
 
+def test_generation_is_deterministic_across_processes(tmp_path):
+    """Different hash seeds (set and dict orders of strings) give the same bytes."""
+    import os
+    import sys
+
+    script = ("import sys, fundamental as F, codegen; "
+              "cf = F.canonical_form(F.models.grasp('soft_synergy_elastic', preload=True)); "
+              "codegen.generate(cf, sizes={'n_c': 7, 'n_q': 5, 'n_s': 2}, outputs='named', name='det', "
+              "out_dir=sys.argv[1], shape='mx')")
+    for seed in ("1", "2"):
+        env = dict(os.environ, PYTHONHASHSEED=seed)
+        subprocess.run([sys.executable, "-c", script, str(tmp_path / seed)], env=env, check=True)
+    for f in (tmp_path / "1").iterdir():
+        assert f.read_bytes() == (tmp_path / "2" / f.name).read_bytes(), f.name
+
+
 def test_every_file_has_the_do_not_edit_banner(generated):
     d = generated[0][0]
     meta = json.loads((d / emit.MANIFEST).read_text())
