@@ -1,0 +1,285 @@
+"""Describing a grasp: serial chains rooted at the palm, contacts on their links against an
+object, contact models and stiffnesses, joint stiffness, synergies and the preload; and the
+numeric parameters of the FGE they define (``Grasp.parameters``).
+
+Everything is given at the reference configuration, in the palm frame {a}: joint screws, the
+pose of each contact frame (where hand and object contact frames coincide) and the object
+frame. Planar grasps live in the x-y plane: points are (x, y), frames are angles, joints turn
+about z.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from . import kinematics as K
+from . import models
+from .errors import ModelError, ParameterError
+
+
+def rot_z(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _point(p, planar: bool, what: str) -> np.ndarray:
+    p = np.asarray(p, dtype=float).ravel()
+    if planar and p.size == 2:
+        return np.array([p[0], p[1], 0.0])
+    if p.size != 3 or not np.all(np.isfinite(p)):
+        raise ParameterError(f"{what}: expected {'(x, y)' if planar else '(x, y, z)'} finite, got {p.tolist()}")
+    return p
+
+
+def _frame(R, planar: bool, what: str) -> np.ndarray:
+    if R is None:
+        return np.eye(3)
+    if np.ndim(R) == 0:
+        return rot_z(float(R))
+    R = np.asarray(R, dtype=float)
+    if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
+        raise ParameterError(f"{what}: a frame is a rotation matrix (3 x 3, orthonormal, det 1) or an angle")
+    return R
+
+
+@dataclass
+class Joint:
+    kind: str  # revolute | prismatic
+    axis: tuple = (0.0, 0.0, 1.0)
+    point: tuple = (0.0, 0.0, 0.0)
+
+    def screw(self, planar: bool) -> np.ndarray:
+        if self.kind == "revolute":
+            return K.revolute(self.axis, _point(self.point, planar, "joint point"))
+        if self.kind == "prismatic":
+            return K.prismatic(_point(self.axis, planar, "joint axis"))
+        raise ModelError(f"joint kind {self.kind!r} is not revolute or prismatic")
+
+
+def revolute(point, axis=(0.0, 0.0, 1.0)) -> Joint:
+    return Joint("revolute", tuple(axis), tuple(np.ravel(point)))
+
+
+def prismatic(axis) -> Joint:
+    return Joint("prismatic", tuple(np.ravel(axis)))
+
+
+@dataclass
+class Chain:
+    """A serial chain rooted at the palm; ``q_ref`` is the reference configuration."""
+
+    name: str
+    joints: list
+    q_ref: tuple = None
+
+    def __post_init__(self):
+        self.q_ref = np.zeros(len(self.joints)) if self.q_ref is None else np.asarray(self.q_ref, dtype=float)
+        if self.q_ref.shape != (len(self.joints),) or not np.all(np.isfinite(self.q_ref)):
+            raise ParameterError(f"chain {self.name}: q_ref needs {len(self.joints)} finite values, "
+                                 f"got {np.ravel(self.q_ref).tolist()}")
+
+
+@dataclass
+class Contact:
+    """A contact of link ``link`` (0-based joint index) of chain ``chain`` with the object.
+
+    ``position`` and ``frame`` place the contact frame in the palm frame at the reference;
+    the contact transmits the components of ``model`` with stiffness ``stiffness`` (a number
+    or a c_i x c_i SPD matrix); ``preload`` is the force the hand exerts there (c_i values,
+    in the contact frame).
+    """
+
+    chain: str
+    link: int
+    position: tuple
+    frame: object = None
+    model: str = "hard_finger"
+    stiffness: object = 1.0
+    preload: tuple = None
+
+
+@dataclass
+class Grasp:
+    chains: list
+    contacts: list
+    object_position: tuple = (0.0, 0.0, 0.0)
+    object_frame: object = None
+    planar: bool = False
+    joint_stiffness: object = None  # number, vector or matrix; None: rigid joints
+    synergies: object = None  # n_q x n_s
+    synergy_stiffness: object = None  # number, vector or matrix; None: hard synergies
+    name: str = "grasp"
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        names = [c.name for c in self.chains]
+        if len(set(names)) != len(names):
+            raise ModelError(f"chain names repeat: {names}")
+        offset, self._offset = 0, {}
+        for c in self.chains:
+            self._offset[c.name] = offset
+            offset += len(c.joints)
+        self.n_q = offset
+        for i, ct in enumerate(self.contacts):
+            if ct.chain not in self._offset:
+                raise ModelError(f"contact {i}: no chain named {ct.chain!r}; chains are {names}")
+            chain = self.chain(ct.chain)
+            if not 0 <= ct.link < len(chain.joints):
+                raise ModelError(f"contact {i}: chain {ct.chain} has links 0..{len(chain.joints) - 1}, "
+                                 f"got link {ct.link}")
+        self.B = [K.selection(ct.model, self.planar) for ct in self.contacts]
+        self.n_c = sum(b.shape[1] for b in self.B)
+        if self.synergies is not None:
+            S = np.asarray(self.synergies, dtype=float)
+            if S.ndim != 2 or S.shape[0] != self.n_q:
+                raise ParameterError(f"synergy matrix S: expected shape ({self.n_q}, n_s), got {S.shape}")
+        if self.synergy_stiffness is not None and self.synergies is None:
+            raise ModelError("synergy stiffness given without a synergy matrix")
+
+    def chain(self, name: str) -> Chain:
+        return next(c for c in self.chains if c.name == name)
+
+    # -- model ------------------------------------------------------------------------
+    @property
+    def levels(self) -> list:
+        out = []
+        if self.joint_stiffness is not None:
+            out.append("elastic_joints")
+        if self.synergies is not None:
+            out.append("synergy")
+            if self.synergy_stiffness is not None:
+                out.append("elastic_synergy")
+        return out
+
+    @property
+    def has_preload(self) -> bool:
+        return any(ct.preload is not None for ct in self.contacts)
+
+    def system(self, preload: bool | None = None):
+        """The symbolic FGE this grasp instantiates."""
+        preload = self.has_preload if preload is None else preload
+        return models.grasp(self.levels, preload=preload, n_w=3 if self.planar else 6)
+
+    # -- kinematics -------------------------------------------------------------------
+    @property
+    def q_ref(self) -> np.ndarray:
+        return np.concatenate([c.q_ref for c in self.chains]) if self.chains else np.zeros(0)
+
+    def object_pose(self, u=None) -> np.ndarray:
+        g = K.pose(_frame(self.object_frame, self.planar, "object frame"),
+                   _point(self.object_position, self.planar, "object position"))
+        if u is not None:
+            g = g @ K.exp_twist(self._twist(u))
+        return g
+
+    def _twist(self, u) -> np.ndarray:
+        return K.PLANAR @ np.asarray(u, dtype=float) if self.planar else np.asarray(u, dtype=float)
+
+    def _object_contact_frames(self, u=None) -> list:
+        """g_{a c_o,i}: at the reference the given contact frames; they move with the object."""
+        g_ao0 = self.object_pose()
+        g_ao = self.object_pose(u)
+        out = []
+        for ct in self.contacts:
+            g_ac0 = K.pose(_frame(ct.frame, self.planar, "contact frame"), _point(ct.position, self.planar,
+                                                                                 "contact position"))
+            out.append(g_ao @ K.inverse(g_ao0) @ g_ac0)
+        return out
+
+    def _chain_columns(self, q) -> dict:
+        out = {}
+        for c in self.chains:
+            o = self._offset[c.name]
+            screws = [j.screw(self.planar) for j in c.joints]
+            out[c.name], _ = K.spatial_jacobian(screws, q[o:o + len(c.joints)])
+        return out
+
+    def _link_jacobian(self, columns: dict, ct: Contact) -> np.ndarray:
+        """Spatial Jacobian (6 x n_q) of the link a contact sits on."""
+        Js = np.zeros((6, self.n_q))
+        o = self._offset[ct.chain]
+        Js[:, o:o + ct.link + 1] = columns[ct.chain][:, :ct.link + 1]
+        return Js
+
+    def jacobian(self, q=None, u=None) -> np.ndarray:
+        """J(q, u) = B^T Ad_{g_{c_o a}(u)} J^s(q), stacked over the contacts (n_c x n_q)."""
+        q = self.q_ref if q is None else np.asarray(q, dtype=float)
+        cols = self._chain_columns(q)
+        frames = self._object_contact_frames(u)
+        return np.vstack([B.T @ K.adjoint(K.inverse(g)) @ self._link_jacobian(cols, ct)
+                          for B, g, ct in zip(self.B, frames, self.contacts)])
+
+    def grasp_matrix(self) -> np.ndarray:
+        """G (n_w x n_c): contact forces in the contact frames to the object wrench."""
+        g_ao = self.object_pose()
+        blocks = []
+        for B, g in zip(self.B, self._object_contact_frames()):
+            g_co = K.inverse(g) @ g_ao  # object frame seen from the contact frame
+            Gi = K.adjoint(g_co).T @ B
+            blocks.append(K.PLANAR.T @ Gi if self.planar else Gi)
+        return np.hstack(blocks)
+
+    def preload_forces(self) -> np.ndarray:
+        parts = []
+        for i, (ct, B) in enumerate(zip(self.contacts, self.B)):
+            f = np.zeros(B.shape[1]) if ct.preload is None else np.asarray(ct.preload, dtype=float).ravel()
+            if f.shape != (B.shape[1],) or not np.all(np.isfinite(f)):
+                raise ParameterError(f"contact {i}: preload needs {B.shape[1]} finite values ({ct.model}), "
+                                     f"got {np.ravel(ct.preload).tolist()}")
+            parts.append(f)
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def preload_terms(self) -> tuple[np.ndarray, np.ndarray]:
+        """Q = d(J^T f)/dq and U = d(J^T f)/du at fixed preload f, from the screws (no
+        finite differences): d xi'_k/dq_j = [xi'_j, xi'_k], and the contact wrench moving with
+        the object contact frame, dW = -Ad^T_{g_{c a}} Z(B f) Ad_{g_{c o}} u."""
+        f = self.preload_forces()
+        cols = self._chain_columns(self.q_ref)
+        g_ao = self.object_pose()
+        Q = np.zeros((self.n_q, self.n_q))
+        U = np.zeros((self.n_q, 6))
+        at = 0
+        for B, g_ac, ct in zip(self.B, self._object_contact_frames(), self.contacts):
+            w_c = B @ f[at:at + B.shape[1]]
+            at += B.shape[1]
+            g_ca = K.inverse(g_ac)
+            W = K.adjoint(g_ca).T @ w_c  # the contact wrench as a wrench in the palm frame
+            o, k = self._offset[ct.chain], ct.link + 1
+            Q[o:o + k, o:o + k] += K.jacobian_derivative_transpose(cols[ct.chain][:, :k], W)
+            Js = self._link_jacobian(cols, ct)
+            U += -Js.T @ K.adjoint(g_ca).T @ K.coad(w_c) @ K.adjoint(g_ca @ g_ao)
+        return Q, (U @ K.PLANAR if self.planar else U)
+
+    # -- parameters -------------------------------------------------------------------
+    def _stiffness(self, value, n: int, what: str) -> np.ndarray:
+        a = np.asarray(value, dtype=float)
+        if a.ndim == 0:
+            a = a * np.eye(n)
+        elif a.ndim == 1:
+            a = np.diag(a)
+        if a.shape != (n, n):
+            raise ParameterError(f"{what}: expected a number, {n} values or a {n} x {n} matrix, got shape {a.shape}")
+        return a
+
+    def parameters(self, preload: bool | None = None) -> dict:
+        """The ``params`` dict of ``self.system()``: G, J, K_c and, per level, K_q, S, K_sigma,
+        and with preload Q, U (and Sigma = 0: the synergy matrix is constant)."""
+        preload = self.has_preload if preload is None else preload
+        p = {"G": self.grasp_matrix(), "J": self.jacobian(),
+             "K_c": scipy.linalg.block_diag(*[self._stiffness(ct.stiffness, B.shape[1], f"contact {i} stiffness")
+                                             for i, (ct, B) in enumerate(zip(self.contacts, self.B))])}
+        if self.joint_stiffness is not None:
+            p["K_q"] = self._stiffness(self.joint_stiffness, self.n_q, "joint stiffness")
+        if self.synergies is not None:
+            S = np.asarray(self.synergies, dtype=float)
+            p["S"] = S
+            if self.synergy_stiffness is not None:
+                p["K_sigma"] = self._stiffness(self.synergy_stiffness, S.shape[1], "synergy stiffness")
+        if preload:
+            p["Q"], p["U"] = self.preload_terms()
+            if self.synergies is not None:
+                p["Sigma"] = np.zeros((p["S"].shape[1],) * 2)
+        return p
