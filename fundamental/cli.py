@@ -119,6 +119,15 @@ def cmd_compare(args) -> int:
                         args.backend)
 
 
+def cmd_example(args) -> int:
+    from .report import run_example
+
+    print(run_example(args.name, args.out))
+    if args.out:
+        print(f"wrote {args.out}/report.md and its figures")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(prog="fundamental", description=__doc__.split("\n")[0])
     sub = top.add_subparsers(dest="command", required=True)
@@ -157,6 +166,12 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, default=0, help="seed of the test program's reference instance")
     g.add_argument("--force", action="store_true", help="write into a directory holding other files")
     g.set_defaults(func=cmd_codegen)
+
+    e = sub.add_parser("example", help="run a thesis grasp example end to end")
+    from .examples import EXAMPLES
+    e.add_argument("name", choices=sorted(EXAMPLES))
+    e.add_argument("--out", metavar="DIR", help="write report.md and figures there")
+    e.set_defaults(func=cmd_example)
     return top
 
 

@@ -26,12 +26,20 @@ def precision_grasp(L=1.0, R=1.0, theta=np.pi / 3, k_q=10.0, k_c=10.0, k_sigma=1
     contacts = [Contact("finger1", 1, (L * np.cos(theta), tip_y), 0.0, "hard_finger", k_c, preload[0] if preload else None),
                 Contact("finger2", 1, (n - L * np.cos(theta), tip_y), 0.0, "hard_finger", k_c,
                         preload[1] if preload else None)]
-    return Grasp(chains, contacts, object_position=(n / 2, tip_y), planar=True, joint_stiffness=k_q,
-                 synergies=synergies, synergy_stiffness=k_sigma if synergies is not None else None,
-                 name="precision-grasp")
+    g = Grasp(chains, contacts, object_position=(n / 2, tip_y), planar=True, joint_stiffness=k_q,
+              synergies=synergies, synergy_stiffness=k_sigma if synergies is not None else None,
+              name="precision-grasp")
+    g.object_shape = ("circle", R)
+    return g
 
+
+# Two symmetric postural synergies for the two-finger hand: the proximal joints close
+# together (q1 = sigma_1, q3 = -sigma_1), the distal ones likewise (our choice; the thesis
+# excerpt does not give S).
+TWO_SYNERGIES = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
 
 EXAMPLES = {"precision-grasp": precision_grasp}
+VARIANTS = {"precision-grasp": {"fully actuated": {}, "two synergies": {"synergies": TWO_SYNERGIES}}}
 
 
 def load(name: str, **kwargs) -> Grasp:

@@ -1,0 +1,45 @@
+"""The example pipeline: numbers, capabilities, and files only where asked."""
+
+import numpy as np
+
+from fundamental import examples
+from fundamental.cli import main
+from fundamental.report import analyse, rank, run_example
+
+
+def test_precision_grasp_capabilities_against_independent_ranks():
+    """Fully actuated: every squeeze of ker G is controllable and the object moves in all
+    3 planar directions; two synergies keep the squeeze and lose two object motions."""
+    full = analyse(examples.load("precision-grasp")).capabilities()
+    syn = analyse(examples.load("precision-grasp", synergies=examples.TWO_SYNERGIES)).capabilities()
+    g = examples.load("precision-grasp")
+    p = g.parameters()
+    assert full["internal forces (dim ker G)"] == 4 - np.linalg.matrix_rank(p["G"]) == 1
+    assert full["controllable internal forces (rank R_f)"] == 1
+    assert full["controllable object displacements (rank R_u)"] == 3
+    assert syn["controllable internal forces (rank R_f)"] == 1
+    assert syn["controllable object displacements (rank R_u)"] == 1
+    assert syn["inputs"] == 2
+
+
+def test_report_files_only_where_asked(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    text = run_example("precision-grasp")
+    assert "What the actuation keeps and loses" in text and list(tmp_path.iterdir()) == []
+    out = tmp_path / "report"
+    run_example("precision-grasp", out)
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["precision-grasp-fully-actuated.png", "precision-grasp-two-synergies.png", "report.md"]
+    assert (out / names[0]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "![fully actuated](precision-grasp-fully-actuated.png)" in (out / "report.md").read_text()
+
+
+def test_cli_example(capsys, tmp_path):
+    assert main(["example", "precision-grasp"]) == 0
+    out = capsys.readouterr().out
+    assert "worst relative error" in out and "controllable internal forces (rank R_f)" in out
+
+
+def test_rank_is_scale_aware():
+    a = np.diag([1e6, 1.0, 1e-12])
+    assert rank(a) == 2 and rank(1e-20 * a) == 2
