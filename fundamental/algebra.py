@@ -60,6 +60,30 @@ class Evaluator:
         return out
 
 
+class ExplicitEvaluator:
+    """Polys on explicit SymPy matrices of scalar expressions (entry-level symbolic models):
+    every named intermediate is inverted and simplified once, then reused."""
+
+    def __init__(self, matrices: dict, simplify=True):
+        self.matrices = dict(matrices)
+        self.simplify = simplify
+
+    def atom(self, a: Atom) -> sp.Matrix:
+        x = self.matrices[a.sym.name]
+        if a.inv:
+            x = x.inv()
+        return x.T if a.T else x
+
+    def __call__(self, p: Poly, rows: int, cols: int) -> sp.Matrix:
+        out = sp.zeros(rows, cols)
+        for w, c in p.terms.items():
+            acc = sp.eye(rows) if not w else self.atom(w[0])
+            for a in w[1:]:
+                acc = acc * self.atom(a)
+            out += c * acc
+        return sp.simplify(out) if self.simplify else out
+
+
 def numeric_rank(a: np.ndarray, rtol=PIVOT_RTOL) -> int:
     if a.size == 0:
         return 0

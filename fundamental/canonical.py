@@ -13,7 +13,7 @@ import sympy as sp
 
 from . import gerome, printing
 from .algebra import Evaluator, numeric_rank
-from .errors import InadmissibleInputs, ModelError, SingularPivot
+from .errors import InadmissibleInputs, ModelError, ParameterError, SingularPivot
 from .expr import Poly, to_sympy
 from .params import bind
 
@@ -106,6 +106,33 @@ class CanonicalForm(_Maps):
                     block=d.sym.name, rank=r, size=block.shape[0])
             ev.arrays[d.sym.name] = np.linalg.inv(block)
         maps = {key: ev(p) for key, p in self._maps.items()}
+        return NumericForm(self.system, self.inputs, self.outputs, maps, sizes)
+
+    def explicit(self, matrices: dict, simplify: bool = True, pairs=None) -> "NumericForm":
+        """The maps as explicit SymPy matrices, given explicit (scalar-symbolic) parameters:
+        ``matrices`` maps parameter names to ``sympy.Matrix``. Named intermediates are
+        inverted and simplified once each; ``pairs`` restricts the maps computed (default: the
+        named blocks available, the costly part being SymPy's simplification).
+        Returns the same ``map``/``named`` interface."""
+        from .algebra import ExplicitEvaluator
+
+        unknown, missing = set(matrices) - set(self.system.parameters), set(self.system.parameters) - set(matrices)
+        if unknown or missing:
+            raise ParameterError(f"explicit parameters: unknown {sorted(unknown)}, missing {sorted(missing)}")
+        sizes = {}
+        for name, m in matrices.items():
+            p = self.system.parameters[name]
+            for dim, got in zip((p.rows, p.cols), sp.Matrix(m).shape):
+                dim = sp.sympify(dim)
+                if (dim.is_Integer and int(dim) != got) or sizes.setdefault(dim, got) != got:
+                    raise ParameterError(f"{name}: shape {sp.Matrix(m).shape} does not fit ({p.rows}, {p.cols})")
+        ev = ExplicitEvaluator({k: sp.Matrix(v) for k, v in matrices.items()}, simplify)
+        dim = lambda d: int(sp.sympify(d).subs(sizes))  # noqa: E731
+        for d in self.definitions:
+            block = ev(d.block, dim(d.block.rows), dim(d.block.cols))
+            ev.matrices[d.sym.name] = sp.simplify(block.inv()) if simplify else block.inv()
+        pairs = [self.system.named_blocks[n] for n in self.names] if pairs is None else pairs
+        maps = {key: ev(p, dim(p.rows), dim(p.cols)) for key, p in self._maps.items() if key in pairs}
         return NumericForm(self.system, self.inputs, self.outputs, maps, sizes)
 
     # -- printing -----------------------------------------------------------------------

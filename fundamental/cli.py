@@ -120,8 +120,11 @@ def cmd_compare(args) -> int:
 
 
 def cmd_example(args) -> int:
-    from .report import run_example
+    from .report import run_example, symbolic_example
 
+    if args.symbolic:
+        print(symbolic_example(args.name))
+        return 0
     print(run_example(args.name, args.out))
     if args.out:
         print(f"wrote {args.out}/report.md and its figures")
@@ -171,6 +174,8 @@ def parser() -> argparse.ArgumentParser:
     from .examples import EXAMPLES
     e.add_argument("name", choices=sorted(EXAMPLES))
     e.add_argument("--out", metavar="DIR", help="write report.md and figures there")
+    e.add_argument("--symbolic", action="store_true",
+                   help="the entry-level symbolic model: the named blocks as matrices of scalar expressions")
     e.set_defaults(func=cmd_example)
     return top
 

@@ -47,3 +47,35 @@ def load(name: str, **kwargs) -> Grasp:
     if name not in EXAMPLES:
         raise ModelError(f"unknown example {name!r}; examples are {sorted(EXAMPLES)}")
     return EXAMPLES[name](**kwargs)
+
+
+def precision_grasp_symbolic(synergies=None):
+    """The precision grasp with L, R, theta, k_c, k_q (and k_sigma) as SymPy symbols, without
+    preload: (system, explicit parameter matrices, symbols). G and J are written from the
+    geometry (the velocity of each fingertip under each joint), independently of the screw
+    machinery of ``hand``; a test checks both agree on numbers."""
+    import sympy as sp
+
+    from . import models
+
+    L, R, th, k_c, k_q, k_s = sp.symbols("L R theta k_c k_q k_sigma", positive=True)
+    n = 2 * (R + L * sp.cos(th))
+    tips = [sp.Matrix([L * sp.cos(th), L + L * sp.sin(th)]), sp.Matrix([n - L * sp.cos(th), L + L * sp.sin(th)])]
+    joints = [[(0, 0), (0, L)], [(n, 0), (n, L)]]
+    J = sp.zeros(4, 4)
+    for f, (tip, js) in enumerate(zip(tips, joints)):
+        for k, j in enumerate(js):
+            r = tip - sp.Matrix(j)
+            J[2 * f:2 * f + 2, 2 * f + k] = sp.Matrix([-r[1], r[0]])  # z x r
+    G = sp.Matrix([[1, 0, 1, 0], [0, 1, 0, 1], [0, -R, 0, R]])  # contacts at (-R, 0) and (R, 0)
+    params = {"G": G, "J": J, "K_c": k_c * sp.eye(4), "K_q": k_q * sp.eye(4)}
+    levels = ["elastic_joints"]
+    if synergies is not None:
+        params["S"] = sp.Matrix(synergies)
+        params["K_sigma"] = k_s * sp.eye(params["S"].shape[1])
+        levels += ["synergy", "elastic_synergy"]
+    system = models.grasp(levels, preload=False, n_w=3)
+    return system, params, {"L": L, "R": R, "theta": th, "k_c": k_c, "k_q": k_q, "k_sigma": k_s}
+
+
+SYMBOLIC = {"precision-grasp": precision_grasp_symbolic}

@@ -14,6 +14,7 @@ from . import kinematics as K
 from .canonical import canonical_form, numeric_canonical_form
 from .algebra import numeric_rank as rank  # scale-aware: singular values above 1e-9 of the largest
 from .compare import errors
+from .errors import ModelError
 from .hand import _frame
 
 @dataclass
@@ -168,3 +169,22 @@ def run_example(name: str, out_dir=None) -> str:
                 figures.append(f"![{a.label}]({fname})")
         (out / "report.md").write_text(text + "\n" + "\n\n".join(figures) + "\n")
     return text
+
+
+def symbolic_example(name: str) -> str:
+    """The named blocks of an example's entry-level symbolic model, in closed form."""
+    import sympy as sp
+
+    from . import examples
+
+    if name not in examples.SYMBOLIC:
+        raise ModelError(f"example {name!r} has no symbolic model; those with one: {sorted(examples.SYMBOLIC)}")
+    system, params, symbols = examples.SYMBOLIC[name]()
+    cf = canonical_form(system)
+    form = cf.explicit(params)
+    lines = [f"{name}, symbols {', '.join(symbols)}; {system.title}", ""]
+    for key in ("G", "J"):
+        lines += [f"{key} =", sp.pretty(params[key]), ""]
+    for n in form.names:
+        lines += [f"{n} =", sp.pretty(form.named(n)), ""]
+    return "\n".join(lines)

@@ -1,6 +1,7 @@
 """The example pipeline: numbers, capabilities, and files only where asked."""
 
 import numpy as np
+import pytest
 
 from fundamental import examples
 from fundamental.cli import main
@@ -43,3 +44,31 @@ def test_cli_example(capsys, tmp_path):
 def test_rank_is_scale_aware():
     a = np.diag([1e6, 1.0, 1e-12])
     assert rank(a) == 2 and rank(1e-20 * a) == 2
+
+
+def test_symbolic_precision_grasp_agrees_with_the_screw_model():
+    """G and J written from the geometry with SymPy symbols, at L = R = 1, theta = pi/3 and
+    k = 10, equal what the screw machinery computes; and the explicit grasp compliance from
+    the canonical form equals the numeric one."""
+    import sympy as sp
+
+    import fundamental as F
+
+    system, params, s = examples.precision_grasp_symbolic()
+    values = {s["L"]: 1, s["R"]: 1, s["theta"]: sp.pi / 3, s["k_c"]: 10, s["k_q"]: 10}
+    numeric = examples.load("precision-grasp", preload=None).parameters()
+    for key in ("G", "J", "K_c", "K_q"):
+        assert np.allclose(np.array(params[key].subs(values), dtype=float), numeric[key]), key
+    cf = F.canonical_form(system)
+    form = cf.explicit(params, simplify=False, pairs=[("u", "w_e")])
+    C_g = np.array(form.named("grasp_compliance").subs(values).evalf(), dtype=float)
+    assert np.allclose(C_g, cf.evaluate(numeric).named("grasp_compliance"))
+    assert form.named("grasp_compliance").free_symbols <= {s["L"], s["R"], s["theta"], s["k_c"], s["k_q"]}
+
+
+@pytest.mark.slow
+def test_cli_symbolic_example_prints_closed_forms(capsys):
+    """About 40 s of SymPy simplification: run with `python -m pytest -m slow`."""
+    assert main(["example", "precision-grasp", "--symbolic"]) == 0
+    out = capsys.readouterr().out
+    assert "grasp_compliance =" in out and "k_q" in out and "θ" in out
