@@ -33,13 +33,59 @@ def precision_grasp(L=1.0, R=1.0, theta=np.pi / 3, k_q=10.0, k_c=10.0, k_sigma=1
     return g
 
 
+def _on_line(a, b, t):
+    return tuple(np.asarray(a) + t * (np.asarray(b) - np.asarray(a)))
+
+
+def _normal_frame(normal) -> float:
+    """The contact-frame angle whose y axis (the planar normal) is ``normal``."""
+    n = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
+    return float(np.arctan2(-n[0], n[1]))
+
+
+def _right_normal(direction) -> np.ndarray:
+    d = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    return np.array([d[1], -d[0]])
+
+
+def power_grasp(k_q=10.0, k_c=10.0, k_sigma=10.0, synergies=None, squeeze=1.0) -> Grasp:
+    """Thesis 2.10.2: a square held by a two-fingered, spider-like planar hand with contacts on
+    the inner phalanges as well as on the distal ones. Our geometry (the excerpt gives none):
+
+    * the square: centre (0, 2), side 2, corners (+-1, 1) and (+-1, 3);
+    * finger 1: joint 1 at (-0.25, 0); its proximal phalanx leans on the lower-left corner
+      (-1, 1) and ends at joint 2 = (-1.6, 1.8); the distal phalanx leans on the upper-left
+      corner (-1, 3). Finger 2 is its mirror image (x -> -x);
+    * four planar hard-finger contacts at the corners, frames with the y axis along the
+      phalanx's inward normal; preload: normal forces ``squeeze`` (lower) and
+      squeeze * 3 / sqrt(5) (upper), a pure squeeze (G f = 0).
+    """
+    contacts, chains = [], []
+    upper = squeeze * 3 / np.sqrt(5)
+    for sign, name in ((1.0, "finger1"), (-1.0, "finger2")):
+        m = np.array([sign, 1.0])  # finger 2 mirrors finger 1
+        j1, c1, c2 = m * (-0.25, 0.0), m * (-1.0, 1.0), m * (-1.0, 3.0)
+        j2 = np.asarray(_on_line(j1, c1, 1.8))
+        chains.append(Chain(name, [revolute(tuple(j1)), revolute(tuple(j2))]))
+        # finger 1's phalanges have the square on their right; mirror the normals for finger 2
+        n1, n2 = m * _right_normal((c1 - j1) * m), m * _right_normal((c2 - j2) * m)
+        f1, f2 = _normal_frame(n1), _normal_frame(n2)
+        contacts += [Contact(name, 0, tuple(c1), f1, "hard_finger", k_c, (0.0, squeeze)),
+                     Contact(name, 1, tuple(c2), f2, "hard_finger", k_c, (0.0, upper))]
+    g = Grasp(chains, contacts, object_position=(0.0, 2.0), planar=True, joint_stiffness=k_q,
+              synergies=synergies, synergy_stiffness=k_sigma if synergies is not None else None,
+              name="power-grasp")
+    g.object_shape = ("square", 1.0)
+    return g
+
+
 # Two symmetric postural synergies for the two-finger hand: the proximal joints close
 # together (q1 = sigma_1, q3 = -sigma_1), the distal ones likewise (our choice; the thesis
 # excerpt does not give S).
 TWO_SYNERGIES = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
 
-EXAMPLES = {"precision-grasp": precision_grasp}
-VARIANTS = {"precision-grasp": {"fully actuated": {}, "two synergies": {"synergies": TWO_SYNERGIES}}}
+EXAMPLES = {"precision-grasp": precision_grasp, "power-grasp": power_grasp}
+VARIANTS = {name: {"fully actuated": {}, "two synergies": {"synergies": TWO_SYNERGIES}} for name in EXAMPLES}
 
 
 def load(name: str, **kwargs) -> Grasp:

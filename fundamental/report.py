@@ -92,6 +92,9 @@ def _chain_points(grasp, chain) -> list:
     return points
 
 
+FORCE_COLORS = ("tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+
+
 def _squeeze_sign(grasp, basis, centre) -> np.ndarray:
     """Each basis direction's sign, chosen so that it squeezes (points towards the centre)."""
     totals = np.zeros(basis.shape[1])
@@ -122,6 +125,9 @@ def figure(analysis: Analysis, path: Path):
     shape = getattr(grasp, "object_shape", None)
     if shape and shape[0] == "circle":
         ax.add_patch(plt.Circle(centre, shape[1], fill=False, color="0.4", lw=2))
+    if shape and shape[0] == "square":
+        h = shape[1]
+        ax.add_patch(plt.Rectangle(centre - h, 2 * h, 2 * h, fill=False, color="0.4", lw=2))
     ax.plot(*centre, "k+", ms=10)
     for chain in grasp.chains:
         pts = _chain_points(grasp, chain)
@@ -138,7 +144,7 @@ def figure(analysis: Analysis, path: Path):
         c = B.shape[1]
         for k in range(basis.shape[1]):
             w = B[[0, 1, 5], :] @ basis[at:at + c, k]
-            ax.arrow(*p, *(0.8 * R @ w[:2]), color=("tab:purple", "tab:orange", "tab:brown")[k % 3],
+            ax.arrow(*p, *(0.8 * R @ w[:2]), color=FORCE_COLORS[k % len(FORCE_COLORS)],
                      width=0.012, head_width=0.07,
                      label=f"internal force {k + 1}" if ct is grasp.contacts[0] else None)
         at += c

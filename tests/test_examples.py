@@ -72,3 +72,26 @@ def test_cli_symbolic_example_prints_closed_forms(capsys):
     assert main(["example", "precision-grasp", "--symbolic"]) == 0
     out = capsys.readouterr().out
     assert "grasp_compliance =" in out and "k_q" in out and "θ" in out
+
+
+def test_power_grasp_geometry_and_pipeline():
+    """Contacts on inner phalanges and fingertips; the preload is a pure squeeze (G f = 0);
+    the contact normals point into the square; the canonical form matches the dense solve."""
+    import fundamental as F
+    from oracles import assert_blocks_close
+
+    g = examples.load("power-grasp")
+    assert sorted(ct.link for ct in g.contacts) == [0, 0, 1, 1]
+    p = g.parameters()
+    assert np.allclose(p["G"] @ g.preload_forces(), 0)
+    centre = np.array(g.object_position)
+    for ct in g.contacts:  # the frame's y axis (planar normal) points towards the centre
+        normal = np.array([-np.sin(ct.frame), np.cos(ct.frame)])
+        assert normal @ (centre - np.array(ct.position)) > 0
+    sys = g.system()
+    num, ref = F.canonical_form(sys).evaluate(p), F.numeric_canonical_form(sys, p)
+    assert_blocks_close([(pq, num.map(*pq), ref.map(*pq)) for pq in ref.pairs()], 1e-9)
+    caps = analyse(g).capabilities()
+    assert caps["internal forces (dim ker G)"] == 8 - np.linalg.matrix_rank(p["G"]) == 5
+    R_f = num.named("controllable_internal_forces")
+    assert caps["controllable internal forces (rank R_f)"] == np.linalg.matrix_rank(R_f, tol=1e-9 * np.abs(R_f).max())
