@@ -282,4 +282,30 @@ class Grasp:
             p["Q"], p["U"] = self.preload_terms()
             if self.synergies is not None:
                 p["Sigma"] = np.zeros((p["S"].shape[1],) * 2)
+        self._warn_rank(p["G"], p["J"])
         return p
+
+    def _warn_rank(self, G, J):
+        """A grasp whose G or J loses rank still has parameters, but the user should know
+        which contacts are involved before a canonical form fails or degenerates."""
+        import warnings
+
+        from .algebra import numeric_rank
+
+        if numeric_rank(G) < G.shape[0]:
+            warnings.warn(f"{self.name}: G has rank {numeric_rank(G)} < {G.shape[0]}: the contacts "
+                          f"{self._contact_labels()} cannot balance every external wrench", stacklevel=3)
+        r, full = numeric_rank(J), min(J.shape)
+        if r < full:
+            # contacts whose own block is rank deficient are where the chain is singular
+            involved = [lab for i, lab in enumerate(self._contact_labels())
+                        if numeric_rank(J[self._rows(i)]) < min(J[self._rows(i)].shape)]
+            warnings.warn(f"{self.name}: J has rank {r} < {full} (a singular hand configuration); contacts "
+                          f"involved: {involved or self._contact_labels()}", stacklevel=3)
+
+    def _rows(self, i: int) -> slice:
+        at = sum(B.shape[1] for B in self.B[:i])
+        return slice(at, at + self.B[i].shape[1])
+
+    def _contact_labels(self) -> list:
+        return [f"{i} ({ct.chain} link {ct.link})" for i, ct in enumerate(self.contacts)]

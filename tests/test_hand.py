@@ -134,3 +134,22 @@ def test_bad_grasp_descriptions():
         g.parameters()
     with pytest.raises(F.ModelError, match=r"contact model 'soft_finger' is not one of"):
         Grasp([Chain("a", [Joint("revolute")])], [Contact("a", 0, (0, 0), model="soft_finger")], planar=True)
+
+
+def test_rank_loss_warns_naming_the_contacts():
+    # a single contact cannot hold a planar object: G has rank 2 < 3
+    g = Grasp([Chain("a", [Joint("revolute", (0, 0, 1), (0, 0))])], [Contact("a", 0, (1, 0), 0.0)],
+              planar=True, joint_stiffness=1.0)
+    with pytest.warns(UserWarning, match=r"G has rank 2 < 3: the contacts \['0 \(a link 0\)'\]"):
+        g.parameters()
+    # a stretched two-link finger is singular: J has rank 1 < 2
+    g = Grasp([Chain("a", [Joint("revolute", (0, 0, 1), (0, 0)), Joint("revolute", (0, 0, 1), (1, 0))])],
+              [Contact("a", 1, (2, 0), 0.0), Contact("a", 1, (2, 0), 0.0)], planar=True, joint_stiffness=1.0)
+    with pytest.warns(UserWarning, match=r"J has rank 1 < 2 \(a singular hand configuration\); contacts involved"):
+        g.parameters()
+
+
+def test_examples_do_not_warn(recwarn):
+    for name in examples.EXAMPLES:
+        examples.load(name).parameters()
+    assert not [w for w in recwarn if issubclass(w.category, UserWarning)]
