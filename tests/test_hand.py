@@ -145,8 +145,11 @@ def test_rank_loss_warns_naming_the_contacts():
     # a stretched two-link finger is singular: J has rank 1 < 2
     g = Grasp([Chain("a", [Joint("revolute", (0, 0, 1), (0, 0)), Joint("revolute", (0, 0, 1), (1, 0))])],
               [Contact("a", 1, (2, 0), 0.0), Contact("a", 1, (2, 0), 0.0)], planar=True, joint_stiffness=1.0)
-    with pytest.warns(UserWarning, match=r"J has rank 1 < 2 \(a singular hand configuration\); contacts involved"):
+    with pytest.warns(UserWarning) as record:
         g.parameters()
+    messages = " ".join(str(w.message) for w in record)
+    assert "J has rank 1 < 2 (a singular hand configuration); contacts involved" in messages
+    assert "G has rank 2 < 3" in messages  # two contacts at one point hold no moment either
 
 
 def test_examples_do_not_warn(recwarn):
