@@ -93,12 +93,51 @@ class Contact:
     """
 
     chain: str
-    link: int
-    position: tuple
+    link: int = None  # joint index on a chain of screws; unused for URDF frames
+    position: tuple = None  # palm frame, at the reference; None: the URDF frame origin
     frame: object = None
     model: str = "hard_finger"
     stiffness: object = 1.0
     preload: tuple = None
+
+
+class ChainSet:
+    """Serial chains given by screws: the kinematics a Grasp asks of a hand."""
+
+    def __init__(self, chains: list, planar: bool):
+        names = [c.name for c in chains]
+        if len(set(names)) != len(names):
+            raise ModelError(f"chain names repeat: {names}")
+        self.chains, self.planar = chains, planar
+        self.offset, at = {}, 0
+        for c in chains:
+            self.offset[c.name] = at
+            at += len(c.joints)
+        self.n_q = at
+
+    @property
+    def q_ref(self) -> np.ndarray:
+        return np.concatenate([c.q_ref for c in self.chains]) if self.chains else np.zeros(0)
+
+    def validate(self, i: int, ct: Contact):
+        if ct.chain not in self.offset:
+            raise ModelError(f"contact {i}: no chain named {ct.chain!r}; chains are {list(self.offset)}")
+        n = len(next(c for c in self.chains if c.name == ct.chain).joints)
+        if ct.link is None or not 0 <= ct.link < n:
+            raise ModelError(f"contact {i}: chain {ct.chain} has links 0..{n - 1}, got link {ct.link}")
+        if ct.position is None:
+            raise ParameterError(f"contact {i}: a position is required on a chain of screws")
+
+    def support(self, q, ct: Contact) -> tuple[np.ndarray, np.ndarray]:
+        """Joint indices from the palm to the contact's link, and their spatial columns."""
+        chain = next(c for c in self.chains if c.name == ct.chain)
+        o = self.offset[ct.chain]
+        screws = [j.screw(self.planar) for j in chain.joints[:ct.link + 1]]
+        cols, _ = K.spatial_jacobian(screws, np.asarray(q)[o:o + ct.link + 1])
+        return np.arange(o, o + ct.link + 1), cols
+
+    def position(self, ct: Contact):
+        return ct.position
 
 
 @dataclass
@@ -112,24 +151,14 @@ class Grasp:
     synergies: object = None  # n_q x n_s
     synergy_stiffness: object = None  # number, vector or matrix; None: hard synergies
     name: str = "grasp"
-    _cache: dict = field(default_factory=dict, repr=False)
+    hand: object = field(default=None, repr=False)  # kinematics: ChainSet (from chains) or a URDF hand
 
     def __post_init__(self):
-        names = [c.name for c in self.chains]
-        if len(set(names)) != len(names):
-            raise ModelError(f"chain names repeat: {names}")
-        offset, self._offset = 0, {}
-        for c in self.chains:
-            self._offset[c.name] = offset
-            offset += len(c.joints)
-        self.n_q = offset
+        if self.hand is None:
+            self.hand = ChainSet(self.chains or [], self.planar)
+        self.n_q = self.hand.n_q
         for i, ct in enumerate(self.contacts):
-            if ct.chain not in self._offset:
-                raise ModelError(f"contact {i}: no chain named {ct.chain!r}; chains are {names}")
-            chain = self.chain(ct.chain)
-            if not 0 <= ct.link < len(chain.joints):
-                raise ModelError(f"contact {i}: chain {ct.chain} has links 0..{len(chain.joints) - 1}, "
-                                 f"got link {ct.link}")
+            self.hand.validate(i, ct)
         self.B = [K.selection(ct.model, self.planar) for ct in self.contacts]
         self.n_c = sum(b.shape[1] for b in self.B)
         if self.synergies is not None:
@@ -138,9 +167,6 @@ class Grasp:
                 raise ParameterError(f"synergy matrix S: expected shape ({self.n_q}, n_s), got {S.shape}")
         if self.synergy_stiffness is not None and self.synergies is None:
             raise ModelError("synergy stiffness given without a synergy matrix")
-
-    def chain(self, name: str) -> Chain:
-        return next(c for c in self.chains if c.name == name)
 
     # -- model ------------------------------------------------------------------------
     @property
@@ -166,7 +192,7 @@ class Grasp:
     # -- kinematics -------------------------------------------------------------------
     @property
     def q_ref(self) -> np.ndarray:
-        return np.concatenate([c.q_ref for c in self.chains]) if self.chains else np.zeros(0)
+        return self.hand.q_ref
 
     def object_pose(self, u=None) -> np.ndarray:
         g = K.pose(_frame(self.object_frame, self.planar, "object frame"),
@@ -184,32 +210,23 @@ class Grasp:
         g_ao = self.object_pose(u)
         out = []
         for ct in self.contacts:
-            g_ac0 = K.pose(_frame(ct.frame, self.planar, "contact frame"), _point(ct.position, self.planar,
-                                                                                 "contact position"))
+            g_ac0 = K.pose(_frame(ct.frame, self.planar, "contact frame"),
+                           _point(self.hand.position(ct), self.planar, "contact position"))
             out.append(g_ao @ K.inverse(g_ao0) @ g_ac0)
         return out
 
-    def _chain_columns(self, q) -> dict:
-        out = {}
-        for c in self.chains:
-            o = self._offset[c.name]
-            screws = [j.screw(self.planar) for j in c.joints]
-            out[c.name], _ = K.spatial_jacobian(screws, q[o:o + len(c.joints)])
-        return out
-
-    def _link_jacobian(self, columns: dict, ct: Contact) -> np.ndarray:
+    def _link_jacobian(self, q, ct: Contact) -> np.ndarray:
         """Spatial Jacobian (6 x n_q) of the link a contact sits on."""
         Js = np.zeros((6, self.n_q))
-        o = self._offset[ct.chain]
-        Js[:, o:o + ct.link + 1] = columns[ct.chain][:, :ct.link + 1]
+        idx, cols = self.hand.support(q, ct)
+        Js[:, idx] = cols
         return Js
 
     def jacobian(self, q=None, u=None) -> np.ndarray:
         """J(q, u) = B^T Ad_{g_{c_o a}(u)} J^s(q), stacked over the contacts (n_c x n_q)."""
         q = self.q_ref if q is None else np.asarray(q, dtype=float)
-        cols = self._chain_columns(q)
         frames = self._object_contact_frames(u)
-        return np.vstack([B.T @ K.adjoint(K.inverse(g)) @ self._link_jacobian(cols, ct)
+        return np.vstack([B.T @ K.adjoint(K.inverse(g)) @ self._link_jacobian(q, ct)
                           for B, g, ct in zip(self.B, frames, self.contacts)])
 
     def grasp_matrix(self) -> np.ndarray:
@@ -237,7 +254,6 @@ class Grasp:
         finite differences): d xi'_k/dq_j = [xi'_j, xi'_k], and the contact wrench moving with
         the object contact frame, dW = -Ad^T_{g_{c a}} Z(B f) Ad_{g_{c o}} u."""
         f = self.preload_forces()
-        cols = self._chain_columns(self.q_ref)
         g_ao = self.object_pose()
         Q = np.zeros((self.n_q, self.n_q))
         U = np.zeros((self.n_q, 6))
@@ -247,9 +263,10 @@ class Grasp:
             at += B.shape[1]
             g_ca = K.inverse(g_ac)
             W = K.adjoint(g_ca).T @ w_c  # the contact wrench as a wrench in the palm frame
-            o, k = self._offset[ct.chain], ct.link + 1
-            Q[o:o + k, o:o + k] += K.jacobian_derivative_transpose(cols[ct.chain][:, :k], W)
-            Js = self._link_jacobian(cols, ct)
+            idx, cols = self.hand.support(self.q_ref, ct)  # from the palm out: ancestors first
+            Q[np.ix_(idx, idx)] += K.jacobian_derivative_transpose(cols, W)
+            Js = np.zeros((6, self.n_q))
+            Js[:, idx] = cols
             U += -Js.T @ K.adjoint(g_ca).T @ K.coad(w_c) @ K.adjoint(g_ca @ g_ao)
         return Q, (U @ K.PLANAR if self.planar else U)
 
