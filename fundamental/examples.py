@@ -79,13 +79,79 @@ def power_grasp(k_q=10.0, k_c=10.0, k_sigma=10.0, synergies=None, squeeze=1.0) -
     return g
 
 
+ALLEGRO_TIPS = ("link_3.0_tip", "link_7.0_tip", "link_11.0_tip", "link_15.0_tip")  # index, middle, ring, thumb
+
+
+def _frame_with_z(n) -> np.ndarray:
+    """A rotation whose z axis is the unit vector n (x completes it deterministically)."""
+    z = np.asarray(n, dtype=float) / np.linalg.norm(n)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def allegro_synergies(hand) -> np.ndarray:
+    """Two postural synergies for the Allegro hand (our choice): S1 closes the fingers (the
+    three flexion joints of index, middle and ring) and the thumb's two distal joints; S2
+    turns the thumb into opposition (joints 12 and 13) with half a flexion of the fingers'
+    proximal joints."""
+    S = np.zeros((hand.n_q, 2))
+
+    def col(joint):
+        return hand.model.joints[hand.model.getJointId(f"joint_{joint}.0")].idx_v
+    for finger in (0, 4, 8):
+        for k in (1, 2, 3):
+            S[col(finger + k), 0] = 1.0
+        S[col(finger + 1), 1] = 0.5
+    S[col(14), 0] = S[col(15), 0] = 1.0
+    S[col(12), 1] = S[col(13), 1] = 1.0
+    return S
+
+
+def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0) -> Grasp:
+    """The Allegro right hand of example-robot-data holding a sphere with four hard-finger
+    fingertip contacts. Posture: flexion joints at 0.5 rad, thumb (1.2, 0.3, 0.5, 0.5). The
+    sphere (our choice) is centred at the fingertips' centroid with the mean distance to it
+    as radius; the contact points are the fingertip frames and their z axes the inward
+    normals. The preload is the internal force (G f = 0) nearest to a 1 N squeeze on each
+    normal. ``synergies``: None (fully actuated), "two" (``allegro_synergies``) or a matrix.
+    Stiffnesses: k_c in N/m, k_q in N m/rad."""
+    from .robots import UrdfHand
+
+    q = np.zeros(16)
+    hand = UrdfHand(robot="allegro_right_hand")
+    for finger in (0, 4, 8):
+        for k in (1, 2, 3):
+            q[hand.model.joints[hand.model.getJointId(f"joint_{finger + k}.0")].idx_v] = 0.5
+    for joint, value in zip((12, 13, 14, 15), (1.2, 0.3, 0.5, 0.5)):
+        q[hand.model.joints[hand.model.getJointId(f"joint_{joint}.0")].idx_v] = value
+    hand = UrdfHand(robot="allegro_right_hand", q_ref=q)
+    tips = np.array([hand.frame_pose(n)[:3, 3] for n in ALLEGRO_TIPS])
+    centre = tips.mean(axis=0)
+    frames = [_frame_with_z(centre - p) for p in tips]
+    contacts = [Contact(n, frame=R, model="hard_finger", stiffness=k_c) for n, R in zip(ALLEGRO_TIPS, frames)]
+    S = allegro_synergies(hand) if isinstance(synergies, str) and synergies == "two" else synergies
+    g = Grasp(None, contacts, object_position=tuple(centre), joint_stiffness=k_q, synergies=S,
+              synergy_stiffness=k_sigma if S is not None else None, name="allegro-sphere", hand=hand)
+    G = g.grasp_matrix()
+    target = np.tile([0.0, 0.0, squeeze], 4)
+    internal = target - np.linalg.pinv(G) @ (G @ target)  # projection onto ker G
+    for ct, f in zip(g.contacts, internal.reshape(4, 3)):
+        ct.preload = tuple(f)
+    g.object_shape = ("sphere", float(np.linalg.norm(tips - centre, axis=1).mean()))
+    return g
+
+
 # Two symmetric postural synergies for the two-finger hand: the proximal joints close
 # together (q1 = sigma_1, q3 = -sigma_1), the distal ones likewise (our choice; the thesis
 # excerpt does not give S).
 TWO_SYNERGIES = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
 
-EXAMPLES = {"precision-grasp": precision_grasp, "power-grasp": power_grasp}
-VARIANTS = {name: {"fully actuated": {}, "two synergies": {"synergies": TWO_SYNERGIES}} for name in EXAMPLES}
+EXAMPLES = {"precision-grasp": precision_grasp, "power-grasp": power_grasp, "allegro-sphere": allegro_sphere}
+VARIANTS = {name: {"fully actuated": {}, "two synergies": {"synergies": TWO_SYNERGIES}}
+            for name in ("precision-grasp", "power-grasp")}
+VARIANTS["allegro-sphere"] = {"fully actuated": {}, "two synergies": {"synergies": "two"}}
 
 
 def load(name: str, **kwargs) -> Grasp:

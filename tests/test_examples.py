@@ -95,3 +95,26 @@ def test_power_grasp_geometry_and_pipeline():
     assert caps["internal forces (dim ker G)"] == 8 - np.linalg.matrix_rank(p["G"]) == 5
     R_f = num.named("controllable_internal_forces")
     assert caps["controllable internal forces (rank R_f)"] == np.linalg.matrix_rank(R_f, tol=1e-9 * np.abs(R_f).max())
+
+
+def test_allegro_sphere_pipeline():
+    """Four fingertip contacts of the real Allegro URDF: a pure internal preload, inward
+    normals, the canonical form against the dense solve, and what two synergies keep."""
+    import fundamental as F
+    from oracles import assert_blocks_close
+
+    pytest.importorskip("pinocchio")
+    g = examples.load("allegro-sphere")
+    p = g.parameters()
+    assert p["G"].shape == (6, 12) and p["J"].shape == (12, 16)
+    assert np.allclose(p["G"] @ g.preload_forces(), 0, atol=1e-12)
+    centre = np.array(g.object_position)
+    for ct in g.contacts:
+        assert ct.frame[:, 2] @ (centre - g.hand.position(ct)) > 0  # z axis = inward normal
+    for synergies in (None, "two"):
+        g = examples.load("allegro-sphere", synergies=synergies)
+        p, sys = g.parameters(), g.system()
+        num, ref = F.canonical_form(sys).evaluate(p), F.numeric_canonical_form(sys, p)
+        assert_blocks_close([(pq, num.map(*pq), ref.map(*pq)) for pq in ref.pairs()], 1e-8)
+    caps = analyse(examples.load("allegro-sphere", synergies="two")).capabilities()
+    assert caps["controllable internal forces (rank R_f)"] == 2 and caps["inputs"] == 2
