@@ -101,6 +101,9 @@ class Contact:
     preload: tuple = None
 
 
+PALM = "palm"  # the chain name of a contact on the palm itself (no joint moves it)
+
+
 class ChainSet:
     """Serial chains given by screws: the kinematics a Grasp asks of a hand."""
 
@@ -120,6 +123,10 @@ class ChainSet:
         return np.concatenate([c.q_ref for c in self.chains]) if self.chains else np.zeros(0)
 
     def validate(self, i: int, ct: Contact):
+        if ct.chain == PALM:
+            if ct.position is None:
+                raise ParameterError(f"contact {i}: a position is required on the palm")
+            return
         if ct.chain not in self.offset:
             raise ModelError(f"contact {i}: no chain named {ct.chain!r}; chains are {list(self.offset)}")
         n = len(next(c for c in self.chains if c.name == ct.chain).joints)
@@ -130,6 +137,8 @@ class ChainSet:
 
     def support(self, q, ct: Contact) -> tuple[np.ndarray, np.ndarray]:
         """Joint indices from the palm to the contact's link, and their spatial columns."""
+        if ct.chain == PALM:
+            return np.zeros(0, dtype=int), np.zeros((6, 0))
         chain = next(c for c in self.chains if c.name == ct.chain)
         o = self.offset[ct.chain]
         screws = [j.screw(self.planar) for j in chain.joints[:ct.link + 1]]
@@ -150,6 +159,7 @@ class Grasp:
     joint_stiffness: object = None  # number, vector or matrix; None: rigid joints
     synergies: object = None  # n_q x n_s
     synergy_stiffness: object = None  # number, vector or matrix; None: hard synergies
+    synergy_derivative: object = None  # n_s x n_q x n_s: dS/dsigma_j, for a configuration-dependent S
     name: str = "grasp"
     hand: object = field(default=None, repr=False)  # kinematics: ChainSet (from chains) or a URDF hand
 
@@ -298,9 +308,21 @@ class Grasp:
         if preload:
             p["Q"], p["U"] = self.preload_terms()
             if self.synergies is not None:
-                p["Sigma"] = np.zeros((p["S"].shape[1],) * 2)
+                p["Sigma"] = self.synergy_preload_term(p["J"].T @ self.preload_forces())
         self._warn_rank(p["G"], p["J"])
         return p
+
+    def synergy_preload_term(self, tau: np.ndarray) -> np.ndarray:
+        """Sigma = d(S^T tau)/dsigma at fixed tau (the reference torques J^T f): column j is
+        (dS/dsigma_j)^T tau; zero for a constant synergy matrix."""
+        n_s = np.asarray(self.synergies).shape[1]
+        if self.synergy_derivative is None:
+            return np.zeros((n_s, n_s))
+        dS = np.asarray(self.synergy_derivative, dtype=float)
+        if dS.shape != (n_s, self.n_q, n_s) or not np.all(np.isfinite(dS)):
+            raise ParameterError(f"synergy derivative: expected {n_s} finite matrices dS/dsigma_j of shape "
+                                 f"({self.n_q}, {n_s}), i.e. an array ({n_s}, {self.n_q}, {n_s}); got {dS.shape}")
+        return np.column_stack([dS[j].T @ tau for j in range(n_s)])
 
     def _warn_rank(self, G, J):
         """A grasp whose G or J loses rank still has parameters, but the user should know

@@ -156,3 +156,42 @@ def test_examples_do_not_warn(recwarn):
     for name in examples.EXAMPLES:
         examples.load(name).parameters()
     assert not [w for w in recwarn if issubclass(w.category, UserWarning)]
+
+
+def test_sigma_against_finite_differences_of_a_configuration_dependent_synergy():
+    """Sigma = d(S(sigma)^T tau)/dsigma at the reference torques tau = J^T f."""
+    g0 = examples.load("precision-grasp")
+
+    def S_of(sigma):  # a synergy matrix that bends with sigma
+        return examples.TWO_SYNERGIES + np.array([[np.sin(sigma[0]), 0.2 * sigma[1]], [0.3 * sigma[0] ** 2, 0],
+                                                   [0, np.cos(sigma[1]) - 1], [sigma[0] * sigma[1], 0]])
+    h = 1e-6
+    dS = np.array([(S_of(h * e) - S_of(-h * e)) / (2 * h) for e in np.eye(2)])  # the user's derivative
+    g = examples.precision_grasp(synergies=S_of(np.zeros(2)))
+    g.synergy_derivative = dS
+    p = g.parameters()
+    tau = p["J"].T @ g.preload_forces()
+    fd = np.column_stack([(S_of(h * e).T @ tau - S_of(-h * e).T @ tau) / (2 * h) for e in np.eye(2)])
+    assert np.allclose(p["Sigma"], fd, atol=1e-8) and np.abs(p["Sigma"]).max() > 0.1
+    assert np.allclose(g0.parameters()["G"], p["G"])
+    g.synergy_derivative = np.zeros((2, 4, 3))
+    with pytest.raises(F.ParameterError, match=r"synergy derivative: expected 2 finite matrices"):
+        g.parameters()
+
+
+def test_palm_contact_and_an_inadmissible_grasp():
+    """A contact on the palm has a zero Jacobian block; a grasp that cannot hold the object
+    warns, and its canonical form names the singular pivot."""
+    from fundamental.hand import PALM
+
+    g = Grasp([Chain("a", [Joint("revolute", (0, 0, 1), (0, 0)), Joint("revolute", (0, 0, 1), (0, 1))])],
+              [Contact("a", 1, (1, 1), 0.0), Contact(PALM, None, (0.5, 0.5), 0.0)],
+              planar=True, joint_stiffness=1.0)
+    p = g.parameters()
+    assert np.allclose(p["J"][2:], 0) and np.abs(p["J"][:2]).max() > 0
+    one = Grasp([Chain("a", [Joint("revolute", (0, 0, 1), (0, 0))])], [Contact("a", 0, (1, 0), 0.0)],
+                planar=True, joint_stiffness=1.0)
+    with pytest.warns(UserWarning, match="G has rank 2 < 3"):
+        p = one.parameters()
+    with pytest.raises(F.SingularPivot, match=r"C_u := .* is singular on these numbers: numeric rank 2 of 3"):
+        F.canonical_form(one.system()).evaluate(p)
