@@ -156,6 +156,52 @@ def figure(analysis: Analysis, path: Path):
     plt.close(fig)
 
 
+def figure3d(analysis: Analysis, path: Path):
+    """Spatial grasps: the fingers' joints up to each contact, the object, the contact
+    normals and a basis of controllable internal forces (the first three directions)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    grasp = analysis.grasp
+    fig = plt.figure(figsize=(6, 6))
+    ax = fig.add_subplot(projection="3d")
+    R_f = analysis.numeric.named("controllable_internal_forces")
+    U, _, _ = np.linalg.svd(R_f)
+    basis = U[:, : min(rank(R_f), 3)]
+    centre = np.asarray(grasp.object_position, dtype=float)
+    shape = getattr(grasp, "object_shape", None)
+    scale = shape[1] if shape else 0.05
+    if shape and shape[0] == "sphere":
+        a, b = np.mgrid[0:2 * np.pi:24j, 0:np.pi:12j]
+        ax.plot_wireframe(centre[0] + scale * np.cos(a) * np.sin(b), centre[1] + scale * np.sin(a) * np.sin(b),
+                          centre[2] + scale * np.cos(b), color="0.7", lw=0.5)
+    at = 0
+    for i, (ct, B) in enumerate(zip(grasp.contacts, grasp.B)):
+        if hasattr(grasp.hand, "chain_points"):
+            pts = grasp.hand.chain_points(ct)
+            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color="tab:blue", lw=3, ms=3)
+        p = np.asarray(grasp.hand.position(ct), dtype=float)
+        R = _frame(ct.frame, False, "contact frame")
+        ax.quiver(*p, *(0.5 * scale * R[:, 2]), color="tab:green")
+        c = B.shape[1]
+        for k in range(basis.shape[1]):
+            f = R @ (B @ basis[at:at + c, k])[:3]
+            ax.quiver(*p, *(scale * f / max(np.abs(basis[:, k]).max(), 1e-12)), color=FORCE_COLORS[k],
+                      label=f"internal force {k + 1}" if i == 0 else None)
+        at += c
+    ax.set_title(f"{grasp.name}: {analysis.label}")
+    ax.legend(loc="upper left", fontsize=8)
+    try:
+        ax.set_box_aspect((1, 1, 1))
+    except AttributeError:
+        pass
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def run_example(name: str, out_dir=None) -> str:
     """The whole pipeline for a named example; writes report.md and a figure into ``out_dir``
     (only if given) and returns the summary text."""
@@ -169,10 +215,9 @@ def run_example(name: str, out_dir=None) -> str:
         out.mkdir(parents=True, exist_ok=True)
         figures = []
         for a in analyses:
-            if a.grasp.planar:
-                fname = f"{name}-{a.label.replace(' ', '-')}.png"
-                figure(a, out / fname)
-                figures.append(f"![{a.label}]({fname})")
+            fname = f"{name}-{a.label.replace(' ', '-')}.png"
+            (figure if a.grasp.planar else figure3d)(a, out / fname)
+            figures.append(f"![{a.label}]({fname})")
         (out / "report.md").write_text(text + "\n" + "\n\n".join(figures) + "\n")
     return text
 

@@ -64,6 +64,7 @@ class UrdfHand:
         pin.framesForwardKinematics(self.model, self.data, q)
         # frame poses at the reference (``support`` moves ``data`` to other postures)
         self._reference_poses = [f.homogeneous.copy() for f in self.data.oMf]
+        self._joint_points = [m.translation.copy() for m in self.data.oMi]
 
     @property
     def frame_names(self) -> list:
@@ -92,6 +93,12 @@ class UrdfHand:
         if ct.position is not None:
             return ct.position
         return self.frame_pose(ct.chain)[:3, 3]
+
+    def chain_points(self, ct) -> np.ndarray:
+        """Joint positions from the root to the contact's frame, at the reference (for figures)."""
+        fid = self.frame_id(ct.chain)
+        joints = [j for j in self.model.supports[self.model.frames[fid].parentJoint] if j > 0]
+        return np.array([self._joint_points[j] for j in joints] + [self.frame_pose(ct.chain)[:3, 3]])
 
     def frame_pose(self, name: str) -> np.ndarray:
         """g_{a frame} at the reference posture."""

@@ -118,3 +118,11 @@ def test_allegro_sphere_pipeline():
         assert_blocks_close([(pq, num.map(*pq), ref.map(*pq)) for pq in ref.pairs()], 1e-8)
     caps = analyse(examples.load("allegro-sphere", synergies="two")).capabilities()
     assert caps["controllable internal forces (rank R_f)"] == 2 and caps["inputs"] == 2
+
+
+def test_allegro_report_has_3d_figures(tmp_path):
+    pytest.importorskip("pinocchio")
+    run_example("allegro-sphere", tmp_path)
+    pngs = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert pngs == ["allegro-sphere-fully-actuated.png", "allegro-sphere-two-synergies.png"]
+    assert all((tmp_path / n).stat().st_size > 10_000 for n in pngs)
