@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
 from pathlib import Path
 
 from . import models
@@ -131,6 +132,31 @@ def cmd_example(args) -> int:
     return 0
 
 
+def cmd_tasks(args) -> int:
+    import numpy as np
+
+    from . import examples, tasks
+
+    grasp = examples.load(args.name)
+    if args.identity_synergies:  # one synergy per joint, each with its own stiffness
+        kwargs = {"synergies": np.eye(grasp.n_q)}
+        if args.name == "precision-grasp":
+            kwargs["preload"] = None  # the reference case of MATH.md 3: 3 kinematic grasp displacements
+        grasp = examples.load(args.name, **kwargs)
+    params, system = grasp.parameters(), grasp.system()
+    print(f"{grasp.name}: {system.title}; tolerance {args.rtol:g} (relative, scale-aware)")
+    print("grasp classes: " + ", ".join(f"{k} {'yes' if yes else 'no'} (dim {d})"
+                                        for k, (yes, d) in tasks.grasp_classes(params, args.rtol).items()))
+    for name, t in tasks.all_named_tasks(system, params, args.rtol).items():
+        print(f"\n{name}: {t}")
+        if t.feasible:
+            for v in (*t.nonzero, *[v for v in ("f", "u", "q") if v not in t.nonzero]):
+                if v in t.basis:
+                    block = np.array2string(np.asarray(t.basis[v], dtype=float), precision=3, suppress_small=True)
+                    print(f"  {v}:\n" + textwrap.indent(block, "    "))
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(prog="fundamental", description=__doc__.split("\n")[0])
     sub = top.add_subparsers(dest="command", required=True)
@@ -177,6 +203,13 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--symbolic", action="store_true",
                    help="the entry-level symbolic model: the named blocks as matrices of scalar expressions")
     e.set_defaults(func=cmd_example)
+
+    t = sub.add_parser("tasks", help="every named manipulation task of an example: feasible, dimension, basis")
+    t.add_argument("name", choices=sorted(EXAMPLES))
+    t.add_argument("--rtol", type=float, default=1e-9, help="relative rank tolerance (default 1e-9)")
+    t.add_argument("--identity-synergies", action="store_true",
+                   help="one synergy per joint (S = I, k_sigma as in the example; the precision grasp without preload)")
+    t.set_defaults(func=cmd_tasks)
     return top
 
 
