@@ -1,0 +1,40 @@
+"""Manipulability ellipsoids against independent decompositions."""
+
+import numpy as np
+import pytest
+
+import fundamental as F
+from fundamental import examples
+from fundamental.manipulability import ellipsoids, plot
+
+
+@pytest.mark.parametrize("name, kwargs", [("precision-grasp", {}), ("power-grasp", {}),
+                                          ("precision-grasp", {"synergies": examples.TWO_SYNERGIES})])
+def test_ellipsoid_axes_against_eigen_decompositions(name, kwargs):
+    g = examples.load(name, **kwargs)
+    p, sys = g.parameters(), g.system()
+    ells = ellipsoids(sys, p)
+    command = sys.default_inputs[-1]
+    R_u = F.numeric_canonical_form(sys, p).map("u", command)  # dense reference
+    W = -F.numeric_canonical_form(sys, p, ("u", command)).map("w_e", command)
+    for e, A in ((ells["kinematic"], R_u), (ells["force"], W)):
+        w = np.sort(np.sqrt(np.clip(np.linalg.eigvalsh(A @ A.T), 0, None)))[::-1]
+        w = w[w > 1e-9 * w[0]]
+        assert np.allclose(np.sort(e.semi_axes)[::-1], w, rtol=1e-8)
+        # boundary points A x (|x| = 1, x in the row space) satisfy y^T (A A^T)^+ y = 1
+        x = np.linalg.pinv(A, rcond=1e-9) @ A @ np.random.default_rng(0).standard_normal(A.shape[1])
+        y = A @ (x / np.linalg.norm(x))
+        assert np.isclose(y @ np.linalg.pinv(A @ A.T, rcond=1e-9) @ y, 1.0)
+        r = e.dimension
+        unit = {1: 2.0, 2: np.pi, 3: 4 * np.pi / 3}[r] if r <= 3 else None
+        if unit:
+            assert np.isclose(e.volume, unit * np.prod(e.semi_axes))
+
+
+def test_synergies_shrink_the_kinematic_ellipsoid_dimension(tmp_path):
+    full = ellipsoids(*(lambda g: (g.system(), g.parameters()))(examples.load("precision-grasp")))
+    syn = ellipsoids(*(lambda g: (g.system(), g.parameters()))(
+        examples.load("precision-grasp", synergies=examples.TWO_SYNERGIES)))
+    assert full["kinematic"].dimension == 3 and syn["kinematic"].dimension == 1
+    plot({"fully actuated": full, "two synergies": syn}, tmp_path / "e.png", planar=True)
+    assert (tmp_path / "e.png").read_bytes()[:4] == b"\x89PNG"
