@@ -157,6 +157,13 @@ def cmd_tasks(args) -> int:
     return 0
 
 
+def cmd_design(args) -> int:
+    from .design import compare as compare_designs
+
+    print(compare_designs(args.plot)[0])
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(prog="fundamental", description=__doc__.split("\n")[0])
     sub = top.add_subparsers(dest="command", required=True)
@@ -210,6 +217,10 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--identity-synergies", action="store_true",
                    help="one synergy per joint (S = I, k_sigma as in the example; the precision grasp without preload)")
     t.set_defaults(func=cmd_tasks)
+
+    d = sub.add_parser("design", help="compare gripper designs (active surfaces, synergies) by their ellipsoids")
+    d.add_argument("--plot", metavar="FILE", help="draw the ellipses side by side (PNG)")
+    d.set_defaults(func=cmd_design)
     return top
 
 

@@ -79,6 +79,35 @@ def power_grasp(k_q=10.0, k_c=10.0, k_sigma=10.0, synergies=None, squeeze=1.0) -
     return g
 
 
+def active_surface_gripper(belts="all", k_belt=10.0, synergies=None) -> Grasp:
+    """The power-grasp gripper with conveyor belts on its phalanges: each belt is an extra
+    input, a prismatic joint on the phalanx that slides the contact point along it (an extra
+    column of J), elastic like the joints. ``belts``: "all" (on the four phalanges), "distal"
+    (fingertip phalanges only) or None (the plain gripper)."""
+    from .hand import Joint
+
+    base = power_grasp(synergies=None)
+    chains, contacts = list(base.chains), []
+    for i, ct in enumerate(base.contacts):
+        if belts == "all" or (belts == "distal" and ct.link == 1):
+            angle = float(ct.frame)
+            tangent = (np.cos(angle), np.sin(angle), 0.0)  # the contact frame's x axis: along the phalanx
+            name = f"belt{i}"
+            chains.append(Chain(name, [Joint("prismatic", tangent)], parent=(ct.chain, ct.link)))
+            contacts.append(Contact(name, 0, ct.position, ct.frame, ct.model, ct.stiffness, ct.preload))
+        elif belts in ("all", "distal", None):
+            contacts.append(ct)
+        else:
+            raise ModelError(f"belts must be 'all', 'distal' or None, got {belts!r}")
+    n_belts = len(chains) - len(base.chains)
+    k = np.concatenate([np.full(base.n_q, float(base.joint_stiffness)), np.full(n_belts, k_belt)])
+    g = Grasp(chains, contacts, object_position=base.object_position, planar=True, joint_stiffness=k,
+              synergies=synergies, synergy_stiffness=10.0 if synergies is not None else None,
+              name=f"gripper-{belts or 'plain'}-belts")
+    g.object_shape = base.object_shape
+    return g
+
+
 ALLEGRO_TIPS = ("link_3.0_tip", "link_7.0_tip", "link_11.0_tip", "link_15.0_tip")  # index, middle, ring, thumb
 
 

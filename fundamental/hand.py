@@ -69,11 +69,13 @@ def prismatic(axis) -> Joint:
 
 @dataclass
 class Chain:
-    """A serial chain rooted at the palm; ``q_ref`` is the reference configuration."""
+    """A serial chain rooted at the palm (or, with ``parent``, on a link of another chain: a
+    tree); ``q_ref`` is the reference configuration."""
 
     name: str
     joints: list
     q_ref: tuple = None
+    parent: tuple = None  # (chain name, link index) the chain is rooted on; None: the palm
 
     def __post_init__(self):
         self.q_ref = np.zeros(len(self.joints)) if self.q_ref is None else np.asarray(self.q_ref, dtype=float)
@@ -112,6 +114,11 @@ class ChainSet:
         if len(set(names)) != len(names):
             raise ModelError(f"chain names repeat: {names}")
         self.chains, self.planar = chains, planar
+        for c in chains:
+            if c.parent is not None:
+                parent = next((d for d in chains if d.name == c.parent[0]), None)
+                if parent is None or not 0 <= c.parent[1] < len(parent.joints):
+                    raise ModelError(f"chain {c.name}: parent {c.parent} is not a link of a chain in {names}")
         self.offset, at = {}, 0
         for c in chains:
             self.offset[c.name] = at
@@ -139,11 +146,21 @@ class ChainSet:
         """Joint indices from the palm to the contact's link, and their spatial columns."""
         if ct.chain == PALM:
             return np.zeros(0, dtype=int), np.zeros((6, 0))
-        chain = next(c for c in self.chains if c.name == ct.chain)
-        o = self.offset[ct.chain]
-        screws = [j.screw(self.planar) for j in chain.joints[:ct.link + 1]]
-        cols, _ = K.spatial_jacobian(screws, np.asarray(q)[o:o + ct.link + 1])
-        return np.arange(o, o + ct.link + 1), cols
+        idx, screws = self._path(ct.chain, ct.link)
+        cols, _ = K.spatial_jacobian(screws, np.asarray(q)[idx])
+        return idx, cols
+
+    def _path(self, name: str, link: int, seen=()) -> tuple[np.ndarray, list]:
+        """Joint indices and screws from the palm to ``link`` of chain ``name`` (through parents)."""
+        if name in seen:
+            raise ModelError(f"chains {list(seen)} form a cycle through their parents")
+        chain = next(c for c in self.chains if c.name == name)
+        o = self.offset[name]
+        idx, screws = np.arange(o, o + link + 1), [j.screw(self.planar) for j in chain.joints[:link + 1]]
+        if chain.parent is None:
+            return idx, screws
+        p_idx, p_screws = self._path(chain.parent[0], chain.parent[1], seen + (name,))
+        return np.concatenate([p_idx, idx]), p_screws + screws
 
     def position(self, ct: Contact):
         return ct.position

@@ -64,7 +64,8 @@ def plot(ellipsoids_by_design: dict, path, planar: bool):
     import matplotlib.pyplot as plt
 
     planes = [(0, 1), (0, 2)] if planar else [(0, 1), (3, 4)]
-    labels = ({0: "u_x", 1: "u_y", 2: "alpha"} if planar else {0: "x", 1: "y", 3: "rot x", 4: "rot y"})
+    labels = {"kinematic": {0: "u_x", 1: "u_y", 2: "alpha"} if planar else {0: "x", 1: "y", 3: "rot x", 4: "rot y"},
+              "force": {0: "f_x", 1: "f_y", 2: "m_z"} if planar else {0: "f_x", 1: "f_y", 3: "m_x", 4: "m_y"}}
     kinds = ("kinematic", "force")
     fig, axes = plt.subplots(len(kinds), len(planes), figsize=(4.5 * len(planes), 4 * len(kinds)))
     t = np.linspace(0, 2 * np.pi, 200)
@@ -78,8 +79,8 @@ def plot(ellipsoids_by_design: dict, path, planar: bool):
                 U, s, _ = np.linalg.svd(a, full_matrices=False)
                 pts = U @ np.diag(s) @ circle[: len(s)] if len(s) == 2 else np.outer(U[:, 0], s[0] * np.cos(t))
                 ax.plot(pts[0], pts[1], color=f"C{k}", label=name)
-            ax.set_xlabel(labels[i])
-            ax.set_ylabel(labels[j])
+            ax.set_xlabel(labels[kind][i])
+            ax.set_ylabel(labels[kind][j])
             ax.set_title(f"{kind}")
             ax.set_aspect("equal", adjustable="datalim")
             ax.legend(fontsize=7)

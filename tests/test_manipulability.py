@@ -38,3 +38,27 @@ def test_synergies_shrink_the_kinematic_ellipsoid_dimension(tmp_path):
     assert full["kinematic"].dimension == 3 and syn["kinematic"].dimension == 1
     plot({"fully actuated": full, "two synergies": syn}, tmp_path / "e.png", planar=True)
     assert (tmp_path / "e.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_belts_are_extra_jacobian_columns_along_the_phalanx():
+    """A belt slides its contact point along the phalanx: its J column is the contact frame's
+    x axis (tangent) in that contact's rows and zero elsewhere."""
+    plain, belted = examples.active_surface_gripper(None), examples.active_surface_gripper("all")
+    Jp, Jb = plain.parameters()["J"], belted.parameters()["J"]
+    assert np.allclose(Jb[:, :4], Jp) and Jb.shape == (8, 8)
+    for i in range(4):
+        col = np.zeros(8)
+        col[2 * i] = 1.0  # (f_x, f_y) rows of contact i: tangent = contact x axis
+        assert np.allclose(Jb[:, 4 + i], col)
+
+
+def test_design_comparison_reports_the_gain_of_the_belts(tmp_path, capsys):
+    from fundamental.cli import main
+    from fundamental.design import compare
+
+    text, results = compare(tmp_path / "d.png")
+    plain, belts = results["plain (4 joints)"]["kinematic"], results["all belts (+4)"]["kinematic"]
+    direct = ellipsoids(*(lambda g: (g.system(), g.parameters()))(examples.active_surface_gripper("all")))
+    assert np.isclose(belts.volume, direct["kinematic"].volume)
+    assert f"{belts.volume / plain.volume:6.2f}x" in text and (tmp_path / "d.png").exists()
+    assert main(["design"]) == 0 and "all belts (+4)" in capsys.readouterr().out
