@@ -157,6 +157,22 @@ def cmd_tasks(args) -> int:
     return 0
 
 
+def cmd_taxonomy(args) -> int:
+    from . import examples
+    from .taxonomy import draw, taxonomy
+
+    grasp = examples.load(args.name)
+    tax = taxonomy(grasp.system(), grasp.parameters(), progress=True)
+    print(f"{grasp.name}: {tax.tested} patterns tested, {tax.pruned} pruned by the equations")
+    for level in tax.levels:
+        print(f"\n{level} level: {len(tax.feasible[level])} feasible patterns down to here; classes of its variables:")
+        print(tax.table(level))
+    if args.plot:
+        draw(tax, args.plot)
+        print(f"\nwrote {args.plot}")
+    return 0
+
+
 def cmd_design(args) -> int:
     from .design import compare as compare_designs
 
@@ -217,6 +233,11 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--identity-synergies", action="store_true",
                    help="one synergy per joint (S = I, k_sigma as in the example; the precision grasp without preload)")
     t.set_defaults(func=cmd_tasks)
+
+    x = sub.add_parser("taxonomy", help="the complete taxonomy of zero / non-zero patterns of an example")
+    x.add_argument("name", choices=sorted(EXAMPLES))
+    x.add_argument("--plot", metavar="FILE", help="draw the taxonomic labyrinth (PNG)")
+    x.set_defaults(func=cmd_taxonomy)
 
     d = sub.add_parser("design", help="compare gripper designs (active surfaces, synergies) by their ellipsoids")
     d.add_argument("--plot", metavar="FILE", help="draw the ellipses side by side (PNG)")

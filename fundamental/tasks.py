@@ -3,9 +3,10 @@
 A task is a solution of the FGE in which some variables vanish and others do not. From a basis
 N of the solution space (the null space of the whole coefficient matrix): restrict to the
 subspace where the "zero" variables vanish, then keep the directions that move the "non-zero"
-ones. Numbers use rank-revealing SVDs with a scale-aware tolerance: a singular value counts
-when it exceeds ``rtol`` times the largest singular value of the matrix being tested (and,
-for the solution space itself, times the largest singular value of Phi). Exact inputs
+ones. Numbers use rank-revealing SVDs with a scale-aware tolerance: the solution space is the
+null space of Phi at ``rtol`` times Phi's largest singular value; its basis is orthonormal, so
+a variable's block counts as non-zero where its singular values exceed ``rtol`` (against 1,
+not against the block's own size, which would count pure round-off). Exact inputs
 (integers, rationals, SymPy expressions) use exact arithmetic. No result depends on an
 exact-zero test of floating-point numbers.
 """
@@ -57,30 +58,31 @@ class Task:
 
 
 class _Numeric:
+    """Ranks against a reference scale, not each matrix's own largest singular value: a block
+    of an orthonormal basis that is pure round-off must count as zero (the exact-zero trap in
+    another guise), so blocks of bases are measured against 1."""
+
     def __init__(self, rtol):
         self.rtol = rtol
 
-    def null(self, a, scale=None):
-        """Orthonormal basis of the null space; ``scale`` sets what a small singular value is."""
+    def _split(self, a, scale):
+        u, s, vt = np.linalg.svd(a)
+        return int(np.sum(s > self.rtol * scale)), vt
+
+    def null(self, a, scale=1.0):
         if a.shape[0] == 0:
             return np.eye(a.shape[1])
-        u, s, vt = np.linalg.svd(a)
-        ref = scale if scale is not None else (s[0] if s.size else 0.0)
-        r = int(np.sum(s > self.rtol * max(ref, 1e-300)))
+        r, vt = self._split(a, scale)
         return vt[r:].T
 
-    def rank(self, a):
-        if a.size == 0:
-            return 0
-        s = np.linalg.svd(a, compute_uv=False)
-        return int(np.sum(s > self.rtol * max(s[0], 1e-300))) if s.size else 0
+    def rank(self, a, scale=1.0):
+        return self._split(a, scale)[0] if a.size else 0
 
-    def range_complement(self, a):
+    def range_complement(self, a, scale=1.0):
         """Directions (orthonormal columns) along which ``a`` does not vanish."""
         if a.size == 0:
             return np.zeros((a.shape[1], 0))
-        u, s, vt = np.linalg.svd(a)
-        r = int(np.sum(s > self.rtol * max(s[0], 1e-300))) if s.size else 0
+        r, vt = self._split(a, scale)
         return vt[:r].T
 
     def mul(self, a, b):
@@ -91,17 +93,17 @@ class _Numeric:
 
 
 class _Exact:
-    def null(self, a, scale=None):
+    def null(self, a, scale=None):  # exact: no scale
         a = sp.Matrix(a)
         if a.rows == 0:
             return sp.eye(a.cols)
         ns = a.nullspace()
         return sp.Matrix.hstack(*ns) if ns else sp.zeros(a.cols, 0)
 
-    def rank(self, a):
+    def rank(self, a, scale=None):
         return sp.Matrix(a).rank() if sp.Matrix(a).rows else 0
 
-    def range_complement(self, a):
+    def range_complement(self, a, scale=None):
         a = sp.Matrix(a)
         if a.rows == 0:
             return sp.zeros(a.cols, 0)
@@ -141,8 +143,8 @@ class SolutionSpace:
             sizes, arrays = bind(system, params)
             phi = gerome.dense(system, Evaluator(arrays, sizes))
             self.rows = gerome.column_slices(system, sizes)
-        scale = None if self.exact else np.linalg.norm(phi, 2)
-        self.basis = self.alg.null(phi, scale)
+        scale = None if self.exact else np.linalg.norm(phi, 2)  # Phi's own scale
+        self.basis = self.alg.null(phi, scale)  # orthonormal: its blocks are measured against 1
 
     def block(self, name, basis=None):
         basis = self.basis if basis is None else basis
@@ -219,11 +221,13 @@ def grasp_classes(params: dict, rtol: float = DEFAULT_RTOL) -> dict:
         G, J = np.asarray(G, dtype=float), np.asarray(J, dtype=float)
         JtG = np.vstack([J.T, G])
         shape = np.shape
+    def r(m):  # G and J against their own scale (they are data, not bases)
+        return alg.rank(m) if isinstance(alg, _Exact) else alg.rank(m, max(np.linalg.norm(m, 2), 1e-300))
     dims = {
-        "graspable": shape(G)[1] - alg.rank(G),
-        "indeterminate": shape(G)[0] - alg.rank(G),
-        "redundant": shape(J)[1] - alg.rank(J),
-        "defective": shape(J)[0] - alg.rank(J),
-        "hyperstatic": shape(JtG)[1] - alg.rank(JtG),
+        "graspable": shape(G)[1] - r(G),
+        "indeterminate": shape(G)[0] - r(G),
+        "redundant": shape(J)[1] - r(J),
+        "defective": shape(J)[0] - r(J),
+        "hyperstatic": shape(JtG)[1] - r(JtG),
     }
     return {k: (v > 0, v) for k, v in dims.items()}
