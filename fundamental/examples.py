@@ -220,3 +220,42 @@ def precision_grasp_symbolic(synergies=None):
 
 
 SYMBOLIC = {"precision-grasp": precision_grasp_symbolic}
+
+
+def softhand_like(k_e=1.0, k_c=10.0):
+    """A SoftHand-like planar hand: two fingers of three joints each (the middle joint off the
+    line of the others), ONE tendon closing all six (R = [1 .8 .6 -1 -.8 -.6]), joint springs
+    E = k_e I, fingertip hard-finger contacts on a circle, no preload. Returns (adaptive,
+    matched soft, naive soft) grasps:
+
+    * matched: S = S_a and K_q = (C_a + N N^T)^-1 with N a basis of ker J: the compliance
+      differs from C_a only where the contacts cannot see it, so J C_s J^T = J C_a J^T;
+    * naive: S = S_a and K_q = E, the springs taken as joint stiffness.
+    """
+    from .synergies import adaptive_maps
+
+    L, theta = 1.0, np.pi / 3
+    n = 2 * (1.0 + L * np.cos(theta))
+    tip_y = 1.0 + L * np.sin(theta)
+
+    def finger(name, x, sign):  # joints off a line, so that the contacts leave the tendon room to move
+        return Chain(name, [revolute((x, 0.0)), revolute((x - 0.2 * sign, 0.5)), revolute((x, 1.0))])
+    chains = [finger("finger1", 0.0, 1), finger("finger2", n, -1)]
+    contacts = [Contact("finger1", 2, (L * np.cos(theta), tip_y), 0.0, "hard_finger", k_c),
+                Contact("finger2", 2, (n - L * np.cos(theta), tip_y), 0.0, "hard_finger", k_c)]
+    R = np.array([[1.0, 0.8, 0.6, -1.0, -0.8, -0.6]])  # pulley radii shrinking towards the tips
+    E = k_e * np.eye(6)
+    adaptive = Grasp(chains, contacts, object_position=(n / 2, tip_y), planar=True, tendon_routing=R,
+                     joint_springs=E, name="softhand-adaptive")
+    J = adaptive.jacobian()
+    S_a, C_a = adaptive_maps(R, E)
+    N = np.linalg.svd(J)[2][np.linalg.matrix_rank(J):].T
+    K_matched = np.linalg.inv(C_a + N @ N.T)
+    K_matched = (K_matched + K_matched.T) / 2
+    matched = Grasp(chains, contacts, object_position=(n / 2, tip_y), planar=True, joint_stiffness=K_matched,
+                    synergies=S_a, name="softhand-soft-matched")
+    naive = Grasp(chains, contacts, object_position=(n / 2, tip_y), planar=True, joint_stiffness=E,
+                  synergies=S_a, name="softhand-soft-naive")
+    for g in (adaptive, matched, naive):
+        g.object_shape = ("circle", 1.0)
+    return adaptive, matched, naive

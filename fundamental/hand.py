@@ -177,6 +177,8 @@ class Grasp:
     synergies: object = None  # n_q x n_s
     synergy_stiffness: object = None  # number, vector or matrix; None: hard synergies
     synergy_derivative: object = None  # n_s x n_q x n_s: dS/dsigma_j, for a configuration-dependent S
+    tendon_routing: object = None  # R (n_s x n_q): adaptive synergies, with joint springs E
+    joint_springs: object = None  # E: number, vector or matrix
     name: str = "grasp"
     hand: object = field(default=None, repr=False)  # kinematics: ChainSet (from chains) or a URDF hand
 
@@ -198,6 +200,8 @@ class Grasp:
     # -- model ------------------------------------------------------------------------
     @property
     def levels(self) -> list:
+        if self.tendon_routing is not None:
+            return ["adaptive_synergy"]
         out = []
         if self.joint_stiffness is not None:
             out.append("elastic_joints")
@@ -315,6 +319,12 @@ class Grasp:
         p = {"G": self.grasp_matrix(), "J": self.jacobian(),
              "K_c": scipy.linalg.block_diag(*[self._stiffness(ct.stiffness, B.shape[1], f"contact {i} stiffness")
                                              for i, (ct, B) in enumerate(zip(self.contacts, self.B))])}
+        if self.tendon_routing is not None:
+            R = np.asarray(self.tendon_routing, dtype=float)
+            if R.ndim != 2 or R.shape[1] != self.n_q:
+                raise ParameterError(f"tendon routing R: expected shape (n_s, {self.n_q}), got {R.shape}")
+            p["R"] = R
+            p["E"] = self._stiffness(self.joint_springs, self.n_q, "joint springs E")
         if self.joint_stiffness is not None:
             p["K_q"] = self._stiffness(self.joint_stiffness, self.n_q, "joint stiffness")
         if self.synergies is not None:
@@ -324,7 +334,7 @@ class Grasp:
                 p["K_sigma"] = self._stiffness(self.synergy_stiffness, S.shape[1], "synergy stiffness")
         if preload:
             p["Q"], p["U"] = self.preload_terms()
-            if self.synergies is not None:
+            if self.synergies is not None and self.tendon_routing is None:
                 p["Sigma"] = self.synergy_preload_term(p["J"].T @ self.preload_forces())
         self._warn_rank(p["G"], p["J"])
         return p

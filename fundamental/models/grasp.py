@@ -8,6 +8,10 @@ one step down:
 * ``synergy``         x - S sigma = 0,  -S^T y + eta - Sigma sigma = 0  command (sigma, eta)
   where (x, y) is the command before it
 * ``elastic_synergy`` eta + K_sigma sigma - K_sigma sigma_r = 0       command (sigma_r, eta)
+* ``adaptive_synergy`` tau - R^T eta + E q = 0 (joint springs E, tendon tensions eta),
+                      R q - sigma = 0 (tendon routing R)              command (sigma, eta)
+  on rigid joints: q = S_a sigma - C_a tau with S_a = E^-1 R^T (R E^-1 R^T)^-1 and
+  C_a = E^-1 - S_a R E^-1 (MATH.md 7).
 """
 
 from __future__ import annotations
@@ -24,8 +28,9 @@ NAMED_STACKS = {
     "soft_synergy": ("elastic joints and postural synergies", ["elastic_joints", "synergy"]),
     "soft_synergy_elastic": ("elastic joints, postural synergies and elastic synergies",
                              ["elastic_joints", "synergy", "elastic_synergy"]),
+    "adaptive_synergy": ("adaptive synergies (tendon routing R, joint springs E)", ["adaptive_synergy"]),
 }
-LEVELS = ("elastic_joints", "synergy", "elastic_synergy")
+LEVELS = ("elastic_joints", "synergy", "elastic_synergy", "adaptive_synergy")
 
 SIZE_SYMBOLS = {name: sp.Symbol(name, integer=True, positive=True) for name in ("n_c", "n_q", "n_s", "n_w")}
 
@@ -52,6 +57,9 @@ def resolve_levels(levels) -> tuple[str, list]:
     if "elastic_synergy" in levels and (
             "synergy" not in levels or levels.index("elastic_synergy") < levels.index("synergy")):
         raise ModelError(f"level stack {levels}: elastic_synergy needs a synergy level before it")
+    if "adaptive_synergy" in levels and levels != ["adaptive_synergy"]:
+        raise ModelError(f"level stack {levels}: adaptive_synergy acts on rigid joints and stands alone "
+                         f"(its joint springs E replace elastic_joints)")
     return " + ".join(levels) or "rigid joints", levels
 
 
@@ -152,6 +160,17 @@ def grasp(levels="soft_synergy_elastic", preload=True, n_w=6, object_jacobian=Fa
         elif level == "elastic_synergy":
             command = elastic("synergy_elasticity", "sigma", n_s,
                               param("K_sigma", n_s, n_s, "spd", "synergy stiffness"), "synergy references")
+        elif level == "adaptive_synergy":
+            R = param("R", n_s, n_q, meaning="tendon routing")
+            E = param("E", n_q, n_q, "spd", "joint springs")
+            forces.append(Variable("eta", n_s, "force", "tendon tensions"))
+            displacements.append(Variable("sigma", n_s, "displacement", "tendon displacements"))
+            tail.append(Equation("adaptive_equilibrium", n_q, "tau = R^T eta - E q", "constitutive"))
+            tail.append(Equation("tendon_congruence", n_s, "sigma = R q", "congruence"))
+            blocks.update({("adaptive_equilibrium", "tau"): I(n_q), ("adaptive_equilibrium", "eta"): -R.T,
+                           ("adaptive_equilibrium", "q"): E, ("tendon_congruence", "q"): R,
+                           ("tendon_congruence", "sigma"): -I(n_s)})
+            command, dual = "sigma", "eta"
 
     # Inputs last (w_e, then the command), as in MATH.md 1.3.
     cmd_var = next(v for v in displacements if v.name == command)
