@@ -55,17 +55,46 @@ def ellipsoids(system, params: dict) -> dict:
     return {"kinematic": ellipsoid_of(kin, "kinematic"), "force": ellipsoid_of(force, "force")}
 
 
-def plot(ellipsoids_by_design: dict, path, planar: bool):
-    """Side-by-side ellipses (planar: the (u_x, u_y) and (u_x, alpha) projections; spatial:
-    the translational and rotational projections), one colour per design."""
+def _plot3d(ellipsoids_by_design: dict, path):
+    """Spatial grasps: 3-D projections of each 6-D ellipsoid on the translations and on the
+    rotations (the images of the unit sphere under the projected maps)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    planes = [(0, 1), (0, 2)] if planar else [(0, 1), (3, 4)]
-    labels = {"kinematic": {0: "u_x", 1: "u_y", 2: "alpha"} if planar else {0: "x", 1: "y", 3: "rot x", 4: "rot y"},
-              "force": {0: "f_x", 1: "f_y", 2: "m_z"} if planar else {0: "f_x", 1: "f_y", 3: "m_x", 4: "m_y"}}
+    a, b = np.mgrid[0:2 * np.pi:30j, 0:np.pi:15j]
+    sphere = np.stack([np.cos(a) * np.sin(b), np.sin(a) * np.sin(b), np.cos(b)])
+    fig = plt.figure(figsize=(10, 9))
+    for row, kind in enumerate(("kinematic", "force")):
+        for col, (rows, title) in enumerate((([0, 1, 2], "translations" if kind == "kinematic" else "forces"),
+                                            ([3, 4, 5], "rotations" if kind == "kinematic" else "moments"))):
+            ax = fig.add_subplot(2, 2, 2 * row + col + 1, projection="3d")
+            for k, (name, ells) in enumerate(ellipsoids_by_design.items()):
+                U, s, _ = np.linalg.svd(ells[kind].map[rows, :], full_matrices=False)
+                shape = np.diag(np.concatenate([s, np.zeros(3 - len(s))])[:3])
+                basis = np.hstack([U, np.zeros((3, 3 - U.shape[1]))])[:, :3]
+                pts = np.einsum("ij,jkl->ikl", basis @ shape, sphere)
+                ax.plot_wireframe(pts[0], pts[1], pts[2], color=f"C{k}", lw=0.4, label=name)
+            ax.set_title(f"{kind}: {title}")
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot(ellipsoids_by_design: dict, path, planar: bool):
+    """Side-by-side ellipses, one colour per design: planar grasps as 2-D ellipses (the
+    (u_x, u_y) and (u_x, alpha) projections), spatial ones as 3-D ellipsoid projections."""
+    if not planar:
+        return _plot3d(ellipsoids_by_design, path)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    planes = [(0, 1), (0, 2)]
+    labels = {"kinematic": {0: "u_x", 1: "u_y", 2: "alpha"}, "force": {0: "f_x", 1: "f_y", 2: "m_z"}}
     kinds = ("kinematic", "force")
     fig, axes = plt.subplots(len(kinds), len(planes), figsize=(4.5 * len(planes), 4 * len(kinds)))
     t = np.linspace(0, 2 * np.pi, 200)

@@ -62,3 +62,13 @@ def test_design_comparison_reports_the_gain_of_the_belts(tmp_path, capsys):
     assert np.isclose(belts.volume, direct["kinematic"].volume)
     assert f"{belts.volume / plain.volume:6.2f}x" in text and (tmp_path / "d.png").exists()
     assert main(["design"]) == 0 and "all belts (+4)" in capsys.readouterr().out
+
+
+def test_spatial_ellipsoid_projections(tmp_path):
+    pytest.importorskip("pinocchio")
+    full = examples.load("allegro-sphere")
+    syn = examples.load("allegro-sphere", synergies="two")
+    ells = {"full": ellipsoids(full.system(), full.parameters()), "two": ellipsoids(syn.system(), syn.parameters())}
+    assert ells["full"]["kinematic"].dimension == 6 and ells["two"]["kinematic"].dimension == 2
+    plot(ells, tmp_path / "s.png", planar=False)
+    assert (tmp_path / "s.png").stat().st_size > 10_000
