@@ -26,24 +26,38 @@ from .params import parse_sizes
 
 
 def _model_args(p: argparse.ArgumentParser):
-    p.add_argument("model", choices=["grasp"], help="the model to build (grasp: the FGE of MATH.md 1)")
-    p.add_argument("--levels", default="soft_synergy_elastic",
-                   help="a named stack (rigid, elastic, hard_synergy, soft_synergy, soft_synergy_elastic) "
-                        "or comma-separated levels (elastic_joints,synergy,elastic_synergy); "
-                        "default soft_synergy_elastic")
-    p.add_argument("--no-preload", action="store_true", help="drop the preload terms Q, U, Sigma")
-    p.add_argument("--planar", action="store_true", help="planar grasp (n_w = 3) instead of spatial (n_w = 6)")
-    p.add_argument("--object-jacobian", action="store_true", help="keep the object Jacobian J_o as a symbol")
-    p.add_argument("--inputs", help="comma-separated input variables (default: w_e and the last command)")
+    p.add_argument("model", choices=["grasp", "humanoid"],
+                   help="grasp: the FGE of MATH.md 1; humanoid: the FLME of MATH.md 4")
+    p.add_argument("--levels", default=None,
+                   help="grasp: a named stack (rigid, elastic, hard_synergy, soft_synergy, soft_synergy_elastic, "
+                        "adaptive_synergy) or comma-separated levels; default soft_synergy_elastic")
+    p.add_argument("--no-preload", action="store_true", help="grasp: drop the preload terms Q, U, Sigma")
+    p.add_argument("--planar", action="store_true", help="grasp: planar (n_w = 3) instead of spatial (n_w = 6)")
+    p.add_argument("--object-jacobian", action="store_true", help="grasp: keep the object Jacobian J_o as a symbol")
+    p.add_argument("--joints", choices=["elastic", "rigid"], default=None, help="humanoid: joints (default elastic)")
+    p.add_argument("--no-geometric", action="store_true", help="humanoid: drop the geometric and gravity terms")
+    p.add_argument("--no-com", action="store_true", help="humanoid: no centre-of-mass row")
+    p.add_argument("--inputs", help="comma-separated input variables (default: the model's)")
 
 
 def _build(args):
-    # one name is a named stack unless it is a level; a comma-separated list is levels
-    levels = args.levels
-    if "," in levels or levels in models.LEVELS:
-        levels = [lv.strip() for lv in levels.split(",") if lv.strip()]
-    system = models.grasp(levels, preload=not args.no_preload, n_w=3 if args.planar else 6,
-                          object_jacobian=args.object_jacobian)
+    grasp_only = [f for f, on in (("--levels", args.levels is not None), ("--no-preload", args.no_preload),
+                                  ("--planar", args.planar), ("--object-jacobian", args.object_jacobian)) if on]
+    humanoid_only = [f for f, on in (("--joints", args.joints is not None), ("--no-geometric", args.no_geometric),
+                                     ("--no-com", args.no_com)) if on]
+    if args.model == "humanoid":
+        if grasp_only:
+            raise FundamentalError(f"{', '.join(grasp_only)}: options of the grasp model, not of humanoid")
+        system = models.humanoid(args.joints or "elastic", geometric=not args.no_geometric, com=not args.no_com)
+    else:
+        if humanoid_only:
+            raise FundamentalError(f"{', '.join(humanoid_only)}: options of the humanoid model, not of grasp")
+        # one name is a named stack unless it is a level; a comma-separated list is levels
+        levels = args.levels or "soft_synergy_elastic"
+        if "," in levels or levels in models.LEVELS:
+            levels = [lv.strip() for lv in levels.split(",") if lv.strip()]
+        system = models.grasp(levels, preload=not args.no_preload, n_w=3 if args.planar else 6,
+                              object_jacobian=args.object_jacobian)
     inputs = tuple(i.strip() for i in args.inputs.split(",")) if args.inputs else None
     return system, canonical_form(system, inputs)
 

@@ -21,6 +21,10 @@ PHYSICAL_SYMBOLS = {
     "force_transmission": "T_f",
     "controllable_internal_forces": "R_f",
     "controllable_object_displacements": "R_u",
+    "controllable_contact_forces": "R_f",
+    "base_displacements": "R_u",
+    "com_displacements": "R_g",
+    "base_compliance": "C_b",
 }
 
 
