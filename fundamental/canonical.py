@@ -78,6 +78,10 @@ class CanonicalForm(_Maps):
     def named(self, name: str, expand: bool = True):
         return self.map(*_named_pair(self.system, self.inputs, self.outputs, name), expand=expand)
 
+    def named_poly(self, name: str) -> Poly:
+        """A named block in the elimination's normal form."""
+        return self.poly(*_named_pair(self.system, self.inputs, self.outputs, name))
+
     def expansions(self) -> dict:
         """Named intermediate -> SymPy expression over the parameters (definitions expanded)."""
         if self._expand is None:

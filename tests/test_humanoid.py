@@ -67,3 +67,19 @@ def test_humanoid_cli(tmp_path, capsys):
 def test_bad_humanoid_model():
     with pytest.raises(F.ModelError, match=r"joints must be 'elastic' or 'rigid'"):
         F.models.humanoid("soft")
+
+
+@pytest.mark.parametrize("grasp_levels, joints", [("rigid", "rigid"), ("elastic", "elastic")])
+def test_grasp_and_humanoid_blocks_coincide_symbolically(grasp_levels, joints):
+    """MATH.md 6: under G <-> G_b, with the signs of u and f flipped, the derived forms (the
+    named intermediates' definitions and the maps) are the same expressions."""
+    from fundamental.wholebody import coincide
+
+    g = F.canonical_form(F.models.grasp(grasp_levels, preload=False))
+    h = F.canonical_form(F.models.humanoid(joints, geometric=False, com=False))
+    result = coincide(g, h)
+    assert all(result.values()), result
+    assert len(result) >= 5
+    # a control: geometric terms break it
+    hg = F.canonical_form(F.models.humanoid(joints, geometric=True, com=False))
+    assert not all(coincide(g, hg).values())
