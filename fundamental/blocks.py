@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from .errors import ModelError
-from .expr import Poly, Sym, from_sympy, same_size
+from .expr import Sym, from_sympy, same_size
 
 KINDS = ("force", "displacement", "wrench")
 STRUCTURES = ("spd", "general")
