@@ -15,7 +15,8 @@ import numpy as np
 
 from fundamental.errors import ParameterError, SingularPivot
 
-from .emit import MANIFEST
+from .emit import MANIFEST, pack_stack
+from .graph import InputSpec
 
 CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 CODES = {1: "a pivot block is singular", 2: "an output is not finite", 3: "the numerical core failed"}
@@ -57,13 +58,6 @@ def read_manifest(out_dir) -> dict:
     return json.loads(path.read_text())
 
 
-class _Input:
-    def __init__(self, d):
-        self.name, self.rows, self.cols, self.structure = d["name"], d["rows"], d["cols"], d["structure"]
-        self.nnz = {"diagonal": self.rows, "symmetric": self.rows * (self.rows + 1) // 2}.get(
-            self.structure, self.rows * self.cols)
-
-
 class Outputs:
     """The generated maps on numbers: ``map(out, inp)`` and ``named(name)``, arrays (with a
     leading batch axis for ``Evaluator.batch``)."""
@@ -93,7 +87,7 @@ class Evaluator:
     def __init__(self, out_dir):
         self.meta = read_manifest(out_dir)
         self.lib = ctypes.CDLL(str(compile_library(out_dir)))
-        self.inputs = [_Input(d) for d in self.meta["inputs"]]
+        self.inputs = [InputSpec(d["name"], d["rows"], d["cols"], d["structure"], "") for d in self.meta["inputs"]]
         self.name = self.meta["name"]
         n_args = len(self.inputs) + len(self.meta["outputs"])
         self._eval = getattr(self.lib, f"{self.name}_eval")
@@ -128,7 +122,7 @@ class Evaluator:
                 raise ParameterError(f"{i.name}: non-finite values")
             stack = a[None] if batch is None else a
             _check_structure(i, stack)
-            out.append(np.ascontiguousarray(_pack_stack(i, stack).ravel()))
+            out.append(np.ascontiguousarray(pack_stack(i, stack).ravel()))
         return out
 
     def _zero_inputs(self):
@@ -169,23 +163,13 @@ class Evaluator:
         return self._call(params, sizes.pop())
 
 
-def _check_structure(i: _Input, a: np.ndarray):
+def _check_structure(i: InputSpec, a: np.ndarray):
     """Nothing is silently truncated: a declared pattern must hold what it drops (a: a stack)."""
     at = np.swapaxes(a, 1, 2)
     if i.structure == "diagonal" and np.any(a * (1 - np.eye(i.rows))):
         raise ParameterError(f"{i.name} was declared diagonal but has off-diagonal entries")
     if i.structure == "symmetric" and np.abs(a - at).max() > 1e-12 * max(np.abs(a).max(), 1e-300):
         raise ParameterError(f"{i.name} was declared symmetric but is not")
-
-
-def _pack_stack(i: _Input, a: np.ndarray) -> np.ndarray:
-    """emit.pack for a stack of matrices at once: (count, values) in the C layout."""
-    if i.structure == "diagonal":
-        return np.diagonal(a, axis1=1, axis2=2)
-    if i.structure == "symmetric":
-        cols, rows = np.triu_indices(i.rows)  # column-major lower triangle: (row >= col), by column
-        return a[:, rows, cols]
-    return np.swapaxes(a, 1, 2).reshape(a.shape[0], -1)
 
 
 def load(out_dir) -> Evaluator:

@@ -33,6 +33,7 @@ volatile while _Bool _Complex _Imaginary""".split())
 PIVOT_RTOL = 1e-12
 
 
+
 def check_name(name: str) -> str:
     """A valid, non-reserved C identifier, refused (with a suggestion) otherwise."""
     ok = re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name or "") and name not in C_KEYWORDS
@@ -134,6 +135,17 @@ def _drop_unused_constants(src: str) -> str:
     return src
 
 
+def singular_inputs(cf, spec) -> list:
+    """The inputs of the row that pivots the object (or base) displacement u: zeroed, nothing
+    holds the body, and the test program checks that this instance returns the error code."""
+    import sympy as sp
+
+    row = next((s.row for s in cf.steps if s.column == "u"), None)
+    names = {x.name for (e, _), b in cf.system.blocks.items() if e == row
+             for x in b.free_symbols if isinstance(x, sp.MatrixSymbol)}
+    return [i.name for i in spec.inputs if i.name in names]
+
+
 def test_instance(cf, spec, structure, seed: int) -> dict:
     """Random admissible parameters shaped by the declared structure."""
     sizes = {k: v for k, v in spec.sizes.items() if k not in cf.system.fixed_sizes}
@@ -146,13 +158,20 @@ def test_instance(cf, spec, structure, seed: int) -> dict:
     return p
 
 
-def pack(spec_input, a: np.ndarray) -> np.ndarray:
-    """The values the C entry point reads for one input: nonzeros of its pattern, column-major."""
+def pack_stack(spec_input, a: np.ndarray) -> np.ndarray:
+    """The values the C entry point reads for a stack of instances of one input (count x
+    values): the nonzeros of its pattern, column-major."""
     if spec_input.structure == "diagonal":
-        return np.diag(a).copy()
+        return np.diagonal(a, axis1=1, axis2=2)
     if spec_input.structure == "symmetric":
-        return np.concatenate([a[j:, j] for j in range(a.shape[0])])
-    return a.flatten(order="F")
+        cols, rows = np.triu_indices(spec_input.rows)  # column-major lower triangle: row >= col, by column
+        return a[:, rows, cols]
+    return np.swapaxes(a, 1, 2).reshape(a.shape[0], -1)
+
+
+def pack(spec_input, a: np.ndarray) -> np.ndarray:
+    """``pack_stack`` for one instance."""
+    return pack_stack(spec_input, np.asarray(a)[None])[0]
 
 
 def c_array(values) -> str:
@@ -180,6 +199,7 @@ def generate(cf, sizes, structure=None, outputs="named", name="evaluator", out_d
         test_inputs={i.name: c_array(pack(i, params[i.name])) for i in spec.inputs},
         test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},
         n_instructions=fn.n_instructions(),
+        singular_inputs=singular_inputs(cf, spec),
         in_params=", ".join(f"const double *{i.name}" for i in spec.inputs),
         out_params=", ".join(f"double *{o.name}" for o in spec.outputs),
     )

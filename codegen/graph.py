@@ -21,6 +21,7 @@ import numpy as np
 import sympy as sp
 
 from fundamental import printing
+from fundamental.algebra import Evaluator
 from fundamental.errors import ModelError, ParameterError
 from fundamental.expr import Atom
 from fundamental.params import size_values
@@ -318,7 +319,8 @@ class Lowering:
         self.cf, self.sizes, self.structure = cf, sizes, structure
         self.X = ca.SX if shape == "sx" else ca.MX
         self.inline = shape == "sx"
-        self.kernels, self.memo, self._dims, self.pending = {}, {}, {}, []
+        self.kernels, self.memo, self.pending = {}, {}, []
+        self.dim = Evaluator({}, sizes).dim  # sizes as integers, cached
         self.symbols, self.values, self.factors = {}, {}, {}
         for name, p in cf.system.parameters.items():
             r, c = self.dim(p.rows), self.dim(p.cols)
@@ -331,10 +333,7 @@ class Lowering:
             self.symbols[name] = (spec, sym)
             self.values[name] = ca.tril2symm(sym) if kind == "symmetric" else sym
 
-    def dim(self, d) -> int:
-        if d not in self._dims:
-            self._dims[d] = int(sp.sympify(d).subs(self.sizes))
-        return self._dims[d]
+
 
     def kernel(self, key, make):
         if key not in self.kernels:

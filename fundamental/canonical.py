@@ -131,7 +131,7 @@ class CanonicalForm(_Maps):
                 if (dim.is_Integer and int(dim) != got) or sizes.setdefault(dim, got) != got:
                     raise ParameterError(f"{name}: shape {sp.Matrix(m).shape} does not fit ({p.rows}, {p.cols})")
         ev = ExplicitEvaluator({k: sp.Matrix(v) for k, v in matrices.items()}, simplify)
-        dim = lambda d: int(sp.sympify(d).subs(sizes))  # noqa: E731
+        dim = Evaluator({}, sizes).dim
         for d in self.definitions:
             block = ev(d.block, dim(d.block.rows), dim(d.block.cols))
             ev.matrices[d.sym.name] = sp.simplify(block.inv()) if simplify else block.inv()

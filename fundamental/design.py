@@ -25,7 +25,7 @@ def compare(plot_path=None) -> tuple[str, dict]:
     results = {name: ellipsoids(g.system(), g.parameters()) for name, g in designs().items()}
     base = results["plain (4 joints)"]
     lines = [f"{'design':20s} {'inputs':>6s}  {'kinematic: dim, semi-axes, volume, gain':52s}  force: dim, volume, gain"]
-    for (name, ells), g in zip(results.items(), designs().values()):
+    for name, ells in results.items():
         k, f = ells["kinematic"], ells["force"]
         gain = lambda e, b: f"{e.volume / b.volume:6.2f}x" if e.dimension == b.dimension else "   n/a"  # noqa: E731
         lines.append(f"{name:20s} {k.map.shape[1]:6d}  {k.dimension} {np.array2string(k.semi_axes, precision=3):26s} "

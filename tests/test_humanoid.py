@@ -58,7 +58,9 @@ def test_humanoid_cli(tmp_path, capsys):
     assert "controllable_contact_forces R_f" in capsys.readouterr().out
     assert main(["compare", "humanoid", "--random", "2", "--sizes", "n_c=12,n_q=8"]) == 0
     assert main(["codegen", "humanoid", "--sizes", "n_c=12,n_q=8", "--out", str(tmp_path / "c"), "--name", "flme"]) == 0
-    assert (tmp_path / "c" / "flme.h").exists()
+    import subprocess
+    r = subprocess.run(["make", "-s", "check"], cwd=tmp_path / "c", capture_output=True, text=True)
+    assert r.returncode == 0 and "singular instance: return code 1 (expected 1)" in r.stdout, r.stdout + r.stderr
     assert main(["derive", "humanoid", "--levels", "rigid"]) == 2
     assert "options of the grasp model" in capsys.readouterr().err
     assert main(["derive", "grasp", "--joints", "rigid"]) == 2
