@@ -84,6 +84,19 @@ class ExplicitEvaluator:
         return sp.simplify(out) if self.simplify else out
 
 
+def equilibrate(a: np.ndarray, sweeps=3) -> np.ndarray:
+    """D_r a D_c with rows and columns scaled to unit max norm: the rank is unchanged, but a
+    matrix mixing physical units (contact stiffness 1e6 N/m next to unit Jacobian entries) no
+    longer looks singular to a relative tolerance."""
+    a = np.array(a, dtype=float)
+    for _ in range(sweeps):
+        r = np.abs(a).max(axis=1, keepdims=True)
+        a = a / np.where(r > 0, r, 1.0)
+        c = np.abs(a).max(axis=0, keepdims=True)
+        a = a / np.where(c > 0, c, 1.0)
+    return a
+
+
 def numeric_rank(a: np.ndarray, rtol=PIVOT_RTOL) -> int:
     if a.size == 0:
         return 0

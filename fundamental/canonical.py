@@ -12,7 +12,7 @@ import numpy as np
 import sympy as sp
 
 from . import gerome, printing
-from .algebra import Evaluator, numeric_rank
+from .algebra import equilibrate, Evaluator, numeric_rank
 from .errors import InadmissibleInputs, ModelError, ParameterError, SingularPivot
 from .expr import Poly, to_sympy
 from .params import bind
@@ -199,7 +199,7 @@ def numeric_canonical_form(system, params: dict, inputs=None) -> NumericForm:
     deps = [v.name for v in system.variables if v.name not in inputs]
     phi_d = np.hstack([phi[:, cols[n]] for n in deps])
     phi_i = np.hstack([phi[:, cols[n]] for n in inputs])
-    r = numeric_rank(phi_d)
+    r = numeric_rank(equilibrate(phi_d))
     if phi_d.shape[0] != phi_d.shape[1] or r < phi_d.shape[1]:
         raise SingularPivot(f"Phi_D ({phi_d.shape[0]} x {phi_d.shape[1]}) for inputs ({', '.join(inputs)}) "
                             f"is singular on these numbers: numeric rank {r}", block="Phi_D", rank=r,

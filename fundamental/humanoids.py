@@ -1,0 +1,389 @@
+"""Humanoids from URDF through pinocchio: the numeric parameters of the FLME (MATH.md 4).
+
+Conventions (pinocchio's free flyer, kept so that every number can be checked against it):
+
+* the base displacement u is the free-flyer tangent (linear, angular) in the base frame; the
+  joint displacement q is the rest of the tangent;
+* contact forces f are what the robot exerts on the environment, expressed in the world
+  (LOCAL_WORLD_ALIGNED: at the contact point, world axes); a point contact has 3 components, a
+  surface contact 6 (force, then moment about the contact point);
+* G_b is the transpose of the base columns of the contact Jacobian: G_b f is the wrench the
+  contact forces exert on the base, in the base frame; J is the joint columns;
+* with F(q) = J_c(q)^T f_0 + g(q) (contact forces held fixed in the world, g pinocchio's
+  generalized gravity), [U_b Q_b; U Q] = dF/d(u, q) at the reference: the geometric and the
+  gravity terms together, so that base equilibrium reads G_b f + Q_b q + U_b u = w_e and joint
+  equilibrium J^T f + U u + Q q = tau;
+* at the reference G_b f_0 = w_g + w_e0 (w_g = -g_base(q): the gravity wrench on the base) and
+  tau_0 = J^T f_0 + g_joints(q).
+
+The dF columns come from pinocchio's Jacobian time variation along each tangent direction
+(dJ/dt is linear in the velocity), so no finite difference is used here; the tests check them
+against finite differences on the configuration manifold.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .errors import ModelError, ParameterError
+from .robots import example_robot_path
+
+LWA = None  # pinocchio.ReferenceFrame.LOCAL_WORLD_ALIGNED, set on first use (pinocchio imports lazily)
+
+# Defaults, documented in the README: a stiff floor, position-controlled joints.
+CONTACT_STIFFNESS = 1e6       # N/m per force component (and N m/rad per moment component)
+JOINT_STIFFNESS = 5e3         # N m/rad per joint
+MU = 0.5
+
+ROBOTS = {
+    "talos": dict(
+        urdf="talos_data/robots/talos_reduced.urdf", srdf="talos_data/srdf/talos.srdf",
+        posture="half_sitting",
+        # sole frames and the sole's half length (x) and half width (y), from TALOS's foot
+        feet=("left_sole_link", "right_sole_link"), foot=(0.10, 0.065),
+        hands=("gripper_left_base_link", "gripper_right_base_link"),
+        knees=("leg_left_4_link", "leg_right_4_link"), torso="torso_2_link"),
+}
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A contact of the robot with the fixed environment.
+
+    ``kind``: "point" (3-D force) or "surface" (6-D wrench). ``offset``: the contact point in
+    the frame. ``normal``: the environment's surface normal, pointing into the robot, in the
+    world. ``half_size``: the sole's half length and width (surface contacts: the CoP bounds).
+    ``torsion``: soft-finger torsion coefficient (|moment about n| <= torsion * normal force).
+    """
+    frame: str
+    kind: str = "point"
+    offset: tuple = (0.0, 0.0, 0.0)
+    normal: tuple = (0.0, 0.0, 1.0)
+    mu: float = MU
+    stiffness: float = CONTACT_STIFFNESS
+    f_min: float = 0.0
+    f_max: float | None = None
+    half_size: tuple | None = None
+    torsion: float | None = None
+    name: str = ""
+
+    @property
+    def dim(self) -> int:
+        return 3 if self.kind == "point" else 6
+
+    @property
+    def label(self) -> str:
+        return self.name or self.frame
+
+    def check(self):
+        where = f"contact {self.label!r}"
+        if self.kind not in ("point", "surface"):
+            raise ModelError(f"{where}: kind must be 'point' or 'surface', got {self.kind!r}")
+        n = np.asarray(self.normal, dtype=float)
+        if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-12:
+            raise ParameterError(f"{where}: normal must be a finite non-zero 3-vector, got {self.normal}")
+        if np.asarray(self.offset, dtype=float).shape != (3,):
+            raise ParameterError(f"{where}: offset must be a 3-vector, got {self.offset}")
+        if not (np.isfinite(self.mu) and self.mu > 0):
+            raise ParameterError(f"{where}: friction coefficient mu must be positive and finite, got {self.mu}")
+        if not (np.isfinite(self.stiffness) and self.stiffness > 0):
+            raise ParameterError(f"{where}: stiffness must be positive and finite, got {self.stiffness}")
+        if not np.isfinite(self.f_min) or self.f_min < 0:
+            raise ParameterError(f"{where}: f_min must be >= 0 and finite, got {self.f_min}")
+        if self.f_max is not None and not self.f_max >= self.f_min:
+            raise ParameterError(f"{where}: f_min = {self.f_min} > f_max = {self.f_max}")
+        if self.torsion is not None and not self.torsion > 0:
+            raise ParameterError(f"{where}: torsion coefficient must be positive, got {self.torsion}")
+
+
+def foot_corners(frame: str, half_size=(0.10, 0.065), **kw) -> list:
+    """The four corners of a rectangular sole as point contacts."""
+    a, b = half_size
+    return [Contact(frame, "point", (sx * a, sy * b, 0.0), name=f"{frame}[{i}]", **kw)
+            for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, -1), (-1, 1)))]
+
+
+def unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def tangents(n) -> np.ndarray:
+    """Two unit tangents (t1, t2) with t1 along the world x axis projected on the plane."""
+    n = unit(n)
+    seed = np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0])
+    t1 = unit(seed - (seed @ n) * n)
+    return np.vstack([t1, np.cross(n, t1)])
+
+
+class Humanoid:
+    """A floating-base robot from a URDF (free flyer) in a reference posture.
+
+    ``robot``: a name in ROBOTS (its URDF and SRDF ship with example-robot-data), or ``urdf``
+    (and optionally ``srdf``) paths. ``posture``: a full configuration (7 + n_q values, base
+    position and quaternion x y z w first), a joint vector (n_q values, base at the SRDF's
+    reference base pose), or the name of an SRDF reference configuration.
+    """
+
+    def __init__(self, robot: str | None = "talos", urdf=None, srdf=None, posture=None):
+        import pinocchio as pin
+
+        global LWA
+        LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        self.pin = pin
+        self.info = {}
+        if urdf is None:
+            if robot not in ROBOTS:
+                raise ModelError(f"unknown humanoid {robot!r}; known: {sorted(ROBOTS)} (or pass urdf=)")
+            self.info = ROBOTS[robot]
+            urdf, srdf = example_robot_path(self.info["urdf"]), example_robot_path(self.info["srdf"])
+            posture = self.info["posture"] if posture is None else posture
+        try:
+            self.model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+            if srdf is not None:
+                pin.loadReferenceConfigurations(self.model, str(srdf), False)
+        except Exception as e:  # pinocchio raises plain RuntimeError/ValueError on a bad file
+            raise ModelError(f"the URDF {urdf} does not load: {e}") from None
+        self.n_q = self.model.nv - 6
+        self.q = self._posture(posture)
+        self.data = self.model.createData()
+        self.mass = pin.computeTotalMass(self.model)
+
+    def _posture(self, posture) -> np.ndarray:
+        model = self.model
+        refs = {e.key(): np.array(e.data()) for e in model.referenceConfigurations}
+        if posture is None:
+            q = self.pin.neutral(model)
+            if refs:
+                raise ParameterError(f"no posture given; reference postures of this robot: {sorted(refs)}")
+            return q
+        if isinstance(posture, str):
+            if posture not in refs:
+                raise ParameterError(f"posture {posture!r} is not a reference configuration; known: {sorted(refs)}")
+            return np.array(refs[posture], dtype=float)
+        p = np.asarray(posture, dtype=float).ravel()
+        if not np.all(np.isfinite(p)):
+            raise ParameterError("posture: non-finite value")
+        if p.shape == (model.nq,):
+            quat = p[3:7]
+            if abs(np.linalg.norm(quat) - 1) > 1e-6:
+                raise ParameterError(f"posture: base quaternion {quat.tolist()} is not unit")
+            return p
+        if p.shape == (self.n_q,):
+            base = np.array(next(iter(refs.values())), dtype=float)[:7] if refs else self.pin.neutral(model)[:7]
+            return np.concatenate([base, p])
+        raise ParameterError(f"posture: expected {model.nq} values (base pose + joints) or {self.n_q} joint "
+                             f"values for this robot, got {p.size}")
+
+    @property
+    def frame_names(self) -> list:
+        return [f.name for f in self.model.frames]
+
+    def frame_id(self, name: str) -> int:
+        if not self.model.existFrame(name):
+            close = difflib.get_close_matches(name, self.frame_names, n=4)
+            raise ModelError(f"no frame {name!r} in this robot; closest: {close}")
+        return self.model.getFrameId(name)
+
+    def frame_position(self, name: str, offset=(0, 0, 0)) -> np.ndarray:
+        self.pin.framesForwardKinematics(self.model, self.data, self.q)
+        M = self.data.oMf[self.frame_id(name)]
+        return M.translation + M.rotation @ np.asarray(offset, dtype=float)
+
+    # -- standard contact sets ------------------------------------------------------------------
+    def feet(self, model="corners", **kw) -> list:
+        """Both soles: 4 corner points each, or one 6-D surface contact each."""
+        if not self.info:
+            raise ModelError("feet(): this robot has no documented sole frames; build Contact()s by hand")
+        if model == "corners":
+            return [c for f in self.info["feet"] for c in foot_corners(f, self.info["foot"], **kw)]
+        if model == "surface":
+            return [Contact(f, "surface", half_size=self.info["foot"], torsion=kw.pop("torsion", 0.05), **kw)
+                    for f in self.info["feet"]]
+        raise ModelError(f"feet model must be 'corners' or 'surface', got {model!r}")
+
+    def hands(self, normal=(-1.0, 0.0, 0.0), **kw) -> list:
+        """Both grippers as point contacts; by default pushing forward (+x) on an object."""
+        return [Contact(f, "point", normal=normal, **kw) for f in self.info["hands"]]
+
+    def stance(self, contacts, f0=None, w_e0=None, joint_stiffness=None) -> "Stance":
+        return Stance(self, contacts, f0=f0, w_e0=w_e0, joint_stiffness=joint_stiffness)
+
+
+@dataclass
+class Stance:
+    """A humanoid, its contacts and a reference equilibrium: the numbers of the FLME.
+
+    ``f0``: reference contact forces (n_c); by default the minimum-norm forces inside exact
+    friction cones that balance gravity (``fundamental.forces``). ``w_e0``: a constant
+    external wrench on the base (base frame) at the reference. ``joint_stiffness``: a scalar,
+    a vector (n_q) or a matrix; default JOINT_STIFFNESS on every joint.
+    """
+    robot: Humanoid
+    contacts: list
+    f0: np.ndarray | None = None
+    w_e0: np.ndarray | None = None
+    joint_stiffness: object = None
+    frames: list = field(init=False)
+
+    def __post_init__(self):
+        self._check_contacts()
+        self.w_e0 = self._vector("w_e0", self.w_e0, 6)
+        self._kinematics()
+        if self.f0 is None:
+            from .forces import reference_forces
+            self.f0 = reference_forces(self)
+        self.f0 = self._vector("f0", self.f0, self.n_c)
+        self.K_q = self._joint_stiffness(self.joint_stiffness)
+        self._statics()
+
+    # -- validation -----------------------------------------------------------------------------
+    def _check_contacts(self):
+        if not self.contacts:
+            raise ModelError("a stance needs at least one contact")
+        labels = [c.label for c in self.contacts]
+        dup = sorted({x for x in labels if labels.count(x) > 1})
+        if dup:
+            raise ModelError(f"contacts {dup} appear twice; give them distinct names")
+        for c in self.contacts:
+            c.check()
+            self.robot.frame_id(c.frame)
+
+    def _vector(self, name, v, n):
+        if v is None:
+            return np.zeros(n)
+        a = np.asarray(v, dtype=float)
+        if a.shape != (n,):
+            raise ParameterError(f"{name}: expected shape ({n},), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ParameterError(f"{name}: non-finite value")
+        return a
+
+    def _joint_stiffness(self, k):
+        n = self.robot.n_q
+        if k is None:
+            k = JOINT_STIFFNESS
+        K = np.asarray(k, dtype=float)
+        if K.ndim == 0:
+            K = np.full(n, float(K))
+        if K.ndim == 1:
+            if K.shape != (n,) or not np.all(K > 0):
+                raise ParameterError(f"joint_stiffness: expected {n} positive values, got shape {K.shape}")
+            return np.diag(K)
+        if K.shape != (n, n):
+            raise ParameterError(f"joint_stiffness: expected shape ({n}, {n}), got {K.shape}")
+        return K
+
+    # -- kinematics and statics -----------------------------------------------------------------
+    @property
+    def n_c(self) -> int:
+        return sum(c.dim for c in self.contacts)
+
+    def slices(self) -> list:
+        out, k = [], 0
+        for c in self.contacts:
+            out.append(slice(k, k + c.dim))
+            k += c.dim
+        return out
+
+    def _kinematics(self):
+        """Add one operational frame per contact point; stack the contact Jacobian."""
+        pin, robot = self.robot.pin, self.robot
+        self.model = robot.model.copy() if hasattr(robot.model, "copy") else robot.model
+        self.frames = []
+        for c in self.contacts:
+            parent = self.model.frames[robot.frame_id(c.frame)]
+            placement = parent.placement * pin.SE3(np.eye(3), np.asarray(c.offset, dtype=float))
+            name = f"fundamental_contact_{len(self.frames)}"
+            self.frames.append(self.model.addFrame(
+                pin.Frame(name, parent.parentJoint, robot.frame_id(c.frame), placement, pin.FrameType.OP_FRAME)))
+        self.data = self.model.createData()
+        q = robot.q
+        self.J_c = self.contact_jacobian(q)
+        self.G_b, self.J = self.J_c[:, :6].T.copy(), self.J_c[:, 6:].copy()
+        self.points = np.array([self.data.oMf[f].translation for f in self.frames])
+        g = pin.computeGeneralizedGravity(self.model, self.data, q)
+        self.w_g, self.g_q = -g[:6], g[6:]
+        Jg = pin.jacobianCenterOfMass(self.model, self.data, q)
+        self.J_gb, self.J_g = Jg[:, :6].copy(), Jg[:, 6:].copy()
+        self.com = self.data.com[0].copy()
+
+    def contact_jacobian(self, q) -> np.ndarray:
+        pin, model, data = self.robot.pin, self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        return np.vstack([pin.getFrameJacobian(model, data, f, LWA)[:c.dim]
+                          for f, c in zip(self.frames, self.contacts)])
+
+    def static_force(self, q) -> np.ndarray:
+        """F(q) = J_c(q)^T f_0 + g(q): what the joints and the base must balance."""
+        return self.contact_jacobian(q).T @ self.f0 + self.robot.pin.computeGeneralizedGravity(
+            self.model, self.data, q)
+
+    def _statics(self):
+        pin, model, data, q = self.robot.pin, self.model, self.data, self.robot.q
+        nv = model.nv
+        dF = np.zeros((nv, nv))
+        for k in range(nv):  # dJ/dt is linear in v: one tangent direction per column
+            v = np.zeros(nv)
+            v[k] = 1.0
+            pin.computeJointJacobiansTimeVariation(model, data, q, v)
+            pin.updateFramePlacements(model, data)
+            dJ = np.vstack([pin.getFrameJacobianTimeVariation(model, data, f, LWA)[:c.dim]
+                            for f, c in zip(self.frames, self.contacts)])
+            dF[:, k] = dJ.T @ self.f0
+        dF += pin.computeGeneralizedGravityDerivatives(model, data, q)
+        self.dF = dF
+        self.U_b, self.Q_b, self.U, self.Q = dF[:6, :6], dF[:6, 6:], dF[6:, :6], dF[6:, 6:]
+        self.tau0 = self.J.T @ self.f0 + self.g_q
+
+    # -- the FLME -------------------------------------------------------------------------------
+    def stiffness(self) -> np.ndarray:
+        return np.diag(np.concatenate([np.full(c.dim, c.stiffness) for c in self.contacts]))
+
+    def params(self, joints="elastic", geometric=True, com=True) -> dict:
+        p = {"G_b": self.G_b, "J": self.J, "K_c": self.stiffness()}
+        if joints == "elastic":
+            p["K_q"] = self.K_q
+        if geometric:
+            p.update(Q=self.Q, U=self.U, Q_b=self.Q_b, U_b=self.U_b)
+        if com:
+            p.update(J_g=self.J_g, J_gb=self.J_gb)
+        return p
+
+    def system(self, joints="elastic", geometric=True, com=True):
+        from .models import humanoid
+        return humanoid(joints=joints, geometric=geometric, com=com)
+
+    def canonical(self, joints="elastic", geometric=True, com=True):
+        """The numeric canonical form (dense solve) at this stance."""
+        from .canonical import numeric_canonical_form
+        system = self.system(joints, geometric, com)
+        return numeric_canonical_form(system, self.params(joints, geometric, com))
+
+    def residuals(self) -> dict:
+        """Equilibrium at the reference, checked against pinocchio's RNEA with external forces."""
+        pin, model, data, q = self.robot.pin, self.model, self.data, self.robot.q
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        pin.framesForwardKinematics(model, data, q)
+        for f, c, s in zip(self.frames, self.contacts, self.slices()):
+            fr = model.frames[f]
+            lam = -self.f0[s]  # the environment's force on the robot, world axes at the point
+            wrench = np.concatenate([lam, np.zeros(3)]) if c.dim == 3 else lam
+            # world-aligned wrench at the contact point -> the parent joint's local frame
+            M = pin.SE3(np.eye(3), data.oMf[f].translation)
+            local = data.oMi[fr.parentJoint].actInv(M.act(pin.Force(wrench)))
+            fext[fr.parentJoint] += local
+        rnea = pin.rnea(model, data, q, np.zeros(model.nv), np.zeros(model.nv), fext)
+        return {"base": np.abs(self.G_b @ self.f0 - self.w_g - self.w_e0).max(),
+                "base (rnea)": np.abs(rnea[:6] - self.w_e0).max(),
+                "joints (rnea)": np.abs(rnea[6:] - self.tau0).max()}
+
+    def with_forces(self, f0) -> "Stance":
+        return Stance(self.robot, self.contacts, f0=f0, w_e0=self.w_e0, joint_stiffness=self.joint_stiffness)
+
+
+__all__ = ["Contact", "Humanoid", "Stance", "foot_corners", "tangents", "ROBOTS", "replace"]
