@@ -199,6 +199,13 @@ class ForceResult:
     value: float | None = None
     q_r: np.ndarray | None = None
     detail: str = ""
+    duals: dict | None = None   # |multiplier| per constraint label: which limits bind
+
+    def binding(self, rtol=1e-6) -> list:
+        if not self.duals:
+            return []
+        top = max(self.duals.values())
+        return [k for k, v in self.duals.items() if v > rtol * max(top, 1e-300)]
 
     @property
     def ok(self) -> bool:
@@ -236,15 +243,13 @@ def _clarabel(P, q, A, b, cones):
     solver = clarabel.DefaultSolver(sps.csc_matrix(P), q, sps.csc_matrix(A), b, cones, settings)
     sol = solver.solve()
     status = str(sol.status)
-    if "Solved" in status and "Almost" not in status:
-        return "optimal", np.array(sol.x)
-    if "AlmostSolved" in status:
-        return "optimal", np.array(sol.x)  # verified against the constraints afterwards
+    if "Solved" in status:  # AlmostSolved too: the point is verified against the constraints afterwards
+        return "optimal", np.array(sol.x), np.array(sol.z)
     if "PrimalInfeasible" in status:
-        return "infeasible", None
+        return "infeasible", None, None
     if "DualInfeasible" in status:
-        return "unbounded", None
-    return f"failed ({status})", None
+        return "unbounded", None, None
+    return f"failed ({status})", None, None
 
 
 def _socp(fs: ForceSet, cons: Constraints, P_z, q_z, t_mode):
@@ -276,8 +281,18 @@ def _socp(fs: ForceSet, cons: Constraints, P_z, q_z, t_mode):
                             np.hstack([-T @ fs.B, np.zeros((T.shape[0], 1))])]))
         b.append(np.concatenate([[c0 @ fs.a + h0], T @ fs.a]))
         cones.append(clarabel.SecondOrderConeT(1 + T.shape[0]))
-    status, x = _clarabel(P, q, np.vstack(A), np.concatenate(b), cones)
-    return status, (None if x is None else x[:nz]), (None if x is None else x[nz])
+    status, x, y = _clarabel(P, q, np.vstack(A), np.concatenate(b), cones)
+    if x is None:
+        return status, None, None, None
+    # multipliers: one per linear row, the norm of the block per cone
+    at = fs.d.size + (t_mode == "zero")
+    nG = cons.G.shape[0]
+    duals = list(np.abs(y[at:at + nG]))
+    at += nG
+    for _ in cons.socs:
+        duals.append(np.linalg.norm(y[at:at + 3]))
+        at += 3
+    return status, x[:nz], x[nz], np.array(duals)
 
 
 def _casadi_qp(fs: ForceSet, cons: Constraints, P_z, q_z, t_mode, solver):
@@ -305,14 +320,17 @@ def _casadi_qp(fs: ForceSet, cons: Constraints, P_z, q_z, t_mode, solver):
     stats = S.stats()
     x = np.array(r["x"]).ravel()
     if stats.get("success"):
-        return "optimal", x[:nz], (x[nz] if with_t else 0.0)
-    text = str(stats.get("return_status", stats.get("unified_return_status", "")))
-    low = (text + str(stats.get("unified_return_status", ""))).lower()
+        duals = np.abs(np.array(r["lam_a"]).ravel()[fs.C.shape[0]:])
+        return "optimal", x[:nz], (x[nz] if with_t else 0.0), duals
+    text = str(stats.get("return_status", ""))
+    if solver == "daqp":  # DAQP's exit flags: -1 infeasible, -3 unbounded
+        text = {"-1": "infeasible", "-3": "unbounded"}.get(text, f"DAQP exit flag {text}")
+    low = text.lower()
     if "infeas" in low:
-        return "infeasible", None, None
+        return "infeasible", None, None, None
     if "unbounded" in low:
-        return "unbounded", None, None
-    return f"failed ({text})", None, None
+        return "unbounded", None, None, None
+    return f"failed ({text})", None, None, None
 
 
 def default_solver(cone: str, objective: str) -> str:
@@ -345,17 +363,19 @@ def optimize(fs: ForceSet, contacts, objective="margin", cone="exact", facets=4,
     else:  # min ||a + B z||^2
         P_z, q_z, t_mode = fs.B.T @ fs.B, np.concatenate([fs.B.T @ fs.a, [0.0]]), "zero"
     if solver == "clarabel":
-        status, z, t = _socp(fs, cons, P_z, q_z, t_mode)
+        status, z, t, duals = _socp(fs, cons, P_z, q_z, t_mode)
     elif solver == "ipopt":
-        status, z, t = _ipopt(fs, cons, P_z, q_z, t_mode)
+        status, z, t, duals = _ipopt(fs, cons, P_z, q_z, t_mode)
     else:
         if cons.socs:
             raise ParameterError(f"{solver} cannot take exact cones; use cone='inner' or 'outer'")
         if solver == "daqp" and name != "min_norm":
             raise ParameterError(f"daqp needs a positive definite Hessian and cannot solve the {name} LP; "
                                  f"use highs or qpoases")
-        status, z, t = _casadi_qp(fs, cons, P_z, q_z, t_mode, solver)
+        status, z, t, duals = _casadi_qp(fs, cons, P_z, q_z, t_mode, solver)
     res = ForceResult(status, fs.name, label, name, solver, z=z)
+    if duals is not None:
+        res.duals = dict(zip(cons.labels, duals))
     if z is None:
         return res
     if name == "margin":
@@ -399,10 +419,10 @@ def _ipopt(fs, cons, P_z, q_z, t_mode):
     st = S.stats()
     xv = np.array(r["x"]).ravel()
     if st["success"]:
-        return "optimal", xv[:nz], xv[nz]
+        return "optimal", xv[:nz], xv[nz], np.abs(np.array(r["lam_g"]).ravel()[fs.d.size:])
     if "Infeasible" in st["return_status"]:
-        return "infeasible", None, None
-    return f"failed ({st['return_status']})", None, None
+        return "infeasible", None, None, None
+    return f"failed ({st['return_status']})", None, None, None
 
 
 # -- the barrier --------------------------------------------------------------------------------
