@@ -8,6 +8,9 @@
                               [--structure K_c=diagonal,...] [--outputs named|all|f:sigma_r,...]
                               [--name NAME] [--shape sx|mx|auto] [--force]
 
+    fundamental humanoid push|slope|controllability [--robot talos] [--mu 0.1,0.5] [--cone exact|inner|outer]
+                                                    [--facets K] [--out DIR]
+
 Exit codes: 0 success, 1 a comparison above its tolerance, 2 bad input.
 """
 
@@ -194,6 +197,36 @@ def cmd_design(args) -> int:
     return 0
 
 
+def _floats(text: str, what: str) -> tuple:
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise FundamentalError(f"{what}: expected comma-separated numbers, got {text!r}") from None
+    if not values:
+        raise FundamentalError(f"{what}: no values in {text!r}")
+    return values
+
+
+def cmd_humanoid(args) -> int:
+    from . import humanoid_report as hr
+    from .humanoids import Humanoid
+
+    robot = Humanoid(args.robot)
+    mus = _floats(args.mu, "--mu") if args.mu else hr.DEFAULT_MUS
+    bad = [m for m in mus if not m > 0]
+    if bad:
+        raise FundamentalError(f"--mu: friction coefficients must be positive, got {bad}")
+    cones = (args.cone,) if args.cone else ("exact", "inner")
+    print(f"{args.robot}: {robot.n_q} joints, {robot.mass:.2f} kg, posture {robot.info['posture']}")
+    if args.example == "push":
+        print(hr.push_report(robot, mus, cones, args.facets, args.out))
+    elif args.example == "slope":
+        print(hr.slope_report(robot, mus, cones, args.facets, args.out, grid=not args.no_grid))
+    else:
+        print(hr.controllability_report(robot, args.out))
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(prog="fundamental", description=__doc__.split("\n")[0])
     sub = top.add_subparsers(dest="command", required=True)
@@ -256,6 +289,19 @@ def parser() -> argparse.ArgumentParser:
     d = sub.add_parser("design", help="compare gripper designs (active surfaces, synergies) by their ellipsoids")
     d.add_argument("--plot", metavar="FILE", help="draw the ellipses side by side (PNG)")
     d.set_defaults(func=cmd_design)
+
+    from .humanoids import ROBOTS
+    h = sub.add_parser("humanoid", help="the thesis humanoid examples on a URDF humanoid (MATH.md 4-5)")
+    h.add_argument("example", choices=["push", "slope", "controllability"],
+                   help="push: largest push on a heavy object over foot friction; slope: steepest slope over "
+                        "friction; controllability: rank R_f against n_c - 6 with knee and torso contacts")
+    h.add_argument("--robot", choices=sorted(ROBOTS), default="talos")
+    h.add_argument("--mu", help="comma-separated foot friction coefficients (default 0.1,0.15,0.2,0.3,0.5,0.8)")
+    h.add_argument("--cone", choices=["exact", "inner", "outer"], help="friction cone model (default: exact and inner)")
+    h.add_argument("--facets", type=int, default=4, help="facets of a pyramid cone (default 4)")
+    h.add_argument("--no-grid", action="store_true", help="slope: skip the left/right friction grid")
+    h.add_argument("--out", metavar="DIR", help="write the tables (Markdown) and figures (PNG) there")
+    h.set_defaults(func=cmd_humanoid)
     return top
 
 

@@ -225,7 +225,7 @@ def _verify(res: ForceResult, fs: ForceSet, cons: Constraints, need_margin=0.0) 
     eq = np.abs(fs.C @ res.z - fs.d).max() if fs.d.size else 0.0
     margin = cons.margins(f).min() if cons.G.size or cons.socs else np.inf
     res.f, res.margin = f, float(margin)
-    if eq > FEAS_TOL * scale or margin < need_margin - FEAS_TOL * scale:
+    if res.ok and (eq > FEAS_TOL * scale or margin < need_margin - FEAS_TOL * scale):
         res.status = "inaccurate"
         res.detail = f"equality residual {eq:.2e}, smallest margin {margin:.2e}"
     if res.ok and fs.E is not None:

@@ -11,7 +11,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -118,36 +118,38 @@ def gravity_wrench(stance, theta: float, recentre=True, heading=0.0) -> np.ndarr
     return np.concatenate([R.T @ F, R.T @ np.cross(c - p, F)])
 
 
-def stands(stance, theta, cone="exact", facets=4, recentre=True) -> bool:
+def stands(stance, contacts, theta, cone="exact", facets=4, recentre=True) -> bool:
     fs = forces.rigid_set(stance, gravity_wrench(stance, theta, recentre))
-    res = optimize(fs, stance.contacts, "min_norm", cone, facets)
+    res = optimize(fs, contacts, "min_norm", cone, facets)
     if res.status not in ("optimal", "infeasible"):
         raise RuntimeError(f"slope at {np.degrees(theta):.3f} deg: solver {res.solver} returned {res.status}")
     return res.ok
 
 
-def slope_stance(robot: Humanoid, mu_left: float, mu_right: float, feet="corners"):
-    left, right = robot.info["feet"]
-    contacts = [c for f, mu in ((left, mu_left), (right, mu_right))
-                for c in (robot.feet(feet, mu=mu)) if c.frame == f]
-    return robot.stance(contacts)
+def slope_stance(robot: Humanoid, feet="corners"):
+    """Both feet on the ground; the friction is set per query (``steepest_slope``)."""
+    return robot.stance(robot.feet(feet))
 
 
-def steepest_slope(robot: Humanoid, mu_left: float, mu_right: float | None = None, cone="exact", facets=4,
-                   recentre=True, tol_deg=1e-3, feet="corners") -> float:
-    """The steepest inclination (degrees) at which some contact force balances gravity."""
-    stance = slope_stance(robot, mu_left, mu_left if mu_right is None else mu_right, feet)
+def steepest_slope(stance, mu_left: float, mu_right: float | None = None, cone="exact", facets=4,
+                   recentre=True, tol_deg=1e-3) -> float:
+    """The steepest inclination (degrees) at which some contact force balances gravity, by
+    bisection on the inclination (feasibility is monotone in it for a convex stance)."""
+    left = stance.robot.info["feet"][0]
+    mu_right = mu_left if mu_right is None else mu_right
+    contacts = [replace(c, mu=mu_left if c.frame == left else mu_right) for c in stance.contacts]
     lo, hi = 0.0, np.radians(85.0)
-    if not stands(stance, lo, cone, facets, recentre):
+    if not stands(stance, contacts, lo, cone, facets, recentre):
         return 0.0
     while np.degrees(hi - lo) > tol_deg:
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if stands(stance, mid, cone, facets, recentre) else (lo, mid)
+        lo, hi = (mid, hi) if stands(stance, contacts, mid, cone, facets, recentre) else (lo, mid)
     return float(np.degrees(lo))
 
 
-def slope_grid(robot, mus_left, mus_right, **kw) -> np.ndarray:
-    return np.array([[steepest_slope(robot, a, b, **kw) for b in mus_right] for a in mus_left])
+def slope_grid(stance, mus_left, mus_right, **kw) -> np.ndarray:
+    """Steepest slope (degrees) for each (left, right) foot friction pair."""
+    return np.array([[steepest_slope(stance, a, b, **kw) for b in mus_right] for a in mus_left])
 
 
 # -- contact-force controllability --------------------------------------------------------------

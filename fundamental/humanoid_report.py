@@ -1,0 +1,138 @@
+"""Tables and figures of the humanoid examples (``fundamental humanoid push|slope|controllability``).
+
+Nothing is written unless an output directory is given; figures are PNG (matplotlib, Agg).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from . import locomanipulation as lm
+
+DEFAULT_MUS = (0.1, 0.15, 0.2, 0.3, 0.5, 0.8)
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _out(out) -> Path | None:
+    if out is None:
+        return None
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+# -- push ---------------------------------------------------------------------------------------
+def push_table(rows) -> str:
+    lines = ["| foot mu | set | cones | push per hand (N) | binds | tipping limit (N) |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        force = f"{r.force:.2f}" if r.force is not None else "-"
+        tip = f"{r.tipping_force:.2f}" if r.tipping_force is not None else "-"
+        lines.append(f"| {r.mu:g} | {r.set} | {r.cone} | {force} | {r.binding} | {tip} |")
+    return "\n".join(lines)
+
+
+def push_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out=None) -> str:
+    rows = [r for cone in cones for r in lm.push(robot, mus, cone, facets)]
+    text = push_table(rows)
+    rigid = {(r.mu, r.cone): r.force for r in rows if r.set == "rigid"}
+    drops = [1 - r.force / rigid[r.mu, r.cone] for r in rows
+             if r.set == "compliant" and r.force is not None and rigid.get((r.mu, r.cone))]
+    if drops:
+        text += (f"\n\ncompliance-aware push is {100 * min(drops):.0f}-{100 * max(drops):.0f}% below the "
+                 f"rigid-body one")
+    out = _out(out)
+    if out:
+        (out / "push.md").write_text(text + "\n")
+        plt = _plt()
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for (cone, which), style in zip([(c, s) for c in cones for s in ("rigid", "compliant")],
+                                        ["-", "--", ":", "-."]):
+            pts = [r for r in rows if r.cone.startswith(cone) and r.set == which and r.force is not None]
+            ax.plot([r.mu for r in pts], [r.force for r in pts], style, label=f"{which}, {pts[0].cone if pts else cone}")
+            for r in pts:
+                ax.plot(r.mu, r.force, "s" if r.binding == "tipping" else "o", color=ax.lines[-1].get_color())
+        ax.set(xlabel="foot friction mu", ylabel="push per hand (N)",
+               title="largest push (square: tipping binds, circle: slipping)")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / "push.png", dpi=120)
+        plt.close(fig)
+        text += f"\n\nwrote {out / 'push.md'} and {out / 'push.png'}"
+    return text
+
+
+# -- slope --------------------------------------------------------------------------------------
+def slope_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out=None, grid=True) -> str:
+    stance = lm.slope_stance(robot)
+    curves = {(cone, rc): [lm.steepest_slope(stance, mu, cone=cone, facets=facets, recentre=rc) for mu in mus]
+              for cone in cones for rc in (True, False)}
+    lines = ["| foot mu | atan(mu) | " + " | ".join(f"{c}{', CoM re-centred' if rc else ''}" for c, rc in curves)
+             + " |", "|---" * (2 + len(curves)) + "|"]
+    for i, mu in enumerate(mus):
+        lines.append(f"| {mu:g} | {np.degrees(np.arctan(mu)):.2f} | "
+                     + " | ".join(f"{v[i]:.2f}" for v in curves.values()) + " |")
+    text = "steepest slope (degrees), robot facing uphill\n\n" + "\n".join(lines)
+    table = lm.slope_grid(stance, mus, mus, cone=cones[0], facets=facets) if grid else None
+    if table is not None:
+        head = "| left \\ right | " + " | ".join(f"{m:g}" for m in mus) + " |"
+        rows = [f"| {a:g} | " + " | ".join(f"{v:.2f}" for v in row) + " |" for a, row in zip(mus, table)]
+        text += (f"\n\ndifferent friction on the two feet ({cones[0]} cones, CoM re-centred):\n\n"
+                 + "\n".join([head, "|---" * (len(mus) + 1) + "|"] + rows))
+    out = _out(out)
+    if out:
+        (out / "slope.md").write_text(text + "\n")
+        plt = _plt()
+        fig, axes = plt.subplots(1, 2 if grid else 1, figsize=(11 if grid else 6, 4.2))
+        ax = axes[0] if grid else axes
+        ax.plot(mus, np.degrees(np.arctan(mus)), "k:", label="atan(mu)")
+        for (cone, rc), v in curves.items():
+            ax.plot(mus, v, "-o" if rc else "--x", label=f"{cone}{', CoM re-centred' if rc else ''}")
+        ax.set(xlabel="foot friction mu", ylabel="steepest slope (deg)", title="standing on a slope")
+        ax.legend(fontsize=8)
+        if grid:
+            im = axes[1].imshow(table, origin="lower", extent=(0, len(mus), 0, len(mus)), cmap="viridis")
+            axes[1].set_xticks(np.arange(len(mus)) + 0.5, [f"{m:g}" for m in mus])
+            axes[1].set_yticks(np.arange(len(mus)) + 0.5, [f"{m:g}" for m in mus])
+            axes[1].set(xlabel="right foot mu", ylabel="left foot mu", title="steepest slope (deg)")
+            fig.colorbar(im, ax=axes[1])
+        fig.tight_layout()
+        fig.savefig(out / "slope.png", dpi=120)
+        plt.close(fig)
+        text += f"\n\nwrote {out / 'slope.md'} and {out / 'slope.png'}"
+    return text
+
+
+# -- controllability ----------------------------------------------------------------------------
+def controllability_report(robot, out=None) -> str:
+    rows = lm.controllability(robot)
+    lines = ["| contacts | n_c | n_c - 6 | rank R_f (no geometric terms) | rank R_f | rank [R_f; R_xg] | "
+             "rank R_f + 3 |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r.case} | {r.n_c} | {r.internal} | {r.rank_rigid} | {r.rank_geometric} | "
+                     f"{r.rank_with_com} | {r.expected_with_com} |")
+    text = ("contact-force controllability: a rank below n_c - 6 means internal forces the joints "
+            "cannot steer\n\n" + "\n".join(lines))
+    out = _out(out)
+    if out:
+        (out / "controllability.md").write_text(text + "\n")
+        plt = _plt()
+        fig, ax = plt.subplots(figsize=(7, 4))
+        x = np.arange(len(rows))
+        ax.bar(x - 0.2, [r.internal for r in rows], 0.4, label="n_c - 6 (internal forces)")
+        ax.bar(x + 0.2, [r.rank_geometric for r in rows], 0.4, label="rank R_f (controllable)")
+        ax.set_xticks(x, [r.case for r in rows], rotation=20, ha="right", fontsize=8)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(out / "controllability.png", dpi=120)
+        plt.close(fig)
+        text += f"\n\nwrote {out / 'controllability.md'} and {out / 'controllability.png'}"
+    return text
