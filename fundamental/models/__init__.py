@@ -1,6 +1,10 @@
-"""Model builders: each returns a BlockSystem."""
+"""Model builders: each returns a BlockSystem. ``wholebody`` is the one builder (MATH.md 6);
+``grasp`` (MATH.md 1) and ``humanoid`` (MATH.md 4) are presets of it."""
 
-from .grasp import LEVELS, NAMED_STACKS, grasp
+from .actuation import LEVELS, NAMED_STACKS
+from .grasp import grasp
 from .humanoid import humanoid
+from .wholebody import Body, Chains, Contacts, humanoid_with_box, wholebody
 
-__all__ = ["grasp", "humanoid", "LEVELS", "NAMED_STACKS"]
+__all__ = ["grasp", "humanoid", "humanoid_with_box", "wholebody", "Body", "Chains", "Contacts", "LEVELS",
+           "NAMED_STACKS"]
