@@ -115,19 +115,31 @@ class Definition:
     sign: int = 1  # the pivot block was sign * block
 
 
-class SymbolicAlgebra:
-    """Blocks are Polys; a composite pivot gets a name and a definition line."""
+class OverBudget(Exception):
+    """A block grew past the algebra's term budget: this pivot order is swelling."""
 
-    def __init__(self, system):
+
+class SymbolicAlgebra:
+    """Blocks are Polys; a composite pivot gets a name and a definition line. ``max_terms``
+    stops an elimination whose blocks swell (``gerome.plan`` sets it from the best order found
+    so far, so that a hopeless order is abandoned instead of running for minutes)."""
+
+    def __init__(self, system, max_terms=None):
         self.pivot_names = system.pivot_names
         self.taken = set(system.parameters)
         self.definitions: list[Definition] = []
+        self.max_terms = max_terms
+
+    def _budget(self, p):
+        if self.max_terms is not None and len(p.terms) > self.max_terms:
+            raise OverBudget(f"a block of {len(p.terms)} terms")
+        return p
 
     def mul(self, a, b):
-        return a @ b
+        return self._budget(a @ b)
 
     def sub(self, a, b):
-        return a - b
+        return self._budget(a - b)
 
     def neg(self, a):
         return -a
@@ -214,10 +226,10 @@ class PairAlgebra:
         self.definitions = symbolic.definitions
 
     def mul(self, a, b):
-        return (a[0] @ b[0], a[1] @ b[1])
+        return (self.s.mul(a[0], b[0]), a[1] @ b[1])
 
     def sub(self, a, b):
-        return (a[0] - b[0], a[1] - b[1])
+        return (self.s.sub(a[0], b[0]), a[1] - b[1])
 
     def neg(self, a):
         return (-a[0], -a[1])

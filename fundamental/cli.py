@@ -29,8 +29,10 @@ from .params import parse_sizes
 
 
 def _model_args(p: argparse.ArgumentParser):
-    p.add_argument("model", choices=["grasp", "humanoid"],
-                   help="grasp: the FGE of MATH.md 1; humanoid: the FLME of MATH.md 4")
+    p.add_argument("model", choices=["grasp", "humanoid", "humanoid-box"],
+                   help="grasp: the FGE of MATH.md 1; humanoid: the FLME of MATH.md 4; humanoid-box: the "
+                        "whole-body equation of MATH.md 6 for a humanoid carrying a box (feet on the ground, "
+                        "hands on the box)")
     p.add_argument("--levels", default=None,
                    help="grasp: a named stack (rigid, elastic, hard_synergy, soft_synergy, soft_synergy_elastic, "
                         "adaptive_synergy) or comma-separated levels; default soft_synergy_elastic")
@@ -48,10 +50,11 @@ def _build(args):
                                   ("--planar", args.planar), ("--object-jacobian", args.object_jacobian)) if on]
     humanoid_only = [f for f, on in (("--joints", args.joints is not None), ("--no-geometric", args.no_geometric),
                                      ("--no-com", args.no_com)) if on]
-    if args.model == "humanoid":
+    if args.model in ("humanoid", "humanoid-box"):
         if grasp_only:
-            raise FundamentalError(f"{', '.join(grasp_only)}: options of the grasp model, not of humanoid")
-        system = models.humanoid(args.joints or "elastic", geometric=not args.no_geometric, com=not args.no_com)
+            raise FundamentalError(f"{', '.join(grasp_only)}: options of the grasp model, not of {args.model}")
+        build = models.humanoid if args.model == "humanoid" else models.humanoid_with_box
+        system = build(args.joints or "elastic", geometric=not args.no_geometric, com=not args.no_com)
     else:
         if humanoid_only:
             raise FundamentalError(f"{', '.join(humanoid_only)}: options of the humanoid model, not of grasp")

@@ -33,6 +33,8 @@ def default_sizes(system) -> dict:
     if "n_w" not in system.fixed_sizes:
         sizes["n_w"] = 6
     used = {str(s) for s in system.size_symbols()}
+    # sizes the table does not know (a whole-body model's n_f, n_h, ...): the model's generic ones
+    sizes.update({str(s): v for s, v in system.generic_sizes.items() if str(s) not in sizes})
     return {k: v for k, v in sizes.items() if k in used}
 
 

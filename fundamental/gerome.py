@@ -19,7 +19,7 @@ import numpy as np
 import sympy as sp
 
 from . import printing
-from .algebra import Evaluator, NumericAlgebra, PairAlgebra, SymbolicAlgebra, numeric_rank
+from .algebra import Evaluator, NumericAlgebra, OverBudget, PairAlgebra, SymbolicAlgebra, numeric_rank
 from .errors import InadmissibleInputs, ModelError, SingularPivot
 from .params import random_params
 
@@ -44,6 +44,9 @@ METHODS = {
     "primitive_first": {},
 }
 POLICIES = tuple(METHODS)
+# A pivot order whose blocks grow past BUDGET_FACTOR times the largest block of the best order
+# found so far (and past BUDGET_FLOOR terms) is abandoned: it would not print shorter anyway.
+BUDGET_FACTOR, BUDGET_FLOOR = 50, 5000
 
 
 @dataclass(frozen=True)
@@ -188,14 +191,16 @@ def plan(system, inputs=None, generic_sizes=None, policies=None) -> tuple[Result
         if policy not in METHODS:
             raise ModelError(f"unknown pivot policy {policy!r}; policies are {list(METHODS)}")
     ev = twin_values(system, generic_sizes)
-    best, stuck = None, None
+    best, stuck, budget = None, None, None
     for policy in policies:
-        sym = SymbolicAlgebra(system)
+        sym = SymbolicAlgebra(system, max_terms=budget)
         rows = _table(system, lambda p: (p, ev(p)))
         try:
             res = eliminate(system, inputs, PairAlgebra(sym), rows, _chooser(policy, system))
         except Stuck as e:
             stuck = stuck or e
+            continue
+        except OverBudget:
             continue
         res.policy = policy
         res.maps = {key: v[0] for key, v in res.maps.items()}
@@ -207,6 +212,9 @@ def plan(system, inputs=None, generic_sizes=None, policies=None) -> tuple[Result
         cost = (defs + sum(v for key, v in size.items() if key in named), sum(size.values()))
         if best is None or cost < best[0]:
             best = (cost, res, sym)
+            # later orders may not grow any block far beyond the largest this one needed
+            largest = max([len(p.terms) for p in res.maps.values()] + [len(d.block.terms) for d in sym.definitions])
+            budget = max(BUDGET_FLOOR, BUDGET_FACTOR * largest)
     if best is None:
         raise _inadmissible(system, inputs, stuck, ev)
     return best[1], best[2]
