@@ -25,6 +25,10 @@ says "optimal" on a point that violates them gives status "inaccurate", never a 
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import os
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,6 +64,12 @@ def _facets(k: int) -> np.ndarray:
 
 def constraints(contacts, n_f: int, cone="exact", facets=4) -> Constraints:
     """The margins of every contact, in the components of f (robot on environment)."""
+    return _constraints(tuple(contacts), n_f, cone, facets)
+
+
+@functools.lru_cache(maxsize=256)
+def _constraints(contacts, n_f, cone, facets) -> Constraints:
+    # cached: contacts are immutable, and sweeps (friction grids, slope bisection) repeat them
     if cone not in CONES:
         raise ParameterError(f"cone must be one of {CONES}, got {cone!r}")
     if cone != "exact" and (not isinstance(facets, (int, np.integer)) or facets < 3):
@@ -200,6 +210,7 @@ class ForceResult:
     q_r: np.ndarray | None = None
     detail: str = ""
     duals: dict | None = None   # |multiplier| per constraint label: which limits bind
+    solve_time: float | None = None  # the solver's own wall time (s), from its statistics
 
     def binding(self, rtol=1e-6) -> list:
         if not self.duals:
@@ -243,6 +254,7 @@ def _clarabel(P, q, A, b, cones):
     solver = clarabel.DefaultSolver(sps.csc_matrix(P), q, sps.csc_matrix(A), b, cones, settings)
     sol = solver.solve()
     status = str(sol.status)
+    _timing["solve"] = sol.solve_time
     if "Solved" in status:  # AlmostSolved too: the point is verified against the constraints afterwards
         return "optimal", np.array(sol.x), np.array(sol.z)
     if "PrimalInfeasible" in status:
@@ -295,6 +307,45 @@ def _socp(fs: ForceSet, cons: Constraints, P_z, q_z, t_mode):
     return status, x[:nz], x[nz], np.array(duals)
 
 
+_CONICS = {}
+_timing = {}  # the last solver's own wall time, from its statistics (ForceResult.solve_time)
+
+
+def _conic(solver, h_sp, a_sp):
+    """One CasADi conic per solver and sparsity pattern: building it costs far more than a solve
+    (a slope bisection or a friction sweep reuses it)."""
+    import casadi as ca
+
+    key = (solver, h_sp.serialize(), a_sp.serialize())
+    if key not in _CONICS:
+        opts = {"error_on_fail": False}
+        if solver == "qpoases":
+            opts["printLevel"] = "none"
+        elif solver == "highs":
+            opts["highs"] = {"output_flag": False}
+        with _quiet(solver == "qpoases"):
+            _CONICS[key] = ca.conic("forces", solver, {"h": h_sp, "a": a_sp}, opts)
+    return _CONICS[key]
+
+
+@contextlib.contextmanager
+def _quiet(on=True):
+    """qpOASES prints its licence banner from C on every new problem, whatever its print level:
+    silence the process's stdout while it runs."""
+    if not on:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 1)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+
+
 def _casadi_qp(fs: ForceSet, cons: Constraints, P_z, q_z, t_mode, solver):
     """CasADi conic (DAQP, qpOASES, HiGHS): x = [z, t], or x = z when t is fixed at 0 (DAQP
     needs a positive definite Hessian, so t is not carried as a dead variable)."""
@@ -310,14 +361,11 @@ def _casadi_qp(fs: ForceSet, cons: Constraints, P_z, q_z, t_mode, solver):
     A = np.vstack([np.hstack([fs.C, np.zeros((fs.C.shape[0], nx - nz))]), np.hstack([cons.G @ fs.B, -t_col])])
     lba = np.concatenate([fs.d, -(cons.G @ fs.a + cons.h)])
     uba = np.concatenate([fs.d, np.full(cons.G.shape[0], np.inf)])
-    opts = {"error_on_fail": False}
-    if solver == "qpoases":
-        opts["printLevel"] = "none"
-    elif solver == "highs":
-        opts["highs"] = {"output_flag": False}
-    S = ca.conic("forces", solver, {"h": ca.DM(H).sparsity(), "a": ca.DM(A).sparsity()}, opts)
-    r = S(h=H, g=g, a=A, lba=lba, uba=uba, lbx=np.full(nx, -np.inf), ubx=np.full(nx, np.inf))
+    S = _conic(solver, ca.DM(H).sparsity(), ca.DM(A).sparsity())
+    with _quiet(solver == "qpoases"):
+        r = S(h=H, g=g, a=A, lba=lba, uba=uba, lbx=np.full(nx, -np.inf), ubx=np.full(nx, np.inf))
     stats = S.stats()
+    _timing["solve"] = stats.get("t_wall_solver")
     x = np.array(r["x"]).ravel()
     if stats.get("success"):
         duals = np.abs(np.array(r["lam_a"]).ravel()[fs.C.shape[0]:])
@@ -373,7 +421,7 @@ def optimize(fs: ForceSet, contacts, objective="margin", cone="exact", facets=4,
             raise ParameterError(f"daqp needs a positive definite Hessian and cannot solve the {name} LP; "
                                  f"use highs or qpoases")
         status, z, t, duals = _casadi_qp(fs, cons, P_z, q_z, t_mode, solver)
-    res = ForceResult(status, fs.name, label, name, solver, z=z)
+    res = ForceResult(status, fs.name, label, name, solver, z=z, solve_time=_timing.pop("solve", None))
     if duals is not None:
         res.duals = dict(zip(cons.labels, duals))
     if z is None:
@@ -417,6 +465,7 @@ def _ipopt(fs, cons, P_z, q_z, t_mode):
                   {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-10})
     r = S(x0=np.zeros(nz + 1), lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
     st = S.stats()
+    _timing["solve"] = st.get("t_wall_total")
     xv = np.array(r["x"]).ravel()
     if st["success"]:
         return "optimal", xv[:nz], xv[nz], np.abs(np.array(r["lam_g"]).ravel()[fs.d.size:])

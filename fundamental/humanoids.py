@@ -116,7 +116,8 @@ def tangents(n) -> np.ndarray:
     n = unit(n)
     seed = np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0])
     t1 = unit(seed - (seed @ n) * n)
-    return np.vstack([t1, np.cross(n, t1)])
+    t2 = np.array([n[1] * t1[2] - n[2] * t1[1], n[2] * t1[0] - n[0] * t1[2], n[0] * t1[1] - n[1] * t1[0]])
+    return np.vstack([t1, t2])  # np.cross costs ~100 us a call: too much inside optimizer loops
 
 
 class Humanoid:
@@ -327,14 +328,15 @@ class Stance:
         pin, model, data, q = self.robot.pin, self.model, self.data, self.robot.q
         nv = model.nv
         dF = np.zeros((nv, nv))
+        pieces = [(f, s, self.f0[s]) for f, s in zip(self.frames, self.slices())]
+        v = np.zeros(nv)
         for k in range(nv):  # dJ/dt is linear in v: one tangent direction per column
-            v = np.zeros(nv)
+            v[:] = 0.0
             v[k] = 1.0
             pin.computeJointJacobiansTimeVariation(model, data, q, v)
             pin.updateFramePlacements(model, data)
-            dJ = np.vstack([pin.getFrameJacobianTimeVariation(model, data, f, LWA)[:c.dim]
-                            for f, c in zip(self.frames, self.contacts)])
-            dF[:, k] = dJ.T @ self.f0
+            for f, s, f0 in pieces:
+                dF[:, k] += pin.getFrameJacobianTimeVariation(model, data, f, LWA)[:f0.size].T @ f0
         dF += pin.computeGeneralizedGravityDerivatives(model, data, q)
         self.dF = dF
         self.U_b, self.Q_b, self.U, self.Q = dF[:6, :6], dF[:6, 6:], dF[6:, :6], dF[6:, 6:]

@@ -75,7 +75,7 @@ def test_bad_humanoid_model():
 def test_grasp_and_humanoid_blocks_coincide_symbolically(grasp_levels, joints):
     """MATH.md 6: under G <-> G_b, with the signs of u and f flipped, the derived forms (the
     named intermediates' definitions and the maps) are the same expressions."""
-    from fundamental.wholebody import coincide
+    from fundamental.coincidence import coincide
 
     g = F.canonical_form(F.models.grasp(grasp_levels, preload=False))
     h = F.canonical_form(F.models.humanoid(joints, geometric=False, com=False))
