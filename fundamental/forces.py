@@ -103,6 +103,14 @@ def _constraints(contacts, n_f, cone, facets) -> Constraints:
             mu_k = c.mu * (np.cos(np.pi / facets) if cone == "inner" else 1.0)
             for j, d in enumerate(_facets(facets)):
                 row(mu_k * n - d @ T, force, 0.0, f"{name}: friction facet {j}")
+        if c.kind == "soft_finger":  # |moment about n| <= torsion * lambda_n
+            for sign in (1.0, -1.0):
+                r = np.zeros(n_f)
+                r[force] = -c.torsion * n
+                r[k + 3] = sign
+                rows.append(r)
+                h.append(0.0)
+                labels.append(f"{name}: torsion {'+' if sign > 0 else '-'}")
         if c.kind == "surface":
             m_rows = []
             if c.torsion is not None:

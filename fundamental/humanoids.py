@@ -37,6 +37,7 @@ LWA = None  # pinocchio.ReferenceFrame.LOCAL_WORLD_ALIGNED, set on first use (pi
 CONTACT_STIFFNESS = 1e6       # N/m per force component (and N m/rad per moment component)
 JOINT_STIFFNESS = 5e3         # N m/rad per joint
 MU = 0.5
+KINDS = {"point": 3, "soft_finger": 4, "surface": 6}  # force components per contact model
 
 ROBOTS = {
     "talos": dict(
@@ -53,7 +54,8 @@ ROBOTS = {
 class Contact:
     """A contact of the robot with the fixed environment.
 
-    ``kind``: "point" (3-D force) or "surface" (6-D wrench). ``offset``: the contact point in
+    ``kind``: "point" (3-D force), "soft_finger" (force and the moment about the normal: 4-D)
+    or "surface" (6-D wrench). ``offset``: the contact point in
     the frame. ``normal``: the environment's surface normal, pointing into the robot, in the
     world. ``half_size``: the sole's half length and width (surface contacts: the CoP bounds).
     ``torsion``: soft-finger torsion coefficient (|moment about n| <= torsion * normal force).
@@ -72,7 +74,15 @@ class Contact:
 
     @property
     def dim(self) -> int:
-        return 3 if self.kind == "point" else 6
+        return KINDS[self.kind]
+
+    def selection(self) -> np.ndarray:
+        """Rows of the 6-D (force, moment) wrench at the point that this contact transmits."""
+        if self.kind == "point":
+            return np.eye(3, 6)
+        if self.kind == "soft_finger":
+            return np.vstack([np.eye(3, 6), np.concatenate([np.zeros(3), unit(self.normal)])])
+        return np.eye(6)
 
     @property
     def label(self) -> str:
@@ -80,8 +90,10 @@ class Contact:
 
     def check(self):
         where = f"contact {self.label!r}"
-        if self.kind not in ("point", "surface"):
-            raise ModelError(f"{where}: kind must be 'point' or 'surface', got {self.kind!r}")
+        if self.kind not in KINDS:
+            raise ModelError(f"{where}: kind must be one of {sorted(KINDS)}, got {self.kind!r}")
+        if self.kind == "soft_finger" and self.torsion is None:
+            raise ParameterError(f"{where}: a soft finger needs a torsion coefficient (m), e.g. torsion=0.01")
         n = np.asarray(self.normal, dtype=float)
         if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-12:
             raise ParameterError(f"{where}: normal must be a finite non-zero 3-vector, got {self.normal}")
@@ -206,9 +218,17 @@ class Humanoid:
                     for f in self.info["feet"]]
         raise ModelError(f"feet model must be 'corners' or 'surface', got {model!r}")
 
-    def hands(self, normal=(-1.0, 0.0, 0.0), **kw) -> list:
-        """Both grippers as point contacts; by default pushing forward (+x) on an object."""
-        return [Contact(f, "point", normal=normal, **kw) for f in self.info["hands"]]
+    def hands(self, normal=(-1.0, 0.0, 0.0), kind="point", **kw) -> list:
+        """Both grippers as point (or soft-finger) contacts; by default pushing forward (+x)."""
+        return [Contact(f, kind, normal=normal, **kw) for f in self.info["hands"]]
+
+    def knees(self, normal=(-1.0, 0.0, 0.0), **kw) -> list:
+        """Both knees (the knee joints' origins) against a support in front of them."""
+        return [Contact(f, "point", normal=normal, name=f"knee {f}", **kw) for f in self.info["knees"]]
+
+    def torso(self, offset=(-0.15, 0.0, 0.1), normal=(1.0, 0.0, 0.0), **kw) -> Contact:
+        """The torso's back against a wall behind it."""
+        return Contact(self.info["torso"], "point", offset=offset, normal=normal, name="torso (back)", **kw)
 
     def stance(self, contacts, f0=None, w_e0=None, joint_stiffness=None) -> "Stance":
         return Stance(self, contacts, f0=f0, w_e0=w_e0, joint_stiffness=joint_stiffness)
@@ -316,7 +336,7 @@ class Stance:
         pin, model, data = self.robot.pin, self.model, self.data
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        return np.vstack([pin.getFrameJacobian(model, data, f, LWA)[:c.dim]
+        return np.vstack([c.selection() @ pin.getFrameJacobian(model, data, f, LWA)
                           for f, c in zip(self.frames, self.contacts)])
 
     def static_force(self, q) -> np.ndarray:
@@ -328,15 +348,16 @@ class Stance:
         pin, model, data, q = self.robot.pin, self.model, self.data, self.robot.q
         nv = model.nv
         dF = np.zeros((nv, nv))
-        pieces = [(f, s, self.f0[s]) for f, s in zip(self.frames, self.slices())]
+        # (S J6)^T f_0 = J6^T (S^T f_0): each contact's force as a 6-D wrench at its point
+        pieces = [(f, c.selection().T @ self.f0[s]) for f, c, s in zip(self.frames, self.contacts, self.slices())]
         v = np.zeros(nv)
         for k in range(nv):  # dJ/dt is linear in v: one tangent direction per column
             v[:] = 0.0
             v[k] = 1.0
             pin.computeJointJacobiansTimeVariation(model, data, q, v)
             pin.updateFramePlacements(model, data)
-            for f, s, f0 in pieces:
-                dF[:, k] += pin.getFrameJacobianTimeVariation(model, data, f, LWA)[:f0.size].T @ f0
+            for f, wrench in pieces:
+                dF[:, k] += pin.getFrameJacobianTimeVariation(model, data, f, LWA).T @ wrench
         dF += pin.computeGeneralizedGravityDerivatives(model, data, q)
         self.dF = dF
         self.U_b, self.Q_b, self.U, self.Q = dF[:6, :6], dF[:6, 6:], dF[6:, :6], dF[6:, 6:]
@@ -374,7 +395,7 @@ class Stance:
         for f, c, s in zip(self.frames, self.contacts, self.slices()):
             fr = model.frames[f]
             lam = -self.f0[s]  # the environment's force on the robot, world axes at the point
-            wrench = np.concatenate([lam, np.zeros(3)]) if c.dim == 3 else lam
+            wrench = c.selection().T @ lam
             # world-aligned wrench at the contact point -> the parent joint's local frame
             M = pin.SE3(np.eye(3), data.oMf[f].translation)
             local = data.oMi[fr.parentJoint].actInv(M.act(pin.Force(wrench)))

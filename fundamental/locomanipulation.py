@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from . import forces
-from .humanoids import Contact, Humanoid, unit
+from .humanoids import Humanoid, unit
 from .forces import ForceSet, null_basis, optimize, range_basis
 
 G0 = 9.81
@@ -155,10 +155,8 @@ def slope_grid(stance, mus_left, mus_right, **kw) -> np.ndarray:
 # -- contact-force controllability --------------------------------------------------------------
 def contact_cases(robot: Humanoid) -> dict:
     """Contact sets of growing extent on internal limbs."""
-    info = robot.info
     feet, hands = robot.feet("corners"), robot.hands()
-    knee = Contact(info["knees"][0], "point", normal=(-1.0, 0.0, 0.0), name="left knee")
-    torso = Contact(info["torso"], "point", offset=(-0.15, 0.0, 0.1), normal=(1.0, 0.0, 0.0), name="torso (back)")
+    knee, torso = robot.knees()[0], robot.torso()
     return {"feet": feet, "feet + hands": feet + hands, "feet + hands + knee": feet + hands + [knee],
             "feet + hands + knee + torso": feet + hands + [knee, torso],
             "feet (6-D soles) + hands": robot.feet("surface") + hands}

@@ -53,6 +53,20 @@ def test_flat_largest_margin_closed_form(mu, cone, solver, factor):
     assert np.isclose(res.margin, res.value, rtol=1e-6)
 
 
+def test_flat_soft_fingers_torsion_margin():
+    """Soft fingers add |m_n| <= gamma lambda_n: with gamma < mu the torsion margin binds."""
+    st, fs = flat(mu=0.8)
+    soft = [Contact("c", "soft_finger", mu=0.8, torsion=0.05, name=f"c{i}") for i in range(4)]
+    G4 = np.zeros((6, 16))
+    for i in range(4):  # the moment component about z adds to the yaw row
+        G4[:, 4 * i:4 * i + 3] = st.G_b[:, 3 * i:3 * i + 3]
+        G4[5, 4 * i + 3] = 1.0
+    st4 = SimpleNamespace(n_c=16, G_b=G4, w_g=st.w_g, w_e0=np.zeros(6), contacts=soft)
+    res = forces.optimize(forces.rigid_set(st4), soft, "margin", "exact")
+    assert np.isclose(res.value, 0.05 * W / 4, rtol=1e-6)
+    assert np.allclose(res.f[3::4], 0.0, atol=1e-6 * W)  # no torsion at the optimum
+
+
 def test_flat_margin_with_an_upper_bound():
     st, fs = flat(mu=2.0, f_max=W / 4 + 40)
     res = forces.optimize(fs, st.contacts, "margin", "exact")

@@ -33,7 +33,7 @@ def talos(tilted=False):
 def stance(case="feet+hands", tilted=False):
     h = talos(tilted)
     contacts = {"feet+hands": h.feet() + h.hands(),
-                "surface+knee": h.feet("surface") + h.hands() + [Contact("leg_left_4_link", normal=(-1, 0, 0))]}[case]
+                "surface+knee": h.feet("surface") + h.hands(kind="soft_finger", torsion=0.01) + h.knees()[:1]}[case]
     f0 = None
     if tilted:  # any forces will do for the derivative tests; equilibrium is not needed there
         n = sum(c.dim for c in contacts)
