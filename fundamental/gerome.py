@@ -170,8 +170,12 @@ def _chooser(policy: str, system):
             role = system.equations[r].role
             pref = prefs.get((system.variables[k].kind, role), 2 if prefs else 0)
             fill = sum(1 for j in rows if j != r and k in rows[j]) * (len(rows[r]) - 1)
-            size = rows[r][k][0].size() if kind == "composite" else 0
-            return (pref, kind_rank[kind], -k if pref == 1 else k, size, fill, r)
+            block = rows[r][k][0]
+            size = block.size() if kind == "composite" else 0
+            # a symmetric composite pivot is a diagonal Schur complement (a stiffness such as
+            # G K G^T): better conditioned and physically named, unlike a cross term G_o K G_b^T
+            skew = int(kind == "composite" and block.T().terms != block.terms)
+            return (pref, kind_rank[kind], -k if pref == 1 else k, skew, size, fill, r)
         return min(cands, key=key)
     return choose
 

@@ -23,13 +23,12 @@ against finite differences on the configuration manifold.
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .errors import ModelError, ParameterError
-from .robots import example_robot_path
+from .robots import FrameLookup, example_robot_path
 
 LWA = None  # pinocchio.ReferenceFrame.LOCAL_WORLD_ALIGNED, set on first use (pinocchio imports lazily)
 
@@ -132,7 +131,7 @@ def tangents(n) -> np.ndarray:
     return np.vstack([t1, t2])  # np.cross costs ~100 us a call: too much inside optimizer loops
 
 
-class Humanoid:
+class Humanoid(FrameLookup):
     """A floating-base robot from a URDF (free flyer) in a reference posture.
 
     ``robot``: a name in ROBOTS (its URDF and SRDF ship with example-robot-data), or ``urdf``
@@ -190,21 +189,6 @@ class Humanoid:
             return np.concatenate([base, p])
         raise ParameterError(f"posture: expected {model.nq} values (base pose + joints) or {self.n_q} joint "
                              f"values for this robot, got {p.size}")
-
-    @property
-    def frame_names(self) -> list:
-        return [f.name for f in self.model.frames]
-
-    def frame_id(self, name: str) -> int:
-        if not self.model.existFrame(name):
-            close = difflib.get_close_matches(name, self.frame_names, n=4)
-            raise ModelError(f"no frame {name!r} in this robot; closest: {close}")
-        return self.model.getFrameId(name)
-
-    def frame_position(self, name: str, offset=(0, 0, 0)) -> np.ndarray:
-        self.pin.framesForwardKinematics(self.model, self.data, self.q)
-        M = self.data.oMf[self.frame_id(name)]
-        return M.translation + M.rotation @ np.asarray(offset, dtype=float)
 
     # -- standard contact sets ------------------------------------------------------------------
     def feet(self, model="corners", **kw) -> list:

@@ -35,7 +35,23 @@ ROBOTS = {"allegro_right_hand": "allegro_hand_description/urdf/allegro_right_han
           "allegro_left_hand": "allegro_hand_description/urdf/allegro_left_hand.urdf"}
 
 
-class UrdfHand:
+class FrameLookup:
+    """Frames of a pinocchio model by name, with the closest names when one does not exist."""
+
+    model = None
+
+    @property
+    def frame_names(self) -> list:
+        return [f.name for f in self.model.frames]
+
+    def frame_id(self, name: str) -> int:
+        if not self.model.existFrame(name):
+            close = difflib.get_close_matches(name, self.frame_names, n=4)
+            raise ModelError(f"no frame {name!r} in this robot; closest: {close}")
+        return self.model.getFrameId(name)
+
+
+class UrdfHand(FrameLookup):
     """A hand from a URDF; joints are revolute or prismatic, q_ref its reference posture."""
 
     def __init__(self, urdf=None, xml: str | None = None, robot: str | None = None, q_ref=None):
@@ -65,16 +81,6 @@ class UrdfHand:
         # frame poses at the reference (``support`` moves ``data`` to other postures)
         self._reference_poses = [f.homogeneous.copy() for f in self.data.oMf]
         self._joint_points = [m.translation.copy() for m in self.data.oMi]
-
-    @property
-    def frame_names(self) -> list:
-        return [f.name for f in self.model.frames]
-
-    def frame_id(self, name: str) -> int:
-        if not self.model.existFrame(name):
-            close = difflib.get_close_matches(name, self.frame_names, n=4)
-            raise ModelError(f"no frame {name!r} in this URDF; closest: {close}")
-        return self.model.getFrameId(name)
 
     def validate(self, i: int, ct):
         self.frame_id(ct.chain)

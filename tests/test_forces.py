@@ -73,6 +73,20 @@ def test_flat_margin_with_an_upper_bound():
     assert np.isclose(res.value, 40.0, rtol=1e-6)  # f_max - lambda_n binds at even forces
 
 
+def test_talos_two_flat_soles_two_solvers():
+    """A flat two-foot stance with 6-D soles (friction, torsion, centre of pressure): Clarabel
+    and Ipopt agree, and the soles carry the weight with their CoPs inside the soles."""
+    h = Humanoid("talos")
+    st = h.stance(h.feet("surface"))
+    a = forces.optimize(forces.rigid_set(st), st.contacts, "min_norm", "exact", solver="clarabel")
+    b = forces.optimize(forces.rigid_set(st), st.contacts, "min_norm", "exact", solver="ipopt")
+    assert a.ok and b.ok and np.abs(a.f - b.f).max() < 1e-4 * np.abs(a.f).max()
+    lam = -a.f.reshape(2, 6)
+    assert np.isclose(lam[:, 2].sum(), h.mass * 9.81, rtol=1e-9)
+    cop = np.stack([-lam[:, 4] / lam[:, 2], lam[:, 3] / lam[:, 2]], axis=1)  # about each sole's point
+    assert np.all(np.abs(cop) <= np.array(h.info["foot"]) + 1e-9)
+
+
 def test_exact_cones_two_solvers_at_talos():
     st = talos_stance()
     a = forces.optimize(forces.rigid_set(st), st.contacts, "min_norm", "exact", solver="clarabel")

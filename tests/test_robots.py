@@ -84,5 +84,5 @@ def test_urdf_bad_input():
     with pytest.raises(F.ParameterError, match=r"q_ref: expected 16 finite"):
         UrdfHand(robot="allegro_right_hand", q_ref=np.full(16, np.nan))
     hand = UrdfHand(robot="allegro_right_hand")
-    with pytest.raises(F.ModelError, match=r"no frame 'link_3.0_tipp' in this URDF; closest: \['link_3.0_tip'"):
+    with pytest.raises(F.ModelError, match=r"no frame 'link_3.0_tipp' in this robot; closest: \['link_3.0_tip'"):
         Grasp(None, [Contact("link_3.0_tipp")], hand=hand)

@@ -18,21 +18,44 @@ def box_cf(joints, geometric, com):
     key = (joints, geometric, com)
     if key not in _cache:
         sys = F.models.humanoid_with_box(joints, geometric, com)
-        # the displacement method alone: the other orders only print longer here
-        _cache[key] = (sys, F.canonical_form(sys, policies=["displacement_method"]))
+        # the form users get; with elastic joints and geometric terms choosing it takes ~17 s
+        # (every pivot order is tried), so that one case takes the displacement method alone
+        slow = joints == "elastic" and geometric
+        _cache[key] = (sys, F.canonical_form(sys, policies=["displacement_method"] if slow else None))
     return _cache[key]
 
 
 @pytest.mark.parametrize("joints, geometric, com", [("rigid", False, True), ("elastic", False, False),
                                                     ("rigid", True, True), ("elastic", True, True)])
-@given(seed=st.integers(0, 10_000), n_f=st.integers(6, 14), n_h=st.integers(6, 10), n_q=st.integers(6, 12))
+@given(seed=st.integers(0, 10_000), n_f=st.integers(8, 14), n_h=st.integers(7, 10), n_q=st.integers(6, 12))
 def test_humanoid_with_box_against_dense(joints, geometric, com, seed, n_f, n_h, n_q):
+    """More contact components than wrench components on each body: with exactly six, a random
+    G_bf or G_o is square and its conditioning, not the algebra, decides the error."""
     sys, cf = box_cf(joints, geometric, com)
     p = F.random_params(sys, {"n_f": n_f, "n_h": n_h, "n_q": n_q}, np.random.default_rng(seed))
     num, ref = cf.evaluate(p), F.numeric_canonical_form(sys, p)
-    # ten times the grasp tests' allowance: the closed form chains three composite pivots
-    # (C_u, C_u_o, C_q), each inverted on its own, and round-off compounds through them
-    assert_blocks_close([(pq, num.map(*pq), ref.map(*pq)) for pq in ref.pairs()], 10 * tolerance(sys, p))
+    # The closed form satisfies the FWBE (a wrong formula leaves a backward error of order 1;
+    # round-off through three chained pivot inverses leaves ~1e-11 on these random instances) ...
+    assert backward_error(sys, p, num) < 1e-9
+    # ... and matches the dense solve within a hundred times the grasp tests' allowance: it
+    # chains three composite pivots (C_u, C_u_o, C_q), each inverted on its own, and the
+    # hands' forces come out as a small difference of large terms
+    assert_blocks_close([(pq, num.map(*pq), ref.map(*pq)) for pq in ref.pairs()], 100 * tolerance(sys, p))
+
+
+def backward_error(sys, p, num):
+    """||Phi_D M + Phi_I|| / (||Phi_D|| ||M|| + ||Phi_I||): how far the maps are from solving Phi x = 0."""
+    from fundamental import gerome
+    from fundamental.algebra import Evaluator
+    from fundamental.params import bind
+    sizes, arrays = bind(sys, p)
+    phi = gerome.dense(sys, Evaluator(arrays, sizes))
+    cols = gerome.column_slices(sys, sizes)
+    deps = [v.name for v in sys.variables if v.name not in num.inputs]
+    phi_d = np.hstack([phi[:, cols[n]] for n in deps])
+    phi_i = np.hstack([phi[:, cols[n]] for n in num.inputs])
+    M = np.vstack([np.hstack([num.map(o, i) for i in num.inputs]) for o in deps])
+    return np.linalg.norm(phi_d @ M + phi_i) / (np.linalg.norm(phi_d) * np.linalg.norm(M) + np.linalg.norm(phi_i))
 
 
 def test_humanoid_with_box_equilibria():

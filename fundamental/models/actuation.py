@@ -88,16 +88,21 @@ def actuate(stack, n_q, n_s, param, name, preload: bool, q="q", tau="tau") -> Ac
         a.blocks.update({(name(row), a.dual): I(size), (name(row), x): K, (name(row), x_r): -K})
         return x_r
 
+    def lower_pair(force_meaning, displacement_meaning):
+        """The (sigma, eta) pair a synergy or tendon level adds below the current command."""
+        eta, sigma = name("eta"), name("sigma")
+        a.forces.append(Variable(eta, n_s, "force", force_meaning))
+        a.displacements.append(Variable(sigma, n_s, "displacement", displacement_meaning))
+        return eta, sigma
+
     for level in stack:
         if level == "elastic_joints":
             a.command = elastic("joint_elasticity", a.command, n_q,
                                 param(name("K_q"), n_q, n_q, "spd", "joint stiffness"), "joint reference displacements")
         elif level == "synergy":
             S = param(name("S"), n_q, n_s, "general", "synergy matrix")
-            eta, sigma = name("eta"), name("sigma")
+            eta, sigma = lower_pair("synergy generalized forces", "synergy displacements")
             eq, smap = name("synergy_equilibrium"), name("synergy_map")
-            a.forces.append(Variable(eta, n_s, "force", "synergy generalized forces"))
-            a.displacements.append(Variable(sigma, n_s, "displacement", "synergy displacements"))
             a.head.append(Equation(eq, n_s, "duality at synergy level", "equilibrium"))
             a.tail.append(Equation(smap, n_q, f"{a.command} = S sigma", "congruence"))
             a.blocks.update({(eq, a.dual): -S.T, (eq, eta): I(n_s), (smap, a.command): I(n_q), (smap, sigma): -S})
@@ -110,10 +115,8 @@ def actuate(stack, n_q, n_s, param, name, preload: bool, q="q", tau="tau") -> Ac
         elif level == "adaptive_synergy":
             R = param(name("R"), n_s, n_q, "general", "tendon routing")
             E = param(name("E"), n_q, n_q, "spd", "joint springs")
-            eta, sigma = name("eta"), name("sigma")
+            eta, sigma = lower_pair("tendon tensions", "tendon displacements")
             ae, tc = name("adaptive_equilibrium"), name("tendon_congruence")
-            a.forces.append(Variable(eta, n_s, "force", "tendon tensions"))
-            a.displacements.append(Variable(sigma, n_s, "displacement", "tendon displacements"))
             a.tail.append(Equation(ae, n_q, "tau = R^T eta - E q", "constitutive"))
             a.tail.append(Equation(tc, n_s, "sigma = R q", "congruence"))
             a.blocks.update({(ae, tau): I(n_q), (ae, eta): -R.T, (ae, q): E, (tc, q): R, (tc, sigma): -I(n_s)})

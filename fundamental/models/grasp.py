@@ -23,7 +23,7 @@ import sympy as sp
 
 from ..blocks import BlockSystem
 from ..errors import ModelError
-from .actuation import LEVELS, NAMED_STACKS, resolve_levels  # noqa: F401 (re-exported)
+from .actuation import resolve_levels
 from .wholebody import Body, Chains, Contacts, wholebody
 
 SIZE_SYMBOLS = {name: sp.Symbol(name, integer=True, positive=True) for name in ("n_c", "n_q", "n_s", "n_w")}
