@@ -122,6 +122,16 @@ def test_talos_ranks_reported_in_math_md():
     assert (row.rank_rigid, row.rank_geometric, row.rank_with_com) == (12, 14, 15)
 
 
+def test_postures_given_three_ways():
+    h = talos()
+    assert np.array_equal(Humanoid("talos", posture=h.q[7:]).q, h.q)      # joints only: SRDF base pose
+    assert np.array_equal(Humanoid("talos", posture="half_sitting").q, h.q)
+    bent = h.q.copy()
+    bent[7 + 3] += 0.2                                                        # left knee
+    other = Humanoid("talos", posture=bent)
+    assert not np.allclose(other.stance(other.feet()).points, stance().points[:8])
+
+
 def test_bad_humanoid_input():
     h = talos()
     with pytest.raises(F.ModelError, match="no frame 'left_foot'.*closest"):
