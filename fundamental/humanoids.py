@@ -23,6 +23,7 @@ against finite differences on the configuration manifold.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -75,6 +76,10 @@ class Contact:
     def dim(self) -> int:
         return KINDS[self.kind]
 
+    @functools.cached_property
+    def _selection(self) -> np.ndarray:
+        return self.selection()
+
     def selection(self) -> np.ndarray:
         """Rows of the 6-D (force, moment) wrench at the point that this contact transmits."""
         if self.kind == "point":
@@ -115,6 +120,16 @@ def foot_corners(frame: str, half_size=(0.10, 0.065), **kw) -> list:
     a, b = half_size
     return [Contact(frame, "point", (sx * a, sy * b, 0.0), name=f"{frame}[{i}]", **kw)
             for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, -1), (-1, 1)))]
+
+
+def _skew(p) -> np.ndarray:
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+
+def _cross_rows(a, b) -> np.ndarray:
+    """Row-wise cross products (np.cross costs ~50 us a call)."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
 
 
 def unit(v) -> np.ndarray:
@@ -163,6 +178,32 @@ class Humanoid(FrameLookup):
         self.q = self._posture(posture)
         self.data = self.model.createData()
         self.mass = pin.computeTotalMass(self.model)
+        # a copy that carries one operational frame per distinct contact point, for stances
+        self.work_model = self.model.copy()
+        self.work_data = self.work_model.createData()
+        self._contact_frames = {}
+        self._valid = set()
+
+    def validate(self, c: "Contact"):
+        """Check a contact once: its fields, and that its frame exists on this robot."""
+        if c not in self._valid:
+            c.check()
+            self.frame_id(c.frame)
+            self._valid.add(c)
+
+    def contact_frame(self, c: "Contact") -> int:
+        """The operational frame at a contact's point (added once, shared by every stance)."""
+        key = (c.frame, tuple(float(x) for x in c.offset))
+        if key not in self._contact_frames:
+            pin, model = self.pin, self.work_model
+            fid = self.frame_id(c.frame)
+            parent = model.frames[fid]
+            placement = parent.placement * pin.SE3(np.eye(3), np.asarray(c.offset, dtype=float))
+            name = f"fundamental_contact_{len(self._contact_frames)}"
+            self._contact_frames[key] = model.addFrame(
+                pin.Frame(name, parent.parentJoint, fid, placement, pin.FrameType.OP_FRAME))
+            self.work_data = model.createData()  # data sized for the new frame
+        return self._contact_frames[key]
 
     def _posture(self, posture) -> np.ndarray:
         model = self.model
@@ -254,8 +295,7 @@ class Stance:
         if dup:
             raise ModelError(f"contacts {dup} appear twice; give them distinct names")
         for c in self.contacts:
-            c.check()
-            self.robot.frame_id(c.frame)
+            self.robot.validate(c)
 
     def _vector(self, name, v, n):
         if v is None:
@@ -295,17 +335,11 @@ class Stance:
         return out
 
     def _kinematics(self):
-        """Add one operational frame per contact point; stack the contact Jacobian."""
-        pin, robot = self.robot.pin, self.robot
-        self.model = robot.model.copy() if hasattr(robot.model, "copy") else robot.model
-        self.frames = []
-        for c in self.contacts:
-            parent = self.model.frames[robot.frame_id(c.frame)]
-            placement = parent.placement * pin.SE3(np.eye(3), np.asarray(c.offset, dtype=float))
-            name = f"fundamental_contact_{len(self.frames)}"
-            self.frames.append(self.model.addFrame(
-                pin.Frame(name, parent.parentJoint, robot.frame_id(c.frame), placement, pin.FrameType.OP_FRAME)))
-        self.data = self.model.createData()
+        """One operational frame per contact point (shared through the robot); the contact
+        Jacobian, gravity and the CoM Jacobian at the reference."""
+        robot, pin = self.robot, self.robot.pin
+        self.frames = [robot.contact_frame(c) for c in self.contacts]
+        self.model, self.data = robot.work_model, robot.work_data
         q = robot.q
         self.J_c = self.contact_jacobian(q)
         self.G_b, self.J = self.J_c[:, :6].T.copy(), self.J_c[:, 6:].copy()
@@ -315,12 +349,19 @@ class Stance:
         Jg = pin.jacobianCenterOfMass(self.model, self.data, q)
         self.J_gb, self.J_g = Jg[:, :6].copy(), Jg[:, 6:].copy()
         self.com = self.data.com[0].copy()
+        # the tangent directions that move each contact (its parent joint's supporting joints)
+        self.support = np.zeros((len(self.frames), self.model.nv))
+        for i, f in enumerate(self.frames):
+            for j in self.model.supports[self.model.frames[f].parentJoint]:
+                if j > 0:
+                    jm = self.model.joints[j]
+                    self.support[i, jm.idx_v:jm.idx_v + jm.nv] = 1.0
 
     def contact_jacobian(self, q) -> np.ndarray:
         pin, model, data = self.robot.pin, self.model, self.data
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        return np.vstack([c.selection() @ pin.getFrameJacobian(model, data, f, LWA)
+        return np.vstack([c._selection @ pin.getFrameJacobian(model, data, f, LWA)
                           for f, c in zip(self.frames, self.contacts)])
 
     def static_force(self, q) -> np.ndarray:
@@ -329,19 +370,34 @@ class Stance:
             self.model, self.data, q)
 
     def _statics(self):
+        """dF/d(u, q) with the contact forces fixed in the world.
+
+        In pinocchio's WORLD convention a joint's Jacobian column is the same for every body it
+        carries, so J_c^T f_0 = sum_i support_i * J_w^T W_i with W_i the contact's wrench moved
+        to the world origin, (F_i, M_i + p_i x F_i). Its derivative along tangent direction k is
+        support_i * (dJ_w(e_k)^T W_i + J_w^T (0, pdot_ik x F_i)): one Jacobian time variation
+        per direction (dJ/dt is linear in the velocity) and no per-frame calls.
+        """
         pin, model, data, q = self.robot.pin, self.model, self.data, self.robot.q
         nv = model.nv
-        dF = np.zeros((nv, nv))
-        # (S J6)^T f_0 = J6^T (S^T f_0): each contact's force as a 6-D wrench at its point
-        pieces = [(f, c.selection().T @ self.f0[s]) for f, c, s in zip(self.frames, self.contacts, self.slices())]
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        J_w = data.J.copy()
+        wrench = np.array([c._selection.T @ self.f0[s] for c, s in zip(self.contacts, self.slices())])
+        F = wrench[:, :3]
+        W_O = np.hstack([F, wrench[:, 3:] + _cross_rows(self.points, F)])     # (contacts, 6)
+        dJ = np.empty((nv, 6, nv))
         v = np.zeros(nv)
-        for k in range(nv):  # dJ/dt is linear in v: one tangent direction per column
+        for k in range(nv):
             v[:] = 0.0
             v[k] = 1.0
             pin.computeJointJacobiansTimeVariation(model, data, q, v)
-            pin.updateFramePlacements(model, data)
-            for f, wrench in pieces:
-                dF[:, k] += pin.getFrameJacobianTimeVariation(model, data, f, LWA).T @ wrench
+            dJ[k] = data.dJ
+        dF = np.einsum("kaj,ia,ij->jk", dJ, W_O, self.support)
+        for i in range(len(self.frames)):  # the moment arm moves with the point: d(p x F) = pdot x F
+            Jm = J_w * self.support[i]
+            pdot = Jm[:3] - _skew(self.points[i]) @ Jm[3:]
+            dF -= Jm[3:].T @ (_skew(F[i]) @ pdot)  # pdot x F = -F x pdot
         dF += pin.computeGeneralizedGravityDerivatives(model, data, q)
         self.dF = dF
         self.U_b, self.Q_b, self.U, self.Q = dF[:6, :6], dF[:6, 6:], dF[6:, :6], dF[6:, 6:]
