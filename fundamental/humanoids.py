@@ -324,6 +324,16 @@ class Stance:
 
     # -- kinematics and statics -----------------------------------------------------------------
     @property
+    def model(self):
+        """The robot's model with every contact frame added so far (shared by its stances)."""
+        return self.robot.work_model
+
+    @property
+    def data(self):
+        # always the robot's current work data: a later stance may add frames and replace it
+        return self.robot.work_data
+
+    @property
     def n_c(self) -> int:
         return sum(c.dim for c in self.contacts)
 
@@ -339,7 +349,6 @@ class Stance:
         Jacobian, gravity and the CoM Jacobian at the reference."""
         robot, pin = self.robot, self.robot.pin
         self.frames = [robot.contact_frame(c) for c in self.contacts]
-        self.model, self.data = robot.work_model, robot.work_data
         q = robot.q
         self.J_c = self.contact_jacobian(q)
         self.G_b, self.J = self.J_c[:, :6].T.copy(), self.J_c[:, 6:].copy()

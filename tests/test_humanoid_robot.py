@@ -122,6 +122,15 @@ def test_talos_ranks_reported_in_math_md():
     assert (row.rank_rigid, row.rank_geometric, row.rank_with_com) == (12, 14, 15)
 
 
+def test_stances_share_the_robot_safely():
+    """A later stance adds contact frames to the robot's model; an earlier one still works."""
+    h = Humanoid("talos")
+    a = h.stance(h.feet())
+    b = h.stance(h.feet() + h.hands() + h.knees() + [h.torso()])
+    assert a.residuals()["joints (rnea)"] < 1e-10 and b.residuals()["joints (rnea)"] < 1e-10
+    assert np.array_equal(a.contact_jacobian(h.q)[:, :6].T, a.G_b)
+
+
 def test_postures_given_three_ways():
     h = talos()
     assert np.array_equal(Humanoid("talos", posture=h.q[7:]).q, h.q)      # joints only: SRDF base pose
