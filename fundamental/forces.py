@@ -490,24 +490,46 @@ def phi(s, eps=BARRIER_EPS):
     return ca.if_else(s >= eps, 1 / (2 * ca.fmax(s, eps) ** 2), quad)
 
 
-def barrier(fs: ForceSet, cons: Constraints, cone: str, iters=100) -> ForceResult:
-    """Minimize V(y) = sum phi(s_j) over the set's free directions by damped Newton steps."""
+_BARRIERS = {}
+
+
+def _barrier_functions(cons: Constraints, n_f: int, m: int):
+    """V, its gradient and Hessian in y, and the margins, for f = c + D y: built once per
+    constraint set and dimension (c and D are inputs), since building costs far more than the
+    Newton iterations."""
     import casadi as ca
 
+    key = (id(cons), n_f, m)
+    if key not in _BARRIERS:
+        y, c, D = ca.SX.sym("y", m), ca.SX.sym("c", n_f), ca.SX.sym("D", n_f, m)
+        f = c + D @ y
+        margins = [ca.DM(cons.G) @ f + ca.DM(cons.h)] if cons.G.size else []
+        margins += [ca.dot(ca.DM(c0), f) + h0 - ca.sqrt(ca.sumsqr(ca.DM(T) @ f) + 1e-9) for c0, h0, T in cons.socs]
+        s = ca.vertcat(*margins)
+        V = ca.sum1(phi(s))
+        H, grad = ca.hessian(V, y)
+        # the constraints are kept alive with the functions, so that their id stays theirs
+        _BARRIERS[key] = (cons, ca.Function("V", [y, c, D], [V, grad, H]), ca.Function("V0", [y, c, D], [V]),
+                          ca.Function("s", [y, c, D], [s]))
+    return _BARRIERS[key][1:]
+
+
+def barrier(fs: ForceSet, cons: Constraints, cone: str, iters=100) -> ForceResult:
+    """Minimize V(y) = sum phi(s_j) over the set's free directions by damped Newton steps."""
     # free directions: z = z_p + N y with C z_p = d
     if fs.d.size:
         z_p = np.linalg.lstsq(fs.C, fs.d, rcond=None)[0]
         N = null_basis(fs.C)
     else:
         z_p, N = np.zeros(fs.n_z), np.eye(fs.n_z)
-    y = ca.SX.sym("y", N.shape[1])
-    f = ca.DM(fs.a + fs.B @ z_p) + ca.DM(fs.B @ N) @ y
-    margins = [ca.DM(cons.G) @ f + ca.DM(cons.h)] if cons.G.size else []
-    margins += [ca.dot(ca.DM(c0), f) + h0 - ca.sqrt(ca.sumsqr(ca.DM(T) @ f) + 1e-9) for c0, h0, T in cons.socs]
-    s = ca.vertcat(*margins)
-    V = ca.sum1(phi(s))
-    H, grad = ca.hessian(V, y)
-    fun = ca.Function("V", [y], [V, grad, H])
+    c, D = fs.a + fs.B @ z_p, fs.B @ N
+    full, value, margins = _barrier_functions(cons, c.size, N.shape[1])
+
+    def fun(y):
+        return full(y, c, D)
+
+    def V(y):  # the line search needs the value only
+        return float(value(y, c, D))
     yk = np.zeros(N.shape[1])
     status = "failed (no convergence)"
     for _ in range(iters):
@@ -519,7 +541,7 @@ def barrier(fs: ForceSet, cons: Constraints, cone: str, iters=100) -> ForceResul
             status = "optimal"
             break
         a = 1.0
-        while float(fun(yk + a * step)[0]) > v - 0.25 * a * dec and a > 1e-12:
+        while V(yk + a * step) > v - 0.25 * a * dec and a > 1e-12:
             a *= 0.5
         yk = yk + a * step
         if np.linalg.norm(yk) > 1e9:
@@ -527,8 +549,8 @@ def barrier(fs: ForceSet, cons: Constraints, cone: str, iters=100) -> ForceResul
             break
     z = z_p + N @ yk
     res = ForceResult(status, fs.name, cone, "barrier", "newton", z=z)
-    res.value = float(fun(yk)[0])
-    if status == "optimal" and np.min(np.array(ca.Function("s", [y], [s])(yk))) < BARRIER_EPS:
+    res.value = V(yk)
+    if status == "optimal" and np.min(np.array(margins(yk, c, D))) < BARRIER_EPS:
         res.status = "infeasible"
         res.detail = "the barrier's minimizer leaves a margin below eps: no strictly feasible force"
     return res
