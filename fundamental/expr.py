@@ -52,9 +52,13 @@ class Atom:
     sym: Sym
     T: bool = False
     inv: bool = False
+    _hash: int = field(init=False, repr=False, compare=False)
 
-    def __hash__(self):  # atoms are hashed millions of times by the printer's grouping
-        return hash((self.sym.name, self.T, self.inv))
+    def __post_init__(self):
+        object.__setattr__(self, "_hash", hash((self.sym.name, self.T, self.inv)))
+
+    def __hash__(self):  # atoms are hashed millions of times by the printer's grouping: once each
+        return self._hash
 
     @property
     def shape(self):

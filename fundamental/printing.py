@@ -53,9 +53,13 @@ def _common(words, from_end: bool) -> tuple:
 def _best_group(terms):
     """Indices of the terms sharing the most valuable common prefix or suffix, or None."""
     best, best_score = None, 0
+    # words as tuples of small ints: equal atoms, equal codes, and tuple hashing stays in C
+    # (hashing atom tuples called Python's __hash__ a hundred million times on large systems)
+    code = {}
+    coded = [tuple(code.setdefault(a, len(code)) for a in w) for _, w in terms]
     for from_end in (True, False):
         seen = {}
-        for i, (_, w) in enumerate(terms):
+        for i, w in enumerate(coded):
             for n in range(1, len(w) + 1):
                 key = w[len(w) - n:] if from_end else w[:n]
                 seen.setdefault(key, []).append(i)
