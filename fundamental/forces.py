@@ -30,6 +30,7 @@ import functools
 import os
 import sys
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -45,7 +46,7 @@ BARRIER_EPS = 1e-2     # phi switches to its quadratic extension below this marg
 # -- constraints --------------------------------------------------------------------------------
 @dataclass
 class Constraints:
-    """Margins in f: linear rows ``G f + h >= t`` and cones ``c0 . f + h0 - t >= ||T f + h||``."""
+    """Margins in f: linear rows ``G f + h >= t`` and cones ``c0 . f + h0 - t >= ||T f||``."""
     G: np.ndarray
     h: np.ndarray
     socs: list = field(default_factory=list)   # (c0, h0, T) per exact friction cone
@@ -220,12 +221,6 @@ class ForceResult:
     duals: dict | None = None   # |multiplier| per constraint label: which limits bind
     solve_time: float | None = None  # the solver's own wall time (s), from its statistics
 
-    def binding(self, rtol=1e-6) -> list:
-        if not self.duals:
-            return []
-        top = max(self.duals.values())
-        return [k for k, v in self.duals.items() if v > rtol * max(top, 1e-300)]
-
     @property
     def ok(self) -> bool:
         return self.status == "optimal"
@@ -253,6 +248,15 @@ def _verify(res: ForceResult, fs: ForceSet, cons: Constraints, need_margin=0.0) 
 
 
 # -- solvers ------------------------------------------------------------------------------------
+class _Solved(NamedTuple):
+    """What a solver wrapper returns: z, t and the multipliers are None unless optimal."""
+    status: str
+    z: np.ndarray | None = None
+    t: float | None = None
+    duals: np.ndarray | None = None  # |multiplier| per linear row, then per cone
+    time: float | None = None        # the solver's own wall time (s), from its statistics
+
+
 def _clarabel(P, q, A, b, cones):
     import clarabel
     import scipy.sparse as sps
@@ -262,14 +266,13 @@ def _clarabel(P, q, A, b, cones):
     solver = clarabel.DefaultSolver(sps.csc_matrix(P), q, sps.csc_matrix(A), b, cones, settings)
     sol = solver.solve()
     status = str(sol.status)
-    _timing["solve"] = sol.solve_time
     if "Solved" in status:  # AlmostSolved too: the point is verified against the constraints afterwards
-        return "optimal", np.array(sol.x), np.array(sol.z)
+        return "optimal", np.array(sol.x), np.array(sol.z), sol.solve_time
     if "PrimalInfeasible" in status:
-        return "infeasible", None, None
+        return "infeasible", None, None, sol.solve_time
     if "DualInfeasible" in status:
-        return "unbounded", None, None
-    return f"failed ({status})", None, None
+        return "unbounded", None, None, sol.solve_time
+    return f"failed ({status})", None, None, sol.solve_time
 
 
 def _socp(fs: ForceSet, cons: Constraints, P_z, q_z, t_mode):
@@ -280,7 +283,6 @@ def _socp(fs: ForceSet, cons: Constraints, P_z, q_z, t_mode):
     nx = nz + 1
     P = np.zeros((nx, nx))
     P[:nz, :nz] = P_z
-    q = np.concatenate([q_z[:nz], [q_z[nz] if q_z.size > nz else 0.0]])
     A, b, cones = [], [], []
     if fs.d.size:
         A.append(np.hstack([fs.C, np.zeros((fs.C.shape[0], 1))]))
@@ -301,22 +303,21 @@ def _socp(fs: ForceSet, cons: Constraints, P_z, q_z, t_mode):
                             np.hstack([-T @ fs.B, np.zeros((T.shape[0], 1))])]))
         b.append(np.concatenate([[c0 @ fs.a + h0], T @ fs.a]))
         cones.append(clarabel.SecondOrderConeT(1 + T.shape[0]))
-    status, x, y = _clarabel(P, q, np.vstack(A), np.concatenate(b), cones)
+    status, x, y, time = _clarabel(P, q_z, np.vstack(A), np.concatenate(b), cones)
     if x is None:
-        return status, None, None, None
+        return _Solved(status, time=time)
     # multipliers: one per linear row, the norm of the block per cone
     at = fs.d.size + (t_mode == "zero")
     nG = cons.G.shape[0]
     duals = list(np.abs(y[at:at + nG]))
     at += nG
-    for _ in cons.socs:
-        duals.append(np.linalg.norm(y[at:at + 3]))
-        at += 3
-    return status, x[:nz], x[nz], np.array(duals)
+    for _, _, T in cons.socs:
+        duals.append(np.linalg.norm(y[at:at + 1 + T.shape[0]]))
+        at += 1 + T.shape[0]
+    return _Solved(status, x[:nz], x[nz], np.array(duals), time)
 
 
 _CONICS = {}
-_timing = {}  # the last solver's own wall time, from its statistics (ForceResult.solve_time)
 
 
 def _conic(solver, h_sp, a_sp):
@@ -373,20 +374,20 @@ def _casadi_qp(fs: ForceSet, cons: Constraints, P_z, q_z, t_mode, solver):
     with _quiet(solver == "qpoases"):
         r = S(h=H, g=g, a=A, lba=lba, uba=uba, lbx=np.full(nx, -np.inf), ubx=np.full(nx, np.inf))
     stats = S.stats()
-    _timing["solve"] = stats.get("t_wall_solver")
+    time = stats.get("t_wall_solver")
     x = np.array(r["x"]).ravel()
     if stats.get("success"):
         duals = np.abs(np.array(r["lam_a"]).ravel()[fs.C.shape[0]:])
-        return "optimal", x[:nz], (x[nz] if with_t else 0.0), duals
+        return _Solved("optimal", x[:nz], (x[nz] if with_t else 0.0), duals, time)
     text = str(stats.get("return_status", ""))
     if solver == "daqp":  # DAQP's exit flags: -1 infeasible, -3 unbounded
         text = {"-1": "infeasible", "-3": "unbounded"}.get(text, f"DAQP exit flag {text}")
     low = text.lower()
     if "infeas" in low:
-        return "infeasible", None, None, None
+        return _Solved("infeasible", time=time)
     if "unbounded" in low:
-        return "unbounded", None, None, None
-    return f"failed ({text})", None, None, None
+        return _Solved("unbounded", time=time)
+    return _Solved(f"failed ({text})", time=time)
 
 
 def default_solver(cone: str, objective: str) -> str:
@@ -419,27 +420,27 @@ def optimize(fs: ForceSet, contacts, objective="margin", cone="exact", facets=4,
     else:  # min ||a + B z||^2
         P_z, q_z, t_mode = fs.B.T @ fs.B, np.concatenate([fs.B.T @ fs.a, [0.0]]), "zero"
     if solver == "clarabel":
-        status, z, t, duals = _socp(fs, cons, P_z, q_z, t_mode)
+        out = _socp(fs, cons, P_z, q_z, t_mode)
     elif solver == "ipopt":
-        status, z, t, duals = _ipopt(fs, cons, P_z, q_z, t_mode)
+        out = _ipopt(fs, cons, P_z, q_z, t_mode)
     else:
         if cons.socs:
             raise ParameterError(f"{solver} cannot take exact cones; use cone='inner' or 'outer'")
         if solver == "daqp" and name != "min_norm":
             raise ParameterError(f"daqp needs a positive definite Hessian and cannot solve the {name} LP; "
                                  f"use highs or qpoases")
-        status, z, t, duals = _casadi_qp(fs, cons, P_z, q_z, t_mode, solver)
-    res = ForceResult(status, fs.name, label, name, solver, z=z, solve_time=_timing.pop("solve", None))
-    if duals is not None:
-        res.duals = dict(zip(cons.labels, duals))
-    if z is None:
+        out = _casadi_qp(fs, cons, P_z, q_z, t_mode, solver)
+    res = ForceResult(out.status, fs.name, label, name, solver, z=out.z, solve_time=out.time)
+    if out.duals is not None:
+        res.duals = dict(zip(cons.labels, out.duals))
+    if out.z is None:
         return res
     if name == "margin":
-        res.value = float(t)
+        res.value = float(out.t)
     elif linear is not None:
-        res.value = float(np.asarray(linear) @ z)
+        res.value = float(np.asarray(linear) @ out.z)
     else:
-        res.value = float(np.sum(fs.f(z) ** 2))
+        res.value = float(np.sum(fs.f(out.z) ** 2))
     return _verify(res, fs, cons, need_margin=res.value if name == "margin" else 0.0)
 
 
@@ -451,7 +452,7 @@ def _ipopt(fs, cons, P_z, q_z, t_mode):
     x = ca.SX.sym("x", nz + 1)
     z, t = x[:nz], x[nz]
     f = ca.DM(fs.a) + ca.DM(fs.B) @ z
-    obj = 0.5 * ca.dot(z, ca.DM(P_z) @ z) + ca.dot(ca.DM(q_z[:nz]), z) + (q_z[nz] if q_z.size > nz else 0) * t
+    obj = 0.5 * ca.dot(z, ca.DM(P_z) @ z) + ca.dot(ca.DM(q_z[:nz]), z) + q_z[nz] * t
     g, lbg, ubg = [], [], []
     if fs.d.size:
         g.append(ca.DM(fs.C) @ z - ca.DM(fs.d))
@@ -473,13 +474,13 @@ def _ipopt(fs, cons, P_z, q_z, t_mode):
                   {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-10})
     r = S(x0=np.zeros(nz + 1), lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
     st = S.stats()
-    _timing["solve"] = st.get("t_wall_total")
+    time = st.get("t_wall_total")
     xv = np.array(r["x"]).ravel()
     if st["success"]:
-        return "optimal", xv[:nz], xv[nz], np.abs(np.array(r["lam_g"]).ravel()[fs.d.size:])
+        return _Solved("optimal", xv[:nz], xv[nz], np.abs(np.array(r["lam_g"]).ravel()[fs.d.size:]), time)
     if "Infeasible" in st["return_status"]:
-        return "infeasible", None, None, None
-    return f"failed ({st['return_status']})", None, None, None
+        return _Solved("infeasible", time=time)
+    return _Solved(f"failed ({st['return_status']})", time=time)
 
 
 # -- the barrier --------------------------------------------------------------------------------

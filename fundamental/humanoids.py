@@ -6,7 +6,8 @@ Conventions (pinocchio's free flyer, kept so that every number can be checked ag
   joint displacement q is the rest of the tangent;
 * contact forces f are what the robot exerts on the environment, expressed in the world
   (LOCAL_WORLD_ALIGNED: at the contact point, world axes); a point contact has 3 components, a
-  surface contact 6 (force, then moment about the contact point);
+  soft finger 4 (force, then the moment about the normal), a surface contact 6 (force, then
+  moment about the contact point);
 * G_b is the transpose of the base columns of the contact Jacobian: G_b f is the wrench the
   contact forces exert on the base, in the base frame; J is the joint columns;
 * with F(q) = J_c(q)^T f_0 + g(q) (contact forces held fixed in the world, g pinocchio's
@@ -24,14 +25,13 @@ against finite differences on the configuration manifold.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .errors import ModelError, ParameterError
+from .kinematics import hat3
 from .robots import FrameLookup, example_robot_path
-
-LWA = None  # pinocchio.ReferenceFrame.LOCAL_WORLD_ALIGNED, set on first use (pinocchio imports lazily)
 
 # Defaults, documented in the README: a stiff floor, position-controlled joints.
 CONTACT_STIFFNESS = 1e6       # N/m per force component (and N m/rad per moment component)
@@ -77,11 +77,9 @@ class Contact:
         return KINDS[self.kind]
 
     @functools.cached_property
-    def _selection(self) -> np.ndarray:
-        return self.selection()
-
     def selection(self) -> np.ndarray:
-        """Rows of the 6-D (force, moment) wrench at the point that this contact transmits."""
+        """Rows of the 6-D (force, moment) wrench at the point that this contact transmits
+        (cached: stances and optimizer loops ask for it often)."""
         if self.kind == "point":
             return np.eye(3, 6)
         if self.kind == "soft_finger":
@@ -122,10 +120,6 @@ def foot_corners(frame: str, half_size=(0.10, 0.065), **kw) -> list:
             for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, -1), (-1, 1)))]
 
 
-def _skew(p) -> np.ndarray:
-    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
-
-
 def _cross_rows(a, b) -> np.ndarray:
     """Row-wise cross products (np.cross costs ~50 us a call)."""
     return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
@@ -158,8 +152,6 @@ class Humanoid(FrameLookup):
     def __init__(self, robot: str | None = "talos", urdf=None, srdf=None, posture=None):
         import pinocchio as pin
 
-        global LWA
-        LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self.pin = pin
         self.info = {}
         if urdf is None:
@@ -176,7 +168,6 @@ class Humanoid(FrameLookup):
             raise ModelError(f"the URDF {urdf} does not load: {e}") from None
         self.n_q = self.model.nv - 6
         self.q = self._posture(posture)
-        self.data = self.model.createData()
         self.mass = pin.computeTotalMass(self.model)
         # a copy that carries one operational frame per distinct contact point, for stances
         self.work_model = self.model.copy()
@@ -358,6 +349,8 @@ class Stance:
         Jg = pin.jacobianCenterOfMass(self.model, self.data, q)
         self.J_gb, self.J_g = Jg[:, :6].copy(), Jg[:, 6:].copy()
         self.com = self.data.com[0].copy()
+        base = self.data.oMi[1]  # the free flyer
+        self.base_rotation, self.base_position = base.rotation.copy(), base.translation.copy()
         # the tangent directions that move each contact (its parent joint's supporting joints)
         self.support = np.zeros((len(self.frames), self.model.nv))
         for i, f in enumerate(self.frames):
@@ -370,7 +363,8 @@ class Stance:
         pin, model, data = self.robot.pin, self.model, self.data
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        return np.vstack([c._selection @ pin.getFrameJacobian(model, data, f, LWA)
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        return np.vstack([c.selection @ pin.getFrameJacobian(model, data, f, lwa)
                           for f, c in zip(self.frames, self.contacts)])
 
     def static_force(self, q) -> np.ndarray:
@@ -392,7 +386,7 @@ class Stance:
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         J_w = data.J.copy()
-        wrench = np.array([c._selection.T @ self.f0[s] for c, s in zip(self.contacts, self.slices())])
+        wrench = np.array([c.selection.T @ self.f0[s] for c, s in zip(self.contacts, self.slices())])
         F = wrench[:, :3]
         W_O = np.hstack([F, wrench[:, 3:] + _cross_rows(self.points, F)])     # (contacts, 6)
         dJ = np.empty((nv, 6, nv))
@@ -405,8 +399,8 @@ class Stance:
         dF = np.einsum("kaj,ia,ij->jk", dJ, W_O, self.support)
         for i in range(len(self.frames)):  # the moment arm moves with the point: d(p x F) = pdot x F
             Jm = J_w * self.support[i]
-            pdot = Jm[:3] - _skew(self.points[i]) @ Jm[3:]
-            dF -= Jm[3:].T @ (_skew(F[i]) @ pdot)  # pdot x F = -F x pdot
+            pdot = Jm[:3] - hat3(self.points[i]) @ Jm[3:]
+            dF -= Jm[3:].T @ (hat3(F[i]) @ pdot)  # pdot x F = -F x pdot
         dF += pin.computeGeneralizedGravityDerivatives(model, data, q)
         self.dF = dF
         self.U_b, self.Q_b, self.U, self.Q = dF[:6, :6], dF[:6, 6:], dF[6:, :6], dF[6:, 6:]
@@ -444,7 +438,7 @@ class Stance:
         for f, c, s in zip(self.frames, self.contacts, self.slices()):
             fr = model.frames[f]
             lam = -self.f0[s]  # the environment's force on the robot, world axes at the point
-            wrench = c.selection().T @ lam
+            wrench = c.selection.T @ lam
             # world-aligned wrench at the contact point -> the parent joint's local frame
             M = pin.SE3(np.eye(3), data.oMf[f].translation)
             local = data.oMi[fr.parentJoint].actInv(M.act(pin.Force(wrench)))
@@ -454,8 +448,5 @@ class Stance:
                 "base (rnea)": np.abs(rnea[:6] - self.w_e0).max(),
                 "joints (rnea)": np.abs(rnea[6:] - self.tau0).max()}
 
-    def with_forces(self, f0) -> "Stance":
-        return Stance(self.robot, self.contacts, f0=f0, w_e0=self.w_e0, joint_stiffness=self.joint_stiffness)
 
-
-__all__ = ["Contact", "Humanoid", "Stance", "foot_corners", "tangents", "ROBOTS", "replace"]
+__all__ = ["Contact", "Humanoid", "Stance", "foot_corners", "tangents", "ROBOTS"]

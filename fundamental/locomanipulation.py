@@ -17,7 +17,8 @@ import numpy as np
 
 from . import forces
 from .humanoids import Humanoid, unit
-from .forces import ForceSet, null_basis, optimize, range_basis
+from .algebra import numeric_rank
+from .forces import optimize
 
 G0 = 9.81
 PUSH = np.array([1.0, 0.0, 0.0])  # the hands push the object forward (+x)
@@ -56,14 +57,12 @@ def _hand_rows(stance):
     return S, np.tile(PUSH, len(idx))[:, None]
 
 
-def push_set(stance, which: str) -> ForceSet:
+def push_set(stance, which: str) -> forces.ForceSet:
     """z = [free force coordinates, F]: the hands' forces are F * PUSH exactly."""
     S, D = _hand_rows(stance)
     base = forces.rigid_set(stance) if which == "rigid" else forces.compliant_set(stance)
-    B = np.hstack([base.B, np.zeros((stance.n_c, 1))])
-    C = np.vstack([np.hstack([base.C, np.zeros((base.C.shape[0], 1))]), np.hstack([S @ base.B, -D])])
-    d = np.concatenate([base.d, -S @ base.a])
-    return ForceSet(base.name, base.a, B, C, d, base.E, base.R_f)
+    # F moves no force by itself (a zero column); it is tied to the hands by S f = F D
+    return forces.with_columns(base, np.zeros((stance.n_c, 1)), np.hstack([S @ base.B, -D]), -S @ base.a)
 
 
 def _max_push(stance, which, cone, facets):
@@ -111,10 +110,7 @@ def gravity_wrench(stance, theta: float, recentre=True, heading=0.0) -> np.ndarr
         centre = stance.points.mean(axis=0)
         gh = unit(g)
         c = centre + ((c - centre) @ gh) * gh
-    pin = robot.pin
-    pin.framesForwardKinematics(stance.model, stance.data, robot.q)
-    base = stance.data.oMi[1]
-    R, p = base.rotation, base.translation
+    R, p = stance.base_rotation, stance.base_position
     return np.concatenate([R.T @ F, R.T @ np.cross(c - p, F)])
 
 
@@ -173,10 +169,6 @@ class Controllability:
     expected_with_com: int
 
 
-def _rank(A, rtol=1e-9):
-    return range_basis(A, rtol).shape[1]
-
-
 def controllability(robot: Humanoid, cases=None) -> list:
     rows = []
     for name, contacts in (cases or contact_cases(robot)).items():
@@ -184,10 +176,10 @@ def controllability(robot: Humanoid, cases=None) -> list:
         plain = stance.canonical(geometric=False, com=False).map("f", "q_r")
         cf = stance.canonical()
         R_f, R_g = cf.map("f", "q_r"), cf.map("x_g", "q_r")
-        rk = _rank(R_f)
-        rows.append(Controllability(name, stance.n_c, stance.n_c - 6, _rank(plain), rk,
-                                    _rank(np.vstack([R_f / np.abs(R_f).max(), R_g / np.abs(R_g).max()])), rk + 3))
+        rk = numeric_rank(R_f)
+        rows.append(Controllability(name, stance.n_c, stance.n_c - 6, numeric_rank(plain), rk,
+                                    numeric_rank(np.vstack([R_f / np.abs(R_f).max(), R_g / np.abs(R_g).max()])), rk + 3))
     return rows
 
 
-__all__ = ["push", "steepest_slope", "slope_grid", "controllability", "gravity_wrench", "null_basis"]
+__all__ = ["push", "steepest_slope", "slope_grid", "controllability", "gravity_wrench"]

@@ -138,8 +138,8 @@ def test_a_wrong_solver_answer_is_caught(monkeypatch):
     real = forces._clarabel
 
     def wrong(*args):
-        status, x, z = real(*args)
-        return status, x + 1.0, z
+        status, x, z, time = real(*args)
+        return status, x + 1.0, z, time
     monkeypatch.setattr(forces, "_clarabel", wrong)
     res = forces.optimize(fs, st.contacts, "min_norm", "exact")
     assert res.status == "inaccurate" and "equality residual" in res.detail

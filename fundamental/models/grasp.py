@@ -24,22 +24,13 @@ import sympy as sp
 from ..blocks import BlockSystem
 from ..errors import ModelError
 from .actuation import resolve_levels
-from .wholebody import Body, Chains, Contacts, wholebody
+from .wholebody import Body, Chains, Contacts, size, wholebody
 
 SIZE_SYMBOLS = {name: sp.Symbol(name, integer=True, positive=True) for name in ("n_c", "n_q", "n_s", "n_w")}
 
 # Sizes at which "generically invertible" is checked: an Allegro-like spatial hand, and the
 # planar two-finger precision grasp of the thesis.
 GENERIC_SIZES = {6: {"n_c": 12, "n_q": 16, "n_s": 2}, 3: {"n_c": 4, "n_q": 4, "n_s": 2}}
-
-
-def _size(sizes: dict, name: str):
-    value = sizes.get(name, SIZE_SYMBOLS[name])
-    if isinstance(value, str):
-        return sp.Symbol(value, integer=True, positive=True)
-    if isinstance(value, int) and value <= 0:
-        raise ModelError(f"size {name} must be a positive integer, got {value}")
-    return value
 
 
 GRASP_NAMES = {"f_contact": "f", "c_contact": "c_h", "c_contact_object": "c_o", "K_contact": "K_c",
@@ -68,7 +59,7 @@ def grasp(levels="soft_synergy_elastic", preload=True, n_w=6, object_jacobian=Fa
     if n_w not in (6, 3) and not isinstance(n_w, (str, sp.Symbol)):
         raise ModelError(f"n_w must be 6 (spatial), 3 (planar) or a symbol name, got {n_w!r}")
     n_w_size = sp.Symbol(n_w, integer=True, positive=True) if isinstance(n_w, str) else n_w
-    n_c, n_q, n_s = _size(sizes, "n_c"), _size(sizes, "n_q"), _size(sizes, "n_s")
+    n_c, n_q, n_s = (size(sizes.get(k, SIZE_SYMBOLS[k]), k) for k in ("n_c", "n_q", "n_s"))
     defaults = GENERIC_SIZES.get(n_w_size, GENERIC_SIZES[6])
     name = levels if isinstance(levels, str) else "+".join(stack) or "rigid"
     title = (f"FGE [{name}] {description}, {'with' if preload else 'without'} preload, "

@@ -62,11 +62,12 @@ class Contacts:
     model: str = ""
 
 
-def _size(value):
+def size(value, what="a size"):
+    """A size given as a symbol name, a SymPy symbol or a positive integer."""
     if isinstance(value, str):
         return sp.Symbol(value, integer=True, positive=True)
     if isinstance(value, int) and value <= 0:
-        raise ModelError(f"sizes must be positive integers, got {value}")
+        raise ModelError(f"size {what} must be a positive integer, got {value}")
     return value
 
 
@@ -126,7 +127,7 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
     b = _Builder(rename)
     I = sp.Identity
     floating = [x for x in bodies if x.floating]
-    n_w = {x.name: _size(x.n_w) for x in bodies}
+    n_w = {x.name: size(x.n_w, f"n_w of {x.name}") for x in bodies}
     u = {x.name: b.name(f"u_{x.name}") for x in floating}
     w = {x.name: b.name(f"w_{x.name}") for x in floating}
 
@@ -137,7 +138,7 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
     # contact sets: forces, displacements, the constitutive and congruence rows
     touched = {}   # body -> [(contact set, sign)]: + for forces into the body, - for reactions
     for k in contacts:
-        n_c = _size(k.n_c)
+        n_c = size(k.n_c, f"n_c of {k.name}")
         f, c = b.name(f"f_{k.name}"), b.name(f"c_{k.name}")
         forces.append(Variable(f, n_c, "force", f"contact forces of {k.name} ({k.side} on {k.body})"))
         contact_disp.append(Variable(c, n_c, "displacement", f"{k.side}-side contact-frame displacements"))
@@ -152,7 +153,7 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
         b.put(cong, c, I(n_c))
         root = by_chain[k.side].root if k.side in by_chain else k.side
         if k.side in by_chain:
-            J = b.param(f"J_{k.name}", n_c, _size(by_chain[k.side].n_q), meaning=f"Jacobian of {k.name}")
+            J = b.param(f"J_{k.name}", n_c, size(by_chain[k.side].n_q), meaning=f"Jacobian of {k.name}")
             b.put(cong, f"q_{k.side}", -J)
         if by_body[root].floating:
             G_r = b.param(f"G_{root}_{k.name}", n_w[root], n_c, meaning=f"{k.name} forces to the wrench on {root}")
@@ -173,7 +174,7 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
 
     # chain sets: joint equilibrium, geometric terms, actuation, centre of mass
     for ch in chains:
-        n_q, n_s = _size(ch.n_q), _size(ch.n_s)
+        n_q, n_s = size(ch.n_q, f"n_q of {ch.name}"), size(ch.n_s, f"n_s of {ch.name}")
         q, tau = b.name(f"q_{ch.name}"), b.name(f"tau_{ch.name}")
         forces.append(Variable(tau, n_q, "force", f"joint torques of {ch.name}"))
         row = f"{ch.name}_equilibrium"
@@ -221,7 +222,7 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
         if body_geometric:
             for ch in chains:
                 if ch.root == x.name or any(k.side == ch.name and k.body == x.name for k in contacts):
-                    b.put(row, f"q_{ch.name}", b.param(f"Q_{x.name}_{ch.name}", n_w[x.name], _size(ch.n_q),
+                    b.put(row, f"q_{ch.name}", b.param(f"Q_{x.name}_{ch.name}", n_w[x.name], size(ch.n_q),
                                                       meaning=f"d(G f)/dq on {x.name}, with gravity"))
             linked = {y for k, _, _ in here for y in (k.body, by_chain[k.side].root if k.side in by_chain else k.side)
                       if by_body[y].floating}
