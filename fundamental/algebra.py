@@ -124,19 +124,15 @@ class SymbolicAlgebra:
     stops an elimination whose blocks swell (``gerome.plan`` sets it from the best order found
     so far, so that a hopeless order is abandoned instead of running for minutes)."""
 
-    def __init__(self, system, max_terms=None, max_work=None):
+    def __init__(self, system, max_terms=None):
         self.pivot_names = system.pivot_names
         self.taken = set(system.parameters)
         self.definitions: list[Definition] = []
-        self.max_terms, self.max_work = max_terms, max_work
-        self.work = 0  # terms produced so far: a deterministic measure of the elimination's cost
+        self.max_terms = max_terms
 
     def _budget(self, p):
-        self.work += len(p.terms)
         if self.max_terms is not None and len(p.terms) > self.max_terms:
             raise OverBudget(f"a block of {len(p.terms)} terms")
-        if self.max_work is not None and self.work > self.max_work:
-            raise OverBudget(f"{self.work} terms produced")
         return p
 
     def mul(self, a, b):

@@ -46,10 +46,8 @@ METHODS = {
 POLICIES = tuple(METHODS)
 # A pivot order whose blocks grow past BUDGET_FACTOR times the largest block of the best order
 # found so far (and past BUDGET_FLOOR terms) is abandoned: it would not print shorter anyway.
+# A term count, not a time limit: the same input always picks the same order.
 BUDGET_FACTOR, BUDGET_FLOOR = 50, 5000
-# ... and one that produces more than WORK_FACTOR times the terms of the cheapest finished order
-# (a deterministic cost: the same input always picks the same order, unlike a time limit).
-WORK_FACTOR, WORK_FLOOR = 10, 200_000
 
 
 @dataclass(frozen=True)
@@ -198,9 +196,9 @@ def plan(system, inputs=None, generic_sizes=None, policies=None) -> tuple[Result
         if policy not in METHODS:
             raise ModelError(f"unknown pivot policy {policy!r}; policies are {list(METHODS)}")
     ev = twin_values(system, generic_sizes)
-    best, stuck, budget, work = None, None, None, None
+    best, stuck, budget = None, None, None
     for policy in policies:
-        sym = SymbolicAlgebra(system, max_terms=budget, max_work=work)
+        sym = SymbolicAlgebra(system, max_terms=budget)
         rows = _table(system, lambda p: (p, ev(p)))
         try:
             res = eliminate(system, inputs, PairAlgebra(sym), rows, _chooser(policy, system))
@@ -222,8 +220,6 @@ def plan(system, inputs=None, generic_sizes=None, policies=None) -> tuple[Result
             # later orders may not grow any block far beyond the largest this one needed
             largest = max([len(p.terms) for p in res.maps.values()] + [len(d.block.terms) for d in sym.definitions])
             budget = max(BUDGET_FLOOR, BUDGET_FACTOR * largest)
-        # nor produce far more terms in all than the cheapest order that finished
-        work = min(work or np.inf, max(WORK_FLOOR, WORK_FACTOR * sym.work))
     if best is None:
         raise _inadmissible(system, inputs, stuck, ev)
     return best[1], best[2]
