@@ -10,16 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from . import locomanipulation as lm
+from .plotting import pyplot
 
 DEFAULT_MUS = (0.1, 0.15, 0.2, 0.3, 0.5, 0.8)
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def _out(out) -> Path | None:
@@ -52,7 +45,7 @@ def push_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out=
     out = _out(out)
     if out:
         (out / "push.md").write_text(text + "\n")
-        plt = _plt()
+        plt = pyplot()
         fig, ax = plt.subplots(figsize=(6, 4))
         for (cone, which), style in zip([(c, s) for c in cones for s in ("rigid", "compliant")],
                                         ["-", "--", ":", "-."]):
@@ -90,7 +83,7 @@ def slope_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out
     out = _out(out)
     if out:
         (out / "slope.md").write_text(text + "\n")
-        plt = _plt()
+        plt = pyplot()
         fig, axes = plt.subplots(1, 2 if grid else 1, figsize=(11 if grid else 6, 4.2))
         ax = axes[0] if grid else axes
         ax.plot(mus, np.degrees(np.arctan(mus)), "k:", label="atan(mu)")
@@ -124,7 +117,7 @@ def controllability_report(robot, out=None) -> str:
     out = _out(out)
     if out:
         (out / "controllability.md").write_text(text + "\n")
-        plt = _plt()
+        plt = pyplot()
         fig, ax = plt.subplots(figsize=(7, 4))
         x = np.arange(len(rows))
         ax.bar(x - 0.2, [r.internal for r in rows], 0.4, label="n_c - 6 (internal forces)")

@@ -16,6 +16,7 @@ import numpy as np
 
 from .algebra import numeric_rank
 from .canonical import canonical_form
+from .plotting import pyplot
 
 
 @dataclass
@@ -58,10 +59,7 @@ def ellipsoids(system, params: dict) -> dict:
 def _plot3d(ellipsoids_by_design: dict, path):
     """Spatial grasps: 3-D projections of each 6-D ellipsoid on the translations and on the
     rotations (the images of the unit sphere under the projected maps)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     a, b = np.mgrid[0:2 * np.pi:30j, 0:np.pi:15j]
     sphere = np.stack([np.cos(a) * np.sin(b), np.sin(a) * np.sin(b), np.cos(b)])
@@ -88,10 +86,7 @@ def plot(ellipsoids_by_design: dict, path, planar: bool):
     (u_x, u_y) and (u_x, alpha) projections), spatial ones as 3-D ellipsoid projections."""
     if not planar:
         return _plot3d(ellipsoids_by_design, path)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     planes = [(0, 1), (0, 2)]
     labels = {"kinematic": {0: "u_x", 1: "u_y", 2: "alpha"}, "force": {0: "f_x", 1: "f_y", 2: "m_z"}}

@@ -16,6 +16,7 @@ from .algebra import numeric_rank as rank  # scale-aware: singular values above 
 from .compare import errors
 from .errors import ModelError
 from .hand import _frame
+from .plotting import pyplot
 
 @dataclass
 class Analysis:
@@ -110,10 +111,7 @@ def _squeeze_sign(grasp, basis, centre) -> np.ndarray:
 
 def figure(analysis: Analysis, path: Path):
     """Planar grasps: links, object, contact frames, a basis of controllable internal forces."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     grasp = analysis.grasp
     fig, ax = plt.subplots(figsize=(6, 5))
@@ -159,10 +157,7 @@ def figure(analysis: Analysis, path: Path):
 def figure3d(analysis: Analysis, path: Path):
     """Spatial grasps: the fingers' joints up to each contact, the object, the contact
     normals and a basis of controllable internal forces (the first three directions)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     grasp = analysis.grasp
     fig = plt.figure(figsize=(6, 6))

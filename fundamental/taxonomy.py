@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 from .expr import from_sympy
 from .tasks import SolutionSpace
+from .plotting import pyplot
 
 LEVELS = {"object": ["w_e", "u"], "interface": ["f", "c_h", "c_o"], "hand": ["tau", "q", "q_r"],
           "synergy": ["eta", "sigma", "sigma_r"]}
@@ -115,10 +116,7 @@ def _key(pattern: dict) -> str:
 def draw(tax: Taxonomy, path):
     """The labyrinth: one row of nodes per level (each level's own pattern), edges between
     patterns that extend one another."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     levels = list(tax.levels)
     own = {}  # node id -> (depth, label)
