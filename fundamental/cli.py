@@ -10,6 +10,8 @@
 
     fundamental humanoid push|slope|controllability [--robot talos] [--mu 0.1,0.5] [--cone exact|inner|outer]
                                                     [--facets K] [--out DIR]
+    fundamental humanoid stance|forces [--contacts feet,hands,knees,torso] [--posture NAME]
+                                       [--objective margin|min_norm|barrier] [--cone ...]
 
 Exit codes: 0 success, 1 a comparison above its tolerance, 2 bad input.
 """
@@ -214,14 +216,21 @@ def cmd_humanoid(args) -> int:
     from . import humanoid_report as hr
     from .humanoids import Humanoid
 
-    robot = Humanoid(args.robot)
+    robot = Humanoid(args.robot, posture=args.posture)
     mus = _floats(args.mu, "--mu") if args.mu else hr.DEFAULT_MUS
     bad = [m for m in mus if not m > 0]
     if bad:
         raise FundamentalError(f"--mu: friction coefficients must be positive, got {bad}")
     cones = (args.cone,) if args.cone else ("exact", "inner")
-    print(f"{args.robot}: {robot.n_q} joints, {robot.mass:.2f} kg, posture {robot.info['posture']}")
-    if args.example == "push":
+    print(f"{args.robot}: {robot.n_q} joints, {robot.mass:.2f} kg, posture {args.posture or robot.info['posture']}")
+    if args.example in ("stance", "forces"):
+        stance = robot.stance(robot.contact_set([n.strip() for n in args.contacts.split(",") if n.strip()]))
+        if args.example == "stance":
+            print(hr.stance_report(stance))
+        else:
+            objectives = (args.objective,) if args.objective else ("margin", "min_norm", "barrier")
+            print(hr.forces_report(stance, objectives, cones, args.facets))
+    elif args.example == "push":
         print(hr.push_report(robot, mus, cones, args.facets, args.out))
     elif args.example == "slope":
         print(hr.slope_report(robot, mus, cones, args.facets, args.out, grid=not args.no_grid))
@@ -295,10 +304,16 @@ def parser() -> argparse.ArgumentParser:
 
     from .humanoids import ROBOTS
     h = sub.add_parser("humanoid", help="the thesis humanoid examples on a URDF humanoid (MATH.md 4-5)")
-    h.add_argument("example", choices=["push", "slope", "controllability"],
+    h.add_argument("example", choices=["push", "slope", "controllability", "stance", "forces"],
                    help="push: largest push on a heavy object over foot friction; slope: steepest slope over "
-                        "friction; controllability: rank R_f against n_c - 6 with knee and torso contacts")
+                        "friction; controllability: rank R_f against n_c - 6 with knee and torso contacts; "
+                        "stance: the FLME numbers of --contacts checked (equilibrium, finite differences, ranks); "
+                        "forces: rigid-body and compliance-aware force optima of --contacts side by side")
     h.add_argument("--robot", choices=sorted(ROBOTS), default="talos")
+    h.add_argument("--posture", help="a reference posture of the robot's SRDF (default: the robot's documented one)")
+    h.add_argument("--contacts", default="feet,hands",
+                   help="stance, forces: comma-separated from feet (sole corners), soles (6-D), hands, knees, torso")
+    h.add_argument("--objective", choices=["margin", "min_norm", "barrier"], help="forces: one objective (default all)")
     h.add_argument("--mu", help="comma-separated foot friction coefficients (default 0.1,0.15,0.2,0.3,0.5,0.8)")
     h.add_argument("--cone", choices=["exact", "inner", "outer"], help="friction cone model (default: exact and inner)")
     h.add_argument("--facets", type=int, default=4, help="facets of a pyramid cone (default 4)")

@@ -104,6 +104,39 @@ def slope_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out
     return text
 
 
+# -- one stance: its numbers and its optimal forces ---------------------------------------------
+def stance_report(stance) -> str:
+    """Sizes, the equilibrium at the reference, the geometric terms against finite differences,
+    and the ranks of G_b and R_f."""
+    from .algebra import numeric_rank
+
+    res = stance.residuals()
+    R_f = stance.canonical(com=False).map("f", "q_r")
+    lines = [f"{len(stance.contacts)} contacts, n_c = {stance.n_c} force components, n_q = {stance.robot.n_q} joints",
+             f"vertical reaction of the reference forces {-sum(stance.f0[s][2] for s in stance.slices()):.2f} N, "
+             f"weight {stance.robot.mass * 9.81:.2f} N",
+             "equilibrium at the reference (N, N m): " + ", ".join(f"{k} {v:.1e}" for k, v in res.items()),
+             f"geometric and gravity terms against finite differences: {stance.derivative_error():.1e} (relative)",
+             f"rank G_b = {numeric_rank(stance.G_b)}, n_c - 6 = {stance.n_c - 6}, rank R_f = {numeric_rank(R_f)}"]
+    return "\n".join(lines)
+
+
+def forces_report(stance, objectives=("margin", "min_norm", "barrier"), cones=("exact", "inner"), facets=4) -> str:
+    """Rigid-body and compliance-aware optima side by side, per objective and cone model."""
+    from . import forces
+
+    lines = ["| objective | cones | set | status | value | smallest margin (N) | solver | max abs q_r (rad) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for objective in objectives:
+        for cone in cones:
+            for r in forces.side_by_side(stance, objective, cone, facets).values():
+                value = f"{r.value:.6g}" if r.value is not None else "-"
+                margin = f"{r.margin:.4g}" if r.margin is not None else "-"
+                q_r = f"{np.abs(r.q_r).max():.3g}" if r.q_r is not None else "-"
+                lines.append(f"| {objective} | {r.cone} | {r.set} | {r.status} | {value} | {margin} | {r.solver} | {q_r} |")
+    return "\n".join(lines)
+
+
 # -- controllability ----------------------------------------------------------------------------
 def controllability_report(robot, out=None) -> str:
     rows = lm.controllability(robot)

@@ -246,6 +246,17 @@ class Humanoid(FrameLookup):
         """The torso's back against a wall behind it."""
         return Contact(self.info["torso"], "point", offset=offset, normal=normal, name="torso (back)", **kw)
 
+    CONTACT_SETS = ("feet", "soles", "hands", "knees", "torso")
+
+    def contact_set(self, names) -> list:
+        """Named standard contacts: feet (sole corners), soles (6-D), hands, knees, torso."""
+        make = {"feet": lambda: self.feet("corners"), "soles": lambda: self.feet("surface"),
+                "hands": self.hands, "knees": self.knees, "torso": lambda: [self.torso()]}
+        unknown = [n for n in names if n not in make]
+        if unknown or not names:
+            raise ModelError(f"contacts: unknown {unknown or 'empty set'}; choose from {list(self.CONTACT_SETS)}")
+        return [c for n in names for c in make[n]()]
+
     def stance(self, contacts, f0=None, w_e0=None, joint_stiffness=None) -> "Stance":
         return Stance(self, contacts, f0=f0, w_e0=w_e0, joint_stiffness=joint_stiffness)
 
@@ -405,6 +416,18 @@ class Stance:
         self.dF = dF
         self.U_b, self.Q_b, self.U, self.Q = dF[:6, :6], dF[:6, 6:], dF[6:, :6], dF[6:, 6:]
         self.tau0 = self.J.T @ self.f0 + self.g_q
+
+    def derivative_error(self, eps=1e-6) -> float:
+        """Worst relative gap between dF and central finite differences of F on the
+        configuration manifold (pinocchio.integrate): a check a user can run on any stance."""
+        pin, model, q = self.robot.pin, self.model, self.robot.q
+        fd = np.empty_like(self.dF)
+        for k in range(model.nv):
+            v = np.zeros(model.nv)
+            v[k] = eps
+            fd[:, k] = (self.static_force(pin.integrate(model, q, v)) -
+                        self.static_force(pin.integrate(model, q, -v))) / (2 * eps)
+        return float(np.abs(self.dF - fd).max() / max(np.abs(fd).max(), 1e-300))
 
     # -- the FLME -------------------------------------------------------------------------------
     def stiffness(self) -> np.ndarray:

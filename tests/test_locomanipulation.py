@@ -91,5 +91,18 @@ def test_humanoid_cli(tmp_path, capsys):
     assert "| 0.5 | 26.57 | 26.56" in capsys.readouterr().out
     assert main(["humanoid", "controllability", "--out", str(tmp_path)]) == 0
     assert "| feet + hands | 30 | 24 | 12 | 14 | 15 | 17 |" in capsys.readouterr().out
+    # one stance from the command line: MATH.md 4's TALOS ranks, equilibrium, derivatives
+    assert main(["humanoid", "stance", "--contacts", "feet,hands"]) == 0
+    out = capsys.readouterr().out
+    assert "n_c = 30 force components" in out and "rank G_b = 6, n_c - 6 = 24, rank R_f = 14" in out
+    eq = [float(x.split()[-1]) for x in out.split("(N, N m): ")[1].split("\n")[0].split(", ")]
+    assert max(eq) < 1e-9
+    assert float(out.split("finite differences: ")[1].split()[0]) < 1e-6
+    assert main(["humanoid", "forces", "--contacts", "feet,hands", "--objective", "margin", "--cone", "exact"]) == 0
+    rows = [r.split("|") for r in capsys.readouterr().out.splitlines() if r.startswith("| margin")]
+    rigid, compliant = (float(next(r for r in rows if r[3].strip() == s)[5]) for s in ("rigid", "compliant"))
+    assert compliant <= rigid
+    assert main(["humanoid", "stance", "--contacts", "feet,wings"]) == 2
+    assert "unknown ['wings']" in capsys.readouterr().err
     assert main(["humanoid", "push", "--mu", "0.2,-1"]) == 2
     assert "friction coefficients must be positive" in capsys.readouterr().err
