@@ -100,11 +100,11 @@ def c_loop_time(out: Path, name: str, params: dict, repeat: int) -> float:
 
 def dense_solve(system, inputs, sizes):
     """The whole FGM assembled from its blocks and solved densely, as SoftGrasp does."""
-    from fundamental import gerome
-    from fundamental.algebra import Evaluator
+    from fundamental.core import dense
+    from fundamental.core.algebra import BlockEvaluator as Evaluator
 
     size_syms = {s: sizes[str(s)] for s in system.size_symbols()}
-    rs, cs = gerome.row_slices(system, size_syms), gerome.column_slices(system, size_syms)
+    rs, cs = dense.row_slices(system, size_syms), dense.column_slices(system, size_syms)
     blocks = [(rs[system.equations[i].name], cs[system.variables[j].name], poly)
               for (i, j), poly in system.poly_blocks().items()]
     n_r, n_c = max(s.stop for s in rs.values()), max(s.stop for s in cs.values())

@@ -30,7 +30,7 @@ import numpy as np
 import codegen
 import fundamental as F
 from fundamental import forces
-from fundamental.humanoids import Humanoid
+from fundamental.robots.humanoid import Humanoid
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate import c_loop_time  # noqa: E402
@@ -104,7 +104,7 @@ def main():
         fs = forces.compliant_set(stance, R_f=R_c)
         for cone, objective, solver in SOLVERS:
             res = forces.optimize(fs, contacts, objective, cone, solver=solver)
-            whole = median(lambda: forces.optimize(fs, contacts, objective, cone, solver=solver), rep)
+            whole = median(lambda o=objective, c=cone, s=solver: forces.optimize(fs, contacts, o, c, solver=s), rep)
             own = solver_time(fs, contacts, cone, objective, solver, rep)
             label = f"{cone:5s} {objective:8s} {res.solver:8s} ({res.status}, value {res.value:.4g})"
             print(row(label, whole) + (f"   solver itself {own * 1e6:8.1f} us" if own else ""))

@@ -7,7 +7,7 @@
 writes the C sources from the templates; ``build`` compiles and loads them.
 """
 
-from .build import Evaluator, load
+from .build import CompiledEvaluator, load, read_manifest
 from .emit import generate
 
-__all__ = ["generate", "load", "Evaluator"]
+__all__ = ["generate", "load", "read_manifest", "CompiledEvaluator"]

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fundamental.core.tolerance import STRUCTURE_RTOL
 from fundamental.errors import ParameterError, SingularPivot
 
 from .emit import MANIFEST, pack_stack
@@ -23,6 +24,7 @@ CODES = {1: "a pivot block is singular", 2: "an output is not finite", 3: "the n
 
 
 def compiler() -> str:
+    """The C compiler: $CC, else cc, gcc or clang on the PATH."""
     cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
     if not cc:
         raise ParameterError("no C compiler found (set CC)")
@@ -52,6 +54,7 @@ def compile_library(out_dir, flags=None) -> Path:
 
 
 def read_manifest(out_dir) -> dict:
+    """The manifest the generator wrote in ``out_dir`` (what ``load`` needs)."""
     path = Path(out_dir) / MANIFEST
     if not path.exists():
         raise ParameterError(f"{out_dir} holds no generated evaluator (no {MANIFEST})")
@@ -68,20 +71,23 @@ class Outputs:
         self.arrays = arrays
 
     def map(self, out, inp):
+        """The generated M[out, inp] on these numbers."""
         if (out, inp) not in self._by_pair:
             raise ParameterError(f"M[{out}, {inp}] was not generated; generated: {sorted(self._by_pair)}")
         return self._by_pair[out, inp]
 
     def named(self, name):
+        """A generated named block (``grasp_compliance``, ...) on these numbers."""
         if name not in self._named:
             raise ParameterError(f"{name!r} was not generated; generated named blocks: {sorted(self._named)}")
         return self.map(*self._named[name])
 
     def pairs(self):
+        """The (output, input) pairs that were generated."""
         return list(self._by_pair)
 
 
-class Evaluator:
+class CompiledEvaluator:
     """A compiled evaluator: ``ev(params)`` -> Outputs; ``ev.batch(params)`` for stacks."""
 
     def __init__(self, out_dir):
@@ -168,10 +174,10 @@ def _check_structure(i: InputSpec, a: np.ndarray):
     at = np.swapaxes(a, 1, 2)
     if i.structure == "diagonal" and np.any(a * (1 - np.eye(i.rows))):
         raise ParameterError(f"{i.name} was declared diagonal but has off-diagonal entries")
-    if i.structure == "symmetric" and np.abs(a - at).max() > 1e-12 * max(np.abs(a).max(), 1e-300):
+    if i.structure == "symmetric" and np.abs(a - at).max() > STRUCTURE_RTOL * max(np.abs(a).max(), 1e-300):
         raise ParameterError(f"{i.name} was declared symmetric but is not")
 
 
-def load(out_dir) -> Evaluator:
+def load(out_dir) -> CompiledEvaluator:
     """Compile (if needed) and load the evaluator generated in ``out_dir``."""
-    return Evaluator(out_dir)
+    return CompiledEvaluator(out_dir)

@@ -16,10 +16,12 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-import fundamental
+from fundamental.core.params import random_params
+from fundamental.core.sizes import size_values
+from fundamental.core.tolerance import C_PIVOT_RTOL, RESIDUAL_RTOL
 from fundamental.errors import ParameterError
-from fundamental.params import random_params, size_values
 from fundamental.templating import render
+from fundamental.version import __version__
 
 from . import graph
 
@@ -30,7 +32,6 @@ AUTO_SX_LIMIT = 50_000
 C_KEYWORDS = set("""auto break case char const continue default do double else enum extern float for goto if
 inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void
 volatile while _Bool _Complex _Imaginary""".split())
-PIVOT_RTOL = 1e-12
 
 
 
@@ -136,11 +137,13 @@ def _drop_unused_constants(src: str) -> str:
 
 
 def singular_inputs(cf, spec) -> list:
-    """The inputs of the row that pivots the object (or base) displacement u: zeroed, nothing
-    holds the body, and the test program checks that this instance returns the error code."""
+    """The inputs of the row that pivots the first floating body's displacement (the object's,
+    or the base's): zeroed, nothing holds the body, and the test program checks that this
+    instance returns the error code."""
     import sympy as sp
 
-    row = next((s.row for s in cf.steps if s.column == "u"), None)
+    body = cf.system.bodies[0][0] if cf.system.bodies else None
+    row = next((s.row for s in cf.steps if s.column == body), None)
     names = {x.name for (e, _), b in cf.system.blocks.items() if e == row
              for x in b.free_symbols if isinstance(x, sp.MatrixSymbol)}
     return [i.name for i in spec.inputs if i.name in names]
@@ -175,6 +178,7 @@ def pack(spec_input, a: np.ndarray) -> np.ndarray:
 
 
 def c_array(values) -> str:
+    """Values as a C initializer list (round-trip exact reprs)."""
     return ", ".join(repr(float(v)) for v in np.ravel(values)) or "0.0"
 
 
@@ -191,11 +195,11 @@ def generate(cf, sizes, structure=None, outputs="named", name="evaluator", out_d
     params = test_instance(cf, spec, resolved, seed)
     expected = graph.reference_values(cf, spec, params)
     ctx = dict(
-        spec=spec, name=name, NAME=name.upper(), version=fundamental.__version__,
+        spec=spec, name=name, NAME=name.upper(), version=__version__,
         command=command or f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
                            f"outputs={outputs!r}, name={name!r}, shape={shape!r})",
         core=core, top=top, sz_w=fn.sz_w(), sz_iw=fn.sz_iw(), sz_arg=fn.sz_arg(), sz_res=fn.sz_res(),
-        pivot_rtol=PIVOT_RTOL, residual_rtol=graph.RESIDUAL_RTOL, structure=resolved,
+        pivot_rtol=C_PIVOT_RTOL, residual_rtol=RESIDUAL_RTOL, structure=resolved,
         test_inputs={i.name: c_array(pack(i, params[i.name])) for i in spec.inputs},
         test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},
         n_instructions=fn.n_instructions(),

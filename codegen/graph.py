@@ -1,8 +1,8 @@
 """Lowering a canonical form to a CasADi graph: products, sums, transposes, identities, and
 solves with factorizations computed once, never an explicit inverse.
 
-The maps are lowered from the printer's factored trees (``fundamental.printing.tree``), the
-same forms a paper shows, evaluated right to left so that every intermediate has as many
+The maps are lowered from the factored trees of the formula IR (``fundamental.forms.tree``),
+the forms a paper shows, evaluated right to left so that every intermediate has as many
 columns as the input it is applied to. A named intermediate ``C := X^{-1}`` becomes one
 factorization of ``X`` (Cholesky where ``X`` is proved SPD, Householder QR otherwise) and a
 triangular solve wherever ``C`` multiplies something. Factorizations and solves are small SX
@@ -20,12 +20,12 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from fundamental import printing
-from fundamental.algebra import Evaluator
+from fundamental import forms
+from fundamental.core.algebra import BlockEvaluator
+from fundamental.core.expr import Atom
+from fundamental.core.sizes import size_values
 from fundamental.errors import ModelError, ParameterError
-from fundamental.expr import Atom
-from fundamental.params import size_values
-from fundamental.printing import PHYSICAL_SYMBOLS, Prod, Sum
+from fundamental.forms import Prod, Sum
 
 STRUCTURES = ("dense", "diagonal", "symmetric", "zero")
 SHAPES = ("sx", "mx", "auto")
@@ -33,6 +33,7 @@ SHAPES = ("sx", "mx", "auto")
 
 @dataclass(frozen=True)
 class InputSpec:
+    """An input of the generated evaluator: its shape, declared structure and meaning."""
     name: str
     rows: int
     cols: int
@@ -41,6 +42,7 @@ class InputSpec:
 
     @property
     def sparsity(self) -> ca.Sparsity:
+        """The CasADi sparsity pattern of the declared structure."""
         if self.structure == "diagonal":
             return ca.Sparsity.diag(self.rows)
         if self.structure == "symmetric":
@@ -49,10 +51,12 @@ class InputSpec:
 
     @property
     def nnz(self) -> int:
+        """How many values the C entry point reads for this input."""
         return self.sparsity.nnz()
 
     @property
     def layout(self) -> str:
+        """How those values are laid out, in words (for the header)."""
         return {"dense": f"{self.rows} x {self.cols}, column-major",
                 "diagonal": f"the {self.rows} diagonal entries of a {self.rows} x {self.rows} diagonal matrix",
                 "symmetric": f"the lower triangle of a symmetric {self.rows} x {self.rows} matrix, "
@@ -61,6 +65,7 @@ class InputSpec:
 
 @dataclass(frozen=True)
 class OutputSpec:
+    """An output: its C name, the map it holds, shape, physical name and formula."""
     name: str  # C identifier
     out: str
     inp: str
@@ -72,6 +77,7 @@ class OutputSpec:
 
 @dataclass(frozen=True)
 class FactorSpec:
+    """A factorization the evaluator computes: its block, size, method and pivots' offset."""
     name: str
     n: int
     method: str  # cholesky | qr
@@ -95,10 +101,12 @@ class Spec:
 
     @property
     def kernel_factors(self) -> list:
+        """The factorizations flattened into kernels (those that report pivots)."""
         return [f for f in self.factors if f.offset >= 0]
 
     @property
     def n_pivots(self) -> int:
+        """How many pivots the flattened factorizations report."""
         return sum(f.n for f in self.kernel_factors)
 
 
@@ -236,7 +244,6 @@ def _householder_solve(n: int, m: int, transpose: bool) -> ca.Function:
 # kernel but a CasADi linear solver (loops in C): a flattened 48 x 48 QR alone is ~300k lines.
 FLAT_KERNEL_FLOPS = 25_000
 FACTOR_FLOPS = {"cholesky": lambda n: 2 * n**3 / 3, "qr": lambda n: 8 * n**3 / 3}
-RESIDUAL_RTOL = 1e-8
 
 
 class Factor:
@@ -259,6 +266,7 @@ class Factor:
             self.VR, self.beta, self.pivots = lowering.kernel(("qr", self.n), lambda: _householder(self.n))(X)
 
     def solve(self, B, transpose: bool = False):
+        """X^{-1} B (or X^{-T} B) with this factorization."""
         n, m = self.n, B.shape[1]
         if self.linsol:  # a placeholder now; solves are merged per factor in ``resolve``
             x = ca.MX.sym(f"{PLACEHOLDER}{len(self.lowering.pending)}", n, m)
@@ -304,7 +312,7 @@ def resolve(pending: list, exprs: list) -> list:
             scale = ca.norm_fro(A) * ca.norm_fro(x) + ca.norm_fro(B)
             f.residuals.append(ca.norm_fro(ca.mtimes(A, x) - B) / scale)
             at = 0
-            for k, Bk in zip(ks, Bs):
+            for k, Bk in zip(ks, Bs, strict=True):
                 names.append(pending[k][0])
                 values.append(x[:, at:at + Bk.shape[1]])
                 at += Bk.shape[1]
@@ -320,7 +328,7 @@ class Lowering:
         self.X = ca.SX if shape == "sx" else ca.MX
         self.inline = shape == "sx"
         self.kernels, self.memo, self.pending = {}, {}, []
-        self.dim = Evaluator({}, sizes).dim  # sizes as integers, cached
+        self.dim = BlockEvaluator({}, sizes).dim  # sizes as integers, cached
         self.symbols, self.values, self.factors = {}, {}, {}
         for name, p in cf.system.parameters.items():
             r, c = self.dim(p.rows), self.dim(p.cols)
@@ -336,6 +344,7 @@ class Lowering:
 
 
     def kernel(self, key, make):
+        """A callable of the SX function built once per ``key`` (inlined in sx, a call in mx)."""
         if key not in self.kernels:
             self.kernels[key] = make()
         f = self.kernels[key]
@@ -353,6 +362,7 @@ class Lowering:
         return None
 
     def cols(self, node):
+        """Columns of an Atom or a Sum (None for a sum of identities)."""
         if isinstance(node, Atom):
             return self.dim(node.shape[1])
         for t in node.terms:
@@ -361,7 +371,8 @@ class Lowering:
         return None
 
     def define(self, d):
-        X = self.value_of(printing.tree(d.block), self.dim(d.block.rows))
+        """Lower a named intermediate C := X^{-1}: one factorization of X."""
+        X = self.value_of(forms.tree(d.block), self.dim(d.block.rows))
         method = "cholesky" if d.sym.spd else "qr"
         self.factors[d.sym.name] = Factor(self, X, method)
 
@@ -372,6 +383,7 @@ class Lowering:
         return self.apply_term(node, (), n)
 
     def apply_term(self, t: Prod, rest: tuple, n: int):
+        """The coefficient times (the term's factors, then ``rest``) with ``n`` rows."""
         return float(t.coeff) * self.apply(t.factors + rest, n)
 
     def apply(self, fs: tuple, n: int):
@@ -410,6 +422,7 @@ class Lowering:
         return value
 
     def atom(self, a: Atom):
+        """The symbol (or its transpose) of a parameter."""
         v = self.values[a.sym.name]
         return v.T if a.T else v
 
@@ -430,8 +443,9 @@ def _as_tuple(r):
     return r
 
 
-def c_name(out: str, inp: str, physical: str) -> str:
-    return PHYSICAL_SYMBOLS.get(physical, "") or f"M_{out}_{inp}"
+def c_name(system, out: str, inp: str, physical: str) -> str:
+    """The C identifier of an output: the named block's symbol (``C_g``), else ``M_out_inp``."""
+    return system.block_symbols.get(physical, "") or f"M_{out}_{inp}"
 
 
 def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evaluator"):
@@ -452,10 +466,10 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
     for o, i in pairs:
         poly = cf.poly(o, i)
         r, c = low.dim(poly.rows), low.dim(poly.cols)
-        value = low.X(r, c) if poly.is_zero() else low.value_of(printing.tree(poly), r)
+        value = low.X(r, c) if poly.is_zero() else low.value_of(forms.tree(poly), r)
         outs.append(ca.densify(value))
         physical = named.get((o, i), "")
-        spec.outputs.append(OutputSpec(c_name(o, i, physical), o, i, r, c, physical, printing.text(poly)))
+        spec.outputs.append(OutputSpec(c_name(system, o, i, physical), o, i, r, c, physical, forms.text(poly)))
     # the kernels' pivots may depend on linear-solver results too: resolve them with the outputs
     kernel_pivots = [f.pivots for f in low.factors.values() if not f.linsol]
     if low.pending:
@@ -463,7 +477,7 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
         outs, kernel_pivots = resolved[:len(outs)], resolved[len(outs):]
     kernel_pivots = iter(kernel_pivots)
     offset, pivots, residuals = 0, [], []
-    formulas = {d.sym.name: printing.text(d.block) for d in cf.definitions}
+    formulas = {d.sym.name: forms.text(d.block) for d in cf.definitions}
     for key, f in low.factors.items():
         # a named intermediate C := X^{-1} factors X; a stiffness K^{-1} factors K
         label, formula = (key, formulas[key]) if isinstance(key, str) else (key[1], key[1])

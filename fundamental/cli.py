@@ -24,10 +24,11 @@ import textwrap
 from pathlib import Path
 
 from . import models
+from .analysis.verification import DEFAULT_TOL, compare, default_sizes
 from .canonical import canonical_form
-from .compare import DEFAULT_TOL, compare
-from .errors import FundamentalError
-from .params import parse_sizes
+from .core.tolerance import RANK_RTOL
+from .errors import FundamentalError, ParameterError
+from .version import __version__
 
 
 def _model_args(p: argparse.ArgumentParser):
@@ -80,7 +81,6 @@ def _run_compare(cf, n, seed, sizes, tol, backend="python") -> int:
         import tempfile
 
         import codegen
-        from .compare import default_sizes
 
         with tempfile.TemporaryDirectory(prefix="fundamental-compare-") as tmp:
             at = {**default_sizes(cf.system), **(sizes or {})}
@@ -90,6 +90,17 @@ def _run_compare(cf, n, seed, sizes, tol, backend="python") -> int:
         report = compare(cf, n, seed, sizes, tol)
     print(report.table(cf.system.named_blocks))
     return 0 if report.ok else 1
+
+
+def parse_sizes(text: str) -> dict:
+    """'n_c=9,n_q=8' -> {'n_c': 9, 'n_q': 8} (for the command line)."""
+    out = {}
+    for item in filter(None, (t.strip() for t in text.split(","))):
+        key, sep, value = item.partition("=")
+        if not sep or not value.strip().lstrip("-").isdigit():
+            raise ParameterError(f"--sizes: expected name=integer items, got {item!r}")
+        out[key.strip()] = int(value)
+    return out
 
 
 def parse_structure(text: str) -> dict:
@@ -104,6 +115,7 @@ def parse_structure(text: str) -> dict:
 
 
 def cmd_codegen(args) -> int:
+    """``fundamental codegen``: generate a C evaluator."""
     import codegen
 
     _, cf = _build(args)
@@ -111,7 +123,7 @@ def cmd_codegen(args) -> int:
     out = codegen.generate(cf, sizes=parse_sizes(args.sizes), structure=parse_structure(args.structure),
                            outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
                            seed=args.seed, force=args.force, command=command)
-    meta = codegen.build.read_manifest(out)
+    meta = codegen.read_manifest(out)
     print(f"wrote {args.name}.h, {args.name}.c, test_{args.name}.c, CMakeLists.txt, Makefile, README.md to {out}")
     print(f"shape {meta['shape']}; outputs " + ", ".join(f"{o['name']} = M[{o['out']}, {o['inp']}]"
                                                          for o in meta["outputs"]))
@@ -120,6 +132,7 @@ def cmd_codegen(args) -> int:
 
 
 def cmd_derive(args) -> int:
+    """``fundamental derive``: print (and optionally write and check) a canonical form."""
     system, cf = _build(args)
     print(cf.text())
     if args.trace:
@@ -137,13 +150,15 @@ def cmd_derive(args) -> int:
 
 
 def cmd_compare(args) -> int:
+    """``fundamental compare``: symbolic maps against the dense solve on random instances."""
     _, cf = _build(args)
     return _run_compare(cf, args.random, args.seed, parse_sizes(args.sizes) if args.sizes else None, args.tol,
                         args.backend)
 
 
 def cmd_example(args) -> int:
-    from .report import run_example, symbolic_example
+    """``fundamental example``: a thesis grasp example end to end."""
+    from .studies.grasp_report import run_example, symbolic_example
 
     if args.symbolic:
         print(symbolic_example(args.name))
@@ -155,9 +170,11 @@ def cmd_example(args) -> int:
 
 
 def cmd_tasks(args) -> int:
+    """``fundamental tasks``: every named task of an example."""
     import numpy as np
 
-    from . import examples, tasks
+    from .analysis import tasks
+    from .studies import examples
 
     grasp = examples.load(args.name)
     if args.identity_synergies:  # one synergy per joint, each with its own stiffness
@@ -180,8 +197,10 @@ def cmd_tasks(args) -> int:
 
 
 def cmd_taxonomy(args) -> int:
-    from . import examples
-    from .taxonomy import draw, taxonomy
+    """``fundamental taxonomy``: the complete taxonomy of an example."""
+    from .analysis.taxonomy import taxonomy
+    from .figures import labyrinth
+    from .studies import examples
 
     grasp = examples.load(args.name)
     tax = taxonomy(grasp.system(), grasp.parameters(), progress=True)
@@ -190,13 +209,14 @@ def cmd_taxonomy(args) -> int:
         print(f"\n{level} level: {len(tax.feasible[level])} feasible patterns down to here; classes of its variables:")
         print(tax.table(level))
     if args.plot:
-        draw(tax, args.plot)
+        labyrinth(tax, args.plot)
         print(f"\nwrote {args.plot}")
     return 0
 
 
 def cmd_design(args) -> int:
-    from .design import compare as compare_designs
+    """``fundamental design``: gripper designs compared by their ellipsoids."""
+    from .studies.designs import compare_designs
 
     print(compare_designs(args.plot)[0])
     return 0
@@ -213,8 +233,9 @@ def _floats(text: str, what: str) -> tuple:
 
 
 def cmd_humanoid(args) -> int:
-    from . import humanoid_report as hr
-    from .humanoids import Humanoid
+    """``fundamental humanoid``: the thesis humanoid studies on a URDF humanoid."""
+    from .robots.humanoid import Humanoid
+    from .studies import humanoid_report as hr
 
     robot = Humanoid(args.robot, posture=args.posture)
     mus = _floats(args.mu, "--mu") if args.mu else hr.DEFAULT_MUS
@@ -240,7 +261,9 @@ def cmd_humanoid(args) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``fundamental`` command."""
     top = argparse.ArgumentParser(prog="fundamental", description=__doc__.split("\n")[0])
+    top.add_argument("--version", action="version", version=f"fundamental {__version__}")
     sub = top.add_subparsers(dest="command", required=True)
 
     d = sub.add_parser("derive", help="derive a canonical form with GEROME-B and print its maps")
@@ -279,7 +302,7 @@ def parser() -> argparse.ArgumentParser:
     g.set_defaults(func=cmd_codegen)
 
     e = sub.add_parser("example", help="run a thesis grasp example end to end")
-    from .examples import EXAMPLES
+    from .studies.examples import EXAMPLES
     e.add_argument("name", choices=sorted(EXAMPLES))
     e.add_argument("--out", metavar="DIR", help="write report.md and figures there")
     e.add_argument("--symbolic", action="store_true",
@@ -288,7 +311,7 @@ def parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("tasks", help="every named manipulation task of an example: feasible, dimension, basis")
     t.add_argument("name", choices=sorted(EXAMPLES))
-    t.add_argument("--rtol", type=float, default=1e-9, help="relative rank tolerance (default 1e-9)")
+    t.add_argument("--rtol", type=float, default=RANK_RTOL, help=f"relative rank tolerance (default {RANK_RTOL:g})")
     t.add_argument("--identity-synergies", action="store_true",
                    help="one synergy per joint (S = I, k_sigma as in the example; the precision grasp without preload)")
     t.set_defaults(func=cmd_tasks)
@@ -302,14 +325,14 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--plot", metavar="FILE", help="draw the ellipses side by side (PNG)")
     d.set_defaults(func=cmd_design)
 
-    from .humanoids import ROBOTS
+    from .robots.humanoid import HUMANOIDS
     h = sub.add_parser("humanoid", help="the thesis humanoid examples on a URDF humanoid (MATH.md 4-5)")
     h.add_argument("example", choices=["push", "slope", "controllability", "stance", "forces"],
                    help="push: largest push on a heavy object over foot friction; slope: steepest slope over "
                         "friction; controllability: rank R_f against n_c - 6 with knee and torso contacts; "
                         "stance: the FLME numbers of --contacts checked (equilibrium, finite differences, ranks); "
                         "forces: rigid-body and compliance-aware force optima of --contacts side by side")
-    h.add_argument("--robot", choices=sorted(ROBOTS), default="talos")
+    h.add_argument("--robot", choices=sorted(HUMANOIDS), default="talos")
     h.add_argument("--posture", help="a reference posture of the robot's SRDF (default: the robot's documented one)")
     h.add_argument("--contacts", default="feet,hands",
                    help="stance, forces: comma-separated from feet (sole corners), soles (6-D), hands, knees, torso")
@@ -324,6 +347,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run the command line; returns the exit code (2 on bad input, with one line on stderr)."""
     args = parser().parse_args(argv)
     try:
         return args.func(args)

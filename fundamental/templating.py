@@ -23,6 +23,7 @@ def template_dir() -> Path:
 
 @lru_cache(maxsize=1)
 def environment() -> jinja2.Environment:
+    """The Jinja2 environment over the template folder (one per process)."""
     return jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(template_dir())),
         undefined=jinja2.StrictUndefined,
@@ -34,4 +35,5 @@ def environment() -> jinja2.Environment:
 
 
 def render(template: str, **context) -> str:
+    """Render one template with the given values."""
     return environment().get_template(template).render(**context)

@@ -68,14 +68,14 @@ NAMES = ["grasp_compliance", "force_transmission", "controllable_internal_forces
 
 def tolerance(sys, params, inputs=None):
     """A tolerance from the conditioning of Phi_D: round-off grows with cond(Phi_D)."""
-    from fundamental import gerome
-    from fundamental.algebra import Evaluator
-    from fundamental.params import bind
+    from fundamental.core import dense, gerome
+    from fundamental.core.algebra import BlockEvaluator as Evaluator
+    from fundamental.core.params import bind
 
     inputs = gerome.check_inputs(sys, inputs)
     sizes, arrays = bind(sys, params)
-    phi = gerome.dense(sys, Evaluator(arrays, sizes))
-    cols = gerome.column_slices(sys, sizes)
+    phi = dense.dense(sys, Evaluator(arrays, sizes))
+    cols = dense.column_slices(sys, sizes)
     phi_d = np.hstack([phi[:, cols[v.name]] for v in sys.variables if v.name not in inputs])
     return 1e-13 * np.linalg.cond(phi_d) + 1e-12
 

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
+from oracles import canonical, system
 
 import fundamental as F
-from oracles import canonical, system
 
 
 @pytest.fixture
@@ -24,7 +24,7 @@ def test_parameter_errors(full, path):
     sys, cf, p = full
     run = cf.evaluate if path == "evaluate" else (lambda q: F.numeric_canonical_form(sys, q))
 
-    q = dict(p); del q["Q"]
+    q = {k: v for k, v in p.items() if k != "Q"}
     _raises(F.ParameterError, r"missing parameter\(s\) \['Q'\]", lambda: run(q))
     q = dict(p, X=np.eye(2))
     _raises(F.ParameterError, r"unknown parameter\(s\) \['X'\]", lambda: run(q))
@@ -34,7 +34,8 @@ def test_parameter_errors(full, path):
     _raises(F.ParameterError, r"G: expected shape \(6, n_c\), got \(5, 9\)", lambda: run(q))
     q = dict(p, S=np.zeros(8))
     _raises(F.ParameterError, r"S: expected a 2-D array of shape \(n_q, n_s\), got 1-D", lambda: run(q))
-    J = p["J"].copy(); J[1, 2] = np.inf
+    J = p["J"].copy()
+    J[1, 2] = np.inf
     _raises(F.ParameterError, r"J: non-finite value inf at index \(1, 2\)", lambda: run(dict(p, J=J)))
     _raises(F.ParameterError, r"size conflict on n_c: .* K_c \(9, 8\) \(expected \(n_c, n_c\)\)",
             lambda: run(dict(p, K_c=np.ones((9, 8)))))
@@ -57,7 +58,7 @@ def test_singular_pivot_names_the_block_and_rank(full):
 
 
 def test_replay_names_the_singular_pivot(full):
-    from fundamental.compare import replayed
+    from fundamental.analysis.verification import replayed
     sys, cf, p = full
     with pytest.raises(F.SingularPivot, match=r"row object_equilibrium, column u"):
         replayed(cf, dict(p, G=np.zeros_like(p["G"])))

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from ..blocks import Equation, Variable
+from ..core.blocks import Equation, Variable
 from ..errors import ModelError
 
 NAMED_STACKS = {
@@ -107,7 +107,8 @@ def actuate(stack, n_q, n_s, param, name, preload: bool, q="q", tau="tau") -> Ac
             a.tail.append(Equation(smap, n_q, f"{a.command} = S sigma", "congruence"))
             a.blocks.update({(eq, a.dual): -S.T, (eq, eta): I(n_s), (smap, a.command): I(n_q), (smap, sigma): -S})
             if preload:
-                a.blocks[eq, sigma] = -param(name("Sigma"), n_s, n_s, "general", "d(S^T tau)/dsigma at the reference")
+                a.blocks[eq, sigma] = -param(name("Sigma"), n_s, n_s, "general", "d(S^T tau)/dsigma at the reference",
+                                            preload=True)
             a.command, a.dual = sigma, eta
         elif level == "elastic_synergy":
             a.command = elastic("synergy_elasticity", a.command, n_s,

@@ -21,10 +21,11 @@ from dataclasses import replace
 
 import sympy as sp
 
-from ..blocks import BlockSystem
+from ..core.blocks import BlockSystem
+from ..core.sizes import size
 from ..errors import ModelError
 from .actuation import resolve_levels
-from .wholebody import Body, Chains, Contacts, size, wholebody
+from .wholebody import Body, Chains, Contacts, wholebody
 
 SIZE_SYMBOLS = {name: sp.Symbol(name, integer=True, positive=True) for name in ("n_c", "n_q", "n_s", "n_w")}
 
@@ -32,6 +33,10 @@ SIZE_SYMBOLS = {name: sp.Symbol(name, integer=True, positive=True) for name in (
 # planar two-finger precision grasp of the thesis.
 GENERIC_SIZES = {6: {"n_c": 12, "n_q": 16, "n_s": 2}, 3: {"n_c": 4, "n_q": 4, "n_s": 2}}
 
+
+# The symbols of the named blocks (docs/theory/canonical-forms.md).
+GRASP_SYMBOLS = {"grasp_compliance": "C_g", "force_transmission": "T_f",
+                 "controllable_internal_forces": "R_f", "controllable_object_displacements": "R_u"}
 
 GRASP_NAMES = {"f_contact": "f", "c_contact": "c_h", "c_contact_object": "c_o", "K_contact": "K_c",
                "J_contact": "J", "G_object_contact": "G", "J_o_object": "J_o", "contact_contact": "contact",
@@ -83,4 +88,5 @@ def grasp(levels="soft_synergy_elastic", preload=True, n_w=6, object_jacobian=Fa
     return replace(system, named_blocks={"grasp_compliance": ("u", "w_e"),
                                          "force_transmission": ("f", "w_e"),
                                          "controllable_internal_forces": ("f", command),
-                                         "controllable_object_displacements": ("u", command)})
+                                         "controllable_object_displacements": ("u", command)},
+                   block_symbols=GRASP_SYMBOLS)

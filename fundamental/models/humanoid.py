@@ -10,13 +10,15 @@ the robot exerts on the environment.
 
 from __future__ import annotations
 
-from ..blocks import BlockSystem
+from ..core.blocks import BlockSystem
 from ..errors import ModelError
 from .wholebody import Body, Chains, Contacts, wholebody
 
 # Generic sizes for invertibility checks: a TALOS-like stance, 8 foot points and 2 hands
 # (30 force components) on 32 joints.
 GENERIC = {"n_c": 30, "n_q": 32}
+HUMANOID_SYMBOLS = {"controllable_contact_forces": "R_f", "base_displacements": "R_u", "com_displacements": "R_g",
+                    "base_compliance": "C_b", "force_transmission": "T_f"}
 HUMANOID_NAMES = {"f_contact": "f", "c_contact": "c_r", "K_contact": "K_c", "J_contact": "J",
                   "G_base_contact": "G_b", "u_base": "u", "w_base": "w_e", "q_robot": "q", "tau_robot": "tau",
                   "robot_equilibrium": "joint_equilibrium", "contact_contact": "contact",
@@ -41,5 +43,6 @@ def humanoid(joints="elastic", geometric=True, com=True) -> BlockSystem:
         [Contacts("contact", "robot", "ground")],
         geometric=geometric, body_geometric=geometric, rename=HUMANOID_NAMES,
         title=f"FLME [{joints} joints{', geometric terms' if geometric else ''}{', CoM' if com else ''}]",
-        named_blocks=named, pivot_names={"f": "K"}, generic_sizes=GENERIC, commands_first=True,
+        named_blocks=named, block_symbols={k: v for k, v in HUMANOID_SYMBOLS.items() if k in named},
+        pivot_names={"f": "K"}, generic_sizes=GENERIC, commands_first=True,
         param_order=("G_b", "J", "K_c", "U", "Q", "Q_b", "U_b", "J_g", "J_gb", "K_q"))

@@ -28,13 +28,15 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ..blocks import BlockSystem, Equation, Parameter, Variable
+from ..core.blocks import BlockSystem, Equation, Parameter, Variable
+from ..core.sizes import size
 from ..errors import ModelError
 from .actuation import actuate, resolve_levels
 
 
 @dataclass(frozen=True)
 class Body:
+    """A body: fixed (the palm, the ground) or floating (an object, a base), with its twist size n_w."""
     name: str
     floating: bool = True
     n_w: object = 6          # twist / wrench dimension: 6 spatial, 3 planar, or a size name
@@ -62,15 +64,6 @@ class Contacts:
     model: str = ""
 
 
-def size(value, what="a size"):
-    """A size given as a symbol name, a SymPy symbol or a positive integer."""
-    if isinstance(value, str):
-        return sp.Symbol(value, integer=True, positive=True)
-    if isinstance(value, int) and value <= 0:
-        raise ModelError(f"size {what} must be a positive integer, got {value}")
-    return value
-
-
 class _Builder:
     def __init__(self, rename):
         self.rename = dict(rename or {})
@@ -79,9 +72,10 @@ class _Builder:
     def name(self, default: str) -> str:
         return self.rename.get(default, default)
 
-    def param(self, name, rows, cols, structure="general", meaning=""):
+    def param(self, name, rows, cols, structure="general", meaning="", preload=False):
+        """Declare a parameter (under its renamed name) and return its SymPy symbol."""
         name = self.name(name)
-        self.P[name] = Parameter(name, rows, cols, structure, meaning)
+        self.P[name] = Parameter(name, rows, cols, structure, meaning, preload)
         return self.P[name].sympy()
 
     def put(self, row, col, block):
@@ -115,13 +109,20 @@ def _check(bodies, chains, contacts):
 
 def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, rename=None, title=None,
               named_blocks=None, generic_sizes=None, object_jacobian=False, pivot_names=None,
-              fixed_sizes=None, commands_first=False, param_order=()) -> BlockSystem:
+              fixed_sizes=None, commands_first=False, param_order=(), block_symbols=None) -> BlockSystem:
     """Build the FWBE. ``geometric``: Q, U (and Sigma) in the joint equilibria; ``body_geometric``:
     Q_X, U_XY in the floating bodies' equilibria. ``object_jacobian``: write the body-side
     congruence with G^T J_o (a symbol of its own). Inputs are the external wrenches, then the
     chain sets' commands (MATH.md 1.3), or the other way round with ``commands_first``
     (MATH.md 4: q_r, w_e). ``param_order``: parameter names to list first, in this order (the
-    order random instances are drawn in and generated C takes its inputs in)."""
+    order random instances are drawn in and generated C takes its inputs in). ``block_symbols``:
+    the symbol a paper writes for each named block (``C_g``, ``R_f``, ...).
+
+    Raises:
+        ModelError: names repeat, a chain's root or a contact's body is not a body, a side is
+            neither a chain set nor a body, a body touches itself, a centre-of-mass row sits on
+            a fixed root, no body floats, or a level stack is invalid.
+    """
     bodies, chains, contacts = list(bodies), list(chains), list(contacts)
     by_body, by_chain = _check(bodies, chains, contacts)
     b = _Builder(rename)
@@ -187,8 +188,9 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
         if geometric:
             coupled = [x.name for x in floating if x.name == ch.root or any(k.body == x.name for k in mine)]
             for x in coupled:  # the chain's own bodies first, in the order of ``bodies``
-                b.put(row, u[x], -b.param(f"U_{ch.name}_{x}", n_q, n_w[x], meaning=f"d(J^T f)/du_{x} at the reference"))
-            b.put(row, q, -b.param(f"Q_{ch.name}", n_q, n_q, meaning="d(J^T f)/dq at the reference"))
+                b.put(row, u[x], -b.param(f"U_{ch.name}_{x}", n_q, n_w[x], meaning=f"d(J^T f)/du_{x} at the reference",
+                                                    preload=True))
+            b.put(row, q, -b.param(f"Q_{ch.name}", n_q, n_q, meaning="d(J^T f)/dq at the reference", preload=True))
         _, stack = resolve_levels(ch.levels)
         act = actuate(stack, n_q, n_s, b.param, b.name, geometric, q=q, tau=tau)
         forces += act.forces
@@ -223,12 +225,13 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
             for ch in chains:
                 if ch.root == x.name or any(k.side == ch.name and k.body == x.name for k in contacts):
                     b.put(row, f"q_{ch.name}", b.param(f"Q_{x.name}_{ch.name}", n_w[x.name], size(ch.n_q),
-                                                      meaning=f"d(G f)/dq on {x.name}, with gravity"))
+                                                      meaning=f"d(G f)/dq on {x.name}, with gravity",
+                                                      preload=True))
             linked = {y for k, _, _ in here for y in (k.body, by_chain[k.side].root if k.side in by_chain else k.side)
                       if by_body[y].floating}
             for y in [z.name for z in floating if z.name in linked]:
                 b.put(row, u[y], b.param(f"U_{x.name}_{y}", n_w[x.name], n_w[y],
-                                         meaning=f"d(G f)/du_{y} on {x.name}, with gravity"))
+                                         meaning=f"d(G f)/du_{y} on {x.name}, with gravity", preload=True))
 
     inputs = commands + inputs if commands_first else inputs + commands
     variables = forces + body_disp + contact_disp + joint_disp + com_disp + inputs
@@ -243,7 +246,8 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
         variables=variables, equations=equations, parameters=params, blocks=b.blocks,
         default_inputs=tuple(v.name for v in inputs),
         named_blocks=named_blocks if named_blocks is not None else _default_named(contacts, floating, commands, b),
-        pivot_names=pivot_names or {}, generic_sizes=generic, fixed_sizes=dict(fixed_sizes or {}))
+        pivot_names=pivot_names or {}, generic_sizes=generic, fixed_sizes=dict(fixed_sizes or {}),
+        block_symbols=dict(block_symbols or {}), bodies=tuple((u[x.name], w[x.name]) for x in floating))
 
 
 def _default_named(contacts, floating, commands, b) -> dict:
@@ -285,5 +289,6 @@ def humanoid_with_box(joints="elastic", geometric=True, com=True) -> BlockSystem
                       "base_displacements": ("u", "q_r" if joints == "elastic" else "q"),
                       "box_compliance": ("u_o", "w_o"), "base_compliance": ("u", "w_e"),
                       **({"com_displacements": ("x_g", "q_r" if joints == "elastic" else "q")} if com else {})},
+        block_symbols={"base_displacements": "R_u", "base_compliance": "C_b", **({"com_displacements": "R_g"} if com else {})},
         generic_sizes={"n_f": 24, "n_h": 6, "n_q": 32}, commands_first=True,
         pivot_names={"f_feet": "K_F", "f_hands": "K_H"})

@@ -1,0 +1,131 @@
+"""Constraints on contact forces as margins s(f) >= 0 (MATH.md 5).
+
+Per contact, with lambda = -f the environment's force on the robot, n the surface normal and
+(t1, t2) its tangents: friction (an exact second-order cone mu lambda_n - ||lambda_t||, or k
+facets mu_k lambda_n - d_j . lambda_t with mu_k = mu cos(pi/k) for the inner pyramid and mu for
+the outer one), normal bounds lambda_n - f_min and f_max - lambda_n, the soft finger's torsion
+and, for surface contacts, the torsion gamma lambda_n -+ n . m and the centre of pressure inside
+the sole.
+
+A contact is anything with the fields of ``robots.humanoid.HumanoidContact`` (kind, normal, mu,
+f_min, f_max, torsion, half_size, label, dim, model, check).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...errors import ModelError, ParameterError
+
+CONES = ("exact", "inner", "outer")
+
+
+def unit(v) -> np.ndarray:
+    """``v`` scaled to unit length."""
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def tangents(n) -> np.ndarray:
+    """Two unit tangents (t1, t2) of the plane with normal ``n``, t1 along the world x axis
+    projected on the plane (or y when n is nearly x)."""
+    n = unit(n)
+    seed = np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0])
+    t1 = unit(seed - (seed @ n) * n)
+    t2 = np.array([n[1] * t1[2] - n[2] * t1[1], n[2] * t1[0] - n[0] * t1[2], n[0] * t1[1] - n[1] * t1[0]])
+    return np.vstack([t1, t2])  # np.cross costs ~100 us a call: too much inside optimizer loops
+
+
+@dataclass
+class Constraints:
+    """Margins in f: linear rows ``G f + h >= t`` and cones ``c0 . f + h0 - t >= ||T f||``."""
+    G: np.ndarray
+    h: np.ndarray
+    socs: list = field(default_factory=list)   # (c0, h0, T) per exact friction cone
+    labels: list = field(default_factory=list)  # one per linear row, then one per cone
+
+    def margins(self, f) -> np.ndarray:
+        """Every margin at f: the linear rows, then one per cone."""
+        lin = self.G @ f + self.h
+        soc = [c0 @ f + h0 - np.linalg.norm(T @ f) for c0, h0, T in self.socs]
+        return np.concatenate([lin, soc])
+
+
+def _facets(k: int) -> np.ndarray:
+    th = 2 * np.pi * np.arange(k) / k
+    return np.stack([np.cos(th), np.sin(th)], axis=1)
+
+
+def constraints(contacts, n_f: int, cone="exact", facets=4) -> Constraints:
+    """The margins of every contact, in the components of f (robot on environment)."""
+    return _constraints(tuple(contacts), n_f, cone, facets)
+
+
+@functools.lru_cache(maxsize=256)
+def _constraints(contacts, n_f, cone, facets) -> Constraints:
+    # cached: contacts are immutable, and sweeps (friction grids, slope bisection) repeat them
+    if cone not in CONES:
+        raise ParameterError(f"cone must be one of {CONES}, got {cone!r}")
+    if cone != "exact" and (not isinstance(facets, (int, np.integer)) or facets < 3):
+        raise ParameterError(f"facets must be an integer >= 3 for a pyramid, got {facets!r}")
+    rows, h, socs, labels = [], [], [], []
+
+    def row(coef_on_lambda, sl, const, label):
+        r = np.zeros(n_f)
+        r[sl] = -np.asarray(coef_on_lambda)  # lambda = -f
+        rows.append(r)
+        h.append(const)
+        labels.append(label)
+
+    k = 0
+    for c in contacts:
+        c.check()
+        n, T = unit(c.normal), tangents(c.normal)
+        force = slice(k, k + 3)
+        moment = slice(k + 3, k + 6)
+        name = c.label
+        row(n, force, -c.f_min, f"{name}: normal >= f_min")
+        if c.f_max is not None:
+            row(-n, force, c.f_max, f"{name}: normal <= f_max")
+        if cone == "exact":
+            c0 = np.zeros(n_f)
+            c0[force] = -c.mu * n
+            Tf = np.zeros((2, n_f))
+            Tf[:, force] = -T
+            socs.append((c0, 0.0, Tf))
+        else:
+            mu_k = c.mu * (np.cos(np.pi / facets) if cone == "inner" else 1.0)
+            for j, d in enumerate(_facets(facets)):
+                row(mu_k * n - d @ T, force, 0.0, f"{name}: friction facet {j}")
+        if c.model.moments == "normal":  # |moment about n| <= torsion * lambda_n
+            for sign in (1.0, -1.0):
+                r = np.zeros(n_f)
+                r[force] = -c.torsion * n
+                r[k + 3] = sign
+                rows.append(r)
+                h.append(0.0)
+                labels.append(f"{name}: torsion {'+' if sign > 0 else '-'}")
+        if c.model.moments == "full":
+            m_rows = []
+            if c.torsion is not None:
+                m_rows += [(c.torsion, -n, "torsion +"), (c.torsion, n, "torsion -")]
+            if c.half_size is not None:
+                a, b = c.half_size
+                # |moment about t2| <= a lambda_n and |moment about t1| <= b lambda_n
+                m_rows += [(a, -T[1], "CoP t1 +"), (a, T[1], "CoP t1 -"),
+                           (b, -T[0], "CoP t2 +"), (b, T[0], "CoP t2 -")]
+            for scale, m_dir, what in m_rows:
+                r = np.zeros(n_f)
+                r[force] = -scale * n
+                r[moment] = -m_dir
+                rows.append(r)
+                h.append(0.0)
+                labels.append(f"{name}: {what}")
+        k += c.dim
+    if k != n_f:
+        raise ModelError(f"the contacts have {k} force components but f has {n_f}")
+    labels += [f"{c.label}: friction cone" for c in contacts] if cone == "exact" else []
+    return Constraints(np.array(rows).reshape(-1, n_f), np.array(h), socs, labels)

@@ -1,0 +1,195 @@
+"""The solvers behind ``optimize``: Clarabel for exact cones (SOCPs); through CasADi, DAQP and
+qpOASES for QPs and HiGHS (or qpOASES) for LPs; Ipopt with smoothed norms as an independent check.
+Each wrapper takes the problem in x = [z, t] (t the smallest margin, where it is maximized) and
+returns a ``Solved`` record.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Solved(NamedTuple):
+    """What a solver wrapper returns: z, t and the multipliers are None unless optimal."""
+    status: str
+    z: np.ndarray | None = None
+    t: float | None = None
+    duals: np.ndarray | None = None  # |multiplier| per linear row, then per cone
+    time: float | None = None        # the solver's own wall time (s), from its statistics
+
+
+def _clarabel(P, q, A, b, cones):
+    import clarabel
+    import scipy.sparse as sps
+
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    solver = clarabel.DefaultSolver(sps.csc_matrix(P), q, sps.csc_matrix(A), b, cones, settings)
+    sol = solver.solve()
+    status = str(sol.status)
+    if "Solved" in status:  # AlmostSolved too: the point is verified against the constraints afterwards
+        return "optimal", np.array(sol.x), np.array(sol.z), sol.solve_time
+    if "PrimalInfeasible" in status:
+        return "infeasible", None, None, sol.solve_time
+    if "DualInfeasible" in status:
+        return "unbounded", None, None, sol.solve_time
+    return f"failed ({status})", None, None, sol.solve_time
+
+
+def socp(fs, cons, P_z, q_z, t_mode):
+    """Clarabel: x = [z, t]; t_mode: 'free' (maximized via q), 'zero'."""
+    import clarabel
+
+    nz = fs.n_z
+    nx = nz + 1
+    P = np.zeros((nx, nx))
+    P[:nz, :nz] = P_z
+    A, b, cones = [], [], []
+    if fs.d.size:
+        A.append(np.hstack([fs.C, np.zeros((fs.C.shape[0], 1))]))
+        b.append(fs.d)
+        cones.append(clarabel.ZeroConeT(fs.C.shape[0]))
+    if t_mode == "zero":
+        A.append(np.eye(1, nx, nz))
+        b.append(np.zeros(1))
+        cones.append(clarabel.ZeroConeT(1))
+    if cons.G.size:
+        # G (a + B z) + h - t >= 0  ->  [-G B, 1] x + s = G a + h, s >= 0
+        A.append(np.hstack([-cons.G @ fs.B, np.ones((cons.G.shape[0], 1))]))
+        b.append(cons.G @ fs.a + cons.h)
+        cones.append(clarabel.NonnegativeConeT(cons.G.shape[0]))
+    for c0, h0, T in cons.socs:
+        # (c0 . f + h0 - t, T f) in SOC
+        A.append(np.vstack([np.concatenate([-c0 @ fs.B, [1.0]]),
+                            np.hstack([-T @ fs.B, np.zeros((T.shape[0], 1))])]))
+        b.append(np.concatenate([[c0 @ fs.a + h0], T @ fs.a]))
+        cones.append(clarabel.SecondOrderConeT(1 + T.shape[0]))
+    status, x, y, time = _clarabel(P, q_z, np.vstack(A), np.concatenate(b), cones)
+    if x is None:
+        return Solved(status, time=time)
+    # multipliers: one per linear row, the norm of the block per cone
+    at = fs.d.size + (t_mode == "zero")
+    nG = cons.G.shape[0]
+    duals = list(np.abs(y[at:at + nG]))
+    at += nG
+    for _, _, T in cons.socs:
+        duals.append(np.linalg.norm(y[at:at + 1 + T.shape[0]]))
+        at += 1 + T.shape[0]
+    return Solved(status, x[:nz], x[nz], np.array(duals), time)
+
+
+_CONICS = {}
+
+
+def _conic(solver, h_sp, a_sp):
+    """One CasADi conic per solver and sparsity pattern: building it costs far more than a solve
+    (a slope bisection or a friction sweep reuses it)."""
+    import casadi as ca
+
+    key = (solver, h_sp.serialize(), a_sp.serialize())
+    if key not in _CONICS:
+        opts = {"error_on_fail": False}
+        if solver == "qpoases":
+            opts["printLevel"] = "none"
+        elif solver == "highs":
+            opts["highs"] = {"output_flag": False}
+        with _quiet(solver == "qpoases"):
+            _CONICS[key] = ca.conic("forces", solver, {"h": h_sp, "a": a_sp}, opts)
+    return _CONICS[key]
+
+
+@contextlib.contextmanager
+def _quiet(on=True):
+    """QpOASES prints its licence banner from C on every new problem, whatever its print level:
+    silence the process's stdout while it runs."""
+    if not on:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 1)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+
+
+def casadi_qp(fs, cons, P_z, q_z, t_mode, solver):
+    """CasADi conic (DAQP, qpOASES, HiGHS): x = [z, t], or x = z when t is fixed at 0 (DAQP
+    needs a positive definite Hessian, so t is not carried as a dead variable)."""
+    import casadi as ca
+
+    nz = fs.n_z
+    with_t = t_mode == "free"
+    nx = nz + with_t
+    H = np.zeros((nx, nx))
+    H[:nz, :nz] = P_z
+    g = q_z[:nx]
+    t_col = np.ones((cons.G.shape[0], 1)) if with_t else np.zeros((cons.G.shape[0], 0))
+    A = np.vstack([np.hstack([fs.C, np.zeros((fs.C.shape[0], nx - nz))]), np.hstack([cons.G @ fs.B, -t_col])])
+    lba = np.concatenate([fs.d, -(cons.G @ fs.a + cons.h)])
+    uba = np.concatenate([fs.d, np.full(cons.G.shape[0], np.inf)])
+    S = _conic(solver, ca.DM(H).sparsity(), ca.DM(A).sparsity())
+    with _quiet(solver == "qpoases"):
+        r = S(h=H, g=g, a=A, lba=lba, uba=uba, lbx=np.full(nx, -np.inf), ubx=np.full(nx, np.inf))
+    stats = S.stats()
+    time = stats.get("t_wall_solver")
+    x = np.array(r["x"]).ravel()
+    if stats.get("success"):
+        duals = np.abs(np.array(r["lam_a"]).ravel()[fs.C.shape[0]:])
+        return Solved("optimal", x[:nz], (x[nz] if with_t else 0.0), duals, time)
+    text = str(stats.get("return_status", ""))
+    if solver == "daqp":  # DAQP's exit flags: -1 infeasible, -3 unbounded
+        text = {"-1": "infeasible", "-3": "unbounded"}.get(text, f"DAQP exit flag {text}")
+    low = text.lower()
+    if "infeas" in low:
+        return Solved("infeasible", time=time)
+    if "unbounded" in low:
+        return Solved("unbounded", time=time)
+    return Solved(f"failed ({text})", time=time)
+
+
+def ipopt(fs, cons, P_z, q_z, t_mode):
+    """A second, independent solver for exact cones (smoothed norms), for checks."""
+    import casadi as ca
+
+    nz = fs.n_z
+    x = ca.SX.sym("x", nz + 1)
+    z, t = x[:nz], x[nz]
+    f = ca.DM(fs.a) + ca.DM(fs.B) @ z
+    obj = 0.5 * ca.dot(z, ca.DM(P_z) @ z) + ca.dot(ca.DM(q_z[:nz]), z) + q_z[nz] * t
+    g, lbg, ubg = [], [], []
+    if fs.d.size:
+        g.append(ca.DM(fs.C) @ z - ca.DM(fs.d))
+        lbg += [0.0] * fs.d.size
+        ubg += [0.0] * fs.d.size
+    if cons.G.size:
+        g.append(ca.DM(cons.G) @ f + ca.DM(cons.h) - t)
+        lbg += [0.0] * cons.G.shape[0]
+        ubg += [np.inf] * cons.G.shape[0]
+    for c0, h0, T in cons.socs:
+        g.append(ca.dot(ca.DM(c0), f) + h0 - t - ca.sqrt(ca.sumsqr(ca.DM(T) @ f) + 1e-12))
+        lbg.append(0.0)
+        ubg.append(np.inf)
+    lbx = [-np.inf] * (nz + 1)
+    ubx = [np.inf] * (nz + 1)
+    if t_mode == "zero":
+        lbx[nz] = ubx[nz] = 0.0
+    S = ca.nlpsol("forces", "ipopt", {"x": x, "f": obj, "g": ca.vertcat(*g)},
+                  {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-10})
+    r = S(x0=np.zeros(nz + 1), lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
+    st = S.stats()
+    time = st.get("t_wall_total")
+    xv = np.array(r["x"]).ravel()
+    if st["success"]:
+        return Solved("optimal", xv[:nz], xv[nz], np.abs(np.array(r["lam_g"]).ravel()[fs.d.size:]), time)
+    if "Infeasible" in st["return_status"]:
+        return Solved("infeasible", time=time)
+    return Solved(f"failed ({st['return_status']})", time=time)

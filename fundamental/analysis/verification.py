@@ -1,0 +1,124 @@
+"""Verification: every map of a canonical form, evaluated three ways and compared.
+
+* ``symbolic``: the derived expressions (definitions, then maps) on the numbers;
+* ``replay``: the same pivot plan run on numpy (GEROME-B's numeric twin);
+* the reference: a dense solve of the whole numeric coefficient matrix.
+
+Errors are relative per block, ||A - B||_F / ||B||_F, except for blocks that are numerically
+zero (norm below 1e-6 of the instance's largest map, e.g. R_f when n_c = n_w): those are
+measured against the largest map norm, so that round-off in an exact cancellation is compared
+to the scale of the problem, not to itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core import gerome
+from ..core.algebra import BlockEvaluator
+from ..core.dense import numeric_canonical_form
+from ..core.maps import NumericForm
+from ..core.params import bind, random_params
+from ..core.tolerance import COMPARE_RTOL, block_errors
+from ..errors import ParameterError
+
+DEFAULT_TOL = COMPARE_RTOL
+DEFAULT_SIZES = {6: {"n_c": 9, "n_q": 8, "n_s": 2}, 3: {"n_c": 4, "n_q": 4, "n_s": 2}}
+
+
+def default_sizes(system) -> dict:
+    """Sizes a comparison runs at when none are given: small spatial (or planar) hand sizes,
+    and the model's generic sizes for whatever else it has."""
+    n_w = system.fixed_sizes.get("n_w", 6)
+    sizes = dict(DEFAULT_SIZES.get(n_w, DEFAULT_SIZES[6]))
+    if "n_w" not in system.fixed_sizes:
+        sizes["n_w"] = 6
+    used = {str(s) for s in system.size_symbols()}
+    # sizes the table does not know (a whole-body model's n_f, n_h, ...): the model's generic ones
+    sizes.update({str(s): v for s, v in system.generic_sizes.items() if str(s) not in sizes})
+    return {k: v for k, v in sizes.items() if k in used}
+
+
+def errors(a: NumericForm, ref: NumericForm) -> dict:
+    """(out, inp) -> relative error of ``a`` against ``ref`` (``core.tolerance.block_errors``)."""
+    pairs = ref.pairs()
+    return block_errors({p: a.map(*p) for p in pairs}, {p: ref.map(*p) for p in pairs})
+
+
+def replayed(cf, params) -> NumericForm:
+    """The pivot plan of ``cf`` run again on the numbers (GEROME-B's numeric twin)."""
+    sizes, arrays = bind(cf.system, params)
+    res = gerome.replay(cf.system, cf.inputs, cf.steps, BlockEvaluator(arrays, sizes))
+    return NumericForm(cf.system, cf.inputs, cf.outputs, res.maps, sizes)
+
+
+@dataclass
+class Report:
+    """Worst error per block and per method over the instances."""
+
+    title: str
+    n: int
+    seed: int
+    sizes: dict
+    tol: float
+    worst: dict = field(default_factory=dict)  # method -> {(out, inp): err}
+
+    def add(self, method: str, errs: dict):
+        """Fold one instance's errors into the worst per block."""
+        w = self.worst.setdefault(method, {})
+        for k, v in errs.items():
+            w[k] = max(w.get(k, 0.0), v)
+
+    @property
+    def worst_error(self) -> float:
+        """The worst error over methods, blocks and instances."""
+        return max((v for w in self.worst.values() for v in w.values()), default=0.0)
+
+    @property
+    def ok(self) -> bool:
+        """Whether the worst error is within the tolerance."""
+        return self.worst_error <= self.tol
+
+    def table(self, named: dict) -> str:
+        """The report as a fixed-width table, one row per block, one column per method."""
+        methods = list(self.worst)
+        names = {pair: n for n, pair in named.items()}
+        head = f"{'block':24s} {'name':34s} " + " ".join(f"{m:>12s}" for m in methods)
+        lines = [f"{self.title}: {self.n} random instance(s), seed {self.seed}, sizes "
+                 + ", ".join(f"{k}={v}" for k, v in self.sizes.items()),
+                 f"worst relative error against the dense numeric solve (tolerance {self.tol:.0e})",
+                 head, "-" * len(head)]
+        pairs = list(self.worst[methods[0]])
+        pairs.sort(key=lambda p: p not in names)
+        for p in pairs:
+            lines.append(f"{'M[' + p[0] + ', ' + p[1] + ']':24s} {names.get(p, ''):34s} "
+                         + " ".join(f"{self.worst[m][p]:12.2e}" for m in methods))
+        verdict = "PASS" if self.ok else "FAIL"
+        lines.append(f"worst error {self.worst_error:.2e}: {verdict} (tolerance {self.tol:.0e})")
+        return "\n".join(lines)
+
+
+def compare(cf, n: int, seed: int = 0, sizes: dict | None = None, tol: float = DEFAULT_TOL,
+            extra: dict | None = None) -> Report:
+    """Evaluate ``cf`` on ``n`` random admissible instances against the dense solve.
+
+    ``extra`` maps a method name to a callable ``params -> NumericForm`` (e.g. compiled C).
+    """
+    if n < 1:
+        raise ParameterError(f"the number of random instances must be at least 1, got {n}")
+    if not tol > 0:
+        raise ParameterError(f"the tolerance must be positive, got {tol}")
+    system = cf.system
+    sizes = {**default_sizes(system), **(sizes or {})}  # given sizes override the defaults
+    rng = np.random.default_rng(seed)
+    report = Report(system.title, n, seed, sizes, tol)
+    methods = {"symbolic": cf.evaluate, "replay": lambda p: replayed(cf, p)}
+    methods.update(extra or {})
+    for _ in range(n):
+        params = random_params(system, sizes, rng)
+        ref = numeric_canonical_form(system, params, cf.inputs)
+        for name, method in methods.items():
+            report.add(name, errors(method(params), ref))
+    return report

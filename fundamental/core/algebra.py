@@ -1,0 +1,250 @@
+"""The algebras GEROME-B runs on: symbolic (Poly over matrix symbols), numeric (numpy), and
+the pair of both that the pivot planner uses.
+
+An algebra answers what the elimination asks of a block: multiply, subtract, negate, is it zero,
+what kind of pivot is it (``identity``, ``primitive`` = a word of declared-invertible symbols,
+``composite`` = anything else square and invertible, ``None`` = not a pivot), and its inverse.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from ..errors import SingularPivot
+from .expr import Atom, Poly, Sym, is_spd
+from .sizes import dim, same_size
+from .tolerance import numeric_rank
+
+
+class BlockEvaluator:
+    """Numeric values of Polys, given arrays for the symbols; inverses are cached.
+
+    Args:
+        arrays: symbol name -> ndarray (parameters, and named intermediates as they are set).
+        sizes: size symbol -> int.
+    """
+
+    def __init__(self, arrays: dict, sizes: dict):
+        self.arrays = dict(arrays)  # Sym name -> ndarray
+        self.sizes = sizes
+        self._inv, self._dims = {}, {}
+
+    def atom(self, a: Atom) -> np.ndarray:
+        """The array of an atom (inverses computed once and cached)."""
+        if a.inv:
+            if a.sym.name not in self._inv:
+                self._inv[a.sym.name] = np.linalg.inv(self.arrays[a.sym.name])
+            x = self._inv[a.sym.name]
+        else:
+            x = self.arrays[a.sym.name]
+        return x.T if a.T else x
+
+    def dim(self, expr) -> int:
+        """A size as an integer; cached, since SymPy substitution costs more than the product."""
+        if expr not in self._dims:
+            self._dims[expr] = dim(expr, self.sizes)
+        return self._dims[expr]
+
+    def __call__(self, p: Poly) -> np.ndarray:
+        """The array of a Poly: the sum of its scaled words' products."""
+        out = np.zeros((self.dim(p.rows), self.dim(p.cols)))
+        for w, c in p.terms.items():
+            c = float(c)
+            if not w:
+                out += c * np.eye(out.shape[0])
+                continue
+            acc = self.atom(w[0])
+            for a in w[1:]:
+                acc = acc @ self.atom(a)
+            out += c * acc
+        return out
+
+
+class ExplicitBlockEvaluator:
+    """Polys on explicit SymPy matrices of scalar expressions (entry-level symbolic models):
+    every named intermediate is inverted and simplified once, then reused."""
+
+    def __init__(self, matrices: dict, simplify=True):
+        self.matrices = dict(matrices)
+        self.simplify = simplify
+
+    def atom(self, a: Atom) -> sp.Matrix:
+        """The explicit matrix of an atom."""
+        x = self.matrices[a.sym.name]
+        if a.inv:
+            x = x.inv()
+        return x.T if a.T else x
+
+    def __call__(self, p: Poly, rows: int, cols: int) -> sp.Matrix:
+        """The explicit (simplified) matrix of a Poly of that shape."""
+        out = sp.zeros(rows, cols)
+        for w, c in p.terms.items():
+            acc = sp.eye(rows) if not w else self.atom(w[0])
+            for a in w[1:]:
+                acc = acc * self.atom(a)
+            out += c * acc
+        return sp.simplify(out) if self.simplify else out
+
+
+@dataclass
+class Definition:
+    """A named intermediate: ``sym := block^{-1}``, the inverse of a composite pivot block."""
+
+    sym: Sym
+    block: Poly
+    column: str
+    row: str
+    sign: int = 1  # the pivot block was sign * block
+
+
+class OverBudget(Exception):
+    """A block grew past the algebra's term budget: this pivot order is swelling."""
+
+
+class SymbolicAlgebra:
+    """Blocks are Polys; a composite pivot gets a name and a definition line. ``max_terms``
+    stops an elimination whose blocks swell (``gerome.plan`` sets it from the best order found
+    so far, so that a hopeless order is abandoned instead of running for minutes)."""
+
+    def __init__(self, system, max_terms=None):
+        self.pivot_names = system.pivot_names
+        self.taken = set(system.parameters)
+        self.definitions: list[Definition] = []
+        self.max_terms = max_terms
+
+    def _budget(self, p):
+        if self.max_terms is not None and len(p.terms) > self.max_terms:
+            raise OverBudget(f"a block of {len(p.terms)} terms")
+        return p
+
+    def mul(self, a, b):
+        """The product a b."""
+        return self._budget(a @ b)
+
+    def sub(self, a, b):
+        """The difference a - b."""
+        return self._budget(a - b)
+
+    def neg(self, a):
+        """The negation -a."""
+        return -a
+
+    def is_zero(self, a):
+        """Whether a is (structurally) zero."""
+        return a.is_zero()
+
+    def kind(self, a):
+        """The pivot kind of a block: identity, primitive, composite, or None (not a pivot)."""
+        if not same_size(a.rows, a.cols):
+            return None
+        s = a.single()
+        if s is not None and s[1] == ():
+            return "identity"
+        if a.word_inverse() is not None:
+            return "primitive"
+        return "composite"
+
+    def _name(self, var) -> tuple[str, str]:
+        base = self.pivot_names.get(var.name) or (("C_" if var.kind == "displacement" else "K_") + var.name)
+        name, k = base, 2
+        while name in self.taken:
+            name, k = f"{base}{k}", k + 1
+        self.taken.add(name)
+        head, _, sub = name.partition("_")
+        latex = head if not sub else f"{head}_{{{sp.latex(sp.Symbol(sub))}}}"
+        return name, latex
+
+    def inverse(self, a, var, row: str):
+        """The inverse of pivot block ``a`` (column ``var``, row ``row``)."""
+        inv = a.word_inverse()
+        if inv is not None:
+            return inv
+        # Name the inverse of the block with its sign taken out, so definitions read positively.
+        negative = sum(1 for c in a.terms.values() if c.could_extract_minus_sign())
+        sign = -1 if 2 * negative > len(a.terms) else 1
+        block = a.scale(sign)
+        name, latex = self._name(var)
+        symmetric = block.T().terms == block.terms
+        sym = Sym(name, a.rows, a.cols, symmetric=symmetric, invertible=True, spd=is_spd(block), latex=latex)
+        self.definitions.append(Definition(sym, block, var.name, row, sign))
+        return Poly.atom(Atom(sym), sign)
+
+
+class NumericAlgebra:
+    """Blocks are numpy arrays; a singular pivot raises SingularPivot naming the block."""
+
+    definitions = ()
+
+    def mul(self, a, b):
+        """The product a b."""
+        return a @ b
+
+    def sub(self, a, b):
+        """The difference a - b."""
+        return a - b
+
+    def neg(self, a):
+        """The negation -a."""
+        return -a
+
+    def is_zero(self, a):
+        """Whether a is (structurally) zero."""
+        return not np.any(a)
+
+    def kind(self, a):
+        """The pivot kind of a block: identity, primitive, composite, or None (not a pivot)."""
+        if a.shape[0] != a.shape[1]:
+            return None
+        if np.array_equal(a, np.eye(a.shape[0])):
+            return "identity"
+        return "composite"  # invertibility is checked by ``inverse``, which names the block
+
+    def inverse(self, a, var, row: str):
+        """The inverse of pivot block ``a`` (column ``var``, row ``row``)."""
+        r = numeric_rank(a)
+        if r < a.shape[0]:
+            raise SingularPivot(f"pivot block (row {row}, column {var.name}) of size {a.shape[0]} "
+                                f"is singular: numeric rank {r}", block=(row, var.name), rank=r, size=a.shape[0])
+        return np.linalg.inv(a)
+
+
+class PairAlgebra:
+    """A symbolic block with its numeric twin at generic sizes (random generic values).
+
+    Structure (zero, identity, word) is decided symbolically; whether a composite block is
+    generically invertible is decided on the twin, a Schwartz-Zippel style check.
+    """
+
+    def __init__(self, symbolic: SymbolicAlgebra):
+        self.s = symbolic
+        self.definitions = symbolic.definitions
+
+    def mul(self, a, b):
+        """The product a b."""
+        return (self.s.mul(a[0], b[0]), a[1] @ b[1])
+
+    def sub(self, a, b):
+        """The difference a - b."""
+        return (self.s.sub(a[0], b[0]), a[1] - b[1])
+
+    def neg(self, a):
+        """The negation -a."""
+        return (-a[0], -a[1])
+
+    def is_zero(self, a):
+        """Whether a is (structurally) zero."""
+        return a[0].is_zero()
+
+    def kind(self, a):
+        """The pivot kind of a block: identity, primitive, composite, or None (not a pivot)."""
+        k = self.s.kind(a[0])
+        if k == "composite" and numeric_rank(a[1]) < a[1].shape[0]:
+            return None
+        return k
+
+    def inverse(self, a, var, row: str):
+        """The inverse of pivot block ``a`` (column ``var``, row ``row``)."""
+        return (self.s.inverse(a[0], var, row), np.linalg.inv(a[1]))

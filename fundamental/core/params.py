@@ -1,0 +1,121 @@
+"""Numeric parameters of a BlockSystem: validation, size binding, random instances.
+
+``bind`` is the single gate numbers pass before any work: it names the parameter at fault and
+the shapes involved, and binds every size symbol (n_c, n_q, ...) from the arrays.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+from ..errors import ParameterError
+from .sizes import shape_of, size_values
+from .tolerance import SYMMETRY_RTOL, TINY
+
+
+def _dims(p):
+    return (p.rows, p.cols)
+
+
+def bind(system, params: dict) -> tuple[dict, dict]:
+    """Validate ``params`` against ``system`` and bind its sizes.
+
+    Returns:
+        (sizes, arrays): every size symbol -> int, every parameter name -> float 2-D array.
+
+    Raises:
+        ParameterError: a parameter is unknown, missing, not 2-D, of the wrong shape, in size
+            conflict with another, non-finite, or (declared SPD) not symmetric positive definite.
+    """
+    if not isinstance(params, dict):
+        raise ParameterError(f"params must be a dict from symbol names to arrays, got {type(params).__name__}")
+    expected = system.parameters
+    unknown = sorted(set(params) - set(expected))
+    missing = sorted(set(expected) - set(params))
+    if unknown:
+        raise ParameterError(f"unknown parameter(s) {unknown}; {system.title} takes {sorted(expected)}")
+    if missing:
+        raise ParameterError(f"missing parameter(s) {missing}; {system.title} takes {sorted(expected)}")
+    arrays, sizes, source = {}, {}, {}
+    for name, p in expected.items():
+        a = np.asarray(params[name], dtype=float)
+        if a.ndim != 2:
+            raise ParameterError(f"{name}: expected a 2-D array of shape {_dims(p)}, got {a.ndim}-D shape {a.shape}")
+        for axis, dim in enumerate(_dims(p)):
+            dim = sp.sympify(dim)
+            got = a.shape[axis]
+            if dim.is_Integer:
+                if int(dim) != got:
+                    raise ParameterError(f"{name}: expected shape {_dims(p)}, got {a.shape}")
+            elif dim.is_Symbol:
+                if dim in sizes and sizes[dim] != got:
+                    first = source[dim]
+                    raise ParameterError(
+                        f"size conflict on {dim}: {first} {arrays[first].shape} (expected "
+                        f"{_dims(expected[first])}) gives {dim} = {sizes[dim]}, but {name} {a.shape} "
+                        f"(expected {_dims(p)}) gives {dim} = {got}")
+                sizes.setdefault(dim, got)
+                source.setdefault(dim, name)
+        if not np.all(np.isfinite(a)):
+            bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+            raise ParameterError(f"{name}: non-finite value {a[bad]} at index {bad}")
+        if p.structure == "spd":
+            _check_spd(name, a)
+        arrays[name] = a
+    for s in system.size_symbols() - set(sizes):
+        raise ParameterError(f"size {s} is not fixed by any parameter of {system.title}")
+    return sizes, arrays
+
+
+def _check_spd(name: str, a: np.ndarray):
+    if a.shape[0] != a.shape[1]:
+        raise ParameterError(f"{name}: a stiffness must be square (SPD), got shape {a.shape}")
+    asym = np.linalg.norm(a - a.T) / max(np.linalg.norm(a), TINY)
+    if asym > SYMMETRY_RTOL:
+        raise ParameterError(f"{name}: a stiffness must be symmetric (SPD); relative asymmetry {asym:.2e}")
+    try:
+        np.linalg.cholesky(a)
+    except np.linalg.LinAlgError:
+        w = np.linalg.eigvalsh(a)
+        raise ParameterError(f"{name}: a stiffness must be positive definite; smallest eigenvalue {w[0]:.3g}") from None
+
+
+def random_params(system, sizes: dict, rng: np.random.Generator, preload_scale=0.3) -> dict:
+    """A random admissible instance of ``system`` at ``sizes``.
+
+    Stiffnesses (SPD parameters) are A A^T / n + I, preload parameters (``Parameter.preload``)
+    standard normal times ``preload_scale``, every other parameter standard normal: generic,
+    so that a singular instance has probability zero.
+
+    Args:
+        system: the BlockSystem.
+        sizes: a value for every size symbol, keyed by symbol or by name.
+        rng: the random generator (the instance is a function of its state).
+        preload_scale: the scale of the preload terms against unit stiffnesses.
+
+    Returns:
+        The ``params`` dict: parameter name -> 2-D array.
+
+    Raises:
+        ParameterError: a size is missing, unknown, not a positive integer, or conflicts with a
+            size the model fixed.
+
+    Example:
+        >>> import fundamental as F
+        >>> p = F.random_params(F.models.grasp("elastic"), {"n_c": 6, "n_q": 4}, np.random.default_rng(0))
+        >>> p["K_c"].shape
+        (6, 6)
+    """
+    sizes = size_values(system, sizes)
+    out = {}
+    for name, p in system.parameters.items():
+        r, c = shape_of(p, sizes)
+        if p.structure == "spd":
+            a = rng.standard_normal((r, r))
+            out[name] = a @ a.T / r + np.eye(r)
+        elif p.preload:
+            out[name] = preload_scale * rng.standard_normal((r, c))
+        else:
+            out[name] = rng.standard_normal((r, c))
+    return out

@@ -1,0 +1,135 @@
+"""The numerical tolerance policy: one place for every threshold and every rank decision.
+
+A rank is the number of singular values above ``rtol`` times a *scale*: by default the matrix's
+own largest singular value (a relative test, right for data such as G or a pivot block), or a
+reference the caller names (1 for a block of an orthonormal basis, whose round-off must count as
+zero however small the block is). Range and null-space bases come from the same SVD and the same
+threshold, so a rank and its basis never disagree.
+
+Named constants (each used wherever its decision is made):
+
+* ``RANK_RTOL``: singular values below this fraction of the scale are zero (pivot blocks, ranks of
+  G, J, R_f, solution spaces, ellipsoid axes).
+* ``SYMMETRY_RTOL``: a stiffness whose relative asymmetry ||K - K^T|| / ||K|| exceeds this is refused.
+* ``STRUCTURE_RTOL``: a value declared symmetric for generated C may differ from its transpose by
+  this fraction of its largest entry.
+* ``C_PIVOT_RTOL``: the generated C reports a singular factorization when a pivot falls below this
+  fraction of the largest pivot.
+* ``RESIDUAL_RTOL``: a linear-solver solve in generated C whose relative residual exceeds this is
+  reported as failed.
+* ``COMPARE_RTOL``: the default tolerance of a symbolic-against-numeric comparison.
+* ``FEASIBILITY_RTOL``: a force optimum may violate its constraints by this fraction of the force
+  scale before it is called inaccurate.
+* ``SMALL_BLOCK``: in a comparison, a block whose norm is below this fraction of the largest map
+  is measured against that largest map (round-off of an exact cancellation is judged against the
+  scale of the problem).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+RANK_RTOL = 1e-9
+SYMMETRY_RTOL = 1e-10
+STRUCTURE_RTOL = 1e-12
+C_PIVOT_RTOL = 1e-12
+RESIDUAL_RTOL = 1e-8
+COMPARE_RTOL = 1e-8
+SMALL_BLOCK = 1e-6
+FEASIBILITY_RTOL = 1e-6
+TINY = 1e-300  # guards divisions by a norm that may be exactly zero
+
+
+def _count(s: np.ndarray, rtol: float, scale) -> int:
+    """How many singular values ``s`` (descending) lie above ``rtol`` times the scale."""
+    if not s.size:
+        return 0
+    ref = s[0] if scale is None else scale
+    return int(np.sum(s > rtol * max(ref, TINY)))
+
+
+def numeric_rank(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None) -> int:
+    """The numerical rank of ``a``: singular values above ``rtol`` times ``scale``.
+
+    Args:
+        a: a 2-D array (an empty one has rank 0).
+        rtol: the relative threshold.
+        scale: the reference the threshold is relative to; ``None`` means the largest singular
+            value of ``a`` itself.
+
+    Example:
+        >>> numeric_rank(np.diag([1.0, 1e-12]))
+        1
+    """
+    a = np.asarray(a, dtype=float)
+    if a.size == 0:
+        return 0
+    return _count(np.linalg.svd(a, compute_uv=False), rtol, scale)
+
+
+def split(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None):
+    """(rank, U, s, V^T) of one full SVD of ``a``: the columns of U and rows of V^T before
+    ``rank`` span the range and the row space, those after it the left and right null spaces."""
+    u, s, vt = np.linalg.svd(np.asarray(a, dtype=float))
+    return _count(s, rtol, scale), u, s, vt
+
+
+def range_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None) -> np.ndarray:
+    """An orthonormal basis (columns) of the range of ``a``."""
+    a = np.asarray(a, dtype=float)
+    if a.size == 0:
+        return np.zeros((a.shape[0], 0))
+    u, s, _ = np.linalg.svd(a, full_matrices=False)
+    return u[:, :_count(s, rtol, scale)]
+
+
+def null_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None) -> np.ndarray:
+    """An orthonormal basis (columns) of the null space of ``a``; a matrix with no rows
+    constrains nothing, so its null space is everything."""
+    a = np.asarray(a, dtype=float)
+    if a.shape[0] == 0:
+        return np.eye(a.shape[1])
+    r, _, _, vt = split(a, rtol, scale)
+    return vt[r:].T
+
+
+def row_space_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None) -> np.ndarray:
+    """An orthonormal basis (columns) of the row space of ``a``: the directions along which
+    ``a`` does not vanish."""
+    a = np.asarray(a, dtype=float)
+    if a.size == 0:
+        return np.zeros((a.shape[1], 0))
+    r, _, _, vt = split(a, rtol, scale)
+    return vt[:r].T
+
+
+def equilibrate(a: np.ndarray, sweeps: int = 3) -> np.ndarray:
+    """D_r a D_c with rows and columns scaled to unit max norm.
+
+    The rank is unchanged, but a matrix mixing physical units (contact stiffness 1e6 N/m next to
+    unit Jacobian entries) no longer looks singular to a relative tolerance.
+    """
+    a = np.array(a, dtype=float)
+    for _ in range(sweeps):
+        r = np.abs(a).max(axis=1, keepdims=True)
+        a = a / np.where(r > 0, r, 1.0)
+        c = np.abs(a).max(axis=0, keepdims=True)
+        a = a / np.where(c > 0, c, 1.0)
+    return a
+
+
+def block_errors(a: dict, ref: dict, small: float = SMALL_BLOCK) -> dict:
+    """Relative error per block, ||A - B||_F / ||B||_F, of ``a`` against ``ref`` (both: key ->
+    array, ``a`` holding every key of ``ref``).
+
+    A block that is numerically zero in the reference (norm below ``small`` times the largest
+    reference block, e.g. R_f when n_c = n_w) is measured against that largest block instead,
+    so that round-off in an exact cancellation is compared to the scale of the problem.
+    """
+    scale = max((np.linalg.norm(b) for b in ref.values()), default=0.0)
+    out = {}
+    for key, b in ref.items():
+        nb = np.linalg.norm(b)
+        denom = max(nb if nb >= small * scale else scale, TINY)
+        out[key] = float(np.linalg.norm(np.asarray(a[key]) - b) / denom)
+    return out

@@ -1,0 +1,287 @@
+"""Every figure of the toolkit, drawn headless (matplotlib's Agg backend) into files the user
+named: grasps (planar and spatial), the taxonomic labyrinth, manipulability ellipsoids, and the
+humanoid studies (push, slope, contact-force controllability).
+
+Figure functions take the results they draw (duck-typed) and a path; ``save`` writes every one.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from .analysis.taxonomy import unique_patterns
+from .core.tolerance import numeric_rank
+from .robots import kinematics as K
+from .robots.hands import frame_rotation
+
+
+def pyplot():
+    """matplotlib.pyplot on the Agg backend, imported on first use (a CLI run without figures
+    does not pay for matplotlib)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def save(fig, path, dpi: int = 120):
+    """Lay out ``fig``, write it to ``path`` and free it."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    pyplot().close(fig)
+
+
+# -- grasps -------------------------------------------------------------------------------------
+def _chain_points(grasp, chain) -> list:
+    """Joint points of a planar chain at its reference configuration."""
+    g = np.eye(4)
+    points = []
+    for joint, q in zip(chain.joints, chain.q_ref, strict=True):
+        p = np.append(np.asarray(joint.point, dtype=float)[:2], [0.0, 1.0])
+        points.append((g @ p)[:2])
+        g = g @ K.exp_twist(joint.screw(True), q)
+    return points
+
+
+FORCE_COLORS = ("tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+
+
+def _squeeze_sign(grasp, basis, centre) -> np.ndarray:
+    """Each basis direction's sign, chosen so that it squeezes (points towards the centre)."""
+    totals = np.zeros(basis.shape[1])
+    at = 0
+    for ct, B in zip(grasp.contacts, grasp.B, strict=True):
+        c = B.shape[1]
+        R = frame_rotation(ct.frame, True, "contact frame")[:2, :2]
+        inward = centre - np.asarray(ct.position, dtype=float)[:2]
+        totals += [(R @ (B[[0, 1, 5], :] @ basis[at:at + c, k])[:2]) @ inward for k in range(basis.shape[1])]
+        at += c
+    return np.where(totals < 0, -1.0, 1.0)
+
+
+def grasp_figure(analysis, path):
+    """Planar grasps: links, object, contact frames, a basis of controllable internal forces."""
+    plt = pyplot()
+
+    grasp = analysis.grasp
+    fig, ax = plt.subplots(figsize=(6, 5))
+    R_f = analysis.numeric.named("controllable_internal_forces")
+    U, s, _ = np.linalg.svd(R_f)
+    basis = U[:, : numeric_rank(R_f)]
+    centre = np.asarray(grasp.object_position, dtype=float)[:2]
+    basis = basis * _squeeze_sign(grasp, basis, centre)
+    shape = getattr(grasp, "object_shape", None)
+    if shape and shape[0] == "circle":
+        ax.add_patch(plt.Circle(centre, shape[1], fill=False, color="0.4", lw=2))
+    if shape and shape[0] == "square":
+        h = shape[1]
+        ax.add_patch(plt.Rectangle(centre - h, 2 * h, 2 * h, fill=False, color="0.4", lw=2))
+    ax.plot(*centre, "k+", ms=10)
+    for chain in grasp.chains:
+        pts = _chain_points(grasp, chain)
+        tips = [np.asarray(ct.position, dtype=float)[:2] for ct in grasp.contacts
+                if ct.chain == chain.name and ct.link == len(chain.joints) - 1]
+        xy = np.array(pts + tips[:1])
+        ax.plot(xy[:, 0], xy[:, 1], "-o", color="tab:blue", lw=4, ms=6)
+    at = 0
+    for ct, B in zip(grasp.contacts, grasp.B, strict=True):
+        p = np.asarray(ct.position, dtype=float)[:2]
+        R = frame_rotation(ct.frame, True, "contact frame")[:2, :2]
+        for axis, color in ((0, "tab:red"), (1, "tab:green")):
+            ax.arrow(*p, *(0.25 * R[:, axis]), color=color, width=0.005, head_width=0.04)
+        c = B.shape[1]
+        for k in range(basis.shape[1]):
+            w = B[[0, 1, 5], :] @ basis[at:at + c, k]
+            ax.arrow(*p, *(0.8 * R @ w[:2]), color=FORCE_COLORS[k % len(FORCE_COLORS)],
+                     width=0.012, head_width=0.07,
+                     label=f"internal force {k + 1}" if ct is grasp.contacts[0] else None)
+        at += c
+    ax.set_aspect("equal")
+    ax.set_title(f"{grasp.name}: {analysis.label}")
+    ax.legend(loc="lower right", fontsize=8)
+    save(fig, path, dpi=120)
+
+
+def grasp_figure_3d(analysis, path):
+    """Spatial grasps: the fingers' joints up to each contact, the object, the contact
+    normals and a basis of controllable internal forces (the first three directions)."""
+    plt = pyplot()
+
+    grasp = analysis.grasp
+    fig = plt.figure(figsize=(6, 6))
+    ax = fig.add_subplot(projection="3d")
+    R_f = analysis.numeric.named("controllable_internal_forces")
+    U, _, _ = np.linalg.svd(R_f)
+    basis = U[:, : min(numeric_rank(R_f), 3)]
+    centre = np.asarray(grasp.object_position, dtype=float)
+    shape = getattr(grasp, "object_shape", None)
+    scale = shape[1] if shape else 0.05
+    if shape and shape[0] == "sphere":
+        a, b = np.mgrid[0:2 * np.pi:24j, 0:np.pi:12j]
+        ax.plot_wireframe(centre[0] + scale * np.cos(a) * np.sin(b), centre[1] + scale * np.sin(a) * np.sin(b),
+                          centre[2] + scale * np.cos(b), color="0.7", lw=0.5)
+    at = 0
+    for i, (ct, B) in enumerate(zip(grasp.contacts, grasp.B, strict=True)):
+        if hasattr(grasp.hand, "chain_points"):
+            pts = grasp.hand.chain_points(ct)
+            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color="tab:blue", lw=3, ms=3)
+        p = np.asarray(grasp.hand.position(ct), dtype=float)
+        R = frame_rotation(ct.frame, False, "contact frame")
+        ax.quiver(*p, *(0.5 * scale * R[:, 2]), color="tab:green")
+        c = B.shape[1]
+        for k in range(basis.shape[1]):
+            f = R @ (B @ basis[at:at + c, k])[:3]
+            ax.quiver(*p, *(scale * f / max(np.abs(basis[:, k]).max(), 1e-12)), color=FORCE_COLORS[k],
+                      label=f"internal force {k + 1}" if i == 0 else None)
+        at += c
+    ax.set_title(f"{grasp.name}: {analysis.label}")
+    ax.legend(loc="upper left", fontsize=8)
+    try:
+        ax.set_box_aspect((1, 1, 1))
+    except AttributeError:
+        pass
+    save(fig, path, dpi=120)
+
+
+
+# -- the taxonomy -------------------------------------------------------------------------------
+def labyrinth(tax, path):
+    """The labyrinth: one row of nodes per level (each level's own pattern), edges between
+    patterns that extend one another."""
+    plt = pyplot()
+
+    levels = list(tax.levels)
+    own = {}  # node id -> (depth, label)
+    for depth, level in enumerate(levels):
+        names = tax.levels[level]
+        for p in unique_patterns(tax.feasible[level], names):
+            own[(depth, tuple(p[v] for v in names))] = "\n".join(f"{v}{'≠0' if p[v] else '=0'}" for v in names)
+    pos, per_depth = {}, {}
+    for (depth, bits) in sorted(own):
+        per_depth.setdefault(depth, []).append(bits)
+    for depth, items in per_depth.items():
+        for i, bits in enumerate(items):
+            pos[depth, bits] = ((i + 1) / (len(items) + 1), -depth)
+    fig, ax = plt.subplots(figsize=(max(8, 1.6 * max(len(v) for v in per_depth.values())), 2.2 * len(levels)))
+    drawn = set()
+    for depth in range(1, len(levels)):
+        for p in tax.feasible[levels[depth]]:
+            a = (depth - 1, tuple(p[v] for v in tax.levels[levels[depth - 1]]))
+            b = (depth, tuple(p[v] for v in tax.levels[levels[depth]]))
+            if (a, b) not in drawn and a in pos and b in pos:
+                drawn.add((a, b))
+                ax.plot(*zip(pos[a], pos[b], strict=True), color="0.7", lw=0.8, zorder=1)
+    for node, (x, y) in pos.items():
+        ax.text(x, y, own[node], ha="center", va="center", fontsize=7,
+                bbox=dict(boxstyle="round", fc="white", ec="tab:blue"), zorder=2)
+    for depth, level in enumerate(levels):
+        ax.text(-0.02, -depth, level, ha="right", va="center", fontsize=10, weight="bold")
+    ax.set_xlim(-0.15, 1.05)
+    ax.set_ylim(-len(levels) + 0.5, 0.5)
+    ax.axis("off")
+    save(fig, path, dpi=110)
+
+
+# -- manipulability -----------------------------------------------------------------------------
+def _ellipsoids_3d(ellipsoids_by_design: dict, path):
+    """Spatial grasps: 3-D projections of each 6-D ellipsoid on the translations and on the
+    rotations (the images of the unit sphere under the projected maps)."""
+    plt = pyplot()
+
+    a, b = np.mgrid[0:2 * np.pi:30j, 0:np.pi:15j]
+    sphere = np.stack([np.cos(a) * np.sin(b), np.sin(a) * np.sin(b), np.cos(b)])
+    fig = plt.figure(figsize=(10, 9))
+    for row, kind in enumerate(("kinematic", "force")):
+        for col, (rows, title) in enumerate((([0, 1, 2], "translations" if kind == "kinematic" else "forces"),
+                                            ([3, 4, 5], "rotations" if kind == "kinematic" else "moments"))):
+            ax = fig.add_subplot(2, 2, 2 * row + col + 1, projection="3d")
+            for k, (name, ells) in enumerate(ellipsoids_by_design.items()):
+                U, s, _ = np.linalg.svd(ells[kind].map[rows, :], full_matrices=False)
+                shape = np.diag(np.concatenate([s, np.zeros(3 - len(s))])[:3])
+                basis = np.hstack([U, np.zeros((3, 3 - U.shape[1]))])[:, :3]
+                pts = np.einsum("ij,jkl->ikl", basis @ shape, sphere)
+                ax.plot_wireframe(pts[0], pts[1], pts[2], color=f"C{k}", lw=0.4, label=name)
+            ax.set_title(f"{kind}: {title}")
+            ax.legend(fontsize=7)
+    save(fig, path, dpi=110)
+
+
+def ellipsoids(ellipsoids_by_design: dict, path, planar: bool):
+    """Side-by-side ellipses, one colour per design: planar grasps as 2-D ellipses (the
+    (u_x, u_y) and (u_x, alpha) projections), spatial ones as 3-D ellipsoid projections."""
+    if not planar:
+        return _ellipsoids_3d(ellipsoids_by_design, path)
+    plt = pyplot()
+
+    planes = [(0, 1), (0, 2)]
+    labels = {"kinematic": {0: "u_x", 1: "u_y", 2: "alpha"}, "force": {0: "f_x", 1: "f_y", 2: "m_z"}}
+    kinds = ("kinematic", "force")
+    fig, axes = plt.subplots(len(kinds), len(planes), figsize=(4.5 * len(planes), 4 * len(kinds)))
+    t = np.linspace(0, 2 * np.pi, 200)
+    circle = np.vstack([np.cos(t), np.sin(t)])
+    for row, kind in enumerate(kinds):
+        for col, (i, j) in enumerate(planes):
+            ax = axes[row, col]
+            for k, (name, ells) in enumerate(ellipsoids_by_design.items()):
+                a = ells[kind].map[[i, j], :]
+                # the projection of {A x : |x| <= 1} onto two coordinates is {a x}: its boundary
+                U, s, _ = np.linalg.svd(a, full_matrices=False)
+                pts = U @ np.diag(s) @ circle[: len(s)] if len(s) == 2 else np.outer(U[:, 0], s[0] * np.cos(t))
+                ax.plot(pts[0], pts[1], color=f"C{k}", label=name)
+            ax.set_xlabel(labels[kind][i])
+            ax.set_ylabel(labels[kind][j])
+            ax.set_title(f"{kind}")
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.legend(fontsize=7)
+    save(fig, path, dpi=110)
+
+
+# -- humanoids ---------------------------------------------------------------------------------
+def push(rows, cones, path):
+    """The largest push per hand over foot friction, per set and cone model."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    combos = [(c, s) for c in cones for s in ("rigid", "compliant")]
+    for (cone, which), style in zip(combos, itertools.cycle(["-", "--", ":", "-."])):
+        pts = [r for r in rows if r.cone.startswith(cone) and r.set == which and r.force is not None]
+        ax.plot([r.mu for r in pts], [r.force for r in pts], style, label=f"{which}, {pts[0].cone if pts else cone}")
+        for r in pts:
+            ax.plot(r.mu, r.force, "s" if r.binding == "tipping" else "o", color=ax.lines[-1].get_color())
+    ax.set(xlabel="foot friction mu", ylabel="push per hand (N)",
+           title="largest push (square: tipping binds, circle: slipping)")
+    ax.legend(fontsize=8)
+    save(fig, path)
+
+
+def slope(mus, curves, table, path):
+    """The steepest slope over friction, and over left/right friction when ``table`` is given."""
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 2 if table is not None else 1, figsize=(11 if table is not None else 6, 4.2))
+    ax = axes[0] if table is not None else axes
+    ax.plot(mus, np.degrees(np.arctan(mus)), "k:", label="atan(mu)")
+    for (cone, rc), v in curves.items():
+        ax.plot(mus, v, "-o" if rc else "--x", label=f"{cone}{', CoM re-centred' if rc else ''}")
+    ax.set(xlabel="foot friction mu", ylabel="steepest slope (deg)", title="standing on a slope")
+    ax.legend(fontsize=8)
+    if table is not None:
+        im = axes[1].imshow(table, origin="lower", extent=(0, len(mus), 0, len(mus)), cmap="viridis")
+        axes[1].set_xticks(np.arange(len(mus)) + 0.5, [f"{m:g}" for m in mus])
+        axes[1].set_yticks(np.arange(len(mus)) + 0.5, [f"{m:g}" for m in mus])
+        axes[1].set(xlabel="right foot mu", ylabel="left foot mu", title="steepest slope (deg)")
+        fig.colorbar(im, ax=axes[1])
+    save(fig, path)
+
+
+def controllability(rows, path):
+    """n_c - 6 against rank R_f per contact set."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    x = np.arange(len(rows))
+    ax.bar(x - 0.2, [r.internal for r in rows], 0.4, label="n_c - 6 (internal forces)")
+    ax.bar(x + 0.2, [r.rank_geometric for r in rows], 0.4, label="rank R_f (controllable)")
+    ax.set_xticks(x, [r.case for r in rows], rotation=20, ha="right", fontsize=8)
+    ax.legend()
+    save(fig, path)

@@ -1,0 +1,29 @@
+"""How a factored tree prints in LaTeX (the plain-text style is the IR's own, ``forms.TEXT``)."""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from ..core.expr import Atom, Poly
+from ..forms import Style, render, tree
+
+
+def _latex_atom(a: Atom) -> str:
+    sup = "-T" if (a.T and a.inv) else "T" if a.T else "-1" if a.inv else ""
+    return a.sym.tex() + (f"^{{{sup}}}" if sup else "")
+
+
+def _latex_coeff(c) -> str:
+    if c == 1:
+        return ""
+    if c == -1:
+        return "-"
+    return f"{sp.latex(c)} "
+
+
+LATEX = Style(_latex_atom, _latex_coeff, lambda inner: f"\\left({inner}\\right)")
+
+
+def latex(p: Poly) -> str:
+    r"""A block in LaTeX (math mode), factored: ``\left(I - K G^{T} C_{u} G\right) K J S``."""
+    return render(tree(p), LATEX)

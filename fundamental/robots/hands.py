@@ -1,0 +1,403 @@
+"""Describing a grasp: serial chains rooted at the palm, contacts on their links against an
+object, contact models and stiffnesses, joint stiffness, synergies and the preload; and the
+numeric parameters of the FGE they define (``Grasp.parameters``).
+
+Everything is given at the reference configuration, in the palm frame {a}: joint screws, the
+pose of each contact frame (where hand and object contact frames coincide) and the object
+frame. Planar grasps live in the x-y plane: points are (x, y), frames are angles, joints turn
+about z.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from .. import models
+from ..core.tolerance import numeric_rank
+from ..errors import ModelError, ParameterError
+from . import kinematics as K
+from .contact_models import selection
+
+
+def rot_z(angle: float) -> np.ndarray:
+    """The rotation by ``angle`` about z."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _point(p, planar: bool, what: str) -> np.ndarray:
+    p = np.asarray(p, dtype=float).ravel()
+    if planar and p.size == 2:
+        return np.array([p[0], p[1], 0.0])
+    if p.size != 3 or not np.all(np.isfinite(p)):
+        raise ParameterError(f"{what}: expected {'(x, y)' if planar else '(x, y, z)'} finite, got {p.tolist()}")
+    return p
+
+
+def frame_rotation(R, planar: bool, what: str) -> np.ndarray:
+    """A contact or object frame as a rotation: None (identity), an angle about z, or a 3 x 3
+    rotation matrix (checked orthonormal with det 1; ParameterError naming ``what`` otherwise)."""
+    if R is None:
+        return np.eye(3)
+    if np.ndim(R) == 0:
+        return rot_z(float(R))
+    R = np.asarray(R, dtype=float)
+    if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
+        raise ParameterError(f"{what}: a frame is a rotation matrix (3 x 3, orthonormal, det 1) or an angle")
+    return R
+
+
+@dataclass
+class Joint:
+    """A joint of a chain of screws: revolute about ``axis`` through ``point``, or prismatic along
+    ``axis`` (palm frame, reference configuration)."""
+    kind: str  # revolute | prismatic
+    axis: tuple = (0.0, 0.0, 1.0)
+    point: tuple = (0.0, 0.0, 0.0)
+
+    def screw(self, planar: bool) -> np.ndarray:
+        """The joint's unit twist in the palm frame."""
+        if self.kind == "revolute":
+            return K.revolute(self.axis, _point(self.point, planar, "joint point"))
+        if self.kind == "prismatic":
+            return K.prismatic(_point(self.axis, planar, "joint axis"))
+        raise ModelError(f"joint kind {self.kind!r} is not revolute or prismatic")
+
+
+def revolute(point, axis=(0.0, 0.0, 1.0)) -> Joint:
+    """A revolute joint through ``point`` about ``axis`` (z by default: planar hands)."""
+    return Joint("revolute", tuple(axis), tuple(np.ravel(point)))
+
+
+def prismatic(axis) -> Joint:
+    """A prismatic joint along ``axis``."""
+    return Joint("prismatic", tuple(np.ravel(axis)))
+
+
+@dataclass
+class Chain:
+    """A serial chain rooted at the palm (or, with ``parent``, on a link of another chain: a
+    tree); ``q_ref`` is the reference configuration."""
+
+    name: str
+    joints: list
+    q_ref: tuple = None
+    parent: tuple = None  # (chain name, link index) the chain is rooted on; None: the palm
+
+    def __post_init__(self):
+        self.q_ref = np.zeros(len(self.joints)) if self.q_ref is None else np.asarray(self.q_ref, dtype=float)
+        if self.q_ref.shape != (len(self.joints),) or not np.all(np.isfinite(self.q_ref)):
+            raise ParameterError(f"chain {self.name}: q_ref needs {len(self.joints)} finite values, "
+                                 f"got {np.ravel(self.q_ref).tolist()}")
+
+
+@dataclass
+class GraspContact:
+    """A contact of link ``link`` (0-based joint index) of chain ``chain`` with the object.
+
+    ``position`` and ``frame`` place the contact frame in the palm frame at the reference;
+    the contact transmits the components of ``model`` with stiffness ``stiffness`` (a number
+    or a c_i x c_i SPD matrix); ``preload`` is the force the hand exerts there (c_i values,
+    in the contact frame).
+    """
+
+    chain: str
+    link: int = None  # joint index on a chain of screws; unused for URDF frames
+    position: tuple = None  # palm frame, at the reference; None: the URDF frame origin
+    frame: object = None
+    model: str = "hard_finger"
+    stiffness: object = 1.0
+    preload: tuple = None
+
+
+PALM = "palm"  # the chain name of a contact on the palm itself (no joint moves it)
+
+
+class ChainSet:
+    """Serial chains given by screws: the kinematics a Grasp asks of a hand."""
+
+    def __init__(self, chains: list, planar: bool):
+        names = [c.name for c in chains]
+        if len(set(names)) != len(names):
+            raise ModelError(f"chain names repeat: {names}")
+        self.chains, self.planar = chains, planar
+        for c in chains:
+            if c.parent is not None:
+                parent = next((d for d in chains if d.name == c.parent[0]), None)
+                if parent is None or not 0 <= c.parent[1] < len(parent.joints):
+                    raise ModelError(f"chain {c.name}: parent {c.parent} is not a link of a chain in {names}")
+        self.offset, at = {}, 0
+        for c in chains:
+            self.offset[c.name] = at
+            at += len(c.joints)
+        self.n_q = at
+
+    @property
+    def q_ref(self) -> np.ndarray:
+        """The chains' reference configurations, stacked."""
+        return np.concatenate([c.q_ref for c in self.chains]) if self.chains else np.zeros(0)
+
+    def validate(self, i: int, ct: GraspContact):
+        """Check that contact ``i`` sits on an existing link with a position (ModelError / ParameterError)."""
+        if ct.chain == PALM:
+            if ct.position is None:
+                raise ParameterError(f"contact {i}: a position is required on the palm")
+            return
+        if ct.chain not in self.offset:
+            raise ModelError(f"contact {i}: no chain named {ct.chain!r}; chains are {list(self.offset)}")
+        n = len(next(c for c in self.chains if c.name == ct.chain).joints)
+        if ct.link is None or not 0 <= ct.link < n:
+            raise ModelError(f"contact {i}: chain {ct.chain} has links 0..{n - 1}, got link {ct.link}")
+        if ct.position is None:
+            raise ParameterError(f"contact {i}: a position is required on a chain of screws")
+
+    def support(self, q, ct: GraspContact) -> tuple[np.ndarray, np.ndarray]:
+        """Joint indices from the palm to the contact's link, and their spatial columns."""
+        if ct.chain == PALM:
+            return np.zeros(0, dtype=int), np.zeros((6, 0))
+        idx, screws = self._path(ct.chain, ct.link)
+        cols, _ = K.spatial_jacobian(screws, np.asarray(q)[idx])
+        return idx, cols
+
+    def _path(self, name: str, link: int, seen=()) -> tuple[np.ndarray, list]:
+        """Joint indices and screws from the palm to ``link`` of chain ``name`` (through parents)."""
+        if name in seen:
+            raise ModelError(f"chains {list(seen)} form a cycle through their parents")
+        chain = next(c for c in self.chains if c.name == name)
+        o = self.offset[name]
+        idx, screws = np.arange(o, o + link + 1), [j.screw(self.planar) for j in chain.joints[:link + 1]]
+        if chain.parent is None:
+            return idx, screws
+        p_idx, p_screws = self._path(chain.parent[0], chain.parent[1], seen + (name,))
+        return np.concatenate([p_idx, idx]), p_screws + screws
+
+    def position(self, ct: GraspContact):
+        """The contact point (given: chains of screws carry no frame geometry of their own)."""
+        return ct.position
+
+
+@dataclass
+class Grasp:
+    """A grasp: a hand (chains of screws, or a URDF hand), its contacts with the object, the
+    object pose, and the joint, synergy and contact stiffnesses; ``parameters()`` gives the
+    numbers of the FGE that ``system()`` builds.
+
+    Example:
+        >>> import fundamental as F
+        >>> g = F.examples.load("precision-grasp")
+        >>> g.system().title
+        'FGE [elastic_joints] elastic_joints, with preload, planar'
+    """
+    chains: list
+    contacts: list
+    object_position: tuple = (0.0, 0.0, 0.0)
+    object_frame: object = None
+    planar: bool = False
+    joint_stiffness: object = None  # number, vector or matrix; None: rigid joints
+    synergies: object = None  # n_q x n_s
+    synergy_stiffness: object = None  # number, vector or matrix; None: hard synergies
+    synergy_derivative: object = None  # n_s x n_q x n_s: dS/dsigma_j, for a configuration-dependent S
+    tendon_routing: object = None  # R (n_s x n_q): adaptive synergies, with joint springs E
+    joint_springs: object = None  # E: number, vector or matrix
+    name: str = "grasp"
+    hand: object = field(default=None, repr=False)  # kinematics: ChainSet (from chains) or a URDF hand
+
+    def __post_init__(self):
+        if self.hand is None:
+            self.hand = ChainSet(self.chains or [], self.planar)
+        self.n_q = self.hand.n_q
+        for i, ct in enumerate(self.contacts):
+            self.hand.validate(i, ct)
+        self.B = [selection(ct.model, self.planar) for ct in self.contacts]
+        self.n_c = sum(b.shape[1] for b in self.B)
+        if self.synergies is not None:
+            S = np.asarray(self.synergies, dtype=float)
+            if S.ndim != 2 or S.shape[0] != self.n_q:
+                raise ParameterError(f"synergy matrix S: expected shape ({self.n_q}, n_s), got {S.shape}")
+        if self.synergy_stiffness is not None and self.synergies is None:
+            raise ModelError("synergy stiffness given without a synergy matrix")
+
+    # -- model ------------------------------------------------------------------------
+    @property
+    def levels(self) -> list:
+        """The actuation levels this grasp's description implies (``models.grasp``)."""
+        if self.tendon_routing is not None:
+            return ["adaptive_synergy"]
+        out = []
+        if self.joint_stiffness is not None:
+            out.append("elastic_joints")
+        if self.synergies is not None:
+            out.append("synergy")
+            if self.synergy_stiffness is not None:
+                out.append("elastic_synergy")
+        return out
+
+    @property
+    def has_preload(self) -> bool:
+        """Whether any contact carries a preload force."""
+        return any(ct.preload is not None for ct in self.contacts)
+
+    def system(self, preload: bool | None = None):
+        """The symbolic FGE this grasp instantiates."""
+        preload = self.has_preload if preload is None else preload
+        return models.grasp(self.levels, preload=preload, n_w=3 if self.planar else 6)
+
+    # -- kinematics -------------------------------------------------------------------
+    @property
+    def q_ref(self) -> np.ndarray:
+        """The hand's reference configuration."""
+        return self.hand.q_ref
+
+    def object_pose(self, u=None) -> np.ndarray:
+        """g_{a o}: the object frame in the palm frame, moved by the body twist ``u`` when given."""
+        g = K.pose(frame_rotation(self.object_frame, self.planar, "object frame"),
+                   _point(self.object_position, self.planar, "object position"))
+        if u is not None:
+            g = g @ K.exp_twist(self._twist(u))
+        return g
+
+    def _twist(self, u) -> np.ndarray:
+        return K.PLANAR @ np.asarray(u, dtype=float) if self.planar else np.asarray(u, dtype=float)
+
+    def _object_contact_frames(self, u=None) -> list:
+        """g_{a c_o,i}: at the reference the given contact frames; they move with the object."""
+        g_ao0 = self.object_pose()
+        g_ao = self.object_pose(u)
+        out = []
+        for ct in self.contacts:
+            g_ac0 = K.pose(frame_rotation(ct.frame, self.planar, "contact frame"),
+                           _point(self.hand.position(ct), self.planar, "contact position"))
+            out.append(g_ao @ K.inverse(g_ao0) @ g_ac0)
+        return out
+
+    def _link_jacobian(self, q, ct: GraspContact) -> np.ndarray:
+        """Spatial Jacobian (6 x n_q) of the link a contact sits on."""
+        Js = np.zeros((6, self.n_q))
+        idx, cols = self.hand.support(q, ct)
+        Js[:, idx] = cols
+        return Js
+
+    def jacobian(self, q=None, u=None) -> np.ndarray:
+        """J(q, u) = B^T Ad_{g_{c_o a}(u)} J^s(q), stacked over the contacts (n_c x n_q)."""
+        q = self.q_ref if q is None else np.asarray(q, dtype=float)
+        frames = self._object_contact_frames(u)
+        return np.vstack([B.T @ K.adjoint(K.inverse(g)) @ self._link_jacobian(q, ct)
+                          for B, g, ct in zip(self.B, frames, self.contacts, strict=True)])
+
+    def grasp_matrix(self) -> np.ndarray:
+        """G (n_w x n_c): contact forces in the contact frames to the object wrench."""
+        g_ao = self.object_pose()
+        blocks = []
+        for B, g in zip(self.B, self._object_contact_frames(), strict=True):
+            g_co = K.inverse(g) @ g_ao  # object frame seen from the contact frame
+            Gi = K.adjoint(g_co).T @ B
+            blocks.append(K.PLANAR.T @ Gi if self.planar else Gi)
+        return np.hstack(blocks)
+
+    def preload_forces(self) -> np.ndarray:
+        """The reference contact forces f_0 (hand on object, contact frames), stacked; zeros where none."""
+        parts = []
+        for i, (ct, B) in enumerate(zip(self.contacts, self.B, strict=True)):
+            f = np.zeros(B.shape[1]) if ct.preload is None else np.asarray(ct.preload, dtype=float).ravel()
+            if f.shape != (B.shape[1],) or not np.all(np.isfinite(f)):
+                raise ParameterError(f"contact {i}: preload needs {B.shape[1]} finite values ({ct.model}), "
+                                     f"got {np.ravel(ct.preload).tolist()}")
+            parts.append(f)
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def preload_terms(self) -> tuple[np.ndarray, np.ndarray]:
+        """Q = d(J^T f)/dq and U = d(J^T f)/du at fixed preload f, from the screws (no
+        finite differences): d xi'_k/dq_j = [xi'_j, xi'_k], and the contact wrench moving with
+        the object contact frame, dW = -Ad^T_{g_{c a}} Z(B f) Ad_{g_{c o}} u."""
+        f = self.preload_forces()
+        g_ao = self.object_pose()
+        Q = np.zeros((self.n_q, self.n_q))
+        U = np.zeros((self.n_q, 6))
+        at = 0
+        for B, g_ac, ct in zip(self.B, self._object_contact_frames(), self.contacts, strict=True):
+            w_c = B @ f[at:at + B.shape[1]]
+            at += B.shape[1]
+            g_ca = K.inverse(g_ac)
+            W = K.adjoint(g_ca).T @ w_c  # the contact wrench as a wrench in the palm frame
+            idx, cols = self.hand.support(self.q_ref, ct)  # from the palm out: ancestors first
+            Q[np.ix_(idx, idx)] += K.jacobian_derivative_transpose(cols, W)
+            Js = np.zeros((6, self.n_q))
+            Js[:, idx] = cols
+            U += -Js.T @ K.adjoint(g_ca).T @ K.coad(w_c) @ K.adjoint(g_ca @ g_ao)
+        return Q, (U @ K.PLANAR if self.planar else U)
+
+    # -- parameters -------------------------------------------------------------------
+    def _stiffness(self, value, n: int, what: str) -> np.ndarray:
+        a = np.asarray(value, dtype=float)
+        if a.ndim == 0:
+            a = a * np.eye(n)
+        elif a.ndim == 1:
+            a = np.diag(a)
+        if a.shape != (n, n):
+            raise ParameterError(f"{what}: expected a number, {n} values or a {n} x {n} matrix, got shape {a.shape}")
+        return a
+
+    def parameters(self, preload: bool | None = None) -> dict:
+        """The ``params`` dict of ``self.system()``: G, J, K_c and, per level, K_q, S, K_sigma,
+        and with preload Q, U (and Sigma = 0: the synergy matrix is constant)."""
+        preload = self.has_preload if preload is None else preload
+        p = {"G": self.grasp_matrix(), "J": self.jacobian(),
+             "K_c": scipy.linalg.block_diag(*[self._stiffness(ct.stiffness, B.shape[1], f"contact {i} stiffness")
+                                             for i, (ct, B) in enumerate(zip(self.contacts, self.B, strict=True))])}
+        if self.tendon_routing is not None:
+            R = np.asarray(self.tendon_routing, dtype=float)
+            if R.ndim != 2 or R.shape[1] != self.n_q:
+                raise ParameterError(f"tendon routing R: expected shape (n_s, {self.n_q}), got {R.shape}")
+            p["R"] = R
+            p["E"] = self._stiffness(self.joint_springs, self.n_q, "joint springs E")
+        if self.joint_stiffness is not None:
+            p["K_q"] = self._stiffness(self.joint_stiffness, self.n_q, "joint stiffness")
+        if self.synergies is not None:
+            S = np.asarray(self.synergies, dtype=float)
+            p["S"] = S
+            if self.synergy_stiffness is not None:
+                p["K_sigma"] = self._stiffness(self.synergy_stiffness, S.shape[1], "synergy stiffness")
+        if preload:
+            p["Q"], p["U"] = self.preload_terms()
+            if self.synergies is not None and self.tendon_routing is None:
+                p["Sigma"] = self.synergy_preload_term(p["J"].T @ self.preload_forces())
+        self._warn_rank(p["G"], p["J"])
+        return p
+
+    def synergy_preload_term(self, tau: np.ndarray) -> np.ndarray:
+        """Sigma = d(S^T tau)/dsigma at fixed tau (the reference torques J^T f): column j is
+        (dS/dsigma_j)^T tau; zero for a constant synergy matrix."""
+        n_s = np.asarray(self.synergies).shape[1]
+        if self.synergy_derivative is None:
+            return np.zeros((n_s, n_s))
+        dS = np.asarray(self.synergy_derivative, dtype=float)
+        if dS.shape != (n_s, self.n_q, n_s) or not np.all(np.isfinite(dS)):
+            raise ParameterError(f"synergy derivative: expected {n_s} finite matrices dS/dsigma_j of shape "
+                                 f"({self.n_q}, {n_s}), i.e. an array ({n_s}, {self.n_q}, {n_s}); got {dS.shape}")
+        return np.column_stack([dS[j].T @ tau for j in range(n_s)])
+
+    def _warn_rank(self, G, J):
+        """A grasp whose G or J loses rank still has parameters, but the user should know
+        which contacts are involved before a canonical form fails or degenerates."""
+        import warnings
+
+        if numeric_rank(G) < G.shape[0]:
+            warnings.warn(f"{self.name}: G has rank {numeric_rank(G)} < {G.shape[0]}: the contacts "
+                          f"{self._contact_labels()} cannot balance every external wrench", stacklevel=3)
+        r, full = numeric_rank(J), min(J.shape)
+        if r < full:
+            # contacts whose own block is rank deficient are where the chain is singular
+            involved = [lab for i, lab in enumerate(self._contact_labels())
+                        if numeric_rank(J[self._rows(i)]) < min(J[self._rows(i)].shape)]
+            warnings.warn(f"{self.name}: J has rank {r} < {full} (a singular hand configuration); contacts "
+                          f"involved: {involved or self._contact_labels()}", stacklevel=3)
+
+    def _rows(self, i: int) -> slice:
+        at = sum(B.shape[1] for B in self.B[:i])
+        return slice(at, at + self.B[i].shape[1])
+
+    def _contact_labels(self) -> list:
+        return [f"{i} ({ct.chain} link {ct.link})" for i, ct in enumerate(self.contacts)]

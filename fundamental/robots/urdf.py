@@ -1,0 +1,115 @@
+"""URDF robots through pinocchio: the kinematics a Grasp asks of a hand.
+
+``UrdfHand`` loads a URDF (a path, an XML string, or a robot shipped by example-robot-data)
+and answers, for a contact on a named frame, which joints carry it (from the root out) and
+their spatial Jacobian columns (pinocchio's WORLD Jacobian: twists (v, w) at the palm origin,
+the convention of ``robots.kinematics``). Second-order terms are not taken from
+pinocchio's kinematic Hessian: Q follows from the Lie brackets of these columns.
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ModelError, ParameterError
+
+
+def example_robot_path(relative: str) -> Path:
+    """A file of the example-robot-data distribution (its URDFs ship as package data)."""
+    import importlib.metadata as md
+
+    try:
+        root = md.distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots")
+    except md.PackageNotFoundError:
+        raise ModelError("example-robot-data is not installed (pip install example-robot-data)") from None
+    path = Path(str(root)) / relative
+    if not path.exists():
+        raise ModelError(f"example-robot-data has no {relative}")
+    return path
+
+
+HANDS = {"allegro_right_hand": "allegro_hand_description/urdf/allegro_right_hand.urdf",
+          "allegro_left_hand": "allegro_hand_description/urdf/allegro_left_hand.urdf"}
+
+
+class FrameLookup:
+    """Frames of a pinocchio model by name, with the closest names when one does not exist."""
+
+    model = None
+
+    @property
+    def frame_names(self) -> list:
+        """Every frame of the model, by name."""
+        return [f.name for f in self.model.frames]
+
+    def frame_id(self, name: str) -> int:
+        """The frame's index; ModelError with the closest names when it does not exist."""
+        if not self.model.existFrame(name):
+            close = difflib.get_close_matches(name, self.frame_names, n=4)
+            raise ModelError(f"no frame {name!r} in this robot; closest: {close}")
+        return self.model.getFrameId(name)
+
+
+class UrdfHand(FrameLookup):
+    """A hand from a URDF; joints are revolute or prismatic, q_ref its reference posture."""
+
+    def __init__(self, urdf=None, xml: str | None = None, robot: str | None = None, q_ref=None):
+        import pinocchio as pin
+
+        self.pin = pin
+        try:
+            if robot is not None:
+                if robot not in HANDS:
+                    raise ModelError(f"unknown robot {robot!r}; known: {sorted(HANDS)}")
+                urdf = example_robot_path(HANDS[robot])
+            self.model = pin.buildModelFromXML(xml) if xml is not None else pin.buildModelFromUrdf(str(urdf))
+        except ModelError:
+            raise
+        except Exception as e:  # pinocchio raises plain ValueError/RuntimeError on a bad URDF
+            raise ModelError(f"the URDF {'string' if xml is not None else urdf} does not load: {e}") from None
+        if self.model.nq != self.model.nv:
+            raise ModelError("only revolute and prismatic joints are supported (nq != nv in this URDF)")
+        self.data = self.model.createData()
+        self.n_q = self.model.nv
+        q = np.zeros(self.n_q) if q_ref is None else np.asarray(q_ref, dtype=float).ravel()
+        if q.shape != (self.n_q,) or not np.all(np.isfinite(q)):
+            raise ParameterError(f"q_ref: expected {self.n_q} finite joint values for this URDF, "
+                                 f"got {np.asarray(q_ref).ravel().tolist()}")
+        self.q_ref = q
+        pin.framesForwardKinematics(self.model, self.data, q)
+        # frame poses at the reference (``support`` moves ``data`` to other postures)
+        self._reference_poses = [f.homogeneous.copy() for f in self.data.oMf]
+        self._joint_points = [m.translation.copy() for m in self.data.oMi]
+
+    def validate(self, i: int, ct):
+        """Check that contact ``i`` names an existing frame."""
+        self.frame_id(ct.chain)
+
+    def support(self, q, ct) -> tuple[np.ndarray, np.ndarray]:
+        """Joint indices from the root to the contact's frame, and their WORLD Jacobian columns at q."""
+        pin, model = self.pin, self.model
+        fid = self.frame_id(ct.chain)
+        joint = model.frames[fid].parentJoint
+        joints = [j for j in model.supports[joint] if j > 0]  # from the root out
+        idx = np.array([model.joints[j].idx_v for j in joints], dtype=int)
+        J = pin.computeFrameJacobian(model, self.data, np.asarray(q, dtype=float), fid, pin.ReferenceFrame.WORLD)
+        return idx, J[:, idx]
+
+    def position(self, ct):
+        """The contact point: given, or the frame's origin at the reference posture."""
+        if ct.position is not None:
+            return ct.position
+        return self.frame_pose(ct.chain)[:3, 3]
+
+    def chain_points(self, ct) -> np.ndarray:
+        """Joint positions from the root to the contact's frame, at the reference (for figures)."""
+        fid = self.frame_id(ct.chain)
+        joints = [j for j in self.model.supports[self.model.frames[fid].parentJoint] if j > 0]
+        return np.array([self._joint_points[j] for j in joints] + [self.frame_pose(ct.chain)[:3, 3]])
+
+    def frame_pose(self, name: str) -> np.ndarray:
+        """g_{a frame} at the reference posture."""
+        return self._reference_poses[self.frame_id(name)].copy()

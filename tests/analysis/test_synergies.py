@@ -1,0 +1,60 @@
+"""Adaptive synergies as an actuation level, and their equivalence with soft synergies."""
+
+import numpy as np
+import pytest
+from oracles import assert_blocks_close, tolerance
+
+import fundamental as F
+from fundamental import examples, synergies
+
+
+@pytest.mark.parametrize("preload", [False, True])
+def test_adaptive_level_against_dense_and_closed_form(preload):
+    sys = F.models.grasp("adaptive_synergy", preload=preload)
+    p = F.random_params(sys, {"n_c": 9, "n_q": 8, "n_s": 2}, np.random.default_rng(1))
+    num, ref = F.canonical_form(sys).evaluate(p), F.numeric_canonical_form(sys, p)
+    assert_blocks_close([(pq, num.map(*pq), ref.map(*pq)) for pq in ref.pairs()], tolerance(sys, p))
+    if not preload:  # the soft-synergy closed form of MATH.md 2.2 with S -> S_a, compliance -> C_a
+        S_a, C_a = synergies.adaptive_maps(p["R"], p["E"])
+        G, J = p["G"], p["J"]
+        K = np.linalg.inv(np.linalg.inv(p["K_c"]) + J @ C_a @ J.T)
+        C_g = np.linalg.inv(G @ K @ G.T)
+        R_f = (np.eye(9) - K @ G.T @ C_g @ G) @ K @ J @ S_a
+        assert np.allclose(num.named("controllable_internal_forces"), R_f)
+        assert np.allclose(num.named("grasp_compliance"), C_g)
+
+
+def test_adaptive_maps_solve_the_tendon_rows():
+    rng = np.random.default_rng(2)
+    R, A = rng.standard_normal((2, 6)), rng.standard_normal((6, 6))
+    E = A @ A.T + 6 * np.eye(6)
+    S_a, C_a = synergies.adaptive_maps(R, E)
+    sigma, tau = rng.standard_normal(2), rng.standard_normal(6)
+    q = S_a @ sigma - C_a @ tau
+    eta = np.linalg.solve(R @ np.linalg.solve(E, R.T), sigma + R @ np.linalg.solve(E, tau))
+    assert np.allclose(R @ q, sigma) and np.allclose(E @ q, R.T @ eta - tau)
+    assert np.allclose(C_a @ R.T, 0)  # the tendon direction is rigid
+
+
+def test_softhand_matched_soft_synergies_reproduce_the_adaptive_hand():
+    adaptive, matched, naive = examples.softhand_like()
+    forms = {g.name: F.canonical_form(g.system()).evaluate(g.parameters()) for g in (adaptive, matched, naive)}
+    a = forms["softhand-adaptive"]
+    J = adaptive.parameters()["J"]
+    S_a, C_a = synergies.adaptive_maps(adaptive.parameters()["R"], adaptive.parameters()["E"])
+    for g, expect in ((matched, True), (naive, False)):
+        b = forms[g.name]
+        same = all(np.allclose(a.named(n), b.named(n), rtol=1e-9, atol=1e-12) for n in a.names)
+        check = synergies.equivalence(J, S_a, synergies.soft_compliance(g.parameters()["K_q"]), S_a, C_a)
+        assert same == expect == check["equivalent"], g.name
+        assert check["spans agree"]  # both use S = S_a: only the compliance differs
+    assert adaptive.parameters()["R"].shape == (1, 6)  # one actuator, six joints
+
+
+def test_adaptive_bad_input():
+    with pytest.raises(F.ModelError, match=r"adaptive_synergy acts on rigid joints and stands alone"):
+        F.models.grasp(["elastic_joints", "adaptive_synergy"])
+    adaptive, _, _ = examples.softhand_like()
+    adaptive.tendon_routing = np.ones((1, 5))
+    with pytest.raises(F.ParameterError, match=r"tendon routing R: expected shape \(n_s, 6\)"):
+        adaptive.parameters()

@@ -1,0 +1,89 @@
+"""URDF hands through pinocchio: the same parameters as screws, finite differences of the
+preload terms, and bad input."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import fundamental as F
+from fundamental import examples
+from fundamental.robots.hands import Grasp
+from fundamental.robots.hands import GraspContact as Contact
+from fundamental.robots.urdf import UrdfHand
+
+pin = pytest.importorskip("pinocchio")
+
+
+def planar_two_finger_urdf(L=1.0, R=1.0, theta=np.pi / 3) -> str:
+    """The precision-grasp hand written as a URDF (joints about z, fingertip frames)."""
+    n = 2 * (R + L * np.cos(theta))
+    c, s = L * np.cos(theta), L * np.sin(theta)
+
+    def link(name):
+        return (f'<link name="{name}"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" '
+                f'iyz="0" izz="1"/></inertial></link>')
+
+    def joint(name, kind, parent, child, xyz):
+        axis = '<axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/>' if kind == "revolute" else ""
+        return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+                f'<origin xyz="{xyz[0]} {xyz[1]} 0"/>{axis}</joint>')
+    parts = [link("palm")]
+    for f, (base, tip) in enumerate((((0.0, 0.0), (c, s)), ((n, 0.0), (-c, s))), start=1):
+        parts += [link(f"f{f}l1"), link(f"f{f}l2"), link(f"f{f}tip"),
+                  joint(f"f{f}j1", "revolute", "palm", f"f{f}l1", base),
+                  joint(f"f{f}j2", "revolute", f"f{f}l1", f"f{f}l2", (0.0, L)),
+                  joint(f"f{f}t", "fixed", f"f{f}l2", f"f{f}tip", tip)]
+    return '<robot name="two_finger">' + "".join(parts) + "</robot>"
+
+
+def urdf_precision_grasp(preload=((1.0, 1.0), (-1.0, 1.0))):
+    hand = UrdfHand(xml=planar_two_finger_urdf())
+    screws = examples.load("precision-grasp")
+    contacts = [Contact("f1tip", frame=0.0, model="hard_finger", stiffness=10.0, preload=preload[0]),
+                Contact("f2tip", frame=0.0, model="hard_finger", stiffness=10.0, preload=preload[1])]
+    return Grasp(None, contacts, object_position=screws.object_position, planar=True, joint_stiffness=10.0,
+                 hand=hand), screws
+
+
+def test_urdf_and_screw_descriptions_give_the_same_parameters():
+    g, screws = urdf_precision_grasp()
+    a, b = g.parameters(), screws.parameters()
+    assert set(a) == set(b)
+    for k in a:
+        assert np.allclose(a[k], b[k], atol=1e-12), k
+
+
+def test_urdf_preload_terms_against_finite_differences():
+    """Allegro hand, random posture, contacts on fingertips and an inner phalanx."""
+    rng = np.random.default_rng(0)
+    hand = UrdfHand(robot="allegro_right_hand", q_ref=rng.uniform(0.1, 0.6, 16))
+    names = ["link_3.0_tip", "link_7.0_tip", "link_1.0", "link_15.0_tip"]
+    frames = Rotation.random(4, random_state=1).as_matrix()
+    contacts = [Contact(n, model=m, stiffness=1.0, preload=tuple(rng.standard_normal(c)), frame=R)
+                for n, m, c, R in zip(names, ["hard_finger", "soft_finger", "complete", "frictionless"], [3, 4, 6, 1],
+                                      frames, strict=True)]
+    g = Grasp(None, contacts, object_position=(0.0, 0.0, 0.15), joint_stiffness=1.0, hand=hand)
+    f = g.preload_forces()
+    Q, U = g.preload_terms()
+    q0, h = g.q_ref, 1e-6
+    Q_fd = np.column_stack([(g.jacobian(q0 + h * e).T @ f - g.jacobian(q0 - h * e).T @ f) / (2 * h)
+                            for e in np.eye(16)])
+    U_fd = np.column_stack([(g.jacobian(q0, h * e).T @ f - g.jacobian(q0, -h * e).T @ f) / (2 * h)
+                            for e in np.eye(6)])
+    scale = 1 + np.abs(Q_fd).max() + np.abs(U_fd).max()
+    assert np.abs(Q - Q_fd).max() < 1e-6 * scale
+    assert np.abs(U - U_fd).max() < 1e-6 * scale
+
+
+def test_urdf_bad_input():
+    with pytest.raises(F.ModelError, match=r"does not load"):
+        UrdfHand(xml="<robot name='x'><link name='a'/><joint name='j' type='revolute'></joint></robot>")
+    with pytest.raises(F.ModelError, match=r"unknown robot 'shadow_hand'"):
+        UrdfHand(robot="shadow_hand")
+    with pytest.raises(F.ParameterError, match=r"q_ref: expected 16 finite joint values"):
+        UrdfHand(robot="allegro_right_hand", q_ref=np.zeros(15))
+    with pytest.raises(F.ParameterError, match=r"q_ref: expected 16 finite"):
+        UrdfHand(robot="allegro_right_hand", q_ref=np.full(16, np.nan))
+    hand = UrdfHand(robot="allegro_right_hand")
+    with pytest.raises(F.ModelError, match=r"no frame 'link_3.0_tipp' in this robot; closest: \['link_3.0_tip'"):
+        Grasp(None, [Contact("link_3.0_tipp")], hand=hand)

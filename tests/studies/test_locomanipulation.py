@@ -1,0 +1,108 @@
+"""The thesis humanoid examples on TALOS (MATH.md 5) against statics worked out by hand."""
+
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from fundamental.cli import main
+from fundamental.robots.humanoid import Humanoid
+from fundamental.studies import locomanipulation as lm
+
+
+@lru_cache(maxsize=None)
+def talos():
+    return Humanoid("talos")
+
+
+@lru_cache(maxsize=None)
+def feet_stance():
+    return lm.slope_stance(talos())
+
+
+def test_push_limits_against_statics():
+    """Slipping: the feet's friction carries both pushes, 2 F = mu m g. Tipping: the weight's
+    moment about the rear sole edge balances the pushes at hand height, 2 F h = m g (x_c - x_rear)."""
+    h = talos()
+    rows = {(r.mu, r.set): r for r in lm.push(h, mus=(0.1, 0.5))}
+    W = h.mass * 9.81
+    low, high = rows[0.1, "rigid"], rows[0.5, "rigid"]
+    assert low.binding == "slipping" and np.isclose(low.force, 0.1 * W / 2, rtol=1e-3)
+    st = lm.push_stance(h, 0.5)
+    x_rear = st.points[:8, 0].min()
+    z_hand = st.points[8:, 2].mean()
+    assert high.binding == "tipping"
+    assert np.isclose(high.force, W * (st.com[0] - x_rear) / (2 * z_hand), rtol=2e-3)
+
+
+def test_compliance_aware_push_is_lower():
+    for r in lm.push(talos(), mus=(0.2, 0.5), cone="inner"):
+        if r.set == "compliant":
+            rigid = next(x for x in lm.push(talos(), mus=(r.mu,), cone="inner", sets=("rigid",)))
+            assert r.force < rigid.force
+            # the push is realized by a joint-reference change: R_f q_r = f - f_0
+            res = r.result
+            st = lm.push_stance(talos(), r.mu)
+            assert np.abs(res.f[-6:] - np.tile([r.force, 0, 0], 2)).max() < 1e-6 * r.force
+            assert np.abs(st.G_b @ res.f - st.w_g).max() < 1e-6 * np.abs(st.w_g).max()
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.5, 0.8])
+def test_slope_reaches_atan_mu_with_exact_cones(mu):
+    assert abs(lm.steepest_slope(feet_stance(), mu) - np.degrees(np.arctan(mu))) < 2e-3
+
+
+def test_slope_with_an_inner_pyramid_and_without_recentring():
+    st = feet_stance()
+    assert abs(lm.steepest_slope(st, 0.5, cone="inner") - np.degrees(np.arctan(0.5 * np.cos(np.pi / 4)))) < 2e-3
+    # with the CoM where the posture puts it, the robot tips before it slides
+    tip = lm.steepest_slope(st, 0.8, recentre=False)
+    assert tip < np.degrees(np.arctan(0.8)) - 10
+    assert abs(lm.steepest_slope(st, 0.5, recentre=False) - tip) < 0.05
+
+
+def test_different_friction_on_the_two_feet():
+    st = feet_stance()
+    grid = lm.slope_grid(st, (0.2, 0.6), (0.2, 0.6))
+    lo, hi = np.degrees(np.arctan(0.2)), np.degrees(np.arctan(0.6))
+    assert abs(grid[0, 0] - lo) < 2e-3 and abs(grid[1, 1] - hi) < 2e-3
+    assert lo < grid[0, 1] < hi and abs(grid[0, 1] - grid[1, 0]) < 0.2
+
+
+def test_gravity_wrench_matches_pinocchio_on_flat_ground():
+    st = feet_stance()
+    assert np.abs(lm.gravity_wrench(st, 0.0, recentre=False) - st.w_g).max() < 1e-10 * np.abs(st.w_g).max()
+
+
+def test_internal_limb_contacts_lose_controllability():
+    rows = {r.case: r for r in lm.controllability(talos())}
+    for r in rows.values():
+        assert r.rank_rigid < r.internal or r.case.startswith("feet (6-D")
+    knee, base = rows["feet + hands + knee"], rows["feet + hands"]
+    assert knee.n_c - base.n_c == 3 and knee.rank_rigid - base.rank_rigid < 3
+
+
+def test_humanoid_cli(tmp_path, capsys):
+    assert main(["humanoid", "push", "--mu", "0.1,0.5", "--cone", "exact", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "| 0.1 | rigid | exact | 44.2" in out and "tipping" in out
+    assert (tmp_path / "push.png").stat().st_size > 1000 and (tmp_path / "push.md").exists()
+    assert main(["humanoid", "slope", "--mu", "0.5", "--cone", "exact", "--no-grid"]) == 0
+    assert "| 0.5 | 26.57 | 26.56" in capsys.readouterr().out
+    assert main(["humanoid", "controllability", "--out", str(tmp_path)]) == 0
+    assert "| feet + hands | 30 | 24 | 12 | 14 | 15 | 17 |" in capsys.readouterr().out
+    # one stance from the command line: MATH.md 4's TALOS ranks, equilibrium, derivatives
+    assert main(["humanoid", "stance", "--contacts", "feet,hands"]) == 0
+    out = capsys.readouterr().out
+    assert "n_c = 30 force components" in out and "rank G_b = 6, n_c - 6 = 24, rank R_f = 14" in out
+    eq = [float(x.split()[-1]) for x in out.split("(N, N m): ")[1].split("\n")[0].split(", ")]
+    assert max(eq) < 1e-9
+    assert float(out.split("finite differences: ")[1].split()[0]) < 1e-6
+    assert main(["humanoid", "forces", "--contacts", "feet,hands", "--objective", "margin", "--cone", "exact"]) == 0
+    rows = [r.split("|") for r in capsys.readouterr().out.splitlines() if r.startswith("| margin")]
+    rigid, compliant = (float(next(r for r in rows if r[3].strip() == s)[5]) for s in ("rigid", "compliant"))
+    assert compliant <= rigid
+    assert main(["humanoid", "stance", "--contacts", "feet,wings"]) == 2
+    assert "unknown ['wings']" in capsys.readouterr().err
+    assert main(["humanoid", "push", "--mu", "0.2,-1"]) == 2
+    assert "friction coefficients must be positive" in capsys.readouterr().err
