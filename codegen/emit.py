@@ -182,9 +182,30 @@ def c_array(values) -> str:
     return ", ".join(repr(float(v)) for v in np.ravel(values)) or "0.0"
 
 
-def generate(cf, sizes, structure=None, outputs="named", name="evaluator", out_dir=None, shape="auto",
-             seed=0, force=False, command=None) -> Path:
-    """Write a C evaluator of ``cf`` at the given sizes into ``out_dir`` and return its path."""
+def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", name: str = "evaluator",
+             out_dir=None, shape: str = "auto", seed: int = 0, force: bool = False, command: str | None = None) -> Path:
+    """Write a C evaluator of ``cf`` at the given sizes into ``out_dir`` and return its path.
+
+    Args:
+        cf: the canonical form (``fundamental.canonical_form``).
+        sizes: an integer for every size symbol (``{"n_c": 12, "n_q": 16, "n_s": 2}``).
+        structure: parameter -> ``dense``, ``diagonal``, ``symmetric`` or ``zero`` (default dense).
+        outputs: ``named`` (the named blocks), ``all``, or ``out:inp`` pairs.
+        name: the C identifier prefix of the evaluator.
+        out_dir: the folder to write (required; refused if it holds files the generator did not
+            write, unless ``force``).
+        shape: ``sx`` (flattened scalar code), ``mx`` (kernel calls), ``auto`` (sx unless too large).
+        seed: the seed of the test program's reference instance.
+        force: write into a folder holding other files.
+        command: how the evaluator was made, for the banner (default: this call).
+
+    Returns:
+        The folder, holding ``<name>.h``, ``<name>.c``, ``test_<name>.c``, ``CMakeLists.txt``,
+        ``Makefile``, ``README.md`` and the manifest.
+
+    Raises:
+        ParameterError: a bad name, size, structure, output, shape or output folder.
+    """
     name = check_name(name)
     size_values(cf.system, sizes)  # sizes that do not fit the system fail here, before any work
     resolved = graph.resolve_structure(cf.system, structure)

@@ -49,7 +49,11 @@ def ellipsoid_of(a: np.ndarray, kind: str) -> Ellipsoid:
 
 
 def ellipsoids(system, params: dict) -> dict:
-    """Kinematic and force manipulability ellipsoids of a grasp with its default command."""
+    """Kinematic and force manipulability ellipsoids of a grasp with its default command.
+
+    Returns:
+        ``{"kinematic": Ellipsoid, "force": Ellipsoid}``.
+    """
     command = system.default_inputs[-1]
     kin = canonical_form(system).evaluate(params).map("u", command)
     held = canonical_form(system, ("u", command)).evaluate(params)

@@ -104,7 +104,19 @@ def compare(cf, n: int, seed: int = 0, sizes: dict | None = None, tol: float = D
             extra: dict | None = None) -> Report:
     """Evaluate ``cf`` on ``n`` random admissible instances against the dense solve.
 
-    ``extra`` maps a method name to a callable ``params -> NumericForm`` (e.g. compiled C).
+    Args:
+        cf: the canonical form.
+        n: the number of random instances (at least 1).
+        seed: the seed of the instances.
+        sizes: sizes overriding ``default_sizes``.
+        tol: the tolerance the report's verdict uses.
+        extra: method name -> callable ``params -> NumericForm`` (e.g. a compiled evaluator).
+
+    Returns:
+        The Report: worst error per block and method.
+
+    Raises:
+        ParameterError: n below 1 or a tolerance that is not positive.
     """
     if n < 1:
         raise ParameterError(f"the number of random instances must be at least 1, got {n}")

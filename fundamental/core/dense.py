@@ -47,7 +47,21 @@ def dense(system, ev: BlockEvaluator) -> np.ndarray:
 
 
 def numeric_canonical_form(system, params: dict, inputs=None) -> NumericForm:
-    """The reference: M = -Phi_D^{-1} Phi_I from a dense solve of the whole numeric matrix."""
+    """The reference: M = -Phi_D^{-1} Phi_I from a dense solve of the whole numeric matrix.
+
+    Args:
+        system: the BlockSystem.
+        params: parameter name -> 2-D array (validated by ``core.params.bind``).
+        inputs: the independent variables (default: the model's).
+
+    Returns:
+        A NumericForm with every map.
+
+    Raises:
+        ParameterError: bad parameters.
+        InadmissibleInputs: a bad input choice.
+        SingularPivot: Phi_D is singular on these numbers (after row and column equilibration).
+    """
     from .gerome import check_inputs  # GEROME-B's own input check (gerome builds on this module)
 
     inputs = check_inputs(system, inputs)

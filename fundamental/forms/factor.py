@@ -111,7 +111,8 @@ def tree(p: Poly):
 
 @dataclass(frozen=True)
 class Style:
-    """How a tree prints: an atom, a coefficient (with its separator), a parenthesized sum."""
+    """How a tree prints: an atom, a coefficient other than 1 and -1 (with its separator; a unit
+    coefficient prints as nothing or a minus in every style), a parenthesized sum."""
 
     atom: object
     coeff: object
@@ -135,7 +136,8 @@ def render(node, style: Style) -> str:
         return out
     parts = [style.atom(f) if isinstance(f, Atom) else style.paren(render(f, style)) for f in node.factors]
     body = " ".join(parts) if parts else "I"
-    return style.coeff(node.coeff) + body
+    c = node.coeff
+    return ("" if c == 1 else "-" if c == -1 else style.coeff(c)) + body
 
 
 def _text_atom(a: Atom) -> str:
@@ -143,15 +145,7 @@ def _text_atom(a: Atom) -> str:
     return a.sym.name + sup
 
 
-def _text_coeff(c) -> str:
-    if c == 1:
-        return ""
-    if c == -1:
-        return "-"
-    return f"{sp.sstr(c)}*"
-
-
-TEXT = Style(_text_atom, _text_coeff, lambda inner: f"({inner})")
+TEXT = Style(_text_atom, lambda c: f"{sp.sstr(c)}*", lambda inner: f"({inner})")
 
 
 def text(p: Poly) -> str:

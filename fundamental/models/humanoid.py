@@ -28,8 +28,19 @@ HUMANOID_NAMES = {"f_contact": "f", "c_contact": "c_r", "K_contact": "K_c", "J_c
 
 
 def humanoid(joints="elastic", geometric=True, com=True) -> BlockSystem:
-    """The FLME; ``joints`` elastic (inputs q_r, w_e) or rigid (inputs q, w_e); ``geometric``
-    keeps Q, U, Q_b, U_b (the geometric and gravity terms); ``com`` adds the centre of mass."""
+    """The FLME of a compliant humanoid (MATH.md 4).
+
+    Args:
+        joints: ``elastic`` (inputs q_r, w_e) or ``rigid`` (inputs q, w_e).
+        geometric: keep Q, U, Q_b, U_b (the geometric and gravity terms).
+        com: add the centre-of-mass row (x_g).
+
+    Returns:
+        The BlockSystem.
+
+    Raises:
+        ModelError: an unknown joint model.
+    """
     if joints not in ("elastic", "rigid"):
         raise ModelError(f"joints must be 'elastic' or 'rigid', got {joints!r}")
     command = "q_r" if joints == "elastic" else "q"

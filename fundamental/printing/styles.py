@@ -13,15 +13,7 @@ def _latex_atom(a: Atom) -> str:
     return a.sym.tex() + (f"^{{{sup}}}" if sup else "")
 
 
-def _latex_coeff(c) -> str:
-    if c == 1:
-        return ""
-    if c == -1:
-        return "-"
-    return f"{sp.latex(c)} "
-
-
-LATEX = Style(_latex_atom, _latex_coeff, lambda inner: f"\\left({inner}\\right)")
+LATEX = Style(_latex_atom, lambda c: f"{sp.latex(c)} ", lambda inner: f"\\left({inner}\\right)")
 
 
 def latex(p: Poly) -> str:

@@ -52,7 +52,7 @@ def test_terms_sharing_a_factor_are_grouped_and_the_identity_leads():
 
 
 def test_a_custom_style_renders_the_same_tree():
-    bracket = forms.Style(lambda a: a.sym.name.lower(), lambda c: "" if c == 1 else "-" if c == -1 else f"{c}",
+    bracket = forms.Style(lambda a: a.sym.name.lower(), lambda c: f"{c}",
                           lambda inner: f"[{inner}]")
     assert forms.render(forms.tree(poly((1, "K J S"), (-1, "K G' C G K J S"))), bracket) == "[I - k g c g] k j s"
     assert forms.render(None, bracket) == "0"

@@ -27,9 +27,27 @@ def default_solver(cone: str, objective: str) -> str:
     return "daqp" if objective == "min_norm" else "highs"
 
 
-def optimize(fs, contacts, objective="margin", cone="exact", facets=4, solver=None,
-             linear=None) -> ForceResult:
-    """Optimize over a force set. ``linear``: a vector c; maximize c . z instead (margins >= 0)."""
+def optimize(fs, contacts, objective: str = "margin", cone: str = "exact", facets: int = 4,
+             solver: str | None = None, linear=None) -> ForceResult:
+    """Optimize over a force set.
+
+    Args:
+        fs: the force set (``rigid_set``, ``compliant_set``, ``with_columns``).
+        contacts: the contacts of f, in order (``HumanoidContact``).
+        objective: ``margin``, ``min_norm`` or ``barrier``.
+        cone: ``exact`` (second-order cones), ``inner`` or ``outer`` (pyramids of ``facets`` facets).
+        facets: facets of a pyramid.
+        solver: ``clarabel``, ``ipopt`` (exact cones), ``daqp``, ``qpoases``, ``highs`` (pyramids);
+            default ``default_solver(cone, objective)``.
+        linear: a vector c: maximize c . z instead (every margin >= 0).
+
+    Returns:
+        The ForceResult, its point checked against the constraints.
+
+    Raises:
+        ParameterError: an unknown objective, cone or solver, a solver that cannot take the
+            problem, a bad facet count or linear objective.
+    """
     if objective not in OBJECTIVES and linear is None:
         raise ParameterError(f"objective must be one of {OBJECTIVES} (or pass linear=c), got {objective!r}")
     cons = constraints(contacts, fs.a.size, cone, facets)
