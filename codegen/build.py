@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fundamental.core.tolerance import STRUCTURE_RTOL
+from fundamental.core.tolerance import STRUCTURE_RTOL, TINY
 from fundamental.errors import ParameterError, SingularPivot
 
 from .emit import MANIFEST, pack_stack
@@ -174,7 +174,7 @@ def _check_structure(i: InputSpec, a: np.ndarray):
     at = np.swapaxes(a, 1, 2)
     if i.structure == "diagonal" and np.any(a * (1 - np.eye(i.rows))):
         raise ParameterError(f"{i.name} was declared diagonal but has off-diagonal entries")
-    if i.structure == "symmetric" and np.abs(a - at).max() > STRUCTURE_RTOL * max(np.abs(a).max(), 1e-300):
+    if i.structure == "symmetric" and np.abs(a - at).max() > STRUCTURE_RTOL * max(np.abs(a).max(), TINY):
         raise ParameterError(f"{i.name} was declared symmetric but is not")
 
 

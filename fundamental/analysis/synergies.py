@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.tolerance import RANK_RTOL, numeric_rank
+from ..core.tolerance import RANK_RTOL, TINY, numeric_rank
 
 
 def adaptive_maps(R, E) -> tuple[np.ndarray, np.ndarray]:
@@ -42,7 +42,7 @@ def equivalence(J, S, C_s, S_a, C_a, rtol=RANK_RTOL) -> dict:
     """The conditions of MATH.md 7, and whether both hold."""
     spans = same_span(J @ S, J @ S_a, rtol)
     a, b = J @ C_s @ J.T, J @ C_a @ J.T
-    compliances = np.linalg.norm(a - b) <= rtol * max(np.linalg.norm(b), np.linalg.norm(a), 1e-300) * 1e3
+    compliances = np.linalg.norm(a - b) <= rtol * max(np.linalg.norm(b), np.linalg.norm(a), TINY) * 1e3
     return {"spans agree": spans, "contact compliances agree": bool(compliances),
             "equivalent": spans and bool(compliances)}
 

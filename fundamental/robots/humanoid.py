@@ -32,6 +32,7 @@ import numpy as np
 from ..analysis.forces import reference_forces
 from ..analysis.forces.constraints import unit
 from ..core.dense import numeric_canonical_form
+from ..core.tolerance import TINY
 from ..errors import ModelError, ParameterError
 from ..models import humanoid
 from .contact_models import contact_model
@@ -434,7 +435,7 @@ class Stance:
             v[k] = eps
             fd[:, k] = (self.static_force(pin.integrate(model, q, v)) -
                         self.static_force(pin.integrate(model, q, -v))) / (2 * eps)
-        return float(np.abs(self.dF - fd).max() / max(np.abs(fd).max(), 1e-300))
+        return float(np.abs(self.dF - fd).max() / max(np.abs(fd).max(), TINY))
 
     # -- the FLME -------------------------------------------------------------------------------
     def stiffness(self) -> np.ndarray:
