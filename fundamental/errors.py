@@ -22,6 +22,11 @@ class InadmissibleInputs(FundamentalError):
     """A choice of input variables for which Phi_D is not square and invertible."""
 
 
+class AccuracyWarning(UserWarning):
+    """A result that may be inaccurate: its estimated error exceeds the tolerance. The result
+    carries the estimate (``NumericForm.accuracy``); the warning says so where it is made."""
+
+
 class SingularPivot(FundamentalError):
     """A pivot block that is singular on the given numbers."""
 

@@ -20,6 +20,7 @@ import sympy as sp
 
 from ..core.algebra import BlockEvaluator, ExplicitBlockEvaluator
 from ..core.dense import column_slices, dense, row_slices
+from ..core.exact import exact_matrix, is_exact
 from ..core.params import bind
 from ..core.tolerance import RANK_RTOL, TINY, null_basis, numeric_rank, row_space_basis
 from ..errors import ModelError, ParameterError
@@ -109,12 +110,7 @@ class _Exact:
 
 
 def _is_exact(params: dict) -> bool:
-    def exact(v):
-        if isinstance(v, sp.MatrixBase):
-            return True
-        a = np.asarray(v)
-        return a.dtype.kind in "iu" or (a.dtype == object)
-    return all(exact(v) for v in params.values())
+    return all(is_exact(v) for v in params.values())
 
 
 class SolutionSpace:
@@ -176,8 +172,7 @@ class SolutionSpace:
 
 def _exact_phi(system, params):
     """Phi with exact entries, from SymPy (or integer) matrices."""
-    mats = {k: sp.Matrix(np.asarray(v, dtype=object)) if not isinstance(v, sp.MatrixBase) else v
-            for k, v in params.items()}
+    mats = {k: exact_matrix(v, k) for k, v in params.items()}
     sizes = {}
     for name, p in system.parameters.items():
         for d, got in zip((p.rows, p.cols), mats[name].shape, strict=True):
@@ -210,7 +205,7 @@ def grasp_classes(params: dict, rtol: float = DEFAULT_RTOL) -> dict:
     alg = _Exact() if _is_exact({"G": params["G"], "J": params["J"]}) else _Numeric(rtol)
     G, J = params["G"], params["J"]
     if isinstance(alg, _Exact):
-        G, J = sp.Matrix(np.asarray(G, dtype=object)), sp.Matrix(np.asarray(J, dtype=object))
+        G, J = exact_matrix(G, "G"), exact_matrix(J, "J")
         JtG = sp.Matrix.vstack(J.T, G)
         shape = lambda m: m.shape  # noqa: E731
     else:

@@ -13,34 +13,52 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from ..errors import SingularPivot
 from .expr import Atom, Poly, Sym, is_spd
+from .linalg import Factorization
 from .sizes import dim, same_size
 from .tolerance import numeric_rank
 
 
 class BlockEvaluator:
-    """Numeric values of Polys, given arrays for the symbols; inverses are cached.
+    """Numeric values of Polys, given arrays for the symbols.
+
+    An inverse is never formed: an inverted atom (a stiffness K^-1) and a named intermediate
+    (C := X^-1, registered with ``define``) are ``Factorization``s, and a word is evaluated right
+    to left, each inverse a solve on what stands to its right.
 
     Args:
-        arrays: symbol name -> ndarray (parameters, and named intermediates as they are set).
+        arrays: symbol name -> ndarray (the parameters).
         sizes: size symbol -> int.
     """
 
     def __init__(self, arrays: dict, sizes: dict):
         self.arrays = dict(arrays)  # Sym name -> ndarray
         self.sizes = sizes
-        self._inv, self._dims = {}, {}
+        self.factors, self._dims = {}, {}
+
+    def define(self, name: str, factor: Factorization):
+        """Register the named intermediate ``name`` := (factored block)^-1."""
+        self.factors[name] = factor
+
+    def _factor(self, name: str) -> Factorization:
+        if name not in self.factors:
+            self.factors[name] = Factorization(self.arrays[name], f"the inverse of {name}", name)
+        return self.factors[name]
+
+    def _solves(self, a: Atom) -> bool:
+        """Whether the atom acts by a solve: an inverse, or a named intermediate (itself one)."""
+        return a.inv != (a.sym.name in self.factors and a.sym.name not in self.arrays)
 
     def atom(self, a: Atom) -> np.ndarray:
-        """The array of an atom (inverses computed once and cached)."""
-        if a.inv:
-            if a.sym.name not in self._inv:
-                self._inv[a.sym.name] = np.linalg.inv(self.arrays[a.sym.name])
-            x = self._inv[a.sym.name]
-        else:
-            x = self.arrays[a.sym.name]
+        """The array of an atom that is not a solve (a parameter, or a named block's own matrix)."""
+        x = self.factors[a.sym.name].a if a.sym.name not in self.arrays else self.arrays[a.sym.name]
         return x.T if a.T else x
+
+    def apply(self, a: Atom, right: np.ndarray) -> np.ndarray:
+        """The atom times ``right``."""
+        if self._solves(a):
+            return self._factor(a.sym.name).solve(right, transpose=a.T)
+        return self.atom(a) @ right
 
     def dim(self, expr) -> int:
         """A size as an integer; cached, since SymPy substitution costs more than the product."""
@@ -49,16 +67,17 @@ class BlockEvaluator:
         return self._dims[expr]
 
     def __call__(self, p: Poly) -> np.ndarray:
-        """The array of a Poly: the sum of its scaled words' products."""
+        """The array of a Poly: the sum of its scaled words, each evaluated right to left."""
         out = np.zeros((self.dim(p.rows), self.dim(p.cols)))
         for w, c in p.terms.items():
             c = float(c)
             if not w:
                 out += c * np.eye(out.shape[0])
                 continue
-            acc = self.atom(w[0])
-            for a in w[1:]:
-                acc = acc @ self.atom(a)
+            last = w[-1]
+            acc = self.apply(last, np.eye(self.dim(last.shape[1]))) if self._solves(last) else self.atom(last)
+            for a in reversed(w[:-1]):
+                acc = self.apply(a, acc)
             out += c * acc
         return out
 
@@ -203,12 +222,10 @@ class NumericAlgebra:
         return "composite"  # invertibility is checked by ``inverse``, which names the block
 
     def inverse(self, a, var, row: str):
-        """The inverse of pivot block ``a`` (column ``var``, row ``row``)."""
-        r = numeric_rank(a)
-        if r < a.shape[0]:
-            raise SingularPivot(f"pivot block (row {row}, column {var.name}) of size {a.shape[0]} "
-                                f"is singular: numeric rank {r}", block=(row, var.name), rank=r, size=a.shape[0])
-        return np.linalg.inv(a)
+        """The inverse of pivot block ``a`` (column ``var``, row ``row``), from an equilibrated,
+        refined factorization; SingularPivot when it is singular to working precision."""
+        label = f"pivot block (row {row}, column {var.name}) of size {a.shape[0]}"
+        return Factorization(a, label, (row, var.name)).solve(np.eye(a.shape[0]))
 
 
 class PairAlgebra:

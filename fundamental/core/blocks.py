@@ -16,6 +16,14 @@ from .expr import Sym, from_sympy
 from .sizes import same_size
 
 KINDS = ("force", "displacement", "wrench")
+
+
+def _check_size(value, what: str):
+    """A size is a positive integer or a SymPy expression; text would be evaluated by SymPy, so
+    it is refused (``core.sizes.size`` turns a name into a symbol)."""
+    if isinstance(value, bool) or not isinstance(value, (int, sp.Expr)) or (isinstance(value, int) and value <= 0):
+        raise ModelError(f"{what}: a size must be a positive integer or a SymPy expression "
+                         f"(sympy.Symbol('n_c', integer=True, positive=True)), got {value!r}")
 STRUCTURES = ("spd", "general")
 
 
@@ -108,6 +116,11 @@ class BlockSystem:
 
     # -- validation ---------------------------------------------------------------------
     def _check(self):
+        for item in (*self.variables, *self.equations):
+            _check_size(item.size, f"{type(item).__name__.lower()} {item.name}")
+        for p in self.parameters.values():
+            _check_size(p.rows, f"parameter {p.name} (rows)")
+            _check_size(p.cols, f"parameter {p.name} (columns)")
         names = [v.name for v in self.variables]
         if len(set(names)) != len(names):
             raise ModelError(f"duplicate variable names in {names}")

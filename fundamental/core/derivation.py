@@ -8,15 +8,16 @@ numbers (``evaluate``) and explicit SymPy matrices of scalar symbols (``explicit
 
 from __future__ import annotations
 
-import numpy as np
 import sympy as sp
 
-from ..errors import ParameterError, SingularPivot
+from ..errors import ParameterError
 from .algebra import BlockEvaluator, ExplicitBlockEvaluator
+from .dense import assess_form, warn_if_inaccurate
+from .exact import exact_matrix
 from .expr import Poly, to_sympy, to_text
+from .linalg import Factorization
 from .maps import Maps, NumericForm, named_pair
 from .params import bind
-from .tolerance import numeric_rank
 
 
 class Derivation(Maps):
@@ -65,21 +66,29 @@ class Derivation(Maps):
             self._expand = table
         return self._expand
 
-    def evaluate(self, params: dict) -> "NumericForm":
-        """Put numbers into the derived expressions (definitions first, then the maps)."""
+    def evaluate(self, params: dict, accuracy: bool = True) -> "NumericForm":
+        """Put numbers into the derived expressions: definitions first, each a factorization of
+        its block (never an inverse), then the maps, evaluated with solves.
+
+        With ``accuracy`` (the default) the result carries its ``Accuracy`` (the maps' backward
+        error in the whole system and the condition of Phi_D) and warns (``AccuracyWarning``)
+        when the estimated error exceeds ``ACCURACY_RTOL``.
+
+        Raises:
+            ParameterError: bad parameters (``core.params.bind``).
+            SingularPivot: a pivot block is singular to working precision (named, with its formula).
+        """
         sizes, arrays = bind(self.system, params)
         ev = BlockEvaluator(arrays, sizes)
         for d in self.definitions:
-            block = ev(d.block)
-            r = numeric_rank(block)
-            if r < block.shape[0]:
-                raise SingularPivot(
-                    f"pivot block {d.sym.name} := ({to_text(d.block)})^-1 (row {d.row}, column "
-                    f"{d.column}) is singular on these numbers: numeric rank {r} of {block.shape[0]}",
-                    block=d.sym.name, rank=r, size=block.shape[0])
-            ev.arrays[d.sym.name] = np.linalg.inv(block)
+            label = f"pivot block {d.sym.name} := ({to_text(d.block)})^-1 (row {d.row}, column {d.column})"
+            ev.define(d.sym.name, Factorization(ev(d.block), label, d.sym.name))
         maps = {key: ev(p) for key, p in self._maps.items()}
-        return NumericForm(self.system, self.inputs, self.outputs, maps, sizes)
+        form = NumericForm(self.system, self.inputs, self.outputs, maps, sizes)
+        if accuracy:
+            form.accuracy = assess_form(form, ev)
+            warn_if_inaccurate(form, "the closed forms")
+        return form
 
     def explicit(self, matrices: dict, simplify: bool = True, pairs=None) -> "NumericForm":
         """The maps as explicit SymPy matrices, given explicit (scalar-symbolic) parameters:
@@ -87,17 +96,20 @@ class Derivation(Maps):
         inverted and simplified once each; ``pairs`` restricts the maps computed (default: the
         named blocks available, the costly part being SymPy's simplification).
         Returns the same ``map``/``named`` interface."""
+        if not isinstance(matrices, dict):
+            raise ParameterError(f"explicit parameters must be a dict from names to matrices, got {type(matrices).__name__}")
         unknown, missing = set(matrices) - set(self.system.parameters), set(self.system.parameters) - set(matrices)
         if unknown or missing:
             raise ParameterError(f"explicit parameters: unknown {sorted(unknown)}, missing {sorted(missing)}")
+        matrices = {k: exact_matrix(v, k) for k, v in matrices.items()}  # text is refused, never evaluated
         sizes = {}
         for name, m in matrices.items():
             p = self.system.parameters[name]
-            for dim, got in zip((p.rows, p.cols), sp.Matrix(m).shape, strict=True):
+            for dim, got in zip((p.rows, p.cols), m.shape, strict=True):
                 dim = sp.sympify(dim)
                 if (dim.is_Integer and int(dim) != got) or sizes.setdefault(dim, got) != got:
-                    raise ParameterError(f"{name}: shape {sp.Matrix(m).shape} does not fit ({p.rows}, {p.cols})")
-        ev = ExplicitBlockEvaluator({k: sp.Matrix(v) for k, v in matrices.items()}, simplify)
+                    raise ParameterError(f"{name}: shape {m.shape} does not fit ({p.rows}, {p.cols})")
+        ev = ExplicitBlockEvaluator(matrices, simplify)
         dim = BlockEvaluator({}, sizes).dim
         for d in self.definitions:
             block = ev(d.block, dim(d.block.rows), dim(d.block.cols))

@@ -49,11 +49,13 @@ class Maps:
 
 
 class NumericForm(Maps):
-    """A canonical form on numbers: ``map(out, inp)`` is an array."""
+    """A canonical form on numbers: ``map(out, inp)`` is an array; ``accuracy`` (where known)
+    estimates how far the maps may be from the exact ones (``core.linalg.Accuracy``)."""
 
-    def __init__(self, system, inputs, outputs, maps: dict, sizes: dict):
+    def __init__(self, system, inputs, outputs, maps: dict, sizes: dict, accuracy=None):
         self.system, self.inputs, self.outputs = system, tuple(inputs), tuple(outputs)
         self._maps, self.sizes = maps, sizes
+        self.accuracy = accuracy  # core.linalg.Accuracy, where the path that made it estimates one
 
     def _dim(self, name):
         return dim(self.system.variable(name).size, self.sizes)

@@ -61,14 +61,42 @@ def bind(system, params: dict) -> tuple[dict, dict]:
             bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
             raise ParameterError(f"{name}: non-finite value {a[bad]} at index {bad}")
         if p.structure == "spd":
-            _check_spd(name, a)
+            check_spd(name, a)
         arrays[name] = a
     for s in system.size_symbols() - set(sizes):
         raise ParameterError(f"size {s} is not fixed by any parameter of {system.title}")
     return sizes, arrays
 
 
-def _check_spd(name: str, a: np.ndarray):
+def real_array(value, what: str) -> np.ndarray:
+    """A float array from numbers only: booleans, complex numbers, text and objects are refused
+    (numpy would turn True into 1.0, or drop an imaginary part, without a word)."""
+    a = np.asarray(value)
+    if a.dtype.kind not in "iuf":
+        kind = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "bytes", "O": "objects"}.get(a.dtype.kind,
+                                                                                                       str(a.dtype))
+        raise ParameterError(f"{what}: expected real numbers, got {kind} (dtype {a.dtype})")
+    return a.astype(float)
+
+
+def stiffness_matrix(value, n: int, what: str) -> np.ndarray:
+    """A stiffness given as a number, n values (a diagonal) or an n x n matrix, checked finite,
+    symmetric and positive definite."""
+    a = real_array(value, what)
+    if a.ndim == 0:
+        a = a * np.eye(n)
+    elif a.ndim == 1 and a.shape == (n,):
+        a = np.diag(a)
+    if a.shape != (n, n):
+        raise ParameterError(f"{what}: expected a number, {n} values or a {n} x {n} matrix, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ParameterError(f"{what}: non-finite value")
+    check_spd(what, a)
+    return a
+
+
+def check_spd(name: str, a: np.ndarray):
+    """Refuse a matrix that is not square, symmetric (to ``SYMMETRY_RTOL``) and positive definite."""
     if a.shape[0] != a.shape[1]:
         raise ParameterError(f"{name}: a stiffness must be square (SPD), got shape {a.shape}")
     asym = np.linalg.norm(a - a.T) / max(np.linalg.norm(a), TINY)

@@ -18,6 +18,8 @@ Named constants (each used wherever its decision is made):
 * ``RESIDUAL_RTOL``: a linear-solver solve in generated C whose relative residual exceeds this is
   reported as failed.
 * ``COMPARE_RTOL``: the default tolerance of a symbolic-against-numeric comparison.
+* ``ACCURACY_RTOL``: a numeric canonical form whose estimated relative error exceeds this (fewer
+  than six digits may be right) warns (``AccuracyWarning``); the estimate is on the form either way.
 * ``FEASIBILITY_RTOL``: a force optimum may violate its constraints by this fraction of the force
   scale before it is called inaccurate.
 * ``SMALL_BLOCK``: in a comparison, a block whose norm is below this fraction of the largest map
@@ -37,6 +39,7 @@ RESIDUAL_RTOL = 1e-8
 COMPARE_RTOL = 1e-8
 SMALL_BLOCK = 1e-6
 FEASIBILITY_RTOL = 1e-6
+ACCURACY_RTOL = 1e-6
 TINY = 1e-300  # guards divisions by a norm that may be exactly zero
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import scipy.linalg
 
 from .. import models
+from ..core.params import stiffness_matrix
 from ..core.tolerance import numeric_rank
 from ..errors import ModelError, ParameterError
 from . import kinematics as K
@@ -219,6 +220,18 @@ class Grasp:
                 raise ParameterError(f"synergy matrix S: expected shape ({self.n_q}, n_s), got {S.shape}")
         if self.synergy_stiffness is not None and self.synergies is None:
             raise ModelError("synergy stiffness given without a synergy matrix")
+        self._check_stiffness()
+
+    def _check_stiffness(self):
+        """Every stiffness is validated when the grasp is built, not when its numbers are asked."""
+        for i, (ct, B) in enumerate(zip(self.contacts, self.B, strict=True)):
+            self._stiffness(ct.stiffness, B.shape[1], f"contact {i} stiffness")
+        if self.joint_stiffness is not None:
+            self._stiffness(self.joint_stiffness, self.n_q, "joint stiffness")
+        if self.joint_springs is not None:
+            self._stiffness(self.joint_springs, self.n_q, "joint springs E")
+        if self.synergy_stiffness is not None:
+            self._stiffness(self.synergy_stiffness, np.asarray(self.synergies).shape[1], "synergy stiffness")
 
     # -- model ------------------------------------------------------------------------
     @property
@@ -331,14 +344,7 @@ class Grasp:
 
     # -- parameters -------------------------------------------------------------------
     def _stiffness(self, value, n: int, what: str) -> np.ndarray:
-        a = np.asarray(value, dtype=float)
-        if a.ndim == 0:
-            a = a * np.eye(n)
-        elif a.ndim == 1:
-            a = np.diag(a)
-        if a.shape != (n, n):
-            raise ParameterError(f"{what}: expected a number, {n} values or a {n} x {n} matrix, got shape {a.shape}")
-        return a
+        return stiffness_matrix(value, n, f"{self.name}: {what}")
 
     def parameters(self, preload: bool | None = None) -> dict:
         """The ``params`` dict of ``self.system()``: G, J, K_c and, per level, K_q, S, K_sigma,

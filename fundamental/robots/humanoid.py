@@ -25,6 +25,7 @@ against finite differences on the configuration manifold.
 from __future__ import annotations
 
 import functools
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,6 +33,7 @@ import numpy as np
 from ..analysis.forces import reference_forces
 from ..analysis.forces.constraints import unit
 from ..core.dense import numeric_canonical_form
+from ..core.params import real_array, stiffness_matrix
 from ..core.tolerance import TINY
 from ..errors import ModelError, ParameterError
 from ..models import humanoid
@@ -104,31 +106,55 @@ class HumanoidContact:
         """The name given, or the frame's."""
         return self.name or self.frame
 
+    def __post_init__(self):
+        # sequences as tuples, so that a contact given lists still hashes (contacts are checked once)
+        for name in ("offset", "normal", "half_size"):
+            v = getattr(self, name)
+            if isinstance(v, (list, np.ndarray)):
+                object.__setattr__(self, name, tuple(np.ravel(v).tolist()))
+
     def check(self):
         """Validate every field; raise ModelError / ParameterError naming the contact and field."""
         where = f"contact {self.label!r}"
         allowed = ("point", "hard_finger", "soft_finger", "surface", "complete")
+        if not isinstance(self.frame, str) or not isinstance(self.name, str):
+            raise ParameterError(f"{where}: frame and name must be text, got {self.frame!r}, {self.name!r}")
         if self.kind not in allowed:
             raise ModelError(f"{where}: kind must be one of {list(allowed)} (point = hard_finger, "
                              f"surface = complete: a contact on a humanoid transmits the whole force), "
                              f"got {self.kind!r}")
         if self.model.moments == "normal" and self.torsion is None:
             raise ParameterError(f"{where}: a soft finger needs a torsion coefficient (m), e.g. torsion=0.01")
-        n = np.asarray(self.normal, dtype=float)
+        n = real_array(self.normal, f"{where}: normal")
         if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-12:
             raise ParameterError(f"{where}: normal must be a finite non-zero 3-vector, got {self.normal}")
-        if np.asarray(self.offset, dtype=float).shape != (3,):
-            raise ParameterError(f"{where}: offset must be a 3-vector, got {self.offset}")
-        if not (np.isfinite(self.mu) and self.mu > 0):
+        offset = real_array(self.offset, f"{where}: offset")
+        if offset.shape != (3,) or not np.all(np.isfinite(offset)):
+            raise ParameterError(f"{where}: offset must be a finite 3-vector, got {self.offset}")
+        mu, k, f_min = (_real(getattr(self, f), f"{where}: {f}") for f in ("mu", "stiffness", "f_min"))
+        if not mu > 0:
             raise ParameterError(f"{where}: friction coefficient mu must be positive and finite, got {self.mu}")
-        if not (np.isfinite(self.stiffness) and self.stiffness > 0):
+        if not k > 0:
             raise ParameterError(f"{where}: stiffness must be positive and finite, got {self.stiffness}")
-        if not np.isfinite(self.f_min) or self.f_min < 0:
+        if f_min < 0:
             raise ParameterError(f"{where}: f_min must be >= 0 and finite, got {self.f_min}")
-        if self.f_max is not None and not self.f_max >= self.f_min:
-            raise ParameterError(f"{where}: f_min = {self.f_min} > f_max = {self.f_max}")
-        if self.torsion is not None and not self.torsion > 0:
+        if self.f_max is not None and not _real(self.f_max, f"{where}: f_max", finite=False) >= f_min:
+            raise ParameterError(f"{where}: f_min = {self.f_min} > f_max = {self.f_max} (or f_max is NaN)")
+        if self.torsion is not None and not _real(self.torsion, f"{where}: torsion") > 0:
             raise ParameterError(f"{where}: torsion coefficient must be positive, got {self.torsion}")
+        if self.half_size is not None:
+            half = real_array(self.half_size, f"{where}: half_size")
+            if half.shape != (2,) or not np.all(np.isfinite(half)) or not np.all(half > 0):
+                raise ParameterError(f"{where}: half_size must be two positive lengths, got {self.half_size}")
+
+
+def _real(value, what: str, finite: bool = True) -> float:
+    """A real number (not a boolean, text or array); finite unless ``finite`` is off."""
+    if isinstance(value, bool) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+        raise ParameterError(f"{what} must be a real number, got {value!r}")
+    if finite and not np.isfinite(value):
+        raise ParameterError(f"{what} must be finite, got {value!r}")
+    return float(value)
 
 
 def foot_corners(frame: str, half_size=(0.10, 0.065), **kw) -> list:
@@ -199,6 +225,18 @@ class Humanoid(FrameLookup):
                 pin.Frame(name, parent.parentJoint, fid, placement, pin.FrameType.OP_FRAME))
             self.work_data = model.createData()  # data sized for the new frame
         return self._contact_frames[key]
+
+    def forget_contact_frames(self, keep: int):
+        """Drop the contact frames added after the first ``keep`` (a failed stance's), rebuilding
+        the work model from the robot's with the frames that stay."""
+        if len(self._contact_frames) == keep:
+            return
+        kept = list(self._contact_frames)[:keep]
+        self.work_model = self.model.copy()
+        self._contact_frames = {}
+        for frame, offset in kept:
+            self.contact_frame(HumanoidContact(frame, offset=offset))
+        self.work_data = self.work_model.createData()
 
     def _posture(self, posture) -> np.ndarray:
         model = self.model
@@ -283,14 +321,21 @@ class Stance:
     frames: list = field(init=False)
 
     def __post_init__(self):
+        # everything the user gave is checked before the robot's shared model is touched
         self._check_contacts()
         self.w_e0 = self._vector("w_e0", self.w_e0, 6)
-        self._kinematics()
-        if self.f0 is None:
-            self.f0 = reference_forces(self)
-        self.f0 = self._vector("f0", self.f0, self.n_c)
         self.K_q = self._joint_stiffness(self.joint_stiffness)
-        self._statics()
+        if self.f0 is not None:
+            self.f0 = self._vector("f0", self.f0, self.n_c)
+        frames = len(self.robot._contact_frames)
+        try:
+            self._kinematics()
+            if self.f0 is None:
+                self.f0 = reference_forces(self)
+            self._statics()
+        except BaseException:
+            self.robot.forget_contact_frames(frames)  # a failed stance leaves the robot as it was
+            raise
 
     # -- validation -----------------------------------------------------------------------------
     def _check_contacts(self):
@@ -314,19 +359,7 @@ class Stance:
         return a
 
     def _joint_stiffness(self, k):
-        n = self.robot.n_q
-        if k is None:
-            k = JOINT_STIFFNESS
-        K = np.asarray(k, dtype=float)
-        if K.ndim == 0:
-            K = np.full(n, float(K))
-        if K.ndim == 1:
-            if K.shape != (n,) or not np.all(K > 0):
-                raise ParameterError(f"joint_stiffness: expected {n} positive values, got shape {K.shape}")
-            return np.diag(K)
-        if K.shape != (n, n):
-            raise ParameterError(f"joint_stiffness: expected shape ({n}, {n}), got {K.shape}")
-        return K
+        return stiffness_matrix(JOINT_STIFFNESS if k is None else k, self.robot.n_q, "joint_stiffness")
 
     # -- kinematics and statics -----------------------------------------------------------------
     @property

@@ -130,8 +130,8 @@ def test_barrier_against_quasi_newton():
 def test_infeasible_is_reported(objective, cone, solver):
     st, fs = flat(f_min=W / 2)  # four contacts cannot each carry half the weight
     res = forces.optimize(fs, st.contacts, objective, cone, 4, solver=solver)
-    if objective == "margin":
-        assert res.ok and res.value < 0  # the margin objective measures infeasibility instead
+    if objective == "margin":  # infeasible, with how far: the best smallest margin
+        assert res.status == "infeasible" and not res.ok and res.value < 0 and res.margin < 0, res
     else:
         assert res.status == "infeasible" and not res.ok, res
 
@@ -171,13 +171,13 @@ def test_bad_optimization_input():
     st, fs = flat()
     with pytest.raises(F.ParameterError, match="cone must be one of"):
         forces.optimize(fs, st.contacts, cone="round")
-    with pytest.raises(F.ParameterError, match="facets must be an integer >= 3"):
+    with pytest.raises(F.ParameterError, match="facets must be an integer from 3 to 64"):
         forces.optimize(fs, st.contacts, cone="inner", facets=2)
     with pytest.raises(F.ParameterError, match="daqp needs a positive definite Hessian"):
         forces.optimize(fs, st.contacts, "margin", "inner", solver="daqp")
     with pytest.raises(F.ParameterError, match="exact cones need a conic solver"):
         forces.optimize(fs, st.contacts, "min_norm", "exact", solver="daqp")
-    with pytest.raises(F.ParameterError, match="linear objective: expected 12 coefficients"):
+    with pytest.raises(F.ParameterError, match="linear objective: expected 12 finite coefficients"):
         forces.optimize(fs, st.contacts, linear=np.ones(3))
     with pytest.raises(F.ParameterError, match="objective must be one of"):
         forces.optimize(fs, st.contacts, "max_volume")

@@ -156,7 +156,7 @@ def test_bad_humanoid_input():
         h.stance([Contact("left_sole_link", f_min=5.0, f_max=1.0)])
     with pytest.raises(F.ParameterError, match=r"f0: expected shape \(24,\), got \(3,\)"):
         h.stance(h.feet(), f0=np.zeros(3))
-    with pytest.raises(F.ParameterError, match="joint_stiffness: expected 32 positive values"):
+    with pytest.raises(F.ParameterError, match="joint_stiffness: expected a number, 32 values or a 32 x 32 matrix"):
         h.stance(h.feet(), joint_stiffness=np.ones(4))
     with pytest.raises(F.ModelError, match="unknown humanoid 'asimo'"):
         Humanoid("asimo")

@@ -21,6 +21,7 @@ import numpy as np
 from ...errors import ModelError, ParameterError
 
 CONES = ("exact", "inner", "outer")
+MAX_FACETS = 64  # beyond this a pyramid is the cone to 0.1 %, at the cost of rows
 
 
 def unit(v) -> np.ndarray:
@@ -69,8 +70,9 @@ def _constraints(contacts, n_f, cone, facets) -> Constraints:
     # cached: contacts are immutable, and sweeps (friction grids, slope bisection) repeat them
     if cone not in CONES:
         raise ParameterError(f"cone must be one of {CONES}, got {cone!r}")
-    if cone != "exact" and (not isinstance(facets, (int, np.integer)) or facets < 3):
-        raise ParameterError(f"facets must be an integer >= 3 for a pyramid, got {facets!r}")
+    if cone != "exact" and (isinstance(facets, bool) or not isinstance(facets, (int, np.integer))
+                            or not 3 <= facets <= MAX_FACETS):
+        raise ParameterError(f"facets must be an integer from 3 to {MAX_FACETS} for a pyramid, got {facets!r}")
     rows, h, socs, labels = [], [], [], []
 
     def row(coef_on_lambda, sl, const, label):

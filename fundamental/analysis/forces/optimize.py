@@ -10,14 +10,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core.tolerance import FEASIBILITY_RTOL
 from ...errors import ModelError, ParameterError
 from .barrier import barrier
-from .constraints import constraints
+from .constraints import Constraints, constraints
 from .result import ForceResult, verify
-from .sets import compliant_set, rigid_set
+from .sets import ForceSet, compliant_set, rigid_set
 from .solvers import casadi_qp, ipopt, socp
 
 OBJECTIVES = ("margin", "min_norm", "barrier")
+
+
+SOLVERS = ("clarabel", "ipopt", "daqp", "qpoases", "highs")
+CONIC = ("clarabel", "ipopt")
 
 
 def default_solver(cone: str, objective: str) -> str:
@@ -27,18 +32,44 @@ def default_solver(cone: str, objective: str) -> str:
     return "daqp" if objective == "min_norm" else "highs"
 
 
+def _check_set(fs):
+    """A force set of consistent shapes and finite numbers (a NaN load is an input error)."""
+    n, nz = fs.a.shape[0], fs.B.shape[1]
+    shapes = {"a": (fs.a.shape, (n,)), "B": (fs.B.shape, (n, nz)), "C": (fs.C.shape, (fs.d.shape[0], nz)),
+              "d": (fs.d.shape, (fs.C.shape[0],))}
+    for field, (got, want) in shapes.items():
+        if got != want:
+            raise ParameterError(f"force set {fs.name!r}: {field} has shape {got}, expected {want}")
+    for field in ("a", "B", "C", "d"):
+        v = getattr(fs, field)
+        if not np.all(np.isfinite(v)):
+            raise ParameterError(f"force set {fs.name!r}: {field} (the load or the set) has non-finite values")
+
+
+def _scaled(fs, cons, s: float):
+    """The same problem in units of ``s`` newtons: margins, forces and z divide by s, so that the
+    solvers' absolute tolerances mean the same at 10 N as at 50 kN."""
+    return (ForceSet(fs.name, fs.a / s, fs.B, fs.C, fs.d / s, fs.E, fs.R_f),
+            Constraints(cons.G, cons.h / s, [(c0, h0 / s, T) for c0, h0, T in cons.socs], cons.labels))
+
+
 def optimize(fs, contacts, objective: str = "margin", cone: str = "exact", facets: int = 4,
              solver: str | None = None, linear=None) -> ForceResult:
     """Optimize over a force set.
+
+    The problem is solved in units of its own force scale (the largest load, reference force or
+    bound), so that exact cones and pyramids agree on feasibility at any load. A ``margin``
+    optimum below zero means no force satisfies every constraint: the status is ``infeasible``
+    and ``value`` / ``margin`` report how far (the best smallest margin).
 
     Args:
         fs: the force set (``rigid_set``, ``compliant_set``, ``with_columns``).
         contacts: the contacts of f, in order (``HumanoidContact``).
         objective: ``margin``, ``min_norm`` or ``barrier``.
         cone: ``exact`` (second-order cones), ``inner`` or ``outer`` (pyramids of ``facets`` facets).
-        facets: facets of a pyramid.
-        solver: ``clarabel``, ``ipopt`` (exact cones), ``daqp``, ``qpoases``, ``highs`` (pyramids);
-            default ``default_solver(cone, objective)``.
+        facets: facets of a pyramid (3 to ``MAX_FACETS``).
+        solver: one of ``SOLVERS``: ``clarabel``, ``ipopt`` (exact cones or pyramids), ``daqp``,
+            ``qpoases``, ``highs`` (pyramids); default ``default_solver(cone, objective)``.
         linear: a vector c: maximize c . z instead (every margin >= 0).
 
     Returns:
@@ -46,51 +77,79 @@ def optimize(fs, contacts, objective: str = "margin", cone: str = "exact", facet
 
     Raises:
         ParameterError: an unknown objective, cone or solver, a solver that cannot take the
-            problem, a bad facet count or linear objective.
+            problem, a bad facet count, a non-finite load, bound or linear objective.
     """
+    res = _optimize(fs, contacts, objective, cone, facets, solver, linear)
+    if res.status == "inaccurate" and solver is None and res.solver != "clarabel":
+        # the default QP/LP solver's point failed the check (DAQP can report success on an
+        # infeasible problem): the conic solver decides, and the detail says so
+        second = _optimize(fs, contacts, objective, cone, facets, "clarabel", linear)
+        second.detail = f"{res.solver}'s point failed the check ({res.detail}); solved again by clarabel. " + second.detail
+        return second
+    return res
+
+
+def _optimize(fs, contacts, objective, cone, facets, solver, linear) -> ForceResult:
+    """``optimize`` with one solver."""
     if objective not in OBJECTIVES and linear is None:
         raise ParameterError(f"objective must be one of {OBJECTIVES} (or pass linear=c), got {objective!r}")
+    if solver is not None and solver not in SOLVERS:
+        raise ParameterError(f"unknown solver {solver!r}; solvers are {SOLVERS}")
+    _check_set(fs)
     cons = constraints(contacts, fs.a.size, cone, facets)
     name = "linear" if linear is not None else objective
     solver = solver or default_solver(cone, name)
-    if cone == "exact" and solver not in ("clarabel", "ipopt"):
-        raise ParameterError(f"exact cones need a conic solver (clarabel, or ipopt as a check); got {solver!r}")
+    if cone == "exact" and solver not in CONIC:
+        raise ParameterError(f"exact cones need a conic solver {CONIC}; got {solver!r}")
     label = cone if cone == "exact" else f"{cone} {facets}-facet"
-    if objective == "barrier" and linear is None:
+    if objective == "barrier" and linear is None:  # the barrier's eps is in newtons: no rescaling
         return verify(barrier(fs, cons, label), fs, cons)
     nz = fs.n_z
     if linear is not None:
         c = np.asarray(linear, dtype=float)
-        if c.shape != (nz,):
-            raise ParameterError(f"linear objective: expected {nz} coefficients, got shape {c.shape}")
+        if c.shape != (nz,) or not np.all(np.isfinite(c)):
+            raise ParameterError(f"linear objective: expected {nz} finite coefficients, got shape {c.shape}")
+    scale = max(1.0, *(float(np.abs(v).max()) for v in (fs.a, fs.d, cons.h) if v.size))
+    sfs, scons = _scaled(fs, cons, scale)
+    if linear is not None:
         P_z, q_z, t_mode = np.zeros((nz, nz)), np.concatenate([-c, [0.0]]), "zero"
     elif objective == "margin":
         P_z, q_z, t_mode = np.zeros((nz, nz)), np.concatenate([np.zeros(nz), [-1.0]]), "free"
     else:  # min ||a + B z||^2
-        P_z, q_z, t_mode = fs.B.T @ fs.B, np.concatenate([fs.B.T @ fs.a, [0.0]]), "zero"
-    if solver == "clarabel":
-        out = socp(fs, cons, P_z, q_z, t_mode)
-    elif solver == "ipopt":
-        out = ipopt(fs, cons, P_z, q_z, t_mode)
-    else:
-        if cons.socs:
-            raise ParameterError(f"{solver} cannot take exact cones; use cone='inner' or 'outer'")
-        if solver == "daqp" and name != "min_norm":
-            raise ParameterError(f"daqp needs a positive definite Hessian and cannot solve the {name} LP; "
-                                 f"use highs or qpoases")
-        out = casadi_qp(fs, cons, P_z, q_z, t_mode, solver)
-    res = ForceResult(out.status, fs.name, label, name, solver, z=out.z, solve_time=out.time)
+        P_z, q_z, t_mode = sfs.B.T @ sfs.B, np.concatenate([sfs.B.T @ sfs.a, [0.0]]), "zero"
+    out = _solve(sfs, scons, P_z, q_z, t_mode, solver, name)
+    res = ForceResult(out.status, fs.name, label, name, solver, solve_time=out.time)
     if out.duals is not None:
-        res.duals = dict(zip(cons.labels, out.duals, strict=True))
+        res.duals = dict(zip(cons.labels, out.duals, strict=True))  # of the problem in units of scale
     if out.z is None:
         return res
+    res.z = out.z * scale
     if name == "margin":
-        res.value = float(out.t)
+        res.value = float(out.t * scale)
     elif linear is not None:
-        res.value = float(np.asarray(linear) @ out.z)
+        res.value = float(c @ res.z)
     else:
-        res.value = float(np.sum(fs.f(out.z) ** 2))
-    return verify(res, fs, cons, need_margin=res.value if name == "margin" else 0.0)
+        res.value = float(np.sum(fs.f(res.z) ** 2))
+    res = verify(res, fs, cons, need_margin=res.value if name == "margin" else 0.0)
+    if name == "margin" and res.ok and res.value < -FEASIBILITY_RTOL * scale:
+        res.status = "infeasible"
+        res.detail = (f"the largest smallest margin is {res.value:.6g} N < 0: no force satisfies every "
+                      f"constraint (the best point is kept in z, f)")
+    return res
+
+
+def _solve(fs, cons, P_z, q_z, t_mode, solver, name):
+    """Dispatch to the solver, refusing a problem it cannot take."""
+    if solver == "clarabel":
+        return socp(fs, cons, P_z, q_z, t_mode)
+    if solver == "ipopt":
+        return ipopt(fs, cons, P_z, q_z, t_mode)
+    if cons.socs:
+        raise ParameterError(f"{solver} cannot take exact cones; use cone='inner' or 'outer'")
+    if solver == "daqp" and name != "min_norm":
+        raise ParameterError(f"daqp needs a positive definite Hessian and cannot solve the {name} LP; "
+                             f"use highs or qpoases")
+    return casadi_qp(fs, cons, P_z, q_z, t_mode, solver)
 
 
 def reference_forces(stance) -> np.ndarray:

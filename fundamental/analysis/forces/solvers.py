@@ -97,7 +97,10 @@ def _conic(solver, h_sp, a_sp):
         if solver == "qpoases":
             opts["printLevel"] = "none"
         elif solver == "highs":
-            opts["highs"] = {"output_flag": False}
+            opts["highs"] = {"output_flag": False, "primal_feasibility_tolerance": 1e-10,
+                             "dual_feasibility_tolerance": 1e-10}
+        elif solver == "daqp":  # problems come in units of their force scale: ask for more than 1e-6
+            opts["daqp"] = {"primal_tol": 1e-10, "dual_tol": 1e-10}
         with _quiet(solver == "qpoases"):
             _CONICS[key] = ca.conic("forces", solver, {"h": h_sp, "a": a_sp}, opts)
     return _CONICS[key]
@@ -157,7 +160,8 @@ def casadi_qp(fs, cons, P_z, q_z, t_mode, solver):
 
 
 def ipopt(fs, cons, P_z, q_z, t_mode):
-    """A second, independent solver for exact cones (smoothed norms), for checks."""
+    """A second, independent solver (an interior-point NLP method) for exact cones and pyramids,
+    for checks; the cones are written as s >= 0 and s^2 >= ||T f||^2."""
     import casadi as ca
 
     nz = fs.n_z
@@ -175,21 +179,28 @@ def ipopt(fs, cons, P_z, q_z, t_mode):
         lbg += [0.0] * cons.G.shape[0]
         ubg += [np.inf] * cons.G.shape[0]
     for c0, h0, T in cons.socs:
-        g.append(ca.dot(ca.DM(c0), f) + h0 - t - ca.sqrt(ca.sumsqr(ca.DM(T) @ f) + 1e-12))
-        lbg.append(0.0)
-        ubg.append(np.inf)
+        # s >= ||T f|| as s >= 0 and s^2 - ||T f||^2 >= 0: smooth where the norm is not (at the
+        # cone's axis), which interior points need (the norm form stalls on TALOS's stance)
+        s = ca.dot(ca.DM(c0), f) + h0 - t
+        g += [s, s ** 2 - ca.sumsqr(ca.DM(T) @ f)]
+        lbg += [0.0, 0.0]
+        ubg += [np.inf, np.inf]
     lbx = [-np.inf] * (nz + 1)
     ubx = [np.inf] * (nz + 1)
     if t_mode == "zero":
         lbx[nz] = ubx[nz] = 0.0
     S = ca.nlpsol("forces", "ipopt", {"x": x, "f": obj, "g": ca.vertcat(*g)},
-                  {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-10})
+                  {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10,
+                   "ipopt.constr_viol_tol": 1e-10, "ipopt.acceptable_iter": 0, "ipopt.bound_relax_factor": 0.0})
     r = S(x0=np.zeros(nz + 1), lbg=lbg, ubg=ubg, lbx=lbx, ubx=ubx)
     st = S.stats()
     time = st.get("t_wall_total")
     xv = np.array(r["x"]).ravel()
     if st["success"]:
-        return Solved("optimal", xv[:nz], xv[nz], np.abs(np.array(r["lam_g"]).ravel()[fs.d.size:]), time)
+        lam = np.abs(np.array(r["lam_g"]).ravel()[fs.d.size:])
+        n_lin = cons.G.shape[0]
+        duals = np.concatenate([lam[:n_lin], lam[n_lin + 1::2]])  # per cone: its squared form's multiplier
+        return Solved("optimal", xv[:nz], xv[nz], duals, time)
     if "Infeasible" in st["return_status"]:
         return Solved("infeasible", time=time)
     return Solved(f"failed ({st['return_status']})", time=time)

@@ -1,0 +1,139 @@
+"""Solves that know their accuracy, for the numeric paths (the dense reference and the closed
+forms on numbers).
+
+A ``Factorization`` of a square block equilibrates it (row and column scales, powers of two so
+that scaling is exact), LU-factors the scaled block, and estimates its condition number from the
+factors (LAPACK's ``gecon``). A block is *singular* only when its scaled condition number is
+beyond what double precision resolves (reciprocal below n eps); an ill-conditioned but regular block
+is solved, and the estimate travels with the result. Solves refine once, with the residual
+accumulated in extended precision, so that the backward error is at the level of round-off.
+
+``Accuracy`` is what a numeric canonical form reports about itself: the backward error of its
+maps in the whole system Phi_D M + Phi_I = 0, the condition number of the scaled Phi_D, and the
+resulting estimate of the relative forward error.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sl
+from scipy.linalg import lapack
+
+from ..errors import SingularPivot
+from .tolerance import TINY, numeric_rank
+
+EPS = np.finfo(float).eps
+
+
+def _pow2(v: np.ndarray) -> np.ndarray:
+    """The powers of two nearest to 1 / v (exact scaling), 1 where v is zero."""
+    out = np.ones_like(v)
+    nz = v > 0
+    out[nz] = np.exp2(-np.round(np.log2(v[nz])))
+    return out
+
+
+def scales(a: np.ndarray, sweeps: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column scales r, c (powers of two) with diag(r) a diag(c) of unit max norms."""
+    r, c = np.ones(a.shape[0]), np.ones(a.shape[1])
+    for _ in range(sweeps):
+        s = np.abs(r[:, None] * a * c[None, :])
+        r = r * _pow2(s.max(axis=1))
+        s = np.abs(r[:, None] * a * c[None, :])
+        c = c * _pow2(s.max(axis=0))
+    return r, c
+
+
+class Factorization:
+    """An equilibrated LU factorization of a square block, with its condition estimate.
+
+    Args:
+        a: the block.
+        label: how errors name it (``"pivot block C_u := (G K G^T)^-1 (row ..., column ...)"``).
+        block: the ``SingularPivot.block`` field of an error.
+
+    Raises:
+        SingularPivot: a non-finite block, or one whose scaled condition number exceeds 1 / eps.
+    """
+
+    def __init__(self, a: np.ndarray, label: str = "block", block=None):
+        a = np.asarray(a, dtype=float)
+        n = a.shape[0]
+        if a.shape != (n, n):
+            raise SingularPivot(f"{label} is not square: shape {a.shape}", block=block)
+        if not np.all(np.isfinite(a)):
+            raise SingularPivot(f"{label} has non-finite entries", block=block, size=n)
+        self.a, self.n = a, n
+        self.r, self.c = scales(a)
+        scaled = self.r[:, None] * a * self.c[None, :]
+        with warnings.catch_warnings():  # an exactly singular block is reported below, by name
+            warnings.simplefilter("ignore", sl.LinAlgWarning)
+            self.lu = sl.lu_factor(scaled, check_finite=False)
+        anorm = np.abs(scaled).sum(axis=0).max() if n else 0.0
+        rcond = lapack.dgecon(self.lu[0], anorm, norm="1")[0] if n else 1.0
+        self.rcond = float(rcond) if np.isfinite(rcond) else 0.0
+        if n and self.rcond < n * EPS:  # singular to working precision
+            rank = numeric_rank(scaled)
+            raise SingularPivot(f"{label} is singular on these numbers: numeric rank {rank} of {n} (condition number "
+                                f"{1 / max(self.rcond, TINY):.1e} after row and column scaling, beyond double "
+                                f"precision)", block=block, rank=rank, size=n)
+
+    @property
+    def condition(self) -> float:
+        """The 1-norm condition number of the scaled block (an estimate)."""
+        return 1.0 / max(self.rcond, TINY)
+
+    def _raw(self, b: np.ndarray, transpose: bool) -> np.ndarray:
+        if transpose:  # a^T x = b with a = R^-1 S C^-1: S^T (R^-1 x) = C b
+            y = sl.lu_solve(self.lu, self.c[:, None] * b, trans=1, check_finite=False)
+            return self.r[:, None] * y
+        y = sl.lu_solve(self.lu, self.r[:, None] * b, check_finite=False)
+        return self.c[:, None] * y
+
+    def solve(self, b: np.ndarray, transpose: bool = False) -> np.ndarray:
+        """a^{-1} b (a^{-T} b with ``transpose``), refined once with an extended-precision residual."""
+        b = np.asarray(b, dtype=float)
+        vec = b.ndim == 1
+        b2 = b[:, None] if vec else b
+        x = self._raw(b2, transpose)
+        a = self.a.T if transpose else self.a
+        resid = (b2.astype(np.longdouble) - a.astype(np.longdouble) @ x.astype(np.longdouble)).astype(float)
+        x = x + self._raw(resid, transpose)
+        return x[:, 0] if vec else x
+
+
+@dataclass(frozen=True)
+class Accuracy:
+    """How far a numeric canonical form may be from the exact maps.
+
+    ``backward_error``: ||D_r (Phi_D M + Phi_I)|| / (||D_r Phi_D D_c|| ||D_c^-1 M|| + ||D_r Phi_I||)
+    on the equilibrated system (Frobenius norms); ``condition``: the condition number of the
+    scaled Phi_D; ``error_estimate``: their product (plus round-off of the result itself), an
+    estimate of the relative error of M in the scaled norm.
+    """
+
+    backward_error: float
+    condition: float
+    error_estimate: float
+
+    def __str__(self):
+        return (f"estimated relative error {self.error_estimate:.1e} (backward error {self.backward_error:.1e}, "
+                f"condition {self.condition:.1e})")
+
+
+def assess(phi_d: np.ndarray, phi_i: np.ndarray, m: np.ndarray, factor: Factorization | None = None) -> Accuracy:
+    """The accuracy of maps ``m`` as a solution of Phi_D M = -Phi_I (see ``Accuracy``)."""
+    if factor is None:
+        factor = Factorization(phi_d, "Phi_D", "Phi_D")
+    r, c = factor.r, factor.c
+    d = r[:, None] * phi_d * c[None, :]
+    i = r[:, None] * phi_i
+    ms = m / c[:, None]
+    resid = (d.astype(np.longdouble) @ ms.astype(np.longdouble) + i.astype(np.longdouble)).astype(float)
+    denom = np.linalg.norm(d) * np.linalg.norm(ms) + np.linalg.norm(i)
+    eta = float(np.linalg.norm(resid) / max(denom, TINY))
+    cond = factor.condition
+    return Accuracy(eta, cond, float(cond * eta + EPS))
