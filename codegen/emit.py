@@ -8,7 +8,6 @@ the templates wrap it in the documented entry points. Same inputs, same bytes.
 
 from __future__ import annotations
 
-import json
 import keyword
 import re
 from pathlib import Path
@@ -24,8 +23,8 @@ from fundamental.templating import render
 from fundamental.version import __version__
 
 from . import graph
+from .folder import MANIFEST_VERSION, check_out_dir, write_atomically
 
-MANIFEST = ".fundamental-codegen.json"
 # Above this many SX instructions flattened code bloats: gcc -O2 took 2 s for 13k, 9 s for 52k
 # and 21 s for 73k instructions here (benchmarks/evaluate.py); use compact kernel calls.
 AUTO_SX_LIMIT = 50_000
@@ -46,29 +45,6 @@ def check_name(name: str) -> str:
                              f"(letters, digits, underscores, starting with a letter; no C keyword); "
                              f"try {suggestion!r}")
     return name
-
-
-def check_out_dir(out_dir, files: list, force: bool) -> Path:
-    """Refuse a directory holding files this generator did not write, unless ``force``."""
-    if out_dir is None:
-        raise ParameterError("out_dir is required: the generator writes only where it is asked to")
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ParameterError(f"output directory {out} exists and is not a directory")
-    if out.exists() and not force:
-        ours = set()
-        if (out / MANIFEST).exists():
-            ours = set(json.loads((out / MANIFEST).read_text()).get("files", [])) | {MANIFEST}
-        foreign = sorted(p.name for p in out.iterdir() if p.name not in ours and not _is_build_product(p))
-        if foreign:
-            raise ParameterError(f"output directory {out} holds files the generator did not write: "
-                                 f"{foreign[:5]}{' ...' if len(foreign) > 5 else ''}; choose an empty directory "
-                                 f"or pass force=True (--force)")
-    return out
-
-
-def _is_build_product(p: Path) -> bool:
-    return p.suffix in (".so", ".o") or p.name in ("build", "test_runner")
 
 
 def choose_shape(cf, sizes, structure, outputs, shape, name):
@@ -209,16 +185,15 @@ def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", na
     name = check_name(name)
     size_values(cf.system, sizes)  # sizes that do not fit the system fail here, before any work
     resolved = graph.resolve_structure(cf.system, structure)
-    files = [f"{name}.h", f"{name}.c", f"test_{name}.c", "CMakeLists.txt", "Makefile", "README.md"]
-    out = check_out_dir(out_dir, files, force)
+    out = check_out_dir(out_dir, force)
     fn, spec = choose_shape(cf, sizes, resolved, outputs, shape, name)
     core, top = core_source(fn, f"{name}_")
     params = test_instance(cf, spec, resolved, seed)
     expected = graph.reference_values(cf, spec, params)
+    command = command or (f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
+                          f"outputs={outputs!r}, name={name!r}, shape={shape!r})")
     ctx = dict(
-        spec=spec, name=name, NAME=name.upper(), version=__version__,
-        command=command or f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
-                           f"outputs={outputs!r}, name={name!r}, shape={shape!r})",
+        spec=spec, name=name, NAME=name.upper(), version=__version__, command=command,
         core=core, top=top, sz_w=fn.sz_w(), sz_iw=fn.sz_iw(), sz_arg=fn.sz_arg(), sz_res=fn.sz_res(),
         pivot_rtol=C_PIVOT_RTOL, residual_rtol=RESIDUAL_RTOL, structure=resolved,
         test_inputs={i.name: c_array(pack(i, params[i.name])) for i in spec.inputs},
@@ -235,22 +210,22 @@ def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", na
         "CMakeLists.txt": render("CMakeLists.txt.j2", **ctx),
         "Makefile": render("Makefile.j2", **ctx),
         "README.md": render("README.md.j2", **ctx),
-        MANIFEST: render("manifest.json.j2",
-                         manifest=json.dumps(manifest(spec, files, resolved), indent=2, sort_keys=True)),
     }
-    out.mkdir(parents=True, exist_ok=True)  # only now: a failure above leaves nothing behind
-    for fname, text in rendered.items():
-        (out / fname).write_text(text)
-    return out
+    work = fn.sz_w() + spec.n_pivots + spec.n_residuals
+    return write_atomically(out, rendered, manifest(cf, spec, list(rendered), resolved, work, command))
 
 
-def manifest(spec, files, structure) -> dict:
-    """What ``build.load`` needs to call the evaluator from Python."""
+def manifest(cf, spec, files, structure, work_size: int, command: str) -> dict:
+    """What ``build.load`` needs to call the evaluator from Python, and to trust the folder."""
+    spd = {n for n, p in cf.system.parameters.items() if p.structure == "spd"}
+    zero = {n: list(graph.shape_at(cf.system.parameters[n], spec.sizes)) for n, k in structure.items() if k == "zero"}
     return {
-        "zero": sorted(n for n, k in structure.items() if k == "zero"),
+        "version": MANIFEST_VERSION, "command": command, "work_size": work_size,
+        "zero": sorted(zero), "zero_shapes": zero,
         "name": spec.name, "shape": spec.shape, "title": spec.title, "files": files,
         "inputs_of_map": list(spec.inputs_of_map), "sizes": spec.sizes,
-        "inputs": [dict(name=i.name, rows=i.rows, cols=i.cols, structure=i.structure) for i in spec.inputs],
+        "inputs": [dict(name=i.name, rows=i.rows, cols=i.cols, structure=i.structure, spd=i.name in spd)
+                   for i in spec.inputs],
         "outputs": [dict(name=o.name, out=o.out, inp=o.inp, rows=o.rows, cols=o.cols, physical=o.physical)
                     for o in spec.outputs],
         "n_pivots": spec.n_pivots,

@@ -443,6 +443,14 @@ def _as_tuple(r):
     return r
 
 
+def shape_at(p, sizes: dict) -> tuple:
+    """A parameter's integer shape at sizes keyed by name (``Spec.sizes``)."""
+    import sympy as sp
+
+    subs = {sp.Symbol(k, integer=True, positive=True): v for k, v in sizes.items()}
+    return tuple(int(sp.sympify(d).subs(subs)) for d in (p.rows, p.cols))
+
+
 def c_name(system, out: str, inp: str, physical: str) -> str:
     """The C identifier of an output: the named block's symbol (``C_g``), else ``M_out_inp``."""
     return system.block_symbols.get(physical, "") or f"M_{out}_{inp}"

@@ -21,7 +21,15 @@ from .canonical import CanonicalForm, canonical_form, numeric_canonical_form
 from .core.blocks import BlockSystem, Equation, Parameter, Variable
 from .core.maps import NumericForm
 from .core.params import random_params
-from .errors import FundamentalError, InadmissibleInputs, ModelError, ParameterError, SingularPivot
+from .errors import (
+                     AccuracyWarning,
+                     FundamentalError,
+                     InadmissibleInputs,
+                     ModelError,
+                     NonFiniteResult,
+                     ParameterError,
+                     SingularPivot,
+)
 from .robots.hands import Chain, Grasp, GraspContact, Joint, prismatic, revolute
 from .robots.humanoid import Humanoid, HumanoidContact, Stance
 from .robots.urdf import UrdfHand
@@ -34,5 +42,6 @@ __all__ = [
     "Grasp", "GraspContact", "Chain", "Joint", "revolute", "prismatic", "UrdfHand",
     "Humanoid", "HumanoidContact", "Stance", "examples",
     "tasks", "taxonomy", "manipulability", "synergies", "coincidence", "forces", "verification", "figures",
-    "FundamentalError", "InadmissibleInputs", "ModelError", "ParameterError", "SingularPivot", "__version__",
+    "FundamentalError", "InadmissibleInputs", "ModelError", "ParameterError", "SingularPivot", "NonFiniteResult",
+    "AccuracyWarning", "__version__",
 ]

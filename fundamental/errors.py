@@ -22,6 +22,10 @@ class InadmissibleInputs(FundamentalError):
     """A choice of input variables for which Phi_D is not square and invertible."""
 
 
+class NonFiniteResult(FundamentalError):
+    """A computation on finite input produced NaN or inf (overflow): the result is not given."""
+
+
 class AccuracyWarning(UserWarning):
     """A result that may be inaccurate: its estimated error exceeds the tolerance. The result
     carries the estimate (``NumericForm.accuracy``); the warning says so where it is made."""

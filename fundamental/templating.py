@@ -21,9 +21,25 @@ def template_dir() -> Path:
         return Path(__file__).resolve().parent.parent / "templates"
 
 
+def comment(text) -> str:
+    """Text made safe inside a C, shell or TeX comment: one line, and no ``*/`` or ``/*`` that
+    would end (or nest) a C comment, so that user text (a path, a command) never becomes code."""
+    s = "".join(ch if ch.isprintable() else " " for ch in str(text))
+    while "*/" in s or "/*" in s:
+        s = s.replace("*/", "* /").replace("/*", "/ *")
+    return s
+
+
 @lru_cache(maxsize=1)
 def environment() -> jinja2.Environment:
-    """The Jinja2 environment over the template folder (one per process)."""
+    """The Jinja2 environment over the template folder (one per process); the filter
+    ``comment`` makes user text safe inside comments."""
+    env = _environment()
+    env.filters["comment"] = comment
+    return env
+
+
+def _environment() -> jinja2.Environment:
     return jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(template_dir())),
         undefined=jinja2.StrictUndefined,

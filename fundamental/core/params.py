@@ -39,7 +39,7 @@ def bind(system, params: dict) -> tuple[dict, dict]:
         raise ParameterError(f"missing parameter(s) {missing}; {system.title} takes {sorted(expected)}")
     arrays, sizes, source = {}, {}, {}
     for name, p in expected.items():
-        a = np.asarray(params[name], dtype=float)
+        a = real_array(params[name], name)
         if a.ndim != 2:
             raise ParameterError(f"{name}: expected a 2-D array of shape {_dims(p)}, got {a.ndim}-D shape {a.shape}")
         for axis, dim in enumerate(_dims(p)):
@@ -57,15 +57,24 @@ def bind(system, params: dict) -> tuple[dict, dict]:
                         f"(expected {_dims(p)}) gives {dim} = {got}")
                 sizes.setdefault(dim, got)
                 source.setdefault(dim, name)
-        if not np.all(np.isfinite(a)):
-            bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
-            raise ParameterError(f"{name}: non-finite value {a[bad]} at index {bad}")
-        if p.structure == "spd":
-            check_spd(name, a)
+        check_values(name, a, p.structure == "spd")
         arrays[name] = a
     for s in system.size_symbols() - set(sizes):
         raise ParameterError(f"size {s} is not fixed by any parameter of {system.title}")
+    for name, p in expected.items():  # compound sizes (n_f + n_h) once every symbol is bound
+        if shape_of(p, sizes) != arrays[name].shape:
+            raise ParameterError(f"{name}: expected shape {_dims(p)} = {shape_of(p, sizes)}, got {arrays[name].shape}")
     return sizes, arrays
+
+
+def check_values(name: str, a: np.ndarray, spd: bool):
+    """Finite values, and for a stiffness (``spd``) a symmetric positive definite matrix: the one
+    check of values every numeric path (closed forms, dense solve, generated C) makes."""
+    if not np.all(np.isfinite(a)):
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+        raise ParameterError(f"{name}: non-finite value {a[bad]} at index {bad}")
+    if spd:
+        check_spd(name, a)
 
 
 def real_array(value, what: str) -> np.ndarray:

@@ -12,7 +12,7 @@ from oracles import assert_blocks_close, canonical, sizes_for, system, tolerance
 
 import codegen
 import fundamental as F
-from codegen import emit
+from codegen import emit, folder
 from fundamental.cli import main
 
 CASES = [
@@ -153,7 +153,7 @@ def test_generation_is_deterministic_across_processes(tmp_path):
 
 def test_every_file_has_the_do_not_edit_banner(generated):
     d = generated[0][0]
-    meta = json.loads((d / emit.MANIFEST).read_text())
+    meta = json.loads((d / folder.MANIFEST).read_text())
     for name in meta["files"]:
         assert "do not edit" in (d / name).read_text()[:300], name
 
@@ -161,10 +161,10 @@ def test_every_file_has_the_do_not_edit_banner(generated):
 def test_auto_shape_switches_to_kernels_above_the_limit(tmp_path, monkeypatch):
     cf = canonical("elastic", False)
     codegen.generate(cf, sizes={"n_c": 6, "n_q": 4}, name="small", out_dir=tmp_path / "s")
-    assert json.loads((tmp_path / "s" / emit.MANIFEST).read_text())["shape"] == "sx"
+    assert json.loads((tmp_path / "s" / folder.MANIFEST).read_text())["shape"] == "sx"
     monkeypatch.setattr(emit, "AUTO_SX_LIMIT", 10)
     codegen.generate(cf, sizes={"n_c": 6, "n_q": 4}, name="small", out_dir=tmp_path / "m")
-    assert json.loads((tmp_path / "m" / emit.MANIFEST).read_text())["shape"] == "mx"
+    assert json.loads((tmp_path / "m" / folder.MANIFEST).read_text())["shape"] == "mx"
 
 
 def test_diagonal_structure_shrinks_the_code(tmp_path):

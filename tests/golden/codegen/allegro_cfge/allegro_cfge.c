@@ -13221,6 +13221,12 @@ int allegro_cfge_eval(const double *G, const double *J, const double *K_c, const
   res[1] = T_f;
   res[2] = R_f;
   res[3] = R_u;
+  if (!allegro_cfge_finite(G, ALLEGRO_CFGE_G_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
+  if (!allegro_cfge_finite(J, ALLEGRO_CFGE_J_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
+  if (!allegro_cfge_finite(K_c, ALLEGRO_CFGE_K_C_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
+  if (!allegro_cfge_finite(K_q, ALLEGRO_CFGE_K_Q_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
+  if (!allegro_cfge_finite(S, ALLEGRO_CFGE_S_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
+  if (!allegro_cfge_finite(K_sigma, ALLEGRO_CFGE_K_SIGMA_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
   res[4] = pivots;
   res[5] = residuals;
   if (casadi_f0(arg, res, 0, work + 18, 0))

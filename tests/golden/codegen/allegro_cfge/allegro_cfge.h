@@ -29,7 +29,7 @@ extern "C" {
 #define ALLEGRO_CFGE_OK 0
 #define ALLEGRO_CFGE_ERR_SINGULAR 1  /* a pivot block is singular: a pivot <= ALLEGRO_CFGE_PIVOT_RTOL times the largest
                                       (or a linear-solver residual above ALLEGRO_CFGE_RESIDUAL_RTOL) */
-#define ALLEGRO_CFGE_ERR_NONFINITE 2 /* an output is not finite (NaN or inf in the inputs, or overflow) */
+#define ALLEGRO_CFGE_ERR_NONFINITE 2 /* an input or an output is not finite (NaN or inf given, or overflow) */
 #define ALLEGRO_CFGE_ERR_INTERNAL 3  /* the numerical core reported a failure */
 #define ALLEGRO_CFGE_PIVOT_RTOL 1e-12
 #define ALLEGRO_CFGE_RESIDUAL_RTOL 1e-08

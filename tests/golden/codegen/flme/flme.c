@@ -44728,6 +44728,16 @@ int flme_eval(const double *G_b, const double *J, const double *K_c, const doubl
   res[2] = C_b;
   res[3] = T_f;
   res[4] = R_g;
+  if (!flme_finite(G_b, FLME_G_B_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_finite(J, FLME_J_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_finite(K_c, FLME_K_C_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_finite(U, FLME_U_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_finite(Q, FLME_Q_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_finite(Q_b, FLME_Q_B_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_finite(U_b, FLME_U_B_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_finite(J_g, FLME_J_G_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_finite(J_gb, FLME_J_GB_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_finite(K_q, FLME_K_Q_SIZE)) return FLME_ERR_NONFINITE;
   res[5] = pivots;
   res[6] = residuals;
   if (casadi_f0(arg, res, 0, work + 16, 0))

@@ -27,7 +27,7 @@ extern "C" {
 #define FLME_OK 0
 #define FLME_ERR_SINGULAR 1  /* a pivot block is singular: a pivot <= FLME_PIVOT_RTOL times the largest
                                       (or a linear-solver residual above FLME_RESIDUAL_RTOL) */
-#define FLME_ERR_NONFINITE 2 /* an output is not finite (NaN or inf in the inputs, or overflow) */
+#define FLME_ERR_NONFINITE 2 /* an input or an output is not finite (NaN or inf given, or overflow) */
 #define FLME_ERR_INTERNAL 3  /* the numerical core reported a failure */
 #define FLME_PIVOT_RTOL 1e-12
 #define FLME_RESIDUAL_RTOL 1e-08

@@ -3062,6 +3062,11 @@ int planar_sym_eval(const double *G, const double *J, const double *K_c, const d
   arg[4] = K_q;
   res[0] = R_f;
   res[1] = C_g;
+  if (!planar_sym_finite(G, PLANAR_SYM_G_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
+  if (!planar_sym_finite(J, PLANAR_SYM_J_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
+  if (!planar_sym_finite(K_c, PLANAR_SYM_K_C_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
+  if (!planar_sym_finite(Q, PLANAR_SYM_Q_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
+  if (!planar_sym_finite(K_q, PLANAR_SYM_K_Q_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
   res[2] = pivots;
   res[3] = residuals;
   if (casadi_f0(arg, res, 0, work + 15, 0))

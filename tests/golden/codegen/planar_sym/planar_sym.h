@@ -28,7 +28,7 @@ extern "C" {
 #define PLANAR_SYM_OK 0
 #define PLANAR_SYM_ERR_SINGULAR 1  /* a pivot block is singular: a pivot <= PLANAR_SYM_PIVOT_RTOL times the largest
                                       (or a linear-solver residual above PLANAR_SYM_RESIDUAL_RTOL) */
-#define PLANAR_SYM_ERR_NONFINITE 2 /* an output is not finite (NaN or inf in the inputs, or overflow) */
+#define PLANAR_SYM_ERR_NONFINITE 2 /* an input or an output is not finite (NaN or inf given, or overflow) */
 #define PLANAR_SYM_ERR_INTERNAL 3  /* the numerical core reported a failure */
 #define PLANAR_SYM_PIVOT_RTOL 1e-12
 #define PLANAR_SYM_RESIDUAL_RTOL 1e-08

@@ -6663,6 +6663,15 @@ int preload_mx_eval(const double *G, const double *J, const double *K_c, const d
   res[15] = M_q_r_sigma_r;
   res[16] = M_sigma_w_e;
   res[17] = M_sigma_sigma_r;
+  if (!preload_mx_finite(G, PRELOAD_MX_G_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_finite(J, PRELOAD_MX_J_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_finite(K_c, PRELOAD_MX_K_C_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_finite(Q, PRELOAD_MX_Q_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_finite(U, PRELOAD_MX_U_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_finite(K_q, PRELOAD_MX_K_Q_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_finite(S, PRELOAD_MX_S_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_finite(Sigma, PRELOAD_MX_SIGMA_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_finite(K_sigma, PRELOAD_MX_K_SIGMA_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
   res[18] = pivots;
   res[19] = residuals;
   if (casadi_f0(arg, res, 0, work + 16, 0))

@@ -29,7 +29,7 @@ extern "C" {
 #define PRELOAD_MX_OK 0
 #define PRELOAD_MX_ERR_SINGULAR 1  /* a pivot block is singular: a pivot <= PRELOAD_MX_PIVOT_RTOL times the largest
                                       (or a linear-solver residual above PRELOAD_MX_RESIDUAL_RTOL) */
-#define PRELOAD_MX_ERR_NONFINITE 2 /* an output is not finite (NaN or inf in the inputs, or overflow) */
+#define PRELOAD_MX_ERR_NONFINITE 2 /* an input or an output is not finite (NaN or inf given, or overflow) */
 #define PRELOAD_MX_ERR_INTERNAL 3  /* the numerical core reported a failure */
 #define PRELOAD_MX_PIVOT_RTOL 1e-12
 #define PRELOAD_MX_RESIDUAL_RTOL 1e-08
