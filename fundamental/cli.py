@@ -19,6 +19,7 @@ Exit codes: 0 success, 1 a comparison above its tolerance, 2 bad input.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import textwrap
 from pathlib import Path
@@ -29,6 +30,53 @@ from .canonical import canonical_form
 from .core.tolerance import RANK_RTOL
 from .errors import FundamentalError, ParameterError
 from .version import __version__
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a bad argument reported as one line (no usage block) and exit code 2."""
+
+    def error(self, message):
+        self.exit(2, f"error: {message}\n")
+
+
+def _count(text: str) -> int:
+    """A positive integer (instances, checks)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {v}")
+    return v
+
+
+def _seed(text: str) -> int:
+    """A seed: an integer from 0 to 2**32 - 1 (what numpy's generators take)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer seed, got {text!r}") from None
+    if not 0 <= v < 2**32:
+        raise argparse.ArgumentTypeError(f"a seed is an integer from 0 to 2**32 - 1, got {v}")
+    return v
+
+
+def _fraction(text: str) -> float:
+    """A relative tolerance: a number strictly between 0 and 1."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0 < v < 1:
+        raise argparse.ArgumentTypeError(f"a relative tolerance lies strictly between 0 and 1, got {text}")
+    return v
+
+
+def _facets(text: str) -> int:
+    v = _count(text)
+    if not 3 <= v <= 64:
+        raise argparse.ArgumentTypeError(f"a pyramid has 3 to 64 facets, got {v}")
+    return v
 
 
 def _model_args(p: argparse.ArgumentParser):
@@ -71,9 +119,65 @@ def _build(args):
     return system, canonical_form(system, inputs)
 
 
-def _write(path: str, text: str, what: str):
-    Path(path).write_text(text)
-    print(f"wrote {what} to {path}")
+def _target(path: str, flag: str, force: bool = False) -> Path | None:
+    """Where a --latex / --markdown / --plot file goes, checked before any work: None for "-"
+    (standard output); refused if its folder is missing or not writable, if it is a link, a
+    folder, or an existing file (unless --force)."""
+    if path == "-":
+        return None
+    p = Path(path)
+    if p.is_symlink() or p.is_dir():
+        raise FundamentalError(f"{flag} {path}: is a {'link' if p.is_symlink() else 'folder'}; give a file path")
+    if not p.parent.is_dir():
+        raise FundamentalError(f"{flag} {path}: the folder {p.parent} does not exist")
+    if not os.access(p.parent, os.W_OK):
+        raise FundamentalError(f"{flag} {path}: the folder {p.parent} is not writable")
+    if p.exists() and not force:
+        raise FundamentalError(f"{flag} {path}: the file exists; remove it or pass --force")
+    return p
+
+
+def _out_dir(path: str | None, flag: str = "--out", force: bool = False) -> Path | None:
+    """A report folder, checked before any work: refused if it is a link or not a folder, if it
+    exists and is not empty (unless --force), or if its parent is not writable."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.is_symlink():
+        raise FundamentalError(f"{flag} {path}: is a symbolic link; give the real folder")
+    if p.exists() and not p.is_dir():
+        raise FundamentalError(f"{flag} {path}: exists and is not a folder")
+    if p.exists() and any(p.iterdir()) and not force:
+        raise FundamentalError(f"{flag} {path}: the folder is not empty; choose an empty or new one, or pass --force")
+    parent = p if p.exists() else next((q for q in p.parents if q.exists()), Path("."))
+    if not os.access(parent, os.W_OK):
+        raise FundamentalError(f"{flag} {path}: {parent} is not writable")
+    return p
+
+
+def _plot(args) -> Path | None:
+    """The checked --plot file (a PNG: standard output is not offered)."""
+    if not args.plot:
+        return None
+    if args.plot == "-":
+        raise FundamentalError("--plot: a figure is written to a file, not to standard output")
+    return _target(args.plot, "--plot", args.force)
+
+
+def _write(target: Path | None, text: str, what: str):
+    """Write ``text`` to the checked target (stdout for None), atomically."""
+    if target is None:
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")
+        return
+    tmp = target.with_name(f".{target.name}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, target)
+    except OSError as e:
+        raise FundamentalError(f"writing {what} to {target}: {e.strerror}") from None
+    finally:
+        tmp.unlink(missing_ok=True)
+    print(f"wrote {what} to {target}")
 
 
 def _run_compare(cf, n, seed, sizes, tol, backend="python") -> int:
@@ -97,9 +201,13 @@ def parse_sizes(text: str) -> dict:
     out = {}
     for item in filter(None, (t.strip() for t in text.split(","))):
         key, sep, value = item.partition("=")
-        if not sep or not value.strip().lstrip("-").isdigit():
-            raise ParameterError(f"--sizes: expected name=integer items, got {item!r}")
+        if not sep or not value.strip().isdigit() or int(value) < 1:
+            raise ParameterError(f"--sizes: expected name=positive-integer items, got {item!r}")
+        if key.strip() in out:
+            raise ParameterError(f"--sizes: {key.strip()} is given twice")
         out[key.strip()] = int(value)
+    if not out:
+        raise ParameterError(f"--sizes: no sizes in {text!r}")
     return out
 
 
@@ -110,6 +218,8 @@ def parse_structure(text: str) -> dict:
         key, sep, value = item.partition("=")
         if not sep:
             raise FundamentalError(f"--structure: expected name=kind items, got {item!r}")
+        if key.strip() in out:
+            raise FundamentalError(f"--structure: {key.strip()} is given twice")
         out[key.strip()] = value.strip()
     return out
 
@@ -117,10 +227,17 @@ def parse_structure(text: str) -> dict:
 def cmd_codegen(args) -> int:
     """``fundamental codegen``: generate a C evaluator."""
     import codegen
+    from codegen.emit import check_name
+    from codegen.folder import check_out_dir
 
+    check_name(args.name)
+    if not args.outputs.strip():
+        raise FundamentalError("--outputs: empty; give named, all, or out:inp pairs")
+    sizes, structure = parse_sizes(args.sizes), parse_structure(args.structure)
+    check_out_dir(args.out, args.force)  # before the derivation: a bad folder costs nothing
     _, cf = _build(args)
     command = "fundamental " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["codegen"] else None
-    out = codegen.generate(cf, sizes=parse_sizes(args.sizes), structure=parse_structure(args.structure),
+    out = codegen.generate(cf, sizes=sizes, structure=structure,
                            outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
                            seed=args.seed, force=args.force, command=command)
     meta = codegen.read_manifest(out)
@@ -133,19 +250,22 @@ def cmd_codegen(args) -> int:
 
 def cmd_derive(args) -> int:
     """``fundamental derive``: print (and optionally write and check) a canonical form."""
+    latex = _target(args.latex, "--latex", args.force) if args.latex else False
+    markdown = _target(args.markdown, "--markdown", args.force) if args.markdown else False
+    sizes = parse_sizes(args.sizes) if args.sizes else None
     system, cf = _build(args)
     print(cf.text())
     if args.trace:
         print()
         print(cf.trace())
-    if args.latex:
+    if latex is not False:
         from .printing import latex_document
-        _write(args.latex, latex_document(cf, "fundamental " + " ".join(sys.argv[1:])), "LaTeX")
-    if args.markdown:
-        _write(args.markdown, cf.markdown(), "Markdown")
+        _write(latex, latex_document(cf, "fundamental " + " ".join(sys.argv[1:])), "LaTeX")
+    if markdown is not False:
+        _write(markdown, cf.markdown(), "Markdown")
     if args.check:
         print()
-        return _run_compare(cf, args.check, args.seed, parse_sizes(args.sizes) if args.sizes else None, args.tol)
+        return _run_compare(cf, args.check, args.seed, sizes, args.tol)
     return 0
 
 
@@ -160,10 +280,11 @@ def cmd_example(args) -> int:
     """``fundamental example``: a thesis grasp example end to end."""
     from .studies.grasp_report import run_example, symbolic_example
 
+    out = _out_dir(args.out, force=args.force)
     if args.symbolic:
         print(symbolic_example(args.name))
         return 0
-    print(run_example(args.name, args.out))
+    print(run_example(args.name, out))
     if args.out:
         print(f"wrote {args.out}/report.md and its figures")
     return 0
@@ -202,15 +323,16 @@ def cmd_taxonomy(args) -> int:
     from .figures import labyrinth
     from .studies import examples
 
+    plot = _plot(args)
     grasp = examples.load(args.name)
     tax = taxonomy(grasp.system(), grasp.parameters(), progress=True)
     print(f"{grasp.name}: {tax.tested} patterns tested, {tax.pruned} pruned by the equations")
     for level in tax.levels:
         print(f"\n{level} level: {len(tax.feasible[level])} feasible patterns down to here; classes of its variables:")
         print(tax.table(level))
-    if args.plot:
-        labyrinth(tax, args.plot)
-        print(f"\nwrote {args.plot}")
+    if plot:
+        labyrinth(tax, plot)
+        print(f"\nwrote {plot}")
     return 0
 
 
@@ -218,7 +340,7 @@ def cmd_design(args) -> int:
     """``fundamental design``: gripper designs compared by their ellipsoids."""
     from .studies.designs import compare_designs
 
-    print(compare_designs(args.plot)[0])
+    print(compare_designs(_plot(args))[0])
     return 0
 
 
@@ -237,11 +359,12 @@ def cmd_humanoid(args) -> int:
     from .robots.humanoid import Humanoid
     from .studies import humanoid_report as hr
 
-    robot = Humanoid(args.robot, posture=args.posture)
     mus = _floats(args.mu, "--mu") if args.mu else hr.DEFAULT_MUS
-    bad = [m for m in mus if not m > 0]
+    bad = [m for m in mus if not 0 < m <= 10]
     if bad:
-        raise FundamentalError(f"--mu: friction coefficients must be positive, got {bad}")
+        raise FundamentalError(f"--mu: friction coefficients lie in (0, 10], got {bad}")
+    args.out = _out_dir(args.out, force=args.force)
+    robot = Humanoid(args.robot, posture=args.posture)
     cones = (args.cone,) if args.cone else ("exact", "inner")
     print(f"{args.robot}: {robot.n_q} joints, {robot.mass:.2f} kg, posture {args.posture or robot.info['posture']}")
     if args.example in ("stance", "forces"):
@@ -262,28 +385,29 @@ def cmd_humanoid(args) -> int:
 
 def parser() -> argparse.ArgumentParser:
     """The argument parser of the ``fundamental`` command."""
-    top = argparse.ArgumentParser(prog="fundamental", description=__doc__.split("\n")[0])
+    top = _Parser(prog="fundamental", description=__doc__.split("\n")[0])
     top.add_argument("--version", action="version", version=f"fundamental {__version__}")
-    sub = top.add_subparsers(dest="command", required=True)
+    sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     d = sub.add_parser("derive", help="derive a canonical form with GEROME-B and print its maps")
     _model_args(d)
-    d.add_argument("--latex", metavar="FILE", help="write a standalone LaTeX document of the formulas")
-    d.add_argument("--markdown", metavar="FILE", help="write the formulas as Markdown")
+    d.add_argument("--latex", metavar="FILE", help="write a standalone LaTeX document of the formulas (- for stdout)")
+    d.add_argument("--markdown", metavar="FILE", help="write the formulas as Markdown (- for stdout)")
+    d.add_argument("--force", action="store_true", help="replace an existing --latex / --markdown file")
     d.add_argument("--trace", action="store_true", help="print the pivot plan (step, column, row, pivot)")
-    d.add_argument("--check", type=int, default=0, metavar="N",
+    d.add_argument("--check", type=_count, default=0, metavar="N",
                    help="then compare against the dense numeric solve on N random instances")
-    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--seed", type=_seed, default=0)
     d.add_argument("--sizes", help="sizes for --check, e.g. n_c=9,n_q=8,n_s=2,n_w=6")
-    d.add_argument("--tol", type=float, default=DEFAULT_TOL)
+    d.add_argument("--tol", type=_fraction, default=DEFAULT_TOL)
     d.set_defaults(func=cmd_derive)
 
     c = sub.add_parser("compare", help="symbolic maps against the dense numeric solve on random instances")
     _model_args(c)
-    c.add_argument("--random", type=int, default=20, metavar="N", help="number of random instances (default 20)")
-    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--random", type=_count, default=20, metavar="N", help="number of random instances (default 20)")
+    c.add_argument("--seed", type=_seed, default=0)
     c.add_argument("--sizes", help="e.g. n_c=9,n_q=8,n_s=2,n_w=6 (default: those, filtered to the model)")
-    c.add_argument("--tol", type=float, default=DEFAULT_TOL, help=f"relative tolerance (default {DEFAULT_TOL:g})")
+    c.add_argument("--tol", type=_fraction, default=DEFAULT_TOL, help=f"relative tolerance (default {DEFAULT_TOL:g})")
     c.add_argument("--backend", choices=["python", "c"], default="python",
                    help="c: also generate, compile and run a C evaluator (a third column)")
     c.set_defaults(func=cmd_compare)
@@ -297,21 +421,22 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--out", required=True, metavar="DIR", help="directory to write to")
     g.add_argument("--shape", choices=["sx", "mx", "auto"], default="auto",
                    help="sx: flattened scalar code; mx: compact kernel calls; auto: sx unless too large")
-    g.add_argument("--seed", type=int, default=0, help="seed of the test program's reference instance")
+    g.add_argument("--seed", type=_seed, default=0, help="seed of the test program's reference instance")
     g.add_argument("--force", action="store_true", help="write into a directory holding other files")
     g.set_defaults(func=cmd_codegen)
 
     e = sub.add_parser("example", help="run a thesis grasp example end to end")
     from .studies.examples import EXAMPLES
     e.add_argument("name", choices=sorted(EXAMPLES))
-    e.add_argument("--out", metavar="DIR", help="write report.md and figures there")
+    e.add_argument("--out", metavar="DIR", help="write report.md and figures there (a new or empty folder)")
+    e.add_argument("--force", action="store_true", help="write into a folder that is not empty")
     e.add_argument("--symbolic", action="store_true",
                    help="the entry-level symbolic model: the named blocks as matrices of scalar expressions")
     e.set_defaults(func=cmd_example)
 
     t = sub.add_parser("tasks", help="every named manipulation task of an example: feasible, dimension, basis")
     t.add_argument("name", choices=sorted(EXAMPLES))
-    t.add_argument("--rtol", type=float, default=RANK_RTOL, help=f"relative rank tolerance (default {RANK_RTOL:g})")
+    t.add_argument("--rtol", type=_fraction, default=RANK_RTOL, help=f"relative rank tolerance (default {RANK_RTOL:g})")
     t.add_argument("--identity-synergies", action="store_true",
                    help="one synergy per joint (S = I, k_sigma as in the example; the precision grasp without preload)")
     t.set_defaults(func=cmd_tasks)
@@ -319,10 +444,12 @@ def parser() -> argparse.ArgumentParser:
     x = sub.add_parser("taxonomy", help="the complete taxonomy of zero / non-zero patterns of an example")
     x.add_argument("name", choices=sorted(EXAMPLES))
     x.add_argument("--plot", metavar="FILE", help="draw the taxonomic labyrinth (PNG)")
+    x.add_argument("--force", action="store_true", help="replace an existing --plot file")
     x.set_defaults(func=cmd_taxonomy)
 
     d = sub.add_parser("design", help="compare gripper designs (active surfaces, synergies) by their ellipsoids")
     d.add_argument("--plot", metavar="FILE", help="draw the ellipses side by side (PNG)")
+    d.add_argument("--force", action="store_true", help="replace an existing --plot file")
     d.set_defaults(func=cmd_design)
 
     from .robots.humanoid import HUMANOIDS
@@ -339,9 +466,10 @@ def parser() -> argparse.ArgumentParser:
     h.add_argument("--objective", choices=["margin", "min_norm", "barrier"], help="forces: one objective (default all)")
     h.add_argument("--mu", help="comma-separated foot friction coefficients (default 0.1,0.15,0.2,0.3,0.5,0.8)")
     h.add_argument("--cone", choices=["exact", "inner", "outer"], help="friction cone model (default: exact and inner)")
-    h.add_argument("--facets", type=int, default=4, help="facets of a pyramid cone (default 4)")
+    h.add_argument("--facets", type=_facets, default=4, help="facets of a pyramid cone (default 4)")
     h.add_argument("--no-grid", action="store_true", help="slope: skip the left/right friction grid")
-    h.add_argument("--out", metavar="DIR", help="write the tables (Markdown) and figures (PNG) there")
+    h.add_argument("--out", metavar="DIR", help="write the tables (Markdown) and figures (PNG) there (a new or empty folder)")
+    h.add_argument("--force", action="store_true", help="write into a folder that is not empty")
     h.set_defaults(func=cmd_humanoid)
     return top
 
@@ -352,7 +480,7 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except FundamentalError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {' '.join(str(e).split())}", file=sys.stderr)  # one line
         return 2
 
 

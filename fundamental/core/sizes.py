@@ -40,7 +40,7 @@ def size_values(system, sizes: dict) -> dict:
             raise ParameterError(f"size {s} is not given; {system.title} needs "
                                  f"{sorted(str(x) for x in system.size_symbols())}")
         v = by_name[str(s)]
-        if not isinstance(v, (int, np.integer)) or v <= 0:
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or v <= 0:
             raise ParameterError(f"size {s} must be a positive integer, got {v!r}")
         out[s] = int(v)
     for name, v in system.fixed_sizes.items():

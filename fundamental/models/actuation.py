@@ -41,6 +41,9 @@ def resolve_levels(levels) -> tuple[str, list]:
             raise ModelError(f"unknown stack {levels!r}; named stacks are {sorted(NAMED_STACKS)}, "
                              f"or pass a list of levels from {LEVELS}")
         return NAMED_STACKS[levels]
+    if not isinstance(levels, (list, tuple)):
+        raise ModelError(f"levels must be a named stack ({sorted(NAMED_STACKS)}) or a list of levels from {LEVELS}, "
+                         f"got {levels!r}")
     levels = list(levels)
     for lv in levels:
         if lv not in LEVELS:
