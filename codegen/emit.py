@@ -28,6 +28,7 @@ from .folder import MANIFEST_VERSION, check_out_dir, write_atomically
 # Above this many SX instructions flattened code bloats: gcc -O2 took 2 s for 13k, 9 s for 52k
 # and 21 s for 73k instructions here (benchmarks/evaluate.py); use compact kernel calls.
 AUTO_SX_LIMIT = 50_000
+AUTO_ESTIMATE_MARGIN = 8
 C_KEYWORDS = set("""auto break case char const continue default do double else enum extern float for goto if
 inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void
 volatile while _Bool _Complex _Imaginary""".split())
@@ -53,8 +54,14 @@ def choose_shape(cf, sizes, structure, outputs, shape, name):
         raise ParameterError(f"shape must be one of {graph.SHAPES}, got {shape!r}")
     if shape in ("sx", "mx"):
         return graph.build(cf, sizes, structure, outputs, shape, name)
+    # The flop estimate is within a factor 0.15-1.2 of the SX instruction count (measured on the
+    # grasp and humanoid stacks): far from the limit it decides alone, near it the graph is built
+    # and counted. A large system is never flattened just to learn that it is too large.
+    estimate = graph.estimated_flops(cf, sizes, structure, outputs)
+    if estimate > AUTO_ESTIMATE_MARGIN * AUTO_SX_LIMIT:
+        return graph.build(cf, sizes, structure, outputs, "mx", name)
     fn, spec = graph.build(cf, sizes, structure, outputs, "sx", name)
-    if fn.n_instructions() > AUTO_SX_LIMIT:
+    if estimate >= AUTO_SX_LIMIT / AUTO_ESTIMATE_MARGIN and fn.n_instructions() > AUTO_SX_LIMIT:
         return graph.build(cf, sizes, structure, outputs, "mx", name)
     return fn, spec
 

@@ -509,3 +509,73 @@ def reference_values(cf, spec: Spec, params: dict) -> dict:
     """Expected outputs for ``params`` by the symbolic path (cf.evaluate), for the test program."""
     num = cf.evaluate(params)
     return {o.name: np.asarray(num.map(o.out, o.inp), dtype=float) for o in spec.outputs}
+
+
+# -- the size of the scalar graph, estimated without building it ---------------------------------
+class _Estimate:
+    """Floating-point operations of the lowering of ``Lowering.apply``, counted on the trees with
+    the same memo (a shared suffix is counted once) and the same order of evaluation."""
+
+    def __init__(self, cf, sizes: dict, structure: dict):
+        self.dim = BlockEvaluator({}, sizes).dim
+        self.structure, self.memo = structure, set()
+        self.named = {d.sym.name for d in cf.definitions}
+
+    def cols(self, node):
+        if isinstance(node, Atom):
+            return self.dim(node.shape[1])
+        if isinstance(node, Prod):
+            return self.width(node.factors)
+        for t in node.terms:
+            if t.factors:
+                return self.cols(t.factors[-1])
+        return None
+
+    def width(self, fs):
+        for f in reversed(fs):
+            c = self.cols(f)
+            if c is not None:
+                return c
+        return None
+
+    def value(self, node, n) -> float:
+        terms = node.terms if isinstance(node, Sum) else (node,)
+        return sum(self.apply(t.factors, n) for t in terms) + n * (self.cols(node) or n) * (len(terms) - 1)
+
+    def apply(self, fs, n) -> float:
+        key = (fs, n)
+        if not fs or key in self.memo:
+            return 0.0
+        self.memo.add(key)
+        head, rest = fs[0], fs[1:]
+        m = self.width(rest) or n if rest else (self.cols(head) or n)
+        if isinstance(head, Sum):
+            k = self.cols(head) or n
+            return self.value(head, n) + (2.0 * n * k * m if rest else 0.0) + self.apply(rest, k)
+        k = self.dim(head.shape[1])
+        if head.sym.name in self.named or head.inv:
+            diagonal = head.inv and self.structure.get(head.sym.name) == "diagonal"
+            own = k * m if diagonal else 4.0 * k * k * m  # two triangular solves (or QR's reflections)
+        else:
+            own = (n * m if self.structure.get(head.sym.name) == "diagonal" else 2.0 * n * k * m) if rest else 0.0
+        return own + self.apply(rest, k)
+
+
+def estimated_flops(cf, sizes: dict, structure=None, outputs=None) -> float:
+    """The floating-point operations of the scalar (sx) lowering of the chosen maps, from the
+    factored trees alone: factorizations n^3 (Cholesky) or 4 n^3 / 3 (QR), products 2 n k m,
+    solves 4 k^2 m. Cheap at any size; ``emit`` uses it to choose the shape without building a
+    graph that may not fit in memory."""
+    system = cf.system
+    sizes = size_values(system, sizes)
+    structure = resolve_structure(system, structure)
+    est = _Estimate(cf, sizes, structure)
+    flops = 0.0
+    for d in cf.definitions:
+        n = est.dim(d.block.rows)
+        flops += est.value(forms.tree(d.block), n) + (n ** 3 / 3 if d.sym.spd else 4 * n ** 3 / 3)
+    for o, i in resolve_outputs(cf, outputs):
+        poly = cf.poly(o, i)
+        if not poly.is_zero():
+            flops += est.value(forms.tree(poly), est.dim(poly.rows))
+    return flops

@@ -476,7 +476,10 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Run the command line; returns the exit code (2 on bad input, with one line on stderr)."""
-    args = parser().parse_args(argv)
+    try:
+        args = parser().parse_args(argv)
+    except SystemExit as e:  # a bad argument (exit 2, one line), --help or --version (exit 0)
+        return e.code
     try:
         return args.func(args)
     except FundamentalError as e:

@@ -12,6 +12,7 @@ other instances (README, Tests).
 
 import os
 import warnings
+import zlib
 from functools import lru_cache
 
 import mpmath
@@ -59,7 +60,7 @@ def test_symbolic_dense_and_c_agree(model, kwargs, sizes, tmp_path):
     sizes = sizes_of(system, sizes)
     out = codegen.generate(cf, sizes, outputs="all", name="three", out_dir=tmp_path / "c", command="test_three_way")
     ev = codegen.load(out)
-    rng = np.random.default_rng([SEED, hash(model) % 1000, len(kwargs)])
+    rng = np.random.default_rng([SEED, zlib.crc32(repr((model, sorted(kwargs.items()))).encode())])
     ps = [F.random_params(system, sizes, rng) for _ in range(PER_CASE)]
     batch = ev.batch({k: np.stack([p[k] for p in ps]) for k in ps[0]})
     checked = 0
@@ -68,12 +69,14 @@ def test_symbolic_dense_and_c_agree(model, kwargs, sizes, tmp_path):
             warnings.simplefilter("always", F.AccuracyWarning)
             ref = F.numeric_canonical_form(system, p)
             sym = cf.evaluate(p)
+        # within the conditioning's tolerance or the paths' own error estimates (the C lowers the
+        # closed forms: theirs is its), or flagged by a warning or a status
         flagged = bool(caught) or batch.status[n] != 0
-        tol = tolerance(system, p)
+        allowed = tolerance(system, p) + 10 * (sym.accuracy.error_estimate + ref.accuracy.error_estimate)
         want = {q: ref.map(*q) for q in ref.pairs()}
         worst = max(max(block_errors({q: sym.map(*q) for q in want}, want).values()),
                     max(block_errors({q: batch.map(*q)[n] for q in want}, want).values()))
-        assert worst <= tol or flagged, (n, worst, tol)
+        assert worst <= allowed or flagged, (n, worst, allowed)
         checked += 1
     assert checked == PER_CASE and (batch.status == 0).mean() > 0.9
 

@@ -184,3 +184,30 @@ def test_bad_optimization_input():
     bad = [Contact("c", mu=0.0, name="c0")] + st.contacts[1:]
     with pytest.raises(F.ParameterError, match="contact 'c0': friction coefficient mu must be positive"):
         forces.optimize(fs, bad)
+
+
+@pytest.mark.parametrize("load", [1.0, 10.0, 100.0, 1000.0])
+def test_cones_and_pyramids_agree_on_feasibility_at_any_load(load):
+    """The same verdict from the inner pyramid, the exact cone and the outer pyramid at 1x to
+    1000x the weight (feasible: the load is vertical), and with 50 kN sideways on the feet
+    (infeasible, with a negative best margin): the problem is solved in its own force scale."""
+    st = talos_feet()
+    fs = forces.rigid_set(st, st.w_g * load)
+    ok = {cone: forces.optimize(fs, st.contacts, "min_norm", cone).ok for cone in ("outer", "exact", "inner")}
+    assert ok == {"outer": True, "exact": True, "inner": True}, ok
+    side = forces.rigid_set(st, st.w_g * load + np.array([0.0, 50e3, 0, 0, 0, 0]))
+    res = {cone: forces.optimize(side, st.contacts, "margin", cone) for cone in ("outer", "exact", "inner")}
+    assert all(r.status == "infeasible" and r.value < 0 for r in res.values()), res  # 50 kN sideways on feet
+
+
+def test_ipopt_solves_the_default_margin_problem_as_clarabel_does():
+    st = talos_stance()
+    a = forces.optimize(forces.rigid_set(st), st.contacts, "margin", "exact", solver="clarabel")
+    b = forces.optimize(forces.rigid_set(st), st.contacts, "margin", "exact", solver="ipopt")
+    assert a.ok and b.ok and np.isclose(a.value, b.value, rtol=1e-5), (a, b)
+
+
+@lru_cache(maxsize=None)
+def talos_feet():
+    h = Humanoid("talos")
+    return h.stance(h.feet())

@@ -3,7 +3,6 @@ by name, never followed, never crash the process (loader cases run in a subproce
 text never becomes C."""
 
 import json
-import os
 import shutil
 import subprocess
 import sys

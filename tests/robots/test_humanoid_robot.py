@@ -160,3 +160,19 @@ def test_bad_humanoid_input():
         h.stance(h.feet(), joint_stiffness=np.ones(4))
     with pytest.raises(F.ModelError, match="unknown humanoid 'asimo'"):
         Humanoid("asimo")
+
+
+def test_a_failed_stance_leaves_the_robot_as_it_was():
+    """A contact with a NaN offset is refused before the robot's model is touched, and a stance
+    that fails later (no forces balance it) removes the frames it added: the next stance is the
+    same as before."""
+    h = Humanoid("talos")
+    before = h.stance(h.feet() + h.hands())
+    frames = len(h._contact_frames)
+    with pytest.raises(F.ParameterError, match="offset"):
+        h.stance(h.feet() + [Contact("gripper_left_base_link", offset=(np.nan, 0.0, 0.0))])
+    with pytest.raises(F.ModelError, match="no contact forces balance"):
+        h.stance([Contact("gripper_left_base_link", offset=(0.1, 0.0, 0.0))])
+    assert len(h._contact_frames) == frames
+    after = h.stance(h.feet() + h.hands())
+    assert np.array_equal(after.dF, before.dF) and np.array_equal(after.f0, before.f0)

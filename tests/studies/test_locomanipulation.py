@@ -89,7 +89,9 @@ def test_humanoid_cli(tmp_path, capsys):
     assert (tmp_path / "push.png").stat().st_size > 1000 and (tmp_path / "push.md").exists()
     assert main(["humanoid", "slope", "--mu", "0.5", "--cone", "exact", "--no-grid"]) == 0
     assert "| 0.5 | 26.57 | 26.56" in capsys.readouterr().out
-    assert main(["humanoid", "controllability", "--out", str(tmp_path)]) == 0
+    assert main(["humanoid", "controllability", "--out", str(tmp_path)]) == 2  # not empty: refused
+    assert "--out" in capsys.readouterr().err
+    assert main(["humanoid", "controllability", "--out", str(tmp_path / "ctrl")]) == 0
     assert "| feet + hands | 30 | 24 | 12 | 14 | 15 | 17 |" in capsys.readouterr().out
     # one stance from the command line: MATH.md 4's TALOS ranks, equilibrium, derivatives
     assert main(["humanoid", "stance", "--contacts", "feet,hands"]) == 0
@@ -105,4 +107,4 @@ def test_humanoid_cli(tmp_path, capsys):
     assert main(["humanoid", "stance", "--contacts", "feet,wings"]) == 2
     assert "unknown ['wings']" in capsys.readouterr().err
     assert main(["humanoid", "push", "--mu", "0.2,-1"]) == 2
-    assert "friction coefficients must be positive" in capsys.readouterr().err
+    assert "--mu: friction coefficients lie in (0, 10]" in capsys.readouterr().err

@@ -3,7 +3,7 @@
        golden case allegro_cfge
 
    Checks allegro_cfge_eval against values computed in Python (fundamental's symbolic canonical
-   form) at generation time, a singular instance against its error code, and the batch form.
+   form) at generation time, a singular and a non-finite instance against their error codes, and the batch form.
    Exit status 0 when every check passes.
 */
 #include <math.h>
@@ -83,6 +83,15 @@ int main(void) {
     rc = allegro_cfge_eval(zero_G, in_J, in_K_c, in_K_q, in_S, in_K_sigma, got_C_g, got_T_f, got_R_f, got_R_u, work);
     printf("singular instance: return code %d (expected %d)\n", rc, ALLEGRO_CFGE_ERR_SINGULAR);
     if (rc != ALLEGRO_CFGE_ERR_SINGULAR) ++failures;
+  }
+  {
+    /* a NaN in the first input: the documented code for non-finite input, not a singular pivot */
+    static double nan_G[ALLEGRO_CFGE_G_SIZE];
+    memcpy(nan_G, in_G, sizeof nan_G);
+    nan_G[0] = nan("");
+    rc = allegro_cfge_eval(nan_G, in_J, in_K_c, in_K_q, in_S, in_K_sigma, got_C_g, got_T_f, got_R_f, got_R_u, work);
+    printf("non-finite instance: return code %d (expected %d)\n", rc, ALLEGRO_CFGE_ERR_NONFINITE);
+    if (rc != ALLEGRO_CFGE_ERR_NONFINITE) ++failures;
   }
   memcpy(batch_G, in_G, sizeof in_G);
   memcpy(batch_G + ALLEGRO_CFGE_G_SIZE, in_G, sizeof in_G);

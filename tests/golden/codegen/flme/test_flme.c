@@ -3,7 +3,7 @@
        golden case flme
 
    Checks flme_eval against values computed in Python (fundamental's symbolic canonical
-   form) at generation time, a singular instance against its error code, and the batch form.
+   form) at generation time, a singular and a non-finite instance against their error codes, and the batch form.
    Exit status 0 when every check passes.
 */
 #include <math.h>
@@ -99,6 +99,15 @@ int main(void) {
     rc = flme_eval(zero_G_b, in_J, in_K_c, in_U, in_Q, zero_Q_b, zero_U_b, in_J_g, in_J_gb, in_K_q, got_R_f, got_R_u, got_C_b, got_T_f, got_R_g, work);
     printf("singular instance: return code %d (expected %d)\n", rc, FLME_ERR_SINGULAR);
     if (rc != FLME_ERR_SINGULAR) ++failures;
+  }
+  {
+    /* a NaN in the first input: the documented code for non-finite input, not a singular pivot */
+    static double nan_G_b[FLME_G_B_SIZE];
+    memcpy(nan_G_b, in_G_b, sizeof nan_G_b);
+    nan_G_b[0] = nan("");
+    rc = flme_eval(nan_G_b, in_J, in_K_c, in_U, in_Q, in_Q_b, in_U_b, in_J_g, in_J_gb, in_K_q, got_R_f, got_R_u, got_C_b, got_T_f, got_R_g, work);
+    printf("non-finite instance: return code %d (expected %d)\n", rc, FLME_ERR_NONFINITE);
+    if (rc != FLME_ERR_NONFINITE) ++failures;
   }
   memcpy(batch_G_b, in_G_b, sizeof in_G_b);
   memcpy(batch_G_b + FLME_G_B_SIZE, in_G_b, sizeof in_G_b);

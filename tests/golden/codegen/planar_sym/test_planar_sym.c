@@ -3,7 +3,7 @@
        golden case planar_sym
 
    Checks planar_sym_eval against values computed in Python (fundamental's symbolic canonical
-   form) at generation time, a singular instance against its error code, and the batch form.
+   form) at generation time, a singular and a non-finite instance against their error codes, and the batch form.
    Exit status 0 when every check passes.
 */
 #include <math.h>
@@ -69,6 +69,15 @@ int main(void) {
     rc = planar_sym_eval(zero_G, in_J, in_K_c, in_Q, in_K_q, got_R_f, got_C_g, work);
     printf("singular instance: return code %d (expected %d)\n", rc, PLANAR_SYM_ERR_SINGULAR);
     if (rc != PLANAR_SYM_ERR_SINGULAR) ++failures;
+  }
+  {
+    /* a NaN in the first input: the documented code for non-finite input, not a singular pivot */
+    static double nan_G[PLANAR_SYM_G_SIZE];
+    memcpy(nan_G, in_G, sizeof nan_G);
+    nan_G[0] = nan("");
+    rc = planar_sym_eval(nan_G, in_J, in_K_c, in_Q, in_K_q, got_R_f, got_C_g, work);
+    printf("non-finite instance: return code %d (expected %d)\n", rc, PLANAR_SYM_ERR_NONFINITE);
+    if (rc != PLANAR_SYM_ERR_NONFINITE) ++failures;
   }
   memcpy(batch_G, in_G, sizeof in_G);
   memcpy(batch_G + PLANAR_SYM_G_SIZE, in_G, sizeof in_G);

@@ -3,7 +3,7 @@
        golden case preload_mx
 
    Checks preload_mx_eval against values computed in Python (fundamental's symbolic canonical
-   form) at generation time, a singular instance against its error code, and the batch form.
+   form) at generation time, a singular and a non-finite instance against their error codes, and the batch form.
    Exit status 0 when every check passes.
 */
 #include <math.h>
@@ -173,6 +173,15 @@ int main(void) {
     rc = preload_mx_eval(zero_G, in_J, in_K_c, in_Q, in_U, in_K_q, in_S, in_Sigma, in_K_sigma, got_T_f, got_R_f, got_M_tau_w_e, got_M_tau_sigma_r, got_M_eta_w_e, got_M_eta_sigma_r, got_C_g, got_R_u, got_M_c_h_w_e, got_M_c_h_sigma_r, got_M_c_o_w_e, got_M_c_o_sigma_r, got_M_q_w_e, got_M_q_sigma_r, got_M_q_r_w_e, got_M_q_r_sigma_r, got_M_sigma_w_e, got_M_sigma_sigma_r, work);
     printf("singular instance: return code %d (expected %d)\n", rc, PRELOAD_MX_ERR_SINGULAR);
     if (rc != PRELOAD_MX_ERR_SINGULAR) ++failures;
+  }
+  {
+    /* a NaN in the first input: the documented code for non-finite input, not a singular pivot */
+    static double nan_G[PRELOAD_MX_G_SIZE];
+    memcpy(nan_G, in_G, sizeof nan_G);
+    nan_G[0] = nan("");
+    rc = preload_mx_eval(nan_G, in_J, in_K_c, in_Q, in_U, in_K_q, in_S, in_Sigma, in_K_sigma, got_T_f, got_R_f, got_M_tau_w_e, got_M_tau_sigma_r, got_M_eta_w_e, got_M_eta_sigma_r, got_C_g, got_R_u, got_M_c_h_w_e, got_M_c_h_sigma_r, got_M_c_o_w_e, got_M_c_o_sigma_r, got_M_q_w_e, got_M_q_sigma_r, got_M_q_r_w_e, got_M_q_r_sigma_r, got_M_sigma_w_e, got_M_sigma_sigma_r, work);
+    printf("non-finite instance: return code %d (expected %d)\n", rc, PRELOAD_MX_ERR_NONFINITE);
+    if (rc != PRELOAD_MX_ERR_NONFINITE) ++failures;
   }
   memcpy(batch_G, in_G, sizeof in_G);
   memcpy(batch_G + PRELOAD_MX_G_SIZE, in_G, sizeof in_G);
