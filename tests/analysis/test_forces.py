@@ -189,15 +189,16 @@ def test_bad_optimization_input():
 @pytest.mark.parametrize("load", [1.0, 10.0, 100.0, 1000.0])
 def test_cones_and_pyramids_agree_on_feasibility_at_any_load(load):
     """The same verdict from the inner pyramid, the exact cone and the outer pyramid at 1x to
-    1000x the weight (feasible: the load is vertical), and with 50 kN sideways on the feet
-    (infeasible, with a negative best margin): the problem is solved in its own force scale."""
+    1000x the weight (feasible: the load is vertical), and with twice what friction can carry
+    sideways (infeasible, with a negative best margin): the problem is solved in its own scale."""
     st = talos_feet()
     fs = forces.rigid_set(st, st.w_g * load)
     ok = {cone: forces.optimize(fs, st.contacts, "min_norm", cone).ok for cone in ("outer", "exact", "inner")}
     assert ok == {"outer": True, "exact": True, "inner": True}, ok
-    side = forces.rigid_set(st, st.w_g * load + np.array([0.0, 50e3, 0, 0, 0, 0]))
+    weight = -st.w_g[2] * load
+    side = forces.rigid_set(st, st.w_g * load + np.array([0.0, 2 * 0.5 * weight, 0, 0, 0, 0]))  # twice mu W
     res = {cone: forces.optimize(side, st.contacts, "margin", cone) for cone in ("outer", "exact", "inner")}
-    assert all(r.status == "infeasible" and r.value < 0 for r in res.values()), res  # 50 kN sideways on feet
+    assert all(r.status == "infeasible" and r.value < 0 for r in res.values()), res
 
 
 def test_ipopt_solves_the_default_margin_problem_as_clarabel_does():
