@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fundamental.core.params import check_values, real_array
+from fundamental.core.params import check_spd, check_values, real_array
 from fundamental.core.tolerance import STRUCTURE_RTOL, SYMMETRY_RTOL, TINY
 from fundamental.errors import NonFiniteResult, ParameterError, SingularPivot
 
@@ -165,8 +165,14 @@ class CompiledEvaluator:
             if a.shape != want:
                 raise ParameterError(f"{i.name}: expected shape {want}, got {a.shape}")
             if batch is None:
-                check_values(i.name, a, i.name in self.spd)
+                check_values(i.name, a, False)  # finite first: a NaN is named as such
                 _check_structure(i, a[None])
+                diagonal = i.structure == "diagonal"  # then SPD is a positive diagonal: no factorization
+                if i.name in self.spd and not diagonal:
+                    check_spd(i.name, a)
+                if diagonal and i.name in self.spd and not np.all(np.diagonal(a) > 0):
+                    raise ParameterError(f"{i.name}: a stiffness must be positive definite; smallest diagonal "
+                                         f"entry {np.diagonal(a).min():.3g}")
             else:
                 for k, why in _instance_problems(i, a, i.name in self.spd).items():
                     problems.setdefault(k, why)

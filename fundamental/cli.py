@@ -39,44 +39,23 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {message}\n")
 
 
-def _count(text: str) -> int:
-    """A positive integer (instances, checks)."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {v}")
-    return v
+def _typed(kind, ok, what: str):
+    """An argparse type: ``kind`` of the text, refused (one line, the flag named) unless ``ok``."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not ok(value):
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text}")
+        return value
+    return parse
 
 
-def _seed(text: str) -> int:
-    """A seed: an integer from 0 to 2**32 - 1 (what numpy's generators take)."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer seed, got {text!r}") from None
-    if not 0 <= v < 2**32:
-        raise argparse.ArgumentTypeError(f"a seed is an integer from 0 to 2**32 - 1, got {v}")
-    return v
-
-
-def _fraction(text: str) -> float:
-    """A relative tolerance: a number strictly between 0 and 1."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not 0 < v < 1:
-        raise argparse.ArgumentTypeError(f"a relative tolerance lies strictly between 0 and 1, got {text}")
-    return v
-
-
-def _facets(text: str) -> int:
-    v = _count(text)
-    if not 3 <= v <= 64:
-        raise argparse.ArgumentTypeError(f"a pyramid has 3 to 64 facets, got {v}")
-    return v
+_count = _typed(int, lambda v: v >= 1, "a positive integer")
+_seed = _typed(int, lambda v: 0 <= v < 2**32, "an integer seed from 0 to 2**32 - 1 (numpy's range)")
+_fraction = _typed(float, lambda v: 0 < v < 1, "a relative tolerance strictly between 0 and 1")
+_facets = _typed(int, lambda v: 3 <= v <= 64, "a pyramid facet count from 3 to 64")
 
 
 def _model_args(p: argparse.ArgumentParser):

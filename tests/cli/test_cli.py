@@ -59,7 +59,7 @@ def test_compare_fails_above_its_tolerance(capsys):
     (["compare", "grasp", "--sizes", "n_c=nine"], "expected name=positive-integer"),
     (["compare", "grasp", "--sizes", "n_w=3"], "n_w is fixed to 6"),
     (["compare", "grasp", "--random", "0"], "argument --random: expected a positive integer"),
-    (["compare", "grasp", "--tol", "-1"], "argument --tol: a relative tolerance lies strictly between 0 and 1"),
+    (["compare", "grasp", "--tol", "-1"], "argument --tol: expected a relative tolerance strictly between 0 and 1"),
     (["derive", "grasp", "--inputs", "u,q"], "total size"),
 ])
 def test_bad_input_exits_2_with_a_message(argv, message, capsys):
