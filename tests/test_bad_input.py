@@ -51,6 +51,7 @@ VALUES = [
     ("text", lambda a: np.full(a.shape, "1.0"), "text"),
     ("None", lambda a: None, "objects|2-D"),
     ("list of text", lambda a: [["x"] * a.shape[1]] * a.shape[0], "text"),
+    ("ragged", lambda a: [[1.0] * a.shape[1], [1.0]], "rectangular"),
 ]
 PARAM_ROWS = []
 for pname in ("G", "J", "K_c", "Q"):

@@ -80,7 +80,10 @@ def check_values(name: str, a: np.ndarray, spd: bool):
 def real_array(value, what: str) -> np.ndarray:
     """A float array from numbers only: booleans, complex numbers, text and objects are refused
     (numpy would turn True into 1.0, or drop an imaginary part, without a word)."""
-    a = np.asarray(value)
+    try:
+        a = np.asarray(value)
+    except ValueError:  # a ragged nesting of lists
+        raise ParameterError(f"{what}: expected a rectangular array of real numbers (rows of equal length)") from None
     if a.dtype.kind not in "iuf":
         kind = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "bytes", "O": "objects"}.get(a.dtype.kind,
                                                                                                        str(a.dtype))
