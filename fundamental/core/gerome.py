@@ -1,4 +1,4 @@
-"""GEROME-B: Gauss-Jordan elimination on a block-partitioned matrix (docs/theory/gerome.md).
+"""GEROME-B: Gauss-Jordan elimination on a block-partitioned matrix (MATH.md 2).
 
 For each dependent block column in turn: pick a pivot (an unused row whose block in that
 column is square and invertible), left-multiply the pivot row by the pivot's inverse, and

@@ -34,7 +34,7 @@ SIZE_SYMBOLS = {name: sp.Symbol(name, integer=True, positive=True) for name in (
 GENERIC_SIZES = {6: {"n_c": 12, "n_q": 16, "n_s": 2}, 3: {"n_c": 4, "n_q": 4, "n_s": 2}}
 
 
-# The symbols of the named blocks (docs/theory/canonical-forms.md).
+# The symbols of the named blocks (MATH.md 2).
 GRASP_SYMBOLS = {"grasp_compliance": "C_g", "force_transmission": "T_f",
                  "controllable_internal_forces": "R_f", "controllable_object_displacements": "R_u"}
 
