@@ -6,7 +6,7 @@ with and without preload, and at two and three times those sizes:
 * generated C called in a C loop (a small C harness around the generated evaluator);
 * generated C called from Python (ctypes, one call per evaluation, packing included);
 * CasADi's virtual machine (the same casadi.Function called from Python);
-* numpy on the closed forms of MATH.md 2.2;
+* numpy on the closed forms of docs/theory/canonical-forms.md;
 * numpy dense solve of the whole FGM (what SoftGrasp does);
 * the flop count of the generated algorithm and its lower bound at one double-precision FMA
   per cycle, from the CPU clock in /proc/cpuinfo;
@@ -184,7 +184,7 @@ def bench(scale: int, preload: bool, repeat: int, mhz: float, cap: float):
         dense = dense_solve(system, cf.inputs, sizes)
         t_dense = median_time(lambda: dense(p), repeat, 20)
         print(row("numpy dense solve of the whole FGM (SoftGrasp)", t_dense))
-        print(row("numpy on the closed forms (MATH.md 2.2)", median_time(closed, repeat, 50), t_dense))
+        print(row("numpy on the closed forms (docs/theory/canonical-forms.md)", median_time(closed, repeat, 50), t_dense))
         print(row("CasADi virtual machine (MX, from Python)", median_time(lambda: fn_vm(*vm_args), repeat, 200), t_dense))
         print(row("generated C from Python (ctypes)", median_time(lambda: ev(p), repeat, 200), t_dense))
         for shape in ("sx", "mx"):

@@ -6,7 +6,7 @@ and compare against the dense numeric solve (``F.numeric_canonical_form``). Numb
 random instances (``F.random_params``), from hands (``F.Grasp``, ``F.UrdfHand``, the thesis
 examples in ``F.examples``) and from URDF humanoids (``F.Humanoid``). Analyses:
 ``F.tasks``, ``F.taxonomy``, ``F.manipulability``, ``F.synergies``, ``F.forces``,
-``F.verification``; figures in ``F.figures``. Names and signs follow MATH.md.
+``F.verification``; figures in ``F.figures``. Names and signs follow docs/theory.
 
 Example:
     >>> import fundamental as F

@@ -1,4 +1,4 @@
-"""Canonical forms: x_D = M x_I with M[a, b] = d a / d b (MATH.md 2).
+"""Canonical forms: x_D = M x_I with M[a, b] = d a / d b (docs/theory/canonical-forms.md).
 
 ``canonical_form`` derives M symbolically with GEROME-B and returns a ``CanonicalForm``: the
 derivation (``core.derivation``: maps as block expressions, ``evaluate`` on numbers, ``explicit``

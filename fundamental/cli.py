@@ -60,8 +60,8 @@ _facets = _typed(int, lambda v: 3 <= v <= 64, "a pyramid facet count from 3 to 6
 
 def _model_args(p: argparse.ArgumentParser):
     p.add_argument("model", choices=["grasp", "humanoid", "humanoid-box"],
-                   help="grasp: the FGE of MATH.md 1; humanoid: the FLME of MATH.md 4; humanoid-box: the "
-                        "whole-body equation of MATH.md 6 for a humanoid carrying a box (feet on the ground, "
+                   help="grasp: the FGE of docs/theory/fge.md; humanoid: the FLME of docs/theory/flme.md; humanoid-box: the "
+                        "whole-body equation of docs/theory/flme.md for a humanoid carrying a box (feet on the ground, "
                         "hands on the box)")
     p.add_argument("--levels", default=None,
                    help="grasp: a named stack (rigid, elastic, hard_synergy, soft_synergy, soft_synergy_elastic, "
@@ -280,7 +280,7 @@ def cmd_tasks(args) -> int:
     if args.identity_synergies:  # one synergy per joint, each with its own stiffness
         kwargs = {"synergies": np.eye(grasp.n_q)}
         if args.name == "precision-grasp":
-            kwargs["preload"] = None  # the reference case of MATH.md 3: 3 kinematic grasp displacements
+            kwargs["preload"] = None  # the reference case of docs/theory/tasks.md: 3 kinematic grasp displacements
         grasp = examples.load(args.name, **kwargs)
     params, system = grasp.parameters(), grasp.system()
     print(f"{grasp.name}: {system.title}; tolerance {args.rtol:g} (relative, scale-aware)")
@@ -432,7 +432,7 @@ def parser() -> argparse.ArgumentParser:
     d.set_defaults(func=cmd_design)
 
     from .robots.humanoid import HUMANOIDS
-    h = sub.add_parser("humanoid", help="the thesis humanoid examples on a URDF humanoid (MATH.md 4-5)")
+    h = sub.add_parser("humanoid", help="the thesis humanoid examples on a URDF humanoid (docs/theory/flme.md, forces.md)")
     h.add_argument("example", choices=["push", "slope", "controllability", "stance", "forces"],
                    help="push: largest push on a heavy object over foot friction; slope: steepest slope over "
                         "friction; controllability: rank R_f against n_c - 6 with knee and torso contacts; "

@@ -1,6 +1,6 @@
-"""Independent references for the tests: MATH.md 2.2 closed forms and small helpers.
+"""Independent references for the tests: docs/theory/canonical-forms.md closed forms and small helpers.
 
-Nothing here calls the toolkit's elimination: these are the formulas as MATH.md writes them,
+Nothing here calls the toolkit's elimination: these are the formulas as docs/theory writes them,
 in plain numpy.
 """
 
@@ -30,7 +30,7 @@ def sizes_for(sys, n_c, n_q, n_s, n_w):
 
 
 def closed_forms_no_preload(stack, p):
-    """C_g, T_f, R_f, R_u of MATH.md 2.2 (no preload) for each named stack."""
+    """C_g, T_f, R_f, R_u of docs/theory/canonical-forms.md (no preload) for each named stack."""
     G, J, K_c = p["G"], p["J"], p["K_c"]
     n_q = J.shape[1]
     S = p.get("S", np.eye(n_q))
@@ -48,7 +48,7 @@ def closed_forms_no_preload(stack, p):
 
 
 def closed_forms_full_preload(p):
-    """The preload grouping of MATH.md 2.2 for the full FGE."""
+    """The preload grouping of docs/theory/canonical-forms.md for the full FGE."""
     G, J, K_c, K_q, S = p["G"], p["J"], p["K_c"], p["K_q"], p["S"]
     K_S = S.T @ K_q @ S + p["Sigma"] + p["K_sigma"]
     P = J.T @ K_c @ J + p["Q"] + K_q - K_q @ S @ inv(K_S) @ S.T @ K_q

@@ -1,4 +1,4 @@
-"""Grasping and loco-manipulation as one equation (MATH.md 6): the canonical blocks of a grasp
+"""Grasping and loco-manipulation as one equation (docs/theory/flme.md): the canonical blocks of a grasp
 and of a humanoid coincide symbolically under the renaming G <-> G_b, with the signs of u and
 f flipped (the chains start at the floating body instead of ending on it), for equivalent
 actuation and no geometric terms.

@@ -1,4 +1,4 @@
-"""Manipulability ellipsoids from the canonical form (MATH.md 7).
+"""Manipulability ellipsoids from the canonical form (docs/theory/design.md).
 
 Kinematic: the object displacements u = R_u x reached by unit inputs ||x|| <= 1 (the command,
 w_e = 0). Force: the object wrenches the hand applies per unit input when the object is held

@@ -1,4 +1,4 @@
-"""Adaptive against soft synergies (MATH.md 7).
+"""Adaptive against soft synergies (docs/theory/design.md).
 
 An adaptive-synergy hand (tendon routing R, joint springs E) moves as q = S_a sigma - C_a tau
 with S_a = E^-1 R^T (R E^-1 R^T)^-1 and C_a = E^-1 - S_a R E^-1; a soft-synergy hand as
@@ -17,7 +17,7 @@ from ..core.tolerance import RANK_RTOL, TINY, numeric_rank
 
 
 def adaptive_maps(R, E) -> tuple[np.ndarray, np.ndarray]:
-    """S_a and C_a of MATH.md 7."""
+    """S_a and C_a of docs/theory/design.md."""
     R, E = np.asarray(R, dtype=float), np.asarray(E, dtype=float)
     Ei = np.linalg.inv(E)
     S_a = Ei @ R.T @ np.linalg.inv(R @ Ei @ R.T)
@@ -39,7 +39,7 @@ def same_span(A, B, rtol=RANK_RTOL) -> bool:
 
 
 def equivalence(J, S, C_s, S_a, C_a, rtol=RANK_RTOL) -> dict:
-    """The conditions of MATH.md 7, and whether both hold."""
+    """The conditions of docs/theory/design.md, and whether both hold."""
     spans = same_span(J @ S, J @ S_a, rtol)
     a, b = J @ C_s @ J.T, J @ C_a @ J.T
     compliances = np.linalg.norm(a - b) <= rtol * max(np.linalg.norm(b), np.linalg.norm(a), TINY) * 1e3

@@ -1,4 +1,4 @@
-"""Manipulation tasks as patterns of nullity (MATH.md 3) and the classical grasp classes.
+"""Manipulation tasks as patterns of nullity (docs/theory/tasks.md) and the classical grasp classes.
 
 A task is a solution of the FGE in which some variables vanish and others do not. From a basis
 N of the solution space (the null space of the whole coefficient matrix): restrict to the
@@ -31,7 +31,7 @@ DUAL = {"q": "tau", "q_r": "tau", "sigma": "eta", "sigma_r": "eta"}
 
 
 def named_tasks(system) -> dict:
-    """The tasks of MATH.md 3 for this system: name -> (zero, nonzero)."""
+    """The tasks of docs/theory/tasks.md for this system: name -> (zero, nonzero)."""
     command = system.default_inputs[-1]
     return {
         "internal": (["w_e"], []),
@@ -200,7 +200,7 @@ def all_named_tasks(system, params: dict, rtol: float = DEFAULT_RTOL) -> dict:
 
 
 def grasp_classes(params: dict, rtol: float = DEFAULT_RTOL) -> dict:
-    """MATH.md 3: graspable (ker G), indeterminate (ker G^T), redundant (ker J), defective
+    """docs/theory/tasks.md: graspable (ker G), indeterminate (ker G^T), redundant (ker J), defective
     (ker J^T), hyperstatic (ker [J^T; G]); each with the dimension of its subspace."""
     alg = _Exact() if _is_exact({"G": params["G"], "J": params["J"]}) else _Numeric(rtol)
     G, J = params["G"], params["J"]

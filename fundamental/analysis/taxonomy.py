@@ -1,4 +1,4 @@
-"""The complete taxonomy of manipulation tasks (MATH.md 3): every zero / non-zero pattern over
+"""The complete taxonomy of manipulation tasks (docs/theory/tasks.md): every zero / non-zero pattern over
 the variables, level by level (object, interface, hand, synergy), pruned where the equations
 forbid it, the rest tested for feasibility; drawn as a graph from the object level down (the
 "taxonomic labyrinth", ``fundamental.figures.labyrinth``).

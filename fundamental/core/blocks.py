@@ -246,7 +246,7 @@ class BlockSystem:
         return self.describe()
 
     def latex(self) -> str:
-        """The block matrix Phi and the variable vector, as in MATH.md 1.3."""
+        """The block matrix Phi and the variable vector, as in docs/theory/fge.md."""
         cols = " & ".join(v.tex() for v in self.variables)
         body = []
         for e in self.equations:

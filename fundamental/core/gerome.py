@@ -1,4 +1,4 @@
-"""GEROME-B: Gauss-Jordan elimination on a block-partitioned matrix (MATH.md 2).
+"""GEROME-B: Gauss-Jordan elimination on a block-partitioned matrix (docs/theory/canonical-forms.md).
 
 For each dependent block column in turn: pick a pivot (an unused row whose block in that
 column is square and invertible), left-multiply the pivot row by the pivot's inverse, and
@@ -34,9 +34,9 @@ KIND_RANK = {"identity": 0, "primitive": 1, "composite": 2}
 # when nothing else is left):
 # * displacement method: forces are solved from the springs, displacements stay unknown
 #   and are eliminated last from the equilibrium rows (Schur complements in q, sigma, u:
-#   the grouping of MATH.md 2.2 with preload);
+#   the grouping of docs/theory/canonical-forms.md with preload);
 # * force method: displacements are solved from the springs (stiffness pivots, compliances
-#   in view), forces stay unknown (the compliance K of MATH.md 2.2 without preload).
+#   in view), forces stay unknown (the compliance K of docs/theory/canonical-forms.md without preload).
 # Two plain policies follow for systems whose rows carry no roles.
 METHODS = {
     "displacement_method": {("force", "constitutive"): 0, ("displacement", "congruence"): 0,

@@ -1,4 +1,4 @@
-"""Canonical forms as maps: x_D = M x_I with M[a, b] = d a / d b (MATH.md 2).
+"""Canonical forms as maps: x_D = M x_I with M[a, b] = d a / d b (docs/theory/canonical-forms.md).
 
 What every canonical form shares, symbolic or numeric: its system, inputs and outputs, and the
 lookup of a map by its variable pair or by its physical name (``grasp_compliance``, ...).

@@ -79,7 +79,7 @@ def factor(terms) -> Sum | Prod:
         c, w = terms[0]
         return Prod(c, w)
     words = [w for _, w in terms]
-    # Right factors first: (I - K G^T C G) K J S reads as MATH.md does; the left factors
+    # Right factors first: (I - K G^T C G) K J S reads as docs/theory does; the left factors
     # of what is left come out in the recursion.
     s = _common(words, from_end=True)
     p = 0 if s else _common(words, from_end=False)

@@ -1,5 +1,5 @@
-"""Model builders: each returns a BlockSystem. ``wholebody`` is the one builder (MATH.md 6);
-``grasp`` (MATH.md 1) and ``humanoid`` (MATH.md 4) are presets of it."""
+"""Model builders: each returns a BlockSystem. ``wholebody`` is the one builder (docs/theory/flme.md);
+``grasp`` (docs/theory/fge.md) and ``humanoid`` (docs/theory/flme.md) are presets of it."""
 
 from .actuation import LEVELS, NAMED_STACKS
 from .grasp import grasp

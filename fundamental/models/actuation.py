@@ -1,4 +1,4 @@
-"""Actuation levels (MATH.md 1.4), shared by every chain set of every model.
+"""Actuation levels (docs/theory/fge.md), shared by every chain set of every model.
 
 A chain set starts with rigid joints: its command is the pair (q, tau). Each level adds rows
 and moves the command one step down:
@@ -10,7 +10,7 @@ and moves the command one step down:
 * ``adaptive_synergy`` tau - R^T eta + E q = 0 (joint springs E, tendon tensions eta),
                       R q - sigma = 0 (tendon routing R)              command (sigma, eta)
   on rigid joints: q = S_a sigma - C_a tau with S_a = E^-1 R^T (R E^-1 R^T)^-1 and
-  C_a = E^-1 - S_a R E^-1 (MATH.md 7).
+  C_a = E^-1 - S_a R E^-1 (docs/theory/design.md).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""The Fundamental Grasp Equation (MATH.md 1): the whole-body preset with a fixed palm, one
-floating object and one chain set (the hand), in the names of MATH.md 1.3.
+"""The Fundamental Grasp Equation (docs/theory/fge.md): the whole-body preset with a fixed palm, one
+floating object and one chain set (the hand), in the names of docs/theory/fge.md.
 
 The base (rigid joints) has the contact, hand-equilibrium, object-equilibrium and the two
 congruence rows; its command is the pair (q, tau). Each actuation level (``actuation``) adds
@@ -12,7 +12,7 @@ rows and moves the command one step down:
 * ``adaptive_synergy`` tau - R^T eta + E q = 0 (joint springs E, tendon tensions eta),
                       R q - sigma = 0 (tendon routing R)              command (sigma, eta)
   on rigid joints: q = S_a sigma - C_a tau with S_a = E^-1 R^T (R E^-1 R^T)^-1 and
-  C_a = E^-1 - S_a R E^-1 (MATH.md 7).
+  C_a = E^-1 - S_a R E^-1 (docs/theory/design.md).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ SIZE_SYMBOLS = {name: sp.Symbol(name, integer=True, positive=True) for name in (
 GENERIC_SIZES = {6: {"n_c": 12, "n_q": 16, "n_s": 2}, 3: {"n_c": 4, "n_q": 4, "n_s": 2}}
 
 
-# The symbols of the named blocks (MATH.md 2).
+# The symbols of the named blocks (docs/theory/canonical-forms.md).
 GRASP_SYMBOLS = {"grasp_compliance": "C_g", "force_transmission": "T_f",
                  "controllable_internal_forces": "R_f", "controllable_object_displacements": "R_u"}
 
@@ -46,7 +46,7 @@ GRASP_NAMES = {"f_contact": "f", "c_contact": "c_h", "c_contact_object": "c_o", 
 
 
 def grasp(levels="soft_synergy_elastic", preload=True, n_w=6, object_jacobian=False, sizes=None) -> BlockSystem:
-    """Build the FGE of MATH.md 1.3-1.4 for a hand with the given actuation levels: the
+    """Build the FGE of docs/theory/fge.md for a hand with the given actuation levels: the
     whole-body preset with a fixed palm, one floating object and one chain set (the hand).
 
     ``levels``: a named stack (``rigid``, ``elastic``, ``hard_synergy``, ``soft_synergy``,

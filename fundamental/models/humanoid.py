@@ -1,6 +1,6 @@
-"""The Fundamental Loco-Manipulation Equation (MATH.md 4): the whole-body preset of a compliant
+"""The Fundamental Loco-Manipulation Equation (docs/theory/flme.md): the whole-body preset of a compliant
 humanoid whose chains start at a floating base and touch a fixed environment (feet, knees,
-hands, torso), in the names of MATH.md 4.
+hands, torso), in the names of docs/theory/flme.md.
 
 Rows: contact f - K_c c_r = 0; robot congruence c_r - J q - G_b^T u = 0; joint equilibrium
 -J^T f + tau - U u - Q q = 0; base equilibrium G_b f + Q_b q + U_b u - w_e = 0; joint
@@ -28,7 +28,7 @@ HUMANOID_NAMES = {"f_contact": "f", "c_contact": "c_r", "K_contact": "K_c", "J_c
 
 
 def humanoid(joints="elastic", geometric=True, com=True) -> BlockSystem:
-    """The FLME of a compliant humanoid (MATH.md 4).
+    """The FLME of a compliant humanoid (docs/theory/flme.md).
 
     Args:
         joints: ``elastic`` (inputs q_r, w_e) or ``rigid`` (inputs q, w_e).

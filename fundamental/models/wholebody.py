@@ -1,4 +1,4 @@
-"""The Fundamental Whole-Body interaction Equation (MATH.md 6): one builder for grasps,
+"""The Fundamental Whole-Body interaction Equation (docs/theory/flme.md): one builder for grasps,
 humanoids and humanoids that manipulate.
 
 A model is bodies (fixed or floating), chain sets (joints rooted on a body, with actuation
@@ -17,9 +17,9 @@ Signs: f_k is the force the chain side of contact set k exerts on the touched bo
                        + Q_X q + sum_Y U_{X,Y} u_Y = 0
     centre of mass     x_g - J_g q_A - J_gb u_R = 0
 
-with s = -1 for a body that only carries chains (a humanoid's base: G_b f - w_e = 0, MATH.md 4)
-and s = +1 otherwise (a grasped object: G f + w_e = 0, MATH.md 1.3). Every name can be renamed
-(``rename``) so that presets print in the names of MATH.md.
+with s = -1 for a body that only carries chains (a humanoid's base: G_b f - w_e = 0, docs/theory/flme.md)
+and s = +1 otherwise (a grasped object: G f + w_e = 0, docs/theory/fge.md). Every name can be renamed
+(``rename``) so that presets print in the names of docs/theory.
 """
 
 from __future__ import annotations
@@ -113,8 +113,8 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
     """Build the FWBE. ``geometric``: Q, U (and Sigma) in the joint equilibria; ``body_geometric``:
     Q_X, U_XY in the floating bodies' equilibria. ``object_jacobian``: write the body-side
     congruence with G^T J_o (a symbol of its own). Inputs are the external wrenches, then the
-    chain sets' commands (MATH.md 1.3), or the other way round with ``commands_first``
-    (MATH.md 4: q_r, w_e). ``param_order``: parameter names to list first, in this order (the
+    chain sets' commands (docs/theory/fge.md), or the other way round with ``commands_first``
+    (docs/theory/flme.md: q_r, w_e). ``param_order``: parameter names to list first, in this order (the
     order random instances are drawn in and generated C takes its inputs in). ``block_symbols``:
     the symbol a paper writes for each named block (``C_g``, ``R_f``, ...).
 

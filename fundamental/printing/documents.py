@@ -68,7 +68,7 @@ def document(cf, fmt: str) -> str:
     if fmt == "latex":
         return _align(defs + maps) if defs else _align(maps)
     lines = ["# Canonical form", "", f"{head}.", "",
-             "Maps are M[a, b] = d a / d b (MATH.md 2); named intermediates are the inverses "
+             "Maps are M[a, b] = d a / d b (docs/theory/canonical-forms.md); named intermediates are the inverses "
              "of the composite pivots of GEROME-B.", ""]
     if defs:
         lines += ["## Definitions", ""] + [f"$$ {d.replace('&', '')} $$" for d in defs] + [""]

@@ -1,4 +1,4 @@
-"""Humanoids from URDF through pinocchio: the numeric parameters of the FLME (MATH.md 4).
+"""Humanoids from URDF through pinocchio: the numeric parameters of the FLME (docs/theory/flme.md).
 
 Conventions (pinocchio's free flyer, kept so that every number can be checked against it):
 

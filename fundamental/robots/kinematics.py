@@ -1,7 +1,7 @@
 """Rigid-body kinematics: SE(3), twists and wrenches, adjoints, the Lie bracket, products of
 exponentials and the derivatives of their Jacobians (from which the preload terms come).
 
-Conventions (MATH.md 1): twists are (v, w) and wrenches (f, m), six-vectors. A pose is a 4x4
+Conventions (docs/theory/fge.md): twists are (v, w) and wrenches (f, m), six-vectors. A pose is a 4x4
 homogeneous matrix g_ab (frame b seen from frame a). Joint screws are given in the palm frame
 {a} at the reference configuration, so the spatial Jacobian of a serial chain is the product
 of exponentials' columns xi'_k = Ad_{exp(xi_1 q_1) ... exp(xi_{k-1} q_{k-1})} xi_k.

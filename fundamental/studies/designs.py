@@ -1,4 +1,4 @@
-"""Comparing hand designs by their manipulability ellipsoids (MATH.md 7): the planar gripper
+"""Comparing hand designs by their manipulability ellipsoids (docs/theory/design.md): the planar gripper
 with conveyor belts on its phalanges against the same gripper without them and with fewer
 actuators (two synergies), so that the gain of the active surfaces is a number."""
 

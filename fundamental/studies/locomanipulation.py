@@ -1,4 +1,4 @@
-"""The thesis's humanoid examples (MATH.md 4-5) on a URDF humanoid (TALOS by default).
+"""The thesis's humanoid examples (docs/theory/flme.md, forces.md) on a URDF humanoid (TALOS by default).
 
 * ``push``: the largest force each hand can push a heavy (fixed) object with, forward, over
   the foot friction; which limit binds (tipping: a sole corner unloads; slipping: the foot

@@ -1,4 +1,4 @@
-"""Contact-force optimization (MATH.md 5) against analytic cases and second solvers."""
+"""Contact-force optimization (docs/theory/forces.md) against analytic cases and second solvers."""
 
 from functools import lru_cache
 from types import SimpleNamespace

@@ -14,7 +14,7 @@ def test_adaptive_level_against_dense_and_closed_form(preload):
     p = F.random_params(sys, {"n_c": 9, "n_q": 8, "n_s": 2}, np.random.default_rng(1))
     num, ref = F.canonical_form(sys).evaluate(p), F.numeric_canonical_form(sys, p)
     assert_blocks_close([(pq, num.map(*pq), ref.map(*pq)) for pq in ref.pairs()], tolerance(sys, p))
-    if not preload:  # the soft-synergy closed form of MATH.md 2.2 with S -> S_a, compliance -> C_a
+    if not preload:  # the soft-synergy closed form of docs/theory/canonical-forms.md with S -> S_a, compliance -> C_a
         S_a, C_a = synergies.adaptive_maps(p["R"], p["E"])
         G, J = p["G"], p["J"]
         K = np.linalg.inv(np.linalg.inv(p["K_c"]) + J @ C_a @ J.T)

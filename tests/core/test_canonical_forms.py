@@ -1,4 +1,4 @@
-"""Canonical forms against the dense numeric solve, the closed forms of MATH.md 2.2 and the
+"""Canonical forms against the dense numeric solve, the closed forms of docs/theory/canonical-forms.md and the
 invariants G R_f = 0, G T_f = -I, C_g symmetric (no preload)."""
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""The FGE builder against MATH.md 1.3-1.4: sizes, blocks, levels, rank of the FGM."""
+"""The FGE builder against docs/theory/fge.md: sizes, blocks, levels, rank of the FGM."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""The FLME (MATH.md 4) on the same core: canonical forms against the dense solve, the
+"""The FLME (docs/theory/flme.md) on the same core: canonical forms against the dense solve, the
 rigid-joint closed form, invariants, and the command line."""
 
 import numpy as np
@@ -73,7 +73,7 @@ def test_bad_humanoid_model():
 
 @pytest.mark.parametrize("grasp_levels, joints", [("rigid", "rigid"), ("elastic", "elastic")])
 def test_grasp_and_humanoid_blocks_coincide_symbolically(grasp_levels, joints):
-    """MATH.md 6: under G <-> G_b, with the signs of u and f flipped, the derived forms (the
+    """docs/theory/flme.md: under G <-> G_b, with the signs of u and f flipped, the derived forms (the
     named intermediates' definitions and the maps) are the same expressions."""
     from fundamental.analysis.coincidence import coincide
 

@@ -1,4 +1,4 @@
-"""The one whole-body builder (MATH.md 6): new topologies against the dense solve, closed
+"""The one whole-body builder (docs/theory/flme.md): new topologies against the dense solve, closed
 forms and equilibrium invariants; grasp and humanoid as presets; bad descriptions."""
 
 import numpy as np
@@ -105,7 +105,7 @@ def test_a_box_resting_on_the_ground():
 
 
 def test_presets_are_the_builder():
-    """grasp and humanoid go through wholebody: same rows, same blocks as MATH.md 1.3 and 4."""
+    """grasp and humanoid go through wholebody: same rows, same blocks as docs/theory/fge.md and 4."""
     g = F.models.grasp("rigid", preload=False)
     assert [e.name for e in g.equations] == ["contact", "hand_equilibrium", "object_equilibrium",
                                             "hand_congruence", "object_congruence"]

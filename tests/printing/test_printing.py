@@ -1,5 +1,5 @@
 """The printed formulas: re-read by an independent parser, they give the derived numbers;
-no map prints a nested inverse; without preload they read as MATH.md 2.2."""
+no map prints a nested inverse; without preload they read as docs/theory/canonical-forms.md."""
 
 import re
 
@@ -77,7 +77,7 @@ def test_no_map_prints_a_nested_inverse(stack, preload):
 
 
 def test_without_preload_the_forms_read_as_math_md():
-    """MATH.md 2.2: C_g = (G K G^T)^{-1}, T_f = -K G^T C_g, R_f = (I - K G^T C_g G) K J S,
+    """docs/theory/canonical-forms.md: C_g = (G K G^T)^{-1}, T_f = -K G^T C_g, R_f = (I - K G^T C_g G) K J S,
     R_u = C_g G K J S, with K = (K_c^{-1} + J K_q^{-1} J^T + J S K_sigma^{-1} S^T J^T)^{-1}
     (here C_g is printed as the named intermediate C_u)."""
     cf = canonical("soft_synergy_elastic", False)
@@ -87,7 +87,7 @@ def test_without_preload_the_forms_read_as_math_md():
     assert "M[f, w_e] = -K G^T C_u" in text
     assert "M[f, sigma_r] = (I - K G^T C_u G) K J S" in text
     assert "M[u, sigma_r] = C_u G K J S" in text
-    # K itself: same numbers as MATH.md's K
+    # K itself: same numbers as docs/theory's K
     sys, p = _instance("soft_synergy_elastic", False)
     K_line = next(ln.strip() for ln in text.splitlines() if ln.strip().startswith("K :="))
     K = np.linalg.inv(evaluate(DEF_TXT.match(K_line)["body"], dict(p), "text"))
@@ -98,7 +98,7 @@ def test_without_preload_the_forms_read_as_math_md():
 
 
 def test_with_preload_the_forms_follow_math_md_grouping():
-    """MATH.md 2.2 with preload: K_S, P, D, C_g = (G D)^{-1}, T_f = -D C_g."""
+    """docs/theory/canonical-forms.md with preload: K_S, P, D, C_g = (G D)^{-1}, T_f = -D C_g."""
     text = canonical("soft_synergy_elastic", True).text()
     assert "C_sigma := (Sigma + K_sigma + S^T K_q S)^-1" in text  # K_S^{-1}
     assert "C_q := (Q + K_q + J^T K_c J - K_q S C_sigma S^T K_q)^-1" in text  # P^{-1}

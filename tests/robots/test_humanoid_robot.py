@@ -1,9 +1,9 @@
-"""TALOS from URDF (MATH.md 4): every number against something computed another way.
+"""TALOS from URDF (docs/theory/flme.md): every number against something computed another way.
 
 Geometric and gravity terms against central finite differences on the configuration manifold
 (pinocchio.integrate), the Jacobians against finite differences of positions, equilibrium at
 the reference against pinocchio's RNEA with external forces, canonical blocks against the
-dense solve and the rigid closed form, and the ranks MATH.md 4 reports for TALOS.
+dense solve and the rigid closed form, and the ranks docs/theory/flme.md reports for TALOS.
 """
 
 from functools import lru_cache
@@ -57,7 +57,7 @@ def test_geometric_and_gravity_terms_against_finite_differences(case, tilted):
     st = stance(case, tilted)
     ref = fd(st.static_force, st.robot.q, st.model)
     assert np.abs(st.dF - ref).max() < 1e-6 * np.abs(ref).max()
-    # the blocks are where MATH.md 4 puts them
+    # the blocks are where docs/theory/flme.md puts them
     assert np.array_equal(st.Q, st.dF[6:, 6:]) and np.array_equal(st.U_b, st.dF[:6, :6])
 
 

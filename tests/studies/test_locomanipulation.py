@@ -1,4 +1,4 @@
-"""The thesis humanoid examples on TALOS (MATH.md 5) against statics worked out by hand."""
+"""The thesis humanoid examples on TALOS (docs/theory/forces.md) against statics worked out by hand."""
 
 from functools import lru_cache
 
@@ -93,7 +93,7 @@ def test_humanoid_cli(tmp_path, capsys):
     assert "--out" in capsys.readouterr().err
     assert main(["humanoid", "controllability", "--out", str(tmp_path / "ctrl")]) == 0
     assert "| feet + hands | 30 | 24 | 12 | 14 | 15 | 17 |" in capsys.readouterr().out
-    # one stance from the command line: MATH.md 4's TALOS ranks, equilibrium, derivatives
+    # one stance from the command line: docs/theory/flme.md's TALOS ranks, equilibrium, derivatives
     assert main(["humanoid", "stance", "--contacts", "feet,hands"]) == 0
     out = capsys.readouterr().out
     assert "n_c = 30 force components" in out and "rank G_b = 6, n_c - 6 = 24, rank R_f = 14" in out

@@ -1,4 +1,4 @@
-"""Contact-force optimization (MATH.md 5): constraints as margins, force sets, solvers, the
+"""Contact-force optimization (docs/theory/forces.md): constraints as margins, force sets, solvers, the
 barrier, and ``optimize`` over them."""
 
 from .barrier import BARRIER_EPS, barrier, phi

@@ -1,4 +1,4 @@
-"""The barrier objective V = sum phi(s) over the margins s (MATH.md 5), minimized by damped Newton
+"""The barrier objective V = sum phi(s) over the margins s (docs/theory/forces.md), minimized by damped Newton
 steps from any start (an infeasible one included): phi(s) = 1/(2 s^2), with a C^2 quadratic
 extension below s = eps."""
 

@@ -1,4 +1,4 @@
-"""Constraints on contact forces as margins s(f) >= 0 (MATH.md 5).
+"""Constraints on contact forces as margins s(f) >= 0 (docs/theory/forces.md).
 
 Per contact, with lambda = -f the environment's force on the robot, n the surface normal and
 (t1, t2) its tangents: friction (an exact second-order cone mu lambda_n - ||lambda_t||, or k

@@ -1,4 +1,4 @@
-"""Contact-force optimization over a force set (MATH.md 5).
+"""Contact-force optimization over a force set (docs/theory/forces.md).
 
 Objectives: ``margin`` (maximize the smallest margin t: an LP or an SOCP), ``min_norm``
 (minimize ||f||^2 with every margin >= 0: a QP or an SOCP with a quadratic objective),

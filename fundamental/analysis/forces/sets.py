@@ -1,4 +1,4 @@
-"""Force sets f = a + B z with equalities C z = d (MATH.md 5).
+"""Force sets f = a + B z with equalities C z = d (docs/theory/forces.md).
 
 * the rigid-body set: every f that balances the base, G_b f = w_g + w_e0 (z = f);
 * the compliance-aware set: f = f_0 + E y, E an orthonormal basis of range R_f, what the

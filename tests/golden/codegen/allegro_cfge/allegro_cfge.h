@@ -3,7 +3,7 @@
        golden case allegro_cfge
 
    FGE [soft_synergy_elastic] elastic joints, postural synergies and elastic synergies, without preload, spatial
-   canonical-form inputs: w_e, sigma_r; maps M[a, b] = d a / d b (MATH.md, section 2)
+   canonical-form inputs: w_e, sigma_r; maps M[a, b] = d a / d b (docs/theory/canonical-forms.md)
    code shape: sx (flattened scalar code)
 
    One entry point, allegro_cfge_eval: const double* inputs, double* outputs, a caller-owned work

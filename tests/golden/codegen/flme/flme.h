@@ -3,7 +3,7 @@
        golden case flme
 
    FLME [elastic joints, geometric terms, CoM]
-   canonical-form inputs: q_r, w_e; maps M[a, b] = d a / d b (MATH.md, section 2)
+   canonical-form inputs: q_r, w_e; maps M[a, b] = d a / d b (docs/theory/canonical-forms.md)
    code shape: sx (flattened scalar code)
 
    One entry point, flme_eval: const double* inputs, double* outputs, a caller-owned work

@@ -3,7 +3,7 @@
        golden case planar_sym
 
    FGE [elastic] elastic joints, with preload, planar
-   canonical-form inputs: w_e, q_r; maps M[a, b] = d a / d b (MATH.md, section 2)
+   canonical-form inputs: w_e, q_r; maps M[a, b] = d a / d b (docs/theory/canonical-forms.md)
    code shape: sx (flattened scalar code)
 
    One entry point, planar_sym_eval: const double* inputs, double* outputs, a caller-owned work

@@ -3,7 +3,7 @@
        golden case preload_mx
 
    FGE [soft_synergy_elastic] elastic joints, postural synergies and elastic synergies, with preload, spatial
-   canonical-form inputs: w_e, sigma_r; maps M[a, b] = d a / d b (MATH.md, section 2)
+   canonical-form inputs: w_e, sigma_r; maps M[a, b] = d a / d b (docs/theory/canonical-forms.md)
    code shape: mx (compact kernel calls)
 
    One entry point, preload_mx_eval: const double* inputs, double* outputs, a caller-owned work
