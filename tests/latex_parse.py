@@ -8,10 +8,10 @@ import re
 import numpy as np
 
 ATOM_TEX = r"(?:\\[A-Za-z]+|[A-Za-z])(?:_\{(?:[^{}]|\{[^{}]*\})*\})?"
-TOKENS_TEX = re.compile(r"\s*(\\left\(|\\right\)|\^\{-T\}|\^\{-1\}|\^\{T\}|\\frac\{\d+\}\{\d+\}|\d+|[+-]|"
+TOKENS_TEX = re.compile(r"\s*(\\left\(|\\right\)|\\bigl\(|\\bigr\)|\^\{-T\}|\^\{-1\}|\^\{T\}|\\frac\{\d+\}\{\d+\}|\d+|[+-]|"
                         + ATOM_TEX + r")")
 TOKENS_TEXT = re.compile(r"\s*(\(|\)|\^-T|\^-1|\^T|\d+\*|[+-]|[A-Za-z][A-Za-z0-9_]*)")
-OPEN, CLOSE = {"\\left(", "("}, {"\\right)", ")"}
+OPEN, CLOSE = {"\\left(", "\\bigl(", "("}, {"\\right)", "\\bigr)", ")"}
 
 
 class ScaledIdentity:

@@ -9,10 +9,99 @@ model gives them (``BlockSystem.block_symbols``).
 
 from __future__ import annotations
 
+import re
+
 from ..forms import TEXT, render, tree
-from .styles import LATEX
+from .styles import LATEX, LATEX_BREAKABLE
 
 STYLES = {"text": TEXT, "latex": LATEX}
+# Displayed characters per LaTeX line: the standalone document is landscape A4 with 2 cm margins
+# (about 730 pt of text width) at 10 pt, some 7 pt a character with the spacing of operators.
+LATEX_BUDGET = 80
+
+
+def width(latex: str) -> int:
+    """Roughly how many characters a LaTeX formula shows: delimiters' sizing commands show
+    nothing, every other command one glyph, braces and scripts' carets nothing."""
+    s = re.sub(r"\\(left|right|bigl|bigr|quad)\b", "", latex)
+    s = re.sub(r"\\[A-Za-z]+", "x", s)
+    return len(re.sub(r"[{}^_&]", "", s))
+
+
+def _pieces(latex: str) -> list:
+    """Where a formula may break: before every sum's sign (at any depth, the parentheses being
+    fixed-size), and, inside a piece still too wide, between the factors of a product."""
+    parts = re.split(r"(?= [+-] )", latex)
+    out = []
+    for part in parts:
+        if width(part) <= LATEX_BUDGET:
+            out.append(part)
+            continue
+        depth, start = 0, 0
+        for i, ch in enumerate(part):
+            depth += {"{": 1, "}": -1}.get(ch, 0)
+            if ch == " " and depth == 0 and i > start and part[i - 1] not in "+-" and part[i + 1:i + 2] not in "+-":
+                out.append(part[start:i])
+                start = i
+        out.append(part[start:])
+    return out
+
+
+SOURCE_WIDTH = 160   # characters per line of LaTeX or Markdown source
+TEXT_WIDTH = 160     # characters per line of a plain-text derivation
+
+
+def wrap(line: str, limit: int, indent: str) -> str:
+    """A long source or text line folded at sums' signs (else at spaces outside braces), each
+    continuation indented: whitespace in math mode and in plain text, so nothing changes but
+    the line lengths."""
+    if len(line) <= limit:
+        return line
+    pieces = []
+    for part in re.split(r"(?= [+-] )", line):
+        if len(part) <= limit - len(indent):
+            pieces.append(part)
+            continue
+        depth, start = 0, 0
+        for i, ch in enumerate(part):
+            depth += {"{": 1, "}": -1}.get(ch, 0)
+            if ch == " " and depth == 0 and i - start > 0:
+                pieces.append(part[start:i])
+                start = i
+        pieces.append(part[start:])
+    lines, current = [], ""
+    for piece in pieces:
+        if current and len(current) + len(piece) > limit - (len(indent) if lines else 0):
+            lines.append(current)
+            current = piece.lstrip()
+        else:
+            current += piece
+    lines.append(current)
+    return ("\n" + indent).join(lines)
+
+
+def broken(lhs: str, relation: str, body: str, tag: str = "") -> str:
+    """One ``align*`` entry ``lhs relation body tag``, broken into lines of at most
+    ``LATEX_BUDGET`` shown characters (continuations indented under the relation)."""
+    lines, current = [], ""
+    for piece in _pieces(body):
+        if current and width(lhs + current + piece) > LATEX_BUDGET:
+            lines.append(current)
+            current = piece.lstrip()
+        else:
+            current += piece
+    lines.append(current)
+    return f"{lhs} {relation} {lines[0]}{tag}" + "".join(f" \\\\\n  &\\quad {line}" for line in lines[1:])
+
+
+def _latex(lhs: str, relation: str, node, before: str = "", after: str = "", tag: str = "") -> str:
+    """A formula on one line when it fits, else with fixed-size parentheses, broken into lines."""
+    one = f"{before}{render(node, LATEX)}{after}"
+    if width(lhs + one) <= LATEX_BUDGET:
+        return wrap(f"{lhs} {relation} {one}{tag}", SOURCE_WIDTH, "    ")
+    left, right = (before.replace("\\left(", "\\bigl("), after.replace("\\right)", "\\bigr)"))
+    entry = broken(lhs, relation, f"{left}{render(node, LATEX_BREAKABLE)}{right}", tag)
+    return "\n".join(wrap(line, SOURCE_WIDTH, "    ") for line in entry.split("\n"))
 
 
 def _var_tex(cf, name):
@@ -23,11 +112,10 @@ def definition_lines(cf, fmt: str) -> list:
     """One line per named intermediate, ``C := (X)^-1``, in ``fmt`` (text or latex)."""
     out = []
     for d in cf.definitions:
-        body = render(tree(d.block), STYLES[fmt])
         if fmt == "latex":
-            out.append(f"{d.sym.tex()} &:= \\left({body}\\right)^{{-1}}")
+            out.append(_latex(d.sym.tex(), "&:=", tree(d.block), "\\left(", "\\right)^{-1}"))
         else:
-            out.append(f"{d.sym.name} := ({body})^-1")
+            out.append(wrap(f"{d.sym.name} := ({render(tree(d.block), STYLES[fmt])})^-1", TEXT_WIDTH, " " * 6))
     return out
 
 
@@ -38,18 +126,20 @@ def map_lines(cf, fmt: str) -> list:
     pairs.sort(key=lambda pr: pr not in names)
     out = []
     for o, i in pairs:
-        body = render(tree(cf.poly(o, i)), STYLES[fmt])
         name = names.get((o, i))
         if fmt == "latex":
             lhs = f"\\frac{{\\partial {_var_tex(cf, o)}}}{{\\partial {_var_tex(cf, i)}}}"
-            if name:
-                lhs = f"{cf.system.block_symbols.get(name, name)} = " + lhs
+            symbol = cf.system.block_symbols.get(name) if name else None
+            if symbol:
+                head, _, sub = symbol.partition("_")
+                lhs = (f"{head}_{{{sub}}}" if sub else head) + " = " + lhs
             tag = f" && \\text{{{name.replace('_', ' ')}}}" if name else ""
-            out.append(f"{lhs} &= {body}{tag}")
+            out.append(_latex(lhs, "&=", tree(cf.poly(o, i)), tag=tag))
         else:
+            body = render(tree(cf.poly(o, i)), STYLES[fmt])
             lhs = f"M[{o}, {i}]"
             tag = f"   # {name} {cf.system.block_symbols.get(name, '')}".rstrip() if name else ""
-            out.append(f"{lhs} = {body}{tag}")
+            out.append(wrap(f"{lhs} = {body}{tag}", TEXT_WIDTH, " " * 6))
     return out
 
 
@@ -63,17 +153,25 @@ def document(cf, fmt: str) -> str:
     style = "text" if fmt == "text" else "latex"
     defs, maps = definition_lines(cf, style), map_lines(cf, style)
     if fmt == "text":
-        return "\n".join([head, "", "definitions:"] + [f"  {d}" for d in defs] +
-                         ["", "maps (M[a, b] = d a / d b):"] + [f"  {m}" for m in maps])
+        indent = lambda x: "  " + x.replace("\n", "\n  ")  # noqa: E731
+        return "\n".join([head, "", "definitions:"] + [indent(d) for d in defs] +
+                         ["", "maps (M[a, b] = d a / d b):"] + [indent(m) for m in maps])
     if fmt == "latex":
         return _align(defs + maps) if defs else _align(maps)
     lines = ["# Canonical form", "", f"{head}.", "",
              "Maps are M[a, b] = d a / d b (docs/theory/canonical-forms.md); named intermediates are the inverses "
              "of the composite pivots of GEROME-B.", ""]
     if defs:
-        lines += ["## Definitions", ""] + [f"$$ {d.replace('&', '')} $$" for d in defs] + [""]
-    lines += ["## Maps", ""] + ["$$ " + m.replace("&&", "\\qquad").replace("&", "") + " $$" for m in maps]
+        lines += ["## Definitions", ""] + [_display(d) for d in defs] + [""]
+    lines += ["## Maps", ""] + [_display(m) for m in maps]
     return "\n".join(lines) + "\n"
+
+
+def _display(line: str) -> str:
+    """A Markdown display of one align* entry: as it was on one line, in ``aligned`` when broken."""
+    if "\\\\" not in line:
+        return "$$ " + line.replace("&&", "\\qquad").replace("&", "") + " $$"
+    return "$$\n\\begin{aligned}\n" + line.replace("&&", "\\qquad") + "\n\\end{aligned}\n$$"
 
 
 def notebook_latex(cf) -> str:
@@ -82,12 +180,19 @@ def notebook_latex(cf) -> str:
     return "$\\displaystyle \\begin{aligned}" + " \\\\ ".join(lines) + "\\end{aligned}$"
 
 
+def tex_text(text: str) -> str:
+    """Text safe in LaTeX's text mode: its special characters escaped."""
+    special = {"\\": r"\textbackslash{}", "_": r"\_", "%": r"\%", "&": r"\&", "#": r"\#", "$": r"\$",
+               "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
+    return "".join(special.get(ch, ch) for ch in str(text))
+
+
 def latex_document(cf, command: str = "fundamental derive ...") -> str:
     """A standalone LaTeX document of the definitions and maps (templates/derivation.tex.j2)."""
     from ..templating import render as render_template
     from ..version import __version__
 
     return render_template(
-        "derivation.tex.j2", version=__version__, command=command, title=cf.system.title,
+        "derivation.tex.j2", version=__version__, command=command, title=tex_text(cf.system.title),
         inputs=", ".join(cf.system.variable(i).tex() for i in cf.inputs),
         definitions=definition_lines(cf, "latex"), maps=map_lines(cf, "latex"))

@@ -14,6 +14,8 @@ def _latex_atom(a: Atom) -> str:
 
 
 LATEX = Style(_latex_atom, lambda c: f"{sp.latex(c)} ", lambda inner: f"\\left({inner}\\right)")
+# Fixed-size parentheses: a formula may break between them (\left ... \right may not).
+LATEX_BREAKABLE = Style(_latex_atom, lambda c: f"{sp.latex(c)} ", lambda inner: f"\\bigl({inner}\\bigr)")
 
 
 def latex(p: Poly) -> str:
