@@ -89,6 +89,8 @@ def factor(terms) -> Sum | Prod:
         # the same sub-expression reads the same way wherever it appears.
         neg = [sp.sympify(c).could_extract_minus_sign() for c, _ in inner]
         sign = -1 if 2 * sum(neg) > len(neg) or (2 * sum(neg) == len(neg) and neg[0]) else 1
+        if any(w == () and not n for (_, w), n in zip(inner, neg, strict=True)):
+            sign = 1  # I - X - Y reads as a paper writes it; -(-I + X + Y) does not
         inner_tree = factor([(c * sign, w) for c, w in inner])
         middle = (inner_tree,)
         if isinstance(inner_tree, Prod):  # a product inside a product needs no parentheses
@@ -104,9 +106,37 @@ def factor(terms) -> Sum | Prod:
     return Sum(tuple(sorted(parts, key=lambda t: bool(t.factors))))  # identity first, as I - ...
 
 
+def _negated(node):
+    """-node, with the minus taken into a sum's terms."""
+    if isinstance(node, Sum):
+        return Sum(tuple(Prod(-t.coeff, t.factors) for t in node.terms))
+    return Prod(-node.coeff, node.factors)
+
+
+def _leads_negative(s: Sum) -> bool:
+    neg = [sp.sympify(t.coeff).could_extract_minus_sign() for t in s.terms]
+    return neg[0] or 2 * sum(neg) > len(neg)
+
+
+def normalize(node):
+    """No double negation: a negative product with a sum that leads with (or is mostly) minus
+    signs takes the minus into that sum, -K (-A + B) -> K (A - B), at every depth."""
+    if isinstance(node, Sum):
+        return Sum(tuple(normalize(t) for t in node.terms))
+    if node is None or not isinstance(node, Prod):
+        return node
+    factors = tuple(normalize(f) if isinstance(f, Sum) else f for f in node.factors)
+    leading = [i for i, f in enumerate(factors) if isinstance(f, Sum) and _leads_negative(f)]
+    if sp.sympify(node.coeff).could_extract_minus_sign() and leading:
+        i = leading[0]
+        factors = factors[:i] + (_negated(factors[i]),) + factors[i + 1:]
+        return Prod(-node.coeff, factors)
+    return Prod(node.coeff, factors)
+
+
 def tree(p: Poly):
-    """The factored tree of a block (None for a zero block)."""
-    return factor([(c, w) for w, c in p.terms.items()]) if not p.is_zero() else None
+    """The factored tree of a block (None for a zero block), signs normalized."""
+    return normalize(factor([(c, w) for w, c in p.terms.items()])) if not p.is_zero() else None
 
 
 @dataclass(frozen=True)

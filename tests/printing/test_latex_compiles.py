@@ -45,3 +45,11 @@ def test_no_printed_line_is_longer_than_200_characters(key):
     for fmt, text in (("text", cf.text()), ("markdown", cf.markdown()), ("latex", latex_document(cf))):
         longest = max(text.splitlines(), key=len)
         assert len(longest) <= 200, (fmt, len(longest), longest[:120])
+
+
+@pytest.mark.parametrize("key", sorted(systems()))
+def test_no_double_negation_is_printed(key):
+    """(I - X) as a paper writes it, never -(-I + X); no -(-...) or "- -" anywhere."""
+    model, kwargs = systems()[key]
+    text = F.canonical_form(build(model, kwargs)).text()
+    assert not re.search(r"-\(-|- -", text), re.search(r".{0,60}(-\(-|- -).{0,30}", text).group(0)

@@ -49,7 +49,7 @@ extern "C" {
 
 /* Outputs: dense, column-major.
      R_f      4 x 4: M[f, q_r] = d f / d q_r, controllable internal forces
-              = -(-I + K (G^T + J C_q U) C_u G) K J C_q K_q
+              = (I - K (G^T + J C_q U) C_u G) K J C_q K_q
      C_g      3 x 3: M[u, w_e] = d u / d w_e, grasp compliance
               = C_u
    Factorizations (kernels: computed once per call, their pivots decide PLANAR_SYM_ERR_SINGULAR;

@@ -67,7 +67,7 @@ extern "C" {
      M_eta_w_e 2 x 6: M[eta, w_e] = d eta / d w_e
               = K_sigma C_sigma S^T K_q C_q (U - J^T K_c G^T) C_u
      M_eta_sigma_r 2 x 2: M[eta, sigma_r] = d eta / d sigma_r
-              = -(-I + K_sigma C_sigma S^T K_q (I - C_q (U - J^T K_c G^T) C_u G K_c J) C_q K_q S C_sigma + K_sigma C_sigma) K_sigma
+              = (I - K_sigma C_sigma S^T K_q (I - C_q (U - J^T K_c G^T) C_u G K_c J) C_q K_q S C_sigma - K_sigma C_sigma) K_sigma
      C_g      6 x 6: M[u, w_e] = d u / d w_e, grasp compliance
               = C_u
      R_u      6 x 2: M[u, sigma_r] = d u / d sigma_r, controllable object displacements
