@@ -320,7 +320,31 @@ def resolve(pending: list, exprs: list) -> list:
 
 
 # -- the lowering ------------------------------------------------------------------------
-class Lowering:
+class _Shapes:
+    """Columns of the nodes of a factored tree (needs ``self.dim``): what the lowering and the
+    flop estimate both ask."""
+
+    def width(self, fs: tuple) -> int:
+        """Columns of a product of factors."""
+        for f in reversed(fs):
+            c = self.cols(f)
+            if c is not None:
+                return c
+        return None
+
+    def cols(self, node):
+        """Columns of an Atom, a Prod or a Sum (None for a sum of identities)."""
+        if isinstance(node, Atom):
+            return self.dim(node.shape[1])
+        if isinstance(node, Prod):
+            return self.width(node.factors)
+        for t in node.terms:
+            if t.factors:
+                return self.cols(t.factors[-1])
+        return None
+
+
+class Lowering(_Shapes):
     """Evaluates factored trees on CasADi symbols, memoizing every product suffix."""
 
     def __init__(self, cf, sizes: dict, structure: dict, shape: str):
@@ -353,23 +377,6 @@ class Lowering:
         return lambda *args: _as_tuple(f(*args))
 
     # sizes of tree nodes
-    def width(self, fs: tuple) -> int:
-        """Columns of a product of factors."""
-        for f in reversed(fs):
-            c = self.cols(f)
-            if c is not None:
-                return c
-        return None
-
-    def cols(self, node):
-        """Columns of an Atom or a Sum (None for a sum of identities)."""
-        if isinstance(node, Atom):
-            return self.dim(node.shape[1])
-        for t in node.terms:
-            if t.factors:
-                return self.cols(t.factors[-1])
-        return None
-
     def define(self, d):
         """Lower a named intermediate C := X^{-1}: one factorization of X."""
         X = self.value_of(forms.tree(d.block), self.dim(d.block.rows))
@@ -512,7 +519,7 @@ def reference_values(cf, spec: Spec, params: dict) -> dict:
 
 
 # -- the size of the scalar graph, estimated without building it ---------------------------------
-class _Estimate:
+class _Estimate(_Shapes):
     """Floating-point operations of the lowering of ``Lowering.apply``, counted on the trees with
     the same memo (a shared suffix is counted once) and the same order of evaluation."""
 
@@ -520,23 +527,6 @@ class _Estimate:
         self.dim = BlockEvaluator({}, sizes).dim
         self.structure, self.memo = structure, set()
         self.named = {d.sym.name for d in cf.definitions}
-
-    def cols(self, node):
-        if isinstance(node, Atom):
-            return self.dim(node.shape[1])
-        if isinstance(node, Prod):
-            return self.width(node.factors)
-        for t in node.terms:
-            if t.factors:
-                return self.cols(t.factors[-1])
-        return None
-
-    def width(self, fs):
-        for f in reversed(fs):
-            c = self.cols(f)
-            if c is not None:
-                return c
-        return None
 
     def value(self, node, n) -> float:
         terms = node.terms if isinstance(node, Sum) else (node,)
