@@ -23,28 +23,9 @@ import scipy.linalg as sl
 from scipy.linalg import lapack
 
 from ..errors import SingularPivot
-from .tolerance import TINY, numeric_rank
+from .tolerance import TINY, numeric_rank, scales
 
 EPS = np.finfo(float).eps
-
-
-def _pow2(v: np.ndarray) -> np.ndarray:
-    """The powers of two nearest to 1 / v (exact scaling), 1 where v is zero."""
-    out = np.ones_like(v)
-    nz = v > 0
-    out[nz] = np.exp2(-np.round(np.log2(v[nz])))
-    return out
-
-
-def scales(a: np.ndarray, sweeps: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    """Row and column scales r, c (powers of two) with diag(r) a diag(c) of unit max norms."""
-    r, c = np.ones(a.shape[0]), np.ones(a.shape[1])
-    for _ in range(sweeps):
-        s = np.abs(r[:, None] * a * c[None, :])
-        r = r * _pow2(s.max(axis=1))
-        s = np.abs(r[:, None] * a * c[None, :])
-        c = c * _pow2(s.max(axis=0))
-    return r, c
 
 
 class Factorization:

@@ -106,19 +106,35 @@ def row_space_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None 
     return vt[:r].T
 
 
+def _pow2(v: np.ndarray) -> np.ndarray:
+    """The powers of two nearest to 1 / v (exact scaling), 1 where v is zero."""
+    out = np.ones_like(v)
+    nz = v > 0
+    out[nz] = np.exp2(-np.round(np.log2(v[nz])))
+    return out
+
+
+def scales(a: np.ndarray, sweeps: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column scales r, c (powers of two) with diag(r) a diag(c) of max norms near one."""
+    r, c = np.ones(a.shape[0]), np.ones(a.shape[1])
+    for _ in range(sweeps):
+        s = np.abs(r[:, None] * a * c[None, :])
+        r = r * _pow2(s.max(axis=1))
+        s = np.abs(r[:, None] * a * c[None, :])
+        c = c * _pow2(s.max(axis=0))
+    return r, c
+
+
 def equilibrate(a: np.ndarray, sweeps: int = 3) -> np.ndarray:
-    """D_r a D_c with rows and columns scaled to unit max norm.
+    """diag(r) a diag(c) with the row and column scales of ``scales``: every row and column of
+    max norm within a factor two of one, by powers of two (so the scaling is exact).
 
     The rank is unchanged, but a matrix mixing physical units (contact stiffness 1e6 N/m next to
     unit Jacobian entries) no longer looks singular to a relative tolerance.
     """
-    a = np.array(a, dtype=float)
-    for _ in range(sweeps):
-        r = np.abs(a).max(axis=1, keepdims=True)
-        a = a / np.where(r > 0, r, 1.0)
-        c = np.abs(a).max(axis=0, keepdims=True)
-        a = a / np.where(c > 0, c, 1.0)
-    return a
+    a = np.asarray(a, dtype=float)
+    r, c = scales(a, sweeps)
+    return r[:, None] * a * c[None, :]
 
 
 def block_errors(a: dict, ref: dict, small: float = SMALL_BLOCK) -> dict:
