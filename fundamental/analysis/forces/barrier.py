@@ -43,8 +43,9 @@ def _barrier_functions(cons, n_f: int, m: int):
     return _BARRIERS[key][1:]
 
 
-def barrier(fs, cons, cone: str, iters=100) -> ForceResult:
-    """Minimize V(y) = sum phi(s_j) over the set's free directions by damped Newton steps."""
+def barrier(fs, cons, cone: str, iters=100, start=None) -> ForceResult:
+    """Minimize V(y) = sum phi(s_j) over the set's free directions by damped Newton steps, from
+    ``start`` (a point z of the set; default its least-squares point)."""
     # free directions: z = z_p + N y with C z_p = d
     if fs.d.size:
         z_p = np.linalg.lstsq(fs.C, fs.d, rcond=None)[0]
@@ -59,7 +60,8 @@ def barrier(fs, cons, cone: str, iters=100) -> ForceResult:
 
     def V(y):  # the line search needs the value only
         return float(value(y, c, D))
-    yk = np.zeros(N.shape[1])
+    # N is orthonormal: the start's coordinates in the free directions
+    yk = np.zeros(N.shape[1]) if start is None else N.T @ (np.asarray(start, dtype=float) - z_p)
     status = "failed (no convergence)"
     for _ in range(iters):
         v, g, Hk = (np.array(a) for a in fun(yk))

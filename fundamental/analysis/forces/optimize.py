@@ -12,7 +12,7 @@ import numpy as np
 
 from ...core.tolerance import FEASIBILITY_RTOL
 from ...errors import ModelError, ParameterError
-from .barrier import barrier
+from .barrier import BARRIER_EPS, barrier
 from .constraints import Constraints, constraints
 from .result import ForceResult, verify
 from .sets import ForceSet, compliant_set, rigid_set
@@ -103,7 +103,11 @@ def _optimize(fs, contacts, objective, cone, facets, solver, linear) -> ForceRes
         raise ParameterError(f"exact cones need a conic solver {CONIC}; got {solver!r}")
     label = cone if cone == "exact" else f"{cone} {facets}-facet"
     if objective == "barrier" and linear is None:  # the barrier's eps is in newtons: no rescaling
-        return verify(barrier(fs, cons, label), fs, cons)
+        # Newton from the max-margin point (strictly inside when anything is): from far outside,
+        # damped steps crawl through the cones' curvature and may not arrive in 100 iterations
+        centre = _optimize(fs, contacts, "margin", cone, facets, None, None)
+        start = centre.z if centre.ok and centre.margin is not None and centre.margin > BARRIER_EPS else None
+        return verify(barrier(fs, cons, label, start=start), fs, cons)
     nz = fs.n_z
     if linear is not None:
         c = np.asarray(linear, dtype=float)
