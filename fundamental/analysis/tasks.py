@@ -18,10 +18,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from ..core.algebra import BlockEvaluator, ExplicitBlockEvaluator
+from ..core.algebra import BlockEvaluator
 from ..core.dense import column_slices, dense, row_slices
 from ..core.exact import exact_matrix, is_exact
 from ..core.params import bind
+from ..core.rational import ExplicitBlockEvaluator
 from ..core.tolerance import RANK_RTOL, TINY, null_basis, numeric_rank, row_space_basis
 from ..errors import ModelError, ParameterError
 
@@ -177,14 +178,14 @@ def _exact_phi(system, params):
     for name, p in system.parameters.items():
         for d, got in zip((p.rows, p.cols), mats[name].shape, strict=True):
             sizes[sp.sympify(d)] = got
-    ev = ExplicitBlockEvaluator(mats, simplify=False)
+    ev = ExplicitBlockEvaluator(mats, factor=False)
     rows = row_slices(system, sizes)
     cols = column_slices(system, sizes)
     n_r, n_c = max(s.stop for s in rows.values()), max(s.stop for s in cols.values())
     phi = sp.zeros(n_r, n_c)
     for (i, j), poly in system.poly_blocks().items():
         r, c = rows[system.equations[i].name], cols[system.variables[j].name]
-        phi[r, c] = ev(poly, r.stop - r.start, c.stop - c.start)
+        phi[r, c] = ev.sympy(ev(poly, r.stop - r.start, c.stop - c.start))
     return phi, cols
 
 

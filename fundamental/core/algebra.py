@@ -82,32 +82,6 @@ class BlockEvaluator:
         return out
 
 
-class ExplicitBlockEvaluator:
-    """Polys on explicit SymPy matrices of scalar expressions (entry-level symbolic models):
-    every named intermediate is inverted and simplified once, then reused."""
-
-    def __init__(self, matrices: dict, simplify=True):
-        self.matrices = dict(matrices)
-        self.simplify = simplify
-
-    def atom(self, a: Atom) -> sp.Matrix:
-        """The explicit matrix of an atom."""
-        x = self.matrices[a.sym.name]
-        if a.inv:
-            x = x.inv()
-        return x.T if a.T else x
-
-    def __call__(self, p: Poly, rows: int, cols: int) -> sp.Matrix:
-        """The explicit (simplified) matrix of a Poly of that shape."""
-        out = sp.zeros(rows, cols)
-        for w, c in p.terms.items():
-            acc = sp.eye(rows) if not w else self.atom(w[0])
-            for a in w[1:]:
-                acc = acc * self.atom(a)
-            out += c * acc
-        return sp.simplify(out) if self.simplify else out
-
-
 @dataclass
 class Definition:
     """A named intermediate: ``sym := block^{-1}``, the inverse of a composite pivot block."""

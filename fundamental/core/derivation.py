@@ -11,13 +11,14 @@ from __future__ import annotations
 import sympy as sp
 
 from ..errors import ParameterError
-from .algebra import BlockEvaluator, ExplicitBlockEvaluator
+from .algebra import BlockEvaluator
 from .dense import assess_form, warn_if_inaccurate
 from .exact import exact_matrix
 from .expr import Poly, to_sympy, to_text
 from .linalg import Factorization
 from .maps import Maps, NumericForm, named_pair
 from .params import bind
+from .rational import ExplicitBlockEvaluator
 
 
 class Derivation(Maps):
@@ -91,11 +92,24 @@ class Derivation(Maps):
         return form
 
     def explicit(self, matrices: dict, simplify: bool = True, pairs=None) -> "NumericForm":
-        """The maps as explicit SymPy matrices, given explicit (scalar-symbolic) parameters:
-        ``matrices`` maps parameter names to ``sympy.Matrix``. Named intermediates are
-        inverted and simplified once each; ``pairs`` restricts the maps computed (default: the
-        named blocks available, the costly part being SymPy's simplification).
-        Returns the same ``map``/``named`` interface."""
+        """The maps as explicit SymPy matrices, given explicit (scalar-symbolic) parameters.
+
+        Every product, sum and inverse is exact over the rational functions of the symbols, the
+        sines and cosines of an angle bound by sin^2 + cos^2 = 1 (``core.rational``): each entry
+        comes out in lowest terms, in a form that is unique, in well under a second for a hand.
+
+        Args:
+            matrices: parameter name -> ``sympy.Matrix`` of exact expressions (every parameter).
+            simplify: factor every entry (else expanded numerator over denominator).
+            pairs: the (output, input) maps to compute (default: the named blocks available).
+
+        Returns:
+            A NumericForm whose maps are SymPy matrices (the same ``map``/``named`` interface).
+
+        Raises:
+            ParameterError: a parameter is missing, unknown, not exact (text is refused, never
+                evaluated), or of a shape that does not fit the model.
+        """
         if not isinstance(matrices, dict):
             raise ParameterError(f"explicit parameters must be a dict from names to matrices, got {type(matrices).__name__}")
         unknown, missing = set(matrices) - set(self.system.parameters), set(self.system.parameters) - set(matrices)
@@ -109,11 +123,10 @@ class Derivation(Maps):
                 dim = sp.sympify(dim)
                 if (dim.is_Integer and int(dim) != got) or sizes.setdefault(dim, got) != got:
                     raise ParameterError(f"{name}: shape {m.shape} does not fit ({p.rows}, {p.cols})")
-        ev = ExplicitBlockEvaluator(matrices, simplify)
+        ev = ExplicitBlockEvaluator(matrices, factor=simplify)
         dim = BlockEvaluator({}, sizes).dim
         for d in self.definitions:
-            block = ev(d.block, dim(d.block.rows), dim(d.block.cols))
-            ev.matrices[d.sym.name] = sp.simplify(block.inv()) if simplify else block.inv()
+            ev.define(d.sym.name, ev(d.block, dim(d.block.rows), dim(d.block.cols)))
         pairs = [self.system.named_blocks[n] for n in self.names] if pairs is None else pairs
-        maps = {key: ev(p, dim(p.rows), dim(p.cols)) for key, p in self._maps.items() if key in pairs}
+        maps = {key: ev.sympy(ev(p, dim(p.rows), dim(p.cols))) for key, p in self._maps.items() if key in pairs}
         return NumericForm(self.system, self.inputs, self.outputs, maps, sizes)
