@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import difflib
 import itertools
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -95,11 +96,27 @@ def expected() -> dict:
     return {str(p.relative_to(GOLDEN)): p.read_text() for p in sorted(GOLDEN.rglob("*")) if p.is_file()}
 
 
+FLOAT = re.compile(r"-?\d+\.\d+(?:e[-+]?\d+)?")
+
+
+def _comparable(path: str, text: str | None) -> str | None:
+    """The text as compared: a test program's reference numbers (computed by numpy, whose last
+    digits follow the BLAS it runs on) to 10 significant digits, and the manifest's hash of a
+    test program masked; everything else, the evaluators included, byte for byte."""
+    if text is None or not path.startswith("codegen/"):
+        return text
+    if Path(path).name.startswith("test_"):
+        return FLOAT.sub(lambda m: f"{float(m.group(0)):.10g}", text)
+    if path.endswith(".fundamental-codegen.json"):
+        return re.sub(r'("test_[^"]+": )"[0-9a-f]{64}"', r'\1"<hash of the test program>"', text)
+    return text
+
+
 def differences(actual: dict, golden: dict) -> list:
     """Unified diffs (a few lines each) of every file that differs, is missing or is extra."""
     out = []
     for path in sorted(set(actual) | set(golden)):
-        a, g = actual.get(path), golden.get(path)
+        a, g = _comparable(path, actual.get(path)), _comparable(path, golden.get(path))
         if a == g:
             continue
         if g is None:

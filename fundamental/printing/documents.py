@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import re
 
-from ..forms import TEXT, render, tree
+from ..forms import TEXT, render
 from .styles import LATEX, LATEX_BREAKABLE
+from .subexpressions import needed, printed
 
 STYLES = {"text": TEXT, "latex": LATEX}
 # Displayed characters per LaTeX line: the standalone document is landscape A4 with 2 cm margins
@@ -108,14 +109,23 @@ def _var_tex(cf, name):
     return cf.system.variable(name).tex()
 
 
-def definition_lines(cf, fmt: str) -> list:
-    """One line per named intermediate, ``C := (X)^-1``, in ``fmt`` (text or latex)."""
+def definition_lines(cf, fmt: str, for_maps=None) -> list:
+    """One line per definition, in dependency order, in ``fmt`` (text or latex): a named
+    intermediate ``C := (X)^-1``, or a repeated sub-expression ``X_1 := ...``
+    (``printing.subexpressions``); with ``for_maps`` (output, input) pairs, only those the
+    maps use, directly or through other definitions."""
     out = []
-    for d in cf.definitions:
+    definitions, trees = printed(cf)
+    if for_maps is not None:
+        definitions = needed(definitions, [trees[pq] for pq in for_maps])
+    for d in definitions:
         if fmt == "latex":
-            out.append(_latex(d.sym.tex(), "&:=", tree(d.block), "\\left(", "\\right)^{-1}"))
+            before, after = ("\\left(", "\\right)^{-1}") if d.inverse else ("", "")
+            out.append(_latex(d.sym.tex(), "&:=", d.body, before, after))
         else:
-            out.append(wrap(f"{d.sym.name} := ({render(tree(d.block), STYLES[fmt])})^-1", TEXT_WIDTH, " " * 6))
+            body = render(d.body, STYLES[fmt])
+            out.append(wrap(f"{d.sym.name} := ({body})^-1" if d.inverse else f"{d.sym.name} := {body}",
+                            TEXT_WIDTH, " " * 6))
     return out
 
 
@@ -124,6 +134,7 @@ def map_lines(cf, fmt: str) -> list:
     names = {cf.system.named_blocks[n]: n for n in cf.names}
     pairs = [(o, i) for o in cf.outputs for i in cf.inputs]
     pairs.sort(key=lambda pr: pr not in names)
+    trees = printed(cf)[1]
     out = []
     for o, i in pairs:
         name = names.get((o, i))
@@ -134,9 +145,9 @@ def map_lines(cf, fmt: str) -> list:
                 head, _, sub = symbol.partition("_")
                 lhs = (f"{head}_{{{sub}}}" if sub else head) + " = " + lhs
             tag = f" && \\text{{{name.replace('_', ' ')}}}" if name else ""
-            out.append(_latex(lhs, "&=", tree(cf.poly(o, i)), tag=tag))
+            out.append(_latex(lhs, "&=", trees[o, i], tag=tag))
         else:
-            body = render(tree(cf.poly(o, i)), STYLES[fmt])
+            body = render(trees[o, i], STYLES[fmt])
             lhs = f"M[{o}, {i}]"
             tag = f"   # {name} {cf.system.block_symbols.get(name, '')}".rstrip() if name else ""
             out.append(wrap(f"{lhs} = {body}{tag}", TEXT_WIDTH, " " * 6))

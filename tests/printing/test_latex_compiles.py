@@ -53,3 +53,16 @@ def test_no_double_negation_is_printed(key):
     model, kwargs = systems()[key]
     text = F.canonical_form(build(model, kwargs)).text()
     assert not re.search(r"-\(-|- -", text), re.search(r".{0,60}(-\(-|- -).{0,30}", text).group(0)
+
+
+@needs_tex
+@pytest.mark.parametrize("key", ["grasp-soft_synergy_elastic-preload-spatial", "humanoid-box-elastic-geometric-com"])
+def test_the_align_fragment_compiles_when_input_into_a_paper(key, tmp_path):
+    """``cf.latex()`` is a fragment: a paper that loads amsmath ``\\input``s it."""
+    model, kwargs = systems()[key]
+    cf = F.canonical_form(build(model, kwargs))
+    (tmp_path / "maps.tex").write_text(cf.latex())
+    paper = ("\\documentclass{article}\n\\usepackage{amsmath}\n\\usepackage[margin=2cm,landscape]{geometry}\n"
+             "\\allowdisplaybreaks\n\\begin{document}\n\\input{maps}\n\\end{document}\n")
+    rc, errors, overfull = compile_tex(tmp_path, "paper", paper)
+    assert rc == 0 and not errors and not overfull, (errors, overfull)

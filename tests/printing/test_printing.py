@@ -15,6 +15,8 @@ DEF_TEX = re.compile(r"^(?P<name>.+?) &:= \\left\((?P<body>.*)\\right\)\^\{-1\}$
 MAP_TEX = re.compile(r"^(?:.+? = )?\\frac\{\\partial (?P<o>.+?)\}\{\\partial (?P<i>.+?)\} &= (?P<body>.*?)"
                      r"(?: && \\text\{.*\})?$")
 DEF_TXT = re.compile(r"^(?P<name>\S+) := \((?P<body>.*)\)\^-1$")
+SUB_TEX = re.compile(r"^(?P<name>.+?) &:= (?P<body>.*)$")  # a named repeated sum, X_k := ...
+SUB_TXT = re.compile(r"^(?P<name>\S+) := (?P<body>.*)$")
 MAP_TXT = re.compile(r"^M\[(?P<o>\w+), (?P<i>\w+)\] = (?P<body>.*?)(?:   # .*)?$")
 
 
@@ -33,18 +35,22 @@ def _reread(cf, p, fmt):
         # entries end at a line break not followed by a continuation (a broken formula's "&\quad")
         entries = re.split(r" \\\\\n(?!\s*&\\quad)", body)
         lines = [re.sub(r"\s+", " ", re.sub(r" \\\\\n\s*&\\quad", " ", e)).strip() for e in entries]
-        d_re, m_re = DEF_TEX, MAP_TEX
+        # a broken formula carries its tag on its first line: take it out wherever it stands
+        lines = [re.sub(r" && \\text\{[^}]*\}", "", ln) for ln in lines]
+        d_re, s_re, m_re = DEF_TEX, SUB_TEX, MAP_TEX
         var = {v.tex(): v.name for v in sys.variables}
     else:
         values = dict(p)
         text = re.sub(r"\n {4,}", " ", cf.text())  # a folded line continues on deeper-indented ones
         lines = [ln.strip() for ln in text.splitlines() if ":=" in ln or ln.strip().startswith("M[")]
-        d_re, m_re = DEF_TXT, MAP_TXT
+        d_re, s_re, m_re = DEF_TXT, SUB_TXT, MAP_TXT
         var = {v.name: v.name for v in sys.variables}
     maps = {}
     for ln in lines:
         if m := d_re.match(ln):
             values[m["name"]] = np.linalg.inv(evaluate(m["body"], values, fmt))
+        elif m := s_re.match(ln):
+            values[m["name"]] = evaluate(m["body"], values, fmt)
         elif m := m_re.match(ln):
             body = m["body"]
             maps[var[m["o"]], var[m["i"]]] = None if body == "0" else evaluate(body, values, fmt)
@@ -74,9 +80,18 @@ def test_no_map_prints_a_nested_inverse(stack, preload):
     maps = [ln for ln in text.splitlines() if "&=" in ln]
     for ln in maps:
         assert "\\right)^{-1}" not in ln, ln  # only symbols are inverted inside maps
-    defs = [ln for ln in text.splitlines() if "&:=" in ln]
+    defs = [ln for ln in text.splitlines() if "&:=" in ln and ln.endswith("\\right)^{-1} \\\\")
+            or ln.endswith("\\right)^{-1}")]
     names = [ln.split("&:=")[0].strip() for ln in defs]
     assert len(names) == len(set(names)) == len(cf.definitions)
+
+
+def expanded(text: str) -> str:
+    """The printed text with every named repeated sum (X_k := ...) written back in parentheses."""
+    subs = re.findall(r"^\s*(X_\d+) := (.*)$", text, re.M)
+    for name, body in reversed(subs):  # later names may use earlier ones
+        text = re.sub(rf"\b{name}\b(?! :=)", f"({body})", text)
+    return text
 
 
 def test_without_preload_the_forms_read_as_math_md():
@@ -84,7 +99,7 @@ def test_without_preload_the_forms_read_as_math_md():
     R_u = C_g G K J S, with K = (K_c^{-1} + J K_q^{-1} J^T + J S K_sigma^{-1} S^T J^T)^{-1}
     (here C_g is printed as the named intermediate C_u)."""
     cf = canonical("soft_synergy_elastic", False)
-    text = cf.text()
+    text = expanded(cf.text())
     assert "C_u := (G K G^T)^-1" in text
     assert "M[u, w_e] = C_u" in text
     assert "M[f, w_e] = -K G^T C_u" in text
@@ -102,7 +117,7 @@ def test_without_preload_the_forms_read_as_math_md():
 
 def test_with_preload_the_forms_follow_math_md_grouping():
     """docs/theory/canonical-forms.md with preload: K_S, P, D, C_g = (G D)^{-1}, T_f = -D C_g."""
-    text = canonical("soft_synergy_elastic", True).text()
+    text = expanded(canonical("soft_synergy_elastic", True).text())
     assert "C_sigma := (Sigma + K_sigma + S^T K_q S)^-1" in text  # K_S^{-1}
     assert "C_q := (Q + K_q + J^T K_c J - K_q S C_sigma S^T K_q)^-1" in text  # P^{-1}
     assert "C_u := (G K_c (J C_q (U - J^T K_c G^T) + G^T))^-1" in text  # (G D)^{-1}, H = U - J^T K_c G^T
@@ -133,8 +148,11 @@ def test_markdown_and_latex_document_carry_the_same_formulas(tmp_path):
     for m in math:
         if ":=" in m:
             name, body = m.split(" := ")
-            inner = re.sub(r"^\\(left|bigl)\(|\\(right|bigr)\)\^\{-1\}$", "", body)
-            values[name] = np.linalg.inv(evaluate(inner, values))
+            if re.search(r"\\(right|bigr)\)\^\{-1\}$", body):
+                inner = re.sub(r"^\\(left|bigl)\(|\\(right|bigr)\)\^\{-1\}$", "", body)
+                values[name] = np.linalg.inv(evaluate(inner, values))
+            else:  # a named repeated sum
+                values[name] = evaluate(body, values)
     rf = next(m for m in math if m.startswith("R_{f}"))
     value = evaluate(rf.split(" = ", 2)[2].split(" \\qquad")[0], values)
     assert np.linalg.norm(value - ref.named("controllable_internal_forces")) < 1e-9 * np.linalg.norm(value)
@@ -145,3 +163,22 @@ def test_notebook_rendering_is_latex():
     s = cf._repr_latex_()
     assert s.startswith("$\\displaystyle \\begin{aligned}") and s.endswith("\\end{aligned}$")
     assert system("elastic", False)._repr_latex_().startswith("$\\displaystyle \\Phi = ")
+
+
+@pytest.mark.parametrize("fmt", ["latex", "text"])
+@pytest.mark.parametrize("key", ["humanoid-box-elastic-geometric-com", "humanoid-elastic-geometric-com"])
+def test_whole_body_formulas_with_named_sums_evaluate_to_the_dense_solve(key, fmt):
+    """The whole-body forms print with their repeated sums named (X_1 := ...): re-read, every
+    map equals the dense solve of the whole coefficient matrix."""
+    from golden import build, systems
+
+    from fundamental.analysis.verification import default_sizes
+
+    cf = F.canonical_form(build(*systems()[key]))
+    assert "X_1 := " in cf.text()
+    p = F.random_params(cf.system, default_sizes(cf.system), np.random.default_rng(5))
+    ref = F.numeric_canonical_form(cf.system, p)
+    printed = _reread(cf, p, fmt)
+    assert set(printed) == set(ref.pairs())
+    triples = [(k, np.zeros_like(ref.map(*k)) if v is None else v, ref.map(*k)) for k, v in printed.items()]
+    assert_blocks_close(triples, 1e-8)
