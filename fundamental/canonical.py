@@ -9,10 +9,52 @@ coefficient matrix.
 
 from __future__ import annotations
 
+import sympy as sp
+
 from . import forms, printing
 from .core import gerome
 from .core.dense import numeric_canonical_form
 from .core.derivation import Derivation
+from .core.maps import NumericForm
+from .printing import closed_forms
+
+
+class ExplicitForm(NumericForm):
+    """The maps of a canonical form on explicit parameters (matrices of scalar expressions in
+    the model's own symbols), printable for a paper (``printing.closed_forms``: shared factors
+    named ``Delta_1``, ``Delta_2``, ...).
+
+    ``map``/``named`` give SymPy matrices; ``parameters`` the matrices that went in; ``symbols``
+    name -> SymPy symbol of the scalars they are written in.
+    """
+
+    def __init__(self, form: NumericForm, parameters: dict):
+        super().__init__(form.system, form.inputs, form.outputs, form._maps, form.sizes)
+        self.parameters = {k: sp.Matrix(v) for k, v in parameters.items()}
+        free = set().union(*(m.free_symbols for m in self.parameters.values()))
+        self.symbols = {str(x): x for x in sorted(free, key=str)}
+        pairs = {pq: n for n, pq in self.system.named_blocks.items()}
+        self.computed = [pairs[pq] for pq in self._maps if pq in pairs]
+
+    def text(self) -> str:
+        """Parameters, named factors and named blocks as plain text."""
+        return closed_forms.document(self, "text")
+
+    def latex(self) -> str:
+        r"""Parameters, named factors and named blocks as one LaTeX ``align*`` (a fragment to
+        ``\input``; ``latex_document`` gives a complete document)."""
+        return closed_forms.document(self, "latex")
+
+    def latex_document(self, command: str = "fundamental example NAME --symbolic") -> str:
+        """A complete LaTeX document (``pdflatex`` compiles it as it is)."""
+        return closed_forms.latex_document(self, command)
+
+    def markdown(self) -> str:
+        """A Markdown document with ``$$`` displays."""
+        return closed_forms.document(self, "markdown")
+
+    def __str__(self):
+        return self.text()
 
 
 class CanonicalForm(Derivation):
@@ -36,12 +78,33 @@ class CanonicalForm(Derivation):
         return printing.document(self, "text")
 
     def latex(self) -> str:
-        """Definitions and maps as one LaTeX ``align*`` environment."""
+        r"""Definitions and maps as one LaTeX ``align*`` environment: a fragment to ``\input``
+        in a document that loads ``amsmath`` (``latex_document`` gives a complete one)."""
         return printing.document(self, "latex")
 
     def markdown(self) -> str:
         """Definitions and maps as a Markdown document with ``$$`` displays."""
         return printing.document(self, "markdown")
+
+    def latex_document(self, command: str = "fundamental derive ...") -> str:
+        r"""A complete LaTeX document (``latex`` is the ``align*`` fragment to ``\input``)."""
+        return printing.latex_document(self, command)
+
+    def explicit(self, matrices: dict, simplify: bool = True, pairs=None) -> ExplicitForm:
+        """The maps on explicit parameters (``core.derivation.Derivation.explicit``), printable.
+
+        Example:
+            >>> import sympy as sp, fundamental as F
+            >>> k = sp.Symbol("k", positive=True)
+            >>> cf = F.canonical_form(F.models.grasp("rigid", preload=False, n_w=3))
+            >>> form = cf.explicit({"G": sp.eye(3), "J": sp.eye(3), "K_c": k * sp.eye(3)})
+            >>> form.named("grasp_compliance")
+            Matrix([
+            [1/k,   0,   0],
+            [  0, 1/k,   0],
+            [  0,   0, 1/k]])
+        """
+        return ExplicitForm(super().explicit(matrices, simplify, pairs), matrices)
 
     def _repr_latex_(self):
         return printing.notebook_latex(self)
@@ -83,4 +146,4 @@ def canonical_form(system, inputs=None, generic_sizes=None, policies=None) -> Ca
     return CanonicalForm(system, result, algebra)
 
 
-__all__ = ["CanonicalForm", "canonical_form", "numeric_canonical_form"]
+__all__ = ["CanonicalForm", "ExplicitForm", "canonical_form", "numeric_canonical_form"]

@@ -24,7 +24,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from . import models
+from . import files, models
 from .analysis.verification import DEFAULT_TOL, compare, default_sizes
 from .canonical import canonical_form
 from .core.tolerance import RANK_RTOL
@@ -148,14 +148,7 @@ def _write(target: Path | None, text: str, what: str):
     if target is None:
         sys.stdout.write(text if text.endswith("\n") else text + "\n")
         return
-    tmp = target.with_name(f".{target.name}.tmp")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, target)
-    except OSError as e:
-        raise FundamentalError(f"writing {what} to {target}: {e.strerror}") from None
-    finally:
-        tmp.unlink(missing_ok=True)
+    files.write(target, text, what)
     print(f"wrote {what} to {target}")
 
 
@@ -257,11 +250,16 @@ def cmd_compare(args) -> int:
 
 def cmd_example(args) -> int:
     """``fundamental example``: a thesis grasp example end to end."""
-    from .studies.grasp_report import run_example, symbolic_example
+    from .studies.grasp_report import run_example, symbolic_example, write_symbolic
 
     out = _out_dir(args.out, force=args.force)
     if args.symbolic:
-        print(symbolic_example(args.name))
+        form = symbolic_example(args.name, progress=lambda line: print(line, file=sys.stderr, flush=True))
+        if out is None:
+            sys.stdout.write(form.text())
+            return 0
+        for path in write_symbolic(form, out, "fundamental " + " ".join(sys.argv[1:])):
+            print(f"wrote {path}")
         return 0
     print(run_example(args.name, out))
     if args.out:
@@ -410,7 +408,9 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--out", metavar="DIR", help="write report.md and figures there (a new or empty folder)")
     e.add_argument("--force", action="store_true", help="write into a folder that is not empty")
     e.add_argument("--symbolic", action="store_true",
-                   help="the entry-level symbolic model: the named blocks as matrices of scalar expressions")
+                   help="the entry-level symbolic model: the named blocks in closed form in the example's symbols "
+                        "(with --out: closed-forms.tex, a complete document; closed-forms-fragment.tex, "
+                        "an align* to \\input; closed-forms.md)")
     e.set_defaults(func=cmd_example)
 
     t = sub.add_parser("tasks", help="every named manipulation task of an example: feasible, dimension, basis")

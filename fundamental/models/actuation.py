@@ -1,16 +1,16 @@
 """Actuation levels (docs/theory/fge.md), shared by every chain set of every model.
 
 A chain set starts with rigid joints: its command is the pair (q, tau). Each level adds rows
-and moves the command one step down:
+and moves the command one step down::
 
-* ``elastic_joints``  tau + K_q q - K_q q_r = 0                      command (q_r, tau)
-* ``synergy``         x - S sigma = 0,  -S^T y + eta - Sigma sigma = 0  command (sigma, eta)
-  where (x, y) is the command before it
-* ``elastic_synergy`` eta + K_sigma sigma - K_sigma sigma_r = 0       command (sigma_r, eta)
-* ``adaptive_synergy`` tau - R^T eta + E q = 0 (joint springs E, tendon tensions eta),
-                      R q - sigma = 0 (tendon routing R)              command (sigma, eta)
-  on rigid joints: q = S_a sigma - C_a tau with S_a = E^-1 R^T (R E^-1 R^T)^-1 and
-  C_a = E^-1 - S_a R E^-1 (docs/theory/design.md).
+    elastic_joints    tau + K_q q - K_q q_r = 0                        command (q_r, tau)
+    synergy           x - S sigma = 0,  -S^T y + eta - Sigma sigma = 0  command (sigma, eta)
+                      where (x, y) is the command before it
+    elastic_synergy   eta + K_sigma sigma - K_sigma sigma_r = 0         command (sigma_r, eta)
+    adaptive_synergy  tau - R^T eta + E q = 0 (joint springs E, tendon tensions eta),
+                      R q - sigma = 0 (tendon routing R)                command (sigma, eta)
+                      on rigid joints: q = S_a sigma - C_a tau with S_a = E^-1 R^T (R E^-1 R^T)^-1
+                      and C_a = E^-1 - S_a R E^-1 (docs/theory/design.md)
 """
 
 from __future__ import annotations
@@ -58,7 +58,10 @@ def resolve_levels(levels) -> tuple[str, list]:
     if "adaptive_synergy" in levels and levels != ["adaptive_synergy"]:
         raise ModelError(f"level stack {levels}: adaptive_synergy acts on rigid joints and stands alone "
                          f"(its joint springs E replace elastic_joints)")
-    return " + ".join(levels) or "rigid joints", levels
+    for description, stack in NAMED_STACKS.values():  # a list that is a named stack reads as one
+        if stack == levels:
+            return description, levels
+    return " + ".join(lv.replace("_", " ") for lv in levels) or "rigid joints", levels
 
 
 @dataclass

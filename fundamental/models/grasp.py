@@ -3,16 +3,16 @@ floating object and one chain set (the hand), in the names of docs/theory/fge.md
 
 The base (rigid joints) has the contact, hand-equilibrium, object-equilibrium and the two
 congruence rows; its command is the pair (q, tau). Each actuation level (``actuation``) adds
-rows and moves the command one step down:
+rows and moves the command one step down::
 
-* ``elastic_joints``  tau + K_q q - K_q q_r = 0                      command (q_r, tau)
-* ``synergy``         x - S sigma = 0,  -S^T y + eta - Sigma sigma = 0  command (sigma, eta)
-  where (x, y) is the command before it
-* ``elastic_synergy`` eta + K_sigma sigma - K_sigma sigma_r = 0       command (sigma_r, eta)
-* ``adaptive_synergy`` tau - R^T eta + E q = 0 (joint springs E, tendon tensions eta),
-                      R q - sigma = 0 (tendon routing R)              command (sigma, eta)
-  on rigid joints: q = S_a sigma - C_a tau with S_a = E^-1 R^T (R E^-1 R^T)^-1 and
-  C_a = E^-1 - S_a R E^-1 (docs/theory/design.md).
+    elastic_joints    tau + K_q q - K_q q_r = 0                        command (q_r, tau)
+    synergy           x - S sigma = 0,  -S^T y + eta - Sigma sigma = 0  command (sigma, eta)
+                      where (x, y) is the command before it
+    elastic_synergy   eta + K_sigma sigma - K_sigma sigma_r = 0         command (sigma_r, eta)
+    adaptive_synergy  tau - R^T eta + E q = 0 (joint springs E, tendon tensions eta),
+                      R q - sigma = 0 (tendon routing R)                command (sigma, eta)
+                      on rigid joints: q = S_a sigma - C_a tau with S_a = E^-1 R^T (R E^-1 R^T)^-1
+                      and C_a = E^-1 - S_a R E^-1 (docs/theory/design.md)
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import sympy as sp
 from ..core.blocks import BlockSystem
 from ..core.sizes import size
 from ..errors import ModelError
-from .actuation import resolve_levels
+from .actuation import NAMED_STACKS, resolve_levels
 from .wholebody import Body, Chains, Contacts, wholebody
 
 SIZE_SYMBOLS = {name: sp.Symbol(name, integer=True, positive=True) for name in ("n_c", "n_q", "n_s", "n_w")}
@@ -66,8 +66,9 @@ def grasp(levels="soft_synergy_elastic", preload=True, n_w=6, object_jacobian=Fa
     n_w_size = sp.Symbol(n_w, integer=True, positive=True) if isinstance(n_w, str) else n_w
     n_c, n_q, n_s = (size(sizes.get(k, SIZE_SYMBOLS[k]), k) for k in ("n_c", "n_q", "n_s"))
     defaults = GENERIC_SIZES.get(n_w_size, GENERIC_SIZES[6])
-    name = levels if isinstance(levels, str) else "+".join(stack) or "rigid"
-    title = (f"FGE [{name}] {description}, {'with' if preload else 'without'} preload, "
+    named = [k for k, (_, st) in NAMED_STACKS.items() if st == stack]
+    name = levels if isinstance(levels, str) else named[0] if named else None
+    title = (f"FGE {f'[{name}] ' if name else ''}{description}, {'with' if preload else 'without'} preload, "
              f"{'spatial' if n_w_size == 6 else 'planar' if n_w_size == 3 else 'n_w = ' + str(n_w_size)}")
     system = wholebody(
         [Body("palm", floating=False), Body("object", n_w=n_w_size)],

@@ -190,7 +190,7 @@ class Grasp:
         >>> import fundamental as F
         >>> g = F.examples.load("precision-grasp")
         >>> g.system().title
-        'FGE [elastic_joints] elastic_joints, with preload, planar'
+        'FGE [elastic] elastic joints, with preload, planar'
     """
     chains: list
     contacts: list

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import figures
+from .. import figures, files
 from ..analysis.verification import errors
 from ..canonical import canonical_form, numeric_canonical_form
 from ..core.tolerance import numeric_rank as rank  # scale-aware: singular values above 1e-9 of the largest
@@ -55,6 +55,10 @@ def analyse(grasp, label: str = "") -> Analysis:
 
 
 def _matrix(a: np.ndarray) -> str:
+    """An array as a report prints it: 4 decimals, and no ``-0.`` (a negative zero, or a value
+    rounding to zero, prints as 0)."""
+    a = np.asarray(a, dtype=float)
+    a = np.where(np.abs(a) < 0.5e-4 * max(1.0, float(np.abs(a).max(initial=0.0))), 0.0, a) + 0.0
     return np.array2string(a, precision=4, suppress_small=True, max_line_width=120)
 
 
@@ -64,13 +68,17 @@ def summary(analyses: list) -> str:
     lines = [f"# {first.grasp.name}", ""]
     for a in analyses:
         lines += [f"## {a.label}: {a.cf.system.title}", "",
-                  f"n_c = {a.grasp.n_c}, n_q = {a.grasp.n_q}, inputs ({', '.join(a.cf.inputs)})", ""]
-        lines += ["```", "G =", _matrix(a.params["G"]), "J =", _matrix(a.params["J"])]
-        for k in ("Q", "U", "S"):
-            if k in a.params:
-                lines += [f"{k} =", _matrix(a.params[k])]
+                  f"n_c = {a.grasp.n_c}, n_q = {a.grasp.n_q}, inputs ({', '.join(a.cf.inputs)}); "
+                  f"units: {examples.UNITS.get(first.grasp.name, examples.UNITS['default'])}", "",
+                  "Every parameter of the model, as it went into the results below:", "", "```"]
+        for k in a.cf.system.parameters:
+            lines += [f"{k} =", _matrix(a.params[k])]
+        if "Q" in a.params:  # the preload terms come from the reference contact forces
+            lines += ["f_0 (reference contact forces, in the contact frames; Q and U follow from them) =",
+                      _matrix(a.grasp.preload_forces())]
         lines += ["```", "", "Named blocks (symbolic, then on these numbers):", "", "```"]
-        lines += definition_lines(a.cf, "text")
+        named = [a.cf.system.named_blocks[n] for n in a.cf.names]
+        lines += definition_lines(a.cf, "text", for_maps=named)
         lines += [m for m in map_lines(a.cf, "text") if "#" in m]
         for name in a.numeric.names:
             lines += [f"{name} =", _matrix(a.numeric.named(name))]
@@ -79,7 +87,7 @@ def summary(analyses: list) -> str:
               "|---|" + "---|" * len(analyses)]
     caps = [a.capabilities() for a in analyses]
     for key in caps[0]:
-        cells = [np.array2string(c[key], precision=4) if isinstance(c[key], np.ndarray) else str(c[key])
+        cells = [_matrix(c[key]) if isinstance(c[key], np.ndarray) else str(c[key])
                  for c in caps]
         lines.append(f"| {key} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -99,22 +107,34 @@ def run_example(name: str, out_dir=None) -> str:
             fname = f"{name}-{a.label.replace(' ', '-')}.png"
             (figures.grasp_figure if a.grasp.planar else figures.grasp_figure_3d)(a, out / fname)
             images.append(f"![{a.label}]({fname})")
-        (out / "report.md").write_text(text + "\n" + "\n\n".join(images) + "\n")
+        files.write(out / "report.md", text + "\n" + "\n\n".join(images) + "\n")
     return text
 
 
-def symbolic_example(name: str) -> str:
-    """The named blocks of an example's entry-level symbolic model, in closed form."""
-    import sympy as sp
-
+def symbolic_example(name: str, progress=None):
+    """The entry-level symbolic model of an example in closed form: an ``ExplicitForm`` whose
+    ``text``, ``latex``, ``latex_document`` and ``markdown`` print its parameters and named
+    blocks in the example's own symbols. ``progress`` (a callable taking a line) hears each step.
+    """
+    say = progress or (lambda line: None)
     if name not in examples.SYMBOLIC:
         raise ModelError(f"example {name!r} has no symbolic model; those with one: {sorted(examples.SYMBOLIC)}")
-    system, params, symbols = examples.SYMBOLIC[name]()
+    system, params, _ = examples.SYMBOLIC[name]()
+    say(f"{name}: GEROME-B on {system.title}")
     cf = canonical_form(system)
+    say(f"{name}: the named blocks on the explicit G, J, K_c, K_q (exact rational functions)")
     form = cf.explicit(params)
-    lines = [f"{name}, symbols {', '.join(symbols)}; {system.title}", ""]
-    for key in ("G", "J"):
-        lines += [f"{key} =", sp.pretty(params[key]), ""]
-    for n in form.names:
-        lines += [f"{n} =", sp.pretty(form.named(n)), ""]
-    return "\n".join(lines)
+    say(f"{name}: {len(form.computed)} named blocks in closed form")
+    return form
+
+
+SYMBOLIC_FILES = ("closed-forms.tex", "closed-forms-fragment.tex", "closed-forms.md")
+
+
+def write_symbolic(form, out_dir, command: str) -> list:
+    r"""Write the closed forms into ``out_dir``: a complete LaTeX document, the ``align*``
+    fragment to ``\input`` in a paper, and Markdown. Returns the paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    texts = (form.latex_document(command), form.latex(), form.markdown())
+    return [files.write(out / f, t) for f, t in zip(SYMBOLIC_FILES, texts, strict=True)]

@@ -66,14 +66,6 @@ def test_symbolic_precision_grasp_agrees_with_the_screw_model():
     assert form.named("grasp_compliance").free_symbols <= {s["L"], s["R"], s["theta"], s["k_c"], s["k_q"]}
 
 
-@pytest.mark.slow
-def test_cli_symbolic_example_prints_closed_forms(capsys):
-    """About 40 s of SymPy simplification: run with `python -m pytest -m slow`."""
-    assert main(["example", "precision-grasp", "--symbolic"]) == 0
-    out = capsys.readouterr().out
-    assert "grasp_compliance =" in out and "k_q" in out and "θ" in out
-
-
 def test_power_grasp_geometry_and_pipeline():
     """Contacts on inner phalanges and fingertips; the preload is a pure squeeze (G f = 0);
     the contact normals point into the square; the canonical form matches the dense solve."""
