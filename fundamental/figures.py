@@ -8,9 +8,11 @@ Figure functions take the results they draw (duck-typed) and a path; ``save`` wr
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 
+from . import files
 from .analysis.taxonomy import unique_patterns
 from .core.tolerance import numeric_rank
 from .robots import kinematics as K
@@ -30,8 +32,11 @@ def pyplot():
 def save(fig, path, dpi: int = 120):
     """Lay out ``fig``, write it to ``path`` and free it."""
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    pyplot().close(fig)
+    fmt = Path(path).suffix.lstrip(".") or "png"
+    try:
+        files.write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt), "figure")
+    finally:
+        pyplot().close(fig)
 
 
 # -- grasps -------------------------------------------------------------------------------------
@@ -85,13 +90,15 @@ def grasp_figure(analysis, path):
         tips = [np.asarray(ct.position, dtype=float)[:2] for ct in grasp.contacts
                 if ct.chain == chain.name and ct.link == len(chain.joints) - 1]
         xy = np.array(pts + tips[:1])
-        ax.plot(xy[:, 0], xy[:, 1], "-o", color="tab:blue", lw=4, ms=6)
+        ax.plot(xy[:, 0], xy[:, 1], "-o", color="tab:blue", lw=4, ms=6,
+                label="links and joints" if chain is grasp.chains[0] else None)
     at = 0
     for ct, B in zip(grasp.contacts, grasp.B, strict=True):
         p = np.asarray(ct.position, dtype=float)[:2]
         R = frame_rotation(ct.frame, True, "contact frame")[:2, :2]
-        for axis, color in ((0, "tab:red"), (1, "tab:green")):
-            ax.arrow(*p, *(0.25 * R[:, axis]), color=color, width=0.005, head_width=0.04)
+        for axis, color, what in ((0, "tab:red", "x (tangent)"), (1, "tab:green", "y (normal)")):
+            ax.arrow(*p, *(0.25 * R[:, axis]), color=color, width=0.005, head_width=0.04,
+                     label=f"contact frame {what}" if ct is grasp.contacts[0] else None)
         c = B.shape[1]
         for k in range(basis.shape[1]):
             w = B[[0, 1, 5], :] @ basis[at:at + c, k]
@@ -100,9 +107,19 @@ def grasp_figure(analysis, path):
                      label=f"internal force {k + 1}" if ct is grasp.contacts[0] else None)
         at += c
     ax.set_aspect("equal")
-    ax.set_title(f"{grasp.name}: {analysis.label}")
-    ax.legend(loc="lower right", fontsize=8)
+    ax.set(xlabel="x (length unit of the example)", ylabel="y", title=f"{grasp.name}, {analysis.label}:\n"
+           "a basis of the controllable internal forces")
+    ax.legend(loc="lower right", fontsize=7)
     save(fig, path, dpi=120)
+
+
+def _equal_3d(ax, points):
+    """Equal scale on the three axes (a sphere looks round): one cube around the points."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    centre, half = (pts.max(0) + pts.min(0)) / 2, max(float(np.ptp(pts, axis=0).max()) / 2, 1e-9)
+    ax.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] - half, centre[1] + half),
+           zlim=(centre[2] - half, centre[2] + half))
+    ax.set_box_aspect((1, 1, 1))
 
 
 def grasp_figure_3d(analysis, path):
@@ -119,30 +136,31 @@ def grasp_figure_3d(analysis, path):
     centre = np.asarray(grasp.object_position, dtype=float)
     shape = getattr(grasp, "object_shape", None)
     scale = shape[1] if shape else 0.05
+    drawn = [centre - scale, centre + scale]
     if shape and shape[0] == "sphere":
         a, b = np.mgrid[0:2 * np.pi:24j, 0:np.pi:12j]
         ax.plot_wireframe(centre[0] + scale * np.cos(a) * np.sin(b), centre[1] + scale * np.sin(a) * np.sin(b),
-                          centre[2] + scale * np.cos(b), color="0.7", lw=0.5)
+                          centre[2] + scale * np.cos(b), color="0.7", lw=0.5, label="object")
     at = 0
     for i, (ct, B) in enumerate(zip(grasp.contacts, grasp.B, strict=True)):
         if hasattr(grasp.hand, "chain_points"):
             pts = grasp.hand.chain_points(ct)
-            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color="tab:blue", lw=3, ms=3)
+            drawn.append(pts)
+            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color="tab:blue", lw=3, ms=3,
+                    label="finger joints" if i == 0 else None)
         p = np.asarray(grasp.hand.position(ct), dtype=float)
         R = frame_rotation(ct.frame, False, "contact frame")
-        ax.quiver(*p, *(0.5 * scale * R[:, 2]), color="tab:green")
+        ax.quiver(*p, *(0.5 * scale * R[:, 2]), color="tab:green", label="contact normal (z)" if i == 0 else None)
         c = B.shape[1]
         for k in range(basis.shape[1]):
             f = R @ (B @ basis[at:at + c, k])[:3]
             ax.quiver(*p, *(scale * f / max(np.abs(basis[:, k]).max(), 1e-12)), color=FORCE_COLORS[k],
                       label=f"internal force {k + 1}" if i == 0 else None)
         at += c
-    ax.set_title(f"{grasp.name}: {analysis.label}")
-    ax.legend(loc="upper left", fontsize=8)
-    try:
-        ax.set_box_aspect((1, 1, 1))
-    except AttributeError:
-        pass
+    ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)",
+           title=f"{grasp.name}, {analysis.label}:\ncontrollable internal forces (first three directions)")
+    _equal_3d(ax, np.vstack([np.reshape(d, (-1, 3)) for d in drawn]))
+    ax.legend(loc="upper left", fontsize=7)
     save(fig, path, dpi=120)
 
 
@@ -181,6 +199,7 @@ def labyrinth(tax, path):
         ax.text(-0.02, -depth, level, ha="right", va="center", fontsize=10, weight="bold")
     ax.set_xlim(-0.15, 1.05)
     ax.set_ylim(-len(levels) + 0.5, 0.5)
+    ax.set_title("the taxonomic labyrinth: feasible patterns of nullity per level (edges: one extends the other)")
     ax.axis("off")
     save(fig, path, dpi=110)
 
@@ -204,7 +223,11 @@ def _ellipsoids_3d(ellipsoids_by_design: dict, path):
                 basis = np.hstack([U, np.zeros((3, 3 - U.shape[1]))])[:, :3]
                 pts = np.einsum("ij,jkl->ikl", basis @ shape, sphere)
                 ax.plot_wireframe(pts[0], pts[1], pts[2], color=f"C{k}", lw=0.4, label=name)
-            ax.set_title(f"{kind}: {title}")
+            names = ("u_x", "u_y", "u_z") if rows == [0, 1, 2] else ("phi_x", "phi_y", "phi_z")
+            if kind == "force":
+                names = ("f_x", "f_y", "f_z") if rows == [0, 1, 2] else ("m_x", "m_y", "m_z")
+            ax.set(xlabel=names[0], ylabel=names[1], zlabel=names[2], title=f"{kind} ellipsoid: {title}")
+            _equal_3d(ax, list(itertools.product(ax.get_xlim3d(), ax.get_ylim3d(), ax.get_zlim3d())))
             ax.legend(fontsize=7)
     save(fig, path, dpi=110)
 
@@ -233,7 +256,7 @@ def ellipsoids(ellipsoids_by_design: dict, path, planar: bool):
                 ax.plot(pts[0], pts[1], color=f"C{k}", label=name)
             ax.set_xlabel(labels[kind][i])
             ax.set_ylabel(labels[kind][j])
-            ax.set_title(f"{kind}")
+            ax.set_title(f"{kind} ellipse")
             ax.set_aspect("equal", adjustable="datalim")
             ax.legend(fontsize=7)
     save(fig, path, dpi=110)
@@ -276,12 +299,15 @@ def slope(mus, curves, table, path):
 
 
 def controllability(rows, path):
-    """n_c - 6 against rank R_f per contact set."""
+    """Per contact set: the internal forces (n_c - 6), the steerable ones (R_f's part in ker G_b)
+    and every direction the joints move the forces in (rank R_f, geometric terms included)."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = plt.subplots(figsize=(8, 4.2))
     x = np.arange(len(rows))
-    ax.bar(x - 0.2, [r.internal for r in rows], 0.4, label="n_c - 6 (internal forces)")
-    ax.bar(x + 0.2, [r.rank_geometric for r in rows], 0.4, label="rank R_f (controllable)")
+    ax.bar(x - 0.27, [r.internal for r in rows], 0.27, label="n_c - 6 = dim ker G_b (internal forces)")
+    ax.bar(x, [r.rank_internal for r in rows], 0.27, label="steerable internal forces (R_f on ker G_b)")
+    ax.bar(x + 0.27, [r.rank_geometric for r in rows], 0.27, label="rank R_f (all force changes, geometric terms)")
     ax.set_xticks(x, [r.case for r in rows], rotation=20, ha="right", fontsize=8)
-    ax.legend()
+    ax.set(ylabel="dimension", title="contact-force controllability from the joint references q_r")
+    ax.legend(fontsize=8)
     save(fig, path)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import figures
+from .. import figures, files
 from ..analysis.forces import side_by_side
 from ..core.tolerance import numeric_rank
 from . import locomanipulation as lm
@@ -48,7 +48,7 @@ def push_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out=
                  f"rigid-body one")
     out = _out(out)
     if out:
-        (out / "push.md").write_text(text + "\n")
+        files.write(out / "push.md", text + "\n")
         figures.push(rows, cones, out / "push.png")
         text += f"\n\nwrote {out / 'push.md'} and {out / 'push.png'}"
     return text
@@ -74,7 +74,7 @@ def slope_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out
                  + "\n".join([head, "|---" * (len(mus) + 1) + "|"] + rows))
     out = _out(out)
     if out:
-        (out / "slope.md").write_text(text + "\n")
+        files.write(out / "slope.md", text + "\n")
         figures.slope(mus, curves, table, out / "slope.png")
         text += f"\n\nwrote {out / 'slope.md'} and {out / 'slope.png'}"
     return text
@@ -113,16 +113,25 @@ def forces_report(stance, objectives=("margin", "min_norm", "barrier"), cones=("
 def controllability_report(robot, out=None) -> str:
     """The controllability table (and, with ``out``, its Markdown and figure files)."""
     rows = lm.controllability(robot)
-    lines = ["| contacts | n_c | n_c - 6 | rank R_f (no geometric terms) | rank R_f | rank [R_f; R_xg] | "
-             "rank R_f + 3 |", "|---|---|---|---|---|---|---|"]
+    lines = ["| contacts | n_c: force components | n_c - 6 = dim ker G_b: internal forces "
+             "| no geometric terms: rank R_f (steerable internal forces) "
+             "| with geometric and gravity terms: rank R_f (force changes the joints can make) "
+             "| of which internal: rank of R_f projected on ker G_b "
+             "| forces and CoM: rank [R_f; R_g] | rank R_f + 3 (an independent CoM) |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r.case} | {r.n_c} | {r.internal} | {r.rank_rigid} | {r.rank_geometric} | "
-                     f"{r.rank_with_com} | {r.expected_with_com} |")
-    text = ("contact-force controllability: a rank below n_c - 6 means internal forces the joints "
-            "cannot steer\n\n" + "\n".join(lines))
+                     f"{r.rank_internal} | {r.rank_with_com} | {r.expected_with_com} |")
+    text = ("Contact-force controllability: how many independent directions the joint references q_r move the "
+            "contact forces in (rank R_f, R_f = M[f, q_r]).\n"
+            "Without geometric terms R_f lies in ker G_b (the forces stay in equilibrium with the same load), so "
+            "rank R_f <= n_c - 6, and a rank below n_c - 6 means internal forces the joints cannot steer.\n"
+            "With the geometric and gravity terms a change of posture also changes the load the base carries "
+            "(G_b R_f != 0): rank R_f may exceed n_c - 6, and its internal part (projected on ker G_b) is what "
+            "compares with n_c - 6. R_g = M[x_g, q_r] moves the centre of mass.\n\n" + "\n".join(lines))
     out = _out(out)
     if out:
-        (out / "controllability.md").write_text(text + "\n")
+        files.write(out / "controllability.md", text + "\n")
         figures.controllability(rows, out / "controllability.png")
         text += f"\n\nwrote {out / 'controllability.md'} and {out / 'controllability.png'}"
     return text

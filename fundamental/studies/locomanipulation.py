@@ -17,7 +17,7 @@ import numpy as np
 
 from ..analysis import forces
 from ..analysis.forces import optimize, unit
-from ..core.tolerance import numeric_rank
+from ..core.tolerance import null_basis, numeric_rank
 from ..robots.humanoid import Humanoid
 
 G0 = 9.81
@@ -164,9 +164,10 @@ class Controllability:
     n_c: int
     internal: int          # n_c - 6: the dimension of ker G_b for full-rank G_b
     rank_rigid: int        # rank R_f, no geometric or gravity terms
-    rank_geometric: int    # rank R_f with them
+    rank_geometric: int    # rank R_f with them (R_f may leave ker G_b: G_b R_f balances the change of load)
+    rank_internal: int     # rank of R_f's projection on ker G_b with them: the steerable internal forces
     rank_with_com: int     # rank [R_f; M[x_g, q_r]] with them
-    expected_with_com: int
+    expected_with_com: int  # rank R_f + 3: what independent CoM directions would add
 
 
 def controllability(robot: Humanoid, cases=None) -> list:
@@ -178,7 +179,9 @@ def controllability(robot: Humanoid, cases=None) -> list:
         cf = stance.canonical()
         R_f, R_g = cf.map("f", "q_r"), cf.map("x_g", "q_r")
         rk = numeric_rank(R_f)
+        internal = null_basis(stance.G_b).T @ R_f  # coordinates of R_f's internal part in ker G_b
         rows.append(Controllability(name, stance.n_c, stance.n_c - 6, numeric_rank(plain), rk,
+                                    numeric_rank(internal, scale=float(np.abs(R_f).max())),
                                     numeric_rank(np.vstack([R_f / np.abs(R_f).max(), R_g / np.abs(R_g).max()])), rk + 3))
     return rows
 

@@ -92,7 +92,7 @@ def test_humanoid_cli(tmp_path, capsys):
     assert main(["humanoid", "controllability", "--out", str(tmp_path)]) == 2  # not empty: refused
     assert "--out" in capsys.readouterr().err
     assert main(["humanoid", "controllability", "--out", str(tmp_path / "ctrl")]) == 0
-    assert "| feet + hands | 30 | 24 | 12 | 14 | 15 | 17 |" in capsys.readouterr().out
+    assert "| feet + hands | 30 | 24 | 12 | 14 | 12 | 15 | 17 |" in capsys.readouterr().out
     # one stance from the command line: docs/theory/flme.md's TALOS ranks, equilibrium, derivatives
     assert main(["humanoid", "stance", "--contacts", "feet,hands"]) == 0
     out = capsys.readouterr().out
