@@ -7,7 +7,7 @@ contact stiffness). Per contact set: a constitutive row and one congruence row p
 floating body: an equilibrium row; per chain set: a joint equilibrium and its actuation rows,
 and, with ``com``, a centre-of-mass row. ``grasp`` and ``humanoid`` are presets of it.
 
-Signs: f_k is the force the chain side of contact set k exerts on the touched body B.
+Signs: f_k is the force the chain side of contact set k exerts on the touched body B::
 
     contact            f_k - K_k c_k + K_k c_kB = 0            (c_kB only if B floats)
     chain congruence   c_k - J_k q_A - G_{R,k}^T u_R = 0       (u_R only if the root R floats)

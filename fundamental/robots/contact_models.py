@@ -2,14 +2,14 @@
 hands and humanoids).
 
 In the contact frame, whose z axis is the contact normal (a planar grasp's normal is its y
-axis), a wrench is (f_x, f_y, f_z, m_x, m_y, m_z). A model transmits:
+axis), a wrench is (f_x, f_y, f_z, m_x, m_y, m_z). A model transmits::
 
-| model          | also called | spatial components            | planar components  |
-|----------------|-------------|-------------------------------|--------------------|
-| frictionless   |             | f_z (1)                       | f_y (1)            |
-| hard_finger    | point       | f_x, f_y, f_z (3)             | f_x, f_y (2)       |
-| soft_finger    |             | f_x, f_y, f_z, m_z (4)        | (none in a plane)  |
-| complete       | surface     | all six (6)                   | f_x, f_y, m_z (3)  |
+    | model          | also called | spatial components            | planar components  |
+    |----------------|-------------|-------------------------------|--------------------|
+    | frictionless   |             | f_z (1)                       | f_y (1)            |
+    | hard_finger    | point       | f_x, f_y, f_z (3)             | f_x, f_y (2)       |
+    | soft_finger    |             | f_x, f_y, f_z, m_z (4)        | (none in a plane)  |
+    | complete       | surface     | all six (6)                   | f_x, f_y, m_z (3)  |
 
 Grasps (``robots.hands``) express the components in the contact frame; humanoids
 (``robots.humanoid``) in world axes at the contact point, the soft finger's moment being the one

@@ -66,7 +66,7 @@ class HumanoidContact:
     4-D) or "surface" (= complete, 6-D wrench). ``offset``: the contact point in
     the frame. ``normal``: the environment's surface normal, pointing into the robot, in the
     world. ``half_size``: the sole's half length and width (surface contacts: the CoP bounds).
-    ``torsion``: soft-finger torsion coefficient (|moment about n| <= torsion * normal force).
+    ``torsion``: soft-finger torsion coefficient (the moment about n at most torsion times the normal force, in magnitude).
     """
     frame: str
     kind: str = "point"

@@ -1,0 +1,45 @@
+"""Build the documentation site: the theory pages, getting started, the API reference from the
+docstrings, and the notebooks, executed at build time (they ship without outputs).
+
+    python docs/build.py [--out DIR]    # default docs/_build/html; open DIR/index.html
+    python docs/build.py --no-execute   # the notebooks as they are (without outputs): quick
+
+Warnings are errors (a broken link, a docstring Sphinx cannot read, a notebook cell that
+fails). The sources are assembled in a temporary folder (docs/ and notebooks/ side by side), so
+the build writes nothing but DIR.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main(argv=None) -> int:
+    """Assemble the sources and run Sphinx with warnings as errors; the exit status is Sphinx's."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(ROOT / "docs" / "_build" / "html"), help="the HTML folder")
+    ap.add_argument("--no-execute", action="store_true", help="do not run the notebooks (quick, no outputs)")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    if out.is_symlink():
+        print(f"--out {out}: is a symbolic link; give the real folder", file=sys.stderr)
+        return 2
+    from sphinx.cmd.build import build_main
+
+    with tempfile.TemporaryDirectory(prefix="fundamental-docs-") as tmp:
+        src = Path(tmp) / "src"
+        shutil.copytree(ROOT / "docs", src, ignore=shutil.ignore_patterns("_build"))
+        shutil.copytree(ROOT / "notebooks", src / "notebooks", ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+        options = ["-D", "nb_execution_mode=off"] if args.no_execute else []
+        return build_main(["-W", "--keep-going", "-q", "-b", "html", "-d", str(Path(tmp) / "doctrees"),
+                           *options, str(src), str(out)])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
