@@ -2,17 +2,9 @@
 floating object and one chain set (the hand), in the names of docs/theory/fge.md.
 
 The base (rigid joints) has the contact, hand-equilibrium, object-equilibrium and the two
-congruence rows; its command is the pair (q, tau). Each actuation level (``actuation``) adds
-rows and moves the command one step down::
-
-    elastic_joints    tau + K_q q - K_q q_r = 0                        command (q_r, tau)
-    synergy           x - S sigma = 0,  -S^T y + eta - Sigma sigma = 0  command (sigma, eta)
-                      where (x, y) is the command before it
-    elastic_synergy   eta + K_sigma sigma - K_sigma sigma_r = 0         command (sigma_r, eta)
-    adaptive_synergy  tau - R^T eta + E q = 0 (joint springs E, tendon tensions eta),
-                      R q - sigma = 0 (tendon routing R)                command (sigma, eta)
-                      on rigid joints: q = S_a sigma - C_a tau with S_a = E^-1 R^T (R E^-1 R^T)^-1
-                      and C_a = E^-1 - S_a R E^-1 (docs/theory/design.md)
+congruence rows; its command is the pair (q, tau). Each actuation level adds rows and moves
+the command one step down; the table of levels, their rows and commands is in
+``fundamental.models.actuation``.
 """
 
 from __future__ import annotations
