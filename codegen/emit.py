@@ -17,7 +17,7 @@ import numpy as np
 
 from fundamental.core.params import random_params
 from fundamental.core.sizes import size_values
-from fundamental.core.tolerance import C_PIVOT_RTOL, RESIDUAL_RTOL
+from fundamental.core.tolerance import C_PIVOT_RTOL, RESIDUAL_RTOL, STRUCTURE_RTOL, SYMMETRY_RTOL
 from fundamental.errors import ParameterError
 from fundamental.templating import render
 from fundamental.version import __version__
@@ -207,6 +207,11 @@ def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", na
         test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},
         n_instructions=fn.n_instructions(),
         singular_inputs=singular_inputs(cf, spec),
+        spd_inputs=_spd(cf), packed_offsets=_offsets(spec), packed_size=sum(i.nnz for i in spec.inputs),
+        scratch_size=max([i.rows * i.rows for i in spec.inputs if i.name in _spd(cf)], default=0),
+        symmetry_rtol=SYMMETRY_RTOL, structure_rtol=STRUCTURE_RTOL,
+        raw_work_size=fn.sz_w() + spec.n_pivots + spec.n_residuals + sum(i.nnz for i in spec.inputs)
+        + max([i.rows * i.rows for i in spec.inputs if i.name in _spd(cf)], default=0),
         in_params=", ".join(f"const double *{i.name}" for i in spec.inputs),
         out_params=", ".join(f"double *{o.name}" for o in spec.outputs),
     )
@@ -219,15 +224,29 @@ def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", na
         "README.md": render("README.md.j2", **ctx),
     }
     work = fn.sz_w() + spec.n_pivots + spec.n_residuals
-    return write_atomically(out, rendered, manifest(cf, spec, list(rendered), resolved, work, command))
+    return write_atomically(out, rendered, manifest(cf, spec, list(rendered), resolved, work, command,
+                                                    ctx["raw_work_size"]))
 
 
-def manifest(cf, spec, files, structure, work_size: int, command: str) -> dict:
+def _spd(cf) -> set:
+    """The stiffnesses among the parameters (declared symmetric positive definite)."""
+    return {n for n, p in cf.system.parameters.items() if p.structure == "spd"}
+
+
+def _offsets(spec) -> dict:
+    """Where each input's packed values start in the packed block of the host entry point."""
+    out, at = {}, 0
+    for i in spec.inputs:
+        out[i.name], at = at, at + i.nnz
+    return out
+
+
+def manifest(cf, spec, files, structure, work_size: int, command: str, raw_work_size: int) -> dict:
     """What ``build.load`` needs to call the evaluator from Python, and to trust the folder."""
-    spd = {n for n, p in cf.system.parameters.items() if p.structure == "spd"}
+    spd = _spd(cf)
     zero = {n: list(graph.shape_at(cf.system.parameters[n], spec.sizes)) for n, k in structure.items() if k == "zero"}
     return {
-        "version": MANIFEST_VERSION, "command": command, "work_size": work_size,
+        "version": MANIFEST_VERSION, "command": command, "work_size": work_size, "raw_work_size": raw_work_size,
         "zero": sorted(zero), "zero_shapes": zero,
         "name": spec.name, "shape": spec.shape, "title": spec.title, "files": files,
         "inputs_of_map": list(spec.inputs_of_map), "sizes": spec.sizes,

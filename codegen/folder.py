@@ -25,7 +25,7 @@ from pathlib import Path
 from fundamental.errors import ParameterError
 
 MANIFEST = ".fundamental-codegen.json"
-MANIFEST_VERSION = 2
+MANIFEST_VERSION = 3  # 3: the host entry points (raw inputs checked in C) and raw_work_size
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 FILE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 LIBRARY = re.compile(r"lib(?P<name>[A-Za-z][A-Za-z0-9_]*)-[0-9a-f]{12}\.so")
@@ -139,6 +139,7 @@ def _check_manifest(meta, path):
     if set(hashes) != set(meta["files"]):
         raise ParameterError(f"{path}: the hashes do not cover the files; regenerate the evaluator")
     _field(meta, "work_size", int, path)
+    _field(meta, "raw_work_size", int, path)
     for key in ("inputs", "outputs"):
         for item in _field(meta, key, list, path):
             n = _field(item, "name", str, path)

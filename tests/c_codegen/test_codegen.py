@@ -88,7 +88,7 @@ def test_batch_form_and_error_status(generated):
         ev(ps[1])
 
 
-def test_no_mutable_globals_no_io_two_entry_points(generated):
+def test_no_mutable_globals_no_io_four_entry_points(generated):
     for k, (d, *_rest) in generated.items():
         src = (d / f"ev{k}.c").read_text()
         assert "#include <stdio.h>" not in src and not re.search(r"\b(printf|malloc|calloc|free|fopen)\s*\(", src)
@@ -98,7 +98,7 @@ def test_no_mutable_globals_no_io_two_entry_points(generated):
         kinds = {line.split()[-1]: line.split()[-2] for line in syms if len(line.split()) >= 2}
         assert not [n for n, t in kinds.items() if t in "DdBbCGgSs"], syms  # data, bss, common
         exported = sorted(n for n, t in kinds.items() if t == "T")
-        assert exported == [f"ev{k}_eval", f"ev{k}_eval_batch"]
+        assert exported == [f"ev{k}_eval", f"ev{k}_eval_batch", f"ev{k}_eval_batch_raw", f"ev{k}_eval_raw"]
 
 
 @pytest.mark.parametrize("k", [0, 1])

@@ -13260,3 +13260,150 @@ long allegro_cfge_eval_batch(long count, const double *G, const double *J, const
   }
   return failed;
 }
+
+/* -- Host entry points: raw inputs, checked here -------------------------------------------
+   What a foreign caller (the Python loader) passes as it holds it: every input a dense
+   row-major rows x cols array. Each is checked as the loader would check it (finite; declared
+   structure; a stiffness symmetric and positive definite), packed into the work buffer, and
+   evaluated. Needs ALLEGRO_CFGE_RAW_WORK_SIZE doubles of work. */
+static int allegro_cfge_take(const double *a, int rows, int cols, int kind, int spd, double *packed,
+                           double *scratch) {
+  int i, j, k, n = 0;
+  if (kind == 1) { /* diagonal: finite, zero off the diagonal, and positive on it for a stiffness */
+    for (i = 0; i < rows; ++i)
+      for (j = 0; j < cols; ++j) {
+        double x = a[i * cols + j];
+        if (!isfinite(x)) return ALLEGRO_CFGE_BAD_NONFINITE;
+        if (i != j && x != 0.0) return ALLEGRO_CFGE_BAD_STRUCTURE;
+      }
+    for (i = 0; i < rows; ++i) {
+      if (spd && !(a[i * cols + i] > 0.0)) return ALLEGRO_CFGE_BAD_INDEFINITE;
+      packed[n++] = a[i * cols + i];
+    }
+    return 0;
+  }
+  if (kind == 2 || spd) { /* symmetric: to STRUCTURE_RTOL of the largest entry, or (a stiffness) in norm */
+    double largest = 0.0, norm = 0.0, worst = 0.0, fro = 0.0;
+    for (i = 0; i < rows; ++i)
+      for (j = 0; j <= i; ++j) {
+        double x = a[i * cols + j], y = a[j * cols + i], d = x - y;
+        if (!isfinite(x) || !isfinite(y)) return ALLEGRO_CFGE_BAD_NONFINITE;
+        if (fabs(x) > largest) largest = fabs(x);
+        if (fabs(y) > largest) largest = fabs(y);
+        norm += (i == j) ? x * x : x * x + y * y;
+        fro += 2.0 * d * d;
+        if (fabs(d) > worst) worst = fabs(d);
+      }
+    if (kind == 2 && worst > ALLEGRO_CFGE_STRUCTURE_RTOL * (largest > 1e-300 ? largest : 1e-300))
+      return ALLEGRO_CFGE_BAD_STRUCTURE;
+    if (spd && sqrt(fro) > ALLEGRO_CFGE_SYMMETRY_RTOL * (sqrt(norm) > 1e-300 ? sqrt(norm) : 1e-300))
+      return ALLEGRO_CFGE_BAD_ASYMMETRIC;
+  } else {
+    for (k = 0; k < rows * cols; ++k)
+      if (!isfinite(a[k])) return ALLEGRO_CFGE_BAD_NONFINITE;
+  }
+  if (spd) { /* Cholesky of the lower triangle, as LAPACK's potrf reads it */
+    for (j = 0; j < rows; ++j) {
+      double s = a[j * cols + j];
+      for (k = 0; k < j; ++k) s -= scratch[j * rows + k] * scratch[j * rows + k];
+      if (!(s > 0.0)) return ALLEGRO_CFGE_BAD_INDEFINITE;
+      scratch[j * rows + j] = sqrt(s);
+      for (i = j + 1; i < rows; ++i) {
+        double t = a[i * cols + j];
+        for (k = 0; k < j; ++k) t -= scratch[i * rows + k] * scratch[j * rows + k];
+        scratch[i * rows + j] = t / scratch[j * rows + j];
+      }
+    }
+  }
+  if (kind == 2)
+    for (j = 0; j < cols; ++j)
+      for (i = j; i < rows; ++i) packed[n++] = a[i * cols + j];
+  else
+    for (j = 0; j < cols; ++j)
+      for (i = 0; i < rows; ++i) packed[n++] = a[i * cols + j];
+  return 0;
+}
+
+/* Every input taken into packed (see take); the first refused one's index in *which. */
+static int allegro_cfge_take_all(const double *const *raw, double *packed, double *scratch, int *which) {
+  int rc;
+  rc = allegro_cfge_take(raw[0], 6, 12, 0, 0,
+                       packed + 0, scratch);
+  if (rc) {
+    if (which) *which = 0;
+    return rc;
+  }
+  rc = allegro_cfge_take(raw[1], 12, 16, 0, 0,
+                       packed + 72, scratch);
+  if (rc) {
+    if (which) *which = 1;
+    return rc;
+  }
+  rc = allegro_cfge_take(raw[2], 12, 12, 1, 1,
+                       packed + 264, scratch);
+  if (rc) {
+    if (which) *which = 2;
+    return rc;
+  }
+  rc = allegro_cfge_take(raw[3], 16, 16, 1, 1,
+                       packed + 276, scratch);
+  if (rc) {
+    if (which) *which = 3;
+    return rc;
+  }
+  rc = allegro_cfge_take(raw[4], 16, 2, 0, 0,
+                       packed + 292, scratch);
+  if (rc) {
+    if (which) *which = 4;
+    return rc;
+  }
+  rc = allegro_cfge_take(raw[5], 2, 2, 1, 1,
+                       packed + 324, scratch);
+  if (rc) {
+    if (which) *which = 5;
+    return rc;
+  }
+  return 0;
+}
+
+int allegro_cfge_eval_raw(const double *const *raw, double *const *out, double *work, int *which) {
+  double *packed = work + ALLEGRO_CFGE_WORK_SIZE, *scratch = packed + ALLEGRO_CFGE_PACKED_SIZE;
+  int rc = allegro_cfge_take_all(raw, packed, scratch, which);
+  if (rc) return rc;
+  return allegro_cfge_eval(
+      packed + 0,
+      packed + 72,
+      packed + 264,
+      packed + 276,
+      packed + 292,
+      packed + 324,
+      out[0],
+      out[1],
+      out[2],
+      out[3],
+      work);
+}
+
+long allegro_cfge_eval_batch_raw(long first, long count, const double *const *raw, double *const *out,
+                               double *work, int *status) {
+  const double *in_n[6];
+  double *out_n[4];
+  long n, failed = 0;
+  for (n = first; n < first + count; ++n) {
+    int rc;
+    in_n[0] = raw[0] + n * 72;
+    in_n[1] = raw[1] + n * 192;
+    in_n[2] = raw[2] + n * 144;
+    in_n[3] = raw[3] + n * 256;
+    in_n[4] = raw[4] + n * 32;
+    in_n[5] = raw[5] + n * 4;
+    out_n[0] = out[0] + n * ALLEGRO_CFGE_C_G_SIZE;
+    out_n[1] = out[1] + n * ALLEGRO_CFGE_T_F_SIZE;
+    out_n[2] = out[2] + n * ALLEGRO_CFGE_R_F_SIZE;
+    out_n[3] = out[3] + n * ALLEGRO_CFGE_R_U_SIZE;
+    rc = allegro_cfge_eval_raw(in_n, out_n, work, 0);
+    if (status) status[n] = rc;
+    if (rc != ALLEGRO_CFGE_OK) ++failed;
+  }
+  return failed;
+}

@@ -6,8 +6,10 @@
    canonical-form inputs: w_e, sigma_r; maps M[a, b] = d a / d b (docs/theory/canonical-forms.md)
    code shape: sx (flattened scalar code)
 
-   One entry point, allegro_cfge_eval: const double* inputs, double* outputs, a caller-owned work
-   buffer of ALLEGRO_CFGE_WORK_SIZE doubles. No allocation, no mutable globals, no I/O.
+   The embedded entry point, allegro_cfge_eval: const double* inputs (packed), double* outputs, a
+   caller-owned work buffer of ALLEGRO_CFGE_WORK_SIZE doubles; allegro_cfge_eval_batch for many. The host
+   entry points allegro_cfge_eval_raw and allegro_cfge_eval_batch_raw take dense row-major inputs and check
+   them first (what the Python loader calls). No allocation, no mutable globals, no I/O.
 */
 #ifndef ALLEGRO_CFGE_H
 #define ALLEGRO_CFGE_H
@@ -77,6 +79,27 @@ int allegro_cfge_eval(const double *G, const double *J, const double *K_c, const
    receives each instance's return code; returns the number of instances that failed. */
 long allegro_cfge_eval_batch(long count, const double *G, const double *J, const double *K_c, const double *K_q, const double *S, const double *K_sigma,
     double *C_g, double *T_f, double *R_f, double *R_u, double *work, int *status);
+
+/* Host entry points (what the Python loader calls): every input a dense row-major rows x cols
+   array, in the order above, checked and packed here (finite; the declared structure, to
+   ALLEGRO_CFGE_STRUCTURE_RTOL; a stiffness symmetric to ALLEGRO_CFGE_SYMMETRY_RTOL and positive
+   definite), then evaluated. An input that fails returns a ALLEGRO_CFGE_BAD_* code, its index in
+   *which (if not NULL). The work buffer holds ALLEGRO_CFGE_RAW_WORK_SIZE doubles. */
+#define ALLEGRO_CFGE_PACKED_SIZE 326
+#define ALLEGRO_CFGE_RAW_WORK_SIZE 1103  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
+#define ALLEGRO_CFGE_SYMMETRY_RTOL 1e-10
+#define ALLEGRO_CFGE_STRUCTURE_RTOL 1e-12
+#define ALLEGRO_CFGE_BAD_NONFINITE 10   /* an input holds NaN or inf */
+#define ALLEGRO_CFGE_BAD_STRUCTURE 11   /* off the declared pattern (diagonal, symmetric) */
+#define ALLEGRO_CFGE_BAD_ASYMMETRIC 12  /* a stiffness that is not symmetric */
+#define ALLEGRO_CFGE_BAD_INDEFINITE 13  /* a stiffness that is not positive definite */
+int allegro_cfge_eval_raw(const double *const *raw, double *const *out, double *work, int *which);
+
+/* Instances first .. first + count - 1 of raw stacks (input k of instance n at
+   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code; returns how
+   many failed. Ranges that do not overlap may run on threads at once, each with its own work. */
+long allegro_cfge_eval_batch_raw(long first, long count, const double *const *raw, double *const *out,
+                               double *work, int *status);
 
 #ifdef __cplusplus
 }

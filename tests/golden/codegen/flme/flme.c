@@ -44777,3 +44777,184 @@ long flme_eval_batch(long count, const double *G_b, const double *J, const doubl
   }
   return failed;
 }
+
+/* -- Host entry points: raw inputs, checked here -------------------------------------------
+   What a foreign caller (the Python loader) passes as it holds it: every input a dense
+   row-major rows x cols array. Each is checked as the loader would check it (finite; declared
+   structure; a stiffness symmetric and positive definite), packed into the work buffer, and
+   evaluated. Needs FLME_RAW_WORK_SIZE doubles of work. */
+static int flme_take(const double *a, int rows, int cols, int kind, int spd, double *packed,
+                           double *scratch) {
+  int i, j, k, n = 0;
+  if (kind == 1) { /* diagonal: finite, zero off the diagonal, and positive on it for a stiffness */
+    for (i = 0; i < rows; ++i)
+      for (j = 0; j < cols; ++j) {
+        double x = a[i * cols + j];
+        if (!isfinite(x)) return FLME_BAD_NONFINITE;
+        if (i != j && x != 0.0) return FLME_BAD_STRUCTURE;
+      }
+    for (i = 0; i < rows; ++i) {
+      if (spd && !(a[i * cols + i] > 0.0)) return FLME_BAD_INDEFINITE;
+      packed[n++] = a[i * cols + i];
+    }
+    return 0;
+  }
+  if (kind == 2 || spd) { /* symmetric: to STRUCTURE_RTOL of the largest entry, or (a stiffness) in norm */
+    double largest = 0.0, norm = 0.0, worst = 0.0, fro = 0.0;
+    for (i = 0; i < rows; ++i)
+      for (j = 0; j <= i; ++j) {
+        double x = a[i * cols + j], y = a[j * cols + i], d = x - y;
+        if (!isfinite(x) || !isfinite(y)) return FLME_BAD_NONFINITE;
+        if (fabs(x) > largest) largest = fabs(x);
+        if (fabs(y) > largest) largest = fabs(y);
+        norm += (i == j) ? x * x : x * x + y * y;
+        fro += 2.0 * d * d;
+        if (fabs(d) > worst) worst = fabs(d);
+      }
+    if (kind == 2 && worst > FLME_STRUCTURE_RTOL * (largest > 1e-300 ? largest : 1e-300))
+      return FLME_BAD_STRUCTURE;
+    if (spd && sqrt(fro) > FLME_SYMMETRY_RTOL * (sqrt(norm) > 1e-300 ? sqrt(norm) : 1e-300))
+      return FLME_BAD_ASYMMETRIC;
+  } else {
+    for (k = 0; k < rows * cols; ++k)
+      if (!isfinite(a[k])) return FLME_BAD_NONFINITE;
+  }
+  if (spd) { /* Cholesky of the lower triangle, as LAPACK's potrf reads it */
+    for (j = 0; j < rows; ++j) {
+      double s = a[j * cols + j];
+      for (k = 0; k < j; ++k) s -= scratch[j * rows + k] * scratch[j * rows + k];
+      if (!(s > 0.0)) return FLME_BAD_INDEFINITE;
+      scratch[j * rows + j] = sqrt(s);
+      for (i = j + 1; i < rows; ++i) {
+        double t = a[i * cols + j];
+        for (k = 0; k < j; ++k) t -= scratch[i * rows + k] * scratch[j * rows + k];
+        scratch[i * rows + j] = t / scratch[j * rows + j];
+      }
+    }
+  }
+  if (kind == 2)
+    for (j = 0; j < cols; ++j)
+      for (i = j; i < rows; ++i) packed[n++] = a[i * cols + j];
+  else
+    for (j = 0; j < cols; ++j)
+      for (i = 0; i < rows; ++i) packed[n++] = a[i * cols + j];
+  return 0;
+}
+
+/* Every input taken into packed (see take); the first refused one's index in *which. */
+static int flme_take_all(const double *const *raw, double *packed, double *scratch, int *which) {
+  int rc;
+  rc = flme_take(raw[0], 6, 12, 0, 0,
+                       packed + 0, scratch);
+  if (rc) {
+    if (which) *which = 0;
+    return rc;
+  }
+  rc = flme_take(raw[1], 12, 10, 0, 0,
+                       packed + 72, scratch);
+  if (rc) {
+    if (which) *which = 1;
+    return rc;
+  }
+  rc = flme_take(raw[2], 12, 12, 1, 1,
+                       packed + 192, scratch);
+  if (rc) {
+    if (which) *which = 2;
+    return rc;
+  }
+  rc = flme_take(raw[3], 10, 6, 0, 0,
+                       packed + 204, scratch);
+  if (rc) {
+    if (which) *which = 3;
+    return rc;
+  }
+  rc = flme_take(raw[4], 10, 10, 0, 0,
+                       packed + 264, scratch);
+  if (rc) {
+    if (which) *which = 4;
+    return rc;
+  }
+  rc = flme_take(raw[5], 6, 10, 0, 0,
+                       packed + 364, scratch);
+  if (rc) {
+    if (which) *which = 5;
+    return rc;
+  }
+  rc = flme_take(raw[6], 6, 6, 0, 0,
+                       packed + 424, scratch);
+  if (rc) {
+    if (which) *which = 6;
+    return rc;
+  }
+  rc = flme_take(raw[7], 3, 10, 0, 0,
+                       packed + 460, scratch);
+  if (rc) {
+    if (which) *which = 7;
+    return rc;
+  }
+  rc = flme_take(raw[8], 3, 6, 0, 0,
+                       packed + 490, scratch);
+  if (rc) {
+    if (which) *which = 8;
+    return rc;
+  }
+  rc = flme_take(raw[9], 10, 10, 0, 1,
+                       packed + 508, scratch);
+  if (rc) {
+    if (which) *which = 9;
+    return rc;
+  }
+  return 0;
+}
+
+int flme_eval_raw(const double *const *raw, double *const *out, double *work, int *which) {
+  double *packed = work + FLME_WORK_SIZE, *scratch = packed + FLME_PACKED_SIZE;
+  int rc = flme_take_all(raw, packed, scratch, which);
+  if (rc) return rc;
+  return flme_eval(
+      packed + 0,
+      packed + 72,
+      packed + 192,
+      packed + 204,
+      packed + 264,
+      packed + 364,
+      packed + 424,
+      packed + 460,
+      packed + 490,
+      packed + 508,
+      out[0],
+      out[1],
+      out[2],
+      out[3],
+      out[4],
+      work);
+}
+
+long flme_eval_batch_raw(long first, long count, const double *const *raw, double *const *out,
+                               double *work, int *status) {
+  const double *in_n[10];
+  double *out_n[5];
+  long n, failed = 0;
+  for (n = first; n < first + count; ++n) {
+    int rc;
+    in_n[0] = raw[0] + n * 72;
+    in_n[1] = raw[1] + n * 120;
+    in_n[2] = raw[2] + n * 144;
+    in_n[3] = raw[3] + n * 60;
+    in_n[4] = raw[4] + n * 100;
+    in_n[5] = raw[5] + n * 60;
+    in_n[6] = raw[6] + n * 36;
+    in_n[7] = raw[7] + n * 30;
+    in_n[8] = raw[8] + n * 18;
+    in_n[9] = raw[9] + n * 100;
+    out_n[0] = out[0] + n * FLME_R_F_SIZE;
+    out_n[1] = out[1] + n * FLME_R_U_SIZE;
+    out_n[2] = out[2] + n * FLME_C_B_SIZE;
+    out_n[3] = out[3] + n * FLME_T_F_SIZE;
+    out_n[4] = out[4] + n * FLME_R_G_SIZE;
+    rc = flme_eval_raw(in_n, out_n, work, 0);
+    if (status) status[n] = rc;
+    if (rc != FLME_OK) ++failed;
+  }
+  return failed;
+}

@@ -6,8 +6,10 @@
    canonical-form inputs: q_r, w_e; maps M[a, b] = d a / d b (docs/theory/canonical-forms.md)
    code shape: sx (flattened scalar code)
 
-   One entry point, flme_eval: const double* inputs, double* outputs, a caller-owned work
-   buffer of FLME_WORK_SIZE doubles. No allocation, no mutable globals, no I/O.
+   The embedded entry point, flme_eval: const double* inputs (packed), double* outputs, a
+   caller-owned work buffer of FLME_WORK_SIZE doubles; flme_eval_batch for many. The host
+   entry points flme_eval_raw and flme_eval_batch_raw take dense row-major inputs and check
+   them first (what the Python loader calls). No allocation, no mutable globals, no I/O.
 */
 #ifndef FLME_H
 #define FLME_H
@@ -86,6 +88,27 @@ int flme_eval(const double *G_b, const double *J, const double *K_c, const doubl
    receives each instance's return code; returns the number of instances that failed. */
 long flme_eval_batch(long count, const double *G_b, const double *J, const double *K_c, const double *U, const double *Q, const double *Q_b, const double *U_b, const double *J_g, const double *J_gb, const double *K_q,
     double *R_f, double *R_u, double *C_b, double *T_f, double *R_g, double *work, int *status);
+
+/* Host entry points (what the Python loader calls): every input a dense row-major rows x cols
+   array, in the order above, checked and packed here (finite; the declared structure, to
+   FLME_STRUCTURE_RTOL; a stiffness symmetric to FLME_SYMMETRY_RTOL and positive
+   definite), then evaluated. An input that fails returns a FLME_BAD_* code, its index in
+   *which (if not NULL). The work buffer holds FLME_RAW_WORK_SIZE doubles. */
+#define FLME_PACKED_SIZE 608
+#define FLME_RAW_WORK_SIZE 1614  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
+#define FLME_SYMMETRY_RTOL 1e-10
+#define FLME_STRUCTURE_RTOL 1e-12
+#define FLME_BAD_NONFINITE 10   /* an input holds NaN or inf */
+#define FLME_BAD_STRUCTURE 11   /* off the declared pattern (diagonal, symmetric) */
+#define FLME_BAD_ASYMMETRIC 12  /* a stiffness that is not symmetric */
+#define FLME_BAD_INDEFINITE 13  /* a stiffness that is not positive definite */
+int flme_eval_raw(const double *const *raw, double *const *out, double *work, int *which);
+
+/* Instances first .. first + count - 1 of raw stacks (input k of instance n at
+   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code; returns how
+   many failed. Ranges that do not overlap may run on threads at once, each with its own work. */
+long flme_eval_batch_raw(long first, long count, const double *const *raw, double *const *out,
+                               double *work, int *status);
 
 #ifdef __cplusplus
 }

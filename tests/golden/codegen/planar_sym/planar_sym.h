@@ -6,8 +6,10 @@
    canonical-form inputs: w_e, q_r; maps M[a, b] = d a / d b (docs/theory/canonical-forms.md)
    code shape: sx (flattened scalar code)
 
-   One entry point, planar_sym_eval: const double* inputs, double* outputs, a caller-owned work
-   buffer of PLANAR_SYM_WORK_SIZE doubles. No allocation, no mutable globals, no I/O.
+   The embedded entry point, planar_sym_eval: const double* inputs (packed), double* outputs, a
+   caller-owned work buffer of PLANAR_SYM_WORK_SIZE doubles; planar_sym_eval_batch for many. The host
+   entry points planar_sym_eval_raw and planar_sym_eval_batch_raw take dense row-major inputs and check
+   them first (what the Python loader calls). No allocation, no mutable globals, no I/O.
 */
 #ifndef PLANAR_SYM_H
 #define PLANAR_SYM_H
@@ -71,6 +73,27 @@ int planar_sym_eval(const double *G, const double *J, const double *K_c, const d
    receives each instance's return code; returns the number of instances that failed. */
 long planar_sym_eval_batch(long count, const double *G, const double *J, const double *K_c, const double *Q, const double *K_q,
     double *R_f, double *C_g, double *work, int *status);
+
+/* Host entry points (what the Python loader calls): every input a dense row-major rows x cols
+   array, in the order above, checked and packed here (finite; the declared structure, to
+   PLANAR_SYM_STRUCTURE_RTOL; a stiffness symmetric to PLANAR_SYM_SYMMETRY_RTOL and positive
+   definite), then evaluated. An input that fails returns a PLANAR_SYM_BAD_* code, its index in
+   *which (if not NULL). The work buffer holds PLANAR_SYM_RAW_WORK_SIZE doubles. */
+#define PLANAR_SYM_PACKED_SIZE 70
+#define PLANAR_SYM_RAW_WORK_SIZE 240  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
+#define PLANAR_SYM_SYMMETRY_RTOL 1e-10
+#define PLANAR_SYM_STRUCTURE_RTOL 1e-12
+#define PLANAR_SYM_BAD_NONFINITE 10   /* an input holds NaN or inf */
+#define PLANAR_SYM_BAD_STRUCTURE 11   /* off the declared pattern (diagonal, symmetric) */
+#define PLANAR_SYM_BAD_ASYMMETRIC 12  /* a stiffness that is not symmetric */
+#define PLANAR_SYM_BAD_INDEFINITE 13  /* a stiffness that is not positive definite */
+int planar_sym_eval_raw(const double *const *raw, double *const *out, double *work, int *which);
+
+/* Instances first .. first + count - 1 of raw stacks (input k of instance n at
+   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code; returns how
+   many failed. Ranges that do not overlap may run on threads at once, each with its own work. */
+long planar_sym_eval_batch_raw(long first, long count, const double *const *raw, double *const *out,
+                               double *work, int *status);
 
 #ifdef __cplusplus
 }

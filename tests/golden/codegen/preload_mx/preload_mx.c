@@ -6733,3 +6733,202 @@ long preload_mx_eval_batch(long count, const double *G, const double *J, const d
   }
   return failed;
 }
+
+/* -- Host entry points: raw inputs, checked here -------------------------------------------
+   What a foreign caller (the Python loader) passes as it holds it: every input a dense
+   row-major rows x cols array. Each is checked as the loader would check it (finite; declared
+   structure; a stiffness symmetric and positive definite), packed into the work buffer, and
+   evaluated. Needs PRELOAD_MX_RAW_WORK_SIZE doubles of work. */
+static int preload_mx_take(const double *a, int rows, int cols, int kind, int spd, double *packed,
+                           double *scratch) {
+  int i, j, k, n = 0;
+  if (kind == 1) { /* diagonal: finite, zero off the diagonal, and positive on it for a stiffness */
+    for (i = 0; i < rows; ++i)
+      for (j = 0; j < cols; ++j) {
+        double x = a[i * cols + j];
+        if (!isfinite(x)) return PRELOAD_MX_BAD_NONFINITE;
+        if (i != j && x != 0.0) return PRELOAD_MX_BAD_STRUCTURE;
+      }
+    for (i = 0; i < rows; ++i) {
+      if (spd && !(a[i * cols + i] > 0.0)) return PRELOAD_MX_BAD_INDEFINITE;
+      packed[n++] = a[i * cols + i];
+    }
+    return 0;
+  }
+  if (kind == 2 || spd) { /* symmetric: to STRUCTURE_RTOL of the largest entry, or (a stiffness) in norm */
+    double largest = 0.0, norm = 0.0, worst = 0.0, fro = 0.0;
+    for (i = 0; i < rows; ++i)
+      for (j = 0; j <= i; ++j) {
+        double x = a[i * cols + j], y = a[j * cols + i], d = x - y;
+        if (!isfinite(x) || !isfinite(y)) return PRELOAD_MX_BAD_NONFINITE;
+        if (fabs(x) > largest) largest = fabs(x);
+        if (fabs(y) > largest) largest = fabs(y);
+        norm += (i == j) ? x * x : x * x + y * y;
+        fro += 2.0 * d * d;
+        if (fabs(d) > worst) worst = fabs(d);
+      }
+    if (kind == 2 && worst > PRELOAD_MX_STRUCTURE_RTOL * (largest > 1e-300 ? largest : 1e-300))
+      return PRELOAD_MX_BAD_STRUCTURE;
+    if (spd && sqrt(fro) > PRELOAD_MX_SYMMETRY_RTOL * (sqrt(norm) > 1e-300 ? sqrt(norm) : 1e-300))
+      return PRELOAD_MX_BAD_ASYMMETRIC;
+  } else {
+    for (k = 0; k < rows * cols; ++k)
+      if (!isfinite(a[k])) return PRELOAD_MX_BAD_NONFINITE;
+  }
+  if (spd) { /* Cholesky of the lower triangle, as LAPACK's potrf reads it */
+    for (j = 0; j < rows; ++j) {
+      double s = a[j * cols + j];
+      for (k = 0; k < j; ++k) s -= scratch[j * rows + k] * scratch[j * rows + k];
+      if (!(s > 0.0)) return PRELOAD_MX_BAD_INDEFINITE;
+      scratch[j * rows + j] = sqrt(s);
+      for (i = j + 1; i < rows; ++i) {
+        double t = a[i * cols + j];
+        for (k = 0; k < j; ++k) t -= scratch[i * rows + k] * scratch[j * rows + k];
+        scratch[i * rows + j] = t / scratch[j * rows + j];
+      }
+    }
+  }
+  if (kind == 2)
+    for (j = 0; j < cols; ++j)
+      for (i = j; i < rows; ++i) packed[n++] = a[i * cols + j];
+  else
+    for (j = 0; j < cols; ++j)
+      for (i = 0; i < rows; ++i) packed[n++] = a[i * cols + j];
+  return 0;
+}
+
+/* Every input taken into packed (see take); the first refused one's index in *which. */
+static int preload_mx_take_all(const double *const *raw, double *packed, double *scratch, int *which) {
+  int rc;
+  rc = preload_mx_take(raw[0], 6, 9, 0, 0,
+                       packed + 0, scratch);
+  if (rc) {
+    if (which) *which = 0;
+    return rc;
+  }
+  rc = preload_mx_take(raw[1], 9, 8, 0, 0,
+                       packed + 54, scratch);
+  if (rc) {
+    if (which) *which = 1;
+    return rc;
+  }
+  rc = preload_mx_take(raw[2], 9, 9, 0, 1,
+                       packed + 126, scratch);
+  if (rc) {
+    if (which) *which = 2;
+    return rc;
+  }
+  rc = preload_mx_take(raw[3], 8, 8, 0, 0,
+                       packed + 207, scratch);
+  if (rc) {
+    if (which) *which = 3;
+    return rc;
+  }
+  rc = preload_mx_take(raw[4], 8, 6, 0, 0,
+                       packed + 271, scratch);
+  if (rc) {
+    if (which) *which = 4;
+    return rc;
+  }
+  rc = preload_mx_take(raw[5], 8, 8, 0, 1,
+                       packed + 319, scratch);
+  if (rc) {
+    if (which) *which = 5;
+    return rc;
+  }
+  rc = preload_mx_take(raw[6], 8, 2, 0, 0,
+                       packed + 383, scratch);
+  if (rc) {
+    if (which) *which = 6;
+    return rc;
+  }
+  rc = preload_mx_take(raw[7], 2, 2, 0, 0,
+                       packed + 399, scratch);
+  if (rc) {
+    if (which) *which = 7;
+    return rc;
+  }
+  rc = preload_mx_take(raw[8], 2, 2, 0, 1,
+                       packed + 403, scratch);
+  if (rc) {
+    if (which) *which = 8;
+    return rc;
+  }
+  return 0;
+}
+
+int preload_mx_eval_raw(const double *const *raw, double *const *out, double *work, int *which) {
+  double *packed = work + PRELOAD_MX_WORK_SIZE, *scratch = packed + PRELOAD_MX_PACKED_SIZE;
+  int rc = preload_mx_take_all(raw, packed, scratch, which);
+  if (rc) return rc;
+  return preload_mx_eval(
+      packed + 0,
+      packed + 54,
+      packed + 126,
+      packed + 207,
+      packed + 271,
+      packed + 319,
+      packed + 383,
+      packed + 399,
+      packed + 403,
+      out[0],
+      out[1],
+      out[2],
+      out[3],
+      out[4],
+      out[5],
+      out[6],
+      out[7],
+      out[8],
+      out[9],
+      out[10],
+      out[11],
+      out[12],
+      out[13],
+      out[14],
+      out[15],
+      out[16],
+      out[17],
+      work);
+}
+
+long preload_mx_eval_batch_raw(long first, long count, const double *const *raw, double *const *out,
+                               double *work, int *status) {
+  const double *in_n[9];
+  double *out_n[18];
+  long n, failed = 0;
+  for (n = first; n < first + count; ++n) {
+    int rc;
+    in_n[0] = raw[0] + n * 54;
+    in_n[1] = raw[1] + n * 72;
+    in_n[2] = raw[2] + n * 81;
+    in_n[3] = raw[3] + n * 64;
+    in_n[4] = raw[4] + n * 48;
+    in_n[5] = raw[5] + n * 64;
+    in_n[6] = raw[6] + n * 16;
+    in_n[7] = raw[7] + n * 4;
+    in_n[8] = raw[8] + n * 4;
+    out_n[0] = out[0] + n * PRELOAD_MX_T_F_SIZE;
+    out_n[1] = out[1] + n * PRELOAD_MX_R_F_SIZE;
+    out_n[2] = out[2] + n * PRELOAD_MX_M_TAU_W_E_SIZE;
+    out_n[3] = out[3] + n * PRELOAD_MX_M_TAU_SIGMA_R_SIZE;
+    out_n[4] = out[4] + n * PRELOAD_MX_M_ETA_W_E_SIZE;
+    out_n[5] = out[5] + n * PRELOAD_MX_M_ETA_SIGMA_R_SIZE;
+    out_n[6] = out[6] + n * PRELOAD_MX_C_G_SIZE;
+    out_n[7] = out[7] + n * PRELOAD_MX_R_U_SIZE;
+    out_n[8] = out[8] + n * PRELOAD_MX_M_C_H_W_E_SIZE;
+    out_n[9] = out[9] + n * PRELOAD_MX_M_C_H_SIGMA_R_SIZE;
+    out_n[10] = out[10] + n * PRELOAD_MX_M_C_O_W_E_SIZE;
+    out_n[11] = out[11] + n * PRELOAD_MX_M_C_O_SIGMA_R_SIZE;
+    out_n[12] = out[12] + n * PRELOAD_MX_M_Q_W_E_SIZE;
+    out_n[13] = out[13] + n * PRELOAD_MX_M_Q_SIGMA_R_SIZE;
+    out_n[14] = out[14] + n * PRELOAD_MX_M_Q_R_W_E_SIZE;
+    out_n[15] = out[15] + n * PRELOAD_MX_M_Q_R_SIGMA_R_SIZE;
+    out_n[16] = out[16] + n * PRELOAD_MX_M_SIGMA_W_E_SIZE;
+    out_n[17] = out[17] + n * PRELOAD_MX_M_SIGMA_SIGMA_R_SIZE;
+    rc = preload_mx_eval_raw(in_n, out_n, work, 0);
+    if (status) status[n] = rc;
+    if (rc != PRELOAD_MX_OK) ++failed;
+  }
+  return failed;
+}

@@ -6,8 +6,10 @@
    canonical-form inputs: w_e, sigma_r; maps M[a, b] = d a / d b (docs/theory/canonical-forms.md)
    code shape: mx (compact kernel calls)
 
-   One entry point, preload_mx_eval: const double* inputs, double* outputs, a caller-owned work
-   buffer of PRELOAD_MX_WORK_SIZE doubles. No allocation, no mutable globals, no I/O.
+   The embedded entry point, preload_mx_eval: const double* inputs (packed), double* outputs, a
+   caller-owned work buffer of PRELOAD_MX_WORK_SIZE doubles; preload_mx_eval_batch for many. The host
+   entry points preload_mx_eval_raw and preload_mx_eval_batch_raw take dense row-major inputs and check
+   them first (what the Python loader calls). No allocation, no mutable globals, no I/O.
 */
 #ifndef PRELOAD_MX_H
 #define PRELOAD_MX_H
@@ -126,6 +128,27 @@ int preload_mx_eval(const double *G, const double *J, const double *K_c, const d
    receives each instance's return code; returns the number of instances that failed. */
 long preload_mx_eval_batch(long count, const double *G, const double *J, const double *K_c, const double *Q, const double *U, const double *K_q, const double *S, const double *Sigma, const double *K_sigma,
     double *T_f, double *R_f, double *M_tau_w_e, double *M_tau_sigma_r, double *M_eta_w_e, double *M_eta_sigma_r, double *C_g, double *R_u, double *M_c_h_w_e, double *M_c_h_sigma_r, double *M_c_o_w_e, double *M_c_o_sigma_r, double *M_q_w_e, double *M_q_sigma_r, double *M_q_r_w_e, double *M_q_r_sigma_r, double *M_sigma_w_e, double *M_sigma_sigma_r, double *work, int *status);
+
+/* Host entry points (what the Python loader calls): every input a dense row-major rows x cols
+   array, in the order above, checked and packed here (finite; the declared structure, to
+   PRELOAD_MX_STRUCTURE_RTOL; a stiffness symmetric to PRELOAD_MX_SYMMETRY_RTOL and positive
+   definite), then evaluated. An input that fails returns a PRELOAD_MX_BAD_* code, its index in
+   *which (if not NULL). The work buffer holds PRELOAD_MX_RAW_WORK_SIZE doubles. */
+#define PRELOAD_MX_PACKED_SIZE 407
+#define PRELOAD_MX_RAW_WORK_SIZE 2587  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
+#define PRELOAD_MX_SYMMETRY_RTOL 1e-10
+#define PRELOAD_MX_STRUCTURE_RTOL 1e-12
+#define PRELOAD_MX_BAD_NONFINITE 10   /* an input holds NaN or inf */
+#define PRELOAD_MX_BAD_STRUCTURE 11   /* off the declared pattern (diagonal, symmetric) */
+#define PRELOAD_MX_BAD_ASYMMETRIC 12  /* a stiffness that is not symmetric */
+#define PRELOAD_MX_BAD_INDEFINITE 13  /* a stiffness that is not positive definite */
+int preload_mx_eval_raw(const double *const *raw, double *const *out, double *work, int *which);
+
+/* Instances first .. first + count - 1 of raw stacks (input k of instance n at
+   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code; returns how
+   many failed. Ranges that do not overlap may run on threads at once, each with its own work. */
+long preload_mx_eval_batch_raw(long first, long count, const double *const *raw, double *const *out,
+                               double *work, int *status);
 
 #ifdef __cplusplus
 }
