@@ -80,7 +80,8 @@ def median_time(f, repeat, inner):
     return statistics.median(times)
 
 
-def c_loop_time(out: Path, name: str, params: dict, repeat: int) -> float:
+def c_harness(out: Path, name: str, params: dict, repeat: int):
+    """A C loop over the evaluator, compiled once: a callable returning ``repeat`` times (s)."""
     meta = codegen.build.read_manifest(out)
     inputs = [graph.InputSpec(i["name"], i["rows"], i["cols"], i["structure"], "") for i in meta["inputs"]]
     decls = "\n".join(f"static const double in_{i.name}[] = {{ {emit.c_array(emit.pack(i, params[i.name]))} }};"
@@ -94,8 +95,12 @@ def c_loop_time(out: Path, name: str, params: dict, repeat: int) -> float:
     exe = out / "bench"
     subprocess.run([compiler(), *CFLAGS, "-o", str(exe), str(out / "bench_main.c"), str(out / f"{name}.c"),
                     "-lm"], check=True)
-    lines = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split()
-    return statistics.median(float(x) for x in lines)
+    return lambda: [float(x) for x in subprocess.run([str(exe)], capture_output=True, text=True,
+                                                     check=True).stdout.split()]
+
+
+def c_loop_time(out: Path, name: str, params: dict, repeat: int) -> float:
+    return statistics.median(c_harness(out, name, params, repeat)())
 
 
 def dense_solve(system, inputs, sizes):

@@ -4,7 +4,8 @@
     ev = codegen.load(out_dir); ev(params).named("controllable_internal_forces")
 
 ``graph`` lowers a canonical form to a CasADi function (solves, never inverses); ``emit``
-writes the C sources from the templates; ``build`` compiles and loads them.
+writes the C sources from the templates; ``build`` compiles and loads them (``toolchain``: the
+compiler, each library built once); ``lanes`` derives the host-only batch across SIMD lanes.
 """
 
 from .build import CompiledEvaluator, load, read_manifest

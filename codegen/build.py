@@ -1,5 +1,15 @@
 """Compile a generated evaluator and call it from Python (ctypes), with the same ``params``
-dict as ``CanonicalForm.evaluate`` and the same ``map`` / ``named`` answers."""
+dict as ``CanonicalForm.evaluate`` and the same ``map`` / ``named`` answers.
+
+Three ways in, one set of checks. ``ev(params)`` and ``ev.batch(stacks)`` hand float64
+row-major arrays as they are to the C host entry points, which check them (finite, declared
+structure, stiffnesses symmetric positive definite) and pack them there: the Python side only
+looks up names and shapes. Anything else (lists, integers, other layouts, declared-zero inputs
+given) takes the Python path, which converts and checks in numpy. Either way a bad input is
+refused with the field named: when the C refuses one, the Python checks run on it to say why.
+``ev.prepare(params)`` binds buffers once for a loop: each call is one C call on them.
+ctypes releases the GIL in every C call, so ``batch`` runs its chunks on threads.
+"""
 
 from __future__ import annotations
 
@@ -7,9 +17,9 @@ import ctypes
 import hashlib
 import os
 import re
-import shutil
-import subprocess
-import tempfile
+import threading
+import warnings
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -21,17 +31,10 @@ from fundamental.errors import NonFiniteResult, ParameterError, SingularPivot
 from .emit import pack_stack
 from .folder import LIBRARY, read_manifest, verify
 from .graph import InputSpec
+from .lanes import compile_lanes
+from .toolchain import CFLAGS, build_once, compiler
 
-CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 CODES = {1: "a pivot block is singular", 2: "an output is not finite", 3: "the numerical core failed"}
-
-
-def compiler() -> str:
-    """The C compiler: $CC, else cc, gcc or clang on the PATH."""
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
-    if not cc:
-        raise ParameterError("no C compiler found (set CC)")
-    return cc
 
 
 def compile_library(out_dir, flags=None, meta=None) -> Path:
@@ -49,20 +52,11 @@ def compile_library(out_dir, flags=None, meta=None) -> Path:
     src = out / f"{meta['name']}.c"
     digest = hashlib.sha256(src.read_bytes() + " ".join(flags or CFLAGS).encode()).hexdigest()[:12]
     lib = out / f"lib{meta['name']}-{digest}.so"
-    if lib.is_symlink():
-        raise ParameterError(f"{lib} is a symbolic link; refusing to load it")
-    if not lib.exists():
-        fd, tmp = tempfile.mkstemp(prefix=f".lib{meta['name']}-", suffix=".so", dir=out)
-        os.close(fd)
-        try:
-            cmd = [compiler(), *(flags or CFLAGS), "-fPIC", "-shared", "-o", tmp, str(src), "-lm"]
-            r = subprocess.run(cmd, capture_output=True, text=True)
-            if r.returncode:
-                raise RuntimeError(f"compiling {src} failed:\n{r.stderr}")
-            os.replace(tmp, lib)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+    fresh = not lib.exists()
+    error = build_once(lib, lambda tmp: [compiler(), *(flags or CFLAGS), "-fPIC", "-shared", "-o", tmp, str(src), "-lm"])
+    if error:
+        raise RuntimeError(f"compiling {src} failed:\n{error}")
+    if fresh:
         for old in out.iterdir():
             m = LIBRARY.fullmatch(old.name)
             if m and m.group("name") == meta["name"] and old != lib and not old.is_symlink():
@@ -70,20 +64,61 @@ def compile_library(out_dir, flags=None, meta=None) -> Path:
     return lib
 
 
+def output_index(meta) -> tuple:
+    """(pair -> output name, physical name -> pair) of an evaluator's outputs, made once."""
+    return ({(o["out"], o["inp"]): o["name"] for o in meta["outputs"]},
+            {o["physical"]: (o["out"], o["inp"]) for o in meta["outputs"] if o["physical"]})
+
+
+HOST_SOURCE = Path(__file__).with_name("host.c")
+
+
+def compile_host(out_dir):
+    """The CPython host module (``codegen/host.c``) built in ``out_dir`` and loaded, or None
+    where Python's headers are missing (the loader then calls through ctypes). It takes the
+    inputs from the params dict by the buffer protocol, so a call converts nothing in Python."""
+    import importlib.machinery
+    import importlib.util
+    import sysconfig
+
+    include = Path(sysconfig.get_paths()["include"])
+    if not (include / "Python.h").is_file():
+        return None
+    flags = ["-O2", "-fPIC", "-shared", f"-I{include}"]
+    digest = hashlib.sha256(HOST_SOURCE.read_bytes() + " ".join(flags).encode()).hexdigest()[:12]
+    lib = Path(out_dir) / f"_host-{digest}{sysconfig.get_config_var('EXT_SUFFIX') or '.so'}"
+    if build_once(lib, lambda tmp: [compiler(), *flags, "-o", tmp, str(HOST_SOURCE)]):
+        return None  # no usable compiler for extensions: the ctypes path serves
+    spec = importlib.util.spec_from_file_location(
+        "_fundamental_host", lib, loader=importlib.machinery.ExtensionFileLoader("_fundamental_host", str(lib)))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 class Outputs:
     """The generated maps on numbers: ``map(out, inp)`` and ``named(name)``, arrays (with a
-    leading batch axis for ``Evaluator.batch``)."""
+    leading batch axis for ``Evaluator.batch``). ``arrays`` may be a callable (name -> array):
+    the views of a flat buffer are then made when asked for."""
 
-    def __init__(self, meta, arrays):
-        self._by_pair = {(o["out"], o["inp"]): arrays[o["name"]] for o in meta["outputs"]}
-        self._named = {o["physical"]: (o["out"], o["inp"]) for o in meta["outputs"] if o["physical"]}
-        self.arrays = arrays
+    def __init__(self, meta, arrays, index=None):
+        self._pairs, self._named = index or output_index(meta)
+        self._arrays = arrays
+        self.status, self.problems = None, {}
+
+    @property
+    def arrays(self) -> dict:
+        """Output name -> array."""
+        if callable(self._arrays):
+            self._arrays = {n: self._arrays(n) for n in self._pairs.values()}
+        return self._arrays
 
     def map(self, out, inp):
         """The generated M[out, inp] on these numbers."""
-        if (out, inp) not in self._by_pair:
-            raise ParameterError(f"M[{out}, {inp}] was not generated; generated: {sorted(self._by_pair)}")
-        return self._by_pair[out, inp]
+        if (out, inp) not in self._pairs:
+            raise ParameterError(f"M[{out}, {inp}] was not generated; generated: {sorted(self._pairs)}")
+        name = self._pairs[out, inp]
+        return self._arrays(name) if callable(self._arrays) else self._arrays[name]
 
     def named(self, name):
         """A generated named block (``grasp_compliance``, ...) on these numbers."""
@@ -93,10 +128,14 @@ class Outputs:
 
     def pairs(self):
         """The (output, input) pairs that were generated."""
-        return list(self._by_pair)
+        return list(self._pairs)
 
 
-ERR_INPUT = 4  # set on the Python side only: an instance whose values fail the validation
+ERR_INPUT = 4  # an instance whose values fail the validation (the C's BAD_* codes map here)
+BAD = {10: "non-finite values", 11: "values off its declared structure", 12: "a stiffness that is not symmetric",
+       13: "a stiffness that is not positive definite"}  # the host entry points' input codes
+F64 = np.dtype(np.float64)
+CHUNK = 512  # instances per thread task of a batch: large enough that a task outweighs its dispatch
 
 
 class CompiledEvaluator:
@@ -125,6 +164,26 @@ class CompiledEvaluator:
         self._batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_args + 2)
         self._batch.restype = ctypes.c_long
         self.work_size = self.meta["work_size"]
+        self.raw_work_size = self.meta["raw_work_size"]
+        self._raw = getattr(self.lib, f"{self.name}_eval_raw")
+        self._raw.argtypes, self._raw.restype = [ctypes.c_void_p] * 4, ctypes.c_int
+        self._batch_raw = getattr(self.lib, f"{self.name}_eval_batch_raw")
+        self._batch_raw.argtypes = [ctypes.c_long, ctypes.c_long] + [ctypes.c_void_p] * 4
+        self._batch_raw.restype = ctypes.c_long
+        self._layout = [(i.name, (i.rows, i.cols)) for i in self.inputs]
+        self._InPtrs = ctypes.c_void_p * len(self.inputs)
+        self._OutPtrs = ctypes.c_void_p * len(self.meta["outputs"])
+        sizes = [o["rows"] * o["cols"] for o in self.meta["outputs"]]
+        self._out_offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(int).tolist()
+        self._local = threading.local()
+        self._index = output_index(self.meta)
+        self._slots = {o["name"]: (start, o["rows"], o["cols"])
+                       for o, start in zip(self.meta["outputs"], self._out_offsets, strict=False)}
+        self._host = compile_host(out_dir)
+        self.out_dir, self._lanes = Path(out_dir), None
+        self._address = ctypes.cast(self._raw, ctypes.c_void_p).value
+        self._host_args = (tuple(n for n, _ in self._layout),
+                           tuple(s for _, s in self._layout) + (tuple(self._out_offsets[:-1]),))
 
     def _check_header(self, out: Path):
         """The header's sizes are the manifest's (both hashed already: this catches a generator bug)."""
@@ -200,22 +259,88 @@ class CompiledEvaluator:
         for o in self.meta["outputs"]:
             a = outs[o["name"]].reshape(count, o["cols"], o["rows"]).transpose(0, 2, 1)  # column-major
             arrays[o["name"]] = a[0].copy() if batch is None else a.copy()
-        for k, why in problems.items():  # flagged, not computed from: NaN outputs, the reason kept
-            status[k] = 2 if "non-finite" in why else ERR_INPUT
-            for a in arrays.values():
-                a[k] = np.nan
-        result = Outputs(self.meta, arrays)
-        result.status, result.problems = status, problems
-        return result
+        return self._flagged(arrays, status, problems)
+
+    def _fast(self, params):
+        """The inputs as the C host entry point takes them, if they already are: float64,
+        row-major, of the generated shapes, exactly the generated inputs (else None)."""
+        if type(params) is not dict or len(params) != len(self._layout):
+            return None
+        arrays = []
+        for name, shape in self._layout:
+            a = params.get(name)
+            if type(a) is not np.ndarray or a.dtype != F64 or a.shape != shape or not a.flags.c_contiguous:
+                return None
+            arrays.append(a)
+        return arrays
+
+    def _views(self, buf: np.ndarray, count: int | None) -> dict:
+        """Each output as a (rows, cols) view (or (count, rows, cols)) of its column-major values."""
+        out = {}
+        for o, start in zip(self.meta["outputs"], self._out_offsets, strict=False):
+            r, c = o["rows"], o["cols"]
+            if count is None:
+                out[o["name"]] = buf[start:start + r * c].reshape(c, r).T
+            else:
+                out[o["name"]] = buf[count * start:count * (start + r * c)].reshape(count, c, r).transpose(0, 2, 1)
+        return out
+
+    def _raise(self, rc: int, which: int, params):
+        """A failed C call as the error of the family: an input refused in C is checked again in
+        Python, whose message names the field and says why."""
+        if rc in BAD:
+            self._packed(params, None)  # raises the precise ParameterError
+            raise ParameterError(f"{self.inputs[which].name}: {BAD[rc]} (refused by the evaluator's checks)")
+        if rc == 1:
+            raise SingularPivot(f"evaluator {self.name}: {CODES[1]} (code 1)")
+        raise NonFiniteResult(f"evaluator {self.name}: {CODES.get(rc, 'error')} (code {rc})")
 
     def __call__(self, params: dict) -> Outputs:
         """One instance; ParameterError on bad input, SingularPivot (code 1), NonFiniteResult (code 2)."""
-        return self._call(params, None)
+        bound = getattr(self._local, "bound", None)
+        if bound is None:  # one set of buffers per thread: calls from several threads do not meet
+            bound = self._local.bound = Bound(self)
+        rc = -1
+        if self._host is not None and type(params) is dict:
+            buf = np.empty(self._out_offsets[-1])
+            rc = self._host.call(self._address, params, *self._host_args, buf, bound.work)
+            if rc:
+                if rc != -1:
+                    self._raise(*rc, params)
+        if rc == -1:  # the host module did not take these inputs: the ctypes path, or Python's
+            arrays = self._fast(params)
+            if arrays is None:
+                return self._call(params, None)
+            for dst, src in zip(bound.buffers, arrays, strict=True):
+                np.copyto(dst, src)
+            bound.run(params)
+            buf = bound.out.copy()
+        slots = self._slots
 
-    def batch(self, params: dict) -> Outputs:
+        def view(name):  # a (rows, cols) view of the column-major values, made when asked for
+            start, r, c = slots[name]
+            return buf[start:start + r * c].reshape(c, r).T
+        return Outputs(self.meta, view, self._index)
+
+    def prepare(self, params: dict) -> "Prepared":
+        """Buffers for a loop: ``call = ev.prepare(params)`` checks ``params`` once, copies them into
+        input buffers (``call.inputs[name]``, row-major, to write new values into) and allocates
+        the outputs and the work once; ``call()`` evaluates in one C call and returns the same
+        Outputs, whose arrays are views of the output buffers (copy what must outlive the next
+        call). The C checks the inputs at every call, so a value written that is not finite or
+        not positive definite is still refused, with the field named."""
+        return Prepared(self, params)
+
+    def batch(self, params: dict, threads: int | None = None, simd: bool = False) -> Outputs:
         """Many instances: every array with a leading batch axis; ``.status`` per instance (0, or the
         C's code, or 2 / 4 for an instance whose values are non-finite / invalid, ``.problems``
-        saying why), never the whole batch refused for one instance."""
+        saying why), never the whole batch refused for one instance. The instances run in chunks
+        on ``threads`` threads (default: every core), each C call releasing the GIL.
+
+        ``simd=True`` runs them LANES at a time across SIMD lanes (``codegen.lanes``: the same
+        bits, 2-3x faster at Allegro size), built for this host on first use, which takes the
+        compiler as long as the evaluator's own build or longer (16 s for the Allegro grasp with
+        preload); an evaluator without a flattened core warns and runs the scalar batch."""
         if not isinstance(params, dict) or not params:
             raise ParameterError("batch: params must be a non-empty dict from names to stacks of arrays")
         sizes = {np.shape(v)[0] for v in params.values() if np.ndim(v) == 3}
@@ -225,7 +350,87 @@ class CompiledEvaluator:
         count = sizes.pop()
         if count == 0:
             raise ParameterError("batch: no instance (the leading axis is empty)")
-        return self._call(params, count)
+        if threads is not None and (not isinstance(threads, int) or isinstance(threads, bool) or threads < 1):
+            raise ParameterError(f"batch: threads must be a positive integer, got {threads!r}")
+        if set(params) & set(self._zero_inputs()):
+            return self._call(params, count)  # declared-zero inputs given: the Python path checks them
+        if not isinstance(simd, bool):
+            raise ParameterError(f"batch: simd must be True or False, got {simd!r}")
+        return self._batch_host(params, count, threads or os.cpu_count() or 1, simd)
+
+    def lanes(self):
+        """The SIMD batch entry point (``codegen.lanes``), built on first use for this host, or
+        None where the core is not flattened SX code or the compiler cannot build it."""
+        if self._lanes is None:
+            lib = compile_lanes(self.out_dir, self.meta)
+            fn = False
+            if lib is not None:
+                fn = getattr(ctypes.CDLL(str(lib)), f"{self.name}_eval_batch_lanes")
+                fn.argtypes = [ctypes.c_long, ctypes.c_long] + [ctypes.c_void_p] * 4
+                fn.restype = ctypes.c_long
+            self._lanes = fn
+        return self._lanes or None
+
+    def _batch_host(self, params: dict, count: int, threads: int, simd: bool = False) -> Outputs:
+        """``batch`` through the C host entry point, in chunks on threads."""
+        names = [n for n, _ in self._layout]
+        unknown, missing = sorted(set(params) - set(names)), sorted(set(names) - set(params))
+        if unknown or missing:
+            raise ParameterError(f"evaluator {self.name} takes {names}; unknown {unknown}, missing {missing}")
+        stacks = []
+        for name, shape in self._layout:
+            a = params[name]  # read only: a float64 stack is used as it is, anything else converted
+            a = np.ascontiguousarray(a if isinstance(a, np.ndarray) and a.dtype == F64 else real_array(a, name))
+            if a.shape != (count, *shape):
+                raise ParameterError(f"{name}: expected shape {(count, *shape)}, got {a.shape}")
+            stacks.append(a)
+        buf = np.empty(count * self._out_offsets[-1])
+        status = np.zeros(count, dtype=np.intc)
+        ins = self._InPtrs(*[a.ctypes.data for a in stacks])
+        entry = (self.lanes() if simd else None) or self._batch_raw
+        if simd and entry is self._batch_raw:
+            warnings.warn(f"batch: evaluator {self.name} has no SIMD lane core (its core is not flattened SX "
+                          f"code, or the compiler could not build it); the scalar batch ran", stacklevel=3)
+        outs = self._OutPtrs(*[buf.ctypes.data + 8 * count * k for k in self._out_offsets[:-1]])
+
+        def run(first: int):
+            n = min(CHUNK, count - first)
+            work = np.empty(self.raw_work_size)
+            if entry(first, n, ins, outs, work.ctypes.data, status.ctypes.data) < 0:
+                raise MemoryError(f"batch: the SIMD entry point of {self.name} could not allocate its buffers")
+        starts = range(0, count, CHUNK)
+        if threads == 1 or len(starts) == 1:
+            for s in starts:
+                run(s)
+        else:
+            with ThreadPoolExecutor(max_workers=min(threads, len(starts))) as pool:
+                list(pool.map(run, starts))
+        arrays = self._views(buf, count)
+        problems = self._problems(stacks, np.flatnonzero(status >= 10))
+        return self._flagged(arrays, status, problems)
+
+    def _flagged(self, arrays: dict, status, problems: dict) -> Outputs:
+        """The batch's Outputs, each refused instance flagged: NaN outputs, its status, its reason."""
+        for k, why in problems.items():
+            status[k] = 2 if "non-finite" in why else ERR_INPUT
+            for a in arrays.values():
+                a[k] = np.nan
+        result = Outputs(self.meta, arrays)
+        result.status, result.problems = status, problems
+        return result
+
+    def _problems(self, stacks: list, flagged: np.ndarray) -> dict:
+        """Why each instance the C refused was refused (the Python checks, on those instances only)."""
+        out = {}
+        if not flagged.size:
+            return out
+        for i, a in zip(self.inputs, stacks, strict=True):
+            for k, why in _instance_problems(i, a[flagged], i.name in self.spd).items():
+                g = int(flagged[k])
+                out.setdefault(g, why.replace(f"instance {k}:", f"instance {g}:", 1))
+        for g in flagged.tolist():
+            out.setdefault(int(g), f"instance {g}: refused by the evaluator's input checks")
+        return out
 
 
 def _instance_problems(i: InputSpec, a: np.ndarray, spd: bool) -> dict:
@@ -261,6 +466,62 @@ def _check_structure(i: InputSpec, a: np.ndarray):
         raise ParameterError(f"{i.name} was declared diagonal but has off-diagonal entries")
     if i.structure == "symmetric" and np.abs(a - at).max() > STRUCTURE_RTOL * max(np.abs(a).max(), TINY):
         raise ParameterError(f"{i.name} was declared symmetric but is not")
+
+
+class Bound:
+    """Input, output and work buffers bound once to a C call of the host entry point: the
+    pointers are made once, so a call costs one foreign call (no argument conversion)."""
+
+    def __init__(self, ev: CompiledEvaluator):
+        self.ev = ev
+        self.buffers = [np.zeros(shape) for _, shape in ev._layout]  # row-major, as the C reads them
+        self.out = np.empty(ev._out_offsets[-1])
+        self.work = np.empty(ev.raw_work_size)
+        self.which = ctypes.c_int(-1)
+        base = self.out.ctypes.data
+        self.args = (ev._InPtrs(*[b.ctypes.data for b in self.buffers]),
+                     ev._OutPtrs(*[base + 8 * k for k in ev._out_offsets[:-1]]),
+                     ctypes.c_void_p(self.work.ctypes.data), ctypes.byref(self.which))
+        self.fn = ev.lib[f"{ev.name}_eval_raw"]  # a handle of its own: no argtypes, the objects as they are
+        self.fn.restype = ctypes.c_int
+
+    def run(self, params):
+        """Evaluate what the buffers hold; a failure raises (``params``: what to name in it)."""
+        rc = self.fn(*self.args)
+        if rc:
+            self.ev._raise(rc, self.which.value, params)
+
+
+class Prepared:
+    """An evaluator bound to buffers for a loop (``CompiledEvaluator.prepare``)."""
+
+    def __init__(self, ev: CompiledEvaluator, params: dict):
+        ev(params)  # every check once, with the Python messages for what is wrong
+        self.ev, self._bound = ev, Bound(ev)
+        self.inputs = {name: buf for (name, _), buf in zip(ev._layout, self._bound.buffers, strict=True)}
+        self.update(**{name: params[name] for name in self.inputs})
+        self.outputs = Outputs(ev.meta, ev._views(self._bound.out, None))
+
+    def update(self, **values):
+        """Copy new values into the input buffers (names and shapes checked; values at the call)."""
+        for name, v in values.items():
+            if name not in self.inputs:
+                raise ParameterError(f"prepare: {self.ev.name} takes {list(self.inputs)}; unknown {name!r}")
+            a = real_array(v, name)
+            if a.shape != self.inputs[name].shape:
+                raise ParameterError(f"{name}: expected shape {self.inputs[name].shape}, got {a.shape}")
+            self.inputs[name][...] = a
+
+    def __call__(self) -> Outputs:
+        """Evaluate the bound inputs: the same Outputs object each time, its arrays refilled."""
+        ev, b = self.ev, self._bound
+        if ev._host is not None:  # the buffers are float64 and row-major: the host module takes them
+            rc = ev._host.call(ev._address, self.inputs, *ev._host_args, b.out, b.work)
+            if rc:
+                ev._raise(*rc, self.inputs)
+        else:
+            b.run(self.inputs)
+        return self.outputs
 
 
 def load(out_dir) -> CompiledEvaluator:

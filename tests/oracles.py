@@ -93,3 +93,24 @@ def assert_blocks_close(triples, tol):
         nb = np.linalg.norm(b)
         err = np.linalg.norm(a - b) / (nb if nb >= 1e-6 * scale else scale)
         assert err < tol, (label, err, tol)
+
+
+def positive_params(sys, sizes, structure, rng):
+    """Random parameters in which a block the structure calls "diagonal" has a positive diagonal."""
+    p = F.random_params(sys, sizes, rng)
+    for name, kind in structure.items():
+        if kind == "diagonal":
+            p[name] = np.diag(np.abs(np.diag(p[name])) + 0.5)
+    return p
+
+
+def generated_evaluator(case, out_dir, **options):
+    """Generate and load the named blocks of case = (stack, preload, (n_c, n_q, n_s), structure)."""
+    import codegen  # only the tests that generate C pay for importing the code generator
+
+    stack, preload, (n_c, n_q, n_s), structure = case
+    sys = system(stack, preload)
+    sizes = sizes_for(sys, n_c, n_q, n_s, 6)
+    codegen.generate(canonical(stack, preload), sizes=sizes, structure=structure, outputs="named", name="ev",
+                     out_dir=out_dir, **options)
+    return codegen.load(out_dir), sys, sizes, structure

@@ -1,0 +1,46 @@
+"""The host C compiler and the one way this package builds a shared library next to an
+evaluator: once per digest of what went into it, to a temporary name renamed into place (a
+concurrent load never sees a half-written file, a failed build leaves the previous one), and
+never through a symbolic link.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from fundamental.errors import ParameterError
+
+CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+
+
+def compiler() -> str:
+    """The C compiler: $CC, else cc, gcc or clang on the PATH."""
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if not cc:
+        raise ParameterError("no C compiler found (set CC)")
+    return cc
+
+
+def build_once(lib: Path, command, source: str | None = None) -> str | None:
+    """Build ``lib`` unless it exists: ``command(tmp)`` is the compiler's argument list writing
+    ``tmp`` (reading ``source`` on its standard input if given, so that no source file is
+    written). Returns None when built (or there already), else the compiler's error output."""
+    if lib.is_symlink():
+        raise ParameterError(f"{lib} is a symbolic link; refusing to load it")
+    if lib.exists():
+        return None
+    fd, tmp = tempfile.mkstemp(prefix=f".{lib.stem}-", suffix=lib.suffix or ".so", dir=lib.parent)
+    os.close(fd)
+    try:
+        r = subprocess.run(command(tmp), input=source, capture_output=True, text=True)
+        if r.returncode:
+            return r.stderr or f"the compiler exited with {r.returncode}"
+        os.replace(tmp, lib)
+        return None
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
