@@ -40,11 +40,13 @@ class Push:
     tipping_force: float | None = None   # the push with friction relaxed: the tipping limit
 
 
-def push_stance(robot: Humanoid, mu: float, hand_mu=0.5, feet="corners"):
-    """Feet on flat ground with friction mu, both hands on the object (normal -x)."""
+def push_stance(robot: Humanoid, mu: float, hand_mu=0.5, feet="corners", extra=()):
+    """Feet on flat ground with friction mu, both hands on the object (normal -x), and the
+    ``extra`` standard contact sets of ``Humanoid.contact_set`` (knees, torso) as they are."""
     foot = robot.feet(feet, mu=mu)
-    capped = robot.stance(foot + robot.hands(mu=hand_mu, f_max=0.0))  # reference: hands touching, no force
-    return robot.stance(foot + robot.hands(mu=hand_mu), f0=capped.f0)
+    braces = robot.contact_set(list(extra)) if extra else []
+    capped = robot.stance(foot + braces + robot.hands(mu=hand_mu, f_max=0.0))  # reference: hands touching, no force
+    return robot.stance(foot + braces + robot.hands(mu=hand_mu), f0=capped.f0)
 
 
 def _hand_rows(stance):
@@ -73,8 +75,9 @@ def _max_push(stance, which, cone, facets):
 
 
 def push(robot: Humanoid, mus=(0.1, 0.2, 0.3, 0.5, 0.8), cone="exact", facets=4, sets=("rigid", "compliant"),
-         feet="corners", rtol=1e-3) -> list:
-    """The largest forward push per hand, over foot friction.
+         feet="corners", rtol=1e-3, extra=()) -> list:
+    """The largest forward push per hand, over foot friction; ``extra`` contact sets (the torso
+    against a wall behind, the knees against a support in front) brace the robot.
 
     Which limit binds is decided by relaxing friction (mu = max(RELAXED_MU, 2 mu) on the feet):
     if the push does not grow by more than ``rtol``, tipping binds (a sole edge unloads),
@@ -83,8 +86,8 @@ def push(robot: Humanoid, mus=(0.1, 0.2, 0.3, 0.5, 0.8), cone="exact", facets=4,
     """
     out = []
     for mu in mus:
-        stance = push_stance(robot, mu, feet=feet)
-        loose = push_stance(robot, max(RELAXED_MU, 2 * mu), feet=feet)
+        stance = push_stance(robot, mu, feet=feet, extra=extra)
+        loose = push_stance(robot, max(RELAXED_MU, 2 * mu), feet=feet, extra=extra)
         for which in sets:
             res = _max_push(stance, which, cone, facets)
             if not res.ok:

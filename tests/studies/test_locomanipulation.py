@@ -47,6 +47,24 @@ def test_compliance_aware_push_is_lower():
             assert np.abs(st.G_b @ res.f - st.w_g).max() < 1e-6 * np.abs(st.w_g).max()
 
 
+def test_a_torso_braced_on_a_wall_behind_pushes_harder_within_every_cone():
+    """The wall takes the hands' reaction: the push is no longer tipping-bound; the optimum is in
+    equilibrium and inside every friction cone (f is what the robot applies, -f.n >= 0)."""
+    free, = lm.push(talos(), mus=(0.5,), sets=("rigid",))
+    braced, = lm.push(talos(), mus=(0.5,), sets=("rigid",), extra=("torso",))
+    assert free.binding == "tipping" and braced.binding == "slipping" and braced.force > 10 * free.force
+    st = lm.push_stance(talos(), 0.5, extra=("torso",))
+    f, scale = braced.result.f, np.abs(braced.result.f).max()
+    assert np.abs(st.G_b @ f - st.w_g).max() < 1e-8 * scale
+    normal = {}
+    for c, s in zip(st.contacts, st.slices(), strict=True):
+        n = np.asarray(c.normal, dtype=float)
+        fn = -f[s] @ n
+        assert fn >= -1e-6 * scale and np.linalg.norm(f[s] + fn * n) <= c.mu * fn + 1e-6 * scale
+        normal[c.frame] = fn
+    assert normal[talos().info["torso"]] > 0.5 * braced.force  # the wall carries the push
+
+
 @pytest.mark.parametrize("mu", [0.3, 0.5, 0.8])
 def test_slope_reaches_atan_mu_with_exact_cones(mu):
     assert abs(lm.steepest_slope(feet_stance(), mu) - np.degrees(np.arctan(mu))) < 2e-3
