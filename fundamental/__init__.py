@@ -36,6 +36,24 @@ from .robots.urdf import UrdfHand
 from .studies import examples
 from .version import __version__
 
+
+def sweep(design, **options):
+    """Run a sweep on Dask and return its table: ``fundamental.sweeps.sweep`` (see there).
+
+    Imported on first use: Dask and pandas load only when a sweep runs.
+
+    Example:
+        >>> import fundamental as F
+        >>> from fundamental.sweeps import Design
+        >>> table = F.sweep(Design("precision-tasks", grid={"n_s": (1, 2)}), scheduler="serial",
+        ...                 progress=False)
+        >>> table[["n_s", "dim_internal", "status"]].values.tolist()
+        [[1.0, 1.0, 'ok'], [2.0, 2.0, 'ok']]
+    """
+    from .sweeps import sweep as run
+
+    return run(design, **options)
+
 __all__ = [
     "models", "canonical_form", "CanonicalForm", "NumericForm", "numeric_canonical_form", "random_params",
     "BlockSystem", "Variable", "Equation", "Parameter",
@@ -43,5 +61,5 @@ __all__ = [
     "Humanoid", "HumanoidContact", "Stance", "examples",
     "tasks", "taxonomy", "manipulability", "synergies", "coincidence", "forces", "verification", "figures",
     "FundamentalError", "InadmissibleInputs", "ModelError", "ParameterError", "SingularPivot", "NonFiniteResult",
-    "AccuracyWarning", "__version__",
+    "AccuracyWarning", "sweep", "__version__",
 ]

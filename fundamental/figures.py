@@ -311,3 +311,34 @@ def controllability(rows, path):
     ax.set(ylabel="dimension", title="contact-force controllability from the joint references q_r")
     ax.legend(fontsize=8)
     save(fig, path)
+
+
+# -- sweeps ------------------------------------------------------------------------------------
+def sweep(table, design, metric: str, path):
+    """The main metric of a sweep: a heat map over two grid axes, a curve over one, else a histogram."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    ok = table[table["status"] == "ok"]
+    axes = list(design.grid)
+    if len(axes) == 2 and not design.random:
+        x, y = (sorted(set(design.grid[a])) for a in axes)
+        grid = np.full((len(y), len(x)), np.nan)
+        for _, r in ok.iterrows():
+            grid[y.index(r[axes[1]]), x.index(r[axes[0]])] = r[metric]
+        # a named axis (a contact set) is drawn at positions 0, 1, ... with its names as ticks
+        at = [v if all(isinstance(t, float) for t in v) else list(range(len(v))) for v in (x, y)]
+        im = ax.pcolormesh(at[0], at[1], grid, shading="nearest", cmap="viridis")
+        for values, positions, ticks in ((x, at[0], ax.set_xticks), (y, at[1], ax.set_yticks)):
+            if positions is not values:
+                ticks(positions, values)
+        fig.colorbar(im, ax=ax, label=metric)
+        ax.set(xlabel=axes[0], ylabel=axes[1])
+    elif len(axes) == 1 and not design.random:
+        ax.plot(ok[axes[0]], ok[metric], "-o")
+        ax.set(xlabel=axes[0], ylabel=metric)
+    else:
+        ax.hist(ok[metric].dropna(), bins=30, color="tab:blue")
+        ax.set(xlabel=metric, ylabel="instances")
+    failed = int((table["status"] != "ok").sum())
+    ax.set_title(f"{design.problem}: {metric} over {len(table)} instances" + (f" ({failed} failed)" if failed else ""))
+    save(fig, path)

@@ -140,9 +140,10 @@ def allegro_synergies(hand) -> np.ndarray:
     return S
 
 
-def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0) -> Grasp:
+def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0, flexion=0.5) -> Grasp:
     """The Allegro right hand of example-robot-data holding a sphere with four hard-finger
-    fingertip contacts. Posture: flexion joints at 0.5 rad, thumb (1.2, 0.3, 0.5, 0.5). The
+    fingertip contacts. Posture: the three fingers' flexion joints at ``flexion`` (0.5 rad), thumb
+    (1.2, 0.3, 0.5, 0.5). The
     sphere (our choice) is centred at the fingertips' centroid with the mean distance to it
     as radius; the contact points are the fingertip frames and their z axes the inward
     normals. The preload is the internal force (G f = 0) nearest to a 1 N squeeze on each
@@ -152,7 +153,7 @@ def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0
     hand = UrdfHand(robot="allegro_right_hand")
     for finger in (0, 4, 8):
         for k in (1, 2, 3):
-            q[hand.model.joints[hand.model.getJointId(f"joint_{finger + k}.0")].idx_v] = 0.5
+            q[hand.model.joints[hand.model.getJointId(f"joint_{finger + k}.0")].idx_v] = flexion
     for joint, value in zip((12, 13, 14, 15), (1.2, 0.3, 0.5, 0.5), strict=True):
         q[hand.model.joints[hand.model.getJointId(f"joint_{joint}.0")].idx_v] = value
     hand = UrdfHand(robot="allegro_right_hand", q_ref=q)

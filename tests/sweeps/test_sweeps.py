@@ -1,0 +1,162 @@
+"""Sweeps on Dask: the design is deterministic; a real LocalCluster of two workers gives the
+table a serial run gives; a stopped sweep resumes to the same table; a worker killed mid-sweep
+loses nothing; a failing instance is a row; bad specifications are refused by name."""
+
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import fundamental as F
+from fundamental.cli import main
+from fundamental.sweeps import Design, linspace, sweep
+from fundamental.sweeps.design import Design as _Design
+
+TASKS = Design("precision-tasks", random={"n_s": (0.6, 3.4)}, samples=24, seed=3)
+
+
+def test_instances_depend_on_the_design_alone():
+    a, b = TASKS.instances(), TASKS.instances(5, 9)
+    assert [x["index"] for x in a] == list(range(24)) and a[5:9] == b
+    d = Design("talos-push", grid={"crouch": (0.8, 1.0), "mu": (0.2, 0.5, 0.8)}, random={}, seed=1)
+    assert d.size == 6 and [(x["crouch"], x["mu"]) for x in d.instances()] == [
+        (0.8, 0.2), (0.8, 0.5), (0.8, 0.8), (1.0, 0.2), (1.0, 0.5), (1.0, 0.8)]
+
+
+def test_a_precision_task_row_matches_the_task_analysis():
+    """Instance 0's synergy matrix, drawn from its seed, gives the dimensions all_named_tasks gives."""
+    row = sweep(TASKS, scheduler="serial", progress=False, chunk=4).iloc[0]
+    inst = TASKS.instances(0, 1)[0]
+    S = np.random.default_rng(inst["seed"]).standard_normal((4, int(round(inst["n_s"]))))
+    g = F.examples.load("precision-grasp", synergies=S)
+    tasks = F.tasks.all_named_tasks(g.system(), g.parameters())
+    for name, t in tasks.items():
+        assert row[f"dim_{name}"] == t.dimension, name
+
+
+def test_a_local_cluster_of_two_workers_gives_the_serial_table():
+    serial = sweep(TASKS, scheduler="serial", progress=False, chunk=5)
+    dask = sweep(TASKS, scheduler="local", workers=2, progress=False, chunk=5)
+    pd.testing.assert_frame_equal(serial, dask)
+    assert (serial["status"] == "ok").all() and len(serial) == 24
+
+
+def test_a_stopped_sweep_resumes_to_the_same_table(tmp_path):
+    out = tmp_path / "s"
+    full = sweep(TASKS, out, scheduler="serial", progress=False, chunk=5)
+    parts = sorted((out / "chunks").glob("part-*.parquet"))
+    assert len(parts) == 5
+    for p in parts[1:3]:  # as if stopped before these chunks were written
+        p.unlink()
+    (out / "results.parquet").unlink()
+    resumed = sweep(TASKS, out, scheduler="serial", progress=False, chunk=5, resume=True)
+    pd.testing.assert_frame_equal(full, resumed)
+    assert pd.read_csv(out / "results.csv").shape[0] == 24 and (out / "figure.png").stat().st_size > 0
+    other = Design("precision-tasks", random={"n_s": (0.6, 3.4)}, samples=24, seed=4)
+    with pytest.raises(F.ParameterError, match="another sweep"):
+        sweep(other, out, scheduler="serial", progress=False, resume=True)
+    with pytest.raises(F.ParameterError, match="not empty"):
+        sweep(TASKS, out, scheduler="serial", progress=False)
+
+
+def test_a_worker_killed_mid_sweep_loses_nothing():
+    from distributed import Client, LocalCluster
+
+    design = Design("talos-push", grid={"mu": linspace("mu", 0.2, 0.9, 12)})
+    serial = sweep(design, scheduler="serial", progress=False, chunk=1)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        pids = list(client.run(os.getpid).values())
+
+        def kill():
+            time.sleep(4.0)  # the workers are busy with the first chunks
+            os.kill(pids[0], signal.SIGKILL)
+        killer = threading.Thread(target=kill)
+        killer.start()
+        table = sweep(design, scheduler=cluster.scheduler_address, progress=False, chunk=1)
+        killer.join()
+    pd.testing.assert_frame_equal(serial, table)
+
+
+def test_a_failing_instance_is_a_row_and_the_sweep_goes_on():
+    d = Design("talos-push", grid={"crouch": (0.1, 1.0)})
+    t = sweep(d, scheduler="serial", progress=False)
+    assert list(t["status"]) == ["error", "ok"] and "crouch 0.1" in t["error"][0] and np.isnan(t["push"][0])
+
+
+def test_a_contact_set_axis_gives_the_push_of_that_contact_set():
+    d = Design("talos-push", grid={"contacts": ("feet", "soles+torso")}, fixed={"mu": 0.3})
+    t = sweep(d, scheduler="serial", progress=False)
+    from fundamental.robots.humanoid import Humanoid
+    from fundamental.studies.locomanipulation import push
+
+    feet, = push(Humanoid("talos"), mus=(0.3,), sets=("rigid",))
+    braced, = push(Humanoid("talos"), mus=(0.3,), sets=("rigid",), feet="surface", extra=("torso",))
+    assert list(t["contacts"]) == ["feet", "soles+torso"] and (t["status"] == "ok").all()
+    assert np.allclose(t["push"], [feet.force, braced.force], rtol=1e-9) and braced.force > feet.force
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: _Design("nope"), "unknown sweep problem"),
+    (lambda: _Design("talos-push", grid={"height": (1.0,)}), "'height' is not a parameter"),
+    (lambda: _Design("talos-push", grid={"mu": ()}), "empty range"),
+    (lambda: _Design("talos-push", random={"mu": (0.5, 0.5)}), "empty range"),
+    (lambda: _Design("talos-push", grid={"mu": (float("nan"),)}), "not a finite number"),
+    (lambda: _Design("talos-push", random={"mu": (0.1, 0.2)}, samples=0), "samples"),
+    (lambda: _Design("talos-push", grid={"mu": (0.5,)}, fixed={"mu": 0.2}), "both grid and fixed"),
+    (lambda: _Design("talos-push", grid={"contacts": ("feet", "wings")}), "'wings' is not one of"),
+    (lambda: _Design("talos-push", random={"contacts": (0, 1)}), "sweep it as a grid"),
+    (lambda: _Design("talos-push", fixed={"mu": "feet"}), "expected a number"),
+    (lambda: sweep(TASKS, metrics=["volume"], scheduler="serial"), "'volume'"),
+    (lambda: sweep(TASKS, scheduler="serial", chunk=0), "chunk"),
+    (lambda: sweep(TASKS, scheduler="serial", simd=True), "give an evaluator"),
+])
+def test_bad_specifications_are_refused_by_name(make, message):
+    with pytest.raises(F.ParameterError, match=message):
+        make()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--grid", "mu=0.2:0.8"], "START:STOP:NUM"),
+    (["--grid", "mu=0.2:0.8:x"], "not an integer"),
+    (["--grid", "foo=1,2"], "'foo' is not a parameter"),
+    (["--random", "mu=nan:1"], "not a finite number"),
+    (["--grid", "mu=0.5:0.5:3"], "empty range"),
+    (["--metrics", "volume"], "'volume'"),
+    (["--grid", "contacts=feet,hands"], "'hands' is not one of"),
+    (["--scheduler", "tcp://127.0.0.1:9"], "no Dask scheduler"),
+])
+def test_cli_bad_sweeps_exit_2_naming_the_field(argv, message, capsys):
+    assert main(["sweep", "talos-push", *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_cli_writes_the_table_and_the_figure(tmp_path, capsys):
+    out = tmp_path / "push"
+    assert main(["sweep", "talos-push", "--grid", "crouch=0.8:1.2:2", "--grid", "mu=0.3,0.6", "--scheduler", "serial",
+                 "--out", str(out)]) == 0
+    t = pd.read_parquet(out / "results.parquet")
+    assert t.shape[0] == 4 and {"crouch", "mu", "push", "tipping", "status", "error"} <= set(t.columns)
+    assert (out / "figure.png").exists() and (out / "results.csv").exists()
+
+
+def test_allegro_compliance_through_the_generated_c_batch_equals_the_closed_forms(tmp_path):
+    """The Allegro sweep with a generated evaluator (its C batch per task) gives the metrics the
+    closed forms give, instance by instance."""
+    ev_dir = tmp_path / "ev"
+    assert main(["codegen", "grasp", "--levels", "elastic", "--sizes", "n_c=12,n_q=16", "--out", str(ev_dir)]) == 0
+    d = Design("allegro-compliance", grid={"flexion": linspace("flexion", 0.3, 0.7, 3)}, fixed={"k_c": 500.0})
+    python = sweep(d, scheduler="serial", progress=False)
+    c = sweep(d, scheduler="serial", progress=False, evaluator=ev_dir)
+    assert (python["status"] == "ok").all() and (c["status"] == "ok").all()
+    for m in ("compliance_min_eig", "compliance_max_eig", "compliance_trace", "compliance_logdet", "rank_R_f"):
+        assert np.allclose(python[m], c[m], rtol=1e-8), m
+    assert len(set(np.round(python["compliance_max_eig"], 12))) == 3  # the flexion changes the compliance
+    with pytest.warns(UserWarning, match="no SIMD lane core"):  # this one has kernel calls (MX): said, and scalar
+        lanes = sweep(d, scheduler="serial", progress=False, evaluator=ev_dir, simd=True)
+    pd.testing.assert_frame_equal(lanes, c, check_exact=True)
