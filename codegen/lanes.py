@@ -3,7 +3,7 @@ LANES instances at once, one instance per lane of GCC/Clang vector types, built 
 host's own flags (``-march=native``). Host only: the embedded C the generator writes is not
 touched, this source is derived from it when a batch is loaded on the machine that runs it.
 
-Why it is exact: the core is straight-line code of +, -, *, /, sqrt and squares; run lane by
+Why it is exact: the core is straight-line code of ``+ - * /``, ``sqrt`` and squares; run lane by
 lane with the same operations in the same order, contraction into FMA off, every lane rounds
 as the scalar core does, so a batch gives the bits ``ev(params)`` gives (a test holds it to
 that). The instances are taken (checked and packed) one by one by the evaluator's own host
