@@ -35,10 +35,14 @@ class BlockEvaluator:
         self.arrays = dict(arrays)  # Sym name -> ndarray
         self.sizes = sizes
         self.factors, self._dims = {}, {}
+        # word suffix -> its array: the maps of a whole-body form share long suffixes (the humanoid
+        # with a box: 25,202 solves without this, 1 s of 3 s), and each is computed as before
+        self._suffixes = {}
 
     def define(self, name: str, factor: Factorization):
         """Register the named intermediate ``name`` := (factored block)^-1."""
         self.factors[name] = factor
+        self._suffixes.clear()  # a suffix through ``name`` now means a solve
 
     def _factor(self, name: str) -> Factorization:
         if name not in self.factors:
@@ -74,12 +78,23 @@ class BlockEvaluator:
             if not w:
                 out += c * np.eye(out.shape[0])
                 continue
-            last = w[-1]
-            acc = self.apply(last, np.eye(self.dim(last.shape[1]))) if self._solves(last) else self.atom(last)
-            for a in reversed(w[:-1]):
-                acc = self.apply(a, acc)
-            out += c * acc
+            out += c * self._word(w)
         return out
+
+    def _word(self, w: tuple) -> np.ndarray:
+        """The product of a word, right to left, from its longest suffix already computed."""
+        k = 0
+        while k < len(w) and w[k:] not in self._suffixes:
+            k += 1
+        if k == len(w):  # none: begin with the last atom
+            last, k = w[-1], len(w) - 1
+            acc = self.apply(last, np.eye(self.dim(last.shape[1]))) if self._solves(last) else self.atom(last)
+            self._suffixes[w[k:]] = acc
+        acc = self._suffixes[w[k:]]
+        for i in range(k - 1, -1, -1):
+            acc = self.apply(w[i], acc)
+            self._suffixes[w[i:]] = acc
+        return acc
 
 
 @dataclass
