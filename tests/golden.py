@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import functools
 import itertools
 import re
 import sys
@@ -60,15 +61,24 @@ def build(model: str, kwargs: dict):
     return make[model](**kwargs)
 
 
-def derivations(names=None) -> dict:
-    """Relative path -> text of every printed derivation."""
+@functools.lru_cache(maxsize=None)
+def canonical(key: str):
+    """The canonical form of systems()[key], derived once per test session (the humanoid with a
+    box takes ~22 s, and the golden, LaTeX and printing tests all read it)."""
     import fundamental as F
 
+    model, kwargs = systems()[key]
+    return F.canonical_form(build(model, kwargs))
+
+
+def derivations(names=None) -> dict:
+    """Relative path -> text of every printed derivation."""
+
     out = {}
-    for key, (model, kwargs) in systems().items():
+    for key in systems():
         if names and key not in names:
             continue
-        cf = F.canonical_form(build(model, kwargs))
+        cf = canonical(key)
         out[f"derive/{key}.txt"] = cf.text() + "\n\n" + cf.trace() + "\n"
         out[f"derive/{key}.tex"] = cf.latex() + "\n"
         out[f"derive/{key}.md"] = cf.markdown()

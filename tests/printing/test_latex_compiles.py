@@ -8,9 +8,8 @@ import shutil
 import subprocess
 
 import pytest
-from golden import build, systems
+from golden import canonical, systems
 
-import fundamental as F
 from fundamental.printing import latex_document
 
 PDFLATEX = shutil.which("pdflatex")
@@ -30,8 +29,7 @@ def compile_tex(tmp_path, name, text):
 @needs_tex
 @pytest.mark.parametrize("key", sorted(systems()))
 def test_derivation_documents_compile_without_overfull_lines(key, tmp_path):
-    model, kwargs = systems()[key]
-    cf = F.canonical_form(build(model, kwargs))
+    cf = canonical(key)
     rc, errors, overfull = compile_tex(tmp_path, "derivation", latex_document(cf, f"fundamental derive {key} --latex x.tex"))
     assert rc == 0 and not errors, errors
     assert not overfull, f"{len(overfull)} overfull lines, the widest {max(overfull):.0f} pt too wide"
@@ -40,8 +38,7 @@ def test_derivation_documents_compile_without_overfull_lines(key, tmp_path):
 @pytest.mark.parametrize("key", sorted(systems()))
 def test_no_printed_line_is_longer_than_200_characters(key):
     """Text, Markdown and LaTeX source of every derivation: the humanoid with a box included."""
-    model, kwargs = systems()[key]
-    cf = F.canonical_form(build(model, kwargs))
+    cf = canonical(key)
     for fmt, text in (("text", cf.text()), ("markdown", cf.markdown()), ("latex", latex_document(cf))):
         longest = max(text.splitlines(), key=len)
         assert len(longest) <= 200, (fmt, len(longest), longest[:120])
@@ -50,8 +47,7 @@ def test_no_printed_line_is_longer_than_200_characters(key):
 @pytest.mark.parametrize("key", sorted(systems()))
 def test_no_double_negation_is_printed(key):
     """(I - X) as a paper writes it, never -(-I + X); no -(-...) or "- -" anywhere."""
-    model, kwargs = systems()[key]
-    text = F.canonical_form(build(model, kwargs)).text()
+    text = canonical(key).text()
     assert not re.search(r"-\(-|- -", text), re.search(r".{0,60}(-\(-|- -).{0,30}", text).group(0)
 
 
@@ -59,8 +55,7 @@ def test_no_double_negation_is_printed(key):
 @pytest.mark.parametrize("key", ["grasp-soft_synergy_elastic-preload-spatial", "humanoid-box-elastic-geometric-com"])
 def test_the_align_fragment_compiles_when_input_into_a_paper(key, tmp_path):
     """``cf.latex()`` is a fragment: a paper that loads amsmath ``\\input``s it."""
-    model, kwargs = systems()[key]
-    cf = F.canonical_form(build(model, kwargs))
+    cf = canonical(key)
     (tmp_path / "maps.tex").write_text(cf.latex())
     paper = ("\\documentclass{article}\n\\usepackage{amsmath}\n\\usepackage[margin=2cm,landscape]{geometry}\n"
              "\\allowdisplaybreaks\n\\begin{document}\n\\input{maps}\n\\end{document}\n")

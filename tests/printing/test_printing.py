@@ -170,11 +170,11 @@ def test_notebook_rendering_is_latex():
 def test_whole_body_formulas_with_named_sums_evaluate_to_the_dense_solve(key, fmt):
     """The whole-body forms print with their repeated sums named (X_1 := ...): re-read, every
     map equals the dense solve of the whole coefficient matrix."""
-    from golden import build, systems
+    from golden import canonical
 
     from fundamental.analysis.verification import default_sizes
 
-    cf = F.canonical_form(build(*systems()[key]))
+    cf = canonical(key)
     assert "X_1 := " in cf.text()
     p = F.random_params(cf.system, default_sizes(cf.system), np.random.default_rng(5))
     ref = F.numeric_canonical_form(cf.system, p)
