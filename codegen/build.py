@@ -21,6 +21,7 @@ import threading
 import warnings
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
@@ -484,12 +485,15 @@ class Bound:
                      ctypes.c_void_p(self.work.ctypes.data), ctypes.byref(self.which))
         self.fn = ev.lib[f"{ev.name}_eval_raw"]  # a handle of its own: no argtypes, the objects as they are
         self.fn.restype = ctypes.c_int
+        # the same pointers as integers, for the host module's call_bound
+        self.addresses = (ev._address, ctypes.addressof(self.args[0]), ctypes.addressof(self.args[1]),
+                          self.work.ctypes.data, ctypes.addressof(self.which))
 
     def run(self, params):
         """Evaluate what the buffers hold; a failure raises (``params``: what to name in it)."""
         rc = self.fn(*self.args)
         if rc:
-            self.ev._raise(rc, self.which.value, params)
+            self.ev._raise(rc, self.which.value, dict(params))
 
 
 class Prepared:
@@ -498,7 +502,9 @@ class Prepared:
     def __init__(self, ev: CompiledEvaluator, params: dict):
         ev(params)  # every check once, with the Python messages for what is wrong
         self.ev, self._bound = ev, Bound(ev)
-        self.inputs = {name: buf for (name, _), buf in zip(ev._layout, self._bound.buffers, strict=True)}
+        # read-only: the C reads these very buffers, so an array put in their place would be ignored
+        self.inputs = MappingProxyType({name: buf for (name, _), buf in zip(ev._layout, self._bound.buffers,
+                                                                            strict=True)})
         self.update(**{name: params[name] for name in self.inputs})
         self.outputs = Outputs(ev.meta, ev._views(self._bound.out, None))
 
@@ -515,10 +521,10 @@ class Prepared:
     def __call__(self) -> Outputs:
         """Evaluate the bound inputs: the same Outputs object each time, its arrays refilled."""
         ev, b = self.ev, self._bound
-        if ev._host is not None:  # the buffers are float64 and row-major: the host module takes them
-            rc = ev._host.call(ev._address, self.inputs, *ev._host_args, b.out, b.work)
+        if ev._host is not None:  # the pointers were made once: the host module passes them on
+            rc = ev._host.call_bound(*b.addresses)
             if rc:
-                ev._raise(*rc, self.inputs)
+                ev._raise(rc, b.which.value, dict(self.inputs))
         else:
             b.run(self.inputs)
         return self.outputs

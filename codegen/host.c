@@ -6,6 +6,9 @@
    loader takes its own path. One file for every evaluator: the entry point comes as an address.
 
    call(address, params, names, shapes, out, work) -> int
+
+   A prepared call (codegen.build.Prepared) owns its buffers and made their pointer arrays once:
+   call_bound(address, inputs, outputs, work, which) takes those addresses and nothing else.
 */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -78,8 +81,21 @@ done:
   return PyLong_FromLong(rc);
 }
 
+static PyObject *call_bound(PyObject *self, PyObject *args) {
+  unsigned long long address, inputs, outputs, work, which;
+  int rc;
+  (void)self;
+  if (!PyArg_ParseTuple(args, "KKKKK", &address, &inputs, &outputs, &work, &which)) return NULL;
+  Py_BEGIN_ALLOW_THREADS
+  rc = ((raw_fn)(uintptr_t)address)((const double *const *)(uintptr_t)inputs, (double *const *)(uintptr_t)outputs,
+                                    (double *)(uintptr_t)work, (int *)(uintptr_t)which);
+  Py_END_ALLOW_THREADS
+  return PyLong_FromLong(rc);
+}
+
 static PyMethodDef methods[] = {
     {"call", call, METH_VARARGS, "call(address, params, names, shapes, out, work) -> code"},
+    {"call_bound", call_bound, METH_VARARGS, "call_bound(address, inputs, outputs, work, which) -> code"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_fundamental_host", NULL, -1, methods,

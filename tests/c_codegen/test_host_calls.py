@@ -49,6 +49,8 @@ def test_prepared_call_follows_what_is_written_into_its_inputs(built):
     call.inputs["K_c"][0, 0] = np.nan  # written directly into the buffer: the C still checks it
     with pytest.raises(F.ParameterError, match="K_c: non-finite"):
         call()
+    with pytest.raises(TypeError):  # the C reads the bound buffers: another array in their place is refused
+        call.inputs["K_c"] = q["K_c"]
 
 
 @pytest.mark.parametrize("threads", [1, 2])
