@@ -90,15 +90,19 @@ def bench(preload: bool, repeat: int, count: int):
                 rounds[k].append(f())
         t = {k: float(np.median(v)) for k, v in rounds.items()}
     labels = list(variants)
-    c, one, two = t[labels[0]], t[labels[4]], t[labels[5]]
+    c, one = t[labels[0]], t[labels[4]]
     goals = {labels[1]: c + 3e-6, labels[2]: 2 * c + 10e-6, labels[4]: 1.2 * c, labels[5]: one / 1.8, labels[6]: 3e-6}
     rows = [(k, t[k], goals.get(k)) for k in labels]
     print(f"  {'':44s} {'time':>10s}  {'/ C loop':>8s}  goal")
     for label, secs, goal in rows:
         mark = "" if goal is None else f"<= {goal * 1e6:.2f} us {'met' if secs <= goal else 'NOT met'}"
         print(f"  {label:44s} {secs * 1e6:8.2f} us  {secs / c:7.2f}x  {mark}")
-    print(f"  2 threads / 1 thread: {one / two:.2f}x scalar, {t[labels[6]] / t[labels[7]]:.2f}x on SIMD lanes; "
-          f"SIMD lanes / scalar batch, 1 thread: {one / t[labels[6]]:.2f}x")
+    # per round, 1 and 2 threads run back to back: the median of the rounds' ratios drifts least
+    ratio = {k: float(np.median(np.array(rounds[labels[a]]) / np.array(rounds[labels[b]])))
+             for k, a, b in (("scalar", 4, 5), ("lanes", 6, 7))}
+    print(f"  2 threads / 1 thread (median of the rounds' ratios): {ratio['scalar']:.2f}x scalar, "
+          f"{ratio['lanes']:.2f}x on SIMD lanes (goal 1.8x); SIMD lanes / scalar batch, 1 thread: "
+          f"{one / t[labels[6]]:.2f}x")
 
 
 def main(argv=None):
