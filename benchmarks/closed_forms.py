@@ -12,10 +12,9 @@ named intermediate and every map simplified; it is timed once per case (about a 
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
 import sympy as sp
+from timing import median_time as timed
 
 import fundamental as F
 from fundamental.core.algebra import BlockEvaluator
@@ -51,15 +50,6 @@ def sympy_path(cf, params):
 def _shape(cf, name):
     p = cf.poly(*cf.system.named_blocks[name])
     return p.rows, p.cols
-
-
-def timed(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
 
 
 def main(argv=None):

@@ -37,6 +37,7 @@ from codegen.build import CFLAGS, compiler
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from oracles import closed_forms_full_preload, closed_forms_no_preload  # noqa: E402
+from timing import median_time  # noqa: E402
 
 ALLEGRO = {"n_c": 12, "n_q": 16, "n_s": 2}
 STRUCTURE = {"K_c": "diagonal", "K_q": "diagonal", "K_sigma": "diagonal"}
@@ -68,16 +69,6 @@ int main(void) {
 
 def flops(fn_sx: ca.Function) -> int:
     return sum(1 for k in range(fn_sx.n_instructions()) if fn_sx.instruction_id(k) in ARITH)
-
-
-def median_time(f, repeat, inner):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        for _ in range(inner):
-            f()
-        times.append((time.perf_counter() - t) / inner)
-    return statistics.median(times)
 
 
 def c_harness(out: Path, name: str, params: dict, repeat: int):

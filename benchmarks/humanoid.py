@@ -34,20 +34,12 @@ from fundamental.robots.humanoid import Humanoid
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from evaluate import c_loop_time  # noqa: E402
+from timing import median_time as median  # noqa: E402
 
 STRUCTURE = {"K_c": "diagonal", "K_q": "diagonal"}
 SOLVERS = [("exact", "min_norm", "clarabel"), ("exact", "margin", "clarabel"),
            ("inner", "min_norm", "daqp"), ("inner", "min_norm", "qpoases"),
            ("inner", "margin", "highs"), ("inner", "margin", "qpoases"), ("exact", "barrier", None)]
-
-
-def median(f, repeat):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
 
 
 def row(label, seconds, base=None):
