@@ -263,14 +263,15 @@ class CompiledEvaluator:
         return self._flagged(arrays, status, problems)
 
     def _fast(self, params):
-        """The inputs as the C host entry point takes them, if they already are: float64,
-        row-major, of the generated shapes, exactly the generated inputs (else None)."""
+        """The inputs if the C host entry point can take them once copied into the bound buffers:
+        float64 arrays of the generated shapes in any memory layout (a transpose, a slice),
+        exactly the generated inputs (else None: the Python path converts and checks)."""
         if type(params) is not dict or len(params) != len(self._layout):
             return None
         arrays = []
         for name, shape in self._layout:
             a = params.get(name)
-            if type(a) is not np.ndarray or a.dtype != F64 or a.shape != shape or not a.flags.c_contiguous:
+            if type(a) is not np.ndarray or a.dtype != F64 or a.shape != shape:
                 return None
             arrays.append(a)
         return arrays

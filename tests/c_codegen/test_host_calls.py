@@ -125,3 +125,20 @@ def test_the_host_module_and_the_ctypes_path_give_the_same_numbers(built, monkey
     p["K_c"][0, 0] = np.nan
     with pytest.raises(F.ParameterError, match="K_c: non-finite"):
         ev(p)
+
+
+def test_arrays_in_any_memory_layout_take_the_c_checks_with_the_same_numbers(built):
+    """A transpose or a strided slice (as the humanoid's Q and U come) is copied into the bound
+    buffers and checked in C: the numbers of the contiguous call, a NaN named the same way."""
+    ev, sys, sizes, structure = built
+    p = instance(sys, sizes, structure, 11)
+    ref = ev(p)
+    strided = {k: np.asfortranarray(v) if k in ("G", "J") else np.repeat(v, 2, axis=1)[:, ::2] for k, v in p.items()}
+    assert not any(a.flags.c_contiguous for k, a in strided.items() if k == "G" or a.shape[1] > 1)
+    assert ev._fast(strided) is not None  # not the Python path
+    out = ev(strided)
+    for pq in ref.pairs():
+        assert np.array_equal(out.map(*pq), ref.map(*pq))
+    strided["G"][0, 0] = np.nan
+    with pytest.raises(F.ParameterError, match="G: non-finite"):
+        ev(strided)
