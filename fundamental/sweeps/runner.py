@@ -68,7 +68,7 @@ class _Lanes:
         return self.ev.batch(stacks, simd=True)
 
 
-def _out_dir(out, design: Design, resume: bool, force: bool) -> Path | None:
+def _out_dir(out, design: Design, resume: bool, force: bool, chunk: int) -> Path | None:
     if out is None:
         return None
     out = Path(out)
@@ -78,13 +78,18 @@ def _out_dir(out, design: Design, resume: bool, force: bool) -> Path | None:
     if resume:
         if not record.exists():
             raise ParameterError(f"--resume: {out} holds no sweep (no sweep.json) to resume")
-        if json.loads(record.read_text()).get("digest") != design.digest():
+        held = json.loads(record.read_text())
+        if held.get("digest") != design.digest():
             raise ParameterError(f"--resume: {out} holds another sweep (its design differs); use a new --out")
+        if held.get("chunk") != chunk:  # its chunks are files by first instance: another size would overlap them
+            raise ParameterError(f"--resume: the sweep in {out} ran in chunks of {held.get('chunk')}; "
+                                 f"resume it with --chunk {held.get('chunk')}")
     elif out.exists() and any(out.iterdir()) and not force:
         raise ParameterError(f"--out {out}: the folder is not empty; choose a new one, pass --resume or --force")
     (out / "chunks").mkdir(parents=True, exist_ok=True)
     if not resume:
-        files.write(record, json.dumps({"design": design.spec(), "digest": design.digest()}, indent=2))
+        files.write(record, json.dumps({"design": design.spec(), "digest": design.digest(), "chunk": chunk},
+                                       indent=2))
     return out
 
 
@@ -140,7 +145,7 @@ def sweep(design: Design, out=None, metrics=None, scheduler: str = "local", work
         raise ParameterError(f"evaluator {evaluator}: not a folder written by fundamental codegen")
     if simd and evaluator is None:
         raise ParameterError("simd: runs the generated evaluator's batch across SIMD lanes; give an evaluator")
-    target = _out_dir(out, design, resume, force)
+    target = _out_dir(out, design, resume, force, chunk)
     todo = [(s, e) for s, e in _chunks(design.size, chunk) if target is None or not _part(target, s).exists()]
     bar = _progress(design.size, progress)
     if bar is not None:
