@@ -199,6 +199,11 @@ def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", na
     expected = graph.reference_values(cf, spec, params)
     command = command or (f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
                           f"outputs={outputs!r}, name={name!r}, shape={shape!r})")
+    spd = _spd(cf)
+    work = fn.sz_w() + spec.n_pivots + spec.n_residuals
+    starts = packed_offsets(spec.inputs)
+    packed = starts[-1]
+    scratch = max([i.rows * i.rows for i in spec.inputs if i.name in spd], default=0)  # one Cholesky at a time
     ctx = dict(
         spec=spec, name=name, NAME=name.upper(), version=__version__, command=command,
         core=core, top=top, sz_w=fn.sz_w(), sz_iw=fn.sz_iw(), sz_arg=fn.sz_arg(), sz_res=fn.sz_res(),
@@ -207,11 +212,9 @@ def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", na
         test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},
         n_instructions=fn.n_instructions(),
         singular_inputs=singular_inputs(cf, spec),
-        spd_inputs=_spd(cf), packed_offsets=_offsets(spec), packed_size=sum(i.nnz for i in spec.inputs),
-        scratch_size=max([i.rows * i.rows for i in spec.inputs if i.name in _spd(cf)], default=0),
-        symmetry_rtol=SYMMETRY_RTOL, structure_rtol=STRUCTURE_RTOL,
-        raw_work_size=fn.sz_w() + spec.n_pivots + spec.n_residuals + sum(i.nnz for i in spec.inputs)
-        + max([i.rows * i.rows for i in spec.inputs if i.name in _spd(cf)], default=0),
+        spd_inputs=spd, packed_size=packed,
+        packed_offsets=dict(zip([i.name for i in spec.inputs], starts[:-1], strict=True)),
+        symmetry_rtol=SYMMETRY_RTOL, structure_rtol=STRUCTURE_RTOL, raw_work_size=work + packed + scratch,
         in_params=", ".join(f"const double *{i.name}" for i in spec.inputs),
         out_params=", ".join(f"double *{o.name}" for o in spec.outputs),
     )
@@ -223,9 +226,8 @@ def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", na
         "Makefile": render("Makefile.j2", **ctx),
         "README.md": render("README.md.j2", **ctx),
     }
-    work = fn.sz_w() + spec.n_pivots + spec.n_residuals
     return write_atomically(out, rendered, manifest(cf, spec, list(rendered), resolved, work, command,
-                                                    ctx["raw_work_size"]))
+                                                    work + packed + scratch))
 
 
 def _spd(cf) -> set:
@@ -233,12 +235,13 @@ def _spd(cf) -> set:
     return {n for n, p in cf.system.parameters.items() if p.structure == "spd"}
 
 
-def _offsets(spec) -> dict:
-    """Where each input's packed values start in the packed block of the host entry point."""
-    out, at = {}, 0
-    for i in spec.inputs:
-        out[i.name], at = at, at + i.nnz
-    return out
+def packed_offsets(inputs) -> list:
+    """Where each input's packed values start in the packed block of the host entry points,
+    then the block's size (inputs: ``InputSpec`` in the entry points' order)."""
+    starts = [0]
+    for i in inputs:
+        starts.append(starts[-1] + i.nnz)
+    return starts
 
 
 def manifest(cf, spec, files, structure, work_size: int, command: str, raw_work_size: int) -> dict:

@@ -21,6 +21,8 @@ import platform
 import re
 from pathlib import Path
 
+from .emit import packed_offsets
+from .graph import InputSpec
 from .toolchain import build_once, compiler
 
 LANES = 4  # instances per group: one AVX2 register per value (wider vectors are split, and their
@@ -166,7 +168,7 @@ def lane_source(out: Path, meta: dict) -> str | None:
     n_in, n_out, n_piv, n_res = len(meta["inputs"]), len(outputs), meta["n_pivots"], int(residuals.group(1))
     sizes = [o["rows"] * o["cols"] for o in outputs]
     offsets = [sum(sizes[:k]) for k in range(n_out + 1)]
-    packed_offsets = _packed_offsets(meta["inputs"])
+    in_starts = packed_offsets([InputSpec(i["name"], i["rows"], i["cols"], i["structure"], "") for i in meta["inputs"]])
     return f"""/* Derived from {name}.c by fundamental's codegen.lanes for this host; not portable. */
 #include <math.h>
 #include <stdlib.h>
@@ -180,7 +182,7 @@ def lane_source(out: Path, meta: dict) -> str | None:
 
 static const long out_size[{n_out}] = {{ {", ".join(map(str, sizes))} }};
 static const long out_offset[{n_out + 1}] = {{ {", ".join(map(str, offsets))} }};
-static const long in_offset[{n_in + 1}] = {{ {", ".join(map(str, packed_offsets))} }};
+static const long in_offset[{n_in + 1}] = {{ {", ".join(map(str, in_starts))} }};
 
 /* One instance per lane: take, transpose, evaluate, check and put back, group by group.
    work: {upper}_RAW_WORK_SIZE doubles (the takes' scratch). Returns the count of failures,
@@ -239,13 +241,6 @@ def _function(source: str, name: str) -> str:
         i += 1
         if depth == 0:
             return source[start:i] + "\n"
-
-
-def _packed_offsets(inputs) -> list:
-    """Where each input's packed values start (and the total): the template's order and sizes."""
-    sizes = [{"dense": i["rows"] * i["cols"], "diagonal": i["rows"],
-              "symmetric": i["rows"] * (i["rows"] + 1) // 2}[i["structure"]] for i in inputs]
-    return [sum(sizes[:k]) for k in range(len(sizes) + 1)]
 
 
 def _takes(meta) -> str:
