@@ -90,7 +90,8 @@ class BlockEvaluator:
             last, k = w[-1], len(w) - 1
             acc = self.apply(last, np.eye(self.dim(last.shape[1]))) if self._solves(last) else self.atom(last)
             self._suffixes[w[k:]] = acc
-        acc = self._suffixes[w[k:]]
+        else:
+            acc = self._suffixes[w[k:]]
         for i in range(k - 1, -1, -1):
             acc = self.apply(w[i], acc)
             self._suffixes[w[i:]] = acc
