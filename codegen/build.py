@@ -25,7 +25,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from fundamental.core.params import check_spd, check_values, real_array
+from fundamental.core.params import check_count, check_spd, check_values, real_array
 from fundamental.core.tolerance import STRUCTURE_RTOL, SYMMETRY_RTOL, TINY
 from fundamental.errors import NonFiniteResult, ParameterError, SingularPivot
 
@@ -276,16 +276,17 @@ class CompiledEvaluator:
             arrays.append(a)
         return arrays
 
+    def _view(self, buf: np.ndarray, name: str) -> np.ndarray:
+        """Output ``name`` of one instance as a (rows, cols) view of its column-major values."""
+        start, r, c = self._slots[name]
+        return buf[start:start + r * c].reshape(c, r).T
+
     def _views(self, buf: np.ndarray, count: int | None) -> dict:
         """Each output as a (rows, cols) view (or (count, rows, cols)) of its column-major values."""
-        out = {}
-        for o, start in zip(self.meta["outputs"], self._out_offsets, strict=False):
-            r, c = o["rows"], o["cols"]
-            if count is None:
-                out[o["name"]] = buf[start:start + r * c].reshape(c, r).T
-            else:
-                out[o["name"]] = buf[count * start:count * (start + r * c)].reshape(count, c, r).transpose(0, 2, 1)
-        return out
+        if count is None:
+            return {name: self._view(buf, name) for name in self._slots}
+        return {name: buf[count * start:count * (start + r * c)].reshape(count, c, r).transpose(0, 2, 1)
+                for name, (start, r, c) in self._slots.items()}
 
     def _raise(self, rc: int, which: int, params):
         """A failed C call as the error of the family: an input refused in C is checked again in
@@ -317,12 +318,7 @@ class CompiledEvaluator:
                 np.copyto(dst, src)
             bound.run(params)
             buf = bound.out.copy()
-        slots = self._slots
-
-        def view(name):  # a (rows, cols) view of the column-major values, made when asked for
-            start, r, c = slots[name]
-            return buf[start:start + r * c].reshape(c, r).T
-        return Outputs(self.meta, view, self._index)
+        return Outputs(self.meta, lambda name: self._view(buf, name), self._index)  # views made when asked for
 
     def prepare(self, params: dict) -> "Prepared":
         """Buffers for a loop: ``call = ev.prepare(params)`` checks ``params`` once, copies them into
@@ -352,12 +348,15 @@ class CompiledEvaluator:
         count = sizes.pop()
         if count == 0:
             raise ParameterError("batch: no instance (the leading axis is empty)")
-        if threads is not None and (not isinstance(threads, int) or isinstance(threads, bool) or threads < 1):
-            raise ParameterError(f"batch: threads must be a positive integer, got {threads!r}")
-        if set(params) & set(self._zero_inputs()):
-            return self._call(params, count)  # declared-zero inputs given: the Python path checks them
+        if threads is not None:
+            check_count(threads, "batch: threads", types=int)
         if not isinstance(simd, bool):
             raise ParameterError(f"batch: simd must be True or False, got {simd!r}")
+        if set(params) & set(self._zero_inputs()):
+            if simd:
+                warnings.warn(f"batch: declared-zero inputs of {self.name} were given, which the Python path "
+                              "checks; it ran instead of the SIMD lanes", stacklevel=2)
+            return self._call(params, count)  # declared-zero inputs given: the Python path checks them
         return self._batch_host(params, count, threads or os.cpu_count() or 1, simd)
 
     def lanes(self):

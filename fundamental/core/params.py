@@ -77,6 +77,19 @@ def check_values(name: str, a: np.ndarray, spd: bool):
         check_spd(name, a)
 
 
+def check_count(value, what: str, least: int = 1, types=(int, np.integer)) -> int:
+    """``value`` as a count of at least ``least`` (1: positive, 0: non-negative), an instance of
+    ``types`` and never a bool.
+
+    Raises:
+        ParameterError: naming ``what``.
+    """
+    if isinstance(value, bool) or not isinstance(value, types) or value < least:
+        kind = "a positive" if least == 1 else "a non-negative" if least == 0 else f"an at least {least}"
+        raise ParameterError(f"{what} must be {kind} integer, got {value!r}")
+    return int(value)
+
+
 def real_array(value, what: str) -> np.ndarray:
     """A float array from numbers only: booleans, complex numbers, text and objects are refused
     (numpy would turn True into 1.0, or drop an imaginary part, without a word)."""

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core.params import check_count
 from ..errors import ParameterError
 
 
@@ -34,8 +35,7 @@ def _finite(name: str, v) -> float:
 def linspace(name: str, start, stop, num) -> tuple:
     """``num`` values from ``start`` to ``stop`` (both included), checked."""
     a, b = _finite(name, start), _finite(name, stop)
-    if isinstance(num, bool) or not isinstance(num, (int, np.integer)) or num < 1:
-        raise ParameterError(f"{name}: the number of values must be a positive integer, got {num!r}")
+    num = check_count(num, f"{name}: the number of values")
     if num > 1 and a == b:
         raise ParameterError(f"{name}: an empty range ({a:g} to {b:g}) with {num} values")
     return tuple(float(x) for x in np.linspace(a, b, int(num)))
@@ -99,10 +99,8 @@ class Design:
         object.__setattr__(self, "grid", {k: tuple(value("grid", k, v) for v in vs) for k, vs in self.grid.items()})
         object.__setattr__(self, "random", {k: tuple(float(v) for v in r) for k, r in self.random.items()})
         object.__setattr__(self, "fixed", {k: value("fixed", k, v) for k, v in self.fixed.items()})
-        if isinstance(self.samples, bool) or not isinstance(self.samples, (int, np.integer)) or self.samples < 1:
-            raise ParameterError(f"samples must be a positive integer, got {self.samples!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
-            raise ParameterError(f"seed must be a non-negative integer, got {self.seed!r}")
+        check_count(self.samples, "samples")
+        check_count(self.seed, "seed", least=0)
 
     @property
     def size(self) -> int:
