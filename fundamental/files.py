@@ -1,5 +1,6 @@
 """Files written where the user asked: atomically (a temporary file beside the target, then one
-rename), never through a symbolic link, never over a folder."""
+rename), never through a symbolic link, never over a folder; folders made inside the one the
+user gave are never links either."""
 
 from __future__ import annotations
 
@@ -39,4 +40,17 @@ def write(path, data, what: str = "") -> Path:
         raise FundamentalError(f"writing {what or p.name} to {p}: {e.strerror}") from None
     finally:
         tmp.unlink(missing_ok=True)
+    return p
+
+
+def folder(path) -> Path:
+    """``path`` as a folder to write into, made (with its parents) if missing.
+
+    Raises:
+        FundamentalError: ``path`` is a symbolic link (what is written there would land elsewhere).
+    """
+    p = Path(path)
+    if p.is_symlink():
+        raise FundamentalError(f"{p}: is a symbolic link; refusing to write through it")
+    p.mkdir(parents=True, exist_ok=True)
     return p

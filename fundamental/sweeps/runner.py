@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from .. import files
+from ..core.params import check_count
 from ..errors import ParameterError
 from .design import Design
 from .problems import check_metrics, problem
@@ -86,7 +87,7 @@ def _out_dir(out, design: Design, resume: bool, force: bool, chunk: int) -> Path
                                  f"resume it with --chunk {held.get('chunk')}")
     elif out.exists() and any(out.iterdir()) and not force:
         raise ParameterError(f"--out {out}: the folder is not empty; choose a new one, pass --resume or --force")
-    (out / "chunks").mkdir(parents=True, exist_ok=True)
+    files.folder(out / "chunks")  # a resumed folder's chunks may not lead elsewhere
     if not resume:
         files.write(record, json.dumps({"design": design.spec(), "digest": design.digest(), "chunk": chunk},
                                        indent=2))
@@ -137,10 +138,9 @@ def sweep(design: Design, out=None, metrics=None, scheduler: str = "local", work
 
     prob = problem(design.problem)
     metrics = check_metrics(prob, metrics)
-    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
-        raise ParameterError(f"chunk must be a positive integer, got {chunk!r}")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ParameterError(f"workers must be a positive integer, got {workers!r}")
+    check_count(chunk, "chunk", types=int)
+    if workers is not None:
+        check_count(workers, "workers", types=int)
     if evaluator is not None and not (Path(evaluator) / ".fundamental-codegen.json").is_file():
         raise ParameterError(f"evaluator {evaluator}: not a folder written by fundamental codegen")
     if simd and evaluator is None:
@@ -167,6 +167,8 @@ def sweep(design: Design, out=None, metrics=None, scheduler: str = "local", work
         _on_dask(scheduler, workers, todo, args, metrics, (ev, simd), finish)
     if bar is not None:
         bar.close()
+    # with an output folder every chunk is read back as written: a resumed sweep's table is then
+    # the one a sweep run in one go gives, to the dtype
     parts = [pd.read_parquet(_part(target, s)) for s, _ in _chunks(design.size, chunk)] if target is not None \
         else [done[s] for s, _ in _chunks(design.size, chunk)]
     table = pd.concat(parts, ignore_index=True).sort_values("index", kind="stable").reset_index(drop=True)

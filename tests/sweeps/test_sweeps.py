@@ -63,6 +63,17 @@ def test_a_stopped_sweep_resumes_to_the_same_table(tmp_path):
         sweep(TASKS, out, scheduler="serial", progress=False, chunk=4, resume=True)
     with pytest.raises(F.ParameterError, match="not empty"):
         sweep(TASKS, out, scheduler="serial", progress=False)
+    (out / "results.parquet").unlink()  # a chunks folder that leads elsewhere: refused, nothing written there
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    for p in sorted((out / "chunks").iterdir()):
+        p.rename(elsewhere / p.name)
+    (out / "chunks").rmdir()
+    (out / "chunks").symlink_to(elsewhere)
+    before = sorted(elsewhere.iterdir())
+    with pytest.raises(F.FundamentalError, match="symbolic link"):
+        sweep(TASKS, out, scheduler="serial", progress=False, chunk=5, resume=True)
+    assert sorted(elsewhere.iterdir()) == before
 
 
 def test_a_worker_killed_mid_sweep_loses_nothing():
