@@ -127,6 +127,13 @@ class Outputs:
             raise ParameterError(f"{name!r} was not generated; generated named blocks: {sorted(self._named)}")
         return self.map(*self._named[name])
 
+    def block(self, name):
+        """A block computed from the posture (``G``, ``J``, ...), output by a posture evaluator."""
+        if (name, "") not in self._pairs:
+            raise ParameterError(f"block {name!r} was not generated; generated blocks: "
+                                 f"{sorted(o for o, i in self._pairs if not i)}")
+        return self.map(name, "")
+
     def pairs(self):
         """The (output, input) pairs that were generated."""
         return list(self._pairs)

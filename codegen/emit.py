@@ -22,7 +22,7 @@ from fundamental.errors import ParameterError
 from fundamental.templating import render
 from fundamental.version import __version__
 
-from . import graph
+from . import graph, posture
 from .folder import MANIFEST_VERSION, check_out_dir, write_atomically
 
 # Above this many SX instructions flattened code bloats: gcc -O2 took 2 s for 13k, 9 s for 52k
@@ -165,8 +165,9 @@ def c_array(values) -> str:
     return ", ".join(repr(float(v)) for v in np.ravel(values)) or "0.0"
 
 
-def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", name: str = "evaluator",
-             out_dir=None, shape: str = "auto", seed: int = 0, force: bool = False, command: str | None = None) -> Path:
+def generate(cf, sizes: dict | None = None, structure: dict | None = None, outputs="named", name: str = "evaluator",
+             out_dir=None, shape: str = "auto", seed: int = 0, force: bool = False, command: str | None = None,
+             kinematics=None, blocks=()) -> Path:
     """Write a C evaluator of ``cf`` at the given sizes into ``out_dir`` and return its path.
 
     Args:
@@ -181,6 +182,11 @@ def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", na
         seed: the seed of the test program's reference instance.
         force: write into a folder holding other files.
         command: how the evaluator was made, for the banner (default: this call).
+        kinematics: a ``fundamental.robots.posture.PostureBlocks`` (``grasp_blocks(grasp)``,
+            ``humanoid_blocks(stance)``): the evaluator then starts from the posture (q, the
+            object or base pose, f_0) and computes the blocks it produces itself; ``sizes``
+            default to the robot's.
+        blocks: produced blocks to output beside the maps (``("G", "J")``), with kinematics.
 
     Returns:
         The folder, holding ``<name>.h``, ``<name>.c``, ``test_<name>.c``, ``CMakeLists.txt``,
@@ -190,13 +196,25 @@ def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", na
         ParameterError: a bad name, size, structure, output, shape or output folder.
     """
     name = check_name(name)
+    if kinematics is not None:
+        sizes = posture.sizes_of(cf, kinematics, sizes)
+    elif blocks:
+        raise ParameterError("blocks: outputs of the posture kinematics; pass kinematics= too")
+    if sizes is None:
+        raise ParameterError("sizes: required (an integer for every size symbol), unless kinematics give them")
     size_values(cf.system, sizes)  # sizes that do not fit the system fail here, before any work
     resolved = graph.resolve_structure(cf.system, structure)
+    blocks = tuple(blocks)
+    produced = posture.check(cf, kinematics, resolved, blocks) if kinematics is not None else []
     out = check_out_dir(out_dir, force)
     fn, spec = choose_shape(cf, sizes, resolved, outputs, shape, name)
+    if kinematics is not None:
+        fn, spec = posture.compose(fn, spec, kinematics, produced, blocks)
+        params, expected = posture.test_values(cf, spec, kinematics, seed)
+    else:
+        params = test_instance(cf, spec, resolved, seed)
+        expected = graph.reference_values(cf, spec, params)
     core, top = core_source(fn, f"{name}_")
-    params = test_instance(cf, spec, resolved, seed)
-    expected = graph.reference_values(cf, spec, params)
     command = command or (f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
                           f"outputs={outputs!r}, name={name!r}, shape={shape!r})")
     spd = _spd(cf)
@@ -211,7 +229,7 @@ def generate(cf, sizes: dict, structure: dict | None = None, outputs="named", na
         test_inputs={i.name: c_array(pack(i, params[i.name])) for i in spec.inputs},
         test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},
         n_instructions=fn.n_instructions(),
-        singular_inputs=singular_inputs(cf, spec),
+        singular_inputs=[] if kinematics is not None else singular_inputs(cf, spec),
         spd_inputs=spd, packed_size=packed,
         packed_offsets=dict(zip([i.name for i in spec.inputs], starts[:-1], strict=True)),
         symmetry_rtol=SYMMETRY_RTOL, structure_rtol=STRUCTURE_RTOL, raw_work_size=work + packed + scratch,

@@ -54,8 +54,23 @@ def sweep(design, **options):
 
     return run(design, **options)
 
+def posture_blocks(model):
+    """The blocks of a ``Grasp`` or a ``Stance`` as CasADi expressions of its posture, for
+    ``codegen.generate(cf, kinematics=...)``: ``fundamental.robots.posture`` (see there).
+
+    Example:
+        >>> import fundamental as F
+        >>> pb = F.posture_blocks(F.examples.load("precision-grasp"))
+        >>> [i.name for i in pb.inputs], sorted(pb.blocks)
+        (['q', 'object', 'f_0'], ['G', 'J', 'Q', 'U'])
+    """
+    from .robots.posture import posture_blocks as make
+
+    return make(model)
+
+
 __all__ = [
-    "models", "canonical_form", "CanonicalForm", "NumericForm", "numeric_canonical_form", "random_params",
+    "posture_blocks", "models", "canonical_form", "CanonicalForm", "NumericForm", "numeric_canonical_form", "random_params",
     "BlockSystem", "Variable", "Equation", "Parameter",
     "Grasp", "GraspContact", "Chain", "Joint", "revolute", "prismatic", "UrdfHand",
     "Humanoid", "HumanoidContact", "Stance", "examples",

@@ -7,6 +7,9 @@
     fundamental codegen grasp [--levels L] [--no-preload] --sizes n_c=12,n_q=16,n_s=2 --out DIR
                               [--structure K_c=diagonal,...] [--outputs named|all|f:sigma_r,...]
                               [--name NAME] [--shape sx|mx|auto] [--force]
+    fundamental codegen grasp --robot allegro_right_hand [--contacts link_3.0_tip,...] [--blocks G,J] --out DIR
+    fundamental codegen grasp --example precision-grasp --out DIR
+    fundamental codegen humanoid --robot talos [--contacts feet,hands] --out DIR
 
     fundamental humanoid push|slope|controllability [--robot talos] [--mu 0.1,0.5] [--cone exact|inner|outer]
                                                     [--facets K] [--out DIR]
@@ -205,19 +208,81 @@ def cmd_codegen(args) -> int:
     check_name(args.name)
     if not args.outputs.strip():
         raise FundamentalError("--outputs: empty; give named, all, or out:inp pairs")
-    sizes, structure = parse_sizes(args.sizes), parse_structure(args.structure)
+    posture = bool(args.robot or args.example)
+    if not posture and not args.sizes:
+        raise FundamentalError("--sizes: required, unless --robot or --example gives them")
+    if args.blocks and not posture:
+        raise FundamentalError("--blocks: outputs of the posture kinematics; give --robot or --example too")
+    sizes, structure = parse_sizes(args.sizes) if args.sizes else None, parse_structure(args.structure)
+    blocks = tuple(b.strip() for b in (args.blocks or "").split(",") if b.strip())
     check_out_dir(args.out, args.force)  # before the derivation: a bad folder costs nothing
-    _, cf = _build(args)
+    kinematics = None
+    if posture:
+        from .robots.posture import posture_blocks
+
+        system, model = _posture_model(args)
+        print(f"kinematics of {model.name if hasattr(model, 'name') else args.robot} in CasADi ...", file=sys.stderr)
+        kinematics = posture_blocks(model)
+        cf = canonical_form(system, tuple(i.strip() for i in args.inputs.split(",")) if args.inputs else None)
+    else:
+        _, cf = _build(args)
     command = "fundamental " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["codegen"] else None
     out = codegen.generate(cf, sizes=sizes, structure=structure,
                            outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
-                           seed=args.seed, force=args.force, command=command)
+                           seed=args.seed, force=args.force, command=command, kinematics=kinematics, blocks=blocks)
     meta = codegen.read_manifest(out)
     print(f"wrote {args.name}.h, {args.name}.c, test_{args.name}.c, CMakeLists.txt, Makefile, README.md to {out}")
-    print(f"shape {meta['shape']}; outputs " + ", ".join(f"{o['name']} = M[{o['out']}, {o['inp']}]"
+    print(f"inputs {', '.join(i['name'] for i in meta['inputs'])}")
+    print(f"shape {meta['shape']}; outputs " + ", ".join(f"{o['name']} = M[{o['out']}, {o['inp']}]" if o["inp"]
+                                                         else f"{o['name']} (the block {o['out']})"
                                                          for o in meta["outputs"]))
     print(f"build and test: make -C {out} check")
     return 0
+
+
+def _choice(name: str, known, what: str) -> str:
+    """``name`` if it is one of ``known``; else a one-line error with the closest names."""
+    import difflib
+
+    if name not in known:
+        close = difflib.get_close_matches(name, list(known), n=3)
+        raise FundamentalError(f"{what}: unknown {name!r}; known: {sorted(known)}"
+                               + (f" (closest: {close})" if close else ""))
+    return name
+
+
+def _posture_model(args):
+    """The system and the Grasp or Stance a posture evaluator is generated from."""
+    from .robots.humanoid import HUMANOIDS, Humanoid
+    from .robots.urdf import HANDS
+    from .studies.examples import EXAMPLES, allegro_sphere
+
+    if args.model == "humanoid-box":
+        raise FundamentalError("--robot: posture evaluators cover grasp and humanoid, not humanoid-box")
+    if args.model == "humanoid":
+        if args.example:
+            raise FundamentalError("--example: an example grasp; a humanoid takes --robot")
+        robot = Humanoid(_choice(args.robot, HUMANOIDS, "--robot"))
+        stance = robot.stance(robot.contact_set([n.strip() for n in (args.contacts or "feet,hands").split(",")
+                                                 if n.strip()]))
+        system, _ = _build(args)
+        return system, stance
+    fixed = [f for f, on in (("--levels", args.levels is not None), ("--planar", args.planar),
+                             ("--object-jacobian", args.object_jacobian)) if on]
+    if fixed:
+        raise FundamentalError(f"{', '.join(fixed)}: the grasp of --robot / --example fixes its model")
+    if args.robot and args.example:
+        raise FundamentalError("--robot and --example: give one")
+    if args.example:
+        if args.contacts:
+            raise FundamentalError("--contacts: the example fixes its contacts; use --robot to choose them")
+        from .studies.examples import load
+
+        grasp = load(_choice(args.example, EXAMPLES, "--example"))
+    else:
+        tips = [n.strip() for n in args.contacts.split(",") if n.strip()] if args.contacts else None
+        grasp = allegro_sphere(robot=_choice(args.robot, HANDS, "--robot"), **({"tips": tips} if tips else {}))
+    return grasp.system(preload=False if args.no_preload else None), grasp
 
 
 def cmd_derive(args) -> int:
@@ -391,7 +456,16 @@ def parser() -> argparse.ArgumentParser:
 
     g = sub.add_parser("codegen", help="generate an embedded C evaluator of canonical-form blocks")
     _model_args(g)
-    g.add_argument("--sizes", required=True, help="e.g. n_c=12,n_q=16,n_s=2 (n_w follows --planar)")
+    g.add_argument("--sizes", help="e.g. n_c=12,n_q=16,n_s=2 (n_w follows --planar); required without --robot "
+                                   "or --example, which fix them")
+    g.add_argument("--robot", help="start from the posture: a hand (grasp: allegro_right_hand, allegro_left_hand) "
+                                   "or a humanoid (humanoid: talos); the evaluator's inputs are then q, the object "
+                                   "or base pose and f_0 (docs/theory/posture.md)")
+    g.add_argument("--example", help="grasp: start from the posture of an example grasp (precision-grasp, "
+                                     "power-grasp, allegro-sphere)")
+    g.add_argument("--contacts", help="with --robot: a hand's contact frames (default the four fingertips), or a "
+                                      "humanoid's contact sets (feet, soles, hands, knees, torso; default feet,hands)")
+    g.add_argument("--blocks", help="with --robot / --example: blocks to output too, e.g. G,J,Q,U or G_b,J,J_g")
     g.add_argument("--structure", default="", help="e.g. K_c=diagonal,K_q=symmetric,Q=zero (default dense)")
     g.add_argument("--outputs", default="named", help="named, all, or out:inp pairs such as f:sigma_r,u:w_e")
     g.add_argument("--name", default="evaluator", help="C identifier prefix of the evaluator")

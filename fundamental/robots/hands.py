@@ -179,6 +179,23 @@ class ChainSet:
         """The contact point (given: chains of screws carry no frame geometry of their own)."""
         return ct.position
 
+    def path(self, ct: GraspContact) -> tuple[np.ndarray, list]:
+        """Joint indices and screws from the palm to the contact's link (none on the palm)."""
+        return (np.zeros(0, dtype=int), []) if ct.chain == PALM else self._path(ct.chain, ct.link)
+
+    def link_pose(self, ct: GraspContact, q) -> np.ndarray:
+        """exp(xi_1 q_1) ... exp(xi_k q_k): the motion of the contact's link from q = 0 to q."""
+        idx, screws = self.path(ct)
+        return K.spatial_jacobian(screws, np.asarray(q, dtype=float)[idx])[1]
+
+    def at(self, q) -> "ChainSet":
+        """The same chains with reference configuration ``q``."""
+        import dataclasses
+
+        q = np.asarray(q, dtype=float).ravel()
+        return ChainSet([dataclasses.replace(c, q_ref=q[self.offset[c.name]:self.offset[c.name] + len(c.joints)])
+                         for c in self.chains], self.planar)
+
 
 @dataclass
 class Grasp:

@@ -190,6 +190,7 @@ class Humanoid(FrameLookup):
             self.info = HUMANOIDS[robot]
             urdf, srdf = example_robot_path(self.info["urdf"]), example_robot_path(self.info["srdf"])
             posture = self.info["posture"] if posture is None else posture
+        self.urdf_path = urdf
         try:
             self.model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
             if srdf is not None:

@@ -78,11 +78,40 @@ class UrdfHand(FrameLookup):
         if q.shape != (self.n_q,) or not np.all(np.isfinite(q)):
             raise ParameterError(f"q_ref: expected {self.n_q} finite joint values for this URDF, "
                                  f"got {np.asarray(q_ref).ravel().tolist()}")
+        self.path = None if xml is not None else Path(str(urdf))
+        self._set_reference(q)
+
+    def _set_reference(self, q: np.ndarray):
         self.q_ref = q
-        pin.framesForwardKinematics(self.model, self.data, q)
+        self.pin.framesForwardKinematics(self.model, self.data, q)
         # frame poses at the reference (``support`` moves ``data`` to other postures)
         self._reference_poses = [f.homogeneous.copy() for f in self.data.oMf]
         self._joint_points = [m.translation.copy() for m in self.data.oMi]
+
+    def at(self, q) -> "UrdfHand":
+        """The same hand with reference posture ``q`` (the model is shared, not reloaded)."""
+        import copy
+
+        q = np.asarray(q, dtype=float).ravel()
+        if q.shape != (self.n_q,) or not np.all(np.isfinite(q)):
+            raise ParameterError(f"q: expected {self.n_q} finite joint values, got shape {q.shape}")
+        new = copy.copy(self)
+        new.data = self.model.createData()
+        new._set_reference(q)
+        return new
+
+    @property
+    def joint_names(self) -> list:
+        """The joints in the order of q (pinocchio's)."""
+        return [self.model.names[j] for j in range(1, self.model.njoints)]
+
+    def link_pose(self, ct, q) -> np.ndarray:
+        """g_{a link}(q): the pose of the contact's frame at posture q."""
+        fid = self.frame_id(ct.chain)
+        self.pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        pose = self.data.oMf[fid].homogeneous.copy()
+        self.pin.framesForwardKinematics(self.model, self.data, self.q_ref)
+        return pose
 
     def validate(self, i: int, ct):
         """Check that contact ``i`` names an existing frame."""

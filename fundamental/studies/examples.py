@@ -140,7 +140,8 @@ def allegro_synergies(hand) -> np.ndarray:
     return S
 
 
-def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0, flexion=0.5) -> Grasp:
+def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0, flexion=0.5,
+                   tips=ALLEGRO_TIPS, robot="allegro_right_hand") -> Grasp:
     """The Allegro right hand of example-robot-data holding a sphere with four hard-finger
     fingertip contacts. Posture: the three fingers' flexion joints at ``flexion`` (0.5 rad), thumb
     (1.2, 0.3, 0.5, 0.5). The
@@ -148,26 +149,31 @@ def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0
     as radius; the contact points are the fingertip frames and their z axes the inward
     normals. The preload is the internal force (G f = 0) nearest to a 1 N squeeze on each
     normal. ``synergies``: None (fully actuated), "two" (``allegro_synergies``) or a matrix.
-    Stiffnesses: k_c in N/m, k_q in N m/rad."""
+    Stiffnesses: k_c in N/m, k_q in N m/rad. ``tips``: the frames in contact (at least two;
+    default the four fingertips); ``robot``: the right or the left hand."""
     q = np.zeros(16)
-    hand = UrdfHand(robot="allegro_right_hand")
+    hand = UrdfHand(robot=robot)
+    if len(tips) < 2 or len(set(tips)) != len(tips):
+        raise ModelError(f"allegro-sphere: at least two distinct contact frames, got {list(tips)}")
+    for tip in tips:
+        hand.frame_id(tip)  # an unknown frame is named, with the closest, before any work
     for finger in (0, 4, 8):
         for k in (1, 2, 3):
             q[hand.model.joints[hand.model.getJointId(f"joint_{finger + k}.0")].idx_v] = flexion
     for joint, value in zip((12, 13, 14, 15), (1.2, 0.3, 0.5, 0.5), strict=True):
         q[hand.model.joints[hand.model.getJointId(f"joint_{joint}.0")].idx_v] = value
-    hand = UrdfHand(robot="allegro_right_hand", q_ref=q)
-    tips = np.array([hand.frame_pose(n)[:3, 3] for n in ALLEGRO_TIPS])
+    hand = UrdfHand(robot=robot, q_ref=q)
+    names, tips = tips, np.array([hand.frame_pose(n)[:3, 3] for n in tips])
     centre = tips.mean(axis=0)
     frames = [_frame_with_z(centre - p) for p in tips]
-    contacts = [GraspContact(n, frame=R, model="hard_finger", stiffness=k_c) for n, R in zip(ALLEGRO_TIPS, frames, strict=True)]
+    contacts = [GraspContact(n, frame=R, model="hard_finger", stiffness=k_c) for n, R in zip(names, frames, strict=True)]
     S = allegro_synergies(hand) if isinstance(synergies, str) and synergies == "two" else synergies
     g = Grasp(None, contacts, object_position=tuple(centre), joint_stiffness=k_q, synergies=S,
               synergy_stiffness=k_sigma if S is not None else None, name="allegro-sphere", hand=hand)
     G = g.grasp_matrix()
-    target = np.tile([0.0, 0.0, squeeze], 4)
+    target = np.tile([0.0, 0.0, squeeze], len(names))
     internal = target - np.linalg.pinv(G) @ (G @ target)  # projection onto ker G
-    for ct, f in zip(g.contacts, internal.reshape(4, 3), strict=True):
+    for ct, f in zip(g.contacts, internal.reshape(-1, 3), strict=True):
         ct.preload = tuple(f)
     g.object_shape = ("sphere", float(np.linalg.norm(tips - centre, axis=1).mean()))
     return g
