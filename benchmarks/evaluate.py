@@ -33,7 +33,8 @@ import numpy as np
 import codegen
 import fundamental as F
 from codegen import emit, graph
-from codegen.build import CFLAGS, compiler
+from codegen.build import compiler
+from codegen.toolchain import cflags
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from oracles import closed_forms_full_preload, closed_forms_no_preload  # noqa: E402
@@ -84,7 +85,7 @@ def c_harness(out: Path, name: str, params: dict, repeat: int):
            .replace("INNER", "2000"))
     (out / "bench_main.c").write_text(src)
     exe = out / "bench"
-    subprocess.run([compiler(), *CFLAGS, "-o", str(exe), str(out / "bench_main.c"), str(out / f"{name}.c"),
+    subprocess.run([compiler(), *cflags(meta["shape"]), "-o", str(exe), str(out / "bench_main.c"), str(out / f"{name}.c"),
                     "-lm"], check=True)
     return lambda: [float(x) for x in subprocess.run([str(exe)], capture_output=True, text=True,
                                                      check=True).stdout.split()]
@@ -136,10 +137,12 @@ def dense_solve(system, inputs, sizes):
 
 
 def compile_time(out: Path, name: str, cap: float):
-    """Seconds to compile the evaluator with gcc -O2, or None past the cap."""
+    """Seconds to compile the evaluator with the loader's flags (codegen.toolchain.cflags: -O1
+    for flattened code, -O2 for kernel calls), or None past the cap."""
+    flags = cflags(codegen.build.read_manifest(out)["shape"])
     t = time.perf_counter()
     try:
-        subprocess.run([compiler(), *CFLAGS, "-c", "-o", str(out / "x.o"), str(out / f"{name}.c")], check=True,
+        subprocess.run([compiler(), *flags, "-c", "-o", str(out / "x.o"), str(out / f"{name}.c")], check=True,
                        timeout=cap)
     except subprocess.TimeoutExpired:
         return None
@@ -193,7 +196,7 @@ def bench(scale: int, preload: bool, repeat: int, mhz: float, cap: float):
         for shape in ("sx", "mx"):
             r = results[shape]
             ct = f"{r['compile']:6.2f} s" if r["compile"] is not None else f"> {cap:.0f} s"
-            print(f"  shape {shape}: {r['lines']:8d} lines of C, compile {ct} (gcc -O2)")
+            print(f"  shape {shape}: {r['lines']:8d} lines of C, compile {ct} (gcc, the loader's flags)")
         chosen = emit.choose_shape(cf, sizes, graph.resolve_structure(system, STRUCTURE), "named", "auto", "a")[1]
         print(f"  auto picks {chosen.shape}")
 

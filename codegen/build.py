@@ -33,7 +33,7 @@ from .emit import pack_stack
 from .folder import LIBRARY, read_manifest, verify
 from .graph import InputSpec
 from .lanes import compile_lanes
-from .toolchain import CFLAGS, build_once, compiler
+from .toolchain import build_once, cflags, compiler
 
 CODES = {1: "a pivot block is singular", 2: "an output is not finite", 3: "the numerical core failed"}
 
@@ -51,10 +51,11 @@ def compile_library(out_dir, flags=None, meta=None) -> Path:
     out = Path(out_dir)
     meta = meta or read_manifest(out)
     src = out / f"{meta['name']}.c"
-    digest = hashlib.sha256(src.read_bytes() + " ".join(flags or CFLAGS).encode()).hexdigest()[:12]
+    flags = flags or cflags(meta.get("shape", "mx"))
+    digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode()).hexdigest()[:12]
     lib = out / f"lib{meta['name']}-{digest}.so"
     fresh = not lib.exists()
-    error = build_once(lib, lambda tmp: [compiler(), *(flags or CFLAGS), "-fPIC", "-shared", "-o", tmp, str(src), "-lm"])
+    error = build_once(lib, lambda tmp: [compiler(), *flags, "-fPIC", "-shared", "-o", tmp, str(src), "-lm"])
     if error:
         raise RuntimeError(f"compiling {src} failed:\n{error}")
     if fresh:

@@ -24,9 +24,11 @@ from fundamental.version import __version__
 
 from . import graph, posture
 from .folder import MANIFEST_VERSION, check_out_dir, write_atomically
+from .toolchain import OPT
 
 # Above this many SX instructions flattened code bloats: gcc -O2 took 2 s for 13k, 9 s for 52k
-# and 21 s for 73k instructions here (benchmarks/evaluate.py); use compact kernel calls.
+# and 21 s for 73k instructions here (benchmarks/evaluate.py; -O1, which flattened code is
+# compiled with, about a third of that); use compact kernel calls.
 AUTO_SX_LIMIT = 50_000
 AUTO_ESTIMATE_MARGIN = 8
 C_KEYWORDS = set("""auto break case char const continue default do double else enum extern float for goto if
@@ -233,6 +235,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         spd_inputs=spd, packed_size=packed,
         packed_offsets=dict(zip([i.name for i in spec.inputs], starts[:-1], strict=True)),
         symmetry_rtol=SYMMETRY_RTOL, structure_rtol=STRUCTURE_RTOL, raw_work_size=work + packed + scratch,
+        optimize=OPT.get(spec.shape, "-O2"),
         in_params=", ".join(f"const double *{i.name}" for i in spec.inputs),
         out_params=", ".join(f"double *{o.name}" for o in spec.outputs),
     )

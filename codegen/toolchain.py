@@ -15,6 +15,15 @@ from pathlib import Path
 from fundamental.errors import ParameterError
 
 CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+# Flattened scalar code (shape sx) is straight-line: gcc -O1 runs it as fast as -O2 and compiles
+# it three times faster (Allegro posture evaluator 18.7 / 18.1 us, 6.4 / 18.3 s; TALOS 127 /
+# 127 us, 50 / 72 s). Kernel calls (shape mx) loop, and need -O2 (TALOS 609 / 335 us).
+OPT = {"sx": "-O1", "mx": "-O2"}
+
+
+def cflags(shape: str) -> list:
+    """The compiler flags of an evaluator of this code shape."""
+    return [OPT.get(shape, "-O2") if f == "-O2" else f for f in CFLAGS]
 
 
 def compiler() -> str:

@@ -1,0 +1,66 @@
+"""The force tracker (one solver set up once, updated in place) against ``forces.optimize``
+(the force set and a fresh solver at every posture), along a posture trajectory of TALOS."""
+
+import numpy as np
+import pytest
+
+from fundamental import forces
+from fundamental.analysis.forces.tracking import ForceTracker
+from fundamental.errors import ParameterError
+from fundamental.robots.humanoid import Humanoid
+from fundamental.robots.posture import stance_at
+
+
+@pytest.fixture(scope="module")
+def trajectory():
+    robot = Humanoid("talos")
+    contacts = robot.feet() + robot.hands()
+    stance = robot.stance(contacts)
+    rng = np.random.default_rng(7)
+    direction = rng.standard_normal(robot.n_q)
+    out = []
+    for s in np.linspace(0.01, 0.03, 3):  # a short straight path in joint space, off the symmetric posture
+        st = stance_at(stance, {"base": robot.q[:7], "q": robot.q[7:] + s * direction, "f_0": stance.f0})
+        out.append((st, st.canonical("elastic", True, False).map("f", "q_r")))
+    return contacts, out
+
+
+@pytest.mark.parametrize("cone, objective", [("inner", "min_norm"), ("exact", "min_norm"), ("exact", "margin")])
+def test_tracker_follows_fresh_optimizations(trajectory, cone, objective):
+    contacts, path = trajectory
+    tracker = ForceTracker(contacts, objective, cone)
+    for k, (st, R_f) in enumerate(path):
+        got = tracker.solve(st.f0, R_f, st.G_b)
+        want = forces.optimize(forces.compliant_set(st, R_f=R_f), contacts, objective, cone)
+        assert got.ok and want.ok and got.rebuilt == (k == 0)
+        assert abs(got.value - want.value) <= 1e-6 * max(1.0, abs(want.value))
+        # the forces are controllable and balance the load: f - f_0 = R_f q_r, G_b (f - f_0) = 0
+        assert np.allclose(R_f @ got.q_r, got.f - st.f0, atol=1e-8 * np.abs(st.f0).max())
+        assert np.abs(st.G_b @ (got.f - st.f0)).max() < 1e-8 * np.abs(st.f0).max()
+        if objective == "min_norm":  # a strictly convex optimum: the same forces
+            assert np.abs(got.f - want.f).max() < 1e-5 * np.abs(want.f).max()
+
+
+def test_tracker_sets_up_again_when_the_rank_changes(trajectory):
+    contacts, path = trajectory
+    st, R_f = path[0]
+    tracker = ForceTracker(contacts, "min_norm", "inner")
+    assert tracker.solve(st.f0, R_f, st.G_b).rebuilt
+    U, s, Vt = np.linalg.svd(R_f, full_matrices=False)
+    fewer = (U[:, :8] * s[:8]) @ Vt[:8]
+    res = tracker.solve(st.f0, fewer, st.G_b)
+    assert res.rebuilt and res.ok
+    want = forces.optimize(forces.compliant_set(st, R_f=fewer), contacts, "min_norm", "inner")
+    assert abs(res.value - want.value) <= 1e-6 * want.value
+
+
+def test_tracker_refuses_bad_input(trajectory):
+    contacts, path = trajectory
+    st, R_f = path[0]
+    with pytest.raises(ParameterError, match="cone 'inner' with objective 'margin' is not offered"):
+        ForceTracker(contacts, "margin", "inner")
+    tracker = ForceTracker(contacts, "min_norm", "inner")
+    with pytest.raises(ParameterError, match=r"G_b has shape \(6, 29\), expected \(6, 30\)"):
+        tracker.solve(st.f0, R_f, st.G_b[:, :29])
+    with pytest.raises(ParameterError, match="f_0 has non-finite values"):
+        tracker.solve(np.full(30, np.nan), R_f, st.G_b)
