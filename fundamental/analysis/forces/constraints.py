@@ -51,8 +51,20 @@ class Constraints:
     def margins(self, f) -> np.ndarray:
         """Every margin at f: the linear rows, then one per cone."""
         lin = self.G @ f + self.h
-        soc = [c0 @ f + h0 - np.linalg.norm(T @ f) for c0, h0, T in self.socs]
+        if not self.socs:
+            return lin
+        C0, H0, T = self._stacked
+        # every friction cone has the same tangent count: one product for all (a loop cost 100 us)
+        soc = C0 @ f + H0 - np.linalg.norm((T @ f).reshape(len(self.socs), -1), axis=1)
         return np.concatenate([lin, soc])
+
+    @functools.cached_property
+    def _stacked(self):
+        dims = {T.shape[0] for _, _, T in self.socs}
+        if len(dims) != 1:
+            raise ModelError(f"cones of different sizes {sorted(dims)} cannot be stacked")
+        return (np.array([c0 for c0, _, _ in self.socs]), np.array([h0 for _, h0, _ in self.socs]),
+                np.vstack([T for _, _, T in self.socs]))
 
 
 def _facets(k: int) -> np.ndarray:

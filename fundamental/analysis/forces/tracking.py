@@ -73,7 +73,7 @@ class ForceTracker:
         self.solver = PAIRS[cone, objective]
         self.n_f = sum(c.dim for c in self.contacts)
         self.cons = constraints(self.contacts, self.n_f, cone, facets)
-        self.scale, self._model, self._n_z = scale, None, None
+        self.scale, self._model, self._n_z, self._layout = scale, None, None, None
 
     # -- per posture --------------------------------------------------------------------------
     def solve(self, f_0, R_f, G_b) -> Tracked:
@@ -144,7 +144,7 @@ class ForceTracker:
         if rebuilt:
             self._model = self._conic_setup(A, b, q)
         else:
-            self._model.update(q=q, b=b, A=A.T[self._mask.T])
+            self._model.update(q=q, b=b, A=A.ravel(order="F")[self._flat])
         sol = self._model.solve()
         text = str(sol.status)
         if "Solved" not in text:
@@ -154,21 +154,36 @@ class ForceTracker:
         x = np.array(sol.x)
         return "optimal", x[:-1], float(x[-1]), sol.solve_time
 
+    def _rows(self):
+        """Where each block of Clarabel's rows sits: (zero row, linear rows, cone heads, cone
+        tails), and the cones' data stacked (made once: the rows do not change with the posture)."""
+        if self._layout is None:
+            cons, at = self.cons, int(self.objective == "min_norm")
+            n_lin, k = cons.G.shape[0], len(cons.socs)
+            dims = [T.shape[0] for _, _, T in cons.socs]
+            heads = at + n_lin + np.concatenate([[0], np.cumsum([1 + d for d in dims[:-1]])]).astype(int)
+            tails = np.concatenate([h + 1 + np.arange(d) for h, d in zip(heads, dims, strict=True)]).astype(int)
+            C0 = np.array([c0 for c0, _, _ in cons.socs]).reshape(k, self.n_f)
+            H0 = np.array([h0 for _, h0, _ in cons.socs])
+            T = np.vstack([T for _, _, T in cons.socs]) if k else np.zeros((0, self.n_f))
+            self._layout = (at, np.arange(at, at + n_lin), heads, tails, C0, H0, T, at + n_lin + sum(1 + d for d in dims))
+        return self._layout
+
     def _conic_data(self, a, E):
         """Clarabel's A, b, q in x = [z, t]: the linear margins, each cone as (c0 f + h0 - t, T f)
         in SOC; for min_norm t = 0 (a zero-cone row) and the cost |a + E z|^2 less a constant."""
+        at, lin, heads, tails, C0, H0, T, m = self._rows()
         nz, cons = E.shape[1], self.cons
-        rows, b = [np.hstack([-cons.G @ E, np.ones((cons.G.shape[0], 1))])], [cons.G @ a + cons.h / self.scale]
-        for c0, h0, T in cons.socs:
-            rows.append(np.vstack([np.concatenate([-c0 @ E, [1.0]]), np.hstack([-T @ E, np.zeros((T.shape[0], 1))])]))
-            b.append(np.concatenate([[c0 @ a + h0 / self.scale], T @ a]))
-        if self.objective == "min_norm":
-            rows.insert(0, np.eye(1, nz + 1, nz))
-            b.insert(0, np.zeros(1))
+        A, b = np.zeros((m, nz + 1)), np.zeros(m)
+        A[lin, :nz], A[lin, nz], b[lin] = -cons.G @ E, 1.0, cons.G @ a + cons.h / self.scale
+        A[heads, :nz], A[heads, nz], b[heads] = -C0 @ E, 1.0, C0 @ a + H0 / self.scale
+        A[tails, :nz], b[tails] = -T @ E, T @ a
+        if at:
+            A[0, nz] = 1.0
             q = np.concatenate([2.0 * E.T @ a, [0.0]])
         else:
             q = np.concatenate([np.zeros(nz), [-1.0]])
-        return np.vstack(rows), np.concatenate(b), q
+        return A, b, q
 
     def _conic_setup(self, A, b, q):
         import clarabel
@@ -179,11 +194,12 @@ class ForceTracker:
         cones = ([clarabel.ZeroConeT(1)] if self.objective == "min_norm" else []) + [clarabel.NonnegativeConeT(n_lin)] \
             + [clarabel.SecondOrderConeT(1 + T.shape[0]) for _, _, T in self.cons.socs]
         # the pattern is every entry of the E columns and the t column's ones: fixed across postures
-        self._mask = np.zeros(A.shape, dtype=bool)
-        self._mask[:, :nz] = True
-        self._mask[:, nz] = A[:, nz] != 0
-        pattern = sps.csc_matrix(self._mask.astype(float))
-        pattern.data = A.T[self._mask.T]
+        mask = np.zeros(A.shape, dtype=bool)
+        mask[:, :nz] = True
+        mask[:, nz] = A[:, nz] != 0
+        self._flat = np.flatnonzero(mask.ravel(order="F"))  # CSC order: column by column
+        pattern = sps.csc_matrix(mask.astype(float))
+        pattern.data = A.ravel(order="F")[self._flat]
         P = sps.csc_matrix(np.diag(np.r_[np.full(nz, 2.0), 0.0]) if self.objective == "min_norm"
                            else np.zeros((nz + 1, nz + 1)))
         if self.objective == "min_norm":  # the pattern of P holds the diagonal of z only
