@@ -131,3 +131,42 @@ def test_urdf_defaults_are_filled_for_adam(tmp_path):
 def test_posture_blocks_refuses_other_models():
     with pytest.raises(FundamentalError, match="from a Grasp or a Stance"):
         F.posture_blocks("talos")
+
+
+def test_surface_and_soft_finger_contacts_carry_their_moments():
+    """Soles as 6-D surface contacts and soft-finger hands: the moment rows of J_c (the angular
+    Jacobian) and their geometric terms, against pinocchio and finite differences."""
+    robot = Humanoid("talos")
+    stance = robot.stance(robot.feet("surface") + robot.hands(kind="soft_finger", torsion=0.01))
+    pb = humanoid_blocks(stance)
+    v = {"q": pb.reference["q"] + 0.1 * np.random.default_rng(8).standard_normal(robot.n_q)}
+    got, want, st = pb(**v), pb.numeric(**v), pb.model_at(**v)
+    for b in pb.blocks:
+        assert rel(got[b], want[b]) < 1e-10, (b, rel(got[b], want[b]))
+    model, q, eps = st.model, st.robot.q, 1e-6
+    fd = np.column_stack([(st.static_force(pin.integrate(model, q, eps * e)) -
+                           st.static_force(pin.integrate(model, q, -eps * e))) / (2 * eps) for e in np.eye(model.nv)])
+    assert rel(np.block([[got["U_b"], got["Q_b"]], [got["U"], got["Q"]]]), fd) < 1e-6
+
+
+@pytest.mark.filterwarnings("ignore:allegro-frictionless. G has rank")  # four normals cannot hold a sphere
+@pytest.mark.parametrize("model", ["soft_finger", "complete", "frictionless"])
+def test_grasp_contact_models_from_the_posture(model):
+    """The Allegro grasp with every fingertip of another contact model: the selected rows of
+    J (moments included) and their preload terms against the numeric path and differences."""
+    g = F.examples.load("allegro-sphere")
+    preload = {"soft_finger": (0.0, 0.0, 1.0, 0.0), "complete": (0.0, 0.0, 1.0, 0.0, 0.0, 0.0),
+               "frictionless": (1.0,)}[model]
+    g = F.Grasp(None, [type(ct)(ct.chain, frame=ct.frame, model=model, stiffness=100.0, preload=preload)
+                       for ct in g.contacts], object_position=g.object_position, joint_stiffness=1.0, hand=g.hand,
+                name=f"allegro-{model}")
+    pb = grasp_blocks(g)
+    v = random_grasp_inputs(pb, np.random.default_rng(9), 0.2)
+    got, want = pb(**v), pb.numeric(**v)
+    for b in pb.blocks:
+        assert rel(got[b], want[b]) < 1e-10, (model, b)
+    gp, f, eps = pb.model_at(**v), v["f_0"], 1e-6
+    tau = lambda q=None, u=None: gp.jacobian(q, u).T @ f
+    U = np.column_stack([(tau(u=eps * e) - tau(u=-eps * e)) / (2 * eps) for e in np.eye(6)])
+    Q = np.column_stack([(tau(q=v["q"] + eps * e) - tau(q=v["q"] - eps * e)) / (2 * eps) for e in np.eye(g.n_q)])
+    assert rel(got["U"], U) < 1e-6 and rel(got["Q"], Q) < 1e-6
