@@ -180,7 +180,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         name: the C identifier prefix of the evaluator.
         out_dir: the folder to write (required; refused if it holds files the generator did not
             write, unless ``force``).
-        shape: ``sx`` (flattened scalar code), ``mx`` (kernel calls), ``auto`` (sx unless too large).
+        shape: ``sx`` (flattened scalar code), ``mx`` (kernel calls), ``auto`` (sx unless too large;
+            with kinematics, judged on the composed code: ``posture.POSTURE_SX_LIMIT``).
         seed: the seed of the test program's reference instance.
         force: write into a folder holding other files.
         command: how the evaluator was made, for the banner (default: this call).
@@ -209,11 +210,11 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     blocks = tuple(blocks)
     produced = posture.check(cf, kinematics, resolved, blocks) if kinematics is not None else []
     out = check_out_dir(out_dir, force)
-    fn, spec = choose_shape(cf, sizes, resolved, outputs, shape, name)
     if kinematics is not None:
-        fn, spec = posture.compose(fn, spec, kinematics, produced, blocks)
+        fn, spec = posture.build(cf, sizes, resolved, outputs, shape, name, kinematics, produced, blocks)
         params, expected = posture.test_values(cf, spec, kinematics, seed)
     else:
+        fn, spec = choose_shape(cf, sizes, resolved, outputs, shape, name)
         params = test_instance(cf, spec, resolved, seed)
         expected = graph.reference_values(cf, spec, params)
     core, top = core_source(fn, f"{name}_")

@@ -19,6 +19,7 @@ import numpy as np
 
 from fundamental.errors import ParameterError
 
+from . import graph
 from .graph import InputSpec, OutputSpec
 
 PERTURBATION = 0.02  # rad (and m of the object or base pose): the test posture's distance from the reference
@@ -84,6 +85,26 @@ def compose(fn: ca.Function, spec, kinematics, produced: list, blocks) -> tuple:
     block_specs = [OutputSpec(block_name(b), b, "", *kinematics.blocks[b].shape, "", kinematics.meanings[b]) for b in blocks]
     title = f"{spec.title}, from the posture ({', '.join(kinematics.names)})"
     return composed, dataclasses.replace(spec, title=title, inputs=inputs, outputs=spec.outputs + block_specs)
+
+
+# Composed with the kinematics, the flattened code is far smaller than the canonical form's alone
+# (the blocks' zeros are known: TALOS feet and hands 510k instructions before, 191k after) and
+# faster than kernel calls (127 against 350 us in a C loop), for the same compile time (50 s at
+# -O1 against 48 s at -O2): ``auto`` keeps it flattened up to this size.
+POSTURE_SX_LIMIT = 250_000
+
+
+def build(cf, sizes: dict, structure: dict, outputs, shape: str, name: str, kinematics, produced: list,
+          blocks) -> tuple:
+    """The composed function and Spec in the requested shape; ``auto`` flattens unless the
+    composed code exceeds ``POSTURE_SX_LIMIT`` instructions."""
+    if shape not in graph.SHAPES:
+        raise ParameterError(f"shape must be one of {graph.SHAPES}, got {shape!r}")
+    first = "mx" if shape == "mx" else "sx"
+    fn, spec = compose(*graph.build(cf, sizes, structure, outputs, first, name), kinematics, produced, blocks)
+    if shape == "auto" and fn.n_instructions() > POSTURE_SX_LIMIT:
+        fn, spec = compose(*graph.build(cf, sizes, structure, outputs, "mx", name), kinematics, produced, blocks)
+    return fn, spec
 
 
 def block_name(block: str) -> str:

@@ -61,6 +61,7 @@ def test_precision_grasp_from_the_posture(precision):
                  "f_0": pb.reference["f_0"] + rng.standard_normal(4)} for _ in range(3)]
     ev = check_against_numeric_path(out, pb, cf, postures)
     assert [i.name for i in ev.inputs] == ["q", "object", "f_0", "K_c", "K_q"]
+    assert ev.meta["shape"] == "sx"  # auto: the composed code is small
     assert ev(column_inputs(pb, ev, pb.values())[0]).block("G").shape == (3, 4)
 
 
@@ -136,3 +137,13 @@ def test_talos_posture_evaluator(tmp_path):
     rng = np.random.default_rng(6)
     check_against_numeric_path(out, pb, F.canonical_form(F.models.humanoid("elastic", geometric=True, com=True)), [
         {"q": pb.reference["q"] + 0.05 * rng.standard_normal(robot.n_q)} for _ in range(2)])
+
+
+def test_auto_shape_falls_back_to_kernel_calls_past_the_limit(precision, tmp_path, monkeypatch):
+    from codegen import posture
+
+    _, pb, cf = precision
+    monkeypatch.setattr(posture, "POSTURE_SX_LIMIT", 10)
+    out = codegen.generate(cf, kinematics=pb, name="pgm", out_dir=tmp_path / "c")
+    assert codegen.read_manifest(out)["shape"] == "mx"
+    make_check(out)
