@@ -78,11 +78,27 @@ def _model_args(p: argparse.ArgumentParser):
     p.add_argument("--inputs", help="comma-separated input variables (default: the model's)")
 
 
+def _humanoid_only(args) -> list:
+    """The humanoid model's flags that were given."""
+    return [f for f, on in (("--joints", args.joints is not None), ("--no-geometric", args.no_geometric),
+                            ("--no-com", args.no_com)) if on]
+
+
+def _inputs(args):
+    """--inputs as a tuple of names, or None (the model's)."""
+    return tuple(i.strip() for i in args.inputs.split(",")) if args.inputs else None
+
+
 def _build(args):
+    system = _system(args)
+    return system, canonical_form(system, _inputs(args))
+
+
+def _system(args):
+    """The block system the model flags describe (each family's flags refused on the other)."""
     grasp_only = [f for f, on in (("--levels", args.levels is not None), ("--no-preload", args.no_preload),
                                   ("--planar", args.planar), ("--object-jacobian", args.object_jacobian)) if on]
-    humanoid_only = [f for f, on in (("--joints", args.joints is not None), ("--no-geometric", args.no_geometric),
-                                     ("--no-com", args.no_com)) if on]
+    humanoid_only = _humanoid_only(args)
     if args.model in ("humanoid", "humanoid-box"):
         if grasp_only:
             raise FundamentalError(f"{', '.join(grasp_only)}: options of the grasp model, not of {args.model}")
@@ -97,8 +113,7 @@ def _build(args):
             levels = [lv.strip() for lv in levels.split(",") if lv.strip()]
         system = models.grasp(levels, preload=not args.no_preload, n_w=3 if args.planar else 6,
                               object_jacobian=args.object_jacobian)
-    inputs = tuple(i.strip() for i in args.inputs.split(",")) if args.inputs else None
-    return system, canonical_form(system, inputs)
+    return system
 
 
 def _target(path: str, flag: str, force: bool = False) -> Path | None:
@@ -223,7 +238,7 @@ def cmd_codegen(args) -> int:
         system, model = _posture_model(args)
         print(f"kinematics of {model.name if hasattr(model, 'name') else args.robot} in CasADi ...", file=sys.stderr)
         kinematics = posture_blocks(model)
-        cf = canonical_form(system, tuple(i.strip() for i in args.inputs.split(",")) if args.inputs else None)
+        cf = canonical_form(system, _inputs(args))
     else:
         _, cf = _build(args)
     command = "fundamental " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["codegen"] else None
@@ -265,8 +280,9 @@ def _posture_model(args):
         robot = Humanoid(_choice(args.robot, HUMANOIDS, "--robot"))
         stance = robot.stance(robot.contact_set([n.strip() for n in (args.contacts or "feet,hands").split(",")
                                                  if n.strip()]))
-        system, _ = _build(args)
-        return system, stance
+        return _system(args), stance
+    if _humanoid_only(args):
+        raise FundamentalError(f"{', '.join(_humanoid_only(args))}: options of the humanoid model, not of grasp")
     fixed = [f for f, on in (("--levels", args.levels is not None), ("--planar", args.planar),
                              ("--object-jacobian", args.object_jacobian)) if on]
     if fixed:

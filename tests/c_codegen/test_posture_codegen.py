@@ -103,6 +103,7 @@ def test_posture_codegen_bad_input_is_one_line(tmp_path, capsys):
         (["codegen", "grasp", "--example", "precision-grasp", "--structure", "Q=zero"],
          "computed from the posture and cannot be declared"),
         (["codegen", "grasp", "--example", "precision-grasp", "--levels", "rigid"], "fixes its model"),
+        (["codegen", "grasp", "--example", "precision-grasp", "--no-com"], "--no-com: options of the humanoid model"),
         (["codegen", "grasp"], "--sizes: required, unless --robot or --example"),
     ]
     for argv, message in cases:
