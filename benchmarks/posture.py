@@ -45,12 +45,6 @@ def row(label, seconds, base=None, goal=None):
     return f"  {label:58s} {seconds * 1e6:10.1f} us {ratio}{verdict}"
 
 
-def evaluator_params(pb, ev, values):
-    """The evaluator's inputs at posture ``values``: the posture as columns, then the stiffnesses."""
-    numeric = pb.numeric(**values)
-    return {i.name: (values[i.name].reshape(-1, 1) if i.name in pb.names else numeric[i.name]) for i in ev.inputs}
-
-
 def allegro(tmp: Path, rep: int):
     g = F.examples.load("allegro-sphere")
     pb, cf = F.posture_blocks(g), F.canonical_form(g.system())
@@ -61,7 +55,7 @@ def allegro(tmp: Path, rep: int):
     plain = codegen.generate(cf, sizes={"n_c": 12, "n_q": 16}, structure=DIAGONAL, name="plain", out_dir=tmp / "plain",
                              shape="sx")
     values = pb.values(q=pb.reference["q"] + 0.1)
-    params = evaluator_params(pb, ev, values)
+    params = pb.evaluator_params([i.name for i in ev.inputs], **values)
     numeric = pb.numeric(**values)
     t_numeric = median(lambda: cf.evaluate(pb.numeric(**values)), rep)
     t_params = median(lambda: pb.numeric(**values), rep)
@@ -100,7 +94,7 @@ def talos(tmp: Path, rep: int, n: int):
     ev = codegen.load(out)
     t_build = time.perf_counter() - t0
     postures = talos_trajectory(robot, stance, n)
-    call = ev.prepare(evaluator_params(pb, ev, pb.values(q=postures[0])))
+    call = ev.prepare(pb.evaluator_params([i.name for i in ev.inputs], q=postures[0]))
     q_in = call.inputs["q"]
 
     def blocks(q):
@@ -111,7 +105,7 @@ def talos(tmp: Path, rep: int, n: int):
     print(f"\n2. TALOS feet and hands along {n} postures: {stance.n_c} force components, {robot.n_q} joints; medians")
     t_c = median(lambda: [blocks(q) for q in postures], rep) / n
     print(row("posture to R_f and G_b in generated C (prepared call)", t_c))
-    t_loop = c_loop_time(out, "talos", evaluator_params(pb, ev, pb.values(q=postures[0])), rep)
+    t_loop = c_loop_time(out, "talos", pb.evaluator_params([i.name for i in ev.inputs], q=postures[0]), rep)
     print(row("  the same in a C loop", t_loop))
     R_f, G_b = blocks(postures[0])
     t_basis = median(lambda: forces.ForceTracker._basis(R_f, G_b), rep * 5)

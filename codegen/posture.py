@@ -125,8 +125,7 @@ def test_values(cf, spec, kinematics, seed: int) -> tuple[dict, dict]:
             v = v + PERTURBATION * rng.standard_normal(v.shape)
         given[i.name] = v
     params = {**kinematics.parameters, **kinematics.numeric(**given)}
-    values = {i.name: given[i.name].reshape(-1, 1) for i in kinematics.inputs}
-    values.update({i.name: params[i.name] for i in spec.inputs if i.name not in values})
+    values = kinematics.evaluator_params([i.name for i in spec.inputs], **given)
     maps = cf.evaluate({k: v for k, v in params.items() if k in cf.system.parameters})
     expected = {o.name: np.asarray(params[o.out] if o.inp == "" else maps.map(o.out, o.inp), dtype=float)
                 for o in spec.outputs}

@@ -60,6 +60,7 @@ class PostureBlocks:
     reference: dict
     parameters: dict
     numeric_path: object = dataclasses.field(repr=False, default=None)
+    _functions: dict = dataclasses.field(repr=False, default_factory=dict)
 
     @property
     def names(self) -> list:
@@ -67,11 +68,15 @@ class PostureBlocks:
         return [i.name for i in self.inputs]
 
     def function(self, blocks=None) -> ca.Function:
-        """The CasADi function of the posture inputs to the chosen blocks (default all)."""
-        blocks = list(self.blocks) if blocks is None else list(blocks)
-        # common subexpressions shared: the contact Jacobians repeat the forward kinematics
-        return ca.Function(f"{self.kind}_blocks", self.symbols, [self.blocks[b] for b in blocks],
-                           self.names, blocks, {"cse": True})
+        """The CasADi function of the posture inputs to the chosen blocks (default all), made once
+        per choice (eliminating common subexpressions costs a second on TALOS)."""
+        blocks = tuple(self.blocks) if blocks is None else tuple(blocks)
+        if blocks not in self._functions:
+            # common subexpressions shared: the contact Jacobians repeat the forward kinematics
+            self._functions[blocks] = ca.Function(f"{self.kind}_blocks", self.symbols,
+                                                  [self.blocks[b] for b in blocks], self.names, list(blocks),
+                                                  {"cse": True})
+        return self._functions[blocks]
 
     def values(self, **given) -> dict:
         """The reference inputs with those given replaced, each checked for length and finiteness."""
@@ -106,10 +111,22 @@ class PostureBlocks:
 
         model = self.model_at(**given)
         if self.kind == "humanoid":
-            return {**model.params("elastic", True, True), "K_c": model.stiffness(), "K_q": model.K_q}
+            return model.params("elastic", True, True)  # K_c and K_q included
         with warnings.catch_warnings():  # a posture may be singular: checks compare numbers, not ranks
             warnings.simplefilter("ignore")
             return model.parameters(preload="Q" in self.blocks)
+
+
+    def evaluator_params(self, names, **given) -> dict:
+        """The params of a posture evaluator whose inputs are ``names`` (``ev.inputs``' names):
+        the posture inputs at these values as columns (n x 1), the other inputs from
+        ``parameters`` (the posture does not change them)."""
+        v = self.values(**given)
+        unknown = sorted(set(names) - set(v) - set(self.parameters))
+        if unknown:
+            raise ParameterError(f"evaluator inputs {unknown} are neither posture inputs {self.names} nor "
+                                 f"parameters {sorted(self.parameters)} of these kinematics")
+        return {n: v[n].reshape(-1, 1) if n in v else self.parameters[n] for n in names}
 
 
 # -- grasps ------------------------------------------------------------------------------------
@@ -276,7 +293,7 @@ def humanoid_blocks(stance) -> PostureBlocks:
               PostureInput("q", n_q, "joint angles (rad), in pinocchio's joint order"),
               PostureInput("f_0", stance.n_c, "reference contact forces, robot on the environment, world axes (N)")]
     reference = {"base": robot.q[:7].copy(), "q": robot.q[7:].copy(), "f_0": stance.f0.copy()}
-    rest = {"K_c": stance.stiffness(), "K_q": stance.K_q}
+    rest = {k: v for k, v in stance.params("elastic", True, True).items() if k not in blocks}  # K_c, K_q
     return PostureBlocks("humanoid", inputs, [base, q, f0], blocks, meanings, reference, rest,
                          lambda v: stance_at(stance, v))
 

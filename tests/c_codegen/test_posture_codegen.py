@@ -18,16 +18,14 @@ def rel(a, b):
     return np.abs(np.asarray(a) - b).max() / max(np.abs(b).max(), 1e-300)
 
 
-def column_inputs(pb, ev, v):
-    """The evaluator's params at posture inputs v: the posture as columns, then the stiffnesses."""
-    params = pb.numeric(**v)
-    return {i.name: (v[i.name].reshape(-1, 1) if i.name in pb.names else params[i.name]) for i in ev.inputs}, params
+def names(ev):
+    return [i.name for i in ev.inputs]
 
 
 def check_against_numeric_path(out, pb, cf, inputs_list):
     ev = codegen.load(out)
     for v in inputs_list:
-        params, numeric = column_inputs(pb, ev, pb.values(**v))
+        params, numeric = pb.evaluator_params(names(ev), **v), pb.numeric(**v)
         got, want = ev(params), cf.evaluate({k: x for k, x in numeric.items() if k in cf.system.parameters})
         for out_, inp in got.pairs():
             expected = numeric[out_] if inp == "" else want.map(out_, inp)
@@ -62,13 +60,13 @@ def test_precision_grasp_from_the_posture(precision):
     ev = check_against_numeric_path(out, pb, cf, postures)
     assert [i.name for i in ev.inputs] == ["q", "object", "f_0", "K_c", "K_q"]
     assert ev.meta["shape"] == "sx"  # auto: the composed code is small
-    assert ev(column_inputs(pb, ev, pb.values())[0]).block("G").shape == (3, 4)
+    assert ev(pb.evaluator_params(names(ev))).block("G").shape == (3, 4)
 
 
 def test_posture_evaluator_refuses_bad_input_and_runs_clean_under_valgrind(precision):
     out, pb, _ = precision
     ev = codegen.load(out)
-    params, _ = column_inputs(pb, ev, pb.values())
+    params = pb.evaluator_params(names(ev))
     with pytest.raises(F.ParameterError, match=r"q: expected shape \(4, 1\), got \(4,\)"):
         ev({**params, "q": pb.reference["q"]})
     with pytest.raises(F.ParameterError, match="q"):

@@ -97,6 +97,10 @@ def test_posture_inputs_are_checked():
         pb(f_0=np.full(4, np.nan))
     with pytest.raises(ParameterError, match=r"unknown posture input\(s\) \['base'\]"):
         pb(base=np.zeros(7))
+    with pytest.raises(ParameterError, match=r"evaluator inputs \['K_sigma'\] are neither posture inputs"):
+        pb.evaluator_params(["q", "K_sigma"])
+    columns = pb.evaluator_params(["q", "K_c"], q=np.arange(4.0))
+    assert columns["q"].shape == (4, 1) and np.array_equal(columns["K_c"], pb.parameters["K_c"])
 
 
 def test_unknown_frame_and_unreadable_urdf_are_named(tmp_path):
