@@ -157,9 +157,7 @@ class ChainSet:
 
     def support(self, q, ct: GraspContact) -> tuple[np.ndarray, np.ndarray]:
         """Joint indices from the palm to the contact's link, and their spatial columns."""
-        if ct.chain == PALM:
-            return np.zeros(0, dtype=int), np.zeros((6, 0))
-        idx, screws = self._path(ct.chain, ct.link)
+        idx, screws = self.path(ct)
         cols, _ = K.spatial_jacobian(screws, np.asarray(q)[idx])
         return idx, cols
 

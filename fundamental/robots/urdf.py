@@ -74,14 +74,14 @@ class UrdfHand(FrameLookup):
             raise ModelError("only revolute and prismatic joints are supported (nq != nv in this URDF)")
         self.data = self.model.createData()
         self.n_q = self.model.nv
-        q = np.zeros(self.n_q) if q_ref is None else np.asarray(q_ref, dtype=float).ravel()
+        self.path = None if xml is not None else Path(str(urdf))
+        self._set_reference(np.zeros(self.n_q) if q_ref is None else q_ref)
+
+    def _set_reference(self, q_ref):
+        q = np.asarray(q_ref, dtype=float).ravel()
         if q.shape != (self.n_q,) or not np.all(np.isfinite(q)):
             raise ParameterError(f"q_ref: expected {self.n_q} finite joint values for this URDF, "
                                  f"got {np.asarray(q_ref).ravel().tolist()}")
-        self.path = None if xml is not None else Path(str(urdf))
-        self._set_reference(q)
-
-    def _set_reference(self, q: np.ndarray):
         self.q_ref = q
         self.pin.framesForwardKinematics(self.model, self.data, q)
         # frame poses at the reference (``support`` moves ``data`` to other postures)
@@ -92,9 +92,6 @@ class UrdfHand(FrameLookup):
         """The same hand with reference posture ``q`` (the model is shared, not reloaded)."""
         import copy
 
-        q = np.asarray(q, dtype=float).ravel()
-        if q.shape != (self.n_q,) or not np.all(np.isfinite(q)):
-            raise ParameterError(f"q: expected {self.n_q} finite joint values, got shape {q.shape}")
         new = copy.copy(self)
         new.data = self.model.createData()
         new._set_reference(q)
@@ -107,11 +104,9 @@ class UrdfHand(FrameLookup):
 
     def link_pose(self, ct, q) -> np.ndarray:
         """g_{a link}(q): the pose of the contact's frame at posture q."""
-        fid = self.frame_id(ct.chain)
+        fid = self.frame_id(ct.chain)  # data holds no state another method reads (see _set_reference)
         self.pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
-        pose = self.data.oMf[fid].homogeneous.copy()
-        self.pin.framesForwardKinematics(self.model, self.data, self.q_ref)
-        return pose
+        return self.data.oMf[fid].homogeneous.copy()
 
     def validate(self, i: int, ct):
         """Check that contact ``i`` names an existing frame."""

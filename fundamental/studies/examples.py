@@ -163,19 +163,19 @@ def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0
     for joint, value in zip((12, 13, 14, 15), (1.2, 0.3, 0.5, 0.5), strict=True):
         q[hand.model.joints[hand.model.getJointId(f"joint_{joint}.0")].idx_v] = value
     hand = UrdfHand(robot=robot, q_ref=q)
-    names, tips = tips, np.array([hand.frame_pose(n)[:3, 3] for n in tips])
-    centre = tips.mean(axis=0)
-    frames = [_frame_with_z(centre - p) for p in tips]
-    contacts = [GraspContact(n, frame=R, model="hard_finger", stiffness=k_c) for n, R in zip(names, frames, strict=True)]
+    points = np.array([hand.frame_pose(n)[:3, 3] for n in tips])
+    centre = points.mean(axis=0)
+    frames = [_frame_with_z(centre - p) for p in points]
+    contacts = [GraspContact(n, frame=R, model="hard_finger", stiffness=k_c) for n, R in zip(tips, frames, strict=True)]
     S = allegro_synergies(hand) if isinstance(synergies, str) and synergies == "two" else synergies
     g = Grasp(None, contacts, object_position=tuple(centre), joint_stiffness=k_q, synergies=S,
               synergy_stiffness=k_sigma if S is not None else None, name="allegro-sphere", hand=hand)
     G = g.grasp_matrix()
-    target = np.tile([0.0, 0.0, squeeze], len(names))
+    target = np.tile([0.0, 0.0, squeeze], len(tips))
     internal = target - np.linalg.pinv(G) @ (G @ target)  # projection onto ker G
     for ct, f in zip(g.contacts, internal.reshape(-1, 3), strict=True):
         ct.preload = tuple(f)
-    g.object_shape = ("sphere", float(np.linalg.norm(tips - centre, axis=1).mean()))
+    g.object_shape = ("sphere", float(np.linalg.norm(points - centre, axis=1).mean()))
     return g
 
 
