@@ -43,7 +43,7 @@ ACCURACY_RTOL = 1e-6
 TINY = 1e-300  # guards divisions by a norm that may be exactly zero
 
 
-def _count(s: np.ndarray, rtol: float, scale) -> int:
+def singular_rank(s: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None) -> int:
     """How many singular values ``s`` (descending) lie above ``rtol`` times the scale."""
     if not s.size:
         return 0
@@ -67,14 +67,14 @@ def numeric_rank(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = N
     a = np.asarray(a, dtype=float)
     if a.size == 0:
         return 0
-    return _count(np.linalg.svd(a, compute_uv=False), rtol, scale)
+    return singular_rank(np.linalg.svd(a, compute_uv=False), rtol, scale)
 
 
 def split(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None):
     """(rank, U, s, V^T) of one full SVD of ``a``: the columns of U and rows of V^T before
     ``rank`` span the range and the row space, those after it the left and right null spaces."""
     u, s, vt = np.linalg.svd(np.asarray(a, dtype=float))
-    return _count(s, rtol, scale), u, s, vt
+    return singular_rank(s, rtol, scale), u, s, vt
 
 
 def range_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None) -> np.ndarray:
@@ -83,7 +83,7 @@ def range_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = No
     if a.size == 0:
         return np.zeros((a.shape[0], 0))
     u, s, _ = np.linalg.svd(a, full_matrices=False)
-    return u[:, :_count(s, rtol, scale)]
+    return u[:, :singular_rank(s, rtol, scale)]
 
 
 def null_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None) -> np.ndarray:

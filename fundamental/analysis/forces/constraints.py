@@ -51,18 +51,17 @@ class Constraints:
     def margins(self, f) -> np.ndarray:
         """Every margin at f: the linear rows, then one per cone."""
         lin = self.G @ f + self.h
-        if not self.socs:
-            return lin
-        C0, H0, T = self._stacked
-        # every friction cone has the same tangent count: one product for all (a loop cost 100 us)
-        soc = C0 @ f + H0 - np.linalg.norm((T @ f).reshape(len(self.socs), -1), axis=1)
+        if self._stacked is None:  # cones of different sizes, or none
+            soc = [c0 @ f + h0 - np.linalg.norm(T @ f) for c0, h0, T in self.socs]
+        else:  # cones of one size: one product for all (a loop over them cost 100 us)
+            C0, H0, T = self._stacked
+            soc = C0 @ f + H0 - np.linalg.norm((T @ f).reshape(len(self.socs), -1), axis=1)
         return np.concatenate([lin, soc])
 
     @functools.cached_property
     def _stacked(self):
-        dims = {T.shape[0] for _, _, T in self.socs}
-        if len(dims) != 1:
-            raise ModelError(f"cones of different sizes {sorted(dims)} cannot be stacked")
+        if len({T.shape[0] for _, _, T in self.socs}) != 1:
+            return None
         return (np.array([c0 for c0, _, _ in self.socs]), np.array([h0 for _, h0, _ in self.socs]),
                 np.vstack([T for _, _, T in self.socs]))
 

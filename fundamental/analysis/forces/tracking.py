@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...core.tolerance import FEASIBILITY_RTOL, RANK_RTOL, null_basis
+from ...core.tolerance import FEASIBILITY_RTOL, null_basis, singular_rank
 from ...errors import ParameterError
 from .constraints import constraints
 
@@ -85,17 +85,15 @@ class ForceTracker:
         rebuilt = E.shape[1] != self._n_z
         if rebuilt:
             self._n_z = E.shape[1]
-        status, z, value, time = (self._daqp if self.solver == "daqp" else self._clarabel)(f_0 / self.scale, E, rebuilt)
+        status, z, t, time = (self._daqp if self.solver == "daqp" else self._clarabel)(f_0 / self.scale, E, rebuilt)
         if z is None:
             return Tracked(status, solve_time=time, rebuilt=rebuilt)
         z = z * self.scale
         f = f_0 + E @ z
         margin = float(self.cons.margins(f).min())
-        res = Tracked(status, f, z, to_q @ z, value * (self.scale if self.objective == "margin" else 1.0), margin,
-                      time, rebuilt)
-        if self.objective == "min_norm":
-            res.value = float(f @ f)
-        need = res.value if self.objective == "margin" else 0.0
+        value = t * self.scale if self.objective == "margin" else float(f @ f)
+        res = Tracked(status, f, z, to_q @ z, value, margin, time, rebuilt)
+        need = value if self.objective == "margin" else 0.0
         if res.ok and margin < need - FEASIBILITY_RTOL * self.scale:
             res.status, res.detail = "inaccurate", f"smallest margin {margin:.3g} N below {need:.3g} N"
         return res
@@ -115,7 +113,7 @@ class ForceTracker:
     def _basis(R_f, G_b):
         """E (orthonormal, range R_f within ker G_b) and the map z -> q_r with R_f q_r = E z."""
         U, s, Vt = np.linalg.svd(R_f, full_matrices=False)
-        r = int(np.sum(s > RANK_RTOL * s[0])) if s.size and s[0] > 0 else 0
+        r = singular_rank(s)
         N = null_basis(G_b @ U[:, :r])
         return U[:, :r] @ N, (Vt[:r].T / s[:r]) @ N
 
