@@ -33,7 +33,7 @@ from ..core.params import real_array
 from ..errors import ModelError, ParameterError
 from . import kinematics as K
 from . import symbolic as S
-from .hands import ChainSet, Grasp
+from .hands import ChainSet, Grasp, rot_z
 from .urdf import UrdfHand
 
 
@@ -130,24 +130,12 @@ class PostureBlocks:
 
 
 # -- grasps ------------------------------------------------------------------------------------
-def adjoint(g):
-    """Ad_g of a CasADi pose (twists of frame b to frame a for g = g_ab)."""
-    R, p = g[:3, :3], g[:3, 3]
-    return ca.vertcat(ca.horzcat(R, S.hat(p) @ R), ca.horzcat(ca.DM.zeros(3, 3), R))
-
-
-def inverse(g):
-    """g^-1 of a CasADi pose."""
-    R, p = g[:3, :3], g[:3, 3]
-    return ca.vertcat(ca.horzcat(R.T, -R.T @ p), ca.DM([[0, 0, 0, 1]]))
-
-
 class _HandLinks:
     """Link poses of a grasp's hand: CasADi (symbolic q) and numeric, and each contact frame's
     placement on its link (from the grasp's reference)."""
 
     def __init__(self, grasp: Grasp):
-        self.grasp, self.hand = grasp, grasp.hand
+        self.hand = grasp.hand
         if isinstance(self.hand, UrdfHand):
             if self.hand.path is None:
                 raise ModelError("posture kinematics need the URDF as a file (the hand was built from an XML string)")
@@ -188,12 +176,12 @@ def grasp_blocks(grasp: Grasp) -> PostureBlocks:
     obj = ca.SX.sym("object", 3 if planar else 7)
     d1, d2, u = ca.SX.sym("d1", n_q), ca.SX.sym("d2", n_q), ca.SX.sym("u", 6)
     g_ao = S.planar_pose(obj) if planar else S.quaternion_pose(obj)
-    moved = g_ao @ (ca.DM.eye(4) + S.twist_hat(u)) @ inverse(g_ao)  # the object's motion u (first order)
+    moved = g_ao @ (ca.DM.eye(4) + S.twist_hat(u)) @ S.inverse(g_ao)  # the object's motion u (first order)
     rows, G = [], []
     for ct, B, on_link in zip(grasp.contacts, grasp.B, links.on_link, strict=True):
         g_ac = links.pose(ct, q) @ ca.DM(on_link)  # the contact frame at posture q
         rows.append(_contact_rows(B, links.pose(ct, q + d2 + d1), moved @ g_ac, d1))
-        Gi = adjoint(inverse(g_ac) @ g_ao).T @ ca.DM(B)
+        Gi = S.adjoint(S.inverse(g_ac) @ g_ao).T @ ca.DM(B)
         G.append(ca.DM(K.PLANAR.T) @ Gi if planar else Gi)
     J_all = _at_zero(ca.vertcat(*rows), d1)
     J = _at_zero(J_all, d2, u)
@@ -233,8 +221,7 @@ def _object_values(grasp: Grasp) -> np.ndarray:
 
 def _pose_of(values: np.ndarray, planar: bool) -> np.ndarray:
     if planar:
-        return K.pose(np.array([[np.cos(values[2]), -np.sin(values[2]), 0], [np.sin(values[2]), np.cos(values[2]), 0],
-                                [0, 0, 1.0]]), [values[0], values[1], 0.0])
+        return K.pose(rot_z(values[2]), [values[0], values[1], 0.0])
     import pinocchio as pin
 
     quat = values[3:7] / np.linalg.norm(values[3:7])

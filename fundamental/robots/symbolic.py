@@ -31,6 +31,19 @@ def twist_hat(xi):
     return ca.vertcat(ca.horzcat(hat(xi[3:6]), xi[0:3]), ca.DM.zeros(1, 4))
 
 
+def adjoint(g):
+    """Ad_g of a CasADi pose (twists of frame b to frame a for g = g_ab; ``kinematics.adjoint``
+    on numbers)."""
+    R, p = g[:3, :3], g[:3, 3]
+    return ca.vertcat(ca.horzcat(R, hat(p) @ R), ca.horzcat(ca.DM.zeros(3, 3), R))
+
+
+def inverse(g):
+    """g^-1 of a CasADi pose (``kinematics.inverse`` on numbers)."""
+    R, p = g[:3, :3], g[:3, 3]
+    return ca.vertcat(ca.horzcat(R.T, -R.T @ p), ca.DM([[0, 0, 0, 1]]))
+
+
 def perturbed(H, delta):
     """H (I + hat(delta)): the pose moved by the body twist delta, exact to first order (every
     derivative taken here is of first order in each perturbation)."""
