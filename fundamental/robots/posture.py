@@ -36,13 +36,17 @@ from . import symbolic as S
 from .hands import ChainSet, Grasp, rot_z
 from .urdf import UrdfHand
 
+QUATERNION_MIN = 1e-6  # a pose's quaternion is normalized (in C too); one this short defines no rotation
+
 
 @dataclass(frozen=True)
 class PostureInput:
-    """An input of the posture function: its name, length and meaning."""
+    """An input of the posture function: its name, length and meaning; ``quaternion``: where a
+    pose's quaternion sits in it (normalized where it is used, so it must not vanish)."""
     name: str
     rows: int
     meaning: str
+    quaternion: tuple | None = None  # (start, stop)
 
 
 @dataclass
@@ -91,6 +95,9 @@ class PostureBlocks:
                     raise ParameterError(f"posture input {i.name} ({i.meaning}): expected {i.rows} finite "
                                          f"values, got shape {np.shape(given[i.name])}"
                                          f"{'' if v.shape != (i.rows,) else ' with a non-finite value'}")
+                if i.quaternion and not np.linalg.norm(v[slice(*i.quaternion)]) > QUATERNION_MIN:
+                    raise ParameterError(f"posture input {i.name} ({i.meaning}): the quaternion "
+                                         f"{v[slice(*i.quaternion)].tolist()} is (near) zero: no rotation")
                 out[i.name] = v
         return out
 
@@ -201,7 +208,8 @@ def grasp_blocks(grasp: Grasp) -> PostureBlocks:
     rest = {k: v for k, v in params.items() if k not in blocks}
     inputs = [PostureInput("q", n_q, "joint angles (rad, or m for prismatic joints), in the hand's joint order"),
               PostureInput("object", 3 if planar else 7, "object pose in the palm frame: x, y, angle (planar)"
-                           if planar else "object pose in the palm frame: x, y, z, quaternion x y z w"),
+                           if planar else "object pose in the palm frame: x, y, z, quaternion x y z w",
+                           None if planar else (3, 7)),
               PostureInput("f_0", grasp.n_c, "reference contact forces, hand on object, in the contact frames (N)")]
     reference = {"q": grasp.q_ref.copy(), "object": _object_values(grasp), "f_0": grasp.preload_forces()}
     meanings = {"G": "grasp matrix", "J": "hand Jacobian", "Q": "preload term d(J^T f_0)/dq",
@@ -276,7 +284,8 @@ def humanoid_blocks(stance) -> PostureBlocks:
                 "(joints)", "U": "geometric and gravity term dF/du (joints)", "Q_b": "geometric and gravity term "
                 "dF/dq (base)", "U_b": "geometric and gravity term dF/du (base)", "J_g": "CoM Jacobian (joints)",
                 "J_gb": "CoM Jacobian (base)"}
-    inputs = [PostureInput("base", 7, "base pose in the world: x, y, z, quaternion x y z w (pinocchio's free flyer)"),
+    inputs = [PostureInput("base", 7, "base pose in the world: x, y, z, quaternion x y z w (pinocchio's free flyer)",
+                           (3, 7)),
               PostureInput("q", n_q, "joint angles (rad), in pinocchio's joint order"),
               PostureInput("f_0", stance.n_c, "reference contact forces, robot on the environment, world axes (N)")]
     reference = {"base": robot.q[:7].copy(), "q": robot.q[7:].copy(), "f_0": stance.f0.copy()}

@@ -7,7 +7,7 @@ import pytest
 from fundamental import forces
 from fundamental.analysis.forces.tracking import ForceTracker
 from fundamental.errors import ParameterError
-from fundamental.robots.humanoid import Humanoid
+from fundamental.robots.humanoid import Humanoid, HumanoidContact
 from fundamental.robots.posture import stance_at
 
 
@@ -64,3 +64,16 @@ def test_tracker_refuses_bad_input(trajectory):
         tracker.solve(st.f0, R_f, st.G_b[:, :29])
     with pytest.raises(ParameterError, match="f_0 has non-finite values"):
         tracker.solve(np.full(30, np.nan), R_f, st.G_b)
+
+
+@pytest.mark.parametrize("cone, objective", [("inner", "min_norm"), ("exact", "margin")])
+def test_tracker_says_infeasible_as_optimize_does(trajectory, cone, objective):
+    """Friction 0.01 and 400 N minimum normal force at every contact: no force balances TALOS."""
+    contacts, path = trajectory
+    st, R_f = path[0]
+    hard = [HumanoidContact(c.frame, c.kind, c.offset, c.normal, mu=0.01, f_min=400.0, name=c.name) for c in contacts]
+    got = ForceTracker(hard, objective, cone).solve(st.f0, R_f, st.G_b)
+    want = forces.optimize(forces.compliant_set(st, R_f=R_f), hard, objective, cone)
+    assert got.status == want.status == "infeasible"
+    if objective == "margin":  # the best smallest margin is kept, and is the same
+        assert got.value < 0 and abs(got.value - want.value) <= 1e-6 * abs(want.value)

@@ -77,6 +77,15 @@ def test_humanoid_blocks_equal_pinocchio(talos):
             assert rel(got[b], want[b]) < 1e-10, (b, rel(got[b], want[b]))
 
 
+def test_a_vanishing_quaternion_is_refused(talos):
+    _, pb = talos
+    with pytest.raises(ParameterError, match=r"posture input base .*the quaternion \[0.0, 0.0, 0.0, 0.0\] is \(near\) zero"):
+        pb(base=np.zeros(7))
+    with pytest.raises(ParameterError, match="the quaternion"):
+        pb.numeric(base=np.r_[0.0, 0.0, 1.0, 1e-9, 0.0, 0.0, 0.0])
+    pb(base=np.r_[pb.reference["base"][:3], 2.0 * pb.reference["base"][3:]])  # not unit: normalized, as in C
+
+
 def test_humanoid_geometric_terms_equal_finite_differences(talos):
     stance, pb = talos
     rng = np.random.default_rng(3)

@@ -96,6 +96,11 @@ class ForceTracker:
         need = value if self.objective == "margin" else 0.0
         if res.ok and margin < need - FEASIBILITY_RTOL * self.scale:
             res.status, res.detail = "inaccurate", f"smallest margin {margin:.3g} N below {need:.3g} N"
+        elif res.ok and self.objective == "margin" and value < -FEASIBILITY_RTOL * self.scale:
+            # as optimize says it: the best smallest margin is negative, so no force satisfies them all
+            res.status = "infeasible"
+            res.detail = (f"the largest smallest margin is {value:.6g} N < 0: no force satisfies every "
+                          f"constraint (the best point is kept in z, f)")
         return res
 
     def _checked(self, f_0, R_f, G_b):
