@@ -479,7 +479,8 @@ def parser() -> argparse.ArgumentParser:
                                    "or base pose and f_0 (docs/theory/posture.md)")
     g.add_argument("--example", help="grasp: start from the posture of an example grasp (precision-grasp, "
                                      "power-grasp, allegro-sphere)")
-    g.add_argument("--contacts", help="with --robot: a hand's contact frames (default the four fingertips), or a "
+    g.add_argument("--contacts", help="with --robot: a hand's contact frames (default the four fingertips; at least "
+                                      "three hold the sphere, two leave it free to turn about their line), or a "
                                       "humanoid's contact sets (feet, soles, hands, knees, torso; default feet,hands)")
     g.add_argument("--blocks", help="with --robot / --example: blocks to output too, e.g. G,J,Q,U or G_b,J,J_g")
     g.add_argument("--structure", default="", help="e.g. K_c=diagonal,K_q=symmetric,Q=zero (default dense)")
