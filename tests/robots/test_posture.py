@@ -183,3 +183,19 @@ def test_grasp_contact_models_from_the_posture(model):
     U = np.column_stack([(tau(u=eps * e) - tau(u=-eps * e)) / (2 * eps) for e in np.eye(6)])
     Q = np.column_stack([(tau(q=v["q"] + eps * e) - tau(q=v["q"] - eps * e)) / (2 * eps) for e in np.eye(g.n_q)])
     assert rel(got["U"], U) < 1e-6 and rel(got["Q"], Q) < 1e-6
+
+
+def test_synergy_grasp_keeps_its_synergies_as_inputs():
+    """With two synergies the evaluator still takes S and K_sigma (the posture does not change
+    them) and produces Sigma = 0 (a constant S); the sizes come from the kinematics."""
+    from codegen import posture as composition
+
+    g = F.examples.allegro_sphere(synergies="two")
+    pb = grasp_blocks(g)
+    cf = F.canonical_form(g.system())
+    assert {"S", "K_sigma"} <= set(pb.parameters) and "Sigma" in pb.blocks
+    assert composition.sizes_of(cf, pb, None) == {"n_c": 12, "n_q": 16, "n_s": 2}
+    v = random_grasp_inputs(pb, np.random.default_rng(10), 0.2)
+    got, want = pb(**v), pb.numeric(**v)
+    for b in pb.blocks:
+        assert np.abs(got[b] - want[b]).max() <= 1e-10 * max(1.0, np.abs(want[b]).max()), b
