@@ -39,3 +39,12 @@ class SingularPivot(FundamentalError):
         self.block = block
         self.rank = rank
         self.size = size
+
+
+class ConvergenceError(FundamentalError):
+    """An iteration (Newton's method towards an equilibrium) that did not converge; the message
+    gives the residual per iteration, ``history`` holds it."""
+
+    def __init__(self, message, history=None):
+        super().__init__(message)
+        self.history = list(history or [])

@@ -24,7 +24,7 @@ def _check_size(value, what: str):
     if isinstance(value, bool) or not isinstance(value, (int, sp.Expr)) or (isinstance(value, int) and value <= 0):
         raise ModelError(f"{what}: a size must be a positive integer or a SymPy expression "
                          f"(sympy.Symbol('n_c', integer=True, positive=True)), got {value!r}")
-STRUCTURES = ("spd", "general")
+STRUCTURES = ("spd", "general", "deficient")  # deficient: square, but never invertible (a load's derivative)
 
 
 @dataclass(frozen=True)
@@ -59,7 +59,9 @@ class Equation:
 class Parameter:
     """A coefficient matrix symbol. ``spd`` ones are declared symmetric positive definite;
     ``preload`` ones are preload (geometric-stiffness) terms: small against the stiffnesses in a
-    random instance, and the first to be left out of a model without preload."""
+    random instance, and the first to be left out of a model without preload. ``deficient`` ones
+    are square but rank deficient by nature (W = d(w_0)/du has no translation columns): their
+    random instances have half rank, so that no pivot rests on one alone."""
 
     name: str
     rows: object

@@ -138,7 +138,8 @@ def random_params(system, sizes: dict, rng: np.random.Generator, preload_scale=0
     """A random admissible instance of ``system`` at ``sizes``.
 
     Stiffnesses (SPD parameters) are A A^T / n + I, preload parameters (``Parameter.preload``)
-    standard normal times ``preload_scale``, every other parameter standard normal: generic,
+    standard normal times ``preload_scale`` (``deficient`` ones of half rank), every other
+    parameter standard normal: generic,
     so that a singular instance has probability zero.
 
     Args:
@@ -167,6 +168,9 @@ def random_params(system, sizes: dict, rng: np.random.Generator, preload_scale=0
         if p.structure == "spd":
             a = rng.standard_normal((r, r))
             out[name] = a @ a.T / r + np.eye(r)
+        elif p.structure == "deficient":  # generic among the rank-deficient: rank r // 2
+            k = r // 2
+            out[name] = preload_scale * rng.standard_normal((r, k)) @ rng.standard_normal((k, c))
         elif p.preload:
             out[name] = preload_scale * rng.standard_normal((r, c))
         else:

@@ -11,6 +11,9 @@ and moves the command one step down::
                       R q - sigma = 0 (tendon routing R)                command (sigma, eta)
                       on rigid joints: q = S_a sigma - C_a tau with S_a = E^-1 R^T (R E^-1 R^T)^-1
                       and C_a = E^-1 - S_a R E^-1 (docs/theory/design.md)
+    variable_stiffness  K_q = K_q(p), K_sigma = K_sigma(p) (variable stiffness actuators): every
+                      elastic row below it gains -P p, P = (dK/dp)(x_r - x) at the reference
+                      (P_q, P_sigma); p (n_p) is an input beside the command
 """
 
 from __future__ import annotations
@@ -30,8 +33,11 @@ NAMED_STACKS = {
     "soft_synergy_elastic": ("elastic joints, postural synergies and elastic synergies",
                              ["elastic_joints", "synergy", "elastic_synergy"]),
     "adaptive_synergy": ("adaptive synergies (tendon routing R, joint springs E)", ["adaptive_synergy"]),
+    "vsa": ("variable-stiffness joints", ["elastic_joints", "variable_stiffness"]),
+    "soft_synergy_vsa": ("variable-stiffness joints, postural synergies and variable-stiffness synergies",
+                         ["elastic_joints", "synergy", "elastic_synergy", "variable_stiffness"]),
 }
-LEVELS = ("elastic_joints", "synergy", "elastic_synergy", "adaptive_synergy")
+LEVELS = ("elastic_joints", "synergy", "elastic_synergy", "adaptive_synergy", "variable_stiffness")
 
 
 def resolve_levels(levels) -> tuple[str, list]:
@@ -55,6 +61,10 @@ def resolve_levels(levels) -> tuple[str, list]:
     if "elastic_synergy" in levels and (
             "synergy" not in levels or levels.index("elastic_synergy") < levels.index("synergy")):
         raise ModelError(f"level stack {levels}: elastic_synergy needs a synergy level before it")
+    if "variable_stiffness" in levels and (levels[-1] != "variable_stiffness" or not
+                                           {"elastic_joints", "elastic_synergy"} & set(levels)):
+        raise ModelError(f"level stack {levels}: variable_stiffness comes last, after an elastic level "
+                         f"(elastic_joints or elastic_synergy) whose stiffness it varies")
     if "adaptive_synergy" in levels and levels != ["adaptive_synergy"]:
         raise ModelError(f"level stack {levels}: adaptive_synergy acts on rigid joints and stands alone "
                          f"(its joint springs E replace elastic_joints)")
@@ -75,9 +85,10 @@ class Actuated:
     blocks: dict = field(default_factory=dict)
     command: str = "q"
     dual: str = "tau"
+    extra: list = field(default_factory=list)  # inputs beside the command (the stiffness inputs p)
 
 
-def actuate(stack, n_q, n_s, param, name, preload: bool, q="q", tau="tau") -> Actuated:
+def actuate(stack, n_q, n_s, param, name, preload: bool, q="q", tau="tau", n_p="n_p") -> Actuated:
     """Stack the levels on a chain set with joints ``q`` and torques ``tau``.
 
     ``param(name, rows, cols, structure, meaning)`` declares a parameter and returns its SymPy
@@ -85,9 +96,11 @@ def actuate(stack, n_q, n_s, param, name, preload: bool, q="q", tau="tau") -> Ac
     """
     I = sp.Identity
     a = Actuated(command=q, dual=tau)
+    elastic_rows = []  # (row, size, stiffness name) of each elastic level, for variable_stiffness
 
     def elastic(row, x, size, K, ref_meaning):
         """An elastic level on the command pair (x, y): y + K x - K x_r = 0, command x_r."""
+        elastic_rows.append((name(row), size, K.name))
         x_r = name(f"{x}_r")
         a.displacements.append(Variable(x_r, size, "displacement", ref_meaning))
         a.tail.append(Equation(name(row), size, f"{a.dual} = {K.name} ({x_r} - {x})", "constitutive"))
@@ -128,4 +141,11 @@ def actuate(stack, n_q, n_s, param, name, preload: bool, q="q", tau="tau") -> Ac
             a.tail.append(Equation(tc, n_s, "sigma = R q", "congruence"))
             a.blocks.update({(ae, tau): I(n_q), (ae, eta): -R.T, (ae, q): E, (tc, q): R, (tc, sigma): -I(n_s)})
             a.command, a.dual = sigma, eta
+        elif level == "variable_stiffness":
+            p = name("p")
+            a.extra.append(Variable(p, n_p, "displacement", "stiffness inputs of the variable stiffness actuators"))
+            for row, size, K in elastic_rows:
+                P = param(name(f"P_{K.split('_', 1)[1]}"), size, n_p, "general",
+                          f"d({K} (x_r - x))/dp at the reference: the stiffness inputs' torque")
+                a.blocks[row, p] = -P
     return a

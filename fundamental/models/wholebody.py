@@ -52,6 +52,7 @@ class Chains:
     levels: object = "rigid"
     n_s: object = "n_s"
     com: bool = False
+    n_p: object = "n_p"  # stiffness inputs, with a variable_stiffness level
 
 
 @dataclass(frozen=True)
@@ -109,7 +110,8 @@ def _check(bodies, chains, contacts):
 
 def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, rename=None, title=None,
               named_blocks=None, generic_sizes=None, object_jacobian=False, pivot_names=None,
-              fixed_sizes=None, commands_first=False, param_order=(), block_symbols=None) -> BlockSystem:
+              fixed_sizes=None, commands_first=False, param_order=(), block_symbols=None,
+              world_load=False) -> BlockSystem:
     """Build the FWBE. ``geometric``: Q, U (and Sigma) in the joint equilibria; ``body_geometric``:
     Q_X, U_XY in the floating bodies' equilibria. ``object_jacobian``: write the body-side
     congruence with G^T J_o (a symbol of its own). Inputs are the external wrenches, then the
@@ -192,7 +194,8 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
                                                     preload=True))
             b.put(row, q, -b.param(f"Q_{ch.name}", n_q, n_q, meaning="d(J^T f)/dq at the reference", preload=True))
         _, stack = resolve_levels(ch.levels)
-        act = actuate(stack, n_q, n_s, b.param, b.name, geometric, q=q, tau=tau)
+        act = actuate(stack, n_q, n_s, b.param, b.name, geometric, q=q, tau=tau,
+                      n_p=size(ch.n_p, f"n_p of {ch.name}"))
         forces += act.forces
         head += act.head
         tail += act.tail
@@ -202,6 +205,7 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
         cmd = next(v for v in joint_disp if v.name == act.command)
         joint_disp.remove(cmd)
         commands.append(cmd)
+        commands += act.extra
         if ch.com:
             xg, crow = b.name(f"x_g_{ch.name}"), f"centre_of_mass_{ch.name}"
             com_disp.append(Variable(xg, 3, "displacement", "centre-of-mass displacement"))
@@ -221,6 +225,10 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
         for k, sign, G in here:
             b.put(row, f"f_{k.name}", s * sign * G)
         b.put(row, w[x.name], s * I(n_w[x.name]))
+        if world_load and s > 0 and geometric:
+            b.put(row, u[x.name], b.param(f"W_{x.name}", n_w[x.name], n_w[x.name], "deficient", preload=True,
+                                          meaning=f"d(w_0)/du_{x.name}: the world-fixed reference load seen from "
+                                                  f"the turning {x.name}"))
         if body_geometric:
             for ch in chains:
                 if ch.root == x.name or any(k.side == ch.name and k.body == x.name for k in contacts):

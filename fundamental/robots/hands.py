@@ -115,6 +115,7 @@ class GraspContact:
 
 
 PALM = "palm"  # the chain name of a contact on the palm itself (no joint moves it)
+LOADS = ("object", "world")
 
 
 class ChainSet:
@@ -220,6 +221,8 @@ class Grasp:
     joint_springs: object = None  # E: number, vector or matrix
     name: str = "grasp"
     hand: object = field(default=None, repr=False)  # kinematics: ChainSet (from chains) or a URDF hand
+    load: str = "object"  # the reference load -G f_0 turns with the object ("object") or is fixed ("world")
+    variable_stiffness: object = None  # a vsa.VariableStiffness: K_q(p), K_sigma(p)
 
     def __post_init__(self):
         if self.hand is None:
@@ -235,7 +238,15 @@ class Grasp:
                 raise ParameterError(f"synergy matrix S: expected shape ({self.n_q}, n_s), got {S.shape}")
         if self.synergy_stiffness is not None and self.synergies is None:
             raise ModelError("synergy stiffness given without a synergy matrix")
+        if self.load not in LOADS:
+            raise ModelError(f"{self.name}: load {self.load!r} is not one of {LOADS} (the frame the reference load "
+                             f"is fixed in)")
         self._check_stiffness()
+        if self.variable_stiffness is not None:
+            if self.joint_stiffness is None and self.synergy_stiffness is None:
+                raise ModelError(f"{self.name}: a variable stiffness needs elastic joints or elastic synergies")
+            n_s = np.asarray(self.synergies).shape[1] if self.synergy_stiffness is not None else None
+            self.variable_stiffness = self.variable_stiffness.bind(self.n_q, n_s, self.name)
 
     def _check_stiffness(self):
         """Every stiffness is validated when the grasp is built, not when its numbers are asked."""
@@ -261,6 +272,8 @@ class Grasp:
             out.append("synergy")
             if self.synergy_stiffness is not None:
                 out.append("elastic_synergy")
+        if self.variable_stiffness is not None:
+            out.append("variable_stiffness")
         return out
 
     @property
@@ -271,7 +284,8 @@ class Grasp:
     def system(self, preload: bool | None = None):
         """The symbolic FGE this grasp instantiates."""
         preload = self.has_preload if preload is None else preload
-        return models.grasp(self.levels, preload=preload, n_w=3 if self.planar else 6)
+        return models.grasp(self.levels, preload=preload, n_w=3 if self.planar else 6,
+                            world_load=self.load == "world")
 
     # -- kinematics -------------------------------------------------------------------
     @property
@@ -385,8 +399,35 @@ class Grasp:
             p["Q"], p["U"] = self.preload_terms()
             if self.synergies is not None and self.tendon_routing is None:
                 p["Sigma"] = self.synergy_preload_term(p["J"].T @ self.preload_forces())
+            if self.load == "world":
+                p["W"] = self.load_term(p["G"])
+        if self.variable_stiffness is not None:
+            p.update(self._stiffness_terms(p))
         self._warn_rank(p["G"], p["J"])
         return p
+
+    def reference_load(self, G=None) -> np.ndarray:
+        """w_0 = -G f_0: the external wrench the preload balances at the reference (object frame)."""
+        return -(self.grasp_matrix() if G is None else G) @ self.preload_forces()
+
+    def load_term(self, G=None) -> np.ndarray:
+        """W = d(w_0)/du for a reference load fixed in the world and applied at the object frame's
+        origin: seen from the object turned by theta it is exp(-hat(theta)) w_0, so the force and
+        the moment gain hat(f_0) theta and hat(m_0) theta (none from the translation)."""
+        w0 = self.reference_load(G)
+        w = K.PLANAR @ w0 if self.planar else w0
+        W = np.zeros((6, 6))
+        W[:3, 3:], W[3:, 3:] = K.hat3(w[:3]), K.hat3(w[3:])
+        return K.PLANAR.T @ W @ K.PLANAR if self.planar else W
+
+    def _stiffness_terms(self, p: dict) -> dict:
+        """P_q, P_sigma: the torque of a change in the stiffness inputs, at the reference
+        deflections q_r - q = K_q^-1 tau_0 and sigma_r - sigma = K_sigma^-1 S^T tau_0."""
+        tau0 = p["J"].T @ self.preload_forces()
+        dq = np.linalg.solve(p["K_q"], tau0) if "K_q" in p else np.zeros(self.n_q)
+        ds = np.linalg.solve(p["K_sigma"], p["S"].T @ tau0) if "K_sigma" in p else None
+        terms = self.variable_stiffness.torque_terms(dq, ds)
+        return {k: v for k, v in terms.items() if k != "P_q" or "K_q" in p}
 
     def synergy_preload_term(self, tau: np.ndarray) -> np.ndarray:
         """Sigma = d(S^T tau)/dsigma at fixed tau (the reference torques J^T f): column j is

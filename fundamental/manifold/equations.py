@@ -1,0 +1,333 @@
+"""The nonlinear equilibrium equations of a grasp, whose Jacobian is the FGM (docs/theory/manifold.md).
+
+The unknowns are those of the reduced FGE: the object pose (on SE(3), or SE(2) in the plane),
+the joint angles q (with elastic joints) and the synergy displacements sigma (with elastic
+synergies). The contact forces follow from the virtual springs,
+
+    f = f_0 + K_c B^T (p, vee(skew R))(g_co^-1 g_ch),
+
+the deflection of the hand contact frame g_ch (on its link, at q) seen from the object contact
+frame g_co (on the object): zero at the reference, where the two coincide. The rows are
+
+    hand       J(q, u)^T f - K_q(p) (q_r - q) = 0          (with elastic joints)
+    object     G f + w(u) = 0                              (object frame)
+    synergy    S^T K_q(p) (q_r - q) - K_sigma(p) (sigma_r - sigma) = 0   (with elastic synergies)
+
+with J(q, u) = B^T Ad_{g_co^-1} J^s(q): the contact wrench acts on the link at the object's
+contact point, so f turns with the object, as the FGE's U says. The load w(u) is w_0 + w_e in
+the object frame, or, with ``grasp.load == "world"``, that wrench fixed in the world (the object's
+weight), seen from the turned object. The inputs are variations from the reference, as in the
+FGE: w_e, the command (q, q_r, sigma or sigma_r) and the stiffness inputs p.
+
+The Jacobian with respect to the unknowns (the object's as a body twist at the current pose) is
+the rFGE's coefficient matrix: at the reference it is assembled from ``Grasp.parameters()``'s
+blocks, J^T K_c J + Q + K_q, U - J^T K_c G^T, ... (``tests/manifold``). Away from the reference
+the same derivatives taken at the current state are the blocks there.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..core.params import real_array
+from ..errors import ModelError, ParameterError
+from ..robots import kinematics as K
+from ..robots import symbolic as S
+from ..robots.hands import Grasp
+from ..robots.posture import _contact_rows, _HandLinks
+
+COMMANDS = {"rigid": "q", "elastic": "q_r", "hard_synergy": "sigma", "soft_synergy": "sigma",
+            "soft_synergy_elastic": "sigma_r"}
+
+
+@dataclass
+class Equilibrium:
+    """A point of the equilibrium manifold: the object pose g_ao (4 x 4, palm frame), the joint
+    angles q, the synergy displacements sigma, the inputs (variations from the reference), the
+    contact forces f (contact frames, hand on object) and the joint torques tau; ``residual`` is
+    the largest residual entry, ``history`` Newton's residuals, ``condition`` the condition
+    number of the FGM (the Newton matrix) there."""
+    pose: np.ndarray
+    q: np.ndarray
+    sigma: np.ndarray
+    inputs: dict
+    forces: np.ndarray = None
+    torques: np.ndarray = None
+    residual: float = float("nan")
+    history: list = dataclasses.field(default_factory=list)
+    condition: float = float("nan")
+
+    def with_inputs(self, **inputs) -> "Equilibrium":
+        """The same state with some inputs replaced (a start for Newton)."""
+        return dataclasses.replace(self, inputs={**self.inputs, **inputs}, history=[])
+
+
+def _levels(grasp: Grasp) -> tuple[str, bool]:
+    levels = [lv for lv in grasp.levels if lv != "variable_stiffness"]
+    for name, stack in (("rigid", []), ("elastic", ["elastic_joints"]), ("hard_synergy", ["synergy"]),
+                        ("soft_synergy", ["elastic_joints", "synergy"]),
+                        ("soft_synergy_elastic", ["elastic_joints", "synergy", "elastic_synergy"])):
+        if levels == stack:
+            return name, "variable_stiffness" in grasp.levels
+    raise ModelError(f"{grasp.name}: the equilibrium equations cover rigid, elastic and synergy-actuated hands; "
+                     f"levels {grasp.levels} are not supported (adaptive synergies have no nonlinear model here)")
+
+
+class EquilibriumEquations:
+    """The nonlinear equilibrium equations of ``grasp`` as one CasADi function of the state and the
+    inputs, giving the residual, the FGM (Jacobian in the unknowns) and the input columns."""
+
+    def __init__(self, grasp: Grasp):
+        self.grasp = grasp
+        self.stack, vsa = _levels(grasp)
+        self.planar, self.n_q = grasp.planar, grasp.n_q
+        self.n_w = 3 if grasp.planar else 6
+        self.S = None if grasp.synergies is None else np.asarray(grasp.synergies, dtype=float)
+        self.n_s = 0 if self.S is None else self.S.shape[1]
+        self.vsa = grasp.variable_stiffness if vsa else None
+        self.n_p = self.vsa.n_p if self.vsa else 0
+        self.params = grasp.parameters(preload=True)
+        self.command = COMMANDS[self.stack]
+        self.elastic_joints = self.stack in ("elastic", "soft_synergy", "soft_synergy_elastic")
+        self.elastic_synergy = self.stack == "soft_synergy_elastic"
+        self.unknowns = [("u", self.n_w)] + ([("q", self.n_q)] if self.elastic_joints else []) + \
+                        ([("sigma", self.n_s)] if self.elastic_synergy else [])
+        n_cmd = self.n_q if self.command in ("q", "q_r") else self.n_s
+        self.inputs = [("w_e", self.n_w), (self.command, n_cmd)] + ([("p", self.n_p)] if self.n_p else [])
+        self.rows = ([("hand", self.n_q)] if self.elastic_joints else []) + [("object", self.n_w)] + \
+                    ([("synergy", self.n_s)] if self.elastic_synergy else [])
+        self.q_ref, self.pose_ref = grasp.q_ref.copy(), grasp.object_pose()
+        self.f_ref = grasp.preload_forces()
+        self.w_ref = grasp.reference_load(self.params["G"])
+        self._build()
+
+    # -- layout ------------------------------------------------------------------------------
+    @property
+    def n_unknowns(self) -> int:
+        """The size of the rFGE: object twist, joints, synergies."""
+        return sum(n for _, n in self.unknowns)
+
+    def zero_inputs(self) -> dict:
+        """The reference inputs: every variation zero."""
+        return {n: np.zeros(k) for n, k in self.inputs}
+
+    def check_inputs(self, inputs: dict | None) -> dict:
+        """The inputs completed with zeros, each checked for name, length and finiteness."""
+        out = self.zero_inputs()
+        names = [n for n, _ in self.inputs]
+        for name, value in (inputs or {}).items():
+            if name not in out:
+                raise ParameterError(f"{self.grasp.name}: unknown input {name!r}; this grasp's inputs are {names}")
+            v = real_array(value, f"input {name}").ravel()
+            if v.shape != out[name].shape or not np.all(np.isfinite(v)):
+                raise ParameterError(f"{self.grasp.name}: input {name} needs {out[name].size} finite values, got shape "
+                                     f"{np.shape(value)}{'' if v.shape != out[name].shape else ' with a non-finite value'}")
+            out[name] = v
+        if self.vsa is not None:
+            p = self.vsa.p_ref + out["p"]
+            if np.any(p < self.vsa.lower - 1e-12) or np.any(p > self.vsa.upper + 1e-12):
+                raise ParameterError(f"{self.grasp.name}: stiffness inputs p_ref + p = {p.tolist()} leave their range "
+                                     f"[{self.vsa.lower.tolist()}, {self.vsa.upper.tolist()}]")
+        return out
+
+    def reference(self) -> "Equilibrium":
+        """The grasp's reference equilibrium (zero inputs), evaluated."""
+        eq = Equilibrium(self.pose_ref.copy(), self.q_ref.copy(), np.zeros(self.n_s), self.zero_inputs())
+        return self.evaluated(eq)
+
+    # -- the equations in CasADi ---------------------------------------------------------------
+    def _build(self):
+        g, p = self.grasp, self.params
+        links = _HandLinks(g)
+        n_q, n_s, n_w = self.n_q, self.n_s, self.n_w
+        H, q_u, s_u = ca.SX.sym("pose", 4, 4), ca.SX.sym("q", n_q), ca.SX.sym("sigma", n_s)
+        d = ca.SX.sym("delta", n_w)
+        x_in = {n: ca.SX.sym(n, k) for n, k in self.inputs}
+        twist = ca.DM(K.PLANAR) @ d if self.planar else d
+        H_d = S.perturbed(H, twist)
+        q = self._joints(q_u, x_in)
+        f = self._forces(links, H_d, q)
+        tau_c = self._contact_torques(links, H_d, q, f)
+        rows = []
+        tau_s = self._spring_torques(q, s_u, x_in)
+        if self.elastic_joints:
+            rows.append(tau_c - tau_s)
+        rows.append(ca.DM(p["G"]) @ f + self._load(H_d, x_in["w_e"]))
+        if self.elastic_synergy:
+            rows.append(ca.DM(self.S.T) @ tau_s - self._synergy_springs(s_u, x_in))
+        r = ca.vertcat(*rows)
+        unknown = ca.vertcat(d, *([q_u] if self.elastic_joints else []), *([s_u] if self.elastic_synergy else []))
+        A = ca.jacobian(r, unknown)
+        B = ca.jacobian(r, ca.vertcat(*x_in.values()))
+        out = [ca.substitute(e, d, ca.DM.zeros(n_w)) for e in (r, A, B, f, tau_c)]
+        self._fn = ca.Function("equilibrium", [H, q_u, s_u, *x_in.values()], out,
+                               ["pose", "q", "sigma", *x_in], ["r", "A", "B", "f", "tau"], {"cse": True})
+
+    def _joints(self, q_u, x):
+        if self.stack == "rigid":
+            return ca.DM(self.q_ref) + x["q"]
+        if self.stack == "hard_synergy":
+            return ca.DM(self.q_ref) + ca.DM(self.S) @ x["sigma"]
+        return q_u
+
+    def _forces(self, links, H, q):
+        """f = f_0 + K_c d: the springs' deflection between hand and object contact frames."""
+        g, parts = self.grasp, []
+        g_ao0_inv = K.inverse(self.pose_ref)
+        for ct, B, on_link, g_ac0 in zip(g.contacts, g.B, links.on_link, g._object_contact_frames(), strict=True):
+            g_ch = links.pose(ct, q) @ ca.DM(on_link)
+            g_co = H @ ca.DM(g_ao0_inv @ g_ac0)
+            rel = S.inverse(g_co) @ g_ch
+            Rr = rel[:3, :3]
+            spin = 0.5 * ca.vertcat(Rr[2, 1] - Rr[1, 2], Rr[0, 2] - Rr[2, 0], Rr[1, 0] - Rr[0, 1])
+            parts.append(ca.DM(B.T) @ ca.vertcat(rel[:3, 3], spin))
+        return ca.DM(self.f_ref) + ca.DM(self.params["K_c"]) @ ca.vertcat(*parts)
+
+    def _contact_torques(self, links, H, q, f):
+        """J(q, u)^T f: the contact wrenches on the links, at the object's contact frames."""
+        g, at, tau = self.grasp, 0, ca.DM.zeros(self.n_q)
+        g_ao0_inv = K.inverse(self.pose_ref)
+        d1 = ca.SX.sym("d1", self.n_q)
+        for ct, B, g_ac0 in zip(g.contacts, g.B, g._object_contact_frames(), strict=True):
+            g_co = H @ ca.DM(g_ao0_inv @ g_ac0)
+            J = ca.substitute(_contact_rows(B, links.pose(ct, q + d1), g_co, d1), d1, ca.DM.zeros(self.n_q))
+            tau = tau + J.T @ f[at:at + B.shape[1]]
+            at += B.shape[1]
+        return tau
+
+    def _stiffness(self, K0, A, p):
+        return ca.DM(K0) if A is None or p is None else ca.DM(K0) + ca.diag(ca.DM(A) @ p)
+
+    def _spring_torques(self, q, s_u, x):
+        """tau = K_q(p) (q_r - q), with q_r from the command (or the synergies)."""
+        if not self.elastic_joints:
+            return ca.DM.zeros(self.n_q)
+        Kq0 = self.params["K_q"]
+        dq0 = np.linalg.solve(Kq0, self.params["J"].T @ self.f_ref)  # q_r - q at the reference
+        q_r = ca.DM(self.q_ref + dq0)
+        if self.stack == "elastic":
+            q_r = q_r + x["q_r"]
+        else:
+            q_r = q_r + ca.DM(self.S) @ (x["sigma"] if self.stack == "soft_synergy" else s_u)
+        return self._stiffness(Kq0, self.vsa.joints if self.vsa else None, x.get("p")) @ (q_r - q)
+
+    def _synergy_springs(self, s_u, x):
+        """eta = K_sigma(p) (sigma_r - sigma)."""
+        Ks0 = self.params["K_sigma"]
+        ds0 = np.linalg.solve(Ks0, self.S.T @ self.params["J"].T @ self.f_ref)
+        A = self.vsa.synergies if self.vsa else None
+        return self._stiffness(Ks0, A, x.get("p")) @ (ca.DM(ds0) + x["sigma_r"] - s_u)
+
+    def _load(self, H, w_e):
+        """w(u): w_0 + w_e in the object frame; fixed in the world, it turns with R_0^T R."""
+        w = ca.DM(self.w_ref) + w_e
+        if self.grasp.load == "object":
+            return w
+        R = ca.DM(self.pose_ref[:3, :3]).T @ H[:3, :3]  # the object's turn since the reference
+        if self.planar:
+            f = R[:2, :2].T @ w[:2]
+            return ca.vertcat(f, w[2])
+        return ca.vertcat(R.T @ w[:3], R.T @ w[3:])
+
+    # -- evaluation ---------------------------------------------------------------------------
+    def evaluate(self, eq: Equilibrium, inputs: dict | None = None) -> dict:
+        """Residual r, FGM A (unknowns), input columns B, forces f and torques tau at a state."""
+        x = self.check_inputs(eq.inputs if inputs is None else inputs)
+        res = self._fn(pose=eq.pose, q=eq.q, sigma=eq.sigma, **x)
+        return {k: np.array(v) if k in ("A", "B") else np.array(v).ravel() for k, v in res.items()}
+
+    def evaluated(self, eq: Equilibrium) -> Equilibrium:
+        """The state with its forces, torques, residual and the FGM's condition filled in."""
+        v = self.evaluate(eq)
+        return dataclasses.replace(eq, forces=v["f"], torques=v["tau"], residual=float(np.abs(v["r"]).max()),
+                                   condition=float(np.linalg.cond(v["A"])))
+
+    def step(self, eq: Equilibrium, dz: np.ndarray) -> Equilibrium:
+        """The state moved by dz in the unknowns: the object by the body twist, on the group."""
+        du, at = dz[:self.n_w], self.n_w
+        twist = K.PLANAR @ du if self.planar else du
+        pose = eq.pose @ K.exp_twist(twist)
+        q, sigma = eq.q, eq.sigma
+        if self.elastic_joints:
+            q, at = q + dz[at:at + self.n_q], at + self.n_q
+        if self.elastic_synergy:
+            sigma = sigma + dz[at:at + self.n_s]
+        return dataclasses.replace(eq, pose=pose, q=q, sigma=sigma)
+
+    def displacement(self, eq: Equilibrium) -> np.ndarray:
+        """u: the object's body twist from the reference pose (log of g_ref^-1 g)."""
+        import pinocchio as pin
+
+        rel = K.inverse(self.pose_ref) @ eq.pose
+        xi = pin.log6(pin.SE3(rel[:3, :3], rel[:3, 3])).vector
+        return K.PLANAR.T @ xi if self.planar else xi
+
+    def coordinates(self, eq: Equilibrium) -> np.ndarray:
+        """The unknowns of a state as one vector: u (from the reference), q - q_ref, sigma."""
+        parts = [self.displacement(eq)]
+        if self.elastic_joints:
+            parts.append(eq.q - self.q_ref)
+        if self.elastic_synergy:
+            parts.append(eq.sigma)
+        return np.concatenate(parts)
+
+    def input_vector(self, inputs: dict) -> np.ndarray:
+        """The inputs stacked in the order of ``self.inputs``."""
+        x = self.check_inputs(inputs)
+        return np.concatenate([x[n] for n, _ in self.inputs])
+
+    def input_dict(self, vector) -> dict:
+        """The inputs of a stacked vector."""
+        out, at = {}, 0
+        for n, k in self.inputs:
+            out[n], at = np.asarray(vector[at:at + k], dtype=float), at + k
+        return out
+
+    def tangent(self, eq: Equilibrium) -> np.ndarray:
+        """The canonical form's maps of the unknowns on the inputs at this equilibrium:
+        M = -A^-1 B (rows: u, q, sigma; columns: w_e, the command, p)."""
+        v = self.evaluate(eq)
+        return -np.linalg.solve(v["A"], v["B"])
+
+    def compliance(self, eq: Equilibrium) -> np.ndarray:
+        """C_g = M[u, w_e] at this equilibrium."""
+        return self.tangent(eq)[:self.n_w, :self.n_w]
+
+    def normals(self) -> list:
+        """Per contact: its force components' rows in f and the inward surface normal in the
+        contact frame's coordinates of those components. The normal is the direction to the
+        centre of a circle or sphere object (``grasp.object_shape``), else the contact frame's
+        normal axis (z; y in the plane: ``robots.contact_models``)."""
+        g, out, at = self.grasp, [], 0
+        shape = getattr(g, "object_shape", None)
+        centre = g.object_pose()[:3, 3]
+        for ct, B, frame in zip(g.contacts, g.B, g._object_contact_frames(), strict=True):
+            comps = list(np.argmax(B, axis=0))
+            rows = [at + i for i, c in enumerate(comps) if c < 3]
+            axes = [c for c in comps if c < 3]
+            if shape and shape[0] in ("circle", "sphere"):
+                n = frame[:3, :3].T @ (centre - frame[:3, 3])
+            else:
+                n = np.eye(3)[1 if self.planar else 2]
+            n = n[axes]
+            out.append((rows, n / np.linalg.norm(n) if np.linalg.norm(n) > 0 else n))
+            at += B.shape[1]
+        return out
+
+    def normal_forces(self, forces) -> np.ndarray:
+        """Per contact: the force along the inward normal (negative: the hand would pull)."""
+        f = np.asarray(forces)
+        return np.array([f[rows] @ n for rows, n in self.normals()])
+
+    def friction_margins(self, forces, friction) -> np.ndarray:
+        """Per contact: mu f_n - |f_t| (positive inside the friction cone; f_n for a frictionless one)."""
+        f, out = np.asarray(forces), []
+        for rows, n in self.normals():
+            fc = f[rows]
+            fn = fc @ n
+            out.append(friction * fn - np.linalg.norm(fc - fn * n) if len(rows) > 1 else fn)
+        return np.array(out)
