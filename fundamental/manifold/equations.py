@@ -38,7 +38,7 @@ from ..errors import ModelError, ParameterError
 from ..robots import kinematics as K
 from ..robots import symbolic as S
 from ..robots.hands import Grasp
-from ..robots.posture import _contact_rows, _HandLinks
+from ..robots.posture import HandLinks, contact_rows
 
 COMMANDS = {"rigid": "q", "elastic": "q_r", "hard_synergy": "sigma", "soft_synergy": "sigma",
             "soft_synergy_elastic": "sigma_r"}
@@ -142,7 +142,7 @@ class EquilibriumEquations:
     # -- the equations in CasADi ---------------------------------------------------------------
     def _build(self):
         g, p = self.grasp, self.params
-        links = _HandLinks(g)
+        links = HandLinks(g)
         n_q, n_s, n_w = self.n_q, self.n_s, self.n_w
         H, q_u, s_u = ca.SX.sym("pose", 4, 4), ca.SX.sym("q", n_q), ca.SX.sym("sigma", n_s)
         d = ca.SX.sym("delta", n_w)
@@ -175,7 +175,7 @@ class EquilibriumEquations:
         return q_u
 
     def _forces(self, links, H, q):
-        """f = f_0 + K_c d: the springs' deflection between hand and object contact frames."""
+        """The forces f = f_0 + K_c d: the springs' deflection between hand and object contact frames."""
         g, parts = self.grasp, []
         g_ao0_inv = K.inverse(self.pose_ref)
         for ct, B, on_link, g_ac0 in zip(g.contacts, g.B, links.on_link, g._object_contact_frames(), strict=True):
@@ -194,7 +194,7 @@ class EquilibriumEquations:
         d1 = ca.SX.sym("d1", self.n_q)
         for ct, B, g_ac0 in zip(g.contacts, g.B, g._object_contact_frames(), strict=True):
             g_co = H @ ca.DM(g_ao0_inv @ g_ac0)
-            J = ca.substitute(_contact_rows(B, links.pose(ct, q + d1), g_co, d1), d1, ca.DM.zeros(self.n_q))
+            J = ca.substitute(contact_rows(B, links.pose(ct, q + d1), g_co, d1), d1, ca.DM.zeros(self.n_q))
             tau = tau + J.T @ f[at:at + B.shape[1]]
             at += B.shape[1]
         return tau
@@ -203,7 +203,7 @@ class EquilibriumEquations:
         return ca.DM(K0) if A is None or p is None else ca.DM(K0) + ca.diag(ca.DM(A) @ p)
 
     def _spring_torques(self, q, s_u, x):
-        """tau = K_q(p) (q_r - q), with q_r from the command (or the synergies)."""
+        """The spring torques tau = K_q(p) (q_r - q), with q_r from the command (or the synergies)."""
         if not self.elastic_joints:
             return ca.DM.zeros(self.n_q)
         Kq0 = self.params["K_q"]
@@ -216,7 +216,7 @@ class EquilibriumEquations:
         return self._stiffness(Kq0, self.vsa.joints if self.vsa else None, x.get("p")) @ (q_r - q)
 
     def _synergy_springs(self, s_u, x):
-        """eta = K_sigma(p) (sigma_r - sigma)."""
+        """The synergy springs eta = K_sigma(p) (sigma_r - sigma)."""
         Ks0 = self.params["K_sigma"]
         ds0 = np.linalg.solve(Ks0, self.S.T @ self.params["J"].T @ self.f_ref)
         A = self.vsa.synergies if self.vsa else None
@@ -305,7 +305,7 @@ class EquilibriumEquations:
         g, out, at = self.grasp, [], 0
         shape = getattr(g, "object_shape", None)
         centre = g.object_pose()[:3, 3]
-        for ct, B, frame in zip(g.contacts, g.B, g._object_contact_frames(), strict=True):
+        for B, frame in zip(g.B, g._object_contact_frames(), strict=True):
             comps = list(np.argmax(B, axis=0))
             rows = [at + i for i, c in enumerate(comps) if c < 3]
             axes = [c for c in comps if c < 3]

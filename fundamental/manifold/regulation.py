@@ -227,7 +227,7 @@ class _Run:
         return False
 
     def _clip(self, dx):
-        """dx shortened to stay in the stiffness range; None when an input at its bound blocks it."""
+        """The step dx shortened to stay in the stiffness range; None when an input at its bound blocks it."""
         vsa = self.eqs.vsa
         if vsa is None:
             return dx

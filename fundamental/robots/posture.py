@@ -137,7 +137,7 @@ class PostureBlocks:
 
 
 # -- grasps ------------------------------------------------------------------------------------
-class _HandLinks:
+class HandLinks:
     """Link poses of a grasp's hand: CasADi (symbolic q) and numeric, and each contact frame's
     placement on its link (from the grasp's reference)."""
 
@@ -161,7 +161,7 @@ class _HandLinks:
         return S.product_of_exponentials(screws, [q[int(k)] for k in idx])
 
 
-def _contact_rows(B, L, g_co, d1):
+def contact_rows(B, L, g_co, d1):
     """B^T Ad_{g_{c a}} J^s: the link's spatial Jacobian (from its pose L(q + d1)) seen in the
     object contact frame g_co (the point of the link at the frame's origin, the frame's axes)."""
     R_L, p_L = L[:3, :3], L[:3, 3]
@@ -178,7 +178,7 @@ def _at_zero(expr, *symbols):
 
 def grasp_blocks(grasp: Grasp) -> PostureBlocks:
     """G, J and (with preload) Q, U, Sigma of a grasp as CasADi expressions of (q, object, f_0)."""
-    links, n_q, planar = _HandLinks(grasp), grasp.n_q, grasp.planar
+    links, n_q, planar = HandLinks(grasp), grasp.n_q, grasp.planar
     q, f0 = ca.SX.sym("q", n_q), ca.SX.sym("f_0", grasp.n_c)
     obj = ca.SX.sym("object", 3 if planar else 7)
     d1, d2, u = ca.SX.sym("d1", n_q), ca.SX.sym("d2", n_q), ca.SX.sym("u", 6)
@@ -187,7 +187,7 @@ def grasp_blocks(grasp: Grasp) -> PostureBlocks:
     rows, G = [], []
     for ct, B, on_link in zip(grasp.contacts, grasp.B, links.on_link, strict=True):
         g_ac = links.pose(ct, q) @ ca.DM(on_link)  # the contact frame at posture q
-        rows.append(_contact_rows(B, links.pose(ct, q + d2 + d1), moved @ g_ac, d1))
+        rows.append(contact_rows(B, links.pose(ct, q + d2 + d1), moved @ g_ac, d1))
         Gi = S.adjoint(S.inverse(g_ac) @ g_ao).T @ ca.DM(B)
         G.append(ca.DM(K.PLANAR.T) @ Gi if planar else Gi)
     J_all = _at_zero(ca.vertcat(*rows), d1)
@@ -236,7 +236,7 @@ def _pose_of(values: np.ndarray, planar: bool) -> np.ndarray:
     return K.pose(pin.Quaternion(quat[3], *quat[:3]).toRotationMatrix(), values[:3])
 
 
-def grasp_at(grasp: Grasp, links: _HandLinks, v: dict) -> Grasp:
+def grasp_at(grasp: Grasp, links: HandLinks, v: dict) -> Grasp:
     """The grasp at posture v["q"], object pose v["object"] and preload v["f_0"]: contact frames
     carried by their links, computed numerically (pinocchio or the screws)."""
     hand = grasp.hand.at(v["q"])
