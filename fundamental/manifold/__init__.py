@@ -12,6 +12,7 @@ from .equations import Equilibrium, EquilibriumEquations
 from .newton import hold, solve
 
 __all__ = ["Equilibrium", "EquilibriumEquations", "solve", "hold", "trace", "Path", "Event"]
+from .planning import PlannedPath, plan  # noqa: E402
 from .regulation import Regulation, regulate  # noqa: E402
 
-__all__ += ["Regulation", "regulate"]
+__all__ += ["Regulation", "regulate", "plan", "PlannedPath"]

@@ -163,9 +163,10 @@ class EquilibriumEquations:
         unknown = ca.vertcat(d, *([q_u] if self.elastic_joints else []), *([s_u] if self.elastic_synergy else []))
         A = ca.jacobian(r, unknown)
         B = ca.jacobian(r, ca.vertcat(*x_in.values()))
-        out = [ca.substitute(e, d, ca.DM.zeros(n_w)) for e in (r, A, B, f, tau_c)]
+        F = ca.jacobian(f, unknown)  # the forces depend on the state only, not on the inputs
+        out = [ca.substitute(e, d, ca.DM.zeros(n_w)) for e in (r, A, B, f, tau_c, F)]
         self._fn = ca.Function("equilibrium", [H, q_u, s_u, *x_in.values()], out,
-                               ["pose", "q", "sigma", *x_in], ["r", "A", "B", "f", "tau"], {"cse": True})
+                               ["pose", "q", "sigma", *x_in], ["r", "A", "B", "f", "tau", "F"], {"cse": True})
 
     def _joints(self, q_u, x):
         if self.stack == "rigid":
@@ -235,10 +236,11 @@ class EquilibriumEquations:
 
     # -- evaluation ---------------------------------------------------------------------------
     def evaluate(self, eq: Equilibrium, inputs: dict | None = None) -> dict:
-        """Residual r, FGM A (unknowns), input columns B, forces f and torques tau at a state."""
+        """Residual r, FGM A (unknowns), input columns B, forces f, torques tau and the forces'
+        Jacobian F (unknowns) at a state."""
         x = self.check_inputs(eq.inputs if inputs is None else inputs)
         res = self._fn(pose=eq.pose, q=eq.q, sigma=eq.sigma, **x)
-        return {k: np.array(v) if k in ("A", "B") else np.array(v).ravel() for k, v in res.items()}
+        return {k: np.array(v) if k in ("A", "B", "F") else np.array(v).ravel() for k, v in res.items()}
 
     def evaluated(self, eq: Equilibrium) -> Equilibrium:
         """The state with its forces, torques, residual and the FGM's condition filled in."""

@@ -105,14 +105,39 @@ def check_equilibrium(eqs: EquilibriumEquations, eq: Equilibrium, tol: float | N
 
 
 def hold(eqs: EquilibriumEquations, pose: np.ndarray, start: Equilibrium, controls: list | None = None,
-         tol: float | None = None, max_iterations: int = MAX_ITERATIONS) -> Equilibrium:
+         tol: float | None = None, max_iterations: int = MAX_ITERATIONS, keep_forces: bool = False) -> Equilibrium:
     """The equilibrium with the object at ``pose`` (4 x 4), reached by changing the inputs named in
-    ``controls`` (default: the command and p) as little as possible from ``start``'s: Newton on
-    [r; log(pose^-1 g)] = 0 in (unknowns, controls), minimum-norm in the controls.
+    ``controls`` (default: the command and p) from ``start``'s: Newton on [r; log(pose^-1 g)] = 0
+    in (unknowns, controls). Of the steps that solve it, each takes the shortest one or, with
+    ``keep_forces``, the one that keeps the contact forces nearest the start's (the squeeze
+    survives a large motion). A pose too far for one Newton iteration is approached along the
+    geodesic from the start's pose, in 2, 4, ... 64 stages.
 
     Raises:
         ConvergenceError: the controls cannot put the object there (the message says how far).
     """
+    import pinocchio as pin
+
+    rel = pin.SE3(*_split(np.linalg.solve(start.pose, np.asarray(pose, dtype=float))))
+    xi = pin.log6(rel)
+    for stages in (1, 2, 4, 8, 16, 32, 64):
+        eq = start
+        try:
+            for k in range(1, stages + 1):
+                step = pin.exp6(xi * (k / stages)).homogeneous
+                eq = _hold(eqs, start.pose @ step, eq, controls, tol, max_iterations,
+                           start.forces if keep_forces else None)
+            return eq
+        except ConvergenceError as e:
+            failure = e
+    raise failure
+
+
+def _split(g):
+    return g[:3, :3], g[:3, 3]
+
+
+def _hold(eqs, pose, start, controls, tol, max_iterations, forces=None) -> Equilibrium:
     from ..robots import kinematics as K
 
     tol = tolerance(eqs, tol)
@@ -133,11 +158,29 @@ def hold(eqs: EquilibriumEquations, pose: np.ndarray, start: Equilibrium, contro
             break
         top = np.hstack([v["A"], v["B"][:, cols]])
         bottom = np.hstack([np.eye(eqs.n_w, n_z), np.zeros((eqs.n_w, len(cols)))])
-        step = -np.linalg.lstsq(np.vstack([top, bottom]), np.concatenate([v["r"], err]), rcond=None)[0]
+        soft = None if forces is None else \
+            (np.hstack([v["F"], np.zeros((v["F"].shape[0], len(cols)))]), v["f"] - forces)
+        step = _constrained_step(np.vstack([top, bottom]), np.concatenate([v["r"], err]), soft)
         x = eqs.input_vector(eq.inputs)
         x[cols] += step[n_z:]
         eq = eqs.step(eq, step[:n_z]).with_inputs(**eqs.input_dict(x))
     _refuse(eqs, history, f"the controls {controls} do not hold the object at that pose")
+
+
+def _constrained_step(H, h, soft=None) -> np.ndarray:
+    """The step s with H s = -h: the shortest, or (``soft`` = (F, e)) the one nearest F s = -e,
+    the rest of its freedom spent on shortness (a null-space solution)."""
+    s = -np.linalg.lstsq(H, h, rcond=None)[0]
+    if soft is None:
+        return s
+    F, e = soft
+    _, sv, Vt = np.linalg.svd(H)
+    N = Vt[int(np.sum(sv > sv[0] * 1e-12)):].T
+    if N.shape[1] == 0:
+        return s
+    small = 1e-6 * np.abs(F).max(initial=1.0)
+    y = -np.linalg.lstsq(np.vstack([F @ N, small * N]), np.concatenate([F @ s + e, small * s]), rcond=None)[0]
+    return s + N @ y
 
 
 def _pose_error(eqs, rel) -> np.ndarray:

@@ -1,0 +1,263 @@
+"""Planning on the equilibrium manifold with OMPL's constrained planning (docs/theory/manifold.md).
+
+The planner works in ambient coordinates: the object pose in a chart (x, y, angle in the plane;
+position and the rotation vector from the reference orientation in space), the joints and
+synergies that are unknowns, and the controls (the command and the stiffness inputs). The
+constraint is the equilibrium equations, its Jacobian the FGM times the chart's Jacobian beside
+the controls' columns; OMPL's ``ProjectedStateSpace`` projects every sample and every
+interpolated state onto it with its own Newton iteration, to the tolerance we set. A state is
+valid when every contact force lies in its friction cone (normal force positive), the joints
+within their limits and the stiffness inputs within their range. The goal is the equilibrium
+that holds the object at the goal pose with the least change of the controls (``hold``).
+"""
+
+from __future__ import annotations
+
+import gc
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConvergenceError, ParameterError
+from ..robots import kinematics as K
+from ..robots.hands import rot_z
+from .equations import Equilibrium, EquilibriumEquations
+from .newton import _columns, check_equilibrium, hold, tolerance
+
+
+@dataclass
+class PlannedPath:
+    """A path of equilibria from OMPL: the equilibria, each state's equilibrium residual and
+    smallest friction margin, the planner's status and the time it took."""
+    equilibria: list
+    residuals: np.ndarray
+    margins: np.ndarray
+    status: str
+    seconds: float
+    tolerance: float
+
+    @property
+    def solved(self) -> bool:
+        """Whether OMPL found an exact solution."""
+        return self.status == "Exact solution"
+
+
+def _rodrigues(phi):
+    import pinocchio as pin
+
+    return pin.exp3(np.asarray(phi, dtype=float))
+
+
+def _right_jacobian(phi) -> np.ndarray:
+    import pinocchio as pin
+
+    return pin.Jexp3(np.asarray(phi, dtype=float))
+
+
+class _Chart:
+    """Ambient coordinates of an equilibrium: pose chart, unknown joints and synergies, controls."""
+
+    def __init__(self, eqs: EquilibriumEquations, controls: list, inputs: dict):
+        self.eqs, self.cols, self.inputs = eqs, _columns(eqs, controls), inputs
+        self.R_ref = eqs.pose_ref[:3, :3]
+        self.n_z = eqs.n_unknowns - eqs.n_w
+        self.dim = eqs.n_w + self.n_z + len(self.cols)
+
+    def encode(self, eq: Equilibrium) -> np.ndarray:
+        eqs, g = self.eqs, eq.pose
+        if eqs.planar:
+            pose = [g[0, 3], g[1, 3], np.arctan2(g[1, 0], g[0, 0])]
+        else:
+            import pinocchio as pin
+
+            pose = np.concatenate([g[:3, 3], pin.log3(self.R_ref.T @ g[:3, :3])])
+        rest = [eq.q] if eqs.elastic_joints else []
+        rest += [eq.sigma] if eqs.elastic_synergy else []
+        x = eqs.input_vector(eq.inputs)
+        return np.concatenate([pose, *rest, x[self.cols]])
+
+    def decode(self, x) -> Equilibrium:
+        eqs, x = self.eqs, np.asarray(x, dtype=float)
+        if eqs.planar:
+            pose = K.pose(rot_z(x[2]), [x[0], x[1], 0.0])
+        else:
+            pose = K.pose(self.R_ref @ _rodrigues(x[3:6]), x[:3])
+        at = eqs.n_w
+        q, sigma = eqs.q_ref.copy(), np.zeros(eqs.n_s)
+        if eqs.elastic_joints:
+            q, at = x[at:at + eqs.n_q], at + eqs.n_q
+        if eqs.elastic_synergy:
+            sigma, at = x[at:at + eqs.n_s], at + eqs.n_s
+        v = eqs.input_vector(self.inputs)
+        v[self.cols] = x[at:]
+        return Equilibrium(pose, q, sigma, eqs.input_dict(v))
+
+    def pose_jacobian(self, x) -> np.ndarray:
+        """d(body twist)/d(chart coordinates) of the object."""
+        if self.eqs.planar:
+            c, s = np.cos(x[2]), np.sin(x[2])
+            return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+        R = self.R_ref @ _rodrigues(x[3:6])
+        out = np.zeros((6, 6))
+        out[:3, :3], out[3:, 3:] = R.T, _right_jacobian(x[3:6])
+        return out
+
+    def function(self, x):
+        v = self.eqs.evaluate(self.decode(x))
+        return v["r"]
+
+    def jacobian(self, x):
+        v = self.eqs.evaluate(self.decode(x))
+        n_w = self.eqs.n_w
+        A = v["A"].copy()
+        A[:, :n_w] = A[:, :n_w] @ self.pose_jacobian(x)
+        return np.hstack([A, v["B"][:, self.cols]])
+
+
+class _Validity:
+    """Friction cones, joint limits and the stiffness range at a state."""
+
+    def __init__(self, eqs, chart, friction, joint_limits):
+        self.eqs, self.chart, self.friction = eqs, chart, friction
+        self.limits = joint_limits
+
+    def margin(self, eq: Equilibrium, forces=None) -> float:
+        """The smallest margin (negative: invalid), in the forces' units for the cones."""
+        f = self.eqs.evaluate(eq)["f"] if forces is None else forces
+        parts = [self.eqs.normal_forces(f).min()]
+        if self.friction is not None:
+            parts.append(self.eqs.friction_margins(f, self.friction).min())
+        if self.limits is not None:
+            lo, hi = self.limits
+            parts.append(min(np.min(eq.q - lo), np.min(hi - eq.q)))
+        vsa = self.eqs.vsa
+        if vsa is not None:
+            p = vsa.p_ref + eq.inputs["p"]
+            parts.append(min(np.min(p - vsa.lower), np.min(vsa.upper - p)))
+        return float(min(parts))
+
+
+def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None, friction: float | None = None,
+         joint_limits=None, controls=None, time_limit: float = 10.0, seed: int = 0, tol: float | None = None,
+         delta: float = 0.02) -> PlannedPath:
+    """Plan a motion of the held object from ``start``'s pose to ``goal_pose`` (4 x 4, palm frame)
+    through equilibria that keep the contact forces in their friction cones (``friction``),
+    the joints within ``joint_limits`` ((lower, upper), each n_q) and the stiffness inputs in
+    range; the external wrench stays at the start's. RRT-Connect on OMPL's projected state
+    space, seeded with ``seed`` (the same seed gives the same path).
+
+    Raises:
+        ParameterError: a bad goal, limits or tolerance; a start that is not an equilibrium or is
+            invalid; a goal pose no equilibrium reaches, or whose equilibrium is invalid.
+    """
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    goal_pose = np.asarray(goal_pose, dtype=float)
+    if goal_pose.shape != (4, 4) or not np.all(np.isfinite(goal_pose)):
+        raise ParameterError(f"goal pose: a finite 4 x 4 homogeneous matrix, got shape {goal_pose.shape}")
+    if not time_limit > 0:
+        raise ParameterError(f"time limit must be positive, got {time_limit}")
+    tol = tolerance(eqs, tol) * 100  # OMPL projects to this; ours converges well below it
+    start = start or eqs.reference()
+    check_equilibrium(eqs, start)
+    controls = controls or [n for n, _ in eqs.inputs if n != "w_e"]
+    limits = _joint_limits(eqs, joint_limits)
+    chart = _Chart(eqs, controls, start.inputs)
+    valid = _Validity(eqs, chart, friction, limits)
+    if valid.margin(start) < 0:
+        raise ParameterError(f"{eqs.grasp.name}: the start violates the friction cones, the joint limits or the "
+                             f"stiffness range (smallest margin {valid.margin(start):.3g})")
+    try:
+        goal = hold(eqs, goal_pose, start, controls, keep_forces=True)
+    except ConvergenceError as e:
+        raise ParameterError(f"{eqs.grasp.name}: no equilibrium holds the object at the goal pose: {e}") from None
+    if valid.margin(goal) < 0:
+        raise ParameterError(f"{eqs.grasp.name}: at the goal pose the equilibrium violates the friction cones, the "
+                             f"joint limits or the stiffness range (smallest margin {valid.margin(goal):.3g})")
+    ou.setLogLevel(ou.LOG_WARN)
+    ou.RNG.setSeed(int(seed))
+    a, b = chart.encode(start), chart.encode(goal)
+
+    class Equilibria(ob.Constraint):
+        def __init__(self):
+            super().__init__(chart.dim, eqs.n_unknowns, tol)
+
+        def function(self, x, out):
+            out[:] = chart.function(x)
+
+        def jacobian(self, x, out):
+            out[:, :] = chart.jacobian(x)
+
+    space = ob.RealVectorStateSpace(chart.dim)
+    bounds = ob.RealVectorBounds(chart.dim)
+    lo, hi = _bounds(eqs, chart, a, b, limits)
+    for i in range(chart.dim):
+        bounds.setLow(i, float(lo[i]))
+        bounds.setHigh(i, float(hi[i]))
+    space.setBounds(bounds)
+    constraint = Equilibria()
+    css = ob.ProjectedStateSpace(space, constraint)
+    css.setDelta(delta)
+    csi = ob.ConstrainedSpaceInformation(css)
+    setup = og.SimpleSetup(csi)
+    setup.setStateValidityChecker(lambda s: valid.margin(chart.decode([s[i] for i in range(chart.dim)])) >= 0)
+    s0, s1 = css.allocState(), css.allocState()
+    s0.copy(a.tolist())
+    s1.copy(b.tolist())
+    setup.setStartAndGoalStates(s0, s1)
+    setup.setPlanner(og.RRTConnect(csi))
+    began = time.perf_counter()
+    status = str(setup.solve(float(time_limit)))
+    seconds = time.perf_counter() - began
+    states = []
+    if status == "Exact solution":
+        setup.simplifySolution(1.0)
+        path = setup.getSolutionPath()
+        path.interpolate()
+        states = [[path.getState(i)[j] for j in range(chart.dim)] for i in range(path.getStateCount())]
+    del setup, csi, css, constraint, space, s0, s1
+    gc.collect()
+    return _result(eqs, chart, valid, states, status, seconds, tol)
+
+
+def _result(eqs, chart, valid, states, status, seconds, tol) -> PlannedPath:
+    eqs_at = [eqs.evaluated(chart.decode(x)) for x in states]
+    residuals = np.array([e.residual for e in eqs_at])
+    margins = np.array([valid.margin(e, e.forces) for e in eqs_at])
+    return PlannedPath(eqs_at, residuals, margins, status, seconds, tol)
+
+
+def _joint_limits(eqs, joint_limits):
+    if joint_limits is None:
+        hand = eqs.grasp.hand
+        model = getattr(hand, "model", None)
+        if model is None:
+            return None
+        return np.asarray(model.lowerPositionLimit, dtype=float), np.asarray(model.upperPositionLimit, dtype=float)
+    lo, hi = (np.asarray(v, dtype=float).ravel() for v in joint_limits)
+    if lo.shape != (eqs.n_q,) or hi.shape != (eqs.n_q,) or np.any(lo >= hi):
+        raise ParameterError(f"joint limits: (lower, upper) with {eqs.n_q} values each and lower < upper, got "
+                             f"shapes {lo.shape}, {hi.shape}")
+    return lo, hi
+
+
+def _bounds(eqs, chart, a, b, limits):
+    """Box bounds of the ambient space: around start and goal for the pose and the controls,
+    the joint limits for the joints, the stiffness range for p."""
+    span = np.maximum(np.abs(b - a), 0.1)
+    lo, hi = np.minimum(a, b) - 2 * span, np.maximum(a, b) + 2 * span
+    at = eqs.n_w
+    if eqs.elastic_joints and limits is not None:
+        lo[at:at + eqs.n_q], hi[at:at + eqs.n_q] = limits
+    if eqs.vsa is not None and "p" in dict(eqs.inputs):
+        p_cols = _columns(eqs, ["p"])
+        where = [eqs.n_unknowns + chart.cols.index(c) for c in p_cols if c in chart.cols]
+        lo[where] = np.maximum(lo[where], eqs.vsa.lower - eqs.vsa.p_ref)
+        hi[where] = np.minimum(hi[where], eqs.vsa.upper - eqs.vsa.p_ref)
+    return lo, hi
+
+
+__all__ = ["plan", "PlannedPath"]
