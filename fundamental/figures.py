@@ -342,3 +342,103 @@ def sweep(table, design, metric: str, path):
     failed = int((table["status"] != "ok").sum())
     ax.set_title(f"{design.problem}: {metric} over {len(table)} instances" + (f" ({failed} failed)" if failed else ""))
     save(fig, path)
+
+
+# -- the equilibrium manifold ----------------------------------------------------------------------
+def _event_lines(ax, events):
+    for e in events:
+        ax.axvline(e.t, color={"singular": "k", "pull": "tab:red", "slip": "tab:orange"}[e.kind], ls="--", lw=1)
+
+
+def manifold_path(eqs, path, friction, out):
+    """A continuation path: object displacement, normal forces (and friction margins), the FGM's
+    condition, against the path parameter; events as dashed lines (red pull, orange slip)."""
+    plt = pyplot()
+    t = np.array(path.t)
+    u = np.array([eqs.displacement(e) for e in path.equilibria])
+    fn = np.array([eqs.normal_forces(e.forces) for e in path.equilibria])
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    names = ["x", "y", "angle"] if eqs.planar else ["x", "y", "z", "rx", "ry", "rz"]
+    for k, n in enumerate(names):
+        axes[0].plot(t, u[:, k], "-o", ms=3, label=f"u {n}")
+    for i in range(fn.shape[1]):
+        axes[1].plot(t, fn[:, i], "-o", ms=3, label=f"normal force, contact {i}")
+        if friction is not None:
+            m = np.array([eqs.friction_margins(e.forces, friction)[i] for e in path.equilibria])
+            axes[1].plot(t, m, ":", label=f"friction margin, contact {i}")
+    axes[1].axhline(0, color="0.5", lw=0.8)
+    axes[2].semilogy(t, [e.condition for e in path.equilibria], "-o", ms=3)
+    for ax, title in zip(axes, ("object displacement (from the reference)", "contact forces (force unit)",
+                                "condition number of the FGM"), strict=True):
+        _event_lines(ax, path.events)
+        ax.set(xlabel="path parameter t", title=title)
+    axes[0].legend(fontsize=7)
+    axes[1].legend(fontsize=7)
+    fig.suptitle(f"{eqs.grasp.name}: continuation ({path.status})")
+    save(fig, out)
+
+
+def manifold_regulation(eqs, run, out):
+    """A compliance regulation run: relative error and |du| per step, the stiffness inputs."""
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    steps = np.arange(len(run.errors))
+    axes[0].semilogy(steps, np.maximum(run.errors, 1e-300), "-o", ms=3)
+    axes[0].set(xlabel="step", ylabel="relative error", title="compliance error")
+    axes[1].semilogy(steps, np.maximum(run.displacements, 1e-300), "-o", ms=3)
+    axes[1].set(xlabel="step", ylabel="|u - u_start| (largest entry)", title="object displacement")
+    for name in [n for n, _ in eqs.inputs if n != "w_e"]:
+        values = np.array([e.inputs[name] for e in run.equilibria])
+        for k in range(values.shape[1]):
+            axes[2].plot(steps, values[:, k], lw=1, label=f"{name}[{k}]" if values.shape[1] <= 4 else None)
+    axes[2].set(xlabel="step", title="controls (variations from the reference)")
+    if any(h.get_label() and not h.get_label().startswith("_") for h in axes[2].get_lines()):
+        axes[2].legend(fontsize=7, ncol=2)
+    fig.suptitle(f"{eqs.grasp.name}: compliance regulation ({run.status})")
+    save(fig, out)
+
+
+def manifold_plan(eqs, planned, out):
+    """A planned motion: the hand and object at a few states (planar grasps), the object pose and
+    the smallest margin along the path."""
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 2 if not eqs.planar else 3, figsize=(13 if eqs.planar else 9, 4))
+    u = np.array([eqs.displacement(e) for e in planned.equilibria])
+    s = np.linspace(0, 1, len(u))
+    names = ["x", "y", "angle"] if eqs.planar else ["x", "y", "z", "rx", "ry", "rz"]
+    for k, n in enumerate(names):
+        axes[-2].plot(s, u[:, k], label=f"u {n}")
+    axes[-2].set(xlabel="path fraction", title="object pose (body twist from the reference)")
+    axes[-2].legend(fontsize=7)
+    axes[-1].plot(s, planned.margins)
+    axes[-1].axhline(0, color="0.5", lw=0.8)
+    axes[-1].set(xlabel="path fraction", title="smallest margin (friction, limits)")
+    if eqs.planar:
+        _planar_snapshots(axes[0], eqs, planned.equilibria, plt)
+    fig.suptitle(f"{eqs.grasp.name}: a motion through equilibria (OMPL, {planned.status})")
+    save(fig, out)
+
+
+def _planar_snapshots(ax, eqs, equilibria, plt):
+    """The fingers and the object at the start, the middle and the end of a path."""
+    grasp = eqs.grasp
+    shape = getattr(grasp, "object_shape", None)
+    picks = [equilibria[0], equilibria[len(equilibria) // 2], equilibria[-1]]
+    for eq, alpha in zip(picks, (0.3, 0.6, 1.0), strict=True):
+        hand = grasp.hand.at(eq.q)
+        for chain in hand.chains:
+            pts = _chain_points(grasp, chain)
+            tip = next((K.pose(np.eye(3), np.r_[ct.position[:2], 0.0]) for ct in grasp.contacts
+                        if ct.chain == chain.name and ct.link == len(chain.joints) - 1), None)
+            if tip is not None:
+                ct = next(c for c in grasp.contacts if c.chain == chain.name and c.link == len(chain.joints) - 1)
+                g = hand.link_pose(ct, eq.q) @ K.inverse(grasp.hand.link_pose(ct, grasp.q_ref)) @ tip
+                pts = pts + [g[:2, 3]]
+            xy = np.array(pts)
+            ax.plot(xy[:, 0], xy[:, 1], "-o", color="tab:blue", alpha=alpha, lw=3, ms=4)
+        c = eq.pose[:2, 3]
+        if shape and shape[0] == "circle":
+            ax.add_patch(plt.Circle(c, shape[1], fill=False, color="0.3", alpha=alpha, lw=1.5))
+        ax.plot(*zip(c, c + 0.5 * eq.pose[:2, 0]), color="tab:red", alpha=alpha)
+    ax.set_aspect("equal")
+    ax.set(title="start, middle, end (red: the object's x axis)")

@@ -115,8 +115,10 @@ class EquilibriumEquations:
         """The reference inputs: every variation zero."""
         return {n: np.zeros(k) for n, k in self.inputs}
 
-    def check_inputs(self, inputs: dict | None) -> dict:
-        """The inputs completed with zeros, each checked for name, length and finiteness."""
+    def check_inputs(self, inputs: dict | None, ranged: bool = True) -> dict:
+        """The inputs completed with zeros, each checked for name, length and finiteness, and the
+        stiffness inputs for their range (``ranged``: a planner's projection may step outside,
+        where the validity check, not the equations, refuses the state)."""
         out = self.zero_inputs()
         names = [n for n, _ in self.inputs]
         for name, value in (inputs or {}).items():
@@ -127,7 +129,7 @@ class EquilibriumEquations:
                 raise ParameterError(f"{self.grasp.name}: input {name} needs {out[name].size} finite values, got shape "
                                      f"{np.shape(value)}{'' if v.shape != out[name].shape else ' with a non-finite value'}")
             out[name] = v
-        if self.vsa is not None:
+        if self.vsa is not None and ranged:
             p = self.vsa.p_ref + out["p"]
             if np.any(p < self.vsa.lower - 1e-12) or np.any(p > self.vsa.upper + 1e-12):
                 raise ParameterError(f"{self.grasp.name}: stiffness inputs p_ref + p = {p.tolist()} leave their range "
@@ -238,7 +240,7 @@ class EquilibriumEquations:
     def evaluate(self, eq: Equilibrium, inputs: dict | None = None) -> dict:
         """Residual r, FGM A (unknowns), input columns B, forces f, torques tau and the forces'
         Jacobian F (unknowns) at a state."""
-        x = self.check_inputs(eq.inputs if inputs is None else inputs)
+        x = self.check_inputs(eq.inputs if inputs is None else inputs, ranged=False)
         res = self._fn(pose=eq.pose, q=eq.q, sigma=eq.sigma, **x)
         return {k: np.array(v) if k in ("A", "B", "F") else np.array(v).ravel() for k, v in res.items()}
 
@@ -279,7 +281,7 @@ class EquilibriumEquations:
 
     def input_vector(self, inputs: dict) -> np.ndarray:
         """The inputs stacked in the order of ``self.inputs``."""
-        x = self.check_inputs(inputs)
+        x = self.check_inputs(inputs, ranged=False)
         return np.concatenate([x[n] for n, _ in self.inputs])
 
     def input_dict(self, vector) -> dict:

@@ -63,6 +63,7 @@ class _Chart:
         self.R_ref = eqs.pose_ref[:3, :3]
         self.n_z = eqs.n_unknowns - eqs.n_w
         self.dim = eqs.n_w + self.n_z + len(self.cols)
+        self._last = None
 
     def encode(self, eq: Equilibrium) -> np.ndarray:
         eqs, g = self.eqs, eq.pose
@@ -103,12 +104,19 @@ class _Chart:
         out[:3, :3], out[3:, 3:] = R.T, _right_jacobian(x[3:6])
         return out
 
+    def _values(self, x) -> dict:
+        """The equations at x, kept for the next call: OMPL asks for the function and the
+        Jacobian at the same point one after the other."""
+        x = np.array(x, dtype=float)
+        if self._last is None or not np.array_equal(self._last[0], x):
+            self._last = (x, self.eqs.evaluate(self.decode(x)))
+        return self._last[1]
+
     def function(self, x):
-        v = self.eqs.evaluate(self.decode(x))
-        return v["r"]
+        return self._values(x)["r"]
 
     def jacobian(self, x):
-        v = self.eqs.evaluate(self.decode(x))
+        v = self._values(x)
         n_w = self.eqs.n_w
         A = v["A"].copy()
         A[:, :n_w] = A[:, :n_w] @ self.pose_jacobian(x)
@@ -144,8 +152,10 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
     """Plan a motion of the held object from ``start``'s pose to ``goal_pose`` (4 x 4, palm frame)
     through equilibria that keep the contact forces in their friction cones (``friction``),
     the joints within ``joint_limits`` ((lower, upper), each n_q) and the stiffness inputs in
-    range; the external wrench stays at the start's. RRT-Connect on OMPL's projected state
-    space, seeded with ``seed`` (the same seed gives the same path).
+    range. RRT-Connect on OMPL's projected state space; the same ``seed`` gives the same path in
+    a fresh process (OMPL seeds once per process). ``controls``: the inputs the planner moves
+    (default the command; add ``p`` to move the stiffness inputs too); the others, the external
+    wrench among them, stay at the start's.
 
     Raises:
         ParameterError: a bad goal, limits or tolerance; a start that is not an equilibrium or is
@@ -163,7 +173,7 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
     tol = tolerance(eqs, tol) * 100  # OMPL projects to this; ours converges well below it
     start = start or eqs.reference()
     check_equilibrium(eqs, start)
-    controls = controls or [n for n, _ in eqs.inputs if n != "w_e"]
+    controls = controls or [eqs.command]  # the stiffness inputs stay: they shape forces, not the motion
     limits = _joint_limits(eqs, joint_limits)
     chart = _Chart(eqs, controls, start.inputs)
     valid = _Validity(eqs, chart, friction, limits)
@@ -178,7 +188,7 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
         raise ParameterError(f"{eqs.grasp.name}: at the goal pose the equilibrium violates the friction cones, the "
                              f"joint limits or the stiffness range (smallest margin {valid.margin(goal):.3g})")
     ou.setLogLevel(ou.LOG_WARN)
-    ou.RNG.setSeed(int(seed))
+    _seed(ou, int(seed))
     a, b = chart.encode(start), chart.encode(goal)
 
     class Equilibria(ob.Constraint):
@@ -223,6 +233,23 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
     return _result(eqs, chart, valid, states, status, seconds, tol)
 
 
+_SEEDED = []  # OMPL takes one seed per process, before its first random number
+
+
+def _seed(ou, seed: int):
+    """Seed OMPL's random numbers, which it allows once per process: a later plan continues the
+    stream, so its path also depends on the plans before it in the process (a warning says so)."""
+    import warnings
+
+    if not _SEEDED:
+        ou.RNG.setSeed(seed)
+        _SEEDED.append(seed)
+    else:
+        warnings.warn(f"OMPL seeds its random numbers once per process (here with {_SEEDED[0]}): this plan continues "
+                      f"that stream, so seed {seed} does not fix its path; plan in a fresh process (the command "
+                      f"line does) to reproduce it", UserWarning, stacklevel=3)
+
+
 def _result(eqs, chart, valid, states, status, seconds, tol) -> PlannedPath:
     eqs_at = [eqs.evaluated(chart.decode(x)) for x in states]
     residuals = np.array([e.residual for e in eqs_at])
@@ -252,11 +279,12 @@ def _bounds(eqs, chart, a, b, limits):
     at = eqs.n_w
     if eqs.elastic_joints and limits is not None:
         lo[at:at + eqs.n_q], hi[at:at + eqs.n_q] = limits
-    if eqs.vsa is not None and "p" in dict(eqs.inputs):
-        p_cols = _columns(eqs, ["p"])
-        where = [eqs.n_unknowns + chart.cols.index(c) for c in p_cols if c in chart.cols]
-        lo[where] = np.maximum(lo[where], eqs.vsa.lower - eqs.vsa.p_ref)
-        hi[where] = np.minimum(hi[where], eqs.vsa.upper - eqs.vsa.p_ref)
+    p_cols = _columns(eqs, ["p"]) if eqs.vsa is not None else []
+    moved = [k for k, c in enumerate(p_cols) if c in chart.cols]
+    if moved:
+        where = [eqs.n_unknowns + chart.cols.index(p_cols[k]) for k in moved]
+        lo[where] = np.maximum(lo[where], (eqs.vsa.lower - eqs.vsa.p_ref)[moved])
+        hi[where] = np.minimum(hi[where], (eqs.vsa.upper - eqs.vsa.p_ref)[moved])
     return lo, hi
 
 

@@ -10,6 +10,7 @@ from ..core.tolerance import numeric_rank
 from ..errors import ModelError
 from ..robots.hands import Chain, Grasp, GraspContact, Joint, revolute
 from ..robots.urdf import UrdfHand
+from ..robots.vsa import VariableStiffness
 
 
 def precision_grasp(L=1.0, R=1.0, theta=np.pi / 3, k_q=10.0, k_c=10.0, k_sigma=10.0,
@@ -195,6 +196,23 @@ UNITS = {
 VARIANTS = {name: {"fully actuated": {}, "two synergies": {"synergies": TWO_SYNERGIES}}
             for name in ("precision-grasp", "power-grasp")}
 VARIANTS["allegro-sphere"] = {"fully actuated": {}, "two synergies": {"synergies": "two"}}
+
+
+def with_variable_stiffness(grasp: Grasp, gain: float | None = None, lower: float = -0.5,
+                            upper: float = 2.0) -> Grasp:
+    """The grasp with a variable stiffness actuator on every joint (``robots.vsa``): joint j's
+    stiffness k_j + gain p_j, p_j in [lower, upper]; ``gain`` defaults to the joints' mean
+    stiffness, so that p = -0.5 halves it and p = 2 triples it."""
+    import dataclasses
+
+    if grasp.joint_stiffness is None:
+        raise ModelError(f"{grasp.name}: variable stiffness joints need elastic joints")
+    k = np.mean(np.diag(np.atleast_2d(grasp._stiffness(grasp.joint_stiffness, grasp.n_q, "joint stiffness"))))
+    vsa = VariableStiffness(joints=(gain or k) * np.eye(grasp.n_q), lower=np.full(grasp.n_q, lower),
+                            upper=np.full(grasp.n_q, upper))
+    out = dataclasses.replace(grasp, variable_stiffness=vsa, name=f"{grasp.name}-vsa")
+    out.object_shape = getattr(grasp, "object_shape", None)
+    return out
 
 
 def load(name: str, **kwargs) -> Grasp:
