@@ -439,6 +439,7 @@ def _planar_snapshots(ax, eqs, equilibria, plt):
         c = eq.pose[:2, 3]
         if shape and shape[0] == "circle":
             ax.add_patch(plt.Circle(c, shape[1], fill=False, color="0.3", alpha=alpha, lw=1.5))
-        ax.plot(*zip(c, c + 0.5 * eq.pose[:2, 0]), color="tab:red", alpha=alpha)
+        tip = c + 0.5 * eq.pose[:2, 0]
+        ax.plot([c[0], tip[0]], [c[1], tip[1]], color="tab:red", alpha=alpha)
     ax.set_aspect("equal")
     ax.set(title="start, middle, end (red: the object's x axis)")

@@ -43,7 +43,7 @@ def equilibrium_report(eqs: EquilibriumEquations, inputs: dict) -> str:
     lin = eqs.tangent(ref) @ x
     lines = [f"{eqs.grasp.name}: levels {eqs.grasp.levels}, load fixed in the {eqs.grasp.load} frame",
              f"unknowns {[n for n, _ in eqs.unknowns]}, inputs {[n for n, _ in eqs.inputs]}",
-             f"inputs (from the reference): " + "; ".join(f"{k} = {_vec(v)}" for k, v in eq.inputs.items()),
+             "inputs (from the reference): " + "; ".join(f"{k} = {_vec(v)}" for k, v in eq.inputs.items()),
              f"Newton residual per iteration: {_history(eq.history)}",
              f"object displacement u = {_vec(eqs.displacement(eq))}",
              f"joint angles q = {_vec(eq.q)}",
