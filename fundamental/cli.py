@@ -16,6 +16,10 @@
     fundamental humanoid stance|forces [--contacts feet,hands,knees,torso] [--posture NAME]
                                        [--objective margin|min_norm|barrier] [--cone ...]
 
+    fundamental manifold EXAMPLE equilibrium|path|regulation|plan [--synergies] [--vsa] [--load object|world]
+                         [--set NAME=v1,v2,...] [--friction MU] [--scale S --entries i,j;k,l | --eigenvalues ...]
+                         [--rotate A --move x,y --seed S --time T] [--out DIR]
+
 Exit codes: 0 success, 1 a comparison above its tolerance, 2 bad input.
 """
 
@@ -441,6 +445,96 @@ def cmd_humanoid(args) -> int:
     return 0
 
 
+MANIFOLD_ONLY = {"equilibrium": ("set",), "path": ("set", "friction"),
+                 "regulation": ("friction", "scale", "entries", "eigenvalues", "directions", "values"),
+                 "plan": ("friction", "rotate", "move", "seed", "time")}
+MANIFOLD_FLAGS = sorted({f for flags in MANIFOLD_ONLY.values() for f in flags})
+
+
+def _manifold_inputs(eqs, items, default_step: float) -> dict:
+    """--set NAME=v1,v2,... as the inputs (default: the command's first entry moved by the step)."""
+    import numpy as np
+
+    if not items:
+        return {eqs.command: default_step * (np.arange(dict(eqs.inputs)[eqs.command]) == 0)}
+    out = {}
+    for text in items:
+        name, sep, value = text.partition("=")
+        if not sep:
+            raise FundamentalError(f"--set {text!r}: expected NAME=v1,v2,... (inputs {[n for n, _ in eqs.inputs]})")
+        out[name.strip()] = _floats(value, f"--set {name.strip()}")
+    return out
+
+
+def _pairs(text: str, flag: str, width: int) -> list:
+    """'0,0;2,2' -> [(0, 0), (2, 2)] (indices) or rows of floats, each ``width`` long."""
+    rows = [_floats(part, flag) for part in text.split(";") if part.strip()]
+    if not rows or any(len(r) != width for r in rows):
+        raise FundamentalError(f"{flag} {text!r}: expected ;-separated groups of {width} numbers")
+    return rows
+
+
+def cmd_manifold(args) -> int:
+    """``fundamental manifold``: equilibria, paths, compliance regulation and planning of an example."""
+    import numpy as np
+
+    from .manifold import EquilibriumEquations
+    from .studies import manifold_report as mr
+
+    given = [f for f in MANIFOLD_FLAGS if getattr(args, f) not in (None, [])]
+    foreign = [f for f in given if f not in MANIFOLD_ONLY[args.action]]
+    if foreign:
+        raise FundamentalError(f"{', '.join('--' + f for f in foreign)}: not an option of manifold {args.action}")
+    if args.friction is not None and not args.friction > 0:
+        raise FundamentalError(f"--friction: a positive friction coefficient, got {args.friction}")
+    out = _out_dir(args.out, force=args.force)
+    eqs = EquilibriumEquations(mr.grasp_for(args.example, args.synergies, args.vsa, args.load))
+    if args.action in ("equilibrium", "path"):  # the inputs are checked before any equation is built
+        inputs = eqs.check_inputs(_manifold_inputs(eqs, args.set, 0.05))
+        if args.action == "path" and not args.set:
+            inputs = {eqs.command: np.full(dict(eqs.inputs)[eqs.command], 0.3)}
+    if args.action == "plan":
+        move = _floats(args.move, "--move") if args.move else (0.0, -0.3) if eqs.planar else (0.0, 0.0, 0.0)
+        goal = mr.goal_pose(eqs, 0.2 if args.rotate is None else args.rotate, move)
+    if args.action == "regulation":
+        target = _regulation_target(args, eqs)
+    if out is not None:
+        files.folder(out)
+    if args.action == "equilibrium":
+        print(mr.equilibrium_report(eqs, inputs))
+    elif args.action == "path":
+        print(mr.path_report(eqs, inputs, args.friction, out))
+    elif args.action == "regulation":
+        print(mr.regulation_report(eqs, *target, args.friction, out))
+    else:
+        print(mr.plan_report(eqs, goal, args.friction, 1 if args.seed is None else args.seed, args.time or 10.0, out))
+    return 0
+
+
+def _regulation_target(args, eqs):
+    """(target, kind, entries, directions) from --scale/--entries, --eigenvalues or --directions/--values."""
+    import numpy as np
+
+    C0 = eqs.compliance(eqs.reference())
+    chosen = [f for f in ("scale", "eigenvalues", "directions") if getattr(args, f) is not None]
+    if len(chosen) > 1:
+        raise FundamentalError(f"{', '.join('--' + f for f in chosen)}: give one kind of target")
+    if args.eigenvalues is not None:
+        return np.array(_floats(args.eigenvalues, "--eigenvalues")), "eigenvalues", None, None
+    if args.directions is not None:
+        if args.values is None:
+            raise FundamentalError("--directions: give the target compliances with --values")
+        d = _pairs(args.directions, "--directions", eqs.n_w)
+        return np.array(_floats(args.values, "--values")), "directions", None, np.array(d)
+    if args.values is not None:
+        raise FundamentalError("--values: the compliances along --directions")
+    scale = 0.8 if args.scale is None else args.scale
+    if not scale > 0:
+        raise FundamentalError(f"--scale: a positive factor on C_g, got {scale}")
+    entries = [tuple(int(v) for v in r) for r in _pairs(args.entries, "--entries", 2)] if args.entries else [(0, 0)]
+    return scale * C0, "matrix", entries, None
+
+
 def parser() -> argparse.ArgumentParser:
     """The argument parser of the ``fundamental`` command."""
     top = _Parser(prog="fundamental", description=__doc__.split("\n")[0])
@@ -541,6 +635,36 @@ def parser() -> argparse.ArgumentParser:
     h.add_argument("--out", metavar="DIR", help="write the tables (Markdown) and figures (PNG) there (a new or empty folder)")
     h.add_argument("--force", action="store_true", help="write into a folder that is not empty")
     h.set_defaults(func=cmd_humanoid)
+
+    from .studies.examples import EXAMPLES
+    m = sub.add_parser("manifold", help="the equilibrium manifold of an example grasp: a nonlinear equilibrium, a "
+                                        "path with events, compliance regulation, a planned motion (docs/theory/manifold.md)")
+    m.add_argument("example", choices=sorted(EXAMPLES))
+    m.add_argument("action", choices=["equilibrium", "path", "regulation", "plan"],
+                   help="equilibrium: Newton at --set inputs against the canonical form's prediction; path: "
+                        "continuation to the --set inputs and back, with pull/slip/singular events; regulation: reach "
+                        "a grasp compliance with the object still; plan: OMPL moves the object through equilibria")
+    m.add_argument("--synergies", action="store_true", help="the example's two-synergy variant")
+    m.add_argument("--vsa", action="store_true", help="variable stiffness joints (inputs p)")
+    m.add_argument("--load", choices=["object", "world"], default="object",
+                   help="the frame the reference load is fixed in (world: the object's weight)")
+    m.add_argument("--set", action="append", default=[], metavar="NAME=v1,v2,...",
+                   help="equilibrium: the inputs; path: the target inputs (variations from the reference)")
+    m.add_argument("--friction", type=float, help="path: slip events; regulation, plan: forces kept in the cones")
+    m.add_argument("--scale", type=float, help="regulation: target S times the reference C_g (default 0.8)")
+    m.add_argument("--entries", help="regulation: the entries i,j;k,l of C_g to match (default 0,0)")
+    m.add_argument("--eigenvalues", help="regulation: target eigenvalues of sym(C_g), smallest first")
+    m.add_argument("--directions", help="regulation: directions a,b,c;... with --values their target compliances")
+    m.add_argument("--values", help="regulation: the compliances along --directions")
+    m.add_argument("--rotate", type=float, help="plan: turn the object by this angle about z (rad, default 0.2)")
+    m.add_argument("--move", help="plan: and move it by x,y(,z) in the palm frame (default 0,-0.3 in the plane)")
+    m.add_argument("--seed", type=_typed(int, lambda v: 1 <= v < 2**32, "an integer seed from 1 to 2**32 - 1 (OMPL's)"),
+                   help="plan: OMPL's seed (default 1)")
+    m.add_argument("--time", type=_typed(float, lambda v: 0 < v <= 600, "seconds in (0, 600]"),
+                   help="plan: OMPL's time limit (default 10 s)")
+    m.add_argument("--out", metavar="DIR", help="write the figure there (a new or empty folder)")
+    m.add_argument("--force", action="store_true", help="write into a folder that is not empty")
+    m.set_defaults(func=cmd_manifold)
 
     w = sub.add_parser("sweep", help="a grid or random design over a problem's parameters, on Dask (a local cluster "
                                      "by default), written chunk by chunk as a table",

@@ -6,7 +6,9 @@ M = -FGM^-1 B times the input step) and corrects with Newton at the new inputs. 
 after an easy correction and halves after a hard or failed one. Events on the way:
 
 * ``singular``: the FGM's determinant changes sign or its condition passes ``CONDITION_EVENT``:
-  the object's compliance pivot C_u loses rank (a fold of the manifold);
+  the object's compliance pivot C_u loses rank (a fold of the manifold); or the corrector stops
+  where dt/ds along the curve of equilibria has fallen below ``FOLD_RATIO`` of its start (the
+  fold lies just ahead: the equilibria turn back there, so no step in t reaches past it);
 * ``pull``: a contact's normal force becomes negative (the hand would pull the object);
 * ``slip``: a contact's force leaves its friction cone (with ``friction`` given).
 
@@ -26,6 +28,7 @@ from .equations import Equilibrium, EquilibriumEquations
 from .newton import check_equilibrium, solve
 
 CONDITION_EVENT = 1e10
+FOLD_RATIO = 0.1
 CORRECTOR_ITERATIONS = 8
 
 
@@ -111,6 +114,7 @@ def trace(eqs: EquilibriumEquations, target: dict, start: Equilibrium | None = N
             h /= 2
             if h < min_step:
                 path.status = f"stopped at t = {t:.4f}: the corrector fails for steps down to {min_step}"
+                _fold_ahead(eqs, path, eq, t, x1 - x0)
                 break
             continue
         new, iterations = nxt
@@ -141,6 +145,24 @@ def _advance(eqs, eq, x_new, dx, tol):
     if moved > 0.5 * max(np.linalg.norm(dz), 1e-12):
         return None
     return new, len(new.history) - 1
+
+
+def _speed(eqs, eq, dx) -> float:
+    """dt/ds along the curve of equilibria (s its arc length in (z, t)): 1 / sqrt(1 + |dz/dt|^2)
+    with FGM dz/dt = -B dx; it falls to zero at a fold, where the curve turns back in t."""
+    v = eqs.evaluate(eq)
+    dz = np.linalg.lstsq(v["A"], -v["B"] @ dx, rcond=None)[0]
+    return float(1 / np.sqrt(1 + dz @ dz))
+
+
+def _fold_ahead(eqs, path, eq, t, dx):
+    """A stop where dt/ds has fallen below a tenth of its start: a singular point ahead, where
+    C_u loses rank and the equilibria turn back."""
+    start, here = _speed(eqs, path.equilibria[0], dx), _speed(eqs, eq, dx)
+    if here < FOLD_RATIO * start:
+        path.events.append(Event("singular", t, None, eq.condition, eq))
+        path.status += (f" (a fold ahead: dt/ds fell from {start:.3g} to {here:.3g}, the FGM's condition rose to "
+                        f"{eq.condition:.3g})")
 
 
 def _events(eqs, path, eq, new, t, h, indicators, ends, tol, friction) -> bool:

@@ -103,7 +103,7 @@ class EquilibriumEquations:
         self.q_ref, self.pose_ref = grasp.q_ref.copy(), grasp.object_pose()
         self.f_ref = grasp.preload_forces()
         self.w_ref = grasp.reference_load(self.params["G"])
-        self._build()
+        self._function = None  # built on first use: checking inputs costs nothing
 
     # -- layout ------------------------------------------------------------------------------
     @property
@@ -167,8 +167,15 @@ class EquilibriumEquations:
         B = ca.jacobian(r, ca.vertcat(*x_in.values()))
         F = ca.jacobian(f, unknown)  # the forces depend on the state only, not on the inputs
         out = [ca.substitute(e, d, ca.DM.zeros(n_w)) for e in (r, A, B, f, tau_c, F)]
-        self._fn = ca.Function("equilibrium", [H, q_u, s_u, *x_in.values()], out,
-                               ["pose", "q", "sigma", *x_in], ["r", "A", "B", "f", "tau", "F"], {"cse": True})
+        return ca.Function("equilibrium", [H, q_u, s_u, *x_in.values()], out,
+                           ["pose", "q", "sigma", *x_in], ["r", "A", "B", "f", "tau", "F"], {"cse": True})
+
+    @property
+    def function(self) -> ca.Function:
+        """The CasADi function (pose, q, sigma, inputs) -> (r, A, B, f, tau, F)."""
+        if self._function is None:
+            self._function = self._build()
+        return self._function
 
     def _joints(self, q_u, x):
         if self.stack == "rigid":
@@ -241,7 +248,7 @@ class EquilibriumEquations:
         """Residual r, FGM A (unknowns), input columns B, forces f, torques tau and the forces'
         Jacobian F (unknowns) at a state."""
         x = self.check_inputs(eq.inputs if inputs is None else inputs, ranged=False)
-        res = self._fn(pose=eq.pose, q=eq.q, sigma=eq.sigma, **x)
+        res = self.function(pose=eq.pose, q=eq.q, sigma=eq.sigma, **x)
         return {k: np.array(v) if k in ("A", "B", "F") else np.array(v).ravel() for k, v in res.items()}
 
     def evaluated(self, eq: Equilibrium) -> Equilibrium:

@@ -4,8 +4,11 @@ The planner works in ambient coordinates: the object pose in a chart (x, y, angl
 position and the rotation vector from the reference orientation in space), the joints and
 synergies that are unknowns, and the controls (the command and the stiffness inputs). The
 constraint is the equilibrium equations, its Jacobian the FGM times the chart's Jacobian beside
-the controls' columns; OMPL's ``ProjectedStateSpace`` projects every sample and every
-interpolated state onto it with its own Newton iteration, to the tolerance we set. A state is
+the controls' columns. OMPL's ``AtlasStateSpace`` (by default; ``ProjectedStateSpace`` on request)
+covers the manifold with tangent charts and projects every sample and every interpolated state
+onto it with its own Newton iteration, to the tolerance we set: on the precision grasp the atlas
+planned in 0.1 to 0.4 s for twelve seeds out of twelve, the projected space timed out for two
+of eight. A state is
 valid when every contact force lies in its friction cone (normal force positive), the joints
 within their limits and the stiffness inputs within their range. The goal is the equilibrium
 that holds the object at the goal pose with the least change of the controls (``hold``).
@@ -147,12 +150,13 @@ class _Validity:
 
 
 def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None, friction: float | None = None,
-         joint_limits=None, controls=None, time_limit: float = 10.0, seed: int = 0, tol: float | None = None,
-         delta: float = 0.02) -> PlannedPath:
+         joint_limits=None, controls=None, time_limit: float = 10.0, seed: int = 1, tol: float | None = None,
+         delta: float = 0.05, manifold_space: str = "atlas") -> PlannedPath:
     """Plan a motion of the held object from ``start``'s pose to ``goal_pose`` (4 x 4, palm frame)
     through equilibria that keep the contact forces in their friction cones (``friction``),
     the joints within ``joint_limits`` ((lower, upper), each n_q) and the stiffness inputs in
-    range. RRT-Connect on OMPL's projected state space; the same ``seed`` gives the same path in
+    range. RRT-Connect on OMPL's atlas (``manifold_space="atlas"``) or projected
+    (``"projected"``) state space, steps of ``delta``; the same ``seed`` gives the same path in
     a fresh process (OMPL seeds once per process). ``controls``: the inputs the planner moves
     (default the command; add ``p`` to move the stiffness inputs too); the others, the external
     wrench among them, stay at the start's.
@@ -170,6 +174,10 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
         raise ParameterError(f"goal pose: a finite 4 x 4 homogeneous matrix, got shape {goal_pose.shape}")
     if not time_limit > 0:
         raise ParameterError(f"time limit must be positive, got {time_limit}")
+    if manifold_space not in ("atlas", "projected"):
+        raise ParameterError(f"manifold_space: 'atlas' or 'projected', got {manifold_space!r}")
+    if not (isinstance(seed, (int, np.integer)) and 1 <= seed < 2**32):
+        raise ParameterError(f"seed: OMPL's seeds are integers from 1 to 2**32 - 1, got {seed!r}")
     tol = tolerance(eqs, tol) * 100  # OMPL projects to this; ours converges well below it
     start = start or eqs.reference()
     check_equilibrium(eqs, start)
@@ -209,7 +217,7 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
         bounds.setHigh(i, float(hi[i]))
     space.setBounds(bounds)
     constraint = Equilibria()
-    css = ob.ProjectedStateSpace(space, constraint)
+    css = (ob.AtlasStateSpace if manifold_space == "atlas" else ob.ProjectedStateSpace)(space, constraint)
     css.setDelta(delta)
     csi = ob.ConstrainedSpaceInformation(css)
     setup = og.SimpleSetup(csi)
@@ -217,8 +225,13 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
     s0, s1 = css.allocState(), css.allocState()
     s0.copy(a.tolist())
     s1.copy(b.tolist())
+    if manifold_space == "atlas":
+        css.anchorChart(s0)
+        css.anchorChart(s1)
     setup.setStartAndGoalStates(s0, s1)
-    setup.setPlanner(og.RRTConnect(csi))
+    planner = og.RRTConnect(csi)
+    planner.setRange(float(1.5 * np.linalg.norm(b - a)))  # long extensions: the direct geodesic is tried early
+    setup.setPlanner(planner)
     began = time.perf_counter()
     status = str(setup.solve(float(time_limit)))
     seconds = time.perf_counter() - began
@@ -228,7 +241,7 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
         path = setup.getSolutionPath()
         path.interpolate()
         states = [[path.getState(i)[j] for j in range(chart.dim)] for i in range(path.getStateCount())]
-    del setup, csi, css, constraint, space, s0, s1
+    del setup, planner, csi, css, constraint, space, s0, s1
     gc.collect()
     return _result(eqs, chart, valid, states, status, seconds, tol)
 

@@ -243,8 +243,8 @@ class _Run:
         """Freeze the stiffness inputs at their bounds (the step is recomputed without them)."""
         offset = _columns(self.eqs, ["p"])[0]
         new = {offset + j for j in self._blocking} - self.frozen
-        for j in sorted(new):
-            self.out.limits.append(f"stiffness input p[{j}] at its bound")
+        for c in sorted(new):
+            self.out.limits.append(f"stiffness input p[{c - offset}] at its bound")
         self.frozen |= new
         return bool(new)
 
@@ -283,8 +283,8 @@ class _Run:
         """Why no step reduces the error: friction, the stiffness range, or too few directions."""
         if getattr(self, "_outside", None):
             self.out.limits.append(f"the friction cones of contacts {self._outside}")
-        r = numeric_rank(D)
-        if r < e.size:
+        r = numeric_rank(D) if D.size else 0
+        if D.shape[1] and r < e.size:
             self.out.limits.append(f"the target asks for {e.size} values, the controls that keep the object still "
                                    f"move only {r} of them independently here")
         if not self.out.limits:

@@ -107,7 +107,9 @@ def plan_report(eqs: EquilibriumEquations, goal: np.ndarray, friction, seed: int
              f"(body twist from the reference)",
              f"OMPL: {res.status} in {res.seconds:.2f} s (seed {seed}), {len(res.equilibria)} states"]
     if res.equilibria:
+        mid = res.equilibria[len(res.equilibria) // 2]
         lines += [f"largest equilibrium residual on the path {res.residuals.max():.2e} (tolerance {res.tolerance:.1e})",
+                  f"midway: u = {_vec(eqs.displacement(mid))}, {eqs.command} = {_vec(mid.inputs[eqs.command])}",
                   f"smallest margin (friction cones, joint limits, stiffness range) {res.margins.min():.3g}"]
         if out is not None:
             figures.manifold_plan(eqs, res, out / "plan.png")

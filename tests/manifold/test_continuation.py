@@ -1,0 +1,60 @@
+"""Continuation along the equilibrium manifold (manifold.continuation): it retraces its path,
+its pull and slip events sit where the forces cross their bounds (checked on equilibria solved
+on both sides), and a fold ahead is reported where the FGM's smallest singular value collapses."""
+
+import numpy as np
+import pytest
+
+import fundamental as F
+from fundamental.errors import ParameterError
+from fundamental.manifold import EquilibriumEquations, solve, trace
+
+
+@pytest.fixture(scope="module")
+def eqs():
+    return EquilibriumEquations(F.examples.load("precision-grasp"))
+
+
+def test_the_path_retraces_to_its_start(eqs):
+    out = trace(eqs, {"q_r": [0.5, 0.3, -0.5, -0.3], "w_e": [0.2, -0.3, 0.05]})
+    assert out.complete and len(out.t) > 3
+    back = trace(eqs, {"q_r": np.zeros(4), "w_e": np.zeros(3)}, start=out.equilibria[-1])
+    assert back.complete
+    assert np.abs(eqs.coordinates(back.equilibria[-1]) - eqs.coordinates(eqs.reference())).max() < 1e-8
+    # every equilibrium on the way solves the equations at its own inputs
+    assert max(e.residual for e in out.equilibria) < 1e-9
+
+
+def test_pull_and_slip_events_sit_where_the_forces_cross(eqs):
+    target = np.array([0.5, 0.3, -0.5, -0.3])
+    out = trace(eqs, {"q_r": target}, friction=1.2)
+    kinds = sorted({(e.kind, e.contact) for e in out.events})
+    assert kinds == [("pull", 0), ("pull", 1), ("slip", 0), ("slip", 1)]
+    for e in out.events:
+        sides = []
+        for dt in (-1e-4, 1e-4):
+            eq = solve(eqs, {"q_r": (e.t + dt) * target})
+            value = eqs.normal_forces(eq.forces) if e.kind == "pull" else eqs.friction_margins(eq.forces, 1.2)
+            sides.append(value[e.contact])
+        assert sides[0] > 0 > sides[1]  # inside before the event, outside after
+        assert abs(e.value) < 1e-8
+
+
+def test_a_fold_ahead_is_reported_as_singular(eqs):
+    out = trace(eqs, {"q_r": [0.0, 0.0, 1.5, -1.5]})
+    assert not out.complete and "fold ahead" in out.status
+    assert [e.kind for e in out.events] == ["singular"]
+    smallest = [np.linalg.svd(eqs.evaluate(e)["A"], compute_uv=False).min() for e in (out.equilibria[0],
+                                                                                    out.equilibria[-1])]
+    assert smallest[1] < 0.05 * smallest[0]  # the FGM nearly loses rank there
+
+
+def test_bad_paths_are_refused(eqs):
+    ref = eqs.reference()
+    with pytest.raises(ParameterError, match="steps must satisfy"):
+        trace(eqs, {"q_r": np.ones(4)}, step=2.0)
+    with pytest.raises(ParameterError, match="friction must be positive"):
+        trace(eqs, {"q_r": np.ones(4)}, friction=-1)
+    moved = eqs.step(ref, np.r_[0.01, 0, 0, 0, 0, 0, 0])
+    with pytest.raises(ParameterError, match="the start is not an equilibrium"):
+        trace(eqs, {"q_r": np.ones(4)}, start=moved)

@@ -1,0 +1,59 @@
+"""Planning on the equilibrium manifold with OMPL (manifold.planning): every state of the path is
+an equilibrium to the planner's tolerance (checked by our own equations, not OMPL's), inside the
+friction cones, from the start pose to the goal pose; the same seed gives the same path in a
+fresh process; bad goals are refused before planning."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import fundamental as F
+from fundamental.errors import ParameterError
+from fundamental.manifold import EquilibriumEquations, plan
+from fundamental.robots import kinematics as K
+from fundamental.robots.hands import rot_z
+
+
+@pytest.fixture(scope="module")
+def eqs():
+    return EquilibriumEquations(F.examples.load("precision-grasp"))
+
+
+def goal(eqs, angle=0.2, dy=-0.3):
+    return K.pose(rot_z(angle), eqs.pose_ref[:3, 3] + [0.0, dy, 0.0])
+
+
+def test_a_planned_reorientation_stays_on_the_manifold_and_in_the_cones(eqs):
+    g = goal(eqs)
+    out = plan(eqs, g, friction=1.5, time_limit=30)
+    assert out.solved and len(out.equilibria) > 10
+    # the equations themselves, evaluated at every state OMPL returned
+    assert out.residuals.max() <= out.tolerance
+    assert out.margins.min() >= 0
+    for e in out.equilibria:
+        assert eqs.friction_margins(e.forces, 1.5).min() >= 0
+    assert np.abs(out.equilibria[0].pose - eqs.pose_ref).max() < 1e-9
+    assert np.abs(out.equilibria[-1].pose - g).max() < 1e-6
+
+
+def test_the_same_seed_gives_the_same_path_in_a_fresh_process():
+    argv = [sys.executable, "-m", "fundamental", "manifold", "precision-grasp", "plan", "--friction", "1.5",
+            "--seed", "7"]
+    runs = [subprocess.run(argv, capture_output=True, text=True, timeout=300) for _ in range(2)]
+    assert all(r.returncode == 0 for r in runs), runs[0].stderr
+    lines = [[line for line in r.stdout.splitlines() if line.startswith(("midway", "OMPL"))] for r in runs]
+    assert lines[0][1] == lines[1][1] and "midway: u" in lines[0][1]
+    assert "leaked" not in runs[0].stderr  # OMPL's bindings are released before exit
+
+
+def test_bad_goals_are_refused_before_planning(eqs):
+    with pytest.raises(ParameterError, match="goal pose: a finite 4 x 4"):
+        plan(eqs, np.eye(3))
+    with pytest.raises(ParameterError, match="no equilibrium holds the object at the goal pose"):
+        plan(eqs, goal(eqs, angle=1.2, dy=0.0), friction=1.5)
+    with pytest.raises(ParameterError, match="violates the friction cones"):
+        plan(eqs, goal(eqs), friction=0.5)  # the start's forces lean 45 degrees: outside a cone of 0.5
+    with pytest.raises(ParameterError, match="seeds are integers from 1"):
+        plan(eqs, goal(eqs), seed=0)
