@@ -57,3 +57,20 @@ def test_bad_goals_are_refused_before_planning(eqs):
         plan(eqs, goal(eqs), friction=0.5)  # the start's forces lean 45 degrees: outside a cone of 0.5
     with pytest.raises(ParameterError, match="seeds are integers from 1"):
         plan(eqs, goal(eqs), seed=0)
+
+
+def test_the_allegro_hand_turns_its_sphere():
+    """The Allegro hand (URDF kinematics in CasADi) turns the sphere by 0.05 rad about z through
+    equilibria inside friction cones of 1.0 and the URDF's joint limits."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        eqs = EquilibriumEquations(F.examples.load("allegro-sphere"))
+    g = eqs.pose_ref.copy()
+    g[:3, :3] = rot_z(0.05) @ g[:3, :3]
+    out = plan(eqs, g, friction=1.0, time_limit=60)
+    assert out.solved and out.residuals.max() <= out.tolerance and out.margins.min() >= 0
+    lo, hi = eqs.grasp.hand.model.lowerPositionLimit, eqs.grasp.hand.model.upperPositionLimit
+    assert all(np.all(e.q >= lo) and np.all(e.q <= hi) for e in out.equilibria)
+    assert np.abs(out.equilibria[-1].pose - g).max() < 1e-6
