@@ -6,7 +6,9 @@ and compare against the dense numeric solve (``F.numeric_canonical_form``). Numb
 random instances (``F.random_params``), from hands (``F.Grasp``, ``F.UrdfHand``, the thesis
 examples in ``F.examples``) and from URDF humanoids (``F.Humanoid``). Analyses:
 ``F.tasks``, ``F.taxonomy``, ``F.manipulability``, ``F.synergies``, ``F.forces``,
-``F.verification``; figures in ``F.figures``. Names and signs follow docs/theory.
+``F.verification``; figures in ``F.figures``. Beyond one equilibrium, ``F.manifold``: nonlinear
+equilibria, continuation, compliance regulation with variable stiffness (``F.VariableStiffness``)
+and planning with OMPL. Names and signs follow docs/theory.
 
 Example:
     >>> import fundamental as F
@@ -15,7 +17,7 @@ Example:
     ['controllable_internal_forces', 'controllable_object_displacements']
 """
 
-from . import figures, models
+from . import figures, manifold, models
 from .analysis import coincidence, forces, manipulability, synergies, tasks, taxonomy, verification
 from .canonical import CanonicalForm, canonical_form, numeric_canonical_form
 from .core.blocks import BlockSystem, Equation, Parameter, Variable
@@ -23,6 +25,7 @@ from .core.maps import NumericForm
 from .core.params import random_params
 from .errors import (
                      AccuracyWarning,
+                     ConvergenceError,
                      FundamentalError,
                      InadmissibleInputs,
                      ModelError,
@@ -33,6 +36,7 @@ from .errors import (
 from .robots.hands import Chain, Grasp, GraspContact, Joint, prismatic, revolute
 from .robots.humanoid import Humanoid, HumanoidContact, Stance
 from .robots.urdf import UrdfHand
+from .robots.vsa import VariableStiffness
 from .studies import examples
 from .version import __version__
 
@@ -73,8 +77,8 @@ __all__ = [
     "posture_blocks", "models", "canonical_form", "CanonicalForm", "NumericForm", "numeric_canonical_form", "random_params",
     "BlockSystem", "Variable", "Equation", "Parameter",
     "Grasp", "GraspContact", "Chain", "Joint", "revolute", "prismatic", "UrdfHand",
-    "Humanoid", "HumanoidContact", "Stance", "examples",
+    "Humanoid", "HumanoidContact", "Stance", "examples", "manifold", "VariableStiffness",
     "tasks", "taxonomy", "manipulability", "synergies", "coincidence", "forces", "verification", "figures",
-    "FundamentalError", "InadmissibleInputs", "ModelError", "ParameterError", "SingularPivot", "NonFiniteResult",
+    "FundamentalError", "ConvergenceError", "InadmissibleInputs", "ModelError", "ParameterError", "SingularPivot", "NonFiniteResult",
     "AccuracyWarning", "sweep", "__version__",
 ]

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, ParameterError
 from .equations import Equilibrium, EquilibriumEquations
-from .newton import check_equilibrium, solve
+from .newton import check_equilibrium, condition, solve
 
 CONDITION_EVENT = 1e10
 FOLD_RATIO = 0.1
@@ -67,7 +67,9 @@ class Path:
 def _indicators(eqs, eq, v, friction) -> dict:
     """The event indicators at an equilibrium: sign of det(FGM) and its condition, normal forces,
     friction margins (positive inside)."""
-    out = {"det": float(np.sign(np.linalg.det(v["A"]))), "condition": float(np.linalg.cond(v["A"]))}
+    (lu, piv), cond = condition(v["A"])
+    swaps = np.count_nonzero(piv != np.arange(piv.size))
+    out = {"det": float(np.prod(np.sign(np.diag(lu))) * (-1) ** swaps), "condition": float(cond)}
     out["pull"] = eqs.normal_forces(v["f"])
     out["slip"] = eqs.friction_margins(v["f"], friction) if friction is not None else np.zeros(0)
     return out

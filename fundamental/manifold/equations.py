@@ -40,6 +40,7 @@ from ..robots import symbolic as S
 from ..robots.hands import Grasp
 from ..robots.posture import HandLinks, contact_rows
 
+OUTPUTS = ("r", "A", "B", "f", "tau", "F")
 COMMANDS = {"rigid": "q", "elastic": "q_r", "hard_synergy": "sigma", "soft_synergy": "sigma",
             "soft_synergy_elastic": "sigma_r"}
 
@@ -50,7 +51,7 @@ class Equilibrium:
     angles q, the synergy displacements sigma, the inputs (variations from the reference), the
     contact forces f (contact frames, hand on object) and the joint torques tau; ``residual`` is
     the largest residual entry, ``history`` Newton's residuals, ``condition`` the condition
-    number of the FGM (the Newton matrix) there."""
+    number of the FGM (the Newton matrix) there (LAPACK's 1-norm estimate)."""
     pose: np.ndarray
     q: np.ndarray
     sigma: np.ndarray
@@ -104,6 +105,7 @@ class EquilibriumEquations:
         self.f_ref = grasp.preload_forces()
         self.w_ref = grasp.reference_load(self.params["G"])
         self._function = None  # built on first use: checking inputs costs nothing
+        self._names = {n for n, _ in self.inputs}
 
     # -- layout ------------------------------------------------------------------------------
     @property
@@ -168,13 +170,16 @@ class EquilibriumEquations:
         F = ca.jacobian(f, unknown)  # the forces depend on the state only, not on the inputs
         out = [ca.substitute(e, d, ca.DM.zeros(n_w)) for e in (r, A, B, f, tau_c, F)]
         return ca.Function("equilibrium", [H, q_u, s_u, *x_in.values()], out,
-                           ["pose", "q", "sigma", *x_in], ["r", "A", "B", "f", "tau", "F"], {"cse": True})
+                           ["pose", "q", "sigma", *x_in], list(OUTPUTS), {"cse": True})
 
     @property
     def function(self) -> ca.Function:
         """The CasADi function (pose, q, sigma, inputs) -> (r, A, B, f, tau, F)."""
         if self._function is None:
-            self._function = self._build()
+            fn = self._build()
+            self._patterns = [(fn.size_out(i), *map(np.asarray, fn.sparsity_out(i).get_triplet()))
+                              for i in range(fn.n_out())]
+            self._function = fn
         return self._function
 
     def _joints(self, q_u, x):
@@ -247,21 +252,36 @@ class EquilibriumEquations:
     def evaluate(self, eq: Equilibrium, inputs: dict | None = None) -> dict:
         """Residual r, FGM A (unknowns), input columns B, forces f, torques tau and the forces'
         Jacobian F (unknowns) at a state."""
-        x = self.check_inputs(eq.inputs if inputs is None else inputs, ranged=False)
-        res = self.function(pose=eq.pose, q=eq.q, sigma=eq.sigma, **x)
-        return {k: np.array(v) if k in ("A", "B", "F") else np.array(v).ravel() for k, v in res.items()}
+        # a state's own inputs were checked where they were set (solve, with_inputs from a vector)
+        x = self.check_inputs(inputs, ranged=False) if inputs is not None or not self._checked(eq.inputs) \
+            else eq.inputs
+        res = self.function(eq.pose, eq.q, eq.sigma, *(x[n] for n, _ in self.inputs))
+        out = {}
+        for k, v, (shape, rows, cols) in zip(OUTPUTS, res, self._patterns, strict=True):
+            a = np.zeros(shape)
+            a[rows, cols] = v.nonzeros()  # the structural non-zeros only: CasADi's dense copy is 4x slower
+            out[k] = a if k in ("A", "B", "F") else a.ravel()
+        return out
+
+    def _checked(self, inputs) -> bool:
+        return inputs.keys() == self._names and all(isinstance(inputs[n], np.ndarray) and inputs[n].shape == (k,)
+                                                    for n, k in self.inputs)
 
     def evaluated(self, eq: Equilibrium) -> Equilibrium:
         """The state with its forces, torques, residual and the FGM's condition filled in."""
         v = self.evaluate(eq)
+        from .newton import condition
+
         return dataclasses.replace(eq, forces=v["f"], torques=v["tau"], residual=float(np.abs(v["r"]).max()),
-                                   condition=float(np.linalg.cond(v["A"])))
+                                   condition=float(condition(v["A"])[1]))
 
     def step(self, eq: Equilibrium, dz: np.ndarray) -> Equilibrium:
         """The state moved by dz in the unknowns: the object by the body twist, on the group."""
+        import pinocchio as pin
+
         du, at = dz[:self.n_w], self.n_w
         twist = K.PLANAR @ du if self.planar else du
-        pose = eq.pose @ K.exp_twist(twist)
+        pose = eq.pose @ pin.exp6(pin.Motion(twist[:3], twist[3:])).homogeneous
         q, sigma = eq.q, eq.sigma
         if self.elastic_joints:
             q, at = q + dz[at:at + self.n_q], at + self.n_q

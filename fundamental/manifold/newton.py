@@ -37,12 +37,24 @@ def _refuse(eqs, history, why):
                            history)
 
 
+def condition(A) -> tuple:
+    """(LU factors, LAPACK's estimate of the 1-norm condition number) of a square matrix: one
+    factorization serves the step and the accuracy check (an SVD would cost ten solves)."""
+    import scipy.linalg as sl
+
+    lu = sl.lu_factor(A, check_finite=False)
+    rcond, info = sl.lapack.dgecon(lu[0], np.abs(A).sum(axis=0).max(), norm="1")
+    return lu, (1 / rcond if rcond > 0 and info == 0 else np.inf)
+
+
 def _newton_step(eqs, A, r, history):
-    cond = np.linalg.cond(A)
+    import scipy.linalg as sl
+
+    lu, cond = condition(A)
     if not cond < CONDITION_LIMIT:
         _refuse(eqs, history, f"the FGM is singular here (condition {cond:.1e}): a singular grasp, or a fold of "
                               f"the manifold")
-    return -np.linalg.solve(A, r)
+    return -sl.lu_solve(lu, r, check_finite=False)
 
 
 def solve(eqs: EquilibriumEquations, inputs: dict | None = None, start: Equilibrium | None = None,
@@ -83,7 +95,7 @@ def solve(eqs: EquilibriumEquations, inputs: dict | None = None, start: Equilibr
 
 
 def _finish(eqs, eq, v, history) -> Equilibrium:
-    cond = float(np.linalg.cond(v["A"]))
+    cond = float(condition(v["A"])[1])
     if cond * np.finfo(float).eps > 1e-6:
         warnings.warn(f"{eqs.grasp.name}: the FGM at this equilibrium has condition {cond:.1e}: its neighbours "
                       f"and maps are accurate to about {cond * np.finfo(float).eps:.0e} only", AccuracyWarning,
