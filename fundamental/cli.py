@@ -72,10 +72,13 @@ def _model_args(p: argparse.ArgumentParser):
                         "hands on the box)")
     p.add_argument("--levels", default=None,
                    help="grasp: a named stack (rigid, elastic, hard_synergy, soft_synergy, soft_synergy_elastic, "
-                        "adaptive_synergy) or comma-separated levels; default soft_synergy_elastic")
+                        "adaptive_synergy, vsa, soft_synergy_vsa) or comma-separated levels; default "
+                        "soft_synergy_elastic")
     p.add_argument("--no-preload", action="store_true", help="grasp: drop the preload terms Q, U, Sigma")
     p.add_argument("--planar", action="store_true", help="grasp: planar (n_w = 3) instead of spatial (n_w = 6)")
     p.add_argument("--object-jacobian", action="store_true", help="grasp: keep the object Jacobian J_o as a symbol")
+    p.add_argument("--world-load", action="store_true",
+                   help="grasp: the reference load is fixed in the world (the object's weight): the term W u")
     p.add_argument("--joints", choices=["elastic", "rigid"], default=None, help="humanoid: joints (default elastic)")
     p.add_argument("--no-geometric", action="store_true", help="humanoid: drop the geometric and gravity terms")
     p.add_argument("--no-com", action="store_true", help="humanoid: no centre-of-mass row")
@@ -101,7 +104,8 @@ def _build(args):
 def _system(args):
     """The block system the model flags describe (each family's flags refused on the other)."""
     grasp_only = [f for f, on in (("--levels", args.levels is not None), ("--no-preload", args.no_preload),
-                                  ("--planar", args.planar), ("--object-jacobian", args.object_jacobian)) if on]
+                                  ("--planar", args.planar), ("--object-jacobian", args.object_jacobian),
+                                  ("--world-load", args.world_load)) if on]
     humanoid_only = _humanoid_only(args)
     if args.model in ("humanoid", "humanoid-box"):
         if grasp_only:
@@ -116,7 +120,7 @@ def _system(args):
         if "," in levels or levels in models.LEVELS:
             levels = [lv.strip() for lv in levels.split(",") if lv.strip()]
         system = models.grasp(levels, preload=not args.no_preload, n_w=3 if args.planar else 6,
-                              object_jacobian=args.object_jacobian)
+                              object_jacobian=args.object_jacobian, world_load=args.world_load)
     return system
 
 
@@ -288,7 +292,7 @@ def _posture_model(args):
     if _humanoid_only(args):
         raise FundamentalError(f"{', '.join(_humanoid_only(args))}: options of the humanoid model, not of grasp")
     fixed = [f for f, on in (("--levels", args.levels is not None), ("--planar", args.planar),
-                             ("--object-jacobian", args.object_jacobian)) if on]
+                             ("--object-jacobian", args.object_jacobian), ("--world-load", args.world_load)) if on]
     if fixed:
         raise FundamentalError(f"{', '.join(fixed)}: the grasp of --robot / --example fixes its model")
     if args.robot and args.example:

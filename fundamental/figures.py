@@ -379,7 +379,7 @@ def manifold_path(eqs, path, friction, out):
 
 
 def manifold_regulation(eqs, run, out):
-    """A compliance regulation run: relative error and |du| per step, the stiffness inputs."""
+    """A compliance regulation run: relative error and the largest du per step, the stiffness inputs."""
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     steps = np.arange(len(run.errors))

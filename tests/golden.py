@@ -31,6 +31,10 @@ def systems() -> dict:
     for stack, preload, planar in itertools.product(STACKS, (True, False), (False, True)):
         key = f"grasp-{stack}-{'preload' if preload else 'no-preload'}-{'planar' if planar else 'spatial'}"
         out[key] = ("grasp", dict(levels=stack, preload=preload, n_w=3 if planar else 6))
+    # the equilibrium manifold's terms: a world-fixed load (W), variable stiffness (P_q, P_sigma, p)
+    out["grasp-elastic-preload-planar-world-load"] = ("grasp", dict(levels="elastic", n_w=3, world_load=True))
+    out["grasp-vsa-preload-planar-world-load"] = ("grasp", dict(levels="vsa", n_w=3, world_load=True))
+    out["grasp-soft_synergy_vsa-preload-spatial"] = ("grasp", dict(levels="soft_synergy_vsa"))
     for model in ("humanoid", "humanoid-box"):
         for joints, geometric, com in itertools.product(("elastic", "rigid"), (True, False), (True, False)):
             key = f"{model}-{joints}-{'geometric' if geometric else 'no-geometric'}-{'com' if com else 'no-com'}"

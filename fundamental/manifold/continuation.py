@@ -150,7 +150,7 @@ def _advance(eqs, eq, x_new, dx, tol):
 
 
 def _speed(eqs, eq, dx) -> float:
-    """dt/ds along the curve of equilibria (s its arc length in (z, t)): 1 / sqrt(1 + |dz/dt|^2)
+    """dt/ds along the curve of equilibria (s its arc length in (z, t)): 1 / sqrt(1 + norm(dz/dt)^2)
     with FGM dz/dt = -B dx; it falls to zero at a fold, where the curve turns back in t."""
     v = eqs.evaluate(eq)
     dz = np.linalg.lstsq(v["A"], -v["B"] @ dx, rcond=None)[0]

@@ -355,7 +355,7 @@ class EquilibriumEquations:
         return np.array([f[rows] @ n for rows, n in self.normals()])
 
     def friction_margins(self, forces, friction) -> np.ndarray:
-        """Per contact: mu f_n - |f_t| (positive inside the friction cone; f_n for a frictionless one)."""
+        """Per contact: mu f_n - norm(f_t) (positive inside the friction cone; f_n for a frictionless one)."""
         f, out = np.asarray(forces), []
         for rows, n in self.normals():
             fc = f[rows]

@@ -12,7 +12,7 @@ while the object stays still:
 3. a Gauss-Newton step -D^+ e in those directions, shortened to ``max_step``, to the stiffness
    range and, with ``friction``, until every contact force stays in its cone;
 4. ``hold`` corrects the step back onto the manifold with the object at its start pose, so
-   |du| stays at Newton's tolerance all along.
+   the size of du stays at Newton's tolerance all along.
 
 It stops when the relative error is below ``tol`` (reached) or when it no longer decreases: the
 target is then out of reach, and the result says what limits it (a stiffness input at its
@@ -266,6 +266,12 @@ class _Run:
     def _explain_end(self):
         """What bounds the run when it stops: fewer directions than target values, and the
         stiffness inputs at (or within 1 % of) their bounds."""
+        if self.friction is not None:
+            margins = self.eqs.friction_margins(self.eq.forces, self.friction)
+            edge = self.friction * np.abs(self.eqs.normal_forces(self.eq.forces))
+            near = [i for i in range(margins.size) if margins[i] <= 0.01 * edge[i]]
+            if near:
+                self.out.limits.append(f"the friction cones of contacts {near} (their forces at the cones' edge)")
         free = self._null_space().shape[1]
         if free < self.goal.target.size:
             self.out.limits.append(f"the target sets {self.goal.target.size} values; the controls that keep the "

@@ -73,7 +73,7 @@ def path_report(eqs: EquilibriumEquations, target: dict, friction, out: Path | N
 
 def regulation_report(eqs: EquilibriumEquations, target, kind: str, entries, directions, friction,
                       out: Path | None) -> str:
-    """A compliance regulation run: its error per step, |du|, the controls reached."""
+    """A compliance regulation run: its error per step, the largest du, the controls reached."""
     run = regulate(eqs, target, kind=kind, entries=entries, directions=directions, friction=friction)
     last = run.equilibria[-1]
     lines = [f"{eqs.grasp.name}: compliance regulation ({kind}) towards {_vec(run.target)}",

@@ -77,3 +77,16 @@ def test_bad_targets_are_refused(planar):
         regulate(planar, np.eye(3), kind="trace")
     with pytest.raises(ParameterError, match="unknown control 'sigma_r'"):
         regulate(planar, np.eye(3), controls=["sigma_r"])
+
+
+def test_friction_limits_the_regulation_and_says_so(planar):
+    """Lowering C_g[x, x] to 0.6 of its value leans the contact forces 43 degrees off the normal
+    (margin -0.94 at mu = 1 without friction limits); with cones of 1.05 the run stops at their
+    edge, forces inside, and names the contacts."""
+    C0 = planar.compliance(planar.reference())
+    free = regulate(planar, 0.6 * C0, entries=[(0, 0)])
+    assert free.reached and planar.friction_margins(free.equilibria[-1].forces, 1.05).min() < 0
+    held = regulate(planar, 0.6 * C0, entries=[(0, 0)], friction=1.05)
+    assert held.status == "out of reach"
+    assert any("friction cones of contacts [0, 1]" in lim for lim in held.limits)
+    assert all(planar.friction_margins(e.forces, 1.05).min() >= 0 for e in held.equilibria)
