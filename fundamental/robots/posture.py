@@ -204,7 +204,11 @@ def grasp_blocks(grasp: Grasp) -> PostureBlocks:
                 raise ModelError("posture kinematics: a configuration-dependent synergy matrix (synergy_derivative) "
                                  "is not supported; give a constant S")
             blocks["Sigma"] = ca.SX.zeros(n_s, n_s)
+        if grasp.load == "world":
+            blocks["W"] = _load_term(-blocks["G"] @ f0, planar)
     params = grasp.parameters()
+    if grasp.variable_stiffness is not None:
+        blocks.update(_stiffness_terms(grasp, params, J.T @ f0))
     rest = {k: v for k, v in params.items() if k not in blocks}
     inputs = [PostureInput("q", n_q, "joint angles (rad, or m for prismatic joints), in the hand's joint order"),
               PostureInput("object", 3 if planar else 7, "object pose in the palm frame: x, y, angle (planar)"
@@ -213,9 +217,32 @@ def grasp_blocks(grasp: Grasp) -> PostureBlocks:
               PostureInput("f_0", grasp.n_c, "reference contact forces, hand on object, in the contact frames (N)")]
     reference = {"q": grasp.q_ref.copy(), "object": _object_values(grasp), "f_0": grasp.preload_forces()}
     meanings = {"G": "grasp matrix", "J": "hand Jacobian", "Q": "preload term d(J^T f_0)/dq",
-                "U": "preload term d(J^T f_0)/du", "Sigma": "synergy preload term (zero: constant S)"}
+                "U": "preload term d(J^T f_0)/du", "Sigma": "synergy preload term (zero: constant S)",
+                "W": "world-fixed load term d(w_0)/du, w_0 = -G f_0", "P_q": "stiffness inputs' joint torques",
+                "P_sigma": "stiffness inputs' synergy forces"}
     return PostureBlocks("grasp", inputs, [q, obj, f0], blocks, {b: meanings[b] for b in blocks}, reference, rest,
                          lambda v: grasp_at(grasp, links, v))
+
+
+def _load_term(w0, planar: bool):
+    """W = [[0, hat(f_0)], [0, hat(m_0)]] of the reference load w_0 (``Grasp.load_term``)."""
+    w = ca.DM(K.PLANAR) @ w0 if planar else w0
+    W = ca.vertcat(ca.horzcat(ca.DM.zeros(3, 3), S.hat(w[:3])), ca.horzcat(ca.DM.zeros(3, 3), S.hat(w[3:])))
+    return ca.DM(K.PLANAR.T) @ W @ ca.DM(K.PLANAR) if planar else W
+
+
+def _stiffness_terms(grasp: Grasp, params: dict, tau0) -> dict:
+    """P_q, P_sigma at the posture's torques tau_0 = J^T f_0 (``Grasp._stiffness_terms``)."""
+    vsa, out = grasp.variable_stiffness, {}
+    if "K_q" in params:
+        dq = ca.DM(np.linalg.inv(params["K_q"])) @ tau0
+        out["P_q"] = (ca.DM(vsa.joints) if vsa.joints is not None else ca.DM.zeros(grasp.n_q, vsa.n_p)) * \
+            ca.repmat(dq, 1, vsa.n_p)
+    if "K_sigma" in params:
+        ds = ca.DM(np.linalg.solve(params["K_sigma"], params["S"].T)) @ tau0
+        A = vsa.synergies if vsa.synergies is not None else np.zeros((params["S"].shape[1], vsa.n_p))
+        out["P_sigma"] = ca.DM(A) * ca.repmat(ds, 1, vsa.n_p)
+    return out
 
 
 def _object_values(grasp: Grasp) -> np.ndarray:

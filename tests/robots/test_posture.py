@@ -199,3 +199,27 @@ def test_synergy_grasp_keeps_its_synergies_as_inputs():
     got, want = pb(**v), pb.numeric(**v)
     for b in pb.blocks:
         assert np.abs(got[b] - want[b]).max() <= 1e-10 * max(1.0, np.abs(want[b]).max()), b
+
+
+@pytest.mark.parametrize("name, synergies", [("precision-grasp", None), ("allegro-sphere", "two")])
+def test_world_load_and_stiffness_terms_follow_the_posture(name, synergies):
+    """W (from w_0 = -G f_0) and P_q, P_sigma (from the torques J^T f_0) as CasADi expressions of
+    the posture equal the numeric path's (Grasp.parameters at that posture)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        g = F.examples.with_variable_stiffness(F.examples.load(name, **({"synergies": synergies} if synergies else {})))
+        if synergies:
+            g.variable_stiffness.synergies = np.ones((2, g.variable_stiffness.n_p))
+        g.load = "world"
+        g.__post_init__()
+        pb = grasp_blocks(g)
+        assert {"W", "P_q"} <= set(pb.blocks) and ("P_sigma" in pb.blocks) == bool(synergies)
+        rng = np.random.default_rng(2)
+        for _ in range(3):
+            v = random_grasp_inputs(pb, rng, 0.1)
+            got, want = pb(**v), pb.numeric(**v)
+            for b in ("W", "P_q", "P_sigma"):
+                if b in pb.blocks:
+                    assert rel(got[b], want[b]) < 1e-10, (name, b)
