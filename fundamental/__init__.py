@@ -5,7 +5,7 @@ canonical form with GEROME-B (``F.canonical_form``), read the maps symbolically 
 and compare against the dense numeric solve (``F.numeric_canonical_form``). Numbers come from
 random instances (``F.random_params``), from hands (``F.Grasp``, ``F.UrdfHand``, the thesis
 examples in ``F.examples``) and from URDF humanoids (``F.Humanoid``). Analyses:
-``F.tasks``, ``F.taxonomy``, ``F.manipulability``, ``F.synergies``, ``F.forces``,
+``F.tasks``, ``F.taxonomy``, ``F.manipulability``, ``F.quality``, ``F.synergies``, ``F.forces``,
 ``F.verification``; figures in ``F.figures``. Beyond one equilibrium, ``F.manifold``: nonlinear
 equilibria, continuation, compliance regulation with variable stiffness (``F.VariableStiffness``)
 and planning with OMPL. Names and signs follow docs/theory.
@@ -18,7 +18,7 @@ Example:
 """
 
 from . import figures, manifold, models
-from .analysis import coincidence, forces, manipulability, synergies, tasks, taxonomy, verification
+from .analysis import coincidence, forces, manipulability, quality, synergies, tasks, taxonomy, verification
 from .canonical import CanonicalForm, canonical_form, numeric_canonical_form
 from .core.blocks import BlockSystem, Equation, Parameter, Variable
 from .core.maps import NumericForm
@@ -78,7 +78,7 @@ __all__ = [
     "BlockSystem", "Variable", "Equation", "Parameter",
     "Grasp", "GraspContact", "Chain", "Joint", "revolute", "prismatic", "UrdfHand",
     "Humanoid", "HumanoidContact", "Stance", "examples", "manifold", "VariableStiffness",
-    "tasks", "taxonomy", "manipulability", "synergies", "coincidence", "forces", "verification", "figures",
+    "tasks", "taxonomy", "manipulability", "quality", "synergies", "coincidence", "forces", "verification", "figures",
     "FundamentalError", "ConvergenceError", "InadmissibleInputs", "ModelError", "ParameterError", "SingularPivot", "NonFiniteResult",
     "AccuracyWarning", "sweep", "__version__",
 ]

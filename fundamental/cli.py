@@ -455,6 +455,30 @@ MANIFOLD_ONLY = {"equilibrium": ("set",), "path": ("set", "friction"),
 MANIFOLD_FLAGS = sorted({f for flags in MANIFOLD_ONLY.values() for f in flags})
 
 
+def cmd_quality(args) -> int:
+    """``fundamental quality``: the quality indices and ellipsoids of an example grasp."""
+    import numpy as np
+
+    from .analysis import quality as Q
+    from .studies import examples
+
+    which = [_choice(w.strip(), Q.INDICES, "--index") for w in args.index.split(",") if w.strip()] \
+        if args.index else None
+    if not (np.isfinite(args.mu) and args.mu >= 0):
+        raise FundamentalError(f"--mu: a finite, non-negative friction coefficient, got {args.mu}")
+    grasp = examples.load(args.example)
+    values = Q.indices(grasp, mu=args.mu, k=args.facets, which=which)
+    print(f"{grasp.name}: quality indices (friction {args.mu}, {args.facets}-facet pyramids, L1 wrench space)")
+    for name, value in values.items():
+        print(f"  {name:24s} {value:.6g}")
+    if which is None:
+        G, J = grasp.grasp_matrix(), grasp.jacobian()
+        print(f"  {Q.rigid_body_ellipsoid(G, J)}")
+        for e in Q.force_ellipsoids(grasp).values():
+            print(f"  {e}")
+    return 0
+
+
 def _manifold_inputs(eqs, items, default_step: float) -> dict:
     """--set NAME=v1,v2,... as the inputs (default: the command's first entry moved by the step)."""
     import numpy as np
@@ -641,6 +665,14 @@ def parser() -> argparse.ArgumentParser:
     h.set_defaults(func=cmd_humanoid)
 
     from .studies.examples import EXAMPLES
+    qa = sub.add_parser("quality", help="grasp quality indices and ellipsoids of an example grasp "
+                                        "(docs/theory/quality.md)")
+    qa.add_argument("example", choices=sorted(EXAMPLES))
+    qa.add_argument("--mu", type=float, default=0.5, help="friction coefficient of the wrench space (default 0.5)")
+    qa.add_argument("--facets", type=_facets, default=8, help="facets of the friction pyramids in space (default 8)")
+    qa.add_argument("--index", help="comma-separated indices (default all, with the ellipsoids)")
+    qa.set_defaults(func=cmd_quality)
+
     m = sub.add_parser("manifold", help="the equilibrium manifold of an example grasp: a nonlinear equilibrium, a "
                                         "path with events, compliance regulation, a planned motion (docs/theory/manifold.md)")
     m.add_argument("example", choices=sorted(EXAMPLES))

@@ -329,23 +329,14 @@ class EquilibriumEquations:
         return self.tangent(eq)[:self.n_w, :self.n_w]
 
     def normals(self) -> list:
-        """Per contact: its force components' rows in f and the inward surface normal in the
-        contact frame's coordinates of those components. The normal is the direction to the
-        centre of a circle or sphere object (``grasp.object_shape``), else the contact frame's
-        normal axis (z; y in the plane: ``robots.contact_models``)."""
-        g, out, at = self.grasp, [], 0
-        shape = getattr(g, "object_shape", None)
-        centre = g.object_pose()[:3, 3]
-        for B, frame in zip(g.B, g._object_contact_frames(), strict=True):
+        """Per contact: its force components' rows in f and the inward surface normal in those
+        components (``Grasp.inward_normals``)."""
+        out, at = [], 0
+        for B, n in zip(self.grasp.B, self.grasp.inward_normals(), strict=True):
             comps = list(np.argmax(B, axis=0))
             rows = [at + i for i, c in enumerate(comps) if c < 3]
-            axes = [c for c in comps if c < 3]
-            if shape and shape[0] in ("circle", "sphere"):
-                n = frame[:3, :3].T @ (centre - frame[:3, 3])
-            else:
-                n = np.eye(3)[1 if self.planar else 2]
-            n = n[axes]
-            out.append((rows, n / np.linalg.norm(n) if np.linalg.norm(n) > 0 else n))
+            m = n[[c for c in comps if c < 3]]
+            out.append((rows, m / np.linalg.norm(m) if np.linalg.norm(m) > 0 else m))
             at += B.shape[1]
         return out
 

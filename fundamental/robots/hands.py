@@ -322,6 +322,19 @@ class Grasp:
         Js[:, idx] = cols
         return Js
 
+    def inward_normals(self) -> list:
+        """Per contact: the inward surface normal in its contact frame's coordinates (3-vector):
+        towards the centre of a circle or sphere object (``object_shape``), else the frame's normal
+        axis (z; y in the plane: ``contact_models``)."""
+        shape = getattr(self, "object_shape", None)
+        centre = self.object_pose()[:3, 3]
+        out = []
+        for frame in self._object_contact_frames():
+            n = frame[:3, :3].T @ (centre - frame[:3, 3]) if shape and shape[0] in ("circle", "sphere") else \
+                np.eye(3)[1 if self.planar else 2]
+            out.append(n / np.linalg.norm(n))
+        return out
+
     def jacobian(self, q=None, u=None) -> np.ndarray:
         """J(q, u) = B^T Ad_{g_{c_o a}(u)} J^s(q), stacked over the contacts (n_c x n_q)."""
         q = self.q_ref if q is None else np.asarray(q, dtype=float)

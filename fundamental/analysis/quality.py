@@ -1,0 +1,232 @@
+"""Grasp quality indices (docs/theory/quality.md): from the grasp matrix, from the hand-object
+Jacobian, manipulability ellipsoids, and the grasp wrench space.
+
+Every index takes a grasp's G and J (numbers, planar or spatial) or the grasp itself:
+
+| index | formula | better | reference |
+|---|---|---|---|
+| ``min_singular_value_G`` | sigma_min(G) | larger | Li and Sastry 1988 |
+| ``isotropy`` | sigma_min(G) / sigma_max(G) | closer to 1 | Kim et al. 2001 |
+| ``manipulability_volume`` | sqrt(det(H_O H_O^T)), H_O = (G^+)^T J | larger | Yoshikawa 1985 |
+| ``singularity_distance`` | sigma_min(H_O) | larger | Shimoga 1996 |
+| ``uniformity`` | sigma_max(H_O) / sigma_min(H_O) | closer to 1 | Salisbury and Craig 1982 |
+| ``epsilon`` | radius of the largest ball about 0 in the grasp wrench space | larger | Ferrari and Canny 1992 |
+| ``wrench_volume`` | volume of the grasp wrench space | larger | Miller and Allen 1999 |
+
+with G^+ = G^T (G G^T)^-1, so H_O = (G G^T)^-1 G J maps joint velocities to the object
+velocities that rigid contacts would impose (the definitions SynGrasp's quality functions use).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.tolerance import numeric_rank
+from ..errors import ParameterError
+from .manipulability import Ellipsoid, ellipsoid_of
+
+INDICES = ("min_singular_value_G", "isotropy", "manipulability_volume", "singularity_distance", "uniformity",
+           "epsilon", "wrench_volume")
+
+
+def _matrices(G, J=None):
+    G = np.asarray(G, dtype=float)
+    if G.ndim != 2 or G.shape[0] not in (3, 6) or not np.all(np.isfinite(G)):
+        raise ParameterError(f"grasp matrix G: a finite n_w x n_c matrix with n_w 3 or 6, got shape {G.shape}")
+    if J is None:
+        return G, None
+    J = np.asarray(J, dtype=float)
+    if J.ndim != 2 or J.shape[0] != G.shape[1] or not np.all(np.isfinite(J)):
+        raise ParameterError(f"hand Jacobian J: a finite {G.shape[1]} x n_q matrix (n_c = G's columns), got shape "
+                             f"{J.shape}")
+    return G, J
+
+
+def hand_object_jacobian(G, J) -> np.ndarray:
+    """H_O = (G^+)^T J = (G G^T)^-1 G J (n_w x n_q); refused when G loses rank (the contacts
+    cannot balance every wrench, and G^+ is not G^T (G G^T)^-1)."""
+    G, J = _matrices(G, J)
+    if numeric_rank(G) < G.shape[0]:
+        raise ParameterError(f"grasp matrix G has rank {numeric_rank(G)} < {G.shape[0]}: H_O = (G G^T)^-1 G J is "
+                             f"not defined")
+    return np.linalg.solve(G @ G.T, G @ J)
+
+
+def min_singular_value_G(G, J=None) -> float:
+    """sigma_min(G): the smallest wrench a unit contact force produces in the worst direction."""
+    return float(np.linalg.svd(_matrices(G)[0], compute_uv=False)[-1])
+
+
+def isotropy(G, J=None) -> float:
+    """sigma_min(G) / sigma_max(G), 1 for an isotropic grasp, 0 at a singular one."""
+    s = np.linalg.svd(_matrices(G)[0], compute_uv=False)
+    return float(s[-1] / s[0])
+
+
+def _singular_values_H(G, J) -> np.ndarray:
+    s = np.linalg.svd(hand_object_jacobian(G, J), compute_uv=False)
+    return s
+
+
+def manipulability_volume(G, J) -> float:
+    """sqrt(det(H_O H_O^T)): the product of H_O's singular values (the volume of the object
+    velocities a unit joint velocity produces, up to the unit ball's volume)."""
+    return float(np.prod(_singular_values_H(G, J)))
+
+
+def singularity_distance(G, J) -> float:
+    """sigma_min(H_O): how far the hand is from a configuration that cannot move the object in
+    some direction."""
+    return float(_singular_values_H(G, J)[-1])
+
+
+def uniformity(G, J) -> float:
+    """sigma_max(H_O) / sigma_min(H_O): 1 when every joint velocity moves the object alike in every
+    direction; infinite at a singular configuration."""
+    s = _singular_values_H(G, J)
+    return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+
+
+def rigid_body_ellipsoid(G, J) -> Ellipsoid:
+    """The kinematic manipulability ellipsoid restricted to rigid-body motions: the object
+    velocities u of the motions (q, u) with J q = G^T u (no contact stretches), for joint
+    velocities of unit norm. With Gamma = [Gamma_q; Gamma_u] a basis of ker [J, -G^T] and
+    Gamma_q^T Gamma_q = L L^T, it is the image of the unit ball under Gamma_u L^-T."""
+    G, J = _matrices(G, J)
+    A = np.hstack([J, -G.T])
+    _, s, Vt = np.linalg.svd(A)
+    r = numeric_rank(A)
+    Gamma = Vt[r:].T
+    Gq, Gu = Gamma[:J.shape[1]], Gamma[J.shape[1]:]
+    if Gamma.shape[1] == 0:
+        return ellipsoid_of(np.zeros((G.shape[0], 1)), "rigid-body kinematic")
+    if numeric_rank(Gq) < Gamma.shape[1]:
+        raise ParameterError("the grasp is indeterminate: the object moves with the joints still (ker G^T is not "
+                             "trivial), so no joint-velocity bound limits its rigid-body motions")
+    L = np.linalg.cholesky(Gq.T @ Gq)
+    return ellipsoid_of(Gu @ np.linalg.inv(L).T, "rigid-body kinematic")
+
+
+def force_ellipsoids(grasp) -> dict:
+    """Force manipulability (as SoftGrasp's AFME and PFME, with the internal forces beside):
+
+    * ``active``: the object wrenches the commands produce per unit command, the object held
+      still: -M[w_e, command] with inputs (u, command);
+    * ``passive``: the wrenches the grasp returns per unit object displacement: K_g u with
+      K_g = C_g^-1, ||u|| <= 1;
+    * ``internal``: the internal forces per unit command, R_f x, ||x|| <= 1.
+    """
+    from ..canonical import canonical_form
+
+    system, params = grasp.system(), grasp.parameters()
+    command = system.default_inputs[1]
+    held = canonical_form(system, ("u", command)).evaluate(params)
+    free = canonical_form(system).evaluate(params)
+    return {"active": ellipsoid_of(-held.map("w_e", command), "active force"),
+            "passive": ellipsoid_of(np.linalg.inv(free.named("grasp_compliance")), "passive force"),
+            "internal": ellipsoid_of(free.named("controllable_internal_forces"), "internal force")}
+
+
+# -- the grasp wrench space ------------------------------------------------------------------------
+@dataclass
+class WrenchSpace:
+    """The grasp wrench space: its primitive wrenches, the hull, ``epsilon`` (the largest ball about
+    the origin inside it; 0 when the origin is not inside: no force closure), its ``volume``, the
+    norm bounding the contact forces and the torque scale moments were divided by."""
+    points: np.ndarray
+    epsilon: float
+    volume: float
+    norm: str
+    torque_scale: float
+    facets: int
+
+    @property
+    def force_closure(self) -> bool:
+        """Whether the origin is strictly inside: every wrench can be resisted."""
+        return self.epsilon > 0
+
+
+def cone_edges(normal, mu: float, k: int, planar: bool) -> np.ndarray:
+    """The edges of a friction cone about the unit ``normal`` (contact-frame coordinates, a
+    3-vector), each with unit normal force: the k edges of an inner pyramid in space, the cone's
+    two edges in the plane (exact there)."""
+    if not np.isfinite(mu) or mu < 0:
+        raise ParameterError(f"friction coefficient: finite and non-negative, got {mu}")
+    n = np.asarray(normal, dtype=float)
+    if planar:
+        t = np.array([n[1], -n[0], 0.0])
+        return np.array([n + mu * t, n - mu * t]) if mu > 0 else n[None]
+    if not (isinstance(k, (int, np.integer)) and k >= 3):
+        raise ParameterError(f"pyramid facets k: an integer of at least 3 (a spatial cone), got {k!r}")
+    t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(n, t1)
+    a = 2 * np.pi * np.arange(k) / k
+    return n + mu * (np.outer(np.cos(a), t1) + np.outer(np.sin(a), t2)) if mu > 0 else n[None]
+
+
+def wrench_space(grasp, mu: float, k: int = 8, norm: str = "L1", torque_scale: float | None = None) -> WrenchSpace:
+    """The grasp wrench space of a grasp's contacts: unit normal forces along the inward normals
+    (``Grasp.inward_normals``), friction cones of ``mu`` as k-facet inner pyramids, moments divided by
+    ``torque_scale`` (default: the largest distance of a contact from the object frame's
+    origin). ``norm`` L1: the convex hull of the primitive wrenches (total normal force at most
+    1); Linf: their Minkowski sum (each normal force at most 1). Qhull (SciPy) builds the hull."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    if norm not in ("L1", "Linf"):
+        raise ParameterError(f"wrench space norm: 'L1' or 'Linf', got {norm!r}")
+    G = grasp.grasp_matrix()
+    planar, at, per_contact = grasp.planar, 0, []
+    centre = grasp.object_pose()[:3, 3]
+    frames = grasp._object_contact_frames()
+    scale = torque_scale or max(np.linalg.norm(f[:3, 3] - centre) for f in frames) or 1.0
+    for B, ct, n in zip(grasp.B, grasp.contacts, grasp.inward_normals(), strict=True):
+        c = B.shape[1]
+        edges = cone_edges(n, mu if ct.model != "frictionless" else 0.0, k, planar)
+        # each transmitted force component takes the edge's, a moment component nothing
+        full = np.column_stack([edges[:, comp] if comp < 3 else np.zeros(len(edges)) for comp in np.argmax(B, axis=0)])
+        per_contact.append(G[:, at:at + c] @ full.T)
+        at += c
+    W = [w.T.copy() for w in per_contact]
+    for w in W:
+        w[:, 3 if not planar else 2:] /= scale
+    points = np.vstack(W) if norm == "L1" else _minkowski(W)
+    try:
+        hull = ConvexHull(points)
+    except QhullError:  # flat: the wrenches span less than the whole space
+        return WrenchSpace(points, 0.0, 0.0, norm, float(scale), 0)
+    offsets = hull.equations[:, -1]  # n . x + offset <= 0 inside, n unit
+    epsilon = float(max(0.0, np.min(-offsets)))
+    return WrenchSpace(points, epsilon, float(hull.volume), norm, float(scale), len(hull.equations))
+
+
+def _minkowski(sets: list) -> np.ndarray:
+    out = np.zeros((1, sets[0].shape[1]))
+    for s in sets:
+        out = (out[:, None, :] + s[None, :, :]).reshape(-1, s.shape[1])
+        if out.shape[0] > 20000:  # keep the hull of the sum so far: the sum's vertices are among its sums
+            from scipy.spatial import ConvexHull
+
+            out = out[ConvexHull(out).vertices]
+    return out
+
+
+def indices(grasp, mu: float = 0.5, k: int = 8, which=None) -> dict:
+    """The quality indices of a grasp by name (``INDICES``; ``which`` to choose some)."""
+    which = list(INDICES) if which is None else list(which)
+    unknown = [w for w in which if w not in INDICES]
+    if unknown:
+        raise ParameterError(f"unknown quality index {unknown}; indices are {list(INDICES)}")
+    G, J = grasp.grasp_matrix(), grasp.jacobian()
+    out = {}
+    space = wrench_space(grasp, mu, k) if {"epsilon", "wrench_volume"} & set(which) else None
+    for name in which:
+        if name == "epsilon":
+            out[name] = space.epsilon
+        elif name == "wrench_volume":
+            out[name] = space.volume
+        else:
+            out[name] = globals()[name](G, J)
+    return out

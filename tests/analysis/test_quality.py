@@ -1,0 +1,132 @@
+"""Grasp quality indices (analysis.quality) against their definitions computed another way:
+closed forms on a symmetric three-contact grasp (G G^T = 3 I; the wrench space an antiprism whose
+inscribed radius is derived by hand), SVDs and determinants, the rigid-body ellipsoid against the
+motions it describes, and bad input."""
+
+import numpy as np
+import pytest
+
+import fundamental as F
+from fundamental.analysis import quality as Q
+from fundamental.errors import ParameterError
+from fundamental.robots.hands import Chain, Grasp, GraspContact, revolute
+
+
+def three_contacts():
+    """Three two-link fingers touching a unit circle at 0, 120 and 240 degrees, the contact
+    frames' y axes the inward normals (planar hard fingers)."""
+    chains, contacts = [], []
+    for i, th in enumerate(np.deg2rad([0.0, 120.0, 240.0])):
+        p = np.array([np.cos(th), np.sin(th)])
+        side = np.array([-p[1], p[0]])
+        chains.append(Chain(f"f{i}", [revolute(tuple(2.5 * p)), revolute(tuple(1.75 * p + 0.3 * side))]))
+        contacts.append(GraspContact(f"f{i}", 1, tuple(p), float(np.arctan2(p[0], -p[1])), "hard_finger", 10.0))
+    return Grasp(chains, contacts, object_position=(0.0, 0.0), planar=True, joint_stiffness=10.0)
+
+
+def antiprism_epsilon(mu):
+    """By hand: the primitive wrenches (n +- mu t, +-mu) of the three contacts form a twisted
+    triangular antiprism. Its top and bottom faces lie at distance mu; a side face passes through
+    two top vertices (x = rho/2 after a rotation, rho = sqrt(1 + mu^2)) and the bottom vertex
+    turned by 2 atan(mu) from one of them, at distance (rho/2 + mu c) / sqrt(1 + c^2) with
+    c = rho (cos(2 atan(mu) - 60 deg) - 1/2) / (2 mu)."""
+    a, rho = np.arctan(mu), np.sqrt(1 + mu * mu)
+    c = rho * (np.cos(2 * a - np.pi / 3) - 0.5) / (2 * mu)
+    return min(mu, (rho / 2 + mu * c) / np.sqrt(1 + c * c))
+
+
+def test_symmetric_grasp_matrix_indices():
+    g = three_contacts()
+    G = g.grasp_matrix()
+    assert np.allclose(G @ G.T, 3 * np.eye(3))  # by hand: forces 3 I, moments 3, no coupling
+    assert abs(Q.min_singular_value_G(G) - np.sqrt(3)) < 1e-12
+    assert abs(Q.isotropy(G) - 1) < 1e-12
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.5, 1.5])
+def test_wrench_space_epsilon_is_the_antiprisms(mu):
+    ws = Q.wrench_space(three_contacts(), mu)
+    assert ws.facets == 8 and ws.force_closure
+    assert abs(ws.epsilon - antiprism_epsilon(mu)) < 1e-12
+
+
+def test_hand_object_jacobian_indices_against_their_definitions():
+    for g in (F.examples.load("precision-grasp"), three_contacts()):
+        G, J = g.grasp_matrix(), g.jacobian()
+        H = np.linalg.pinv(G).T @ J  # (G^+)^T J by the pseudo-inverse, not (G G^T)^-1 G
+        s = np.linalg.svd(H, compute_uv=False)
+        assert np.allclose(Q.hand_object_jacobian(G, J), H, atol=1e-12)
+        assert abs(Q.manipulability_volume(G, J) - np.sqrt(np.linalg.det(H @ H.T))) < 1e-10
+        assert abs(Q.singularity_distance(G, J) - s.min()) < 1e-12
+        assert abs(Q.uniformity(G, J) - s.max() / s.min()) < 1e-10
+
+
+def test_rigid_body_ellipsoid_bounds_the_rigid_motions():
+    """Every rigid-body motion (J q = G^T u) with |q| = 1 lands on or inside the ellipsoid, and the
+    principal semi-axes are reached."""
+    g = F.examples.load("precision-grasp")
+    G, J = g.grasp_matrix(), g.jacobian()
+    E = Q.rigid_body_ellipsoid(G, J)
+    A = np.hstack([J, -G.T])
+    N = np.linalg.svd(A)[2][np.linalg.matrix_rank(A):].T
+    rng = np.random.default_rng(0)
+    inside = []
+    for _ in range(200):
+        z = N @ rng.standard_normal(N.shape[1])
+        q, u = z[:J.shape[1]], z[J.shape[1]:]
+        u = u / np.linalg.norm(q)
+        coords = E.axes.T @ u / E.semi_axes
+        inside.append(np.linalg.norm(coords))
+        assert np.allclose(E.axes @ (E.axes.T @ u), u, atol=1e-9)  # in the ellipsoid's subspace
+    assert max(inside) <= 1 + 1e-9 and max(inside) > 0.9
+
+
+def test_force_ellipsoids():
+    g = F.examples.load("precision-grasp")
+    e = Q.force_ellipsoids(g)
+    p = g.parameters()
+    nf = F.canonical_form(g.system()).evaluate(p)
+    Kg = np.linalg.inv(nf.named("grasp_compliance"))
+    assert np.allclose(np.sort(e["passive"].semi_axes), np.sort(np.linalg.svd(Kg, compute_uv=False)))
+    R_f = nf.named("controllable_internal_forces")
+    assert e["internal"].dimension == np.linalg.matrix_rank(R_f, 1e-9 * np.abs(R_f).max())
+    # the active ellipsoid: wrenches at u = 0 per unit q_r; its map balances the forces it needs
+    assert np.allclose(e["active"].map, -F.canonical_form(g.system(), ("u", "q_r")).evaluate(p).map("w_e", "q_r"))
+
+
+def test_indices_by_name_and_bad_input():
+    g = three_contacts()
+    out = Q.indices(g, mu=0.5)
+    assert set(out) == set(Q.INDICES) and abs(out["epsilon"] - 0.5) < 1e-12
+    with pytest.raises(ParameterError, match="unknown quality index"):
+        Q.indices(g, which=["grip"])
+    with pytest.raises(ParameterError, match="pyramid facets k"):
+        Q.wrench_space(F.examples.load("allegro-sphere"), 0.5, k=2)
+    with pytest.raises(ParameterError, match="friction coefficient"):
+        Q.wrench_space(g, -0.1)
+    with pytest.raises(ParameterError, match="norm"):
+        Q.wrench_space(g, 0.5, norm="L2")
+    with pytest.raises(ParameterError, match="hand Jacobian J"):
+        Q.manipulability_volume(g.grasp_matrix(), np.ones((5, 2)))
+
+
+def test_a_grasp_without_force_closure_has_zero_epsilon():
+    """Frictionless contacts through the centre cannot resist a moment about it."""
+    ws = Q.wrench_space(three_contacts(), 0.0)
+    assert ws.epsilon == 0.0 and not ws.force_closure
+
+
+def test_spatial_wrench_space_of_the_allegro_grasp():
+    g = F.examples.load("allegro-sphere")
+    lo, hi = Q.wrench_space(g, 0.5, k=4), Q.wrench_space(g, 0.5, k=16)
+    assert 0 < lo.epsilon <= hi.epsilon  # the inner pyramid grows towards the cone
+    assert lo.volume < hi.volume
+
+
+def test_the_precision_grasp_wrench_space_by_hand():
+    """The precision grasp's fingertips are antipodal on its unit circle: with mu = 0.5 the
+    primitive wrenches are (1, +-0.5, -+0.5) and (-1, +-0.5, +-0.5), a tetrahedron whose faces
+    lie at 1/3 from the origin (the face through (1, .5, -.5), (1, -.5, .5), (-1, .5, .5) has
+    normal (-1, -2, -2) / 3 and offset -1/3); its volume is 2/3."""
+    ws = Q.wrench_space(F.examples.load("precision-grasp"), 0.5)
+    assert abs(ws.epsilon - 1 / 3) < 1e-12 and abs(ws.volume - 2 / 3) < 1e-12
