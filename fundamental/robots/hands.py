@@ -87,6 +87,7 @@ class Chain:
     joints: list
     q_ref: tuple = None
     parent: tuple = None  # (chain name, link index) the chain is rooted on; None: the palm
+    points: tuple = None  # at q = 0, palm frame: each joint's origin, then the tip (drawing, contact detection)
 
     def __post_init__(self):
         self.q_ref = np.zeros(len(self.joints)) if self.q_ref is None else np.asarray(self.q_ref, dtype=float)

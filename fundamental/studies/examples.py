@@ -185,17 +185,28 @@ def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0
 # excerpt does not give S).
 TWO_SYNERGIES = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
 
-EXAMPLES = {"precision-grasp": precision_grasp, "power-grasp": power_grasp, "allegro-sphere": allegro_sphere}
+def paradigmatic_hand(**kwargs) -> Grasp:
+    """SynGrasp's 20-joint paradigmatic human hand at Santello's mean posture, holding a sphere
+    with its five fingertips, actuated by two postural synergies (``sample_hands``)."""
+    from .sample_hands import paradigmatic_sphere
+
+    return paradigmatic_sphere(**kwargs)
+
+
+EXAMPLES = {"precision-grasp": precision_grasp, "power-grasp": power_grasp, "allegro-sphere": allegro_sphere,
+            "paradigmatic-hand": paradigmatic_hand}
 # What the numbers of each example are measured in (the thesis examples are in consistent units:
 # any length unit, forces in any force unit, the stiffnesses in those per length or per radian).
 UNITS = {
     "default": "any consistent set: lengths in the unit of L and R, forces in one force unit, K_c in force per "
                "length, K_q in force x length per radian, angles in radians",
     "allegro-sphere": "SI: m, rad, N, N m; K_c in N/m, K_q in N m/rad, K_sigma in N m/rad",
+    "paradigmatic-hand": "SI: m, rad, N, N m; K_c in N/m, K_q in N m/rad, K_sigma in N m/rad",
 }
 VARIANTS = {name: {"fully actuated": {}, "two synergies": {"synergies": TWO_SYNERGIES}}
             for name in ("precision-grasp", "power-grasp")}
 VARIANTS["allegro-sphere"] = {"fully actuated": {}, "two synergies": {"synergies": "two"}}
+VARIANTS["paradigmatic-hand"] = {"fully actuated": {"synergies": 0}, "two synergies": {"synergies": 2}}
 
 
 def with_variable_stiffness(grasp: Grasp, gain: float | None = None, lower: float = -0.5,

@@ -1,0 +1,69 @@
+"""Sample hands (studies.sample_hands): the paradigmatic human hand with Santello's synergies and
+the three-fingered gripper, against the DH products and the grasp's own invariants; the
+synergy data read from the packaged file or a user's, bad files refused."""
+
+import json
+
+import numpy as np
+import pytest
+
+import fundamental as F
+from fundamental.errors import ModelError, ParameterError
+from fundamental.robots.dh import forward, rot_z, trans
+from fundamental.studies import sample_hands as SH
+
+
+def test_the_packaged_synergies_are_santellos_twenty_joints():
+    S, qm = SH.load_synergies()
+    assert S.shape == (20, 15) and qm.shape == (20,)
+    assert np.all(np.abs(qm) < np.pi)  # joint angles in radians
+
+
+def test_a_users_file_in_the_same_format(tmp_path):
+    S, qm = SH.load_synergies()
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"S": (2 * S[:, :3]).tolist(), "qm": qm.tolist()}))
+    g = F.examples.load("paradigmatic-hand", synergies=3, synergies_file=path)
+    assert np.allclose(g.synergies, 2 * S[:, :3])
+    with pytest.raises(ModelError, match="synergies is a count from 0 to 3"):
+        F.examples.load("paradigmatic-hand", synergies=4, synergies_file=path)
+    path.write_text(json.dumps({"S": S[:10].tolist(), "qm": qm.tolist()}))
+    with pytest.raises(ParameterError, match="S must be 20 x n_s"):
+        SH.load_synergies(path)
+    path.write_text("not json")
+    with pytest.raises(ParameterError, match="cannot be read as JSON"):
+        SH.load_synergies(path)
+
+
+def test_the_paradigmatic_fingertips_are_the_dh_fingertips():
+    S, qm = SH.load_synergies()
+    chains = SH.paradigmatic_chains(qm)
+    assert [c.name for c in chains] == list(SH.FINGERS) and sum(len(c.joints) for c in chains) == 20
+    index = [[-np.pi / 2, 0, 0, 0], [0, 0.037, 0, 0], [0, 0.030, 0, 0], [0, 0.015, 0, 0]]
+    want = forward(index, trans(-0.024, 0.073) @ rot_z(np.pi / 2), qm[4:8])[:3, 3]
+    assert np.allclose(SH._tip(chains[1]), want, atol=1e-12)
+
+
+def test_the_paradigmatic_grasp():
+    g = F.examples.load("paradigmatic-hand")
+    assert g.n_q == 20 and g.n_c == 15 and g.synergies.shape == (20, 2)
+    G = g.grasp_matrix()
+    assert np.abs(G @ g.preload_forces()).max() < 1e-12  # the preload is internal
+    centre, r = np.asarray(g.object_position), g.object_shape[1]
+    for ct, n in zip(g.contacts, g.inward_normals(), strict=True):  # the normals point at the centre
+        R = np.asarray(ct.frame)
+        assert np.allclose(R @ n, (centre - ct.position) / np.linalg.norm(centre - ct.position))
+    nf = F.canonical_form(g.system()).evaluate(g.parameters())
+    assert np.abs(G @ nf.named("controllable_internal_forces")).max() < 1e-9  # G R_f = 0
+    assert np.allclose(G @ nf.named("force_transmission"), -np.eye(6), atol=1e-9)  # G T_f = -I
+    assert 0 < r < 0.06
+
+
+def test_the_three_fingered_gripper():
+    chains = SH.three_fingered_chains()
+    assert [len(c.joints) for c in chains] == [2, 3, 3]
+    tips = np.array([c.points[-1] for c in chains])
+    assert np.allclose(tips[:, 2], 0.1) and np.allclose(np.linalg.norm(tips[:, :2], axis=1), 0.05)
+    g = SH.fingertip_sphere_grasp(SH.three_fingered_chains(np.array([0.6, 0.5, 0.0, 0.6, 0.5, 0.0, 0.6, 0.5])),
+                                  "three-fingered")
+    assert g.n_q == 8 and np.abs(g.grasp_matrix() @ g.preload_forces()).max() < 1e-12
