@@ -1,0 +1,141 @@
+"""Primitive objects for grasp synthesis: sphere, cylinder, box, each with a pose in the palm frame.
+
+Each gives the signed distance of a point (negative inside), the outward normal at the surface
+point nearest to it, and the signed distance of a capsule (a link: a segment with a radius).
+Planar grasps use the sphere as a circle and the box as a rectangle in the plane z = 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+
+
+def _pose(pose) -> np.ndarray:
+    g = np.eye(4) if pose is None else np.asarray(pose, dtype=float)
+    if g.shape == (3,):
+        out = np.eye(4)
+        out[:3, 3] = g
+        return out
+    if g.shape != (4, 4) or not np.all(np.isfinite(g)) or not np.allclose(g[:3, :3] @ g[:3, :3].T, np.eye(3),
+                                                                          atol=1e-9):
+        raise ParameterError(f"object pose: a position (3) or a 4 x 4 rigid transformation, got shape {g.shape}")
+    return g
+
+
+def _positive(value, what):
+    v = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(v)) or not np.all(v > 0):
+        raise ParameterError(f"{what}: positive finite sizes, got {np.ravel(v).tolist()}")
+    return v
+
+
+@dataclass
+class Primitive:
+    """An object: its pose g_ao (palm frame) and shape; subclasses give ``local_distance``."""
+    pose: object = None
+
+    def __post_init__(self):
+        self.pose = _pose(self.pose)
+
+    @property
+    def centre(self) -> np.ndarray:
+        """The object frame's origin (palm frame)."""
+        return self.pose[:3, 3]
+
+    def distance(self, p) -> float:
+        """The signed distance of point p (palm frame): negative inside."""
+        return float(self.local_distance(self._local(p)))
+
+    def normal(self, p) -> np.ndarray:
+        """The outward unit normal of the surface nearest to p (palm frame), by central differences
+        of the distance (exact for the sphere and the cylinder's side, the face normal on a box)."""
+        h = 1e-7 * max(1.0, float(np.abs(self.size).max()))
+        x = self._local(p)
+        grad = np.array([(self.local_distance(x + h * e) - self.local_distance(x - h * e)) / (2 * h) for e in np.eye(3)])
+        n = self.pose[:3, :3] @ grad
+        return n / np.linalg.norm(n)
+
+    def surface_point(self, p) -> np.ndarray:
+        """The point of the surface nearest to p."""
+        return np.asarray(p, dtype=float) - self.distance(p) * self.normal(p)
+
+    def capsule_distance(self, a, b, radius: float) -> tuple[float, float]:
+        """(signed distance, t) of the capsule from a to b of ``radius``: the smallest distance of a
+        point a + t (b - a), t in [0, 1], minus the radius (sampled, then refined by a bounded
+        scalar minimization)."""
+        from scipy.optimize import minimize_scalar
+
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        f = lambda t: self.distance(a + t * (b - a))  # noqa: E731
+        ts = np.linspace(0.0, 1.0, 17)
+        k = int(np.argmin([f(t) for t in ts]))
+        lo, hi = ts[max(k - 1, 0)], ts[min(k + 1, len(ts) - 1)]
+        best = minimize_scalar(f, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
+        t = float(best.x) if best.fun < f(ts[k]) else float(ts[k])
+        return f(t) - radius, t
+
+    def _local(self, p) -> np.ndarray:
+        p = np.asarray(p, dtype=float)
+        return self.pose[:3, :3].T @ (p - self.pose[:3, 3])
+
+
+@dataclass
+class Sphere(Primitive):
+    """A sphere of ``radius`` (a circle in the plane)."""
+    radius: float = 1.0
+
+    def __post_init__(self):
+        super().__post_init__()
+        self.radius = float(_positive(self.radius, "sphere radius"))
+
+    @property
+    def size(self):
+        """Its largest dimension."""
+        return np.array([self.radius])
+
+    def local_distance(self, x) -> float:
+        """The signed distance in the object frame."""
+        return float(np.linalg.norm(x) - self.radius)
+
+
+@dataclass
+class Cylinder(Primitive):
+    """A cylinder of ``radius`` and ``height`` about the object frame's z axis, centred."""
+    radius: float = 1.0
+    height: float = 1.0
+
+    def __post_init__(self):
+        super().__post_init__()
+        self.radius, self.height = (float(v) for v in _positive([self.radius, self.height], "cylinder size"))
+
+    @property
+    def size(self):
+        """Its dimensions."""
+        return np.array([self.radius, self.height])
+
+    def local_distance(self, x) -> float:
+        """The signed distance in the object frame (the exact one of a capped cylinder)."""
+        d = np.array([np.hypot(x[0], x[1]) - self.radius, abs(x[2]) - self.height / 2])
+        return float(min(max(d[0], d[1]), 0.0) + np.linalg.norm(np.maximum(d, 0.0)))
+
+
+@dataclass
+class Box(Primitive):
+    """A box of full side lengths ``size`` (3 values) along the object frame's axes, centred."""
+    size: object = (1.0, 1.0, 1.0)
+
+    def __post_init__(self):
+        super().__post_init__()
+        s = _positive(self.size, "box size").ravel()
+        if s.shape != (3,):
+            raise ParameterError(f"box size: three side lengths, got {s.tolist()}")
+        self.size = s
+
+    def local_distance(self, x) -> float:
+        """The signed distance in the object frame (exact, also inside)."""
+        d = np.abs(x) - self.size / 2
+        return float(min(d.max(), 0.0) + np.linalg.norm(np.maximum(d, 0.0)))
