@@ -101,6 +101,13 @@ class Sphere(Primitive):
         """The signed distance in the object frame."""
         return float(np.linalg.norm(x) - self.radius)
 
+    def capsule_distance(self, a, b, radius: float) -> tuple[float, float]:
+        """In closed form: the centre's distance to the segment, less both radii."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        ab = b - a
+        t = float(np.clip((self.centre - a) @ ab / max(ab @ ab, 1e-300), 0.0, 1.0))
+        return float(np.linalg.norm(a + t * ab - self.centre) - self.radius - radius), t
+
 
 @dataclass
 class Cylinder(Primitive):

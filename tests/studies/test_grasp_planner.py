@@ -1,0 +1,68 @@
+"""The grasp planner (studies.grasp_planner): reproducible by its seed, ranked by the index it
+names (each candidate's index recomputed), the Allegro hand closing through pinocchio's
+kinematics on a cylinder."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import fundamental as F
+from fundamental.analysis import quality as Q
+from fundamental.errors import ParameterError
+from fundamental.robots.objects import Cylinder, Sphere
+from fundamental.robots.urdf import UrdfHand
+from fundamental.studies.examples import ALLEGRO_TIPS
+from fundamental.studies.grasp_planner import plan_grasps
+
+
+def paradigmatic():
+    g = F.examples.load("paradigmatic-hand")
+    S1 = g.synergies[:, 0]
+    return g.hand.at(g.q_ref + 1.5 * S1), Sphere(pose=np.asarray(g.object_position), radius=0.022), -S1
+
+
+def test_the_planner_is_reproducible_and_ranked():
+    hand, ball, d = paradigmatic()
+    kw = dict(samples=6, seed=3, index="singularity_distance", spread=0.004, turn=0.2, progress=False,
+              s_max=3.0, link_radius=0.004)
+    a, b = plan_grasps(hand, ball, d, **kw), plan_grasps(hand, ball, d, **kw)
+    assert [c.sample for c in a] == [c.sample for c in b]
+    assert [c.quality for c in a] == [c.quality for c in b]
+    ok = [c for c in a if np.isfinite(c.quality)]
+    assert ok and all(x.quality >= y.quality for x, y in zip(ok, ok[1:], strict=False))
+    for c in ok:  # the ranking's numbers are the index of the grasp it holds
+        assert c.quality == Q.singularity_distance(c.grasp.grasp_matrix(), c.grasp.jacobian())
+    for c in a[len(ok):]:
+        assert c.reason
+
+
+def test_the_allegro_hand_closes_on_a_cylinder():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hand = UrdfHand(robot="allegro_right_hand")
+        direction = np.zeros(16)
+        for finger in (0, 4, 8):
+            for k in (1, 2, 3):
+                direction[hand.model.joints[hand.model.getJointId(f"joint_{finger + k}.0")].idx_v] = 1.0
+        for joint in (12, 13, 14, 15):
+            direction[hand.model.joints[hand.model.getJointId(f"joint_{joint}.0")].idx_v] = 0.5
+        options = dict(seed=1, index="min_singular_value_G", spread=0.005, turn=0.1, progress=False,
+                       tips=list(ALLEGRO_TIPS), s_max=1.6, link_radius=0.012)
+        out = plan_grasps(hand, Sphere(pose=[0.08, 0.0, 0.09], radius=0.05), direction, samples=4, **options)
+        cyl = plan_grasps(hand, Cylinder(pose=[0.08, 0.0, 0.09], radius=0.04, height=0.2), direction, samples=1,
+                          **options)
+    best = out[0]
+    assert np.isfinite(best.quality) and len(best.closure.contacts) >= 3
+    assert len(cyl[0].closure.contacts) >= 3 and all(abs(cyl[0].closure.obj.distance(c.point)) < 1e-9
+                                                     for c in cyl[0].closure.contacts)
+    nf = F.canonical_form(best.grasp.system()).evaluate(best.grasp.parameters())
+    assert np.all(np.isfinite(nf.named("grasp_compliance")))
+
+
+def test_bad_planner_input():
+    hand, ball, d = paradigmatic()
+    with pytest.raises(ParameterError, match="unknown quality index 'grip'"):
+        plan_grasps(hand, ball, d, index="grip")
+    with pytest.raises(ParameterError, match="samples >= 1"):
+        plan_grasps(hand, ball, d, samples=0)
