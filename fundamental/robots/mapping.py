@@ -1,0 +1,122 @@
+"""Mapping a human hand's synergies to a robot hand through a virtual sphere (Gioioso, Salvietti,
+Malvezzi, Prattichizzo, IEEE T-RO 2013; SynGrasp's mapping), docs/theory/quality.md.
+
+A hand's fingertips p_i define a virtual sphere: centre o (their mean), radius r (their mean
+distance from o). A motion of the fingertips moves the sphere as a rigid body and changes its
+size, in the least-squares sense:
+
+    p_i' = v + w x (p_i - o) + rho (p_i - o) / r,    (v, w, rho) = A^+ [p_i'],
+
+A the 3 n x 7 matrix of that model. The human synergy sigma moves the human fingertips by
+J_h S_h sigma, hence the sphere by A_h^+ J_h S_h sigma. The robot's fingertips reproduce that
+motion on its own sphere, with the translation and the size change scaled by the ratio of the
+radii k = r_r / r_h (the rotation is not scaled), and its joints follow by least squares:
+
+    S_r = J_r^+ A_r diag(k I, I, k) A_h^+ J_h S_h.
+
+When J_r has full row rank (the robot's fingertips can move independently) the robot's sphere
+then moves exactly as the scaled human one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+from .hands import Grasp, GraspContact
+
+
+@dataclass
+class VirtualSphere:
+    """A virtual sphere: centre, radius, and the fingertips that define it."""
+    centre: np.ndarray
+    radius: float
+    tips: np.ndarray
+
+    def model(self) -> np.ndarray:
+        """A (3 n x 7): the fingertip velocities of the sphere's motion (v, w, rho)."""
+        rows = []
+        for p in self.tips:
+            d = p - self.centre
+            hat = np.array([[0, d[2], -d[1]], [-d[2], 0, d[0]], [d[1], -d[0], 0]])  # w x d = hat @ w
+            rows.append(np.hstack([np.eye(3), hat, (d / self.radius)[:, None]]))
+        return np.vstack(rows)
+
+    def motion(self, tip_velocities) -> np.ndarray:
+        """(v, w, rho): the sphere motion nearest to the fingertip velocities (least squares)."""
+        return np.linalg.lstsq(self.model(), np.asarray(tip_velocities, dtype=float).ravel(), rcond=None)[0]
+
+
+def fingertips(hand, tips=None) -> tuple[np.ndarray, np.ndarray]:
+    """(fingertip points n x 3, their Jacobian 3 n x n_q) of a hand at its reference: the chains'
+    last link points (chains of screws), or the URDF frames ``tips``."""
+    from .hands import ChainSet
+
+    if isinstance(hand, ChainSet):
+        from . import kinematics as K
+
+        points, contacts = [], []
+        for c in hand.chains:
+            if c.points is None:
+                raise ParameterError(f"chain {c.name}: fingertips need the chain's link points (robots.dh builds them)")
+            _, g = K.spatial_jacobian([j.screw(hand.planar) for j in c.joints], c.q_ref)
+            p = (g @ np.append(c.points[-1], 1.0))[:3]
+            points.append(p)
+            contacts.append(GraspContact(c.name, len(c.joints) - 1, tuple(p), np.eye(3), "hard_finger"))
+        chains = hand.chains
+    else:
+        if not tips:
+            raise ParameterError("fingertips of a URDF hand: give the tip frames (tips=...)")
+        points = [hand.frame_pose(t)[:3, 3] for t in tips]
+        contacts = [GraspContact(t, frame=np.eye(3), model="hard_finger") for t in tips]
+        chains = None
+    # contact frames aligned with the palm: the hand Jacobian's rows are the fingertips' velocities
+    g = Grasp(chains, contacts, object_position=tuple(np.mean(points, axis=0)), hand=hand)
+    return np.array(points), g.jacobian()
+
+
+def virtual_sphere(points) -> VirtualSphere:
+    """The virtual sphere of fingertip points (at least three)."""
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] < 3:
+        raise ParameterError(f"virtual sphere: at least three fingertips (n x 3), got shape {p.shape}")
+    o = p.mean(axis=0)
+    return VirtualSphere(o, float(np.linalg.norm(p - o, axis=1).mean()), p)
+
+
+@dataclass
+class SynergyMapping:
+    """The robot synergy matrix S_r and what it came from: the two virtual spheres, the scale k,
+    and the human and robot fingertip Jacobians."""
+    S_robot: np.ndarray
+    human: VirtualSphere
+    robot: VirtualSphere
+    scale: float
+    J_human: np.ndarray
+    J_robot: np.ndarray
+
+    def human_motion(self, S_human) -> np.ndarray:
+        """The human sphere's motion per synergy (7 x n_s)."""
+        return np.linalg.lstsq(self.human.model(), self.J_human @ S_human, rcond=None)[0]
+
+    def robot_motion(self) -> np.ndarray:
+        """The robot sphere's motion per mapped synergy (7 x n_s)."""
+        return np.linalg.lstsq(self.robot.model(), self.J_robot @ self.S_robot, rcond=None)[0]
+
+
+def map_synergies(human, S_human, robot, human_tips=None, robot_tips=None) -> SynergyMapping:
+    """Map the human hand's synergies S_human (n_qh x n_s) to the robot hand through their
+    virtual spheres (``human``/``robot``: ChainSets, or URDF hands with their tip frames)."""
+    S_h = np.asarray(S_human, dtype=float)
+    ph, Jh = fingertips(human, human_tips)
+    pr, Jr = fingertips(robot, robot_tips)
+    if S_h.ndim != 2 or S_h.shape[0] != Jh.shape[1]:
+        raise ParameterError(f"human synergies: expected shape ({Jh.shape[1]}, n_s), got {S_h.shape}")
+    sh, sr = virtual_sphere(ph), virtual_sphere(pr)
+    k = sr.radius / sh.radius
+    M = np.diag([k, k, k, 1.0, 1.0, 1.0, k])
+    motion = np.linalg.lstsq(sh.model(), Jh @ S_h, rcond=None)[0]
+    S_r = np.linalg.lstsq(Jr, sr.model() @ M @ motion, rcond=None)[0]
+    return SynergyMapping(S_r, sh, sr, k, Jh, Jr)
