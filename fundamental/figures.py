@@ -443,3 +443,77 @@ def _planar_snapshots(ax, eqs, equilibria, plt):
         ax.plot([c[0], tip[0]], [c[1], tip[1]], color="tab:red", alpha=alpha)
     ax.set_aspect("equal")
     ax.set(title="start, middle, end (red: the object's x axis)")
+
+
+# -- hands, objects and forces in 3-D --------------------------------------------------------------
+def _object_wireframe(ax, obj, shape, centre):
+    """A primitive object (``robots.objects``) or the grasp's ``object_shape`` as a wireframe."""
+    kind = type(obj).__name__ if obj is not None else (shape[0].capitalize() if shape else None)
+    pose = obj.pose if obj is not None else K.pose(None, centre)
+    a, b = np.mgrid[0:2 * np.pi:24j, 0:np.pi:12j]
+    if kind == "Sphere":
+        r = obj.radius if obj is not None else shape[1]
+        local = np.stack([r * np.cos(a) * np.sin(b), r * np.sin(a) * np.sin(b), r * np.cos(b)])
+    elif kind == "Cylinder":
+        t, z = np.mgrid[0:2 * np.pi:24j, -0.5:0.5:6j]
+        local = np.stack([obj.radius * np.cos(t), obj.radius * np.sin(t), obj.height * z])
+    elif kind == "Box":
+        corners = np.array([[x, y, z] for x in (-.5, .5) for y in (-.5, .5) for z in (-.5, .5)]) * obj.size
+        world = corners @ pose[:3, :3].T + pose[:3, 3]
+        for i, j in [(0, 1), (0, 2), (0, 4), (1, 3), (1, 5), (2, 3), (2, 6), (3, 7), (4, 5), (4, 6), (5, 7), (6, 7)]:
+            ax.plot(*world[[i, j]].T, color="0.6", lw=1)
+        return world
+    else:
+        return np.zeros((0, 3))
+    world = np.einsum("ij,jkl->ikl", pose[:3, :3], local) + pose[:3, 3][:, None, None]
+    ax.plot_wireframe(world[0], world[1], world[2], color="0.7", lw=0.5, label="object")
+    return world.reshape(3, -1).T
+
+
+def _finger_points(grasp) -> list:
+    """Each finger's link points at the grasp's reference posture (palm frame)."""
+    chains = getattr(grasp.hand, "chains", None)
+    if chains is not None and all(c.points is not None for c in chains):
+        out = []
+        for c in chains:
+            g, pts = np.eye(4), []
+            for joint, qk, p in zip(c.joints, c.q_ref, c.points[:-1], strict=True):
+                pts.append((g @ np.append(p, 1.0))[:3])
+                g = g @ K.exp_twist(joint.screw(grasp.planar), qk)
+            pts.append((g @ np.append(c.points[-1], 1.0))[:3])
+            out.append(np.array(pts))
+        return out
+    if hasattr(grasp.hand, "chain_points"):
+        return [grasp.hand.chain_points(ct) for ct in grasp.contacts]
+    return []
+
+
+def hand_figure(grasp, path, obj=None, forces=None, title=None):
+    """A spatial grasp in 3-D, equal aspect: the fingers' links, the object (a primitive of
+    ``robots.objects`` or the grasp's sphere), the contact points and the contact forces (``forces``,
+    hand on object in the contact frames; default the preload), labelled."""
+    plt = pyplot()
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    centre = np.asarray(grasp.object_position, dtype=float)
+    drawn = [centre[None]]
+    drawn.append(_object_wireframe(ax, obj, getattr(grasp, "object_shape", None), centre))
+    for i, pts in enumerate(_finger_points(grasp)):
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color="tab:blue", lw=3, ms=3,
+                label="fingers (links, joints)" if i == 0 else None)
+        drawn.append(pts)
+    f = grasp.preload_forces() if forces is None else np.asarray(forces, dtype=float)
+    frames = grasp._object_contact_frames()
+    size = max(float(np.ptp(np.vstack(drawn), axis=0).max()), 1e-3)
+    scale = 0.3 * size / max(float(np.abs(f).max()), 1e-12)
+    at = 0
+    for i, (B, g) in enumerate(zip(grasp.B, frames, strict=True)):
+        p, c = g[:3, 3], B.shape[1]
+        ax.scatter(*p, color="tab:red", s=25, label="contacts" if i == 0 else None)
+        w = g[:3, :3] @ (B @ f[at:at + c])[:3]
+        ax.quiver(*p, *(scale * w), color="tab:purple", label="contact forces (hand on object)" if i == 0 else None)
+        at += c
+    ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title=title or grasp.name)
+    _equal_3d(ax, np.vstack(drawn))
+    ax.legend(loc="upper left", fontsize=7)
+    save(fig, path, dpi=120)

@@ -67,3 +67,16 @@ def test_the_three_fingered_gripper():
     g = SH.fingertip_sphere_grasp(SH.three_fingered_chains(np.array([0.6, 0.5, 0.0, 0.6, 0.5, 0.0, 0.6, 0.5])),
                                   "three-fingered")
     assert g.n_q == 8 and np.abs(g.grasp_matrix() @ g.preload_forces()).max() < 1e-12
+
+
+def test_the_hand_figure_draws_fingers_object_and_forces(tmp_path):
+    from fundamental.robots.objects import Box
+
+    g = F.examples.load("paradigmatic-hand")
+    for obj in (None, Box(pose=np.asarray(g.object_position), size=(0.03, 0.03, 0.05))):
+        out = tmp_path / f"hand-{obj is None}.png"
+        F.figures.hand_figure(g, out, obj=obj)
+        assert out.stat().st_size > 10_000
+    with pytest.raises(F.FundamentalError, match="symbolic link"):
+        (tmp_path / "link.png").symlink_to(tmp_path / "elsewhere.png")
+        F.figures.hand_figure(g, tmp_path / "link.png")
