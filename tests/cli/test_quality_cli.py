@@ -1,0 +1,26 @@
+"""``fundamental quality``: the indices and ellipsoids of an example, the antipodal precision grasp's
+epsilon by hand (1/3 at mu = 0.5: docs/theory/quality.md), bad input refused in one line."""
+
+import pytest
+
+from fundamental.cli import main
+
+
+def test_quality_prints_indices_and_ellipsoids(capsys):
+    assert main(["quality", "precision-grasp"]) == 0
+    out = capsys.readouterr().out
+    assert "epsilon                  0.333333" in out and "rigid-body kinematic ellipsoid" in out
+    assert "passive force ellipsoid" in out
+    assert main(["quality", "paradigmatic-hand", "--index", "isotropy,epsilon", "--facets", "6"]) == 0
+    assert "isotropy" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["quality", "precision-grasp", "--index", "grip"], "--index: unknown 'grip'"),
+    (["quality", "precision-grasp", "--mu", "-1"], "--mu: a finite, non-negative"),
+    (["quality", "precision-grasp", "--facets", "2"], "a pyramid facet count"),
+])
+def test_bad_quality_input(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
