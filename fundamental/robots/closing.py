@@ -59,7 +59,7 @@ class Closure:
         if len(self.contacts) < 2:
             raise ModelError(f"{name}: the hand closed with {len(self.contacts)} contact(s) "
                              f"({[c.finger for c in self.contacts]}); a grasp needs at least two")
-        frames = [_frame_with_z(-c.normal) for c in self.contacts]
+        frames = [K.frame_with_z(-c.normal) for c in self.contacts]
         centre = self.obj.centre
         if isinstance(self.hand, ChainSet):
             chains = self.hand.at(self.q).chains
@@ -77,20 +77,12 @@ class Closure:
                                            strict=True)]
             g = Grasp(None, contacts, object_position=tuple(centre), joint_stiffness=k_q, synergies=synergies,
                       synergy_stiffness=k_sigma if synergies is not None else None, name=name, hand=hand)
-        _squeeze(g, squeeze)
+        g.squeeze(squeeze)
         g.object_shape = _shape(self.obj, self.planar)
         return g
 
     def _finger(self, name) -> Finger:
         return next(f for f in self.fingers if f.name == name)
-
-
-def _frame_with_z(n) -> np.ndarray:
-    z = np.asarray(n, dtype=float) / np.linalg.norm(n)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
 
 
 def _shape(obj, planar):
@@ -99,22 +91,6 @@ def _shape(obj, planar):
     if isinstance(obj, Sphere):
         return ("circle" if planar else "sphere", obj.radius)
     return (type(obj).__name__.lower(), obj.size)
-
-
-def _squeeze(g: Grasp, squeeze: float):
-    """The preload: the internal force nearest to ``squeeze`` along each inward normal."""
-    G = g.grasp_matrix()
-    target = np.concatenate([squeeze * n[np.argmax(B, axis=0)] for B, n in zip(g.B, _normals(g), strict=True)])
-    internal = target - np.linalg.pinv(G) @ (G @ target)
-    at = 0
-    for ct, B in zip(g.contacts, g.B, strict=True):
-        ct.preload = tuple(internal[at:at + B.shape[1]])
-        at += B.shape[1]
-
-
-def _normals(g):
-    """Inward normals in contact-frame coordinates: the frames' normal axes, built that way."""
-    return [np.eye(3)[1 if g.planar else 2] for _ in g.contacts]
 
 
 def _link_frame(hand, finger: Finger, link: int) -> str:

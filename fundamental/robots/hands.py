@@ -323,6 +323,18 @@ class Grasp:
         Js[:, idx] = cols
         return Js
 
+    def squeeze(self, squeeze: float = 1.0):
+        """Set the preload to the internal force (G f = 0) nearest to ``squeeze`` along each
+        contact frame's normal axis (z; y in the plane)."""
+        G = self.grasp_matrix()
+        axis = 1 if self.planar else 2
+        target = np.concatenate([squeeze * (np.argmax(B, axis=0) == axis) for B in self.B])
+        internal = target - np.linalg.pinv(G) @ (G @ target)
+        at = 0
+        for ct, B in zip(self.contacts, self.B, strict=True):
+            ct.preload = tuple(internal[at:at + B.shape[1]])
+            at += B.shape[1]
+
     def inward_normals(self) -> list:
         """Per contact: the inward surface normal in its contact frame's coordinates (3-vector):
         towards the centre of a circle or sphere object (``object_shape``), else the frame's normal

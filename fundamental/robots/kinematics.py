@@ -112,4 +112,14 @@ def jacobian_derivative_transpose(columns: np.ndarray, wrench: np.ndarray) -> np
     return out
 
 
+def frame_with_z(n) -> np.ndarray:
+    """A rotation whose z axis is the unit vector along n (x completes it deterministically): a
+    contact frame from its normal."""
+    z = np.asarray(n, dtype=float) / np.linalg.norm(n)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
 PLANAR = np.eye(6)[:, [0, 1, 5]]  # (v_x, v_y, w_z) -> a planar twist in space

@@ -8,6 +8,7 @@ from .. import models
 from ..analysis.synergies import adaptive_maps
 from ..core.tolerance import numeric_rank
 from ..errors import ModelError
+from ..robots import kinematics as K
 from ..robots.hands import Chain, Grasp, GraspContact, Joint, revolute
 from ..robots.urdf import UrdfHand
 from ..robots.vsa import VariableStiffness
@@ -114,15 +115,6 @@ def active_surface_gripper(belts="all", k_belt=10.0, synergies=None) -> Grasp:
 ALLEGRO_TIPS = ("link_3.0_tip", "link_7.0_tip", "link_11.0_tip", "link_15.0_tip")  # index, middle, ring, thumb
 
 
-def _frame_with_z(n) -> np.ndarray:
-    """A rotation whose z axis is the unit vector n (x completes it deterministically)."""
-    z = np.asarray(n, dtype=float) / np.linalg.norm(n)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
-
-
 def allegro_synergies(hand) -> np.ndarray:
     """Two postural synergies for the Allegro hand (our choice): S1 closes the fingers (the
     three flexion joints of index, middle and ring) and the thumb's two distal joints; S2
@@ -166,16 +158,12 @@ def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0
     hand = UrdfHand(robot=robot, q_ref=q)
     points = np.array([hand.frame_pose(n)[:3, 3] for n in tips])
     centre = points.mean(axis=0)
-    frames = [_frame_with_z(centre - p) for p in points]
+    frames = [K.frame_with_z(centre - p) for p in points]
     contacts = [GraspContact(n, frame=R, model="hard_finger", stiffness=k_c) for n, R in zip(tips, frames, strict=True)]
     S = allegro_synergies(hand) if isinstance(synergies, str) and synergies == "two" else synergies
     g = Grasp(None, contacts, object_position=tuple(centre), joint_stiffness=k_q, synergies=S,
               synergy_stiffness=k_sigma if S is not None else None, name="allegro-sphere", hand=hand)
-    G = g.grasp_matrix()
-    target = np.tile([0.0, 0.0, squeeze], len(tips))
-    internal = target - np.linalg.pinv(G) @ (G @ target)  # projection onto ker G
-    for ct, f in zip(g.contacts, internal.reshape(-1, 3), strict=True):
-        ct.preload = tuple(f)
+    g.squeeze(squeeze)
     g.object_shape = ("sphere", float(np.linalg.norm(points - centre, axis=1).mean()))
     return g
 

@@ -92,14 +92,6 @@ def _tip(chain) -> np.ndarray:
     return (g @ np.append(chain.points[-1], 1.0))[:3]
 
 
-def _frame_with_z(n) -> np.ndarray:
-    z = np.asarray(n, dtype=float) / np.linalg.norm(n)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
-
-
 def fingertip_sphere_grasp(chains, name, k_c=1000.0, k_q=1.0, synergies=None, k_sigma=1.0,
                            squeeze=1.0) -> Grasp:
     """Hard-finger contacts at the fingertips on the sphere centred at their centroid (its radius
@@ -107,15 +99,11 @@ def fingertip_sphere_grasp(chains, name, k_c=1000.0, k_q=1.0, synergies=None, k_
     nearest to ``squeeze`` along each normal."""
     tips = [_tip(c) for c in chains]
     centre = np.mean(tips, axis=0)
-    contacts = [GraspContact(c.name, len(c.joints) - 1, tuple(p), _frame_with_z(centre - p), "hard_finger", k_c)
+    contacts = [GraspContact(c.name, len(c.joints) - 1, tuple(p), K.frame_with_z(centre - p), "hard_finger", k_c)
                 for c, p in zip(chains, tips, strict=True)]
     g = Grasp(chains, contacts, object_position=tuple(centre), joint_stiffness=k_q, synergies=synergies,
               synergy_stiffness=k_sigma if synergies is not None else None, name=name)
-    G = g.grasp_matrix()
-    target = np.tile([0.0, 0.0, squeeze], len(chains))
-    internal = target - np.linalg.pinv(G) @ (G @ target)
-    for ct, f in zip(g.contacts, internal.reshape(-1, 3), strict=True):
-        ct.preload = tuple(f)
+    g.squeeze(squeeze)
     g.object_shape = ("sphere", float(np.mean([np.linalg.norm(p - centre) for p in tips])))
     return g
 
