@@ -1,17 +1,17 @@
 """Grasp quality indices (docs/theory/quality.md): from the grasp matrix, from the hand-object
 Jacobian, manipulability ellipsoids, and the grasp wrench space.
 
-Every index takes a grasp's G and J (numbers, planar or spatial) or the grasp itself:
+Every index takes a grasp's G and J (numbers, planar or spatial) or the grasp itself; the larger
+the better, but for the uniformity (best at 1):
 
-| index | formula | better | reference |
-|---|---|---|---|
-| ``min_singular_value_G`` | sigma_min(G) | larger | Li and Sastry 1988 |
-| ``isotropy`` | sigma_min(G) / sigma_max(G) | closer to 1 | Kim et al. 2001 |
-| ``manipulability_volume`` | sqrt(det(H_O H_O^T)), H_O = (G^+)^T J | larger | Yoshikawa 1985 |
-| ``singularity_distance`` | sigma_min(H_O) | larger | Shimoga 1996 |
-| ``uniformity`` | sigma_max(H_O) / sigma_min(H_O) | closer to 1 | Salisbury and Craig 1982 |
-| ``epsilon`` | radius of the largest ball about 0 in the grasp wrench space | larger | Ferrari and Canny 1992 |
-| ``wrench_volume`` | volume of the grasp wrench space | larger | Miller and Allen 1999 |
+* ``min_singular_value_G``: sigma_min(G) (Li and Sastry 1988);
+* ``isotropy``: sigma_min(G) / sigma_max(G), towards 1 (Kim et al. 2001);
+* ``manipulability_volume``: sqrt(det(H_O H_O^T)), H_O = (G^+)^T J (Yoshikawa 1985);
+* ``singularity_distance``: sigma_min(H_O) (Shimoga 1996);
+* ``uniformity``: sigma_max(H_O) / sigma_min(H_O), towards 1 (Salisbury and Craig 1982);
+* ``epsilon``: the radius of the largest ball about 0 in the grasp wrench space (Ferrari and
+  Canny 1992);
+* ``wrench_volume``: the volume of the grasp wrench space (Miller and Allen 1999);
 
 with G^+ = G^T (G G^T)^-1, so H_O = (G G^T)^-1 G J maps joint velocities to the object
 velocities that rigid contacts would impose (the definitions SynGrasp's quality functions use).
