@@ -1,6 +1,7 @@
 """Sample hands described by Denavit-Hartenberg tables (``robots.dh``): the 20-joint paradigmatic
-human hand with Santello's postural synergies, a three-fingered gripper, and the fingertip grasp
-of a sphere that makes each of them an example.
+human hand with Santello's postural synergies, a three-fingered gripper, a modular hand, and the
+fingertip grasp of a sphere that makes each of them an example. (The underactuated sample is
+``examples.softhand_like``: one tendon through every joint, adaptive synergies.)
 
 The paradigmatic hand has SynGrasp's dimensions (Gabiccini, Bicchi, Prattichizzo, Malvezzi,
 Autonomous Robots 2011): five fingers of four joints (thumb, index, middle, ring, little; each an
@@ -84,6 +85,24 @@ def three_fingered_chains(q_ref=None, radius=0.05, length=0.05) -> list:
         chains.append(dh(f"finger{k + 1}", rows, base=base, q_ref=q_ref[at:at + n]))
         at += n
     return chains
+
+
+def modular_chains(fingers: int = 3, modules: int = 3, length: float = 0.03, spacing: float = 0.04,
+                   q_ref=None) -> list:
+    """A modular hand (SynGrasp's modular hand, our layout): ``fingers`` identical fingers in a row
+    along x, ``spacing`` apart, each ``modules`` identical flexion modules of ``length`` about x,
+    pointing up (+z) at q = 0 and curling towards +y as they flex."""
+    if not (isinstance(fingers, int) and fingers >= 1 and isinstance(modules, int) and modules >= 1):
+        raise ModelError(f"modular hand: at least one finger of at least one module, got {fingers}, {modules}")
+    q_ref = np.zeros(fingers * modules) if q_ref is None else np.asarray(q_ref, dtype=float)
+    # the finger's frame: x (the links) up, z (the flexion axis) along -x
+    turn = np.array([[0.0, 0, -1, 0], [0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 1]])
+    out = []
+    for k in range(fingers):
+        frame = trans((k - (fingers - 1) / 2) * spacing) @ turn
+        out.append(dh(f"finger{k + 1}", [[0.0, length, 0.0, 0.0]] * modules, base=frame,
+                      q_ref=q_ref[k * modules:(k + 1) * modules]))
+    return out
 
 
 def _tip(chain) -> np.ndarray:

@@ -80,3 +80,17 @@ def test_the_hand_figure_draws_fingers_object_and_forces(tmp_path):
     with pytest.raises(F.FundamentalError, match="symbolic link"):
         (tmp_path / "link.png").symlink_to(tmp_path / "elsewhere.png")
         F.figures.hand_figure(g, tmp_path / "link.png")
+
+
+def test_the_modular_hand_and_the_underactuated_sample():
+    chains = SH.modular_chains(fingers=3, modules=4, length=0.02)
+    assert [len(c.joints) for c in chains] == [4, 4, 4]
+    for c in chains:  # identical modules: equal links, straight up at q = 0
+        p = np.array(c.points)
+        assert np.allclose(np.linalg.norm(np.diff(p, axis=0), axis=1), 0.02) and np.allclose(p[:, :2], p[0, :2])
+    flexed = SH.modular_chains(fingers=1, modules=2, length=1.0, q_ref=[np.pi / 2, 0.0])
+    assert np.allclose(SH._tip(flexed[0]), [0.0, 2.0, 0.0], atol=1e-12)  # curls towards +y
+    adaptive, _, _ = F.examples.softhand_like()
+    assert adaptive.levels == ["adaptive_synergy"]
+    with pytest.raises(ModelError, match="at least one finger"):
+        SH.modular_chains(fingers=0)
