@@ -3,6 +3,7 @@ docstrings, and the notebooks, executed at build time (they ship without outputs
 
     python docs/build.py [--out DIR]    # default docs/_build/html; open DIR/index.html
     python docs/build.py --no-execute   # the notebooks as they are (without outputs): quick
+    python docs/build.py --executed DIR # the notebooks as the tests executed them (.ci/run)
 
 Warnings are errors (a broken link, a docstring Sphinx cannot read, a notebook cell that
 fails). The sources are assembled in a temporary folder (docs/ and notebooks/ side by side), so
@@ -25,6 +26,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "docs" / "_build" / "html"), help="the HTML folder")
     ap.add_argument("--no-execute", action="store_true", help="do not run the notebooks (quick, no outputs)")
+    ap.add_argument("--executed", metavar="DIR", help="take the notebooks from DIR, executed by tests/test_notebooks.py "
+                                                       "(FUNDAMENTAL_EXECUTED_NOTEBOOKS), instead of running them again")
     args = ap.parse_args(argv)
     out = Path(args.out)
     if out.is_symlink():
@@ -36,7 +39,15 @@ def main(argv=None) -> int:
         src = Path(tmp) / "src"
         shutil.copytree(ROOT / "docs", src, ignore=shutil.ignore_patterns("_build"))
         shutil.copytree(ROOT / "notebooks", src / "notebooks", ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
-        options = ["-D", "nb_execution_mode=off"] if args.no_execute else []
+        if args.executed:  # every notebook must have been executed: none is shown without outputs
+            names = sorted(p.name for p in (ROOT / "notebooks").glob("*.ipynb"))
+            missing = [n for n in names if not (Path(args.executed) / n).is_file()]
+            if missing:
+                print(f"--executed {args.executed}: no executed copy of {missing}", file=sys.stderr)
+                return 2
+            for n in names:
+                shutil.copyfile(Path(args.executed) / n, src / "notebooks" / n)
+        options = ["-D", "nb_execution_mode=off"] if args.no_execute or args.executed else []
         return build_main(["-W", "--keep-going", "-q", "-b", "html", "-d", str(Path(tmp) / "doctrees"),
                            *options, str(src), str(out)])
 

@@ -1,5 +1,9 @@
-"""Every notebook in notebooks/ runs top to bottom without an error."""
+"""Every notebook in notebooks/ runs top to bottom without an error. With
+FUNDAMENTAL_EXECUTED_NOTEBOOKS set to a folder, the executed notebooks are written there, so that
+the documentation build (``docs/build.py --executed DIR``, as .ci/run does) shows these outputs
+instead of running every notebook a second time."""
 
+import os
 from pathlib import Path
 
 import nbformat
@@ -18,6 +22,9 @@ def test_notebook_runs(path, tmp_path):
     latex = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
              if "data" in o and "text/latex" in o["data"]]
     assert latex, "the canonical form and the system render as LaTeX"
+    keep = os.environ.get("FUNDAMENTAL_EXECUTED_NOTEBOOKS")
+    if keep:
+        nbformat.write(nb, Path(keep) / path.name)
 
 
 def test_there_are_notebooks():
