@@ -289,13 +289,18 @@ class EquilibriumEquations:
             sigma = sigma + dz[at:at + self.n_s]
         return dataclasses.replace(eq, pose=pose, q=q, sigma=sigma)
 
-    def displacement(self, eq: Equilibrium) -> np.ndarray:
-        """u: the object's body twist from the reference pose (log of g_ref^-1 g)."""
+    def twist(self, g_from, g_to) -> np.ndarray:
+        """The object's body twist from pose g_from to pose g_to (log of g_from^-1 g_to; its
+        (x, y, angle) part in the plane)."""
         import pinocchio as pin
 
-        rel = K.inverse(self.pose_ref) @ eq.pose
+        rel = K.inverse(g_from) @ g_to
         xi = pin.log6(pin.SE3(rel[:3, :3], rel[:3, 3])).vector
         return K.PLANAR.T @ xi if self.planar else xi
+
+    def displacement(self, eq: Equilibrium) -> np.ndarray:
+        """u: the object's body twist from the reference pose."""
+        return self.twist(self.pose_ref, eq.pose)
 
     def coordinates(self, eq: Equilibrium) -> np.ndarray:
         """The unknowns of a state as one vector: u (from the reference), q - q_ref, sigma."""

@@ -150,18 +150,16 @@ def _split(g):
 
 
 def _hold(eqs, pose, start, controls, tol, max_iterations, forces=None) -> Equilibrium:
-    from ..robots import kinematics as K
-
     tol = tolerance(eqs, tol)
     names = [n for n, _ in eqs.inputs]
     controls = controls or [n for n in names if n != "w_e"]
     cols = _columns(eqs, controls)
-    target_inv = K.inverse(np.asarray(pose, dtype=float))
+    target = np.asarray(pose, dtype=float)
     eq, history = start, []
     n_z = eqs.n_unknowns
     for _ in range(max_iterations + 1):
         v = eqs.evaluate(eq)
-        err = _pose_error(eqs, target_inv @ eq.pose)
+        err = eqs.twist(target, eq.pose)  # from the target to the current pose: first order is enough
         res = max(float(np.abs(v["r"]).max()), float(np.abs(err).max()) * _scale(eqs))
         history.append(res)
         if res <= tol:
@@ -193,16 +191,6 @@ def _constrained_step(H, h, soft=None) -> np.ndarray:
     small = 1e-6 * np.abs(F).max(initial=1.0)
     y = -np.linalg.lstsq(np.vstack([F @ N, small * N]), np.concatenate([F @ s + e, small * s]), rcond=None)[0]
     return s + N @ y
-
-
-def _pose_error(eqs, rel) -> np.ndarray:
-    """The body twist from the target pose to the current one (first order: enough for Newton)."""
-    import pinocchio as pin
-
-    from ..robots import kinematics as K
-
-    xi = pin.log6(pin.SE3(rel[:3, :3], rel[:3, 3])).vector
-    return K.PLANAR.T @ xi if eqs.planar else xi
 
 
 def _scale(eqs) -> float:

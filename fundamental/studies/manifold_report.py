@@ -11,7 +11,6 @@ import numpy as np
 from .. import figures
 from ..errors import ParameterError
 from ..manifold import EquilibriumEquations, plan, regulate, solve, trace
-from ..robots import kinematics as K
 from ..robots.hands import rot_z
 from . import examples
 
@@ -103,7 +102,7 @@ def plan_report(eqs: EquilibriumEquations, goal: np.ndarray, friction, seed: int
                 out: Path | None) -> str:
     """An OMPL plan to the goal pose: its states, residuals and friction margins."""
     res = plan(eqs, goal, friction=friction, seed=seed, time_limit=time_limit)
-    lines = [f"{eqs.grasp.name}: planned motion of the object to u = {_vec(_twist(eqs, goal))} "
+    lines = [f"{eqs.grasp.name}: planned motion of the object to u = {_vec(eqs.twist(eqs.pose_ref, goal))} "
              f"(body twist from the reference)",
              f"OMPL: {res.status} in {res.seconds:.2f} s (seed {seed}), {len(res.equilibria)} states"]
     if res.equilibria:
@@ -115,11 +114,3 @@ def plan_report(eqs: EquilibriumEquations, goal: np.ndarray, friction, seed: int
             figures.manifold_plan(eqs, res, out / "plan.png")
             lines.append(f"wrote {out / 'plan.png'}")
     return "\n".join(lines)
-
-
-def _twist(eqs, g):
-    import pinocchio as pin
-
-    rel = K.inverse(eqs.pose_ref) @ g
-    xi = pin.log6(pin.SE3(rel[:3, :3], rel[:3, 3])).vector
-    return K.PLANAR.T @ xi if eqs.planar else xi
