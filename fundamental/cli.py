@@ -26,7 +26,6 @@ Exit codes: 0 success, 1 a comparison above its tolerance, 2 bad input.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import textwrap
 from pathlib import Path
@@ -125,39 +124,14 @@ def _system(args):
 
 
 def _target(path: str, flag: str, force: bool = False) -> Path | None:
-    """Where a --latex / --markdown / --plot file goes, checked before any work: None for "-"
-    (standard output); refused if its folder is missing or not writable, if it is a link, a
-    folder, or an existing file (unless --force)."""
-    if path == "-":
-        return None
-    p = Path(path)
-    if p.is_symlink() or p.is_dir():
-        raise FundamentalError(f"{flag} {path}: is a {'link' if p.is_symlink() else 'folder'}; give a file path")
-    if not p.parent.is_dir():
-        raise FundamentalError(f"{flag} {path}: the folder {p.parent} does not exist")
-    if not os.access(p.parent, os.W_OK):
-        raise FundamentalError(f"{flag} {path}: the folder {p.parent} is not writable")
-    if p.exists() and not force:
-        raise FundamentalError(f"{flag} {path}: the file exists; remove it or pass --force")
-    return p
+    """Where a --latex / --markdown / --plot file goes, checked before any work (``files.target``):
+    None for "-" (standard output)."""
+    return None if path == "-" else files.target(path, flag, force)
 
 
 def _out_dir(path: str | None, flag: str = "--out", force: bool = False) -> Path | None:
-    """A report folder, checked before any work: refused if it is a link or not a folder, if it
-    exists and is not empty (unless --force), or if its parent is not writable."""
-    if path is None:
-        return None
-    p = Path(path)
-    if p.is_symlink():
-        raise FundamentalError(f"{flag} {path}: is a symbolic link; give the real folder")
-    if p.exists() and not p.is_dir():
-        raise FundamentalError(f"{flag} {path}: exists and is not a folder")
-    if p.exists() and any(p.iterdir()) and not force:
-        raise FundamentalError(f"{flag} {path}: the folder is not empty; choose an empty or new one, or pass --force")
-    parent = p if p.exists() else next((q for q in p.parents if q.exists()), Path("."))
-    if not os.access(parent, os.W_OK):
-        raise FundamentalError(f"{flag} {path}: {parent} is not writable")
-    return p
+    """A report folder, checked before any work (``files.out_folder``)."""
+    return None if path is None else files.out_folder(path, flag, force)
 
 
 def _plot(args) -> Path | None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
+from .. import checks
 from ..errors import ParameterError
 from .sizes import shape_of, size_values
 from .tolerance import SYMMETRY_RTOL, TINY
@@ -77,31 +78,16 @@ def check_values(name: str, a: np.ndarray, spd: bool):
         check_spd(name, a)
 
 
-def check_count(value, what: str, least: int = 1, types=(int, np.integer)) -> int:
-    """``value`` as a count of at least ``least`` (1: positive, 0: non-negative), an instance of
-    ``types`` and never a bool.
-
-    Raises:
-        ParameterError: naming ``what``.
-    """
-    if isinstance(value, bool) or not isinstance(value, types) or value < least:
-        kind = "a positive" if least == 1 else "a non-negative" if least == 0 else f"an at least {least}"
-        raise ParameterError(f"{what} must be {kind} integer, got {value!r}")
-    return int(value)
+def check_count(value, what: str, least: int = 1, types=(int, np.integer), most: int = checks.MAX_COUNT) -> int:
+    """``value`` as a count from ``least`` to ``most`` (``fundamental.checks.count``; ``types``
+    is kept for callers that pass it: floats and booleans are never counts)."""
+    return checks.count(value, what, least=least, most=most)
 
 
 def real_array(value, what: str) -> np.ndarray:
-    """A float array from numbers only: booleans, complex numbers, text and objects are refused
-    (numpy would turn True into 1.0, or drop an imaginary part, without a word)."""
-    try:
-        a = np.asarray(value)
-    except ValueError:  # a ragged nesting of lists
-        raise ParameterError(f"{what}: expected a rectangular array of real numbers (rows of equal length)") from None
-    if a.dtype.kind not in "iuf":
-        kind = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "bytes", "O": "objects"}.get(a.dtype.kind,
-                                                                                                       str(a.dtype))
-        raise ParameterError(f"{what}: expected real numbers, got {kind} (dtype {a.dtype})")
-    return a.astype(float)
+    """A float array from real numbers only (``fundamental.checks.real_array``, non-finite values
+    allowed: callers check them with the block named)."""
+    return checks.real_array(value, what, finite=False)
 
 
 def stiffness_matrix(value, n: int, what: str) -> np.ndarray:

@@ -1,0 +1,229 @@
+"""The one vocabulary of input checks: every public function and every command-line flag passes
+its arguments through these before any work.
+
+Each check returns the value in the form the toolkit uses (a float array, a float, an int, a
+``Path``) or raises a ``ParameterError`` whose message starts with the parameter's name (a
+Python argument such as ``mu`` or a flag such as ``--mu``) and says what was expected and what
+was given, with shapes. Nothing is converted silently: booleans are not numbers, complex numbers
+are not real, text is not a number, and nothing is broadcast or truncated.
+
+Writing paths are checked by ``fundamental.files`` (the one writer), which builds on these.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import os
+import re
+import stat
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ParameterError
+
+#: the longest count any loop or allocation of the toolkit accepts unless a check says less:
+#: beyond it a run would not end or not fit in memory on any machine this runs on
+MAX_COUNT = 10**9
+#: C identifiers the toolkit writes (evaluator names, file stems) stay well under file-name limits
+MAX_IDENTIFIER = 64
+MAX_FILE_NAME = 255  # bytes: the limit of every common file system
+IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+
+_KINDS = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "bytes", "O": "objects", "M": "dates",
+          "m": "time spans", "V": "raw records"}
+
+
+def _shown(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def real_array(value, name: str, shape=None, finite: bool = True, ndim=None) -> np.ndarray:
+    """``value`` as a float array of real numbers.
+
+    Args:
+        value: nested sequences or an array of real numbers (ints or floats).
+        name: the parameter's name, for the message.
+        shape: the expected shape, a tuple whose entries are ints or None (any length); None
+            checks no shape.
+        finite: refuse NaN and infinities.
+        ndim: the expected number of dimensions, or a tuple of allowed ones (when ``shape`` is
+            not given).
+
+    Raises:
+        ParameterError: booleans, complex numbers, text, objects or a ragged nesting; a shape
+            other than ``shape``; a non-finite entry (naming its index).
+    """
+    if isinstance(value, (str, bytes)):
+        raise ParameterError(f"{name}: expected real numbers, got text {_shown(value)}")
+    try:
+        a = np.asarray(value)
+    except (ValueError, TypeError):  # a ragged nesting of lists
+        raise ParameterError(f"{name}: expected a rectangular array of real numbers (rows of equal length)") from None
+    if a.dtype.kind not in "iuf":
+        kind = _KINDS.get(a.dtype.kind, str(a.dtype))
+        raise ParameterError(f"{name}: expected real numbers, got {kind} (dtype {a.dtype})")
+    a = a.astype(float)
+    if shape is not None:
+        shape = tuple(shape)
+        if a.ndim != len(shape) or any(s is not None and s != n for s, n in zip(shape, a.shape, strict=True)):
+            want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
+            raise ParameterError(f"{name}: expected shape {want}, got {a.shape}")
+    elif ndim is not None:
+        allowed = (ndim,) if isinstance(ndim, int) else tuple(ndim)
+        if a.ndim not in allowed:
+            raise ParameterError(f"{name}: expected an array of {' or '.join(map(str, allowed))} dimensions, "
+                                 f"got shape {a.shape}")
+    if finite and not np.all(np.isfinite(a)):
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+        raise ParameterError(f"{name}: non-finite value {a[bad]} at index {bad}")
+    return a
+
+
+def real_scalar(value, name: str, low=None, high=None, low_open: bool = False, high_open: bool = False,
+                finite: bool = True) -> float:
+    """``value`` as a float in [low, high] (an open end with ``low_open`` / ``high_open``).
+
+    Raises:
+        ParameterError: a bool, a complex number, text, an array, NaN or infinity (unless
+            ``finite=False``), or a value outside the range.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+        raise ParameterError(f"{name}: expected a real number, got {type(value).__name__} {_shown(value)}")
+    x = float(value)
+    if math.isnan(x) or (finite and math.isinf(x)):
+        raise ParameterError(f"{name}: expected a finite number, got {x}")
+    below = low is not None and (x <= low if low_open else x < low)
+    above = high is not None and (x >= high if high_open else x > high)
+    if below or above:
+        lo = "-inf" if low is None else f"{low:g}"
+        hi = "inf" if high is None else f"{high:g}"
+        interval = f"{'(' if low_open or low is None else '['}{lo}, {hi}{')' if high_open or high is None else ']'}"
+        raise ParameterError(f"{name}: expected a number in {interval}, got {x:g}")
+    return x
+
+
+def positive(value, name: str, high=None) -> float:
+    """A finite number > 0 (a stiffness, a size, a step), at most ``high``."""
+    return real_scalar(value, name, low=0.0, low_open=True, high=high)
+
+
+def count(value, name: str, least: int = 1, most: int = MAX_COUNT) -> int:
+    """``value`` as an int in [least, most]; a bool, a float (even 3.0) or text is refused.
+
+    Raises:
+        ParameterError: naming ``name``, the bounds and the value.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ParameterError(f"{name}: expected an integer, got {type(value).__name__} {_shown(value)}")
+    n = int(value)
+    if n < least or n > most:
+        raise ParameterError(f"{name}: expected an integer from {least} to {most}, got {n}")
+    return n
+
+
+def flag(value, name: str) -> bool:
+    """``value`` as a bool: True or False only (1, 'yes' and None are refused)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name}: expected True or False, got {type(value).__name__} {_shown(value)}")
+    return bool(value)
+
+
+def text(value, name: str, max_len: int = 4096) -> str:
+    """``value`` as a non-empty string of at most ``max_len`` characters, without NUL bytes."""
+    if not isinstance(value, str):
+        raise ParameterError(f"{name}: expected text, got {type(value).__name__} {_shown(value)}")
+    if not value.strip():
+        raise ParameterError(f"{name}: empty")
+    if len(value) > max_len or "\0" in value:
+        raise ParameterError(f"{name}: expected at most {max_len} characters without NUL bytes, got {len(value)}")
+    return value
+
+
+def choice(value, name: str, known) -> str:
+    """``value`` if it is one of ``known``; else an error listing them, with the closest."""
+    import difflib
+
+    known = list(known)
+    if not isinstance(value, str) or value not in known:
+        close = difflib.get_close_matches(value, known, n=3) if isinstance(value, str) else []
+        raise ParameterError(f"{name}: unknown {_shown(value)}; known: {sorted(known)}"
+                             + (f" (closest: {close})" if close else ""))
+    return value
+
+
+def identifier(value, name: str, max_len: int = MAX_IDENTIFIER) -> str:
+    """A C identifier (a letter, then letters, digits, underscores) of at most ``max_len``."""
+    if not isinstance(value, str) or not IDENTIFIER.match(value) or len(value) > max_len:
+        raise ParameterError(f"{name}: expected a C identifier (a letter, then letters, digits or _) of at most "
+                             f"{max_len} characters, got {_shown(value)}")
+    return value
+
+
+def file_name(value, name: str) -> str:
+    """A plain file name: no folder separator, not '.' or '..', at most 255 bytes."""
+    if (not isinstance(value, str) or not value or "/" in value or "\0" in value or value in (".", "..")
+            or (os.sep != "/" and os.sep in value) or len(value.encode()) > MAX_FILE_NAME):
+        raise ParameterError(f"{name}: expected a plain file name of at most {MAX_FILE_NAME} bytes, "
+                             f"got {_shown(value)}")
+    return value
+
+
+def path_text(value, name: str) -> Path:
+    """``value`` (a str or an ``os.PathLike``) as a ``Path``; empty text and NUL bytes are refused."""
+    if isinstance(value, bytes) or not isinstance(value, (str, os.PathLike)):
+        raise ParameterError(f"{name}: expected a path, got {type(value).__name__} {_shown(value)}")
+    s = os.fspath(value)
+    if not isinstance(s, str) or not s.strip() or "\0" in s:
+        raise ParameterError(f"{name}: expected a path, got {_shown(value)}")
+    return Path(s)
+
+
+def _kind(mode: int) -> str:
+    for test, what in ((stat.S_ISDIR, "a folder"), (stat.S_ISREG, "a file"), (stat.S_ISLNK, "a symbolic link"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return what
+    return "a special file"
+
+
+def kind_of(path: Path) -> str | None:
+    """What ``path`` is, not following a link ('a file', 'a folder', 'a symbolic link', 'a FIFO',
+    ...), or None if it does not exist."""
+    try:
+        return _kind(os.lstat(path).st_mode)
+    except FileNotFoundError:
+        return None
+    except OSError as e:
+        raise ParameterError(f"{path}: {e.strerror}") from None
+
+
+def reading_file(value, name: str, max_bytes: int = 1 << 30) -> Path:
+    """A file to read: it exists and is a regular file (a link to one is read, a device, FIFO or
+    folder is refused), readable, at most ``max_bytes``."""
+    p = path_text(value, name)
+    try:
+        st = os.stat(p)
+    except OSError as e:
+        raise ParameterError(f"{name} {p}: {e.strerror.lower() if e.strerror else 'cannot be read'}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ParameterError(f"{name} {p}: is {_kind(st.st_mode)}, not a file")
+    if st.st_size > max_bytes:
+        raise ParameterError(f"{name} {p}: {st.st_size} bytes, more than the {max_bytes} this reads")
+    if not os.access(p, os.R_OK):
+        raise ParameterError(f"{name} {p}: not readable")
+    return p
+
+
+def reading_folder(value, name: str) -> Path:
+    """A folder to read from: it exists and is a folder (not a link to one)."""
+    p = path_text(value, name)
+    kind = kind_of(p)
+    if kind is None:
+        raise ParameterError(f"{name} {p}: does not exist")
+    if kind != "a folder":
+        raise ParameterError(f"{name} {p}: is {kind}, not a folder")
+    return p
