@@ -117,6 +117,8 @@ def folder(path, name: str = "folder") -> Path:
         kind = kind_of(q)
         if kind != "a folder" and (q in missing or q == p or q == existing):
             raise FundamentalError(f"{name} {p}: {q} is {kind}; refusing to write through it")
+    if str(p.parent) not in ("", ".") and kind_of(p.parent) != "a folder":
+        raise FundamentalError(f"{name} {p}: {p.parent} is {kind_of(p.parent)}; refusing to write through it")
     return p
 
 
