@@ -58,8 +58,8 @@ def test_compare_fails_above_its_tolerance(capsys):
     (["compare", "grasp", "--sizes", "n_c=9,n_x=2"], "unknown size(s) ['n_x']"),
     (["compare", "grasp", "--sizes", "n_c=nine"], "expected name=positive-integer"),
     (["compare", "grasp", "--sizes", "n_w=3"], "n_w is fixed to 6"),
-    (["compare", "grasp", "--random", "0"], "argument --random: expected a positive integer"),
-    (["compare", "grasp", "--tol", "-1"], "argument --tol: expected a relative tolerance strictly between 0 and 1"),
+    (["compare", "grasp", "--random", "0"], "argument --random: expected an integer from 1 to 1000000, got 0"),
+    (["compare", "grasp", "--tol", "-1"], "argument --tol: expected a number in (0, 1), got -1"),
     (["derive", "grasp", "--inputs", "u,q"], "total size"),
 ])
 def test_bad_input_exits_2_with_a_message(argv, message, capsys):

@@ -29,15 +29,15 @@ def test_path_regulation_and_plan_write_their_figures(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["manifold", "precision-grasp", "path", "--friction", "-1"], "--friction: a positive friction coefficient"),
+    (["manifold", "precision-grasp", "path", "--friction", "-1"], "argument --friction: expected a number in (0, 10], got -1"),
     (["manifold", "precision-grasp", "equilibrium", "--set", "sigma_r=0.1"], "unknown input 'sigma_r'"),
     (["manifold", "precision-grasp", "equilibrium", "--set", "q_r=0.1,x"], "--set q_r: expected comma-separated"),
     (["manifold", "precision-grasp", "path", "--rotate", "0.2"], "--rotate: not an option of manifold path"),
-    (["manifold", "precision-grasp", "regulation", "--scale", "0"], "--scale: a positive factor"),
+    (["manifold", "precision-grasp", "regulation", "--scale", "0"], "argument --scale: expected a number in (0, 1e+06], got 0"),
     (["manifold", "precision-grasp", "regulation", "--scale", "0.5", "--eigenvalues", "0.1"], "give one kind"),
     (["manifold", "precision-grasp", "regulation", "--entries", "0;1"], "groups of 2 numbers"),
     (["manifold", "precision-grasp", "regulation", "--directions", "1,0,0"], "give the target compliances"),
-    (["manifold", "precision-grasp", "plan", "--seed", "0"], "an integer seed from 1"),
+    (["manifold", "precision-grasp", "plan", "--seed", "0"], "argument --seed: expected an integer from 1 to 4294967295, got 0"),
     (["manifold", "precision-grasp", "plan", "--move", "0,0,0"], "--move: 2 values"),
     (["manifold", "precision-grasp", "plan", "--rotate", "1.2", "--move", "0,0"], "no equilibrium holds the object"),
     (["manifold", "no-such-grasp", "plan"], "invalid choice"),

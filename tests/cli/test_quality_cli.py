@@ -17,8 +17,8 @@ def test_quality_prints_indices_and_ellipsoids(capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["quality", "precision-grasp", "--index", "grip"], "--index: unknown 'grip'"),
-    (["quality", "precision-grasp", "--mu", "-1"], "--mu: a finite, non-negative"),
-    (["quality", "precision-grasp", "--facets", "2"], "a pyramid facet count"),
+    (["quality", "precision-grasp", "--mu", "-1"], "argument --mu: expected a number in [0, 10], got -1"),
+    (["quality", "precision-grasp", "--facets", "2"], "argument --facets: expected an integer from 3 to 64, got 2"),
 ])
 def test_bad_quality_input(argv, message, capsys):
     assert main(argv) == 2

@@ -1,0 +1,223 @@
+"""What the subcommands share: the argument parser class, argument types built on the one
+vocabulary of checks (``fundamental.checks``), the model flags, and the checked targets of the
+one writer (``fundamental.files``)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .. import checks, files, models
+from ..analysis.verification import compare, default_sizes
+from ..canonical import canonical_form
+from ..errors import FundamentalError, ParameterError
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, with a bad argument reported as one line (no usage block) and exit code 2."""
+
+    def error(self, message):
+        """Exit 2 with one line."""
+        self.exit(2, f"error: {message}\n")
+
+
+def typed(kind, check, what: str):
+    """An argparse type: ``kind`` of the text (int or float), then ``check(value, name)`` from the
+    vocabulary of checks; a refusal is one line, argparse names the flag."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        try:
+            return check(value, "value")
+        except ParameterError as e:
+            raise argparse.ArgumentTypeError(str(e).removeprefix("value: ")) from None
+    return parse
+
+
+def count_type(least: int = 1, most: int = checks.MAX_COUNT):
+    """An argparse type: an integer from ``least`` to ``most``."""
+    return typed(int, lambda v, name: checks.count(v, name, least, most), f"an integer from {least} to {most}")
+
+
+def real_type(low=None, high=None, low_open=False, high_open=False):
+    """An argparse type: a finite number in the given range."""
+    return typed(float, lambda v, name: checks.real_scalar(v, name, low, high, low_open, high_open), "a number")
+
+
+#: the largest size (n_c, n_q, ...) the command line derives or generates for: past it the
+#: symbolic work and the generated code would not end in a useful time
+MAX_SIZE = 10_000
+COUNT = count_type(1, 10**6)
+SEED = count_type(0, 2**32 - 1)  # numpy's seed range
+FRACTION = real_type(0.0, 1.0, low_open=True, high_open=True)
+FACETS = count_type(3, 64)  # the facets of a friction pyramid
+FRICTION = real_type(0.0, 10.0)  # a friction coefficient (0: frictionless)
+
+
+def model_args(p: argparse.ArgumentParser):
+    """The flags that choose a model (grasp, humanoid, humanoid-box) and its variant."""
+    p.add_argument("model", choices=["grasp", "humanoid", "humanoid-box"],
+                   help="grasp: the FGE of docs/theory/fge.md; humanoid: the FLME of docs/theory/flme.md; humanoid-box: the "
+                        "whole-body equation of docs/theory/flme.md for a humanoid carrying a box (feet on the ground, "
+                        "hands on the box)")
+    p.add_argument("--levels", default=None,
+                   help="grasp: a named stack (rigid, elastic, hard_synergy, soft_synergy, soft_synergy_elastic, "
+                        "adaptive_synergy, vsa, soft_synergy_vsa) or comma-separated levels; default "
+                        "soft_synergy_elastic")
+    p.add_argument("--no-preload", action="store_true", help="grasp: drop the preload terms Q, U, Sigma")
+    p.add_argument("--planar", action="store_true", help="grasp: planar (n_w = 3) instead of spatial (n_w = 6)")
+    p.add_argument("--object-jacobian", action="store_true", help="grasp: keep the object Jacobian J_o as a symbol")
+    p.add_argument("--world-load", action="store_true",
+                   help="grasp: the reference load is fixed in the world (the object's weight): the term W u")
+    p.add_argument("--joints", choices=["elastic", "rigid"], default=None, help="humanoid: joints (default elastic)")
+    p.add_argument("--no-geometric", action="store_true", help="humanoid: drop the geometric and gravity terms")
+    p.add_argument("--no-com", action="store_true", help="humanoid: no centre-of-mass row")
+    p.add_argument("--inputs", help="comma-separated input variables (default: the model's)")
+
+
+def humanoid_flags(args) -> list:
+    """The humanoid model's flags that were given."""
+    return [f for f, on in (("--joints", args.joints is not None), ("--no-geometric", args.no_geometric),
+                            ("--no-com", args.no_com)) if on]
+
+
+def input_names(args):
+    """--inputs as a tuple of names, or None (the model's)."""
+    return tuple(i.strip() for i in args.inputs.split(",")) if args.inputs else None
+
+
+def build_form(args):
+    """The model's block system and its canonical form on the --inputs."""
+    system = model_system(args)
+    return system, canonical_form(system, input_names(args))
+
+
+def model_system(args):
+    """The block system the model flags describe (each family's flags refused on the other)."""
+    grasp_only = [f for f, on in (("--levels", args.levels is not None), ("--no-preload", args.no_preload),
+                                  ("--planar", args.planar), ("--object-jacobian", args.object_jacobian),
+                                  ("--world-load", args.world_load)) if on]
+    humanoid_only = humanoid_flags(args)
+    if args.model in ("humanoid", "humanoid-box"):
+        if grasp_only:
+            raise FundamentalError(f"{', '.join(grasp_only)}: options of the grasp model, not of {args.model}")
+        build = models.humanoid if args.model == "humanoid" else models.humanoid_with_box
+        system = build(args.joints or "elastic", geometric=not args.no_geometric, com=not args.no_com)
+    else:
+        if humanoid_only:
+            raise FundamentalError(f"{', '.join(humanoid_only)}: options of the humanoid model, not of grasp")
+        # one name is a named stack unless it is a level; a comma-separated list is levels
+        levels = args.levels or "soft_synergy_elastic"
+        if "," in levels or levels in models.LEVELS:
+            levels = [lv.strip() for lv in levels.split(",") if lv.strip()]
+        system = models.grasp(levels, preload=not args.no_preload, n_w=3 if args.planar else 6,
+                              object_jacobian=args.object_jacobian, world_load=args.world_load)
+    return system
+
+
+def file_target(path: str, flag: str, force: bool = False) -> Path | None:
+    """Where a --latex / --markdown / --plot file goes, checked before any work (``files.target``):
+    None for "-" (standard output)."""
+    return None if path == "-" else files.target(path, flag, force)
+
+
+def out_dir(path: str | None, flag: str = "--out", force: bool = False) -> Path | None:
+    """A report folder, checked before any work (``files.out_folder``)."""
+    return None if path is None else files.out_folder(path, flag, force)
+
+
+def plot_target(args) -> Path | None:
+    """The checked --plot file (a PNG: standard output is not offered)."""
+    if not args.plot:
+        return None
+    if args.plot == "-":
+        raise FundamentalError("--plot: a figure is written to a file, not to standard output")
+    return file_target(args.plot, "--plot", args.force)
+
+
+def emit(target: Path | None, text: str, what: str):
+    """Write ``text`` to the checked target (stdout for None), atomically."""
+    if target is None:
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")
+        return
+    files.write(target, text, what)
+    print(f"wrote {what} to {target}")
+
+
+def run_compare(cf, n, seed, sizes, tol, backend="python") -> int:
+    """Compare a canonical form against the dense solve (and the generated C) on random instances;
+    the exit code: 0 within ``tol``, 1 above it."""
+    if backend == "c":
+        import tempfile
+
+        import codegen
+
+        with tempfile.TemporaryDirectory(prefix="fundamental-compare-") as tmp:
+            at = {**default_sizes(cf.system), **(sizes or {})}
+            out = codegen.generate(cf, sizes=at, outputs="all", name="compare_eval", out_dir=tmp)
+            report = compare(cf, n, seed, sizes, tol, extra={"c": codegen.load(out)})
+    else:
+        report = compare(cf, n, seed, sizes, tol)
+    print(report.table(cf.system.named_blocks))
+    return 0 if report.ok else 1
+
+
+def parse_sizes(text: str) -> dict:
+    """'n_c=9,n_q=8' -> {'n_c': 9, 'n_q': 8} (for the command line)."""
+    out = {}
+    for item in filter(None, (t.strip() for t in text.split(","))):
+        key, sep, value = item.partition("=")
+        if not sep or not value.strip().isdigit() or not key.strip():
+            raise ParameterError(f"--sizes: expected name=positive-integer items, got {item!r}")
+        if key.strip() in out:
+            raise ParameterError(f"--sizes: {key.strip()} is given twice")
+        out[key.strip()] = checks.count(int(value), f"--sizes {key.strip()}", 1, MAX_SIZE)
+    if not out:
+        raise ParameterError(f"--sizes: no sizes in {text!r}")
+    return out
+
+
+def parse_structure(text: str) -> dict:
+    """'K_c=diagonal,K_q=diagonal' -> {'K_c': 'diagonal', 'K_q': 'diagonal'}."""
+    out = {}
+    for item in filter(None, (t.strip() for t in (text or "").split(","))):
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise FundamentalError(f"--structure: expected name=kind items, got {item!r}")
+        if key.strip() in out:
+            raise FundamentalError(f"--structure: {key.strip()} is given twice")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def known_name(name: str, known, what: str) -> str:
+    """``name`` if it is one of ``known``; else a one-line error with the closest names."""
+    import difflib
+
+    if name not in known:
+        close = difflib.get_close_matches(name, list(known), n=3)
+        raise FundamentalError(f"{what}: unknown {name!r}; known: {sorted(known)}"
+                               + (f" (closest: {close})" if close else ""))
+    return name
+
+
+def floats(text: str, what: str) -> tuple:
+    """'1,2.5' -> (1.0, 2.5), each a finite number (``checks.real_scalar``), at least one."""
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise FundamentalError(f"{what}: expected comma-separated numbers, got {text!r}") from None
+    if not values:
+        raise FundamentalError(f"{what}: no values in {text!r}")
+    return tuple(checks.real_scalar(v, what) for v in values)
+
+
+def groups(text: str, flag: str, width: int) -> list:
+    """'0,0;2,2' -> [(0, 0), (2, 2)] (indices) or rows of floats, each ``width`` long."""
+    rows = [floats(part, flag) for part in text.split(";") if part.strip()]
+    if not rows or any(len(r) != width for r in rows):
+        raise FundamentalError(f"{flag} {text!r}: expected ;-separated groups of {width} numbers")
+    return rows

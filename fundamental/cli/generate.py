@@ -1,0 +1,122 @@
+"""``fundamental codegen``: an embedded C evaluator of canonical-form blocks, from symbolic sizes
+or from a robot's posture."""
+
+from __future__ import annotations
+
+import sys
+
+from ..canonical import canonical_form
+from ..errors import FundamentalError
+from .common import (
+    SEED,
+    build_form,
+    humanoid_flags,
+    input_names,
+    known_name,
+    model_args,
+    model_system,
+    parse_sizes,
+    parse_structure,
+)
+
+
+def cmd_codegen(args) -> int:
+    """``fundamental codegen``: generate a C evaluator."""
+    import codegen
+    from codegen.emit import check_name
+    from codegen.folder import check_out_dir
+
+    check_name(args.name)
+    if not args.outputs.strip():
+        raise FundamentalError("--outputs: empty; give named, all, or out:inp pairs")
+    posture = bool(args.robot or args.example)
+    if not posture and not args.sizes:
+        raise FundamentalError("--sizes: required, unless --robot or --example gives them")
+    if args.blocks and not posture:
+        raise FundamentalError("--blocks: outputs of the posture kinematics; give --robot or --example too")
+    sizes, structure = parse_sizes(args.sizes) if args.sizes else None, parse_structure(args.structure)
+    blocks = tuple(b.strip() for b in (args.blocks or "").split(",") if b.strip())
+    check_out_dir(args.out, args.force)  # before the derivation: a bad folder costs nothing
+    kinematics = None
+    if posture:
+        from ..robots.posture import posture_blocks
+
+        system, model = _posture_model(args)
+        print(f"kinematics of {model.name if hasattr(model, 'name') else args.robot} in CasADi ...", file=sys.stderr)
+        kinematics = posture_blocks(model)
+        cf = canonical_form(system, input_names(args))
+    else:
+        _, cf = build_form(args)
+    command = "fundamental " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["codegen"] else None
+    out = codegen.generate(cf, sizes=sizes, structure=structure,
+                           outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
+                           seed=args.seed, force=args.force, command=command, kinematics=kinematics, blocks=blocks)
+    meta = codegen.read_manifest(out)
+    print(f"wrote {args.name}.h, {args.name}.c, test_{args.name}.c, CMakeLists.txt, Makefile, README.md to {out}")
+    print(f"inputs {', '.join(i['name'] for i in meta['inputs'])}")
+    print(f"shape {meta['shape']}; outputs " + ", ".join(f"{o['name']} = M[{o['out']}, {o['inp']}]" if o["inp"]
+                                                         else f"{o['name']} (the block {o['out']})"
+                                                         for o in meta["outputs"]))
+    print(f"build and test: make -C {out} check")
+    return 0
+
+
+def _posture_model(args):
+    """The system and the Grasp or Stance a posture evaluator is generated from."""
+    from ..robots.humanoid import HUMANOIDS, Humanoid
+    from ..robots.urdf import HANDS
+    from ..studies.examples import EXAMPLES, allegro_sphere
+
+    if args.model == "humanoid-box":
+        raise FundamentalError("--robot: posture evaluators cover grasp and humanoid, not humanoid-box")
+    if args.model == "humanoid":
+        if args.example:
+            raise FundamentalError("--example: an example grasp; a humanoid takes --robot")
+        robot = Humanoid(known_name(args.robot, HUMANOIDS, "--robot"))
+        stance = robot.stance(robot.contact_set([n.strip() for n in (args.contacts or "feet,hands").split(",")
+                                                 if n.strip()]))
+        return model_system(args), stance
+    if humanoid_flags(args):
+        raise FundamentalError(f"{', '.join(humanoid_flags(args))}: options of the humanoid model, not of grasp")
+    fixed = [f for f, on in (("--levels", args.levels is not None), ("--planar", args.planar),
+                             ("--object-jacobian", args.object_jacobian), ("--world-load", args.world_load)) if on]
+    if fixed:
+        raise FundamentalError(f"{', '.join(fixed)}: the grasp of --robot / --example fixes its model")
+    if args.robot and args.example:
+        raise FundamentalError("--robot and --example: give one")
+    if args.example:
+        if args.contacts:
+            raise FundamentalError("--contacts: the example fixes its contacts; use --robot to choose them")
+        from ..studies.examples import load
+
+        grasp = load(known_name(args.example, EXAMPLES, "--example"))
+    else:
+        tips = [n.strip() for n in args.contacts.split(",") if n.strip()] if args.contacts else None
+        grasp = allegro_sphere(robot=known_name(args.robot, HANDS, "--robot"), **({"tips": tips} if tips else {}))
+    return grasp.system(preload=False if args.no_preload else None), grasp
+
+
+def add(sub):
+    """Register the codegen subcommand."""
+    g = sub.add_parser("codegen", help="generate an embedded C evaluator of canonical-form blocks")
+    model_args(g)
+    g.add_argument("--sizes", help="e.g. n_c=12,n_q=16,n_s=2 (n_w follows --planar); required without --robot "
+                                   "or --example, which fix them")
+    g.add_argument("--robot", help="start from the posture: a hand (grasp: allegro_right_hand, allegro_left_hand) "
+                                   "or a humanoid (humanoid: talos); the evaluator's inputs are then q, the object "
+                                   "or base pose and f_0 (docs/theory/posture.md)")
+    g.add_argument("--example", help="grasp: start from the posture of an example grasp (precision-grasp, "
+                                     "power-grasp, allegro-sphere)")
+    g.add_argument("--contacts", help="with --robot: a hand's contact frames (default the four fingertips; at least "
+                                      "three hold the sphere, two leave it free to turn about their line), or a "
+                                      "humanoid's contact sets (feet, soles, hands, knees, torso; default feet,hands)")
+    g.add_argument("--blocks", help="with --robot / --example: blocks to output too, e.g. G,J,Q,U or G_b,J,J_g")
+    g.add_argument("--structure", default="", help="e.g. K_c=diagonal,K_q=symmetric,Q=zero (default dense)")
+    g.add_argument("--outputs", default="named", help="named, all, or out:inp pairs such as f:sigma_r,u:w_e")
+    g.add_argument("--name", default="evaluator", help="C identifier prefix of the evaluator")
+    g.add_argument("--out", required=True, metavar="DIR", help="directory to write to")
+    g.add_argument("--shape", choices=["sx", "mx", "auto"], default="auto",
+                   help="sx: flattened scalar code; mx: compact kernel calls; auto: sx unless too large")
+    g.add_argument("--seed", type=SEED, default=0, help="seed of the test program's reference instance")
+    g.add_argument("--force", action="store_true", help="write into a directory holding other files")
+    g.set_defaults(func=cmd_codegen)

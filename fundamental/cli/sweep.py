@@ -1,0 +1,95 @@
+"""``fundamental sweep``: a grid or random design over a problem's parameters, on Dask."""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+
+from ..errors import FundamentalError
+from .common import COUNT, SEED, count_type
+
+
+def _sweep_parameters() -> str:
+    """The sweep problems' parameters, for ``fundamental sweep --help``."""
+    from ..sweeps.problems import PROBLEMS
+
+    lines = ["parameters (default):"]
+    for name, prob in PROBLEMS.items():
+        lines.append(f"  {name}:")
+        for par, spec in prob.parameters.items():
+            choices = f"; one of {', '.join(spec.choices)}" if spec.choices else ""
+            lines.append(textwrap.fill(f"{par} ({spec.default}): {spec.meaning}{choices}", 100,
+                                       initial_indent="    ", subsequent_indent="      "))
+    return "\n".join(lines)
+
+
+def _axis(text: str, flag: str):
+    """NAME=A:B:N (a range), NAME=V1,V2 (values) or NAME=LO:HI: (name, parts), checked."""
+    from ..sweeps import linspace
+
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip() or not value.strip():
+        raise FundamentalError(f"{flag} {text!r}: expected NAME=VALUES")
+    name = name.strip()
+    if flag == "--random":
+        parts = value.split(":")
+        if len(parts) != 2:
+            raise FundamentalError(f"--random {text!r}: expected NAME=LO:HI")
+        return name, tuple(parts)
+    if flag == "--set":
+        return name, value
+    if ":" in value:
+        parts = value.split(":")
+        if len(parts) != 3:
+            raise FundamentalError(f"--grid {text!r}: expected NAME=START:STOP:NUM or NAME=V1,V2,...")
+        try:
+            num = int(parts[2])
+        except ValueError:
+            raise FundamentalError(f"--grid {name}: the number of values {parts[2]!r} is not an integer") from None
+        return name, linspace(f"--grid {name}", parts[0], parts[1], num)
+    return name, tuple(v for v in value.split(",") if v.strip())
+
+
+def cmd_sweep(args) -> int:
+    """``fundamental sweep``: a design on Dask, its table and figure."""
+    from ..sweeps import Design, sweep
+
+    axes = {flag: dict(_axis(t, flag) for t in getattr(args, flag[2:])) for flag in ("--grid", "--random", "--set")}
+    design = Design(args.problem, grid=axes["--grid"], random=axes["--random"], samples=args.samples, seed=args.seed,
+                    fixed=axes["--set"])
+    metrics = [m.strip() for m in args.metrics.split(",")] if args.metrics else None
+    table = sweep(design, args.out, metrics, scheduler=args.scheduler, workers=args.workers, chunk=args.chunk,
+                  resume=args.resume, force=args.force, evaluator=args.evaluator, simd=args.simd)
+    failed = int((table["status"] != "ok").sum())
+    print(table.to_string(max_rows=20))
+    print(f"{len(table)} instances, {failed} failed" + (f"; wrote {args.out}/results.parquet, results.csv, figure.png"
+                                                        if args.out else ""))
+    return 0
+
+
+def add(sub):
+    """Register the sweep subcommand."""
+    w = sub.add_parser("sweep", help="a grid or random design over a problem's parameters, on Dask (a local cluster "
+                                     "by default), written chunk by chunk as a table",
+                       epilog=_sweep_parameters(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    w.add_argument("problem", help="allegro-compliance, talos-push or precision-tasks")
+    w.add_argument("--grid", action="append", default=[], metavar="NAME=A:B:N|V1,V2,...",
+                   help="a grid axis: N values from A to B, or a list of values (repeat the flag for more axes)")
+    w.add_argument("--random", action="append", default=[], metavar="NAME=LO:HI",
+                   help="a random axis, drawn uniformly --samples times per grid point")
+    w.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a fixed parameter")
+    w.add_argument("--samples", type=COUNT, default=1, help="random draws per grid point (default 1)")
+    w.add_argument("--seed", type=SEED, default=0)
+    w.add_argument("--metrics", help="comma-separated metrics (default: all of the problem's)")
+    w.add_argument("--out", metavar="DIR", help="results.parquet, results.csv, figure.png, the chunks (a new folder)")
+    w.add_argument("--resume", action="store_true", help="go on with the sweep --out holds (skips its finished chunks)")
+    w.add_argument("--force", action="store_true", help="write into a non-empty folder that holds no sweep")
+    w.add_argument("--scheduler", default="local",
+                   help="local (a Dask cluster on this machine, default), serial (no Dask), or a scheduler's address")
+    w.add_argument("--workers", type=count_type(1, 256), help="processes of the local cluster (default: one per core)")
+    w.add_argument("--chunk", type=count_type(1, 10**6), default=32, help="instances per task (default 32)")
+    w.add_argument("--evaluator", metavar="DIR", help="a generated evaluator of the problem's model: its C batch "
+                                                      "evaluates each task (allegro-compliance)")
+    w.add_argument("--simd", action="store_true", help="run --evaluator's batch across SIMD lanes (built once for this "
+                                                       "machine, slower to compile; the same table)")
+    w.set_defaults(func=cmd_sweep)
