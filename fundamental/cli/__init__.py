@@ -30,7 +30,7 @@ import sys
 from ..errors import FundamentalError
 from ..version import __version__
 from . import derive, examples, generate, humanoid, manifold, quality, sweep
-from .common import Parser
+from .common import Parser, check_every_flag
 
 COMMANDS = (derive, generate, examples, humanoid, quality, manifold, sweep)  # in the order of --help
 
@@ -42,6 +42,8 @@ def parser() -> Parser:
     sub = top.add_subparsers(dest="command", required=True, parser_class=Parser)
     for command in COMMANDS:
         command.add(sub)
+    for p in sub.choices.values():
+        check_every_flag(p)
     return top
 
 

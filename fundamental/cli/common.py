@@ -5,6 +5,7 @@ one writer (``fundamental.files``)."""
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -26,6 +27,7 @@ def typed(kind, check, what: str):
     """An argparse type: ``kind`` of the text (int or float), then ``check(value, name)`` from the
     vocabulary of checks; a refusal is one line, argparse names the flag."""
     def parse(text: str):
+        text = checks_text(text)
         try:
             value = kind(text)
         except ValueError:
@@ -34,7 +36,62 @@ def typed(kind, check, what: str):
             return check(value, "value")
         except ParameterError as e:
             raise argparse.ArgumentTypeError(str(e).removeprefix("value: ")) from None
+    parse.kind = "number"
     return parse
+
+
+def checks_text(text: str) -> str:
+    """A flag's text: not empty, at most 4096 characters, no NUL or other control character."""
+    try:
+        checks.text(text, "value")
+    except ParameterError as e:
+        raise argparse.ArgumentTypeError(str(e).removeprefix("value: ")) from None
+    if any(ord(c) < 32 and c not in "\t" for c in text):
+        raise argparse.ArgumentTypeError(f"a control character in {text[:40]!r}")
+    return text
+
+
+def TEXT(text: str) -> str:  # noqa: N802 (an argparse type, named like the others)
+    """The argparse type of every free-text flag (set on each by ``check_every_flag``)."""
+    return checks_text(text)
+
+
+TEXT.kind = "text"
+
+
+def check_every_flag(p: argparse.ArgumentParser):
+    """Give every flag that takes free text the TEXT type, so that no flag, today's or
+    tomorrow's, reaches a command without passing the vocabulary of checks."""
+    for a in p._actions:
+        if a.nargs != 0 and a.type is None and a.choices is None:
+            a.type = TEXT
+
+
+def names(text: str | None, flag: str) -> list | None:
+    """'a, b' -> ['a', 'b'] (None for None); an empty item or a repeated name is refused."""
+    if text is None:
+        return None
+    items = [t.strip() for t in text.split(",")]
+    if not all(items):
+        raise FundamentalError(f"{flag} {text!r}: expected comma-separated names, one empty")
+    if len(set(items)) != len(items):
+        raise FundamentalError(f"{flag} {text!r}: a name is given twice")
+    return items
+
+
+def scheduler(text: str) -> str:
+    """--scheduler: local, serial, or a Dask scheduler's address (tcp://HOST:PORT or HOST:PORT)."""
+    text = checks_text(text)
+    if text in ("local", "serial"):
+        return text
+    host, sep, port = text.removeprefix("tcp://").rpartition(":")
+    if not sep or not re.fullmatch(r"[A-Za-z0-9_.\-]+|\[[0-9A-Fa-f:]+\]", host) or not port.isdigit() \
+            or not 1 <= int(port) <= 65535:
+        raise argparse.ArgumentTypeError(f"expected local, serial or a scheduler address tcp://HOST:PORT, got {text!r}")
+    return text
+
+
+scheduler.kind = "text"
 
 
 def count_type(least: int = 1, most: int = checks.MAX_COUNT):
@@ -86,7 +143,7 @@ def humanoid_flags(args) -> list:
 
 def input_names(args):
     """--inputs as a tuple of names, or None (the model's)."""
-    return tuple(i.strip() for i in args.inputs.split(",")) if args.inputs else None
+    return None if args.inputs is None else tuple(names(args.inputs, "--inputs"))
 
 
 def build_form(args):
@@ -112,7 +169,7 @@ def model_system(args):
         # one name is a named stack unless it is a level; a comma-separated list is levels
         levels = args.levels or "soft_synergy_elastic"
         if "," in levels or levels in models.LEVELS:
-            levels = [lv.strip() for lv in levels.split(",") if lv.strip()]
+            levels = names(levels, "--levels")
         system = models.grasp(levels, preload=not args.no_preload, n_w=3 if args.planar else 6,
                               object_jacobian=args.object_jacobian, world_load=args.world_load)
     return system

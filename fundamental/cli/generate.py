@@ -15,6 +15,7 @@ from .common import (
     known_name,
     model_args,
     model_system,
+    names,
     parse_sizes,
     parse_structure,
 )
@@ -35,7 +36,7 @@ def cmd_codegen(args) -> int:
     if args.blocks and not posture:
         raise FundamentalError("--blocks: outputs of the posture kinematics; give --robot or --example too")
     sizes, structure = parse_sizes(args.sizes) if args.sizes else None, parse_structure(args.structure)
-    blocks = tuple(b.strip() for b in (args.blocks or "").split(",") if b.strip())
+    blocks = tuple(names(args.blocks, "--blocks") or ())
     check_out_dir(args.out, args.force)  # before the derivation: a bad folder costs nothing
     kinematics = None
     if posture:
@@ -73,8 +74,7 @@ def _posture_model(args):
         if args.example:
             raise FundamentalError("--example: an example grasp; a humanoid takes --robot")
         robot = Humanoid(known_name(args.robot, HUMANOIDS, "--robot"))
-        stance = robot.stance(robot.contact_set([n.strip() for n in (args.contacts or "feet,hands").split(",")
-                                                 if n.strip()]))
+        stance = robot.stance(robot.contact_set(names(args.contacts or "feet,hands", "--contacts")))
         return model_system(args), stance
     if humanoid_flags(args):
         raise FundamentalError(f"{', '.join(humanoid_flags(args))}: options of the humanoid model, not of grasp")
@@ -91,7 +91,7 @@ def _posture_model(args):
 
         grasp = load(known_name(args.example, EXAMPLES, "--example"))
     else:
-        tips = [n.strip() for n in args.contacts.split(",") if n.strip()] if args.contacts else None
+        tips = names(args.contacts, "--contacts")
         grasp = allegro_sphere(robot=known_name(args.robot, HANDS, "--robot"), **({"tips": tips} if tips else {}))
     return grasp.system(preload=False if args.no_preload else None), grasp
 
@@ -111,7 +111,7 @@ def add(sub):
                                       "three hold the sphere, two leave it free to turn about their line), or a "
                                       "humanoid's contact sets (feet, soles, hands, knees, torso; default feet,hands)")
     g.add_argument("--blocks", help="with --robot / --example: blocks to output too, e.g. G,J,Q,U or G_b,J,J_g")
-    g.add_argument("--structure", default="", help="e.g. K_c=diagonal,K_q=symmetric,Q=zero (default dense)")
+    g.add_argument("--structure", help="e.g. K_c=diagonal,K_q=symmetric,Q=zero (default dense)")
     g.add_argument("--outputs", default="named", help="named, all, or out:inp pairs such as f:sigma_r,u:w_e")
     g.add_argument("--name", default="evaluator", help="C identifier prefix of the evaluator")
     g.add_argument("--out", required=True, metavar="DIR", help="directory to write to")

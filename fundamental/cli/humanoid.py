@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..errors import FundamentalError
-from .common import FACETS, floats, out_dir
+from .common import FACETS, floats, names, out_dir
 
 
 def cmd_humanoid(args) -> int:
@@ -15,12 +15,14 @@ def cmd_humanoid(args) -> int:
     bad = [m for m in mus if not 0 < m <= 10]
     if bad:
         raise FundamentalError(f"--mu: friction coefficients lie in (0, 10], got {bad}")
+    if args.out is not None and args.example in ("stance", "forces"):
+        raise FundamentalError(f"--out: {args.example} writes no files (push, slope and controllability do)")
     args.out = out_dir(args.out, force=args.force)
     robot = Humanoid(args.robot, posture=args.posture)
     cones = (args.cone,) if args.cone else ("exact", "inner")
     print(f"{args.robot}: {robot.n_q} joints, {robot.mass:.2f} kg, posture {args.posture or robot.info['posture']}")
     if args.example in ("stance", "forces"):
-        stance = robot.stance(robot.contact_set([n.strip() for n in args.contacts.split(",") if n.strip()]))
+        stance = robot.stance(robot.contact_set(names(args.contacts, "--contacts")))
         if args.example == "stance":
             print(hr.stance_report(stance))
         else:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .common import FACETS, FRICTION, known_name
+from .common import FACETS, FRICTION, known_name, names
 
 
 def cmd_quality(args) -> int:
@@ -10,8 +10,7 @@ def cmd_quality(args) -> int:
     from ..analysis import quality as Q
     from ..studies import examples
 
-    which = [known_name(w.strip(), Q.INDICES, "--index") for w in args.index.split(",") if w.strip()] \
-        if args.index else None
+    which = [known_name(w, Q.INDICES, "--index") for w in names(args.index, "--index")] if args.index else None
     grasp = examples.load(args.example)
     values = Q.indices(grasp, mu=args.mu, k=args.facets, which=which)
     print(f"{grasp.name}: quality indices (friction {args.mu}, {args.facets}-facet pyramids, L1 wrench space)")

@@ -6,7 +6,7 @@ import argparse
 import textwrap
 
 from ..errors import FundamentalError
-from .common import COUNT, SEED, count_type
+from .common import COUNT, SEED, count_type, names, scheduler
 
 
 def _sweep_parameters() -> str:
@@ -57,7 +57,7 @@ def cmd_sweep(args) -> int:
     axes = {flag: dict(_axis(t, flag) for t in getattr(args, flag[2:])) for flag in ("--grid", "--random", "--set")}
     design = Design(args.problem, grid=axes["--grid"], random=axes["--random"], samples=args.samples, seed=args.seed,
                     fixed=axes["--set"])
-    metrics = [m.strip() for m in args.metrics.split(",")] if args.metrics else None
+    metrics = names(args.metrics, "--metrics")
     table = sweep(design, args.out, metrics, scheduler=args.scheduler, workers=args.workers, chunk=args.chunk,
                   resume=args.resume, force=args.force, evaluator=args.evaluator, simd=args.simd)
     failed = int((table["status"] != "ok").sum())
@@ -84,7 +84,7 @@ def add(sub):
     w.add_argument("--out", metavar="DIR", help="results.parquet, results.csv, figure.png, the chunks (a new folder)")
     w.add_argument("--resume", action="store_true", help="go on with the sweep --out holds (skips its finished chunks)")
     w.add_argument("--force", action="store_true", help="write into a non-empty folder that holds no sweep")
-    w.add_argument("--scheduler", default="local",
+    w.add_argument("--scheduler", default="local", type=scheduler,
                    help="local (a Dask cluster on this machine, default), serial (no Dask), or a scheduler's address")
     w.add_argument("--workers", type=count_type(1, 256), help="processes of the local cluster (default: one per core)")
     w.add_argument("--chunk", type=count_type(1, 10**6), default=32, help="instances per task (default 32)")
