@@ -24,14 +24,26 @@ ROOT = Path(__file__).resolve().parent.parent
 def main(argv=None) -> int:
     """Assemble the sources and run Sphinx with warnings as errors; the exit status is Sphinx's."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=str(ROOT / "docs" / "_build" / "html"), help="the HTML folder")
+    ap.add_argument("--out", default=str(ROOT / "docs" / "_build" / "html"),
+                    help="the HTML folder (a new or empty one, or a site this script built; others need --force)")
+    ap.add_argument("--force", action="store_true", help="build into a non-empty folder that holds no site of ours")
     ap.add_argument("--no-execute", action="store_true", help="do not run the notebooks (quick, no outputs)")
     ap.add_argument("--executed", metavar="DIR", help="take the notebooks from DIR, executed by tests/test_notebooks.py "
                                                        "(FUNDAMENTAL_EXECUTED_NOTEBOOKS), instead of running them again")
     args = ap.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    from fundamental import files
+    from fundamental.errors import FundamentalError
+
     out = Path(args.out)
-    if out.is_symlink():
-        print(f"--out {out}: is a symbolic link; give the real folder", file=sys.stderr)
+    ours = (out / ".buildinfo").is_file()  # Sphinx's stamp: a site built here before is rebuilt in place
+    try:
+        files.out_folder(out, "--out", force=args.force or ours)
+        if args.executed:
+            from fundamental.checks import reading_folder
+            reading_folder(args.executed, "--executed")
+    except FundamentalError as e:
+        print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
     from sphinx.cmd.build import build_main
 

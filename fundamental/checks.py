@@ -227,3 +227,73 @@ def reading_folder(value, name: str) -> Path:
     if kind != "a folder":
         raise ParameterError(f"{name} {p}: is {kind}, not a folder")
     return p
+
+
+#: the largest magnitude a number given to a keyword of the API may have: past it a square or
+#: a product of two such numbers overflows double precision, so no result could be trusted
+MAX_MAGNITUDE = 1e100
+
+
+def _checked_number(value, name: str, default, counts: dict):
+    if name in counts:
+        least, most = counts[name]
+        return count(value, name, least, most)
+    if value is None and default is not None:
+        raise ParameterError(f"{name}: expected a number, got None")
+    if isinstance(value, (bool, np.bool_, str, bytes, complex, np.complexfloating)):
+        raise ParameterError(f"{name}: expected a real number, got {type(value).__name__} {_shown(value)}")
+    if isinstance(value, (numbers.Real, np.floating, np.integer)):
+        return real_scalar(value, name, -MAX_MAGNITUDE, MAX_MAGNITUDE)
+    if isinstance(value, (list, tuple, np.ndarray)):  # a number's place may take a vector or a matrix
+        a = real_array(value, name)
+        if np.any(np.abs(a) > MAX_MAGNITUDE):
+            raise ParameterError(f"{name}: values beyond {MAX_MAGNITUDE:g} in magnitude")
+    return value
+
+
+def numbers_checked(counts: dict | None = None, reals=()):
+    """Decorate a public function so that every parameter whose default is a number is checked
+    on each call, the refusal naming it. A float default: a real, finite number of magnitude at
+    most ``MAX_MAGNITUDE`` (or a real array, where a number's place takes one), never a bool,
+    text, a complex number or None. An int default: a count from 0 to ``MAX_COUNT``, unless
+    ``counts`` gives its range (name -> (least, most)) or ``reals`` names it a real. The contract
+    test (tests/contract) reads ``__numbers_checked__``.
+
+    Example:
+        >>> @numbers_checked(counts={"steps": (1, 1000)})
+        ... def close(radius=1.0, steps=100):
+        ...     return radius * steps
+        >>> close(radius=float("nan"))
+        Traceback (most recent call last):
+        ...
+        fundamental.errors.ParameterError: radius: expected a finite number, got nan
+    """
+    import functools
+    import inspect
+
+    given = counts
+
+    def wrap(fn):
+        counts = dict(given or {})
+        sig = inspect.signature(fn)
+        numeric = {p.name: p.default for p in sig.parameters.values()
+                   if isinstance(p.default, (int, float)) and not isinstance(p.default, bool)}
+        for name, default in numeric.items():
+            if isinstance(default, int) and name not in reals:
+                counts.setdefault(name, (0, MAX_COUNT))
+        unknown = (set(counts) | set(reals)) - set(sig.parameters)
+        if unknown:
+            raise TypeError(f"numbers_checked: {fn.__qualname__} has no parameters {sorted(unknown)}")
+
+        @functools.wraps(fn)
+        def checked(*args, **kwargs):
+            bound = sig.bind(*args, **kwargs)
+            for name, value in bound.arguments.items():
+                if name in numeric or name in counts:
+                    bound.arguments[name] = _checked_number(value, name, numeric.get(name), counts)
+            return fn(*bound.args, **bound.kwargs)
+
+        checked.__numbers_checked__ = {"counts": counts, "reals": tuple(reals)}
+        return checked
+
+    return wrap
