@@ -234,12 +234,7 @@ def reading_folder(value, name: str) -> Path:
 MAX_MAGNITUDE = 1e100
 
 
-def _checked_number(value, name: str, default, counts: dict):
-    if name in counts:
-        least, most = counts[name]
-        return count(value, name, least, most)
-    if value is None and default is not None:
-        raise ParameterError(f"{name}: expected a number, got None")
+def _number(value, name: str):
     if isinstance(value, (bool, np.bool_, str, bytes, complex, np.complexfloating)):
         raise ParameterError(f"{name}: expected a real number, got {type(value).__name__} {_shown(value)}")
     if isinstance(value, (numbers.Real, np.floating, np.integer)):
@@ -248,19 +243,46 @@ def _checked_number(value, name: str, default, counts: dict):
         a = real_array(value, name)
         if np.any(np.abs(a) > MAX_MAGNITUDE):
             raise ParameterError(f"{name}: values beyond {MAX_MAGNITUDE:g} in magnitude")
+        return value
+    raise ParameterError(f"{name}: expected a real number, got {type(value).__name__} {_shown(value)}")
+
+
+def _by_default(value, name: str, default):
+    """The check a parameter's default implies (see ``arguments``)."""
+    if isinstance(default, bool):
+        return flag(value, name)
+    if isinstance(default, (int, float)):
+        if value is None:
+            raise ParameterError(f"{name}: expected a number, got None")
+        return _number(value, name)
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ParameterError(f"{name}: expected text, got {type(value).__name__} {_shown(value)}")
+        return text(value, name) if default else value
+    if default is None and value is not None:  # many kinds: refuse what none admits
+        if isinstance(value, (complex, np.complexfloating)):
+            raise ParameterError(f"{name}: expected a real value, got {_shown(value)}")
+        if isinstance(value, (float, np.floating)) and not math.isfinite(value):
+            raise ParameterError(f"{name}: expected a finite number, got {value}")
     return value
 
 
-def numbers_checked(counts: dict | None = None, reals=()):
-    """Decorate a public function so that every parameter whose default is a number is checked
-    on each call, the refusal naming it. A float default: a real, finite number of magnitude at
+def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | None = None):
+    """Decorate a public function so that its arguments pass the vocabulary on every call, the
+    refusal naming the parameter, before the function runs.
+
+    By default (the defaults tell): a float default takes a real, finite number of magnitude at
     most ``MAX_MAGNITUDE`` (or a real array, where a number's place takes one), never a bool,
-    text, a complex number or None. An int default: a count from 0 to ``MAX_COUNT``, unless
-    ``counts`` gives its range (name -> (least, most)) or ``reals`` names it a real. The contract
-    test (tests/contract) reads ``__numbers_checked__``.
+    text, a complex number or None; an int default a count from 0 to ``MAX_COUNT``; a bool default
+    True or False only; a text default text (not empty, if the default is not); a None default
+    anything but a complex number, NaN or an infinity. Explicitly: ``counts`` (name -> (least,
+    most)) integers in that range; ``reals`` int-default names that take any real; ``arrays``
+    names of finite real arrays (their shapes are the function's to check); ``types`` (name ->
+    class or tuple of classes) instances. The contract test (tests/contract) reads
+    ``__checked__``.
 
     Example:
-        >>> @numbers_checked(counts={"steps": (1, 1000)})
+        >>> @arguments(counts={"steps": (1, 1000)})
         ... def close(radius=1.0, steps=100):
         ...     return radius * steps
         >>> close(radius=float("nan"))
@@ -271,29 +293,44 @@ def numbers_checked(counts: dict | None = None, reals=()):
     import functools
     import inspect
 
-    given = counts
-
     def wrap(fn):
-        counts = dict(given or {})
         sig = inspect.signature(fn)
-        numeric = {p.name: p.default for p in sig.parameters.values()
-                   if isinstance(p.default, (int, float)) and not isinstance(p.default, bool)}
-        for name, default in numeric.items():
-            if isinstance(default, int) and name not in reals:
-                counts.setdefault(name, (0, MAX_COUNT))
-        unknown = (set(counts) | set(reals)) - set(sig.parameters)
+        spec = dict(counts or {})
+        for p in sig.parameters.values():
+            if type(p.default) is int and p.name not in reals:
+                spec.setdefault(p.name, (min(0, p.default), MAX_COUNT))
+        unknown = (set(spec) | set(reals) | set(arrays) | set(types or {})) - set(sig.parameters)
         if unknown:
-            raise TypeError(f"numbers_checked: {fn.__qualname__} has no parameters {sorted(unknown)}")
+            raise TypeError(f"arguments: {fn.__qualname__} has no parameters {sorted(unknown)}")
+        defaults = {p.name: p.default for p in sig.parameters.values() if p.default is not inspect.Parameter.empty}
+
+        def check(name, value):
+            if name in spec:
+                return count(value, name, *spec[name])
+            if name in arrays:
+                real_array(value, name)
+                return value
+            if types and name in types:
+                if not isinstance(value, types[name]) and not (value is None and defaults.get(name, 0) is None):
+                    want = types[name] if isinstance(types[name], tuple) else (types[name],)
+                    raise ParameterError(f"{name}: expected {' or '.join(t.__name__ for t in want)}, got "
+                                         f"{type(value).__name__} {_shown(value)}")
+                return value
+            return _by_default(value, name, defaults[name]) if name in defaults else value
 
         @functools.wraps(fn)
         def checked(*args, **kwargs):
-            bound = sig.bind(*args, **kwargs)
+            try:
+                bound = sig.bind(*args, **kwargs)
+            except TypeError as e:
+                raise ParameterError(f"{fn.__name__}: {e}") from None
             for name, value in bound.arguments.items():
-                if name in numeric or name in counts:
-                    bound.arguments[name] = _checked_number(value, name, numeric.get(name), counts)
+                if sig.parameters[name].kind not in (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD):
+                    bound.arguments[name] = check(name, value)
             return fn(*bound.args, **bound.kwargs)
 
-        checked.__numbers_checked__ = {"counts": counts, "reals": tuple(reals)}
+        checked.__checked__ = {"counts": spec, "reals": tuple(reals), "arrays": tuple(arrays),
+                               "types": dict(types or {})}
         return checked
 
     return wrap
