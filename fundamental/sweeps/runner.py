@@ -2,12 +2,35 @@
 every core by default or on an existing Dask cluster (``scheduler="tcp://host:8786"``), or in
 this process (``scheduler="serial"``).
 
-Nothing is lost. Every chunk's rows are written, as soon as the chunk is done, to
-``OUT/chunks/part-NNNNNN.parquet`` (atomically); ``resume=True`` skips the chunks already
-there (the design must be the one ``OUT/sweep.json`` records). An instance that fails is a row
-with its status and error. A worker that dies mid-task loses nothing: Dask runs its tasks
-again elsewhere. The table is the same whatever the scheduler and the number of workers: the
-instances and their seeds come from the design alone, and rows are sorted by instance.
+Nothing is lost and nothing is mixed in:
+
+* every chunk's rows are written, as soon as the chunk is done, to
+  ``OUT/chunks/part-NNNNNNNNN.parquet`` (atomically, by ``fundamental.files``), and the file's
+  Parquet key-value metadata (key ``fundamental.sweep``) records the design's digest, the
+  chunk's instance range ``[start, stop)``, its row count and its columns;
+* ``resume=True`` goes on with the sweep ``OUT/sweep.json`` records (the same design, chunk
+  size and metrics): every chunk already there is verified (readable, this design's digest,
+  its range, one row per instance, the index column equal to the range, the design's
+  parameter values) and a chunk that fails is refused by name, before any work (remove it to
+  have it computed again); nothing foreign is ever read as rows;
+* ``force=True`` into a folder that holds a sweep starts afresh: the sweep's own files
+  (``sweep.json``, the results, the figure, and the chunks whose metadata says a sweep wrote
+  them) are removed first, other files are left alone and never read;
+* the results files are removed when a run starts and written only at its end, after the
+  table is checked to hold every instance index exactly once: a folder whose run was
+  interrupted holds ``sweep.json`` and finished chunks (it resumes), never results claiming
+  rows that are not there.
+
+An instance that fails is a row with its status and error. A worker that dies mid-task loses
+nothing: Dask runs its tasks again elsewhere. The table is the same whatever the scheduler and
+the number of workers: the instances and their seeds come from the design alone, and rows are
+sorted by instance.
+
+Bounds, all checked before anything is written or a cluster is started: at most
+``max_instances`` instances (default ``MAX_INSTANCES``, 10^6; at most 10^9), and a table that
+fits this machine's memory (estimated from the axes' lengths: ``table_bytes``); ``chunk`` at most
+``MAX_CHUNK`` (10^5) instances per task; ``workers`` at most ``max_workers()`` (4 per core,
+at most 256).
 
 Outputs: ``results.parquet`` and ``results.csv`` (one row per instance: index, every parameter,
 every metric, status, error) and ``figure.png`` (the main metric: a heat map over two grid
@@ -18,16 +41,44 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 from pathlib import Path
 
-from .. import files
-from ..core.params import check_count
-from ..errors import ParameterError
-from .design import Design
+from .. import checks, files
+from ..errors import FundamentalError, ParameterError
+from .design import MAX_INSTANCES, Design
 from .problems import check_metrics, problem
 
 CHUNK = 32  # instances per task: enough to amortize a task's dispatch, few enough to spread
+MAX_CHUNK = 10**5  # instances per task: a chunk is one file and one task's memory
+MAX_WORKERS = 256
+#: the Parquet key-value metadata key of a chunk's record
+META = b"fundamental.sweep"
+RECORD = "sweep.json"
+RESULTS = ("results.parquet", "results.csv", "figure.png")
+_PART = re.compile(r"part-[0-9]{9}\.parquet\Z")
+_MAX_CHUNK_BYTES = 1 << 30  # a chunk of MAX_CHUNK rows is far below; a bigger file is not one
+_MAX_RECORD_BYTES = 1 << 28
+# a table cell is 8 bytes; per row, the status and error texts (and a choice's name) about this
+# much more; the rows are held about this many times over (chunks, their concatenation, the
+# sorted table, its CSV text)
+_ROW_TEXT, _COPIES = 128, 3
+
+
+def max_workers() -> int:
+    """The most processes a local cluster is given: 4 per core, at most 256."""
+    return min(MAX_WORKERS, 4 * (os.cpu_count() or 1))
+
+
+def columns(design: Design, metrics: list) -> list:
+    """The table's columns, in order: index, every parameter, every metric, status, error."""
+    return ["index", *problem(design.problem).parameters, *metrics, "status", "error"]
+
+
+def table_bytes(design: Design, metrics: list) -> int:
+    """An upper estimate of the memory the sweep's table takes, from the axes' lengths alone."""
+    return design.size * (8 * len(columns(design, metrics)) + _ROW_TEXT) * _COPIES
 
 
 def run_chunk(problem_name: str, design_spec: dict, start: int, stop: int, metrics: list, evaluator_dir=None,
@@ -69,37 +120,245 @@ class _Lanes:
         return self.ev.batch(stacks, simd=True)
 
 
-def _out_dir(out, design: Design, resume: bool, force: bool, chunk: int) -> Path | None:
-    if out is None:
+# -- the checks, before any work ---------------------------------------------------------------------
+def _scheduler(value) -> str:
+    s = checks.text(value, "scheduler", max_len=1024)
+    if s in ("local", "serial") or re.fullmatch(r"[a-z]+://\S+", s) or re.fullmatch(r"[\w.\-]+:[0-9]{1,5}", s):
+        return s
+    raise ParameterError(f"scheduler: expected 'local', 'serial' or a Dask scheduler's address "
+                         f"(tcp://host:8786), got {checks._shown(s)}")
+
+
+def _workers(value, scheduler: str):
+    if value is None:
         return None
-    out = Path(out)
-    if out.is_symlink():
-        raise ParameterError(f"--out {out}: is a symbolic link; give the real folder")
-    record = out / "sweep.json"
+    if scheduler != "local":
+        raise ParameterError(f"workers: the processes of a local cluster (scheduler 'local'); scheduler "
+                             f"{scheduler!r} has its own")
+    return checks.count(value, "workers", most=max_workers())
+
+
+def _evaluator_dir(evaluator, simd: bool):
+    if evaluator is None:
+        if simd:
+            raise ParameterError("simd: runs the generated evaluator's batch across SIMD lanes; give an evaluator")
+        return None
+    ev = checks.reading_folder(evaluator, "evaluator")
+    if not (ev / ".fundamental-codegen.json").is_file():
+        raise ParameterError(f"evaluator {evaluator}: not a folder written by fundamental codegen")
+    return str(ev.resolve())
+
+
+def _physical_memory() -> int | None:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def _check_size(design: Design, metrics: list, max_instances) -> None:
+    """Refuse a design above ``max_instances`` or whose table would not fit in memory."""
+    limit = checks.count(max_instances, "max_instances", most=checks.MAX_COUNT)
+    size = design.size
+    if size > limit:
+        shape = " x ".join([str(len(v)) for v in design.grid.values()] + ([f"{design.samples} samples"]
+                                                                           if design.random else []))
+        raise ParameterError(f"max_instances: the design holds {size} instances ({shape or '1'}), more than the "
+                             f"limit of {limit}; raise it with max_instances={size} (--max-instances {size}) "
+                             "or make the design smaller")
+    need, have = table_bytes(design, metrics), _physical_memory()
+    if have is not None and need > have:
+        raise ParameterError(f"max_instances: the table of {size} instances would take about {need / 2**30:.1f} GiB, "
+                             f"more than this machine's {have / 2**30:.1f} GiB of memory; make the design smaller")
+
+
+# -- the output folder -------------------------------------------------------------------------------
+def _record(design: Design, metrics: list, chunk: int) -> dict:
+    return {"design": design.spec(), "digest": design.digest(), "chunk": chunk, "metrics": list(metrics),
+            "instances": design.size}
+
+
+def _held_record(out: Path) -> dict:
+    """The record ``out`` holds, read and checked to be one (a ParameterError naming resume)."""
+    path = out / RECORD
+    kind = checks.kind_of(path)
+    if kind is None:
+        raise ParameterError(f"resume: {out} holds no sweep (no {RECORD}) to resume")
+    if kind != "a file":
+        raise ParameterError(f"resume: {path} is {kind}, not a sweep record")
+    checks.reading_file(path, "resume", max_bytes=_MAX_RECORD_BYTES)
+    try:
+        held = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise ParameterError(f"resume: {path} is not a sweep record ({type(e).__name__}: {e}); "
+                             "start afresh with force") from None
+    if not isinstance(held, dict) or not {"digest", "chunk", "metrics"} <= set(held):
+        raise ParameterError(f"resume: {path} is not a sweep record (no digest, chunk and metrics); "
+                             "start afresh with force")
+    return held
+
+
+def _check_resume(out: Path, design: Design, metrics: list, chunk: int) -> None:
+    held = _held_record(out)
+    if held["digest"] != design.digest():
+        raise ParameterError(f"resume: {out} holds another sweep (its design differs); use a new out folder")
+    if held["chunk"] != chunk:  # its chunks are files by first instance: another size would overlap them
+        raise ParameterError(f"chunk {chunk}: the sweep in {out} ran in chunks of {held['chunk']}; "
+                             f"resume it with chunk={held['chunk']} (--chunk {held['chunk']})")
+    if held["metrics"] != list(metrics):
+        raise ParameterError(f"metrics {list(metrics)}: the sweep in {out} computes {held['metrics']}; "
+                             "resume it with those")
+
+
+def _check_out(out, design: Design, metrics: list, resume: bool, force: bool, chunk: int) -> Path | None:
+    """The output folder checked, before any work; nothing is written."""
+    if out is None:
+        if resume or force:
+            raise ParameterError(f"{'resume' if resume else 'force'}: applies to an output folder; give out")
+        return None
     if resume:
-        if not record.exists():
-            raise ParameterError(f"--resume: {out} holds no sweep (no sweep.json) to resume")
-        held = json.loads(record.read_text())
-        if held.get("digest") != design.digest():
-            raise ParameterError(f"--resume: {out} holds another sweep (its design differs); use a new --out")
-        if held.get("chunk") != chunk:  # its chunks are files by first instance: another size would overlap them
-            raise ParameterError(f"--resume: the sweep in {out} ran in chunks of {held.get('chunk')}; "
-                                 f"resume it with --chunk {held.get('chunk')}")
-    elif out.exists() and any(out.iterdir()) and not force:
-        raise ParameterError(f"--out {out}: the folder is not empty; choose a new one, pass --resume or --force")
-    files.folder(out / "chunks")  # a resumed folder's chunks may not lead elsewhere
-    if not resume:
-        files.write(record, json.dumps({"design": design.spec(), "digest": design.digest(), "chunk": chunk},
-                                       indent=2))
+        out = checks.reading_folder(out, "out")
+        _check_resume(out, design, metrics, chunk)
+    else:
+        out = files.out_folder(out, "out", force)
+    for name in ("chunks", RECORD, *RESULTS):
+        kind = checks.kind_of(out / name)
+        if kind not in (None, "a folder" if name == "chunks" else "a file"):
+            raise ParameterError(f"out {out}: {name} is {kind}; refusing to write through it or over it")
     return out
 
 
+def _remove(path: Path) -> None:
+    """Remove ``path`` if it is a regular file (the sweep's own file); never a link or a folder."""
+    if checks.kind_of(path) == "a file":
+        try:
+            os.unlink(path)
+        except FileNotFoundError:
+            pass
+        except OSError as e:
+            raise FundamentalError(f"out: cannot remove {path}: {(e.strerror or str(e)).lower()}") from None
+
+
+def _sweep_chunks(folder: Path) -> list:
+    """The files of ``folder`` a sweep wrote: chunk names whose metadata holds a sweep's record."""
+    if checks.kind_of(folder) != "a folder":
+        return []
+    found = []
+    with os.scandir(folder) as entries:
+        for entry in entries:
+            if _PART.match(entry.name) and entry.is_file(follow_symlinks=False) and _chunk_meta(Path(entry.path)):
+                found.append(Path(entry.path))
+    return found
+
+
+def _prepare_out(out: Path, design: Design, metrics: list, resume: bool, chunk: int) -> None:
+    """Make the folder ready: no results of an earlier run, a fresh record unless resuming."""
+    files.folder(out / "chunks", "out")
+    for name in RESULTS:  # written again at the end only: until then no results claim any row
+        _remove(out / name)
+    if not resume:
+        _remove(out / RECORD)
+        for part in _sweep_chunks(out / "chunks"):  # an earlier sweep's rows are never this design's
+            _remove(part)
+        files.write(out / RECORD, json.dumps(_record(design, metrics, chunk), indent=2), "the sweep record")
+
+
+# -- chunks ------------------------------------------------------------------------------------------
 def _chunks(size: int, chunk: int) -> list:
     return [(s, min(s + chunk, size)) for s in range(0, size, chunk)]
 
 
 def _part(out: Path, start: int) -> Path:
     return out / "chunks" / f"part-{start:09d}.parquet"
+
+
+def _chunk_meta(path: Path) -> dict | None:
+    """The sweep record of a chunk file, or None (not Parquet, unreadable, or no record)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        meta = pq.read_schema(path).metadata or {}
+        record = json.loads(meta[META]) if META in meta else None
+    except (OSError, ValueError, pa.ArrowException):
+        return None
+    return record if isinstance(record, dict) else None
+
+
+def _write_chunk(path: Path, table, design: Design, start: int, stop: int) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    t = pa.Table.from_pandas(table, preserve_index=False)
+    record = {"digest": design.digest(), "start": start, "stop": stop, "rows": len(table),
+              "columns": list(table.columns)}
+    t = t.replace_schema_metadata({**(t.schema.metadata or {}), META: json.dumps(record).encode()})
+    files.write(path, lambda tmp: pq.write_table(t, tmp), "a chunk of rows")
+
+
+def _chunk_fault(path: Path, design: Design, start: int, stop: int, cols: list):
+    """``(None, rows)`` if ``path`` is this design's chunk ``[start, stop)``, else ``(why, None)``."""
+    import numpy as np
+    import pandas as pd
+
+    kind = checks.kind_of(path)
+    if kind != "a file":
+        return f"is {kind}, not a chunk file", None
+    if path.stat().st_size > _MAX_CHUNK_BYTES:
+        return "is larger than any chunk", None
+    record = _chunk_meta(path)
+    if record is None:
+        return "is not a chunk a sweep wrote (unreadable, or no fundamental.sweep record)", None
+    if record.get("digest") != design.digest():
+        return f"belongs to another design (digest {record.get('digest')!r}, this one's {design.digest()!r})", None
+    if (record.get("start"), record.get("stop")) != (start, stop):
+        return (f"holds instances {record.get('start')} to {record.get('stop')}, not {start} to {stop} "
+                "(another chunk size)"), None
+    try:
+        rows = pd.read_parquet(path)
+    except Exception as e:  # noqa: BLE001 - pyarrow raises several kinds for a damaged file
+        return f"cannot be read ({type(e).__name__})", None
+    if list(rows.columns) != cols:
+        return f"has the columns {list(rows.columns)}, not {cols}", None
+    if len(rows) != stop - start or not np.array_equal(rows["index"].to_numpy(), np.arange(start, stop)):
+        return f"has {len(rows)} rows whose index is not {start} to {stop - 1}", None
+    expected = pd.DataFrame(design.instances(start, stop)).drop(columns="seed")
+    for name in expected.columns:
+        if not np.array_equal(rows[name].to_numpy(), expected[name].to_numpy()):
+            return f"its {name} values are not the design's", None
+    return None, rows
+
+
+def _verified(out: Path, design: Design, metrics: list, spans: list, label: str = "resume") -> dict:
+    """The rows of every chunk (by first instance) of ``spans`` present in ``out``, each verified; a ParameterError
+    starting with ``label`` and naming the faulty chunks (the first few) otherwise."""
+    cols, good, bad = columns(design, metrics), {}, []
+    for s, e in spans:
+        path = _part(out, s)
+        if checks.kind_of(path) is None:
+            continue
+        why, rows = _chunk_fault(path, design, s, e, cols)
+        if why is None:
+            good[s] = rows
+        else:
+            bad.append(f"{path.relative_to(out)} {why}")
+    if bad:
+        raise ParameterError(f"{label}: {len(bad)} chunk file(s) of {out} are not this sweep's: " + "; ".join(bad[:3])
+                             + ("; ..." if len(bad) > 3 else "") + "; remove them to have them computed again")
+    return good
+
+
+def _complete(table, size: int):
+    """``table`` sorted by instance, checked to hold every index from 0 to size - 1 exactly once."""
+    import numpy as np
+
+    table = table.sort_values("index", kind="stable").reset_index(drop=True)
+    if len(table) != size or not np.array_equal(table["index"].to_numpy(), np.arange(size)):
+        index = table["index"].to_numpy()
+        raise FundamentalError(f"the sweep's table has {len(table)} rows for {size} instances "
+                               f"({len(index) - len(np.unique(index))} repeated, "
+                               f"{size - np.isin(np.arange(size), index).sum()} missing); nothing written")
+    return table
 
 
 def _progress(total: int, enabled: bool):
@@ -112,7 +371,7 @@ def _progress(total: int, enabled: bool):
 
 def sweep(design: Design, out=None, metrics=None, scheduler: str = "local", workers: int | None = None,
           chunk: int = CHUNK, resume: bool = False, force: bool = False, progress: bool = True,
-          evaluator=None, simd: bool = False):
+          evaluator=None, simd: bool = False, max_instances: int | None = None):
     """Run ``design``; return the table (a pandas DataFrame, one row per instance, by index).
 
     Args:
@@ -122,56 +381,83 @@ def sweep(design: Design, out=None, metrics=None, scheduler: str = "local", work
         metrics: the metrics to compute (default every metric of the problem).
         scheduler: ``local`` (a ``distributed.LocalCluster`` of ``workers`` processes, default
             one per core), ``serial`` (this process), or the address of a running Dask scheduler.
-        workers: processes of the local cluster.
-        chunk: instances per task.
-        resume: skip the chunks ``out`` holds already (the same design).
-        force: write into a non-empty ``out`` that holds no sweep to resume.
+        workers: processes of the local cluster, at most ``max_workers()`` (4 per core, at most 256).
+        chunk: instances per task, at most ``MAX_CHUNK`` (10^5).
+        resume: go on with the sweep ``out`` holds (the same design, chunk and metrics): its
+            chunks are verified, a foreign or damaged one is refused by name.
+        force: write into a non-empty ``out``; a sweep there is replaced (its own files removed).
         progress: a progress bar on standard error.
         evaluator: a folder generated by ``codegen`` for the problem's model: its C batch
             evaluates each task's instances (problems that can use one).
         simd: that batch across SIMD lanes (built once per folder and host; the same table).
+        max_instances: the largest design run (None: ``MAX_INSTANCES``, 10^6; at most 10^9).
+            The count comes from the axes' lengths, before anything is allocated or written.
 
     Raises:
-        ParameterError: a bad metric, chunk, worker count, scheduler or output folder (before any work).
+        ParameterError: naming the parameter, before any work and with nothing written: a bad
+            design, metric, chunk, worker count, scheduler, evaluator or output folder; a design
+            above ``max_instances`` or this machine's memory; a resumed folder whose record or
+            chunks are not this sweep's.
+        FundamentalError: the assembled table does not hold every instance exactly once
+            (nothing is then written but the chunks).
     """
-    import pandas as pd
-
+    if not isinstance(design, Design):
+        raise ParameterError(f"design: expected a fundamental.sweeps.Design, got {type(design).__name__}")
     prob = problem(design.problem)
     metrics = check_metrics(prob, metrics)
-    check_count(chunk, "chunk", types=int)
-    if workers is not None:
-        check_count(workers, "workers", types=int)
-    if evaluator is not None and not (Path(evaluator) / ".fundamental-codegen.json").is_file():
-        raise ParameterError(f"evaluator {evaluator}: not a folder written by fundamental codegen")
-    if simd and evaluator is None:
-        raise ParameterError("simd: runs the generated evaluator's batch across SIMD lanes; give an evaluator")
-    target = _out_dir(out, design, resume, force, chunk)
-    todo = [(s, e) for s, e in _chunks(design.size, chunk) if target is None or not _part(target, s).exists()]
+    resume, force, progress, simd = (checks.flag(v, n) for v, n in
+                                     ((resume, "resume"), (force, "force"), (progress, "progress"), (simd, "simd")))
+    if resume and force:
+        raise ParameterError("force: resume goes on with the sweep out holds, force replaces it; give one")
+    chunk = checks.count(chunk, "chunk", most=MAX_CHUNK)
+    scheduler = _scheduler(scheduler)
+    workers = _workers(workers, scheduler)
+    ev = _evaluator_dir(evaluator, simd)
+    _check_size(design, metrics, MAX_INSTANCES if max_instances is None else max_instances)
+    target = _check_out(out, design, metrics, resume, force, chunk)
+    spans = _chunks(design.size, chunk)
+    done = _verified(target, design, metrics, spans) if resume else {}
+    if target is not None:
+        _prepare_out(target, design, metrics, resume, chunk)
+    todo = [(s, e) for s, e in spans if s not in done]
+    _run(design, metrics, todo, target, (scheduler, workers), (ev, simd), progress, done)
+    # with an output folder every chunk is read back as written, and verified: a resumed sweep's
+    # table is then the one a sweep run in one go gives, to the dtype
+    if target is not None:
+        done = _verified(target, design, metrics, spans, "out")
+    return _finish(design, prob, metrics, target, [done[s] for s, _ in spans if s in done])
+
+
+def _run(design, metrics, todo, target, where, ev, progress, done) -> None:
+    """Compute the chunks of ``todo``; each one written (to ``target``) and kept as it finishes."""
     bar = _progress(design.size, progress)
     if bar is not None:
         bar.update(design.size - sum(e - s for s, e in todo))
-    done = {}
 
     def finish(start, stop, table):
-        done[start] = table
         if target is not None:
-            files.write(_part(target, start), lambda tmp: table.to_parquet(tmp, index=False), "a chunk of rows")
+            _write_chunk(_part(target, start), table, design, start, stop)
+        done[start] = table
         if bar is not None:
             bar.update(stop - start)
     args = (design.problem, design.spec())
-    ev = None if evaluator is None else str(Path(evaluator).resolve())
-    if scheduler == "serial":
-        for s, e in todo:
-            finish(s, e, run_chunk(*args, s, e, metrics, ev, simd))
-    else:
-        _on_dask(scheduler, workers, todo, args, metrics, (ev, simd), finish)
-    if bar is not None:
-        bar.close()
-    # with an output folder every chunk is read back as written: a resumed sweep's table is then
-    # the one a sweep run in one go gives, to the dtype
-    parts = [pd.read_parquet(_part(target, s)) for s, _ in _chunks(design.size, chunk)] if target is not None \
-        else [done[s] for s, _ in _chunks(design.size, chunk)]
-    table = pd.concat(parts, ignore_index=True).sort_values("index", kind="stable").reset_index(drop=True)
+    try:
+        if where[0] == "serial":
+            for s, e in todo:
+                finish(s, e, run_chunk(*args, s, e, metrics, *ev))
+        elif todo:
+            _on_dask(*where, todo, args, metrics, ev, finish)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _finish(design, prob, metrics, target, parts):
+    """The table, checked complete, and (with ``target``) its results files and figure."""
+    import pandas as pd
+
+    table = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=columns(design, metrics))
+    table = _complete(table, design.size)
     if target is not None:
         files.write(target / "results.parquet", lambda tmp: table.to_parquet(tmp, index=False), "the results")
         files.write(target / "results.csv", table.to_csv(index=False), "the results")
@@ -194,7 +480,7 @@ def _on_dask(scheduler, workers, todo, args, metrics, ev, finish):
         try:
             client, cluster = Client(scheduler, timeout="10s"), None
         except (OSError, ValueError, TimeoutError) as e:
-            raise ParameterError(f"--scheduler {scheduler}: no Dask scheduler there ({e})") from None
+            raise ParameterError(f"scheduler {scheduler}: no Dask scheduler there ({e})") from None
     try:
         futures = {client.submit(run_chunk, *args, s, e, metrics, *ev, pure=False, retries=2): (s, e)
                    for s, e in todo}
@@ -207,4 +493,4 @@ def _on_dask(scheduler, workers, todo, args, metrics, ev, finish):
             cluster.close()
 
 
-__all__ = ["sweep", "run_chunk", "CHUNK"]
+__all__ = ["sweep", "run_chunk", "columns", "table_bytes", "max_workers", "CHUNK", "MAX_CHUNK", "MAX_INSTANCES"]

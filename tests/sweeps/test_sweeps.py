@@ -59,9 +59,9 @@ def test_a_stopped_sweep_resumes_to_the_same_table(tmp_path):
     other = Design("precision-tasks", random={"n_s": (0.6, 3.4)}, samples=24, seed=4)
     with pytest.raises(F.ParameterError, match="another sweep"):
         sweep(other, out, scheduler="serial", progress=False, resume=True)
-    with pytest.raises(F.ParameterError, match="resume it with --chunk 5"):  # other chunks would overlap its files
+    with pytest.raises(F.ParameterError, match="resume it with chunk=5"):  # other chunks would overlap its files
         sweep(TASKS, out, scheduler="serial", progress=False, chunk=4, resume=True)
-    with pytest.raises(F.ParameterError, match="not empty"):
+    with pytest.raises(F.FundamentalError, match="not empty"):
         sweep(TASKS, out, scheduler="serial", progress=False)
     (out / "results.parquet").unlink()  # a chunks folder that leads elsewhere: refused, nothing written there
     elsewhere = tmp_path / "elsewhere"
