@@ -52,7 +52,8 @@ def _number(name: str, v) -> float:
             raise ParameterError(f"{name}: {v!r} is not a finite number")
         return x
     if isinstance(v, int) and not isinstance(v, bool) and abs(v) > 2**1023:  # float() would overflow
-        raise ParameterError(f"{name}: {v:.3e} is not a finite number (beyond a float's range)")
+        raise ParameterError(f"{name}: an integer of {len(str(abs(v)))} digits is not a finite number "
+                             "(beyond a float's range)")
     try:
         return checks.real_scalar(v, name)
     except ParameterError as e:

@@ -133,8 +133,8 @@ def _workers(value, scheduler: str):
     if value is None:
         return None
     if scheduler != "local":
-        raise ParameterError(f"workers: the processes of a local cluster (scheduler 'local'); scheduler "
-                             f"{scheduler!r} has its own")
+        raise ParameterError(f"workers: sets the processes of a local cluster (scheduler 'local'), not of "
+                             f"scheduler {scheduler!r}")
     return checks.count(value, "workers", most=max_workers())
 
 
@@ -163,9 +163,10 @@ def _check_size(design: Design, metrics: list, max_instances) -> None:
     if size > limit:
         shape = " x ".join([str(len(v)) for v in design.grid.values()] + ([f"{design.samples} samples"]
                                                                            if design.random else []))
+        raise_it = (f"raise it with max_instances={size} (--max-instances {size}) or make the design smaller"
+                    if size <= checks.MAX_COUNT else f"a sweep runs at most {checks.MAX_COUNT}: make the design smaller")
         raise ParameterError(f"max_instances: the design holds {size} instances ({shape or '1'}), more than the "
-                             f"limit of {limit}; raise it with max_instances={size} (--max-instances {size}) "
-                             "or make the design smaller")
+                             f"limit of {limit}; {raise_it}")
     need, have = table_bytes(design, metrics), _physical_memory()
     if have is not None and need > have:
         raise ParameterError(f"max_instances: the table of {size} instances would take about {need / 2**30:.1f} GiB, "
@@ -361,6 +362,17 @@ def _complete(table, size: int):
     return table
 
 
+def _check_rows(table, start: int, stop: int, cols: list) -> None:
+    """Refuse the computed rows of chunk ``[start, stop)`` unless they are its instances, once each."""
+    import numpy as np
+
+    if list(table.columns) != cols or len(table) != stop - start \
+            or not np.array_equal(table["index"].to_numpy(), np.arange(start, stop)):
+        raise FundamentalError(f"chunk {start} to {stop - 1}: the task returned {len(table)} rows "
+                               f"(columns {list(table.columns)}) that are not instances {start} to {stop - 1} "
+                               "once each; nothing of it written")
+
+
 def _progress(total: int, enabled: bool):
     if not enabled:
         return None
@@ -434,7 +446,10 @@ def _run(design, metrics, todo, target, where, ev, progress, done) -> None:
     if bar is not None:
         bar.update(design.size - sum(e - s for s, e in todo))
 
+    cols = columns(design, metrics)
+
     def finish(start, stop, table):
+        _check_rows(table, start, stop, cols)  # before it is written: a chunk file holds its range, once
         if target is not None:
             _write_chunk(_part(target, start), table, design, start, stop)
         done[start] = table
