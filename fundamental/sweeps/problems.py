@@ -17,6 +17,7 @@ that row are NaN, and the others go on.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -215,8 +216,8 @@ PROBLEMS = {
 
 def problem(name: str) -> Problem:
     """A problem by name (``ParameterError`` naming the known ones)."""
-    if name not in PROBLEMS:
-        raise ParameterError(f"unknown sweep problem {name!r}; problems are {sorted(PROBLEMS)}")
+    if not isinstance(name, str) or name not in PROBLEMS:
+        raise ParameterError(f"problem: unknown sweep problem {name!r}; problems are {sorted(PROBLEMS)}")
     p = PROBLEMS[name]
     if p.metrics is None:  # the task names come from the model: built on first use
         p = PROBLEMS[name] = Problem(p.name, p.parameters, _task_metrics(), p.main, p.evaluate)
@@ -224,11 +225,18 @@ def problem(name: str) -> Problem:
 
 
 def check_metrics(prob: Problem, metrics) -> list:
-    """The metrics asked for, checked (default: every metric of the problem)."""
+    """The metrics asked for, checked (default: every metric of the problem): a list or tuple of
+    distinct metric names."""
     if metrics is None:
         return list(prob.metrics)
+    if not isinstance(metrics, (list, tuple)):  # a text would be read letter by letter
+        raise ParameterError(f"metrics: expected a list of metric names, got {type(metrics).__name__} {metrics!r}")
     metrics = list(metrics)
-    unknown = [m for m in metrics if m not in prob.metrics]
+    seen = Counter(m for m in metrics if isinstance(m, str))
+    repeated = sorted(m for m, n in seen.items() if n > 1)
+    if repeated:
+        raise ParameterError(f"metrics: {repeated} given more than once")
+    unknown = [m for m in metrics if not isinstance(m, str) or m not in prob.metrics]
     if unknown or not metrics:
         raise ParameterError(f"metrics {unknown or '(none)'} are not metrics of {prob.name}; "
                              f"its metrics are {sorted(prob.metrics)}")

@@ -39,6 +39,7 @@ axes, a curve over one, else a histogram).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -429,10 +430,11 @@ def sweep(design: Design, out=None, metrics=None, scheduler: str = "local", work
     target = _check_out(out, design, metrics, resume, force, chunk)
     spans = _chunks(design.size, chunk)
     done = _verified(target, design, metrics, spans) if resume else {}
-    if target is not None:
-        _prepare_out(target, design, metrics, resume, chunk)
     todo = [(s, e) for s, e in spans if s not in done]
-    _run(design, metrics, todo, target, (scheduler, workers), (ev, simd), progress, done)
+    with _client(scheduler, workers, bool(todo)) as client:
+        if target is not None:
+            _prepare_out(target, design, metrics, resume, chunk)
+        _run(design, metrics, todo, target, client, (ev, simd), progress, done)
     # with an output folder every chunk is read back as written, and verified: a resumed sweep's
     # table is then the one a sweep run in one go gives, to the dtype
     if target is not None:
@@ -440,8 +442,9 @@ def sweep(design: Design, out=None, metrics=None, scheduler: str = "local", work
     return _finish(design, prob, metrics, target, [done[s] for s, _ in spans if s in done])
 
 
-def _run(design, metrics, todo, target, where, ev, progress, done) -> None:
-    """Compute the chunks of ``todo``; each one written (to ``target``) and kept as it finishes."""
+def _run(design, metrics, todo, target, client, ev, progress, done) -> None:
+    """Compute the chunks of ``todo`` (on Dask through ``client``, else in this process); each one
+    written (to ``target``) and kept as it finishes."""
     bar = _progress(design.size, progress)
     if bar is not None:
         bar.update(design.size - sum(e - s for s, e in todo))
@@ -457,11 +460,11 @@ def _run(design, metrics, todo, target, where, ev, progress, done) -> None:
             bar.update(stop - start)
     args = (design.problem, design.spec())
     try:
-        if where[0] == "serial":
+        if client is None:
             for s, e in todo:
                 finish(s, e, run_chunk(*args, s, e, metrics, *ev))
-        elif todo:
-            _on_dask(*where, todo, args, metrics, ev, finish)
+        else:
+            _on_dask(client, todo, args, metrics, ev, finish)
     finally:
         if bar is not None:
             bar.close()
@@ -482,10 +485,14 @@ def _finish(design, prob, metrics, target, parts):
     return table
 
 
-def _on_dask(scheduler, workers, todo, args, metrics, ev, finish):
-    """The chunks as Dask tasks; each finished chunk handed to ``finish`` as it completes
-    (``ev``: the evaluator folder or None, and whether its batch runs on SIMD lanes)."""
-    from distributed import Client, LocalCluster, as_completed
+@contextlib.contextmanager
+def _client(scheduler: str, workers, needed: bool):
+    """A Dask client (None for ``serial`` or when nothing is to run), connected before anything
+    is written: a scheduler that is not there is refused with the folder untouched."""
+    if scheduler == "serial" or not needed:
+        yield None
+        return
+    from distributed import Client, LocalCluster
 
     if scheduler == "local":
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
@@ -497,15 +504,23 @@ def _on_dask(scheduler, workers, todo, args, metrics, ev, finish):
         except (OSError, ValueError, TimeoutError) as e:
             raise ParameterError(f"scheduler {scheduler}: no Dask scheduler there ({e})") from None
     try:
-        futures = {client.submit(run_chunk, *args, s, e, metrics, *ev, pure=False, retries=2): (s, e)
-                   for s, e in todo}
-        for fut in as_completed(futures):
-            s, e = futures[fut]
-            finish(s, e, fut.result())
+        yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _on_dask(client, todo, args, metrics, ev, finish):
+    """The chunks as Dask tasks; each finished chunk handed to ``finish`` as it completes
+    (``ev``: the evaluator folder or None, and whether its batch runs on SIMD lanes)."""
+    from distributed import as_completed
+
+    futures = {client.submit(run_chunk, *args, s, e, metrics, *ev, pure=False, retries=2): (s, e)
+               for s, e in todo}
+    for fut in as_completed(futures):
+        s, e = futures[fut]
+        finish(s, e, fut.result())
 
 
 __all__ = ["sweep", "run_chunk", "columns", "table_bytes", "max_workers", "CHUNK", "MAX_CHUNK", "MAX_INSTANCES"]

@@ -337,11 +337,13 @@ TINY = Design("talos-push", grid={"mu": (0.3, 0.6)})
     ({"progress": None}, "progress"),
     ({"evaluator": "/nonexistent/folder"}, "evaluator"),
     ({"metrics": ["volume"]}, "metrics"),
+    ({"metrics": "push"}, "metrics"),  # not read letter by letter
+    ({"metrics": ["push", "push"]}, "metrics"),
 ])
 def test_sweep_bounds_are_refused_naming_the_parameter_before_any_work(tmp_path, monkeypatch, kw, name):
     def no_work(*a, **k):
         raise AssertionError("work started")
-    monkeypatch.setattr(runner, "_on_dask", no_work)
+    monkeypatch.setattr(runner, "_client", no_work)  # no cluster is started
     monkeypatch.setattr(runner, "run_chunk", no_work)
     out = tmp_path / "s"
     with pytest.raises(F.FundamentalError) as e:
@@ -359,6 +361,7 @@ def test_resume_or_force_without_an_output_folder_is_refused():
 
 
 @pytest.mark.parametrize("make, name", [
+    (lambda: Design(["talos-push"]), "problem"),
     (lambda: Design("talos-push", seed=-1), "seed"),
     (lambda: Design("talos-push", seed=2**32), "seed"),
     (lambda: Design("talos-push", seed=1.0), "seed"),

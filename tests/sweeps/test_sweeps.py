@@ -143,10 +143,12 @@ def test_bad_specifications_are_refused_by_name(make, message):
     (["--grid", "contacts=feet,hands"], "'hands' is not one of"),
     (["--scheduler", "tcp://127.0.0.1:9"], "no Dask scheduler"),
 ])
-def test_cli_bad_sweeps_exit_2_naming_the_field(argv, message, capsys):
-    assert main(["sweep", "talos-push", *argv]) == 2
+def test_cli_bad_sweeps_exit_2_naming_the_field(argv, message, capsys, tmp_path):
+    out = tmp_path / "out"
+    assert main(["sweep", "talos-push", *argv, "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not out.exists()  # refused before anything is written (a scheduler is reached first)
 
 
 def test_cli_writes_the_table_and_the_figure(tmp_path, capsys):
