@@ -37,12 +37,14 @@ class Parameter:
 
 @dataclass(frozen=True)
 class Problem:
-    """A sweepable problem: parameters, metrics (name -> meaning) and the default metric."""
+    """A sweepable problem: parameters, metrics (name -> meaning), the default metric, and
+    whether a generated evaluator can run its instances (``codegen``: ``sweep(evaluator=...)``)."""
     name: str
     parameters: dict
     metrics: dict
     main: str
     evaluate: object  # (instances: list[dict], metrics: list, evaluator) -> list[dict]
+    generated: bool = False
 
 
 def _rows(instances, metrics, one) -> list:
@@ -197,7 +199,7 @@ PROBLEMS = {
          "compliance_max_eig": "largest eigenvalue of C_g", "compliance_trace": "trace of C_g",
          "compliance_logdet": "log |det C_g| (the compliance ellipsoid's log-volume, up to a constant)",
          "rank_R_f": "rank of the controllable internal forces"},
-        "compliance_max_eig", _allegro),
+        "compliance_max_eig", _allegro, generated=True),
     "talos-push": Problem(
         "talos-push",
         {"crouch": Parameter(1.0, "half-sitting leg flexion scaled by this (1: half sitting; 0.3 .. 1.6)"),
@@ -220,7 +222,7 @@ def problem(name: str) -> Problem:
         raise ParameterError(f"problem: unknown sweep problem {name!r}; problems are {sorted(PROBLEMS)}")
     p = PROBLEMS[name]
     if p.metrics is None:  # the task names come from the model: built on first use
-        p = PROBLEMS[name] = Problem(p.name, p.parameters, _task_metrics(), p.main, p.evaluate)
+        p = PROBLEMS[name] = Problem(p.name, p.parameters, _task_metrics(), p.main, p.evaluate, p.generated)
     return p
 
 

@@ -49,7 +49,7 @@ from pathlib import Path
 from .. import checks, files
 from ..errors import FundamentalError, ParameterError
 from .design import MAX_INSTANCES, Design
-from .problems import check_metrics, problem
+from .problems import PROBLEMS, check_metrics, problem
 
 CHUNK = 32  # instances per task: enough to amortize a task's dispatch, few enough to spread
 MAX_CHUNK = 10**5  # instances per task: a chunk is one file and one task's memory
@@ -426,6 +426,9 @@ def sweep(design: Design, out=None, metrics=None, scheduler: str = "local", work
     scheduler = _scheduler(scheduler)
     workers = _workers(workers, scheduler)
     ev = _evaluator_dir(evaluator, simd)
+    if ev is not None and not prob.generated:  # it would be ignored: the table would not be what was asked
+        raise ParameterError(f"evaluator: {prob.name} runs in Python; a generated evaluator runs "
+                             f"{sorted(n for n, p in PROBLEMS.items() if p.generated)}")
     _check_size(design, metrics, MAX_INSTANCES if max_instances is None else max_instances)
     target = _check_out(out, design, metrics, resume, force, chunk)
     spans = _chunks(design.size, chunk)

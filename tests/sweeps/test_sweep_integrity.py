@@ -336,6 +336,7 @@ TINY = Design("talos-push", grid={"mu": (0.3, 0.6)})
     ({"resume": True, "force": True}, "force"),
     ({"progress": None}, "progress"),
     ({"evaluator": "/nonexistent/folder"}, "evaluator"),
+    ({"evaluator": "GENERATED"}, "evaluator"),  # talos-push runs in Python: it would be ignored
     ({"metrics": ["volume"]}, "metrics"),
     ({"metrics": "push"}, "metrics"),  # not read letter by letter
     ({"metrics": ["push", "push"]}, "metrics"),
@@ -346,6 +347,10 @@ def test_sweep_bounds_are_refused_naming_the_parameter_before_any_work(tmp_path,
     monkeypatch.setattr(runner, "_client", no_work)  # no cluster is started
     monkeypatch.setattr(runner, "run_chunk", no_work)
     out = tmp_path / "s"
+    if kw.get("evaluator") == "GENERATED":  # a folder that looks generated
+        (tmp_path / "ev").mkdir()
+        (tmp_path / "ev" / ".fundamental-codegen.json").write_text("{}")
+        kw = {"evaluator": tmp_path / "ev"}
     with pytest.raises(F.FundamentalError) as e:
         sweep(TINY, out, **{"scheduler": "serial", "progress": False, **kw})
     assert str(e.value).startswith(name), str(e.value)

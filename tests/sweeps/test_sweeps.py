@@ -38,10 +38,11 @@ def test_a_precision_task_row_matches_the_task_analysis():
         assert row[f"dim_{name}"] == t.dimension, name
 
 
-def test_a_local_cluster_of_two_workers_gives_the_serial_table():
+def test_a_local_cluster_of_two_workers_gives_the_serial_table(tmp_path):
     serial = sweep(TASKS, scheduler="serial", progress=False, chunk=5)
-    dask = sweep(TASKS, scheduler="local", workers=2, progress=False, chunk=5)
+    dask = sweep(TASKS, tmp_path / "s", scheduler="local", workers=2, progress=False, chunk=5)
     pd.testing.assert_frame_equal(serial, dask)
+    pd.testing.assert_frame_equal(serial, pd.read_parquet(tmp_path / "s" / "results.parquet"))
     assert (serial["status"] == "ok").all() and len(serial) == 24
 
 
