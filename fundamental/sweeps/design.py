@@ -73,6 +73,8 @@ def linspace(name: str, start, stop, num) -> tuple:
     num = checks.count(num, f"{name}: the number of values", most=MAX_AXIS)  # before any allocation
     if num > 1 and a == b:
         raise ParameterError(f"{name}: an empty range ({a:g} to {b:g}) with {num} values")
+    if not math.isfinite(b - a):  # the steps would overflow
+        raise ParameterError(f"{name}: the range {a:g} to {b:g} is wider than a float holds")
     return tuple(float(x) for x in np.linspace(a, b, num))
 
 
@@ -141,6 +143,8 @@ class Design:
             lo, hi = (_number(f"random parameter {name}", v) for v in rng)
             if not lo < hi:
                 raise ParameterError(f"random parameter {name!r}: an empty range ({lo:g} to {hi:g})")
+            if not math.isfinite(hi - lo):  # numpy's uniform draw would overflow
+                raise ParameterError(f"random parameter {name!r}: the range {lo:g} to {hi:g} is wider than a float holds")
 
         def value(kind, name, v):  # a number, or one of a choice parameter's names (the CLI gives text)
             choices = spec.parameters[name].choices

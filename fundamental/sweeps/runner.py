@@ -221,6 +221,8 @@ def _check_out(out, design: Design, metrics: list, resume: bool, force: bool, ch
     if resume:
         out = checks.reading_folder(out, "out")
         _check_resume(out, design, metrics, chunk)
+        if not os.access(out, os.W_OK | os.X_OK):
+            raise ParameterError(f"out {out}: the folder is not writable; its sweep cannot go on there")
     else:
         out = files.out_folder(out, "out", force)
     for name in ("chunks", RECORD, *RESULTS):
