@@ -17,6 +17,7 @@ that row are NaN, and the others go on.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -36,12 +37,14 @@ class Parameter:
 
 @dataclass(frozen=True)
 class Problem:
-    """A sweepable problem: parameters, metrics (name -> meaning) and the default metric."""
+    """A sweepable problem: parameters, metrics (name -> meaning), the default metric, and
+    whether a generated evaluator can run its instances (``codegen``: ``sweep(evaluator=...)``)."""
     name: str
     parameters: dict
     metrics: dict
     main: str
     evaluate: object  # (instances: list[dict], metrics: list, evaluator) -> list[dict]
+    generated: bool = False
 
 
 def _rows(instances, metrics, one) -> list:
@@ -196,7 +199,7 @@ PROBLEMS = {
          "compliance_max_eig": "largest eigenvalue of C_g", "compliance_trace": "trace of C_g",
          "compliance_logdet": "log |det C_g| (the compliance ellipsoid's log-volume, up to a constant)",
          "rank_R_f": "rank of the controllable internal forces"},
-        "compliance_max_eig", _allegro),
+        "compliance_max_eig", _allegro, generated=True),
     "talos-push": Problem(
         "talos-push",
         {"crouch": Parameter(1.0, "half-sitting leg flexion scaled by this (1: half sitting; 0.3 .. 1.6)"),
@@ -215,20 +218,27 @@ PROBLEMS = {
 
 def problem(name: str) -> Problem:
     """A problem by name (``ParameterError`` naming the known ones)."""
-    if name not in PROBLEMS:
-        raise ParameterError(f"unknown sweep problem {name!r}; problems are {sorted(PROBLEMS)}")
+    if not isinstance(name, str) or name not in PROBLEMS:
+        raise ParameterError(f"problem: unknown sweep problem {name!r}; problems are {sorted(PROBLEMS)}")
     p = PROBLEMS[name]
     if p.metrics is None:  # the task names come from the model: built on first use
-        p = PROBLEMS[name] = Problem(p.name, p.parameters, _task_metrics(), p.main, p.evaluate)
+        p = PROBLEMS[name] = Problem(p.name, p.parameters, _task_metrics(), p.main, p.evaluate, p.generated)
     return p
 
 
 def check_metrics(prob: Problem, metrics) -> list:
-    """The metrics asked for, checked (default: every metric of the problem)."""
+    """The metrics asked for, checked (default: every metric of the problem): a list or tuple of
+    distinct metric names."""
     if metrics is None:
         return list(prob.metrics)
+    if not isinstance(metrics, (list, tuple)):  # a text would be read letter by letter
+        raise ParameterError(f"metrics: expected a list of metric names, got {type(metrics).__name__} {metrics!r}")
     metrics = list(metrics)
-    unknown = [m for m in metrics if m not in prob.metrics]
+    seen = Counter(m for m in metrics if isinstance(m, str))
+    repeated = sorted(m for m, n in seen.items() if n > 1)
+    if repeated:
+        raise ParameterError(f"metrics: {repeated} given more than once")
+    unknown = [m for m in metrics if not isinstance(m, str) or m not in prob.metrics]
     if unknown or not metrics:
         raise ParameterError(f"metrics {unknown or '(none)'} are not metrics of {prob.name}; "
                              f"its metrics are {sorted(prob.metrics)}")

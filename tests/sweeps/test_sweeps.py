@@ -38,10 +38,11 @@ def test_a_precision_task_row_matches_the_task_analysis():
         assert row[f"dim_{name}"] == t.dimension, name
 
 
-def test_a_local_cluster_of_two_workers_gives_the_serial_table():
+def test_a_local_cluster_of_two_workers_gives_the_serial_table(tmp_path):
     serial = sweep(TASKS, scheduler="serial", progress=False, chunk=5)
-    dask = sweep(TASKS, scheduler="local", workers=2, progress=False, chunk=5)
+    dask = sweep(TASKS, tmp_path / "s", scheduler="local", workers=2, progress=False, chunk=5)
     pd.testing.assert_frame_equal(serial, dask)
+    pd.testing.assert_frame_equal(serial, pd.read_parquet(tmp_path / "s" / "results.parquet"))
     assert (serial["status"] == "ok").all() and len(serial) == 24
 
 
@@ -59,9 +60,9 @@ def test_a_stopped_sweep_resumes_to_the_same_table(tmp_path):
     other = Design("precision-tasks", random={"n_s": (0.6, 3.4)}, samples=24, seed=4)
     with pytest.raises(F.ParameterError, match="another sweep"):
         sweep(other, out, scheduler="serial", progress=False, resume=True)
-    with pytest.raises(F.ParameterError, match="resume it with --chunk 5"):  # other chunks would overlap its files
+    with pytest.raises(F.ParameterError, match="resume it with chunk=5"):  # other chunks would overlap its files
         sweep(TASKS, out, scheduler="serial", progress=False, chunk=4, resume=True)
-    with pytest.raises(F.ParameterError, match="not empty"):
+    with pytest.raises(F.FundamentalError, match="not empty"):
         sweep(TASKS, out, scheduler="serial", progress=False)
     (out / "results.parquet").unlink()  # a chunks folder that leads elsewhere: refused, nothing written there
     elsewhere = tmp_path / "elsewhere"
@@ -143,10 +144,12 @@ def test_bad_specifications_are_refused_by_name(make, message):
     (["--grid", "contacts=feet,hands"], "'hands' is not one of"),
     (["--scheduler", "tcp://127.0.0.1:9"], "no Dask scheduler"),
 ])
-def test_cli_bad_sweeps_exit_2_naming_the_field(argv, message, capsys):
-    assert main(["sweep", "talos-push", *argv]) == 2
+def test_cli_bad_sweeps_exit_2_naming_the_field(argv, message, capsys, tmp_path):
+    out = tmp_path / "out"
+    assert main(["sweep", "talos-push", *argv, "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not out.exists()  # refused before anything is written (a scheduler is reached first)
 
 
 def test_cli_writes_the_table_and_the_figure(tmp_path, capsys):
