@@ -92,7 +92,10 @@ def real_scalar(value, name: str, low=None, high=None, low_open: bool = False, h
     """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
         raise ParameterError(f"{name}: expected a real number, got {type(value).__name__} {_shown(value)}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond a float's range
+        raise ParameterError(f"{name}: expected a finite number, got an integer beyond a float's range") from None
     if math.isnan(x) or (finite and math.isinf(x)):
         raise ParameterError(f"{name}: expected a finite number, got {x}")
     below = low is not None and (x <= low if low_open else x < low)
@@ -255,10 +258,14 @@ def _by_default(value, name: str, default):
         if value is None:
             raise ParameterError(f"{name}: expected a number, got None")
         return _number(value, name)
-    if isinstance(default, str):
-        if not isinstance(value, str):
+    if isinstance(default, str):  # a name, or (where the function says so) a list of names
+        items = value if isinstance(value, (list, tuple)) and value else [value]
+        if not all(isinstance(v, str) for v in items):
             raise ParameterError(f"{name}: expected text, got {type(value).__name__} {_shown(value)}")
-        return text(value, name) if default else value
+        if default:
+            for v in items:
+                text(v, name)
+        return value
     if default is None and value is not None:  # many kinds: refuse what none admits
         if isinstance(value, (complex, np.complexfloating)):
             raise ParameterError(f"{name}: expected a real value, got {_shown(value)}")

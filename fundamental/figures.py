@@ -323,8 +323,9 @@ def sweep(table, design, metric: str, path):
     if len(axes) == 2 and not design.random:
         x, y = (sorted(set(design.grid[a])) for a in axes)
         grid = np.full((len(y), len(x)), np.nan)
-        for _, r in ok.iterrows():
-            grid[y.index(r[axes[1]]), x.index(r[axes[0]])] = r[metric]
+        col = {v: i for i, v in enumerate(x)}  # one look-up per row: list.index would be quadratic
+        row = {v: i for i, v in enumerate(y)}
+        grid[[row[v] for v in ok[axes[1]]], [col[v] for v in ok[axes[0]]]] = ok[metric].to_numpy(float)
         # a named axis (a contact set) is drawn at positions 0, 1, ... with its names as ticks
         at = [v if all(isinstance(t, float) for t in v) else list(range(len(v))) for v in (x, y)]
         im = ax.pcolormesh(at[0], at[1], grid, shading="nearest", cmap="viridis")

@@ -167,3 +167,22 @@ def write(path, data, what: str = "") -> Path:
         except FileNotFoundError:
             pass
     return p
+
+
+def remove(path, what: str = "") -> bool:
+    """Remove ``path`` if it is a regular file the caller wrote; never a link, a folder or any
+    other kind (those are left alone). Returns whether a file was removed.
+
+    Raises:
+        FundamentalError: the file could not be removed.
+    """
+    p = path_text(path, what or "file")
+    if kind_of(p) != "a file":
+        return False
+    try:
+        os.unlink(p)
+    except FileNotFoundError:
+        return False
+    except OSError as e:
+        raise FundamentalError(f"removing {what or p.name} {p}: {_reason(e)}") from None
+    return True

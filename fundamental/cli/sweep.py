@@ -50,16 +50,28 @@ def _axis(text: str, flag: str):
     return name, tuple(v for v in value.split(",") if v.strip())
 
 
+def _axes(items: list, flag: str) -> dict:
+    """The axes of one flag, a name given twice refused (a dict would keep the last silently)."""
+    out = {}
+    for text in items:
+        name, value = _axis(text, flag)
+        if name in out:
+            raise FundamentalError(f"{flag} {name}: given twice")
+        out[name] = value
+    return out
+
+
 def cmd_sweep(args) -> int:
     """``fundamental sweep``: a design on Dask, its table and figure."""
     from ..sweeps import Design, sweep
 
-    axes = {flag: dict(_axis(t, flag) for t in getattr(args, flag[2:])) for flag in ("--grid", "--random", "--set")}
+    axes = {flag: _axes(getattr(args, flag[2:]), flag) for flag in ("--grid", "--random", "--set")}
     design = Design(args.problem, grid=axes["--grid"], random=axes["--random"], samples=args.samples, seed=args.seed,
                     fixed=axes["--set"])
     metrics = names(args.metrics, "--metrics")
     table = sweep(design, args.out, metrics, scheduler=args.scheduler, workers=args.workers, chunk=args.chunk,
-                  resume=args.resume, force=args.force, evaluator=args.evaluator, simd=args.simd)
+                  resume=args.resume, force=args.force, evaluator=args.evaluator, simd=args.simd,
+                  max_instances=args.max_instances)
     failed = int((table["status"] != "ok").sum())
     print(table.to_string(max_rows=20))
     print(f"{len(table)} instances, {failed} failed" + (f"; wrote {args.out}/results.parquet, results.csv, figure.png"
@@ -87,7 +99,10 @@ def add(sub):
     w.add_argument("--scheduler", default="local", type=scheduler,
                    help="local (a Dask cluster on this machine, default), serial (no Dask), or a scheduler's address")
     w.add_argument("--workers", type=count_type(1, 256), help="processes of the local cluster (default: one per core)")
-    w.add_argument("--chunk", type=count_type(1, 10**6), default=32, help="instances per task (default 32)")
+    w.add_argument("--max-instances", type=count_type(1, 10**9), metavar="N",
+                   help="refuse a design of more instances (default 1000000, at most 10^9)")
+    w.add_argument("--chunk", type=count_type(1, 10**5),  # sweeps.runner.MAX_CHUNK
+                   default=32, help="instances per task (default 32)")
     w.add_argument("--evaluator", metavar="DIR", help="a generated evaluator of the problem's model: its C batch "
                                                       "evaluates each task (allegro-compliance)")
     w.add_argument("--simd", action="store_true", help="run --evaluator's batch across SIMD lanes (built once for this "

@@ -234,13 +234,7 @@ def _check_out(out, design: Design, metrics: list, resume: bool, force: bool, ch
 
 def _remove(path: Path) -> None:
     """Remove ``path`` if it is a regular file (the sweep's own file); never a link or a folder."""
-    if checks.kind_of(path) == "a file":
-        try:
-            os.unlink(path)
-        except FileNotFoundError:
-            pass
-        except OSError as e:
-            raise FundamentalError(f"out: cannot remove {path}: {(e.strerror or str(e)).lower()}") from None
+    files.remove(path, "out: the sweep's file")
 
 
 def _sweep_chunks(folder: Path) -> list:
