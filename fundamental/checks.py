@@ -274,6 +274,69 @@ def _by_default(value, name: str, default):
     return value
 
 
+#: what a parameter's name means across the toolkit (names from the theory): the blocks and
+#: vectors are finite real arrays; the models are instances of these classes (named, so that this
+#: module, at the bottom of the layers, imports none of them)
+ARRAY_NAMES = frozenset({"G", "J", "S", "A", "B", "R", "E", "K_q", "K_c", "K_sigma", "C_s", "S_a", "C_a", "S_human",
+                         "points", "normal", "v", "direction", "sigma", "q"})
+TYPE_NAMES = {"system": "BlockSystem", "grasp": "Grasp", "cf": "CanonicalForm", "eqs": "EquilibriumEquations",
+              "stance": "Stance", "design": "Design", "params": "dict", "grasp_cf": "CanonicalForm",
+              "humanoid_cf": "CanonicalForm"}
+_ANNOTATED = {"float": "real", "int": "int", "bool": "bool", "str": "str", "np.ndarray": "array",
+              "numpy.ndarray": "array", "dict": "dict"}
+
+
+def _is(value, type_name: str) -> bool:
+    return any(c.__name__ == type_name for c in type(value).__mro__)
+
+
+def _kind_of_parameter(p, reals, arrays, types) -> tuple:
+    """(kind, None allowed) of a parameter: explicit, then its annotation, its name, its default."""
+    import inspect
+
+    ann = p.annotation if isinstance(p.annotation, str) else getattr(p.annotation, "__name__", "")
+    parts = [t.strip() for t in (ann or "").split("|")] if p.annotation is not inspect.Parameter.empty else []
+    optional = "None" in parts or p.default is None
+    parts = [t for t in parts if t != "None"]
+    if p.name in arrays or (not parts and p.name in ARRAY_NAMES):
+        return "array", optional
+    if types and p.name in types:
+        return ("type", types[p.name]), optional
+    if p.name in reals:
+        return "real", optional
+    if len(parts) == 1 and parts[0] in _ANNOTATED:
+        return _ANNOTATED[parts[0]], optional
+    if len(parts) == 1 and parts[0][:1].isupper() and parts[0].isidentifier():
+        return ("type", parts[0]), optional
+    if not parts and p.name in TYPE_NAMES:
+        return ("type", TYPE_NAMES[p.name]), optional
+    return None, optional
+
+
+def _by_kind(value, name: str, kind, optional: bool):
+    if value is None and optional:
+        return value
+    if kind == "real":
+        return real_scalar(value, name, -MAX_MAGNITUDE, MAX_MAGNITUDE)
+    if kind == "int":
+        return count(value, name, -MAX_COUNT, MAX_COUNT)
+    if kind == "bool":
+        return flag(value, name)
+    if kind == "str":
+        return text(value, name)
+    if kind == "array":
+        if isinstance(value, (str, bytes)) or value is None:
+            raise ParameterError(f"{name}: expected an array of real numbers, got {_shown(value)}")
+        real_array(value, name)
+        return value
+    want = kind[1]
+    if want == "dict" and isinstance(value, dict):
+        return value
+    if not _is(value, want):
+        raise ParameterError(f"{name}: expected a {want}, got {type(value).__name__} {_shown(value)}")
+    return value
+
+
 def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | None = None):
     """Decorate a public function so that its arguments pass the vocabulary on every call, the
     refusal naming the parameter, before the function runs.
@@ -311,18 +374,14 @@ def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | Non
             raise TypeError(f"arguments: {fn.__qualname__} has no parameters {sorted(unknown)}")
         defaults = {p.name: p.default for p in sig.parameters.values() if p.default is not inspect.Parameter.empty}
 
+        kinds = {p.name: _kind_of_parameter(p, reals, arrays, types) for p in sig.parameters.values()}
+
         def check(name, value):
             if name in spec:
                 return count(value, name, *spec[name])
-            if name in arrays:
-                real_array(value, name)
-                return value
-            if types and name in types:
-                if not isinstance(value, types[name]) and not (value is None and defaults.get(name, 0) is None):
-                    want = types[name] if isinstance(types[name], tuple) else (types[name],)
-                    raise ParameterError(f"{name}: expected {' or '.join(t.__name__ for t in want)}, got "
-                                         f"{type(value).__name__} {_shown(value)}")
-                return value
+            kind, optional = kinds[name]
+            if kind is not None and not (name in defaults and value is defaults[name]):
+                return _by_kind(value, name, kind, optional)
             return _by_default(value, name, defaults[name]) if name in defaults else value
 
         @functools.wraps(fn)
@@ -340,4 +399,10 @@ def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | Non
                                "types": dict(types or {})}
         return checked
 
-    return wrap
+    def wrap_any(obj):
+        if isinstance(obj, type):  # a class: its constructor is checked (put this above @dataclass)
+            obj.__init__ = wrap(obj.__init__)
+            return obj
+        return wrap(obj)
+
+    return wrap_any
