@@ -23,8 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import checks
 from ..core.tolerance import numeric_rank
-from ..errors import ParameterError
+from ..errors import FundamentalError, ParameterError
 from .manipulability import Ellipsoid, ellipsoid_of
 
 INDICES = ("min_singular_value_G", "isotropy", "manipulability_volume", "singularity_distance", "uniformity",
@@ -32,15 +33,14 @@ INDICES = ("min_singular_value_G", "isotropy", "manipulability_volume", "singula
 
 
 def _matrices(G, J=None):
-    G = np.asarray(G, dtype=float)
-    if G.ndim != 2 or G.shape[0] not in (3, 6) or not np.all(np.isfinite(G)):
-        raise ParameterError(f"grasp matrix G: a finite n_w x n_c matrix with n_w 3 or 6, got shape {G.shape}")
+    G = checks.real_array(G, "G", ndim=2)  # refuses booleans, complex numbers, text, non-finite values
+    if G.shape[0] not in (3, 6):
+        raise ParameterError(f"G: the grasp matrix is n_w x n_c with n_w 3 or 6, got shape {G.shape}")
     if J is None:
         return G, None
-    J = np.asarray(J, dtype=float)
-    if J.ndim != 2 or J.shape[0] != G.shape[1] or not np.all(np.isfinite(J)):
-        raise ParameterError(f"hand Jacobian J: a finite {G.shape[1]} x n_q matrix (n_c = G's columns), got shape "
-                             f"{J.shape}")
+    J = checks.real_array(J, "J", ndim=2)
+    if J.shape[0] != G.shape[1]:
+        raise ParameterError(f"J: the hand Jacobian is {G.shape[1]} x n_q (n_c = G's columns), got shape {J.shape}")
     return G, J
 
 
@@ -148,18 +148,35 @@ class WrenchSpace:
         return self.epsilon > 0
 
 
+#: the largest friction coefficient accepted: real contacts have mu below a few, and beyond this
+#: the edges n + mu t are so long that their normal part drowns in the hull's round-off
+MAX_FRICTION = 1e6
+#: the most facets of a spatial friction pyramid: the hull of 4 contacts' 4 x 64 edges in 6-D has
+#: about 2e5 facets and takes seconds; at 200 facets it has 4.5e6 and takes minutes
+MAX_FACETS = 64
+#: the most points of an Linf wrench space (the Minkowski sum of the contacts' edges) before pruning
+MAX_SUM_POINTS = 10**6
+
+
 def cone_edges(normal, mu: float, k: int, planar: bool) -> np.ndarray:
     """The edges of a friction cone about the unit ``normal`` (contact-frame coordinates, a
     3-vector), each with unit normal force: the k edges of an inner pyramid in space, the cone's
-    two edges in the plane (exact there)."""
-    if not np.isfinite(mu) or mu < 0:
-        raise ParameterError(f"friction coefficient: finite and non-negative, got {mu}")
-    n = np.asarray(normal, dtype=float)
+    two edges in the plane (exact there).
+
+    Raises:
+        ParameterError: ``mu`` not a real number in [0, ``MAX_FRICTION``]; ``k`` not an integer
+            from 3 to ``MAX_FACETS`` (in space); ``normal`` not a finite non-zero 3-vector.
+    """
+    mu = checks.real_scalar(mu, "mu (friction coefficient)", low=0.0, high=MAX_FRICTION)
+    planar = checks.flag(planar, "planar")
+    k = checks.count(k, "k (pyramid facets)", least=3, most=MAX_FACETS)  # unused in the plane, checked alike
+    n = checks.real_array(normal, "normal", shape=(3,))
+    if not np.linalg.norm(n) > 0:
+        raise ParameterError("normal: a contact normal of zero length")
+    n = n / np.linalg.norm(n)
     if planar:
         t = np.array([n[1], -n[0], 0.0])
         return np.array([n + mu * t, n - mu * t]) if mu > 0 else n[None]
-    if not (isinstance(k, (int, np.integer)) and k >= 3):
-        raise ParameterError(f"pyramid facets k: an integer of at least 3 (a spatial cone), got {k!r}")
     t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
     t1 /= np.linalg.norm(t1)
     t2 = np.cross(n, t1)
@@ -167,16 +184,8 @@ def cone_edges(normal, mu: float, k: int, planar: bool) -> np.ndarray:
     return n + mu * (np.outer(np.cos(a), t1) + np.outer(np.sin(a), t2)) if mu > 0 else n[None]
 
 
-def wrench_space(grasp, mu: float, k: int = 8, norm: str = "L1", torque_scale: float | None = None) -> WrenchSpace:
-    """The grasp wrench space of a grasp's contacts: unit normal forces along the inward normals
-    (``Grasp.inward_normals``), friction cones of ``mu`` as k-facet inner pyramids, moments divided by
-    ``torque_scale`` (default: the largest distance of a contact from the object frame's
-    origin). ``norm`` L1: the convex hull of the primitive wrenches (total normal force at most
-    1); Linf: their Minkowski sum (each normal force at most 1). Qhull (SciPy) builds the hull."""
-    from scipy.spatial import ConvexHull, QhullError
-
-    if norm not in ("L1", "Linf"):
-        raise ParameterError(f"wrench space norm: 'L1' or 'Linf', got {norm!r}")
+def _primitive_wrenches(grasp, mu, k, torque_scale) -> tuple[list, float]:
+    """Per contact, its primitive wrenches (rows; moments divided by the torque scale), and that scale."""
     G = grasp.grasp_matrix()
     planar, at, per_contact = grasp.planar, 0, []
     centre = grasp.object_pose()[:3, 3]
@@ -187,19 +196,76 @@ def wrench_space(grasp, mu: float, k: int = 8, norm: str = "L1", torque_scale: f
         edges = cone_edges(n, mu if ct.model != "frictionless" else 0.0, k, planar)
         # each transmitted force component takes the edge's, a moment component nothing
         full = np.column_stack([edges[:, comp] if comp < 3 else np.zeros(len(edges)) for comp in np.argmax(B, axis=0)])
-        per_contact.append(G[:, at:at + c] @ full.T)
-        at += c
-    W = [w.T.copy() for w in per_contact]
-    for w in W:
+        w = (G[:, at:at + c] @ full.T).T.copy()
         w[:, 3 if not planar else 2:] /= scale
+        per_contact.append(w)
+        at += c
+    return per_contact, float(scale)
+
+
+def wrench_space(grasp, mu: float, k: int = 8, norm: str = "L1", torque_scale: float | None = None) -> WrenchSpace:
+    """The grasp wrench space of a grasp's contacts: unit normal forces along the inward normals
+    (``Grasp.inward_normals``), friction cones of ``mu`` as k-facet inner pyramids, moments divided by
+    ``torque_scale`` (default: the largest distance of a contact from the object frame's
+    origin). ``norm`` L1: the convex hull of the primitive wrenches (total normal force at most
+    1); Linf: their Minkowski sum (each normal force at most 1). Qhull (SciPy) builds the hull.
+
+    epsilon is 0 in two cases only: the wrenches are flat (their span, or their affine hull, has
+    fewer dimensions than the wrench space: an SVD with the tolerance policy's rank decides), or
+    the origin is not inside the hull. A hull Qhull fails to build is retried with joggled
+    points ('QJ'); epsilon is then taken from the original points, as the least support value
+    max_i n . w_i over the hull's facet normals n (exact for an exact hull, an upper bound
+    within the joggle otherwise).
+
+    Raises:
+        ParameterError: a bad ``mu``, ``k``, ``norm`` or ``torque_scale`` (``cone_edges``;
+            ``MAX_FRICTION``, ``MAX_FACETS``), or an Linf sum of more than ``MAX_SUM_POINTS`` points.
+        FundamentalError: Qhull fails on the points and on the joggled points: no value is given.
+    """
+    norm = checks.choice(norm, "norm", ("L1", "Linf"))
+    mu = checks.real_scalar(mu, "mu (friction coefficient)", low=0.0, high=MAX_FRICTION)
+    k = checks.count(k, "k (pyramid facets)", least=3, most=MAX_FACETS)
+    if torque_scale is not None:
+        torque_scale = checks.positive(torque_scale, "torque_scale")
+    W, scale = _primitive_wrenches(grasp, mu, k, torque_scale)
+    if norm == "Linf":
+        total = int(np.prod([float(len(w)) for w in W]))
+        if total > MAX_SUM_POINTS:
+            raise ParameterError(f"k (pyramid facets): the Linf wrench space of {len(W)} contacts with "
+                                 f"{[len(w) for w in W]} edges sums {total} points, more than {MAX_SUM_POINTS}; "
+                                 f"use fewer facets or the L1 norm")
     points = np.vstack(W) if norm == "L1" else _minkowski(W)
-    try:
-        hull = ConvexHull(points)
-    except QhullError:  # flat: the wrenches span less than the whole space
-        return WrenchSpace(points, 0.0, 0.0, norm, float(scale), 0)
-    offsets = hull.equations[:, -1]  # n . x + offset <= 0 inside, n unit
-    epsilon = float(max(0.0, np.min(-offsets)))
-    return WrenchSpace(points, epsilon, float(hull.volume), norm, float(scale), len(hull.equations))
+    points = np.unique(points, axis=0)  # a repeated point adds nothing and can trip Qhull
+    if _flat(points):
+        return WrenchSpace(points, 0.0, 0.0, norm, scale, 0)
+    hull = _hull(points)
+    # the support value of the points along each facet normal: the facet's distance from the origin
+    support = (points @ hull.equations[:, :-1].T).max(axis=0)
+    epsilon = float(max(0.0, support.min()))
+    return WrenchSpace(points, epsilon, float(hull.volume), norm, scale, len(hull.equations))
+
+
+def _flat(points) -> bool:
+    """Whether the wrenches span less than the whole space (no force closure, epsilon and volume
+    0): as vectors from the origin, or their affine hull (points on a plane off the origin)."""
+    d = points.shape[1]
+    if points.shape[0] <= d:
+        return True
+    return numeric_rank(points) < d or numeric_rank(points - points.mean(axis=0)) < d
+
+
+def _hull(points):
+    """Qhull's convex hull of full-dimensional points; joggled ('QJ') when the plain one fails."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    failures = []
+    for options in (None, "QJ"):
+        try:
+            return ConvexHull(points) if options is None else ConvexHull(points, qhull_options=options)
+        except QhullError as e:
+            failures.append(f"{options or 'default'}: {str(e).splitlines()[0][:160]}")
+    raise FundamentalError(f"the grasp wrench space: Qhull cannot build the hull of {points.shape[0]} wrenches in "
+                           f"{points.shape[1]}-D ({'; '.join(failures)}); no epsilon is given")
 
 
 def _minkowski(sets: list) -> np.ndarray:
@@ -214,11 +280,14 @@ def _minkowski(sets: list) -> np.ndarray:
 
 
 def indices(grasp, mu: float = 0.5, k: int = 8, which=None) -> dict:
-    """The quality indices of a grasp by name (``INDICES``; ``which`` to choose some)."""
-    which = list(INDICES) if which is None else list(which)
-    unknown = [w for w in which if w not in INDICES]
-    if unknown:
-        raise ParameterError(f"unknown quality index {unknown}; indices are {list(INDICES)}")
+    """The quality indices of a grasp by name (``INDICES``; ``which``, a list of names, to choose some)."""
+    if which is None:
+        which = list(INDICES)
+    elif isinstance(which, (list, tuple)) and which:
+        which = [checks.choice(w, "which (unknown quality index)", INDICES) for w in which]
+    else:
+        raise ParameterError(f"which: expected a non-empty list of quality indices from {list(INDICES)}, got "
+                             f"{type(which).__name__} {which!r:.60}")
     G, J = grasp.grasp_matrix(), grasp.jacobian()
     out = {}
     space = wrench_space(grasp, mu, k) if {"epsilon", "wrench_volume"} & set(which) else None

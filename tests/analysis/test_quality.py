@@ -100,13 +100,13 @@ def test_indices_by_name_and_bad_input():
     assert set(out) == set(Q.INDICES) and abs(out["epsilon"] - 0.5) < 1e-12
     with pytest.raises(ParameterError, match="unknown quality index"):
         Q.indices(g, which=["grip"])
-    with pytest.raises(ParameterError, match="pyramid facets k"):
+    with pytest.raises(ParameterError, match=r"^k \(pyramid facets\)"):
         Q.wrench_space(F.examples.load("allegro-sphere"), 0.5, k=2)
-    with pytest.raises(ParameterError, match="friction coefficient"):
+    with pytest.raises(ParameterError, match=r"^mu \(friction coefficient\)"):
         Q.wrench_space(g, -0.1)
-    with pytest.raises(ParameterError, match="norm"):
+    with pytest.raises(ParameterError, match="^norm"):
         Q.wrench_space(g, 0.5, norm="L2")
-    with pytest.raises(ParameterError, match="hand Jacobian J"):
+    with pytest.raises(ParameterError, match="^J: the hand Jacobian"):
         Q.manipulability_volume(g.grasp_matrix(), np.ones((5, 2)))
 
 
@@ -130,3 +130,121 @@ def test_the_precision_grasp_wrench_space_by_hand():
     normal (-1, -2, -2) / 3 and offset -1/3); its volume is 2/3."""
     ws = Q.wrench_space(F.examples.load("precision-grasp"), 0.5)
     assert abs(ws.epsilon - 1 / 3) < 1e-12 and abs(ws.volume - 2 / 3) < 1e-12
+
+
+# -- hostile input and Qhull failures ---------------------------------------------------------
+def radial(points, u):
+    """By linear programming on the points alone: the largest t with t u in their convex hull
+    (the hull's radial function). The distance from the origin to the hull's boundary, epsilon,
+    is its least value over unit directions, reached along the nearest facet's normal."""
+    from scipy.optimize import linprog
+
+    n = points.shape[0]
+    # variables (lambda_1..n, t): maximise t with sum lambda_i w_i - t u = 0, sum lambda = 1
+    a_eq = np.vstack([np.hstack([points.T, -u[:, None]]), np.hstack([np.ones(n), 0.0])])
+    b_eq = np.concatenate([np.zeros(points.shape[1]), [1.0]])
+    res = linprog(np.concatenate([np.zeros(n), [-1.0]]), A_eq=a_eq, b_eq=b_eq,
+                  bounds=[(0, None)] * n + [(None, None)], method="highs")
+    assert res.status == 0
+    return -res.fun
+
+
+def test_the_allegro_epsilon_against_a_linear_program():
+    """The epsilon Qhull gives is the LP's radial value along the nearest facet's normal (an upper
+    bound the LP attains), and no sampled direction has a smaller radial value (the lower side)."""
+    from scipy.spatial import ConvexHull
+
+    ws = Q.wrench_space(F.examples.load("allegro-sphere"), 0.5, k=8)
+    hull = ConvexHull(ws.points)
+    nearest = hull.equations[np.argmax(hull.equations[:, -1]), :-1]  # the facet of least distance
+    assert abs(radial(ws.points, nearest) - ws.epsilon) < 1e-9
+    rng = np.random.default_rng(1)
+    for _ in range(60):
+        u = rng.standard_normal(6)
+        assert radial(ws.points, u / np.linalg.norm(u)) >= ws.epsilon - 1e-9
+    assert 0.16 < ws.epsilon < 0.17
+
+
+def test_a_qhull_failure_is_retried_never_read_as_no_force_closure(monkeypatch):
+    """The plain Qhull call fails (as it did on the Allegro grasp with 200-facet pyramids, a
+    topology error): the joggled retry gives the hull, and epsilon is still the precision grasp's
+    1/3 by hand; if every attempt fails, an error, never epsilon 0."""
+    import scipy.spatial
+    from scipy.spatial import QhullError
+
+    real = scipy.spatial.ConvexHull
+    calls = []
+
+    def plain_fails(points, qhull_options=None):
+        calls.append(qhull_options)
+        if qhull_options is None:
+            raise QhullError("QH6271 qhull topology error (qh_check_dupridge): wide merge")
+        return real(points, qhull_options=qhull_options)
+
+    monkeypatch.setattr(scipy.spatial, "ConvexHull", plain_fails)
+    ws = Q.wrench_space(F.examples.load("precision-grasp"), 0.5)
+    assert calls == [None, "QJ"]
+    assert ws.force_closure and abs(ws.epsilon - 1 / 3) < 1e-8
+
+    def always_fails(points, qhull_options=None):
+        raise QhullError("QH6271 qhull topology error")
+
+    monkeypatch.setattr(scipy.spatial, "ConvexHull", always_fails)
+    with pytest.raises(F.FundamentalError, match="Qhull cannot build"):
+        Q.wrench_space(F.examples.load("precision-grasp"), 0.5)
+
+
+def test_only_a_flat_wrench_set_has_epsilon_zero_without_qhull():
+    """Two antipodal frictionless fingers push along one line: their wrenches span one dimension
+    of three (SVD rank 1), so epsilon and volume are 0, decided before any hull."""
+    g = F.examples.load("precision-grasp")
+    points = np.vstack([w for w in Q._primitive_wrenches(g, 0.0, 8, None)[0]])
+    assert np.linalg.matrix_rank(points) < 3
+    ws = Q.wrench_space(g, 0.0)
+    assert ws.epsilon == 0.0 and ws.volume == 0.0 and not ws.force_closure
+
+
+@pytest.mark.parametrize("mu", [1e300, 1e7, float("inf"), float("nan")])
+def test_a_friction_coefficient_beyond_the_documented_maximum_is_refused(mu):
+    with pytest.raises(ParameterError, match=r"^mu \(friction coefficient\)"):
+        Q.wrench_space(F.examples.load("allegro-sphere"), mu)
+
+
+def test_a_huge_friction_coefficient_within_the_maximum_is_computed():
+    """mu = 1e6: the pyramid's edges are mu times its tangents (plus the normal): epsilon grows as
+    mu, to the digits the normal part leaves (mu = 1e3 and 1e6 agree per unit mu)."""
+    g = F.examples.load("allegro-sphere")
+    a, b = Q.wrench_space(g, 1e3).epsilon / 1e3, Q.wrench_space(g, 1e6).epsilon / 1e6
+    assert b > 0 and abs(a - b) < 1e-2 * b
+
+
+def test_facets_beyond_the_maximum_are_refused_before_any_hull():
+    with pytest.raises(ParameterError, match=r"^k \(pyramid facets\): expected an integer from 3 to 64, got 200"):
+        Q.wrench_space(F.examples.load("allegro-sphere"), 0.5, k=200)
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda g: Q.wrench_space(g, True), "mu"),
+    (lambda g: Q.wrench_space(g, 0.5 + 0j), "mu"),
+    (lambda g: Q.wrench_space(g, "0.5"), "mu"),
+    (lambda g: Q.wrench_space(g, 0.5, k=8.0), "k"),
+    (lambda g: Q.wrench_space(g, 0.5, k=True), "k"),
+    (lambda g: Q.wrench_space(g, 0.5, k="8"), "k"),
+    (lambda g: Q.wrench_space(g, 0.5, torque_scale=-1.0), "torque_scale"),
+    (lambda g: Q.wrench_space(g, 0.5, torque_scale=True), "torque_scale"),
+    (lambda g: Q.wrench_space(g, 0.5, norm=1), "norm"),
+    (lambda g: Q.indices(g, which="epsilon"), "which"),
+    (lambda g: Q.indices(g, mu=False), "mu"),
+    (lambda g: Q.isotropy(g.grasp_matrix() > 0), "G"),
+    (lambda g: Q.isotropy(g.grasp_matrix() + 0j), "G"),
+    (lambda g: Q.isotropy([["1", "0", "0"]] * 3), "G"),
+    (lambda g: Q.min_singular_value_G(np.full((3, 4), np.nan)), "G"),
+    (lambda g: Q.uniformity(g.grasp_matrix(), g.jacobian() > 0), "J"),
+    (lambda g: Q.singularity_distance(g.grasp_matrix(), g.jacobian() + 1j), "J"),
+    (lambda g: Q.cone_edges([0.0, 0.0, 0.0], 0.5, 8, False), "normal"),
+    (lambda g: Q.cone_edges([0.0, 0.0, 1.0], 0.5, 8, 1), "planar"),
+])
+def test_booleans_complex_numbers_and_text_are_refused_by_name(call, name):
+    with pytest.raises(ParameterError) as e:
+        call(F.examples.load("precision-grasp"))
+    assert str(e.value).startswith(name)
