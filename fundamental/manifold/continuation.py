@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import checks
 from ..errors import ConvergenceError, ParameterError
 from .equations import Equilibrium, EquilibriumEquations
 from .newton import check_equilibrium, condition, solve
@@ -96,11 +97,17 @@ def trace(eqs: EquilibriumEquations, target: dict, start: Equilibrium | None = N
     Raises:
         ParameterError: bad inputs, a start that is not an equilibrium, bad step sizes.
     """
-    if not 0 < min_step <= step <= max_step <= 1:
-        raise ParameterError(f"steps must satisfy 0 < min_step <= step <= max_step <= 1, got {min_step}, {step}, "
-                             f"{max_step}")
-    if friction is not None and not friction > 0:
-        raise ParameterError(f"friction must be positive, got {friction}")
+    step, min_step, max_step = (checks.real_scalar(v, n, low=0.0, high=1.0, low_open=True)
+                                for v, n in ((step, "step"), (min_step, "min_step"), (max_step, "max_step")))
+    if not min_step <= step <= max_step:
+        raise ParameterError(f"step: the steps must satisfy 0 < min_step <= step <= max_step <= 1, got {min_step}, "
+                             f"{step}, {max_step}")
+    if friction is not None:
+        friction = checks.positive(friction, "friction")
+    if tol is not None:
+        tol = checks.positive(tol, "tol")
+    if not isinstance(target, dict):
+        raise ParameterError(f"target: expected a dict from input names to values, got {type(target).__name__}")
     start = start or eqs.reference()
     v = check_equilibrium(eqs, start, tol)
     x0 = eqs.input_vector(start.inputs)

@@ -22,11 +22,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import checks
 from ..errors import ConvergenceError, ParameterError
 from ..robots import kinematics as K
 from ..robots.hands import rot_z
 from .equations import Equilibrium, EquilibriumEquations
-from .newton import _columns, check_equilibrium, hold, tolerance
+from .newton import _columns, check_equilibrium, check_pose, hold, tolerance
+
+MAX_TIME = 86400.0  # seconds: a day; a longer plan is a hang
 
 
 @dataclass
@@ -169,15 +172,16 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
     from ompl import geometric as og
     from ompl import util as ou
 
-    goal_pose = np.asarray(goal_pose, dtype=float)
-    if goal_pose.shape != (4, 4) or not np.all(np.isfinite(goal_pose)):
-        raise ParameterError(f"goal pose: a finite 4 x 4 homogeneous matrix, got shape {goal_pose.shape}")
-    if not time_limit > 0:
-        raise ParameterError(f"time limit must be positive, got {time_limit}")
+    goal_pose = check_pose(eqs, goal_pose, "goal_pose")
+    time_limit = checks.positive(time_limit, "time_limit", high=MAX_TIME)
+    delta = checks.positive(delta, "delta")
+    if friction is not None:
+        friction = checks.positive(friction, "friction")
+    if tol is not None:
+        tol = checks.positive(tol, "tol")
     if manifold_space not in ("atlas", "projected"):
         raise ParameterError(f"manifold_space: 'atlas' or 'projected', got {manifold_space!r}")
-    if not (isinstance(seed, (int, np.integer)) and 1 <= seed < 2**32):
-        raise ParameterError(f"seed: OMPL's seeds are integers from 1 to 2**32 - 1, got {seed!r}")
+    seed = checks.count(seed, "seed", least=1, most=2**32 - 1)  # OMPL's seeds
     tol = tolerance(eqs, tol) * 100  # OMPL projects to this; ours converges well below it
     start = start or eqs.reference()
     check_equilibrium(eqs, start)

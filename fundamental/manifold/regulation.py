@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import checks
 from ..core.params import real_array
 from ..core.tolerance import numeric_rank
 from ..errors import ConvergenceError, ParameterError
@@ -32,6 +33,7 @@ from .equations import Equilibrium, EquilibriumEquations
 from .newton import _columns, check_equilibrium, hold
 
 KINDS = ("matrix", "directions", "eigenvalues")
+MAX_STEPS = 10_000  # each step is a few held Newton solves: more would not end in a working day
 STALL_WINDOW, STALL_DECREASE = 6, 0.02  # out of reach: the error fell less than 2 % over 5 steps
 
 
@@ -54,6 +56,42 @@ class Regulation:
         return self.status == "reached"
 
 
+def _entries(entries, n: int) -> list:
+    """The (i, j) entries of C_g to match: a non-empty list of index pairs of an n x n matrix."""
+    if not isinstance(entries, (list, tuple)) or not entries:
+        raise ParameterError(f"entries: expected a non-empty list of (i, j) pairs indexing the {n} x {n} C_g, got "
+                             f"{type(entries).__name__} {entries!r:.60}")
+    out = []
+    for e in entries:
+        if not isinstance(e, (list, tuple)) or len(e) != 2:
+            raise ParameterError(f"entries: expected (i, j) pairs indexing the {n} x {n} C_g, got {e!r:.60}")
+        out.append(tuple(checks.count(k, f"entries (index of the {n} x {n} C_g)", least=0, most=n - 1) for k in e))
+    return out
+
+
+def _directions(directions, n: int, count: int) -> np.ndarray:
+    """The rows of ``directions`` as unit n-vectors, one per target value: finite, non-zero.
+
+    Raises:
+        ParameterError: naming ``directions``: missing, not real, non-finite, of another shape,
+            or a row of zero length (it has no direction, and d^T C_g d would be 0 for any C_g).
+    """
+    if directions is None:
+        raise ParameterError(f"directions: kind 'directions' needs one {n}-vector per target value ({count})")
+    d = checks.real_array(directions, "directions")
+    if d.ndim == 1 and count == 1:
+        d = d[None]
+    if d.shape != (count, n):
+        raise ParameterError(f"directions: one {n}-vector per target value ({count}), expected shape ({count}, {n}), "
+                             f"got {d.shape}")
+    lengths = np.linalg.norm(d, axis=1)
+    scale = float(np.abs(d).max(initial=0.0))
+    for i, length in enumerate(lengths):
+        if not length > 0 or length <= 1e3 * np.finfo(float).eps * scale:
+            raise ParameterError(f"directions: row {i} has zero length ({d[i].tolist()}): no direction to regulate")
+    return d / lengths[:, None]
+
+
 class _Objective:
     """The compliance error: its kind, the target, and which part of C_g it reads."""
 
@@ -66,17 +104,10 @@ class _Objective:
         if kind == "matrix":
             if t.shape != (n, n):
                 raise ParameterError(f"regulation target: C_g is {n} x {n}, got shape {t.shape}")
-            self.entries = [(i, j) for i in range(n) for j in range(n)] if entries is None else \
-                [tuple(int(k) for k in e) for e in entries]
-            if any(not (0 <= i < n and 0 <= j < n) for i, j in self.entries):
-                raise ParameterError(f"regulation entries {self.entries} must index a {n} x {n} C_g")
+            self.entries = [(i, j) for i in range(n) for j in range(n)] if entries is None else _entries(entries, n)
             self.target = np.array([t[i, j] for i, j in self.entries])
         elif kind == "directions":
-            d = real_array(directions, "regulation directions") if directions is not None else None
-            if d is None or d.ndim != 2 or d.shape[1] != n or d.shape[0] != t.size:
-                raise ParameterError(f"regulation directions: one {n}-vector per target value ({t.size}), got "
-                                     f"shape {None if d is None else d.shape}")
-            self.directions = d / np.linalg.norm(d, axis=1, keepdims=True)
+            self.directions = _directions(directions, n, t.size)
             self.target = t.ravel()
         else:
             if t.ndim != 1 or not 1 <= t.size <= n:
@@ -110,11 +141,15 @@ def regulate(eqs: EquilibriumEquations, target, start: Equilibrium | None = None
     Raises:
         ParameterError: a bad target, control or step; a start that is not an equilibrium.
     """
-    if not (tol > 0 and max_step > 0 and max_steps >= 1):
-        raise ParameterError(f"tol, max_step and max_steps must be positive, got {tol}, {max_step}, {max_steps}")
+    tol = checks.positive(tol, "tol")
+    max_step = checks.positive(max_step, "max_step")
+    max_steps = checks.count(max_steps, "max_steps", most=MAX_STEPS)
+    kind = checks.choice(kind, "kind", KINDS)
+    if friction is not None:
+        friction = checks.positive(friction, "friction")
     start = start or eqs.reference()
     check_equilibrium(eqs, start)
-    controls = controls or [n for n, _ in eqs.inputs if n != "w_e"]
+    controls = [n for n, _ in eqs.inputs if n != "w_e"] if controls is None else controls
     cols = _columns(eqs, controls)
     goal = _Objective(eqs, target, kind, entries, directions)
     run = _Run(eqs, goal, start, cols, controls, friction, max_step)

@@ -51,10 +51,16 @@ def test_a_fold_ahead_is_reported_as_singular(eqs):
 
 def test_bad_paths_are_refused(eqs):
     ref = eqs.reference()
-    with pytest.raises(ParameterError, match="steps must satisfy"):
+    with pytest.raises(ParameterError, match=r"^step: expected a number in \(0, 1\]"):
         trace(eqs, {"q_r": np.ones(4)}, step=2.0)
-    with pytest.raises(ParameterError, match="friction must be positive"):
+    with pytest.raises(ParameterError, match="^step: the steps must satisfy"):
+        trace(eqs, {"q_r": np.ones(4)}, step=0.5, max_step=0.25)
+    with pytest.raises(ParameterError, match="^friction: expected a number in"):
         trace(eqs, {"q_r": np.ones(4)}, friction=-1)
+    with pytest.raises(ParameterError, match="^min_step: expected a real number, got bool"):
+        trace(eqs, {"q_r": np.ones(4)}, min_step=True)
+    with pytest.raises(ParameterError, match="^target: expected a dict"):
+        trace(eqs, [1.0, 2.0])
     moved = eqs.step(ref, np.r_[0.01, 0, 0, 0, 0, 0, 0])
-    with pytest.raises(ParameterError, match="the start is not an equilibrium"):
+    with pytest.raises(ParameterError, match="^start: precision-grasp: not an equilibrium"):
         trace(eqs, {"q_r": np.ones(4)}, start=moved)

@@ -49,13 +49,15 @@ def test_the_same_seed_gives_the_same_path_in_a_fresh_process():
 
 
 def test_bad_goals_are_refused_before_planning(eqs):
-    with pytest.raises(ParameterError, match="goal pose: a finite 4 x 4"):
+    with pytest.raises(ParameterError, match=r"^goal_pose: expected shape \(4, 4\), got \(3, 3\)"):
         plan(eqs, np.eye(3))
+    with pytest.raises(ParameterError, match="^goal_pose: the rotation has determinant -1"):
+        plan(eqs, np.diag([1.0, -1.0, 1.0, 1.0]) @ goal(eqs))
     with pytest.raises(ParameterError, match="no equilibrium holds the object at the goal pose"):
         plan(eqs, goal(eqs, angle=1.2, dy=0.0), friction=1.5)
     with pytest.raises(ParameterError, match="violates the friction cones"):
         plan(eqs, goal(eqs), friction=0.5)  # the start's forces lean 45 degrees: outside a cone of 0.5
-    with pytest.raises(ParameterError, match="seeds are integers from 1"):
+    with pytest.raises(ParameterError, match="^seed: expected an integer from 1 to 4294967295"):
         plan(eqs, goal(eqs), seed=0)
 
 

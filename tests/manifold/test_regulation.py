@@ -73,7 +73,7 @@ def test_bad_targets_are_refused(planar):
         regulate(planar, np.eye(2))
     with pytest.raises(ParameterError, match="one 3-vector per target value"):
         regulate(planar, [0.3, 0.2], kind="directions", directions=[[1, 0, 0]])
-    with pytest.raises(ParameterError, match="kind 'trace'"):
+    with pytest.raises(ParameterError, match="^kind: unknown 'trace'"):
         regulate(planar, np.eye(3), kind="trace")
     with pytest.raises(ParameterError, match="unknown control 'sigma_r'"):
         regulate(planar, np.eye(3), controls=["sigma_r"])
@@ -90,3 +90,31 @@ def test_friction_limits_the_regulation_and_says_so(planar):
     assert held.status == "out of reach"
     assert any("friction cones of contacts [0, 1]" in lim for lim in held.limits)
     assert all(planar.friction_margins(e.forces, 1.05).min() >= 0 for e in held.equilibria)
+
+
+@pytest.mark.parametrize("directions, why", [
+    ([[0.0, 0.0, 0.0]], "row 0 has zero length"),
+    ([[1e-320, 0.0, 0.0]], "row 0 has zero length"),
+    ([[np.nan, 0.0, 1.0]], "non-finite"),
+    ([[1.0, 0.0]], r"expected shape \(1, 3\)"),
+    ([[True, False, False]], "booleans"),
+    ([[1j, 0, 0]], "complex"),
+    (None, "needs one 3-vector"),
+])
+def test_a_bad_direction_is_refused_by_name_before_any_solve(planar, directions, why):
+    """A zero direction used to reach LAPACK (a division by its zero norm, then NaN in an SVD)."""
+    with pytest.raises(ParameterError, match=why) as e:
+        regulate(planar, [0.3], kind="directions", directions=directions)
+    assert str(e.value).startswith("directions")
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(tol=0.0), "tol"), (dict(tol=True), "tol"), (dict(max_step=float("nan")), "max_step"),
+    (dict(max_steps=2.5), "max_steps"), (dict(max_steps=10**12), "max_steps"), (dict(friction=-1.0), "friction"),
+    (dict(entries=[(0, 3)]), "entries"), (dict(entries=[(0.0, 1)]), "entries"), (dict(entries=[(True, 1)]), "entries"),
+    (dict(entries="00"), "entries"), (dict(controls="q_r"), "controls"), (dict(controls=[]), "controls"),
+])
+def test_bad_regulation_arguments_are_refused_by_name(planar, kwargs, name):
+    with pytest.raises(ParameterError) as e:
+        regulate(planar, 0.9 * planar.compliance(planar.reference()), **kwargs)
+    assert str(e.value).startswith(name)
