@@ -268,9 +268,18 @@ def _seed(ou, seed: int):
 
 
 def _result(eqs, chart, valid, states, status, seconds, tol) -> PlannedPath:
+    """The path, each state's equations evaluated again; OMPL's "Exact solution" is reported only
+    when every state is an equilibrium (residual within ``tol``) inside the cones and limits."""
     eqs_at = [eqs.evaluated(chart.decode(x)) for x in states]
     residuals = np.array([e.residual for e in eqs_at])
     margins = np.array([valid.margin(e, e.forces) for e in eqs_at])
+    if status == "Exact solution":
+        off = int(np.sum(~(residuals <= tol)))
+        outside = int(np.sum(~(margins >= 0)))
+        if off or outside or not states:
+            status = (f"unverified: OMPL reported an exact solution, but of its {len(states)} states {off} have a "
+                      f"residual above {tol:.1e} and {outside} leave the friction cones, joint limits or stiffness "
+                      f"range")
     return PlannedPath(eqs_at, residuals, margins, status, seconds, tol)
 
 

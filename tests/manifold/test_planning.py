@@ -76,3 +76,20 @@ def test_the_allegro_hand_turns_its_sphere():
     lo, hi = eqs.grasp.hand.model.lowerPositionLimit, eqs.grasp.hand.model.upperPositionLimit
     assert all(np.all(e.q >= lo) and np.all(e.q <= hi) for e in out.equilibria)
     assert np.abs(out.equilibria[-1].pose - g).max() < 1e-6
+
+
+def test_an_exact_solution_is_reported_only_when_every_state_verifies(eqs):
+    """OMPL's word is checked: a path whose states are off the manifold (here, a state moved off
+    it by hand) or outside a cone is not reported solved."""
+    from fundamental.manifold import planning as P
+
+    chart = P._Chart(eqs, [eqs.command], eqs.reference().inputs)
+    valid = P._Validity(eqs, chart, None, None)
+    on = chart.encode(eqs.reference())
+    off = on.copy()
+    off[0] += 0.05  # the object moved, the hand not: the springs pull, the residual is large
+    good = P._result(eqs, chart, valid, [on, on], "Exact solution", 0.0, 1e-8)
+    bad = P._result(eqs, chart, valid, [on, off], "Exact solution", 0.0, 1e-8)
+    assert good.solved and good.residuals.max() <= 1e-8
+    assert not bad.solved and bad.status.startswith("unverified") and bad.residuals.max() > 1e-8
+    assert not P._result(eqs, chart, valid, [], "Exact solution", 0.0, 1e-8).solved
