@@ -130,8 +130,13 @@ def canonical_form(system, inputs=None, generic_sizes=None, policies=None) -> Ca
         The CanonicalForm.
 
     Raises:
-        InadmissibleInputs: the inputs are unknown, repeated, of the wrong total size, or leave
-            Phi_D singular (the message names the block columns where no pivot exists).
+        ParameterError: ``system`` is not a BlockSystem; ``policies`` is not a non-empty list
+            of distinct policies; ``generic_sizes`` names an unknown size or a value that is not
+            an integer from 1 to ``core.gerome.MAX_GENERIC_SIZE``.
+        ModelError: an unknown policy or variable name.
+        InadmissibleInputs: the inputs are not a list of names, or are repeated, of the wrong
+            total size, or leave Phi_D singular (the message names the block columns where no
+            pivot exists).
 
     Example:
         >>> import fundamental as F
@@ -139,9 +144,6 @@ def canonical_form(system, inputs=None, generic_sizes=None, policies=None) -> Ca
         >>> cf.inputs
         ('w_e', 'sigma_r')
     """
-    if generic_sizes is not None:
-        by_name = {str(s): s for s in system.size_symbols()}
-        generic_sizes = {by_name.get(str(k), k): v for k, v in generic_sizes.items()}
     result, algebra = gerome.plan(system, inputs, generic_sizes, policies, measure=forms.printed_length)
     return CanonicalForm(system, result, algebra)
 

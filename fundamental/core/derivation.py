@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .. import checks
 from ..errors import ParameterError
 from .algebra import BlockEvaluator
 from .dense import assess_form, warn_if_inaccurate
@@ -76,9 +77,10 @@ class Derivation(Maps):
         when the estimated error exceeds ``ACCURACY_RTOL``.
 
         Raises:
-            ParameterError: bad parameters (``core.params.bind``).
+            ParameterError: bad parameters (``core.params.bind``); ``accuracy`` not a bool.
             SingularPivot: a pivot block is singular to working precision (named, with its formula).
         """
+        accuracy = checks.flag(accuracy, "accuracy")
         sizes, arrays = bind(self.system, params)
         ev = BlockEvaluator(arrays, sizes)
         for d in self.definitions:

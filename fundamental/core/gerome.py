@@ -20,7 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from ..errors import InadmissibleInputs, ModelError, SingularPivot
+from .. import checks
+from ..errors import InadmissibleInputs, ModelError, ParameterError, SingularPivot
 from .algebra import BlockEvaluator, NumericAlgebra, OverBudget, PairAlgebra, SymbolicAlgebra
 from .dense import column_slices, dense
 from .expr import Poly
@@ -97,14 +98,35 @@ class Stuck(Exception):
         self.columns, self.rows = columns, rows
 
 
+MAX_GENERIC_SIZE = 64  # generic invertibility is checked on random numbers of these sizes: small is enough
+
+
+def check_system(system):
+    """Refuse anything but a BlockSystem (``fundamental.models``), naming the parameter."""
+    from .blocks import BlockSystem
+
+    if not isinstance(system, BlockSystem):
+        raise ParameterError(f"system: expected a BlockSystem (fundamental.models.grasp(...), ...), got "
+                             f"{type(system).__name__}")
+    return system
+
+
 def check_inputs(system, inputs) -> tuple:
     """Validate an input choice: known, distinct names whose sizes add up to n_cols - n_rows."""
+    check_system(system)
     if isinstance(inputs, str):
-        raise InadmissibleInputs(f"inputs must be a non-empty sequence of variable names, got the string {inputs!r}")
+        raise InadmissibleInputs(f"inputs: expected a non-empty list or tuple of variable names, got the string "
+                                 f"{inputs!r:.60}")
+    if not (inputs is None or isinstance(inputs, (list, tuple))):
+        raise InadmissibleInputs(f"inputs: expected a non-empty list or tuple of variable names, got "
+                                 f"{type(inputs).__name__} {inputs!r:.60}")
     inputs = tuple(system.default_inputs if inputs is None else inputs)
     if not inputs:
         raise InadmissibleInputs(f"inputs must be a non-empty sequence of variable names, got {inputs!r}")
     for name in inputs:
+        if not isinstance(name, str):
+            raise InadmissibleInputs(f"inputs: expected variable names (text), got {type(name).__name__} {name!r:.60}; "
+                                     f"{system.title} has {list(system.variable_names)}")
         system.variable(name)
     if len(set(inputs)) != len(inputs):
         raise InadmissibleInputs(f"inputs {inputs} name a variable twice")
@@ -221,11 +243,8 @@ def plan(system, inputs=None, generic_sizes=None, policies=None, measure=None) -
     """
     measure = measure or Poly.size
     inputs = check_inputs(system, inputs)
-    policies = list(METHODS) if policies is None else list(policies)
-    for policy in policies:
-        if policy not in METHODS:
-            raise ModelError(f"unknown pivot policy {policy!r}; policies are {list(METHODS)}")
-    ev = twin_values(system, generic_sizes)
+    policies = check_policies(policies)
+    ev = twin_values(system, check_generic_sizes(system, generic_sizes))
     best, stuck, budget = None, None, None
     for policy in policies:
         sym = SymbolicAlgebra(system, max_terms=budget)
@@ -253,6 +272,51 @@ def plan(system, inputs=None, generic_sizes=None, policies=None, measure=None) -
     if best is None:
         raise _inadmissible(system, inputs, stuck, ev)
     return best[1], best[2]
+
+
+def check_policies(policies) -> list:
+    """The pivot policies to try: None (all of ``METHODS``) or a non-empty list or tuple of their
+    names, each once.
+
+    Raises:
+        ParameterError: text (one policy is a list of one), another type, an empty list or a
+            repeated name.
+        ModelError: an unknown policy (as before: the vocabulary of models).
+    """
+    if policies is None:
+        return list(METHODS)
+    if not isinstance(policies, (list, tuple)):
+        raise ParameterError(f"policies: expected a non-empty list or tuple of pivot policies from {list(METHODS)}, "
+                             f"got {type(policies).__name__} {policies!r:.60}")
+    if not policies:
+        raise ParameterError(f"policies: empty; give at least one of {list(METHODS)} (or None for all)")
+    for policy in policies:
+        if not isinstance(policy, str) or policy not in METHODS:
+            raise ModelError(f"policies: unknown pivot policy {policy!r}; policies are {list(METHODS)}")
+    if len(set(policies)) != len(policies):
+        raise ParameterError(f"policies: {list(policies)} names a policy twice")
+    return list(policies)
+
+
+def check_generic_sizes(system, generic_sizes) -> dict:
+    """The sizes (symbol -> int) of the random generic instance: the model's, with those given
+    (keyed by symbol or by name) in their place, each an integer from 1 to ``MAX_GENERIC_SIZE``.
+
+    Raises:
+        ParameterError: not a dict, an unknown size, or a value that is not such an integer.
+    """
+    sizes = dict(system.generic_sizes)
+    if generic_sizes is None:
+        return sizes
+    if not isinstance(generic_sizes, dict):
+        raise ParameterError(f"generic_sizes: expected a dict from size names to integers, got "
+                             f"{type(generic_sizes).__name__}")
+    by_name = {str(s): s for s in system.size_symbols()}
+    for key, value in generic_sizes.items():
+        if str(key) not in by_name:
+            raise ParameterError(f"generic_sizes: unknown size {key!r}; {system.title} has {sorted(by_name)}")
+        sizes[by_name[str(key)]] = checks.count(value, f"generic_sizes[{str(key)!r}]", most=MAX_GENERIC_SIZE)
+    return sizes
 
 
 def _inadmissible(system, inputs, stuck: Stuck, ev: BlockEvaluator) -> InadmissibleInputs:

@@ -23,7 +23,7 @@ import scipy.linalg as sl
 from scipy.linalg import lapack
 
 from ..errors import SingularPivot
-from .tolerance import TINY, numeric_rank, scales
+from .tolerance import TINY, frobenius, numeric_rank, scales
 
 EPS = np.finfo(float).eps
 
@@ -106,15 +106,23 @@ class Accuracy:
 
 
 def assess(phi_d: np.ndarray, phi_i: np.ndarray, m: np.ndarray, factor: Factorization | None = None) -> Accuracy:
-    """The accuracy of maps ``m`` as a solution of Phi_D M = -Phi_I (see ``Accuracy``)."""
+    """The accuracy of maps ``m`` as a solution of Phi_D M = -Phi_I (see ``Accuracy``).
+
+    The input columns are scaled too (powers of two, each to a max norm near one after the row
+    scaling), so that an input in large units does not hide the error of the others: the
+    estimate is the same whatever units the inputs are written in."""
     if factor is None:
         factor = Factorization(phi_d, "Phi_D", "Phi_D")
     r, c = factor.r, factor.c
     d = r[:, None] * phi_d * c[None, :]
     i = r[:, None] * phi_i
-    ms = m / c[:, None]
+    with np.errstate(divide="ignore"):
+        top = np.abs(i).max(axis=0, initial=0.0)
+        ci = np.where(top > 0, np.exp2(-np.round(np.log2(np.where(top > 0, top, 1.0)))), 1.0)
+    i = i * ci[None, :]
+    ms = m * ci[None, :] / c[:, None]
     resid = (d.astype(np.longdouble) @ ms.astype(np.longdouble) + i.astype(np.longdouble)).astype(float)
-    denom = np.linalg.norm(d) * np.linalg.norm(ms) + np.linalg.norm(i)
-    eta = float(np.linalg.norm(resid) / max(denom, TINY))
+    denom = frobenius(d) * frobenius(ms) + frobenius(i)
+    eta = float(frobenius(resid) / max(denom, TINY))
     cond = factor.condition
     return Accuracy(eta, cond, float(cond * eta + EPS))

@@ -12,7 +12,7 @@ import sympy as sp
 from .. import checks
 from ..errors import ParameterError
 from .sizes import shape_of, size_values
-from .tolerance import SYMMETRY_RTOL, TINY
+from .tolerance import SYMMETRY_RTOL, TINY, frobenius
 
 
 def _dims(p):
@@ -110,7 +110,7 @@ def check_spd(name: str, a: np.ndarray):
     """Refuse a matrix that is not square, symmetric (to ``SYMMETRY_RTOL``) and positive definite."""
     if a.shape[0] != a.shape[1]:
         raise ParameterError(f"{name}: a stiffness must be square (SPD), got shape {a.shape}")
-    asym = np.linalg.norm(a - a.T) / max(np.linalg.norm(a), TINY)
+    asym = frobenius(a - a.T) / max(frobenius(a), TINY)
     if asym > SYMMETRY_RTOL:
         raise ParameterError(f"{name}: a stiffness must be symmetric (SPD); relative asymmetry {asym:.2e}")
     try:

@@ -30,6 +30,7 @@ Named constants (each used wherever its decision is made):
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sl
 
 RANK_RTOL = 1e-9
 SYMMETRY_RTOL = 1e-10
@@ -106,23 +107,53 @@ def row_space_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None 
     return vt[:r].T
 
 
-def _pow2(v: np.ndarray) -> np.ndarray:
-    """The powers of two nearest to 1 / v (exact scaling), 1 where v is zero."""
-    out = np.ones_like(v)
-    nz = v > 0
-    out[nz] = np.exp2(-np.round(np.log2(v[nz])))
-    return out
+def _geometric(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exponents r, c (base 2, not rounded) minimising the sum over the non-zeros of
+    (log2 |a_ij| + r_i + c_j)^2: the scaling that makes the entries' magnitudes as alike as
+    possible. It is exactly covariant: for a = diag(2^x) b diag(2^y) the scaled matrices agree,
+    so a matrix in other units (forces in kN, stiffnesses times 1e30) scales to the same one."""
+    m, n = a.shape
+    nz = a != 0
+    with np.errstate(divide="ignore"):
+        log_a = np.where(nz, np.log2(np.where(nz, np.abs(a), 1.0)), 0.0)
+    w = nz.astype(float)
+    # the normal equations: the bipartite graph's Laplacian of the non-zero pattern
+    lap = np.block([[np.diag(w.sum(axis=1)), w], [w.T, np.diag(w.sum(axis=0))]])
+    rhs = -np.concatenate([log_a.sum(axis=1), log_a.sum(axis=0)])
+    # (r + t, c - t) scales alike: v spans that freedom, and adding v v^T fixes it, at the
+    # cost of one Cholesky factorization (the pattern of a regular matrix is connected)
+    v = np.concatenate([np.ones(m), -np.ones(n)]) / np.sqrt(m + n)
+    try:
+        x = sl.cho_solve(sl.cho_factor(lap + np.outer(v, v), check_finite=False), rhs, check_finite=False)
+    except np.linalg.LinAlgError:  # a pattern in several pieces: one freedom per piece
+        x = np.linalg.lstsq(lap, rhs, rcond=None)[0]
+    return x[:m], x[m:]
 
 
 def scales(a: np.ndarray, sweeps: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    """Row and column scales r, c (powers of two) with diag(r) a diag(c) of max norms near one."""
-    r, c = np.ones(a.shape[0]), np.ones(a.shape[1])
+    """Row and column scales r, c (powers of two) with diag(r) a diag(c) of max norms near one.
+
+    First the geometric scaling (``_geometric``), which does not depend on the units the
+    matrix is written in; then ``sweeps`` passes dividing each row and each column by its max
+    norm. The max passes alone are not enough: a column holding a stiffness times 1e-30 beside
+    an identity keeps the identity's scale, and the stiffness then looks like round-off. The
+    exponents are rounded once, at the end, so the scaling is exact.
+    """
+    a = np.asarray(a, dtype=float)
+    if not a.size or not np.all(np.isfinite(a)):
+        return np.ones(a.shape[0]), np.ones(a.shape[1])
+    r, c = _geometric(a)
+    with np.errstate(divide="ignore"):
+        log_a = np.log2(np.abs(a))  # -inf at the zeros, which never decide a max
     for _ in range(sweeps):
-        s = np.abs(r[:, None] * a * c[None, :])
-        r = r * _pow2(s.max(axis=1))
-        s = np.abs(r[:, None] * a * c[None, :])
-        c = c * _pow2(s.max(axis=0))
-    return r, c
+        for axis in (1, 0):
+            top = (log_a + r[:, None] + c[None, :]).max(axis=axis)
+            top[~np.isfinite(top)] = 0.0  # an all-zero row or column stays as it is
+            if axis == 1:
+                r = r - top
+            else:
+                c = c - top
+    return np.exp2(np.round(r)), np.exp2(np.round(c))
 
 
 def equilibrate(a: np.ndarray, sweeps: int = 3) -> np.ndarray:
@@ -137,6 +168,16 @@ def equilibrate(a: np.ndarray, sweeps: int = 3) -> np.ndarray:
     return r[:, None] * a * c[None, :]
 
 
+def frobenius(a) -> float:
+    """||a||_F without overflow or underflow: entries of 1e300 or 1e-300 are no reason for an
+    infinite or zero norm (the largest magnitude is divided out first)."""
+    a = np.asarray(a, dtype=float)
+    top = float(np.abs(a).max(initial=0.0))
+    if top == 0.0 or not np.isfinite(top):
+        return top
+    return top * float(np.linalg.norm(a / top))
+
+
 def block_errors(a: dict, ref: dict, small: float = SMALL_BLOCK) -> dict:
     """Relative error per block, ||A - B||_F / ||B||_F, of ``a`` against ``ref`` (both: key ->
     array, ``a`` holding every key of ``ref``).
@@ -145,10 +186,10 @@ def block_errors(a: dict, ref: dict, small: float = SMALL_BLOCK) -> dict:
     reference block, e.g. R_f when n_c = n_w) is measured against that largest block instead,
     so that round-off in an exact cancellation is compared to the scale of the problem.
     """
-    scale = max((np.linalg.norm(b) for b in ref.values()), default=0.0)
+    scale = max((frobenius(b) for b in ref.values()), default=0.0)
     out = {}
     for key, b in ref.items():
-        nb = np.linalg.norm(b)
+        nb = frobenius(b)
         denom = max(nb if nb >= small * scale else scale, TINY)
-        out[key] = float(np.linalg.norm(np.asarray(a[key]) - b) / denom)
+        out[key] = float(frobenius(np.asarray(a[key]) - b) / denom)
     return out

@@ -64,3 +64,49 @@ def test_block_errors_measure_a_zero_block_against_the_problem_scale():
     err = tol.block_errors(got, ref)
     assert err["big"] == pytest.approx(1e-9, rel=1e-6)
     assert err["zero"] == pytest.approx(np.linalg.norm(got["zero"]) / np.linalg.norm(ref["big"]))
+
+
+def test_the_scaling_is_covariant_with_units():
+    """A stiffness block beside identities (the FGE's contact row f = K (c_h - c_o) over the
+    congruence c_h = J q) in units 1e-30 or 1e30: the rows and columns of the forces change by
+    s, and the scaled matrix must be as well conditioned as in the reference units. One pass of
+    'divide by the max' kept the identity's scale there and saw the stiffness as round-off
+    (condition 1e31)."""
+    rng = np.random.default_rng(5)
+    n = 4
+    K = rng.standard_normal((n, n))
+    K = K @ K.T + n * np.eye(n)
+    J = rng.standard_normal((n, n))
+    # unknowns (f, c_h, q); rows: contact, congruence, equilibrium J^T f = tau
+    def phi(s):
+        return np.block([[np.eye(n), -s * K, np.zeros((n, n))],
+                         [np.zeros((n, n)), np.eye(n), -J],
+                         [J.T, np.zeros((n, n)), s * np.eye(n)]])
+    ref = np.linalg.cond(tol.equilibrate(phi(1.0)))
+    for s in (1e-30, 1e-8, 1e8, 1e30):
+        a = phi(s)
+        assert np.linalg.cond(tol.equilibrate(a)) < 16 * ref
+        assert tol.numeric_rank(tol.equilibrate(a)) == 3 * n
+        r, c = tol.scales(a)
+        assert np.all(np.log2(r) == np.round(np.log2(r))) and np.all(np.log2(c) == np.round(np.log2(c)))  # exact
+
+
+@given(seed=st.integers(0, 50), x=st.lists(st.integers(-100, 100), min_size=5, max_size=5),
+       y=st.lists(st.integers(-100, 100), min_size=5, max_size=5))
+def test_diagonal_units_do_not_change_the_scaled_matrix(seed, x, y):
+    """diag(2^x) a diag(2^y) scales to exactly the matrix a scales to (powers of two are exact,
+    and the geometric scaling is covariant): the same condition, the same rank."""
+    a = np.random.default_rng(seed).standard_normal((5, 5))
+    b = np.diag(np.exp2(x)) @ a @ np.diag(np.exp2(y))
+    ea, eb = tol.equilibrate(a), tol.equilibrate(b)
+    assert np.linalg.cond(eb) < 4 * np.linalg.cond(ea)  # a rounding at 1/2 may differ by one power of two
+    assert tol.numeric_rank(eb) == tol.numeric_rank(ea) == 5
+
+
+def test_the_frobenius_norm_neither_overflows_nor_underflows():
+    a = np.array([[3.0, 4.0]])
+    for s in (1e300, 1e-300, 1.0):
+        assert tol.frobenius(a * s) == pytest.approx(5.0 * s, rel=1e-15)
+    with np.errstate(over="ignore"):
+        assert not np.isfinite(np.linalg.norm(a * 1e300))  # numpy's own overflows: the reason for it
+    assert tol.frobenius(np.zeros((2, 2))) == 0.0
