@@ -284,7 +284,10 @@ def indices(grasp, mu: float = 0.5, k: int = 8, which=None) -> dict:
     if which is None:
         which = list(INDICES)
     elif isinstance(which, (list, tuple)) and which:
-        which = [checks.choice(w, "which (unknown quality index)", INDICES) for w in which]
+        for w in which:
+            if not isinstance(w, str) or w not in INDICES:
+                raise ParameterError(f"which: unknown quality index {w!r:.60}; indices are {list(INDICES)}")
+        which = list(which)
     else:
         raise ParameterError(f"which: expected a non-empty list of quality indices from {list(INDICES)}, got "
                              f"{type(which).__name__} {which!r:.60}")
