@@ -104,3 +104,27 @@ def test_the_named_blocks_scale_as_their_units_say():
             for name, power in (("grasp_compliance", -1), ("force_transmission", 0), ("controllable_internal_forces", 1)):
                 got, want = form.named(name), ref.named(name) * s ** power
                 assert np.abs(got - want).max() <= 1e-9 * np.abs(want).max(), (k, name)
+
+
+def test_a_real_humanoid_stance_in_other_units():
+    """The talos stance (pinocchio's model, four contacts, 130 x 130 Phi_D) carries round-off
+    entries of 1e-19 beside 300 in its geometric stiffnesses. In any units from 1e-20 to 1e20 the
+    dense solve succeeds without a warning, its maps scale as their units say, and its condition
+    estimate stays within a factor 64 of the reference units' (it was 1e17 and SingularPivot at
+    1e+-20, and a weighting of every non-zero alike failed even in the model's own units)."""
+    from fundamental.robots.humanoid import Humanoid
+
+    robot = Humanoid("talos")
+    stance = robot.stance(robot.feet() + robot.hands())
+    system, params = stance.system("elastic", True, False), stance.params("elastic", True, False)
+    status, ref = run("dense", system, None, params)
+    assert status == "ok"
+    for k in (-20, 20):
+        s = 10.0 ** k
+        status_s, form = run("dense", system, None, {n: v * s if n in stiffness_like(system) else v
+                                                     for n, v in params.items()})
+        assert status_s == "ok"
+        back = in_reference_units(system, form, s)
+        errors = block_errors(back, {key: ref.map(*key) for key in ref.pairs()})
+        assert max(errors.values()) < 1e-9, errors
+        assert form.accuracy.condition <= 64 * ref.accuracy.condition

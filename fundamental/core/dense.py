@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import AccuracyWarning, SingularPivot
 from .algebra import BlockEvaluator
-from .linalg import Factorization, assess
+from .linalg import EPS, Factorization, assess
 from .maps import NumericForm
 from .params import bind
 from .sizes import dim
@@ -38,13 +38,23 @@ def row_slices(system, sizes) -> dict:
 
 
 def dense(system, ev: BlockEvaluator) -> np.ndarray:
-    """The whole coefficient matrix Phi as one numeric array."""
+    """The whole coefficient matrix Phi as one numeric array.
+
+    An entry below ``EPS`` times the largest of its own block is the round-off of how the block
+    was computed (1e-19 in a geometric stiffness of 300, from products of rotations) and is
+    stored as zero: a change within the block's own precision, which keeps such entries from
+    posing as a scale of their own when Phi_D is equilibrated (``tolerance.scales``). The test
+    is relative to the block, so a block in other units (a stiffness times 1e-30) is untouched.
+    """
     rs, cs = row_slices(system, ev.sizes), column_slices(system, ev.sizes)
     n_r = max(s.stop for s in rs.values())
     n_c = max(s.stop for s in cs.values())
     phi = np.zeros((n_r, n_c))
     for (i, j), p in system.poly_blocks().items():
-        phi[rs[system.equations[i].name], cs[system.variables[j].name]] = ev(p)
+        block = np.array(ev(p), dtype=float)
+        top = np.abs(block).max(initial=0.0)
+        block[np.abs(block) <= EPS * top] = 0.0
+        phi[rs[system.equations[i].name], cs[system.variables[j].name]] = block
     return phi
 
 

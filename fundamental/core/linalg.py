@@ -23,7 +23,7 @@ import scipy.linalg as sl
 from scipy.linalg import lapack
 
 from ..errors import SingularPivot
-from .tolerance import TINY, frobenius, numeric_rank, scales
+from .tolerance import TINY, frobenius, max_scales, numeric_rank, scales
 
 EPS = np.finfo(float).eps
 
@@ -48,14 +48,21 @@ class Factorization:
         if not np.all(np.isfinite(a)):
             raise SingularPivot(f"{label} has non-finite entries", block=block, size=n)
         self.a, self.n = a, n
-        self.r, self.c = scales(a)
-        scaled = self.r[:, None] * a * self.c[None, :]
-        with warnings.catch_warnings():  # an exactly singular block is reported below, by name
-            warnings.simplefilter("ignore", sl.LinAlgWarning)
-            self.lu = sl.lu_factor(scaled, check_finite=False)
-        anorm = np.abs(scaled).sum(axis=0).max() if n else 0.0
-        rcond = lapack.dgecon(self.lu[0], anorm, norm="1")[0] if n else 1.0
-        self.rcond = float(rcond) if np.isfinite(rcond) else 0.0
+        # two scalings, the better conditioned kept: the geometric one is covariant with units
+        # (a stiffness times 1e-30 beside identities), the max passes alone are robust to
+        # round-off entries (1e-19 in a block of 300), which the geometric one over-weights
+        best = None
+        for r, c in (scales(a), max_scales(a)):
+            scaled = r[:, None] * a * c[None, :]
+            with warnings.catch_warnings():  # an exactly singular block is reported below, by name
+                warnings.simplefilter("ignore", sl.LinAlgWarning)
+                lu = sl.lu_factor(scaled, check_finite=False)
+            anorm = np.abs(scaled).sum(axis=0).max() if n else 0.0
+            rcond = lapack.dgecon(lu[0], anorm, norm="1")[0] if n else 1.0
+            rcond = float(rcond) if np.isfinite(rcond) else 0.0
+            if best is None or rcond > best[0]:
+                best = (rcond, r, c, lu, scaled)
+        self.rcond, self.r, self.c, self.lu, scaled = best
         if n and self.rcond < n * EPS:  # singular to working precision
             rank = numeric_rank(scaled)
             raise SingularPivot(f"{label} is singular on these numbers: numeric rank {rank} of {n} (condition number "

@@ -130,19 +130,39 @@ def _geometric(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return x[:m], x[m:]
 
 
-def scales(a: np.ndarray, sweeps: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    """Row and column scales r, c (powers of two) with diag(r) a diag(c) of max norms near one.
+BALANCING_SWEEPS = 20  # Sinkhorn sweeps after the geometric start: the condition settles within ten
 
-    First the geometric scaling (``_geometric``), which does not depend on the units the
-    matrix is written in; then ``sweeps`` passes dividing each row and each column by its max
-    norm. The max passes alone are not enough: a column holding a stiffness times 1e-30 beside
-    an identity keeps the identity's scale, and the stiffness then looks like round-off. The
-    exponents are rounded once, at the end, so the scaling is exact.
-    """
+
+def _balanced(a, r, c, sweeps: int = BALANCING_SWEEPS):
+    """Exponents r, c after Sinkhorn's balancing of |a| from (r, c): each sweep makes every row,
+    then every column, of diag(2^r) |a| diag(2^c) sum to one. From a covariant start every sweep
+    stays covariant, and balanced sums condition far better than the geometric mean alone (the
+    talos stance: 1e3 against 2e9). Exponents that would not be finite leave (r, c) as they were."""
+    A = np.abs(a)
+    R, C = np.exp2(r), np.exp2(c)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        for _ in range(sweeps):
+            rows = A @ C
+            R = np.where(rows > 0, 1.0 / rows, R)
+            cols = A.T @ R
+            C = np.where(cols > 0, 1.0 / cols, C)
+        out_r, out_c = np.log2(R), np.log2(C)
+    if not (np.all(np.isfinite(out_r)) and np.all(np.isfinite(out_c))):
+        return r, c
+    return out_r, out_c
+
+
+def max_scales(a: np.ndarray, sweeps: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column scales (powers of two) from ``sweeps`` passes dividing each row, then each
+    column, by its max norm, from no scaling: robust to round-off entries, blind to units (see
+    ``scales``)."""
     a = np.asarray(a, dtype=float)
+    return _max_passes(a, np.zeros(a.shape[0]), np.zeros(a.shape[1]), sweeps)
+
+
+def _max_passes(a, r, c, sweeps):
     if not a.size or not np.all(np.isfinite(a)):
         return np.ones(a.shape[0]), np.ones(a.shape[1])
-    r, c = _geometric(a)
     with np.errstate(divide="ignore"):
         log_a = np.log2(np.abs(a))  # -inf at the zeros, which never decide a max
     for _ in range(sweeps):
@@ -150,10 +170,26 @@ def scales(a: np.ndarray, sweeps: int = 3) -> tuple[np.ndarray, np.ndarray]:
             top = (log_a + r[:, None] + c[None, :]).max(axis=axis)
             top[~np.isfinite(top)] = 0.0  # an all-zero row or column stays as it is
             if axis == 1:
-                r = r - top
+                r = r - np.round(top)
             else:
-                c = c - top
+                c = c - np.round(top)
     return np.exp2(np.round(r)), np.exp2(np.round(c))
+
+
+def scales(a: np.ndarray, sweeps: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column scales r, c (powers of two) with diag(r) a diag(c) of max norms near one.
+
+    First the geometric scaling (``_geometric``), which does not depend on the units the
+    matrix is written in, refined by Sinkhorn's balancing of row and column sums
+    (``_balanced``), which stays covariant; then ``sweeps`` passes dividing each row and each
+    column by its max norm. The max passes alone are not enough: a column holding a stiffness times 1e-30 beside
+    an identity keeps the identity's scale, and the stiffness then looks like round-off. The
+    exponents are rounded once, at the end, so the scaling is exact.
+    """
+    a = np.asarray(a, dtype=float)
+    if not a.size or not np.all(np.isfinite(a)):
+        return np.ones(a.shape[0]), np.ones(a.shape[1])
+    return _max_passes(a, *_balanced(a, *_geometric(a)), sweeps)
 
 
 def equilibrate(a: np.ndarray, sweeps: int = 3) -> np.ndarray:

@@ -110,3 +110,4 @@ def test_the_frobenius_norm_neither_overflows_nor_underflows():
     with np.errstate(over="ignore"):
         assert not np.isfinite(np.linalg.norm(a * 1e300))  # numpy's own overflows: the reason for it
     assert tol.frobenius(np.zeros((2, 2))) == 0.0
+
