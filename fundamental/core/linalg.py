@@ -23,7 +23,7 @@ import scipy.linalg as sl
 from scipy.linalg import lapack
 
 from ..errors import SingularPivot
-from .tolerance import TINY, numeric_rank, scales
+from .tolerance import TINY, frobenius, max_scales, numeric_rank, scales
 
 EPS = np.finfo(float).eps
 
@@ -48,14 +48,21 @@ class Factorization:
         if not np.all(np.isfinite(a)):
             raise SingularPivot(f"{label} has non-finite entries", block=block, size=n)
         self.a, self.n = a, n
-        self.r, self.c = scales(a)
-        scaled = self.r[:, None] * a * self.c[None, :]
-        with warnings.catch_warnings():  # an exactly singular block is reported below, by name
-            warnings.simplefilter("ignore", sl.LinAlgWarning)
-            self.lu = sl.lu_factor(scaled, check_finite=False)
-        anorm = np.abs(scaled).sum(axis=0).max() if n else 0.0
-        rcond = lapack.dgecon(self.lu[0], anorm, norm="1")[0] if n else 1.0
-        self.rcond = float(rcond) if np.isfinite(rcond) else 0.0
+        # two scalings, the better conditioned kept: the geometric one is covariant with units
+        # (a stiffness times 1e-30 beside identities), the max passes alone are robust to
+        # round-off entries (1e-19 in a block of 300), which the geometric one over-weights
+        best = None
+        for r, c in (scales(a), max_scales(a)):
+            scaled = r[:, None] * a * c[None, :]
+            with warnings.catch_warnings():  # an exactly singular block is reported below, by name
+                warnings.simplefilter("ignore", sl.LinAlgWarning)
+                lu = sl.lu_factor(scaled, check_finite=False)
+            anorm = np.abs(scaled).sum(axis=0).max() if n else 0.0
+            rcond = lapack.dgecon(lu[0], anorm, norm="1")[0] if n else 1.0
+            rcond = float(rcond) if np.isfinite(rcond) else 0.0
+            if best is None or rcond > best[0]:
+                best = (rcond, r, c, lu, scaled)
+        self.rcond, self.r, self.c, self.lu, scaled = best
         if n and self.rcond < n * EPS:  # singular to working precision
             rank = numeric_rank(scaled)
             raise SingularPivot(f"{label} is singular on these numbers: numeric rank {rank} of {n} (condition number "
@@ -106,15 +113,23 @@ class Accuracy:
 
 
 def assess(phi_d: np.ndarray, phi_i: np.ndarray, m: np.ndarray, factor: Factorization | None = None) -> Accuracy:
-    """The accuracy of maps ``m`` as a solution of Phi_D M = -Phi_I (see ``Accuracy``)."""
+    """The accuracy of maps ``m`` as a solution of Phi_D M = -Phi_I (see ``Accuracy``).
+
+    The input columns are scaled too (powers of two, each to a max norm near one after the row
+    scaling), so that an input in large units does not hide the error of the others: the
+    estimate is the same whatever units the inputs are written in."""
     if factor is None:
         factor = Factorization(phi_d, "Phi_D", "Phi_D")
     r, c = factor.r, factor.c
     d = r[:, None] * phi_d * c[None, :]
     i = r[:, None] * phi_i
-    ms = m / c[:, None]
+    with np.errstate(divide="ignore"):
+        top = np.abs(i).max(axis=0, initial=0.0)
+        ci = np.where(top > 0, np.exp2(-np.round(np.log2(np.where(top > 0, top, 1.0)))), 1.0)
+    i = i * ci[None, :]
+    ms = m * ci[None, :] / c[:, None]
     resid = (d.astype(np.longdouble) @ ms.astype(np.longdouble) + i.astype(np.longdouble)).astype(float)
-    denom = np.linalg.norm(d) * np.linalg.norm(ms) + np.linalg.norm(i)
-    eta = float(np.linalg.norm(resid) / max(denom, TINY))
+    denom = frobenius(d) * frobenius(ms) + frobenius(i)
+    eta = float(frobenius(resid) / max(denom, TINY))
     cond = factor.condition
     return Accuracy(eta, cond, float(cond * eta + EPS))

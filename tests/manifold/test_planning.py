@@ -49,13 +49,15 @@ def test_the_same_seed_gives_the_same_path_in_a_fresh_process():
 
 
 def test_bad_goals_are_refused_before_planning(eqs):
-    with pytest.raises(ParameterError, match="goal pose: a finite 4 x 4"):
+    with pytest.raises(ParameterError, match=r"^goal_pose: expected shape \(4, 4\), got \(3, 3\)"):
         plan(eqs, np.eye(3))
+    with pytest.raises(ParameterError, match="^goal_pose: the rotation has determinant -1"):
+        plan(eqs, np.diag([1.0, -1.0, 1.0, 1.0]) @ goal(eqs))
     with pytest.raises(ParameterError, match="no equilibrium holds the object at the goal pose"):
         plan(eqs, goal(eqs, angle=1.2, dy=0.0), friction=1.5)
     with pytest.raises(ParameterError, match="violates the friction cones"):
         plan(eqs, goal(eqs), friction=0.5)  # the start's forces lean 45 degrees: outside a cone of 0.5
-    with pytest.raises(ParameterError, match="seeds are integers from 1"):
+    with pytest.raises(ParameterError, match="^seed: expected an integer from 1 to 4294967295"):
         plan(eqs, goal(eqs), seed=0)
 
 
@@ -74,3 +76,20 @@ def test_the_allegro_hand_turns_its_sphere():
     lo, hi = eqs.grasp.hand.model.lowerPositionLimit, eqs.grasp.hand.model.upperPositionLimit
     assert all(np.all(e.q >= lo) and np.all(e.q <= hi) for e in out.equilibria)
     assert np.abs(out.equilibria[-1].pose - g).max() < 1e-6
+
+
+def test_an_exact_solution_is_reported_only_when_every_state_verifies(eqs):
+    """OMPL's word is checked: a path whose states are off the manifold (here, a state moved off
+    it by hand) or outside a cone is not reported solved."""
+    from fundamental.manifold import planning as P
+
+    chart = P._Chart(eqs, [eqs.command], eqs.reference().inputs)
+    valid = P._Validity(eqs, chart, None, None)
+    on = chart.encode(eqs.reference())
+    off = on.copy()
+    off[0] += 0.05  # the object moved, the hand not: the springs pull, the residual is large
+    good = P._result(eqs, chart, valid, [on, on], "Exact solution", 0.0, 1e-8)
+    bad = P._result(eqs, chart, valid, [on, off], "Exact solution", 0.0, 1e-8)
+    assert good.solved and good.residuals.max() <= 1e-8
+    assert not bad.solved and bad.status.startswith("unverified") and bad.residuals.max() > 1e-8
+    assert not P._result(eqs, chart, valid, [], "Exact solution", 0.0, 1e-8).solved
