@@ -259,6 +259,8 @@ def _by_default(value, name: str, default):
             raise ParameterError(f"{name}: expected a number, got None")
         return _number(value, name)
     if isinstance(default, str):  # a name, or (where the function says so) a list of names
+        if type(value).__module__.startswith("sympy."):  # a size given as a symbol or an expression
+            return value
         items = value if isinstance(value, (list, tuple)) and value else [value]
         if not all(isinstance(v, str) for v in items):
             raise ParameterError(f"{name}: expected text, got {type(value).__name__} {_shown(value)}")
@@ -298,7 +300,7 @@ def _kind_of_parameter(p, reals, arrays, types) -> tuple:
     parts = [t.strip() for t in (ann or "").split("|")] if p.annotation is not inspect.Parameter.empty else []
     optional = "None" in parts or p.default is None
     parts = [t for t in parts if t != "None"]
-    if p.name in arrays or (not parts and p.name in ARRAY_NAMES):
+    if p.name in arrays:
         return "array", optional
     if types and p.name in types:
         return ("type", types[p.name]), optional
@@ -308,7 +310,11 @@ def _kind_of_parameter(p, reals, arrays, types) -> tuple:
         return _ANNOTATED[parts[0]], optional
     if len(parts) == 1 and parts[0][:1].isupper() and parts[0].isidentifier():
         return ("type", parts[0]), optional
-    if not parts and p.name in TYPE_NAMES:
+    if parts or p.default not in (inspect.Parameter.empty, None):  # the annotation or the default tells
+        return None, optional
+    if p.name in ARRAY_NAMES:
+        return "array", optional
+    if p.name in TYPE_NAMES:
         return ("type", TYPE_NAMES[p.name]), optional
     return None, optional
 
@@ -329,7 +335,7 @@ def _by_kind(value, name: str, kind, optional: bool):
             raise ParameterError(f"{name}: expected an array of real numbers, got {_shown(value)}")
         real_array(value, name)
         return value
-    want = kind[1]
+    want = "dict" if kind == "dict" else kind[1]
     if want == "dict" and isinstance(value, dict):
         return value
     if not _is(value, want):
