@@ -261,7 +261,7 @@ def _by_default(value, name: str, default):
     if isinstance(default, str):  # a name, or (where the function says so) a list of names
         if type(value).__module__.startswith("sympy."):  # a size given as a symbol or an expression
             return value
-        items = value if isinstance(value, (list, tuple)) and value else [value]
+        items = value if isinstance(value, (list, tuple)) else [value]  # a list may be empty (no levels)
         if not all(isinstance(v, str) for v in items):
             raise ParameterError(f"{name}: expected text, got {type(value).__name__} {_shown(value)}")
         if default:
@@ -282,7 +282,7 @@ def _by_default(value, name: str, default):
 ARRAY_NAMES = frozenset({"G", "J", "S", "A", "B", "R", "E", "K_q", "K_c", "K_sigma", "C_s", "S_a", "C_a", "S_human",
                          "points", "normal", "v", "direction", "sigma", "q"})
 TYPE_NAMES = {"system": "BlockSystem", "grasp": "Grasp", "cf": "CanonicalForm", "eqs": "EquilibriumEquations",
-              "stance": "Stance", "design": "Design", "params": "dict", "grasp_cf": "CanonicalForm",
+              "design": "Design", "params": "dict", "grasp_cf": "CanonicalForm",
               "humanoid_cf": "CanonicalForm"}
 _ANNOTATED = {"float": "real", "int": "int", "bool": "bool", "str": "str", "np.ndarray": "array",
               "numpy.ndarray": "array", "dict": "dict"}
