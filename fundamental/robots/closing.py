@@ -17,10 +17,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.params import real_array
+from .. import checks
+from ..analysis import inputs
+from ..core.params import stiffness_matrix
 from ..errors import ModelError, ParameterError
 from . import kinematics as K
 from .hands import Chain, ChainSet, Grasp, GraspContact
+
+#: the most samples of the closing parameter per finger (each costs one distance per link)
+MAX_STEPS = 10_000
+#: the largest closing parameter: q moves by s_max times the direction, far beyond a joint's turn
+MAX_S = 1e6
+#: bisections refine a touch from a step of s_max / steps to tol; 200 halve any float interval to
+#: adjacent floats, so the loop ends even when tol is below the spacing of floats near s
+MAX_BISECTIONS = 200
 
 
 @dataclass
@@ -55,7 +65,14 @@ class Closure:
 
     def grasp(self, k_c=1000.0, k_q=1.0, synergies=None, k_sigma=1.0, squeeze=1.0, name="closed grasp") -> Grasp:
         """The grasp of the contacts made (hard fingers, the preload the internal force nearest to
-        ``squeeze`` along each normal). ModelError with fewer than two contacts."""
+        ``squeeze`` along each normal).
+
+        Raises:
+            ParameterError: an argument refused by ``grasp_arguments`` (named).
+            ModelError: fewer than two contacts.
+        """
+        k_c, k_q, synergies, k_sigma, squeeze, name = grasp_arguments(self.hand, self.planar, k_c, k_q, synergies,
+                                                                      k_sigma, squeeze, name)
         if len(self.contacts) < 2:
             raise ModelError(f"{name}: the hand closed with {len(self.contacts)} contact(s) "
                              f"({[c.finger for c in self.contacts]}); a grasp needs at least two")
@@ -83,6 +100,33 @@ class Closure:
 
     def _finger(self, name) -> Finger:
         return next(f for f in self.fingers if f.name == name)
+
+
+GRASP_OPTIONS = ("k_c", "k_q", "synergies", "k_sigma", "squeeze", "name")
+#: the largest preload squeeze taken (in force units): products with stiffnesses stay finite
+MAX_SQUEEZE = 1e100
+
+
+def grasp_arguments(hand, planar, k_c=1000.0, k_q=1.0, synergies=None, k_sigma=1.0, squeeze=1.0,
+                    name="closed grasp") -> tuple:
+    """The arguments of ``Closure.grasp``, checked: the stiffnesses k_c (per hard-finger contact),
+    k_q (the joints) and k_sigma (the synergies) a number, their diagonal or an SPD matrix; the
+    synergies an (n_q, n_s) real matrix or None; squeeze a finite number; name text.
+
+    Raises:
+        ParameterError: naming the argument.
+    """
+    from .contact_models import selection
+
+    k_c = stiffness_matrix(k_c, selection("hard_finger", planar).shape[1], "k_c")
+    k_q = stiffness_matrix(k_q, hand.n_q, "k_q")
+    if synergies is not None:
+        synergies = inputs.reals(synergies, "synergies", shape=(hand.n_q, None))
+        if synergies.shape[1] < 1:
+            raise ParameterError(f"synergies: expected shape ({hand.n_q}, n_s) with n_s >= 1, got {synergies.shape}")
+        k_sigma = stiffness_matrix(k_sigma, synergies.shape[1], "k_sigma")
+    squeeze = checks.real_scalar(squeeze, "squeeze", low=-MAX_SQUEEZE, high=MAX_SQUEEZE)
+    return k_c, k_q, synergies, k_sigma, squeeze, checks.text(name, "name")
 
 
 def _shape(obj, planar):
@@ -152,25 +196,63 @@ def _clearance(obj, pts, radius) -> tuple[float, int, float]:
     return best
 
 
+def closing_arguments(hand, obj, direction, s_max=2.0, steps=80, link_radius=0.0, tips=None, tol=1e-9) -> tuple:
+    """The arguments of ``close``, checked and in the form it uses: (hand as a ChainSet or a URDF
+    hand, direction, s_max, steps, link_radius, tips, tol). The planner checks them once, before
+    its samples.
+
+    Raises:
+        ParameterError: naming the argument (``hand``, ``obj``, ``direction``, ``s_max``, ``steps``,
+            ``link_radius``, ``tips``, ``tol``) and what it expected.
+    """
+    from .objects import Primitive
+    from .urdf import UrdfHand
+
+    if isinstance(hand, (list, tuple)) and hand and all(isinstance(c, Chain) for c in hand):
+        hand = ChainSet(list(hand), planar=False)
+    if not isinstance(hand, (ChainSet, UrdfHand)):
+        raise ParameterError(f"hand: expected a ChainSet, a non-empty list of Chains or a UrdfHand, "
+                             f"got {type(hand).__name__}")
+    if not isinstance(obj, Primitive):
+        raise ParameterError(f"obj: expected a Sphere, a Cylinder or a Box (robots.objects), got {type(obj).__name__}")
+    d = inputs.reals(direction, "direction", shape=(hand.n_q,))
+    if not np.any(d):
+        raise ParameterError("direction: all zero; the hand would not move")
+    s_max = checks.positive(s_max, "s_max", high=MAX_S)
+    steps = checks.count(steps, "steps", least=2, most=MAX_STEPS)
+    link_radius = checks.real_scalar(link_radius, "link_radius", low=0.0, high=inputs.MAX_LENGTH)
+    tol = checks.positive(tol, "tol", high=s_max)
+    if isinstance(hand, ChainSet):
+        if tips is not None:
+            raise ParameterError("tips: only for a URDF hand (a chain of screws ends at its last link point)")
+    else:
+        if isinstance(tips, str) or not isinstance(tips, (list, tuple)) or not tips:
+            raise ParameterError(f"tips: closing a URDF hand needs a non-empty list of its fingers' tip frames, "
+                                 f"got {tips!r}")
+        for k, tip in enumerate(tips):
+            hand.frame_id(checks.text(tip, f"tips[{k}]"))
+        if len(set(tips)) != len(tips):
+            raise ParameterError(f"tips: a frame repeats in {list(tips)}")
+        tips = list(tips)
+    return hand, d, s_max, steps, link_radius, tips, tol
+
+
 def close(hand, obj, direction, s_max: float = 2.0, steps: int = 80, link_radius: float = 0.0, tips=None,
           tol: float = 1e-9) -> Closure:
     """Close ``hand`` (a ChainSet, a list of Chains with their ``planar`` flag via ChainSet, or a URDF
     hand with ``tips``) on ``obj`` along ``direction`` (n_q: a synergy column or joint directions),
     q(s) = q_ref + s direction for s in [0, s_max]; each finger stops at its first touch.
 
+    ``steps`` (at most ``MAX_STEPS``) samples of s locate each finger's first touch, then at most
+    ``MAX_BISECTIONS`` bisections refine it to ``tol``.
+
     Raises:
-        ParameterError: a direction of the wrong size or not finite, bad steps or radius.
+        ParameterError: an argument refused by ``closing_arguments`` (named).
         ModelError: a link already intersects the object at the start, no finger reaches it, or
             the hand has no link geometry.
     """
-    if isinstance(hand, (list, tuple)) and all(isinstance(c, Chain) for c in hand):
-        hand = ChainSet(list(hand), planar=False)
-    d = real_array(direction, "closing direction").ravel()
-    if d.shape != (hand.n_q,) or not np.all(np.isfinite(d)) or not np.any(d):
-        raise ParameterError(f"closing direction: {hand.n_q} finite values, not all zero, got shape {d.shape}")
-    if not (s_max > 0 and steps >= 2 and link_radius >= 0 and tol > 0):
-        raise ParameterError(f"closing: s_max > 0, steps >= 2, link_radius >= 0, tol > 0; got {s_max}, {steps}, "
-                             f"{link_radius}, {tol}")
+    hand, d, s_max, steps, link_radius, tips, tol = closing_arguments(hand, obj, direction, s_max, steps,
+                                                                      link_radius, tips, tol)
     fingers = _fingers(hand, tips)
     q0 = hand.q_ref.copy()
     for f in fingers:
@@ -206,8 +288,10 @@ def _first_touch(hand, obj, finger, q0, d, s_max, steps, radius, tol):
         (dist, _, _), _ = at(s)
         if dist <= 0:
             hi = s
-            while hi - lo > tol:  # bisection on the first sign change
+            for _ in range(MAX_BISECTIONS):  # bisection on the first sign change
                 mid = (lo + hi) / 2
+                if hi - lo <= tol or not lo < mid < hi:
+                    break
                 if at(mid)[0][0] <= 0:
                     hi = mid
                 else:

@@ -11,26 +11,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import checks
+from ..analysis import inputs
 from ..errors import ParameterError
 
 
 def _pose(pose) -> np.ndarray:
-    g = np.eye(4) if pose is None else np.asarray(pose, dtype=float)
-    if g.shape == (3,):
-        out = np.eye(4)
-        out[:3, 3] = g
-        return out
-    if g.shape != (4, 4) or not np.all(np.isfinite(g)) or not np.allclose(g[:3, :3] @ g[:3, :3].T, np.eye(3),
-                                                                          atol=1e-9):
-        raise ParameterError(f"object pose: a position (3) or a 4 x 4 rigid transformation, got shape {g.shape}")
-    return g
+    return np.eye(4) if pose is None else inputs.pose(pose, "pose")
 
 
-def _positive(value, what):
-    v = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(v)) or not np.all(v > 0):
-        raise ParameterError(f"{what}: positive finite sizes, got {np.ravel(v).tolist()}")
-    return v
+def _capsule(a, b, radius):
+    """The ends and the radius of a capsule, checked."""
+    return (inputs.point(a, "capsule end a"), inputs.point(b, "capsule end b"),
+            checks.real_scalar(radius, "radius", low=0.0, high=inputs.MAX_LENGTH))
 
 
 @dataclass
@@ -48,20 +41,21 @@ class Primitive:
 
     def distance(self, p) -> float:
         """The signed distance of point p (palm frame): negative inside."""
-        return float(self.local_distance(self._local(p)))
+        return float(self.local_distance(self._local(inputs.point(p, "point"))))
 
     def normal(self, p) -> np.ndarray:
         """The outward unit normal of the surface nearest to p (palm frame), by central differences
         of the distance (exact for the sphere and the cylinder's side, the face normal on a box)."""
         h = 1e-7 * max(1.0, float(np.abs(self.size).max()))
-        x = self._local(p)
+        x = self._local(inputs.point(p, "point"))
         grad = np.array([(self.local_distance(x + h * e) - self.local_distance(x - h * e)) / (2 * h) for e in np.eye(3)])
         n = self.pose[:3, :3] @ grad
         return n / np.linalg.norm(n)
 
     def surface_point(self, p) -> np.ndarray:
         """The point of the surface nearest to p."""
-        return np.asarray(p, dtype=float) - self.distance(p) * self.normal(p)
+        p = inputs.point(p, "point")
+        return p - self.distance(p) * self.normal(p)
 
     def capsule_distance(self, a, b, radius: float) -> tuple[float, float]:
         """(signed distance, t) of the capsule from a to b of ``radius``: the smallest distance of a
@@ -69,8 +63,8 @@ class Primitive:
         scalar minimization)."""
         from scipy.optimize import minimize_scalar
 
-        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        f = lambda t: self.distance(a + t * (b - a))  # noqa: E731
+        a, b, radius = _capsule(a, b, radius)
+        f = lambda t: self.local_distance(self._local(a + t * (b - a)))  # noqa: E731
         ts = np.linspace(0.0, 1.0, 17)
         k = int(np.argmin([f(t) for t in ts]))
         lo, hi = ts[max(k - 1, 0)], ts[min(k + 1, len(ts) - 1)]
@@ -79,7 +73,6 @@ class Primitive:
         return f(t) - radius, t
 
     def _local(self, p) -> np.ndarray:
-        p = np.asarray(p, dtype=float)
         return self.pose[:3, :3].T @ (p - self.pose[:3, 3])
 
 
@@ -90,7 +83,7 @@ class Sphere(Primitive):
 
     def __post_init__(self):
         super().__post_init__()
-        self.radius = float(_positive(self.radius, "sphere radius"))
+        self.radius = inputs.length(self.radius, "radius")
 
     @property
     def size(self):
@@ -103,7 +96,7 @@ class Sphere(Primitive):
 
     def capsule_distance(self, a, b, radius: float) -> tuple[float, float]:
         """In closed form: the centre's distance to the segment, less both radii."""
-        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        a, b, radius = _capsule(a, b, radius)
         ab = b - a
         t = float(np.clip((self.centre - a) @ ab / max(ab @ ab, 1e-300), 0.0, 1.0))
         return float(np.linalg.norm(a + t * ab - self.centre) - self.radius - radius), t
@@ -117,7 +110,8 @@ class Cylinder(Primitive):
 
     def __post_init__(self):
         super().__post_init__()
-        self.radius, self.height = (float(v) for v in _positive([self.radius, self.height], "cylinder size"))
+        self.radius = inputs.length(self.radius, "radius")
+        self.height = inputs.length(self.height, "height")
 
     @property
     def size(self):
@@ -137,9 +131,9 @@ class Box(Primitive):
 
     def __post_init__(self):
         super().__post_init__()
-        s = _positive(self.size, "box size").ravel()
-        if s.shape != (3,):
-            raise ParameterError(f"box size: three side lengths, got {s.tolist()}")
+        s = inputs.reals(self.size, "size", shape=(3,))
+        if not np.all(s > 0) or s.max() > inputs.MAX_LENGTH:
+            raise ParameterError(f"size: three side lengths in (0, {inputs.MAX_LENGTH:g}], got {s.tolist()}")
         self.size = s
 
     def local_distance(self, x) -> float:

@@ -10,12 +10,39 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import checks
+from ..analysis import inputs
 from ..analysis import quality as Q
+from ..analysis.forces.constraints import MAX_FACETS
 from ..core.tolerance import numeric_rank
 from ..errors import FundamentalError, ParameterError
-from ..robots.closing import close
+from ..robots.closing import GRASP_OPTIONS, close, closing_arguments, grasp_arguments
+from ..robots.hands import ChainSet
 
 SMALLER_IS_BETTER = {"uniformity"}
+#: the most poses one plan samples (each closes the hand and builds a grasp: about 0.1 s)
+MAX_SAMPLES = 10_000
+#: the largest friction coefficient taken (a cone this wide is a half-space to 1e-6 rad)
+MAX_MU = 1e6
+CLOSE_OPTIONS = ("s_max", "steps", "link_radius", "tips", "tol")
+
+
+def _options(given, known, what) -> dict:
+    if given is None:
+        return {}
+    if not isinstance(given, dict):
+        raise ParameterError(f"{what}: expected a dict of {list(known)}, got {type(given).__name__}")
+    for key in given:
+        checks.choice(key, what, known)
+    return dict(given)
+
+
+def _planner_arguments(samples, seed, index, mu, facets, spread, turn, progress) -> tuple:
+    return (checks.count(samples, "samples", least=1, most=MAX_SAMPLES), inputs.seed(seed, "seed"),
+            checks.choice(index, "index", Q.INDICES), checks.positive(mu, "mu", high=MAX_MU),
+            checks.count(facets, "facets", least=3, most=MAX_FACETS),
+            checks.real_scalar(spread, "spread", low=0.0, high=inputs.MAX_LENGTH),
+            checks.real_scalar(turn, "turn", low=0.0, high=np.pi), checks.flag(progress, "progress"))
 
 
 @dataclass
@@ -47,12 +74,19 @@ def plan_grasps(hand, obj, direction, samples: int = 20, seed: int = 0, index: s
     samples come last with their reason. The same seed gives the same ranking.
 
     Raises:
-        ParameterError: an unknown index, a bad sample count, spread or turn.
+        ParameterError: an unknown index or option; a sample count outside 1..MAX_SAMPLES; a
+            seed that is not an integer in [0, 2^63); mu, spread or turn out of range; facets
+            outside 3..MAX_FACETS; any argument ``close`` or ``Closure.grasp`` refuses.
     """
-    if index not in Q.INDICES:
-        raise ParameterError(f"unknown quality index {index!r}; indices are {list(Q.INDICES)}")
-    if not (isinstance(samples, (int, np.integer)) and samples >= 1 and spread >= 0 and turn >= 0):
-        raise ParameterError(f"planner: samples >= 1, spread >= 0, turn >= 0; got {samples}, {spread}, {turn}")
+    samples, seed, index, mu, facets, spread, turn, progress = _planner_arguments(
+        samples, seed, index, mu, facets, spread, turn, progress)
+    close_options = _options(close_options, CLOSE_OPTIONS, "close option")
+    grasp_options = _options(grasp_options, GRASP_OPTIONS, "grasp_options")
+    # every argument of every closing and grasp is checked here, once, not refused per sample
+    hand, direction, *closing = closing_arguments(hand, obj, direction, **close_options)
+    close_options = dict(zip(CLOSE_OPTIONS, closing, strict=True))
+    grasp_options = dict(zip(GRASP_OPTIONS, grasp_arguments(hand, isinstance(hand, ChainSet) and hand.planar,
+                                                            **grasp_options), strict=True))
     rng = np.random.default_rng(seed)
     out = []
     iterator = range(samples)
@@ -65,7 +99,7 @@ def plan_grasps(hand, obj, direction, samples: int = 20, seed: int = 0, index: s
         pose[:3, 3] = pose[:3, 3] + spread * rng.standard_normal(3)
         pose[:3, :3] = _turn(rng, turn) @ pose[:3, :3]
         out.append(_try(i, hand, dataclasses.replace(obj, pose=pose), direction, index, mu, facets,
-                        grasp_options or {}, close_options))
+                        grasp_options, close_options))
     sign = 1.0 if index in SMALLER_IS_BETTER else -1.0
     return sorted(out, key=lambda c: (not np.isfinite(c.quality), sign * c.quality if np.isfinite(c.quality) else 0,
                                       c.sample))

@@ -85,9 +85,84 @@ def test_bad_closing_input():
         close(hand, Sphere(pose=[0.0, 50.0, 0.0], radius=1.0), [-1.0, 1.0], s_max=0.5)
     with pytest.raises(ModelError, match="already intersects link 0 of finger left"):
         close(hand, Sphere(pose=[-D, 1.0, 0.0], radius=0.5), [-1.0, 1.0])
-    with pytest.raises(ParameterError, match="closing direction: 2 finite values"):
+    with pytest.raises(ParameterError, match=r"^direction: expected shape \(2,\), got \(1,\)"):
         close(hand, Sphere(radius=1.0), [1.0])
     with pytest.raises(ModelError, match="link points"):
         close(F.examples.load("precision-grasp").hand, Sphere(radius=1.0), np.ones(4))
-    with pytest.raises(ParameterError, match="positive finite sizes"):
-        Sphere(radius=-1.0)
+
+
+HOSTILE_REALS = [float("nan"), float("inf"), True, 1 + 2j, "3", None, [], [1.0, 2.0]]
+HOSTILE_VECTOR = [v for v in HOSTILE_REALS if v != [1.0, 2.0]] + [[1.0, 2.0, 3.0]]
+BALL = dict(pose=[0.0, H, 0.0], radius=R)
+
+
+@pytest.mark.parametrize("name, values", [
+    ("direction", HOSTILE_VECTOR + [[0.0, 0.0], [True, 1.0], [1.0, float("nan")], [[1.0], [1.0]]]),
+    ("s_max", HOSTILE_REALS + [1e308, 0.0, -1, 10**12]),
+    ("steps", [float("nan"), True, 1 + 2j, "3", None, [], 80.0, 1, -1, 10**7, 10**12]),
+    ("link_radius", HOSTILE_REALS + [1e308, -1]),
+    ("tol", HOSTILE_REALS + [0.0, -1, 1e308]),
+    ("tips", [["tip"], "tip"]),
+    ("hand", [None, [], "hand", 3]),
+    ("obj", [None, "sphere", (0.0, 0.0, 0.0)]),
+])
+def test_close_refuses_hostile_arguments_by_name(name, values):
+    """Each argument of close() is refused before any work, with its name first."""
+    for value in values:
+        args = dict(hand=two_fingers(), obj=Sphere(**BALL), direction=[-1.0, 1.0])
+        args[name] = value
+        with pytest.raises(ParameterError, match=rf"^{name}\b"):
+            close(**args)
+
+
+def test_closing_with_a_tolerance_below_the_float_spacing_ends():
+    """tol = 1e-300 cannot be reached near s ~ 0.5 (floats there are 1e-16 apart): the bisection
+    stops at adjacent floats, at the closed-form angle, instead of looping for ever."""
+    theta = np.arccos(R / np.hypot(D, H)) - np.arctan2(H, D)
+    closure = close(two_fingers(), Sphere(**BALL), [-1.0, 1.0], tol=1e-300)
+    assert all(abs(c.s - theta) < 1e-12 for c in closure.contacts)
+
+
+@pytest.mark.parametrize("name, values", [
+    ("k_c", [float("nan"), True, 1 + 2j, "3", None, -1.0, 0.0, [[1.0, 2.0], [0.0, 1.0]], -np.eye(2)]),
+    ("k_q", [float("nan"), True, "3", None, -1.0, np.ones(3)]),
+    ("synergies", [[1.0], [[True], [1.0]], [[1 + 2j], [1.0]], np.zeros((2, 0)), "S"]),
+    ("squeeze", [float("nan"), float("inf"), True, 1 + 2j, "3", None, 1e308]),
+    ("name", [None, "", 3]),
+])
+def test_closure_grasp_refuses_hostile_arguments_by_name(name, values):
+    closure = close(two_fingers(), Sphere(**BALL), [-1.0, 1.0])
+    for value in values:
+        with pytest.raises(ParameterError, match=rf"^{name}\b"):
+            closure.grasp(**{name: value})
+
+
+@pytest.mark.parametrize("make, name, values", [
+    (lambda v: Sphere(radius=v), "radius", HOSTILE_REALS + [1e308, 0.0, -1.0, 10**200]),
+    (lambda v: Cylinder(radius=v), "radius", HOSTILE_REALS + [1e308, 0.0, -1.0]),
+    (lambda v: Cylinder(height=v), "height", HOSTILE_REALS + [1e308, 0.0, -1.0]),
+    (lambda v: Box(size=v), "size", HOSTILE_REALS + [[1.0, True, 1.0], [1.0, 0.0, 1.0], [1.0, -1.0, 1.0],
+                                                     [1.0, 1e308, 1.0], [1.0, 1.0, 1.0, 1.0], 1.0]),
+    (lambda v: Sphere(pose=v), "pose", [v for v in HOSTILE_REALS if v is not None] + [[0.0, float("inf"), 0.0], [True, 0.0, 0.0], np.ones((4, 4)),
+                                                        np.diag([1.0, 1.0, -1.0, 1.0]), [0.0, 1e308, 0.0]]),
+])
+def test_objects_refuse_hostile_sizes_and_poses_by_name(make, name, values):
+    """Sizes are finite positive reals (booleans, complex numbers, text refused, not converted);
+    a pose is a position or a rigid transformation (a reflection refused)."""
+    for value in values:
+        with pytest.raises(ParameterError, match=rf"^{name}\b"):
+            make(value)
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda o, v: o.distance(v), "point"), (lambda o, v: o.normal(v), "point"),
+    (lambda o, v: o.surface_point(v), "point"), (lambda o, v: o.capsule_distance(v, [0, 0, 1.0], 0.1), "capsule end a"),
+    (lambda o, v: o.capsule_distance([0, 0, 1.0], v, 0.1), "capsule end b"),
+])
+def test_object_queries_refuse_hostile_points(call, name):
+    for obj in (Sphere(radius=1.0), Box(size=(1.0, 2.0, 3.0))):
+        for value in HOSTILE_REALS + [[1.0, 2.0], [True, 0.0, 0.0], [0.0, 1e308, 0.0]]:
+            with pytest.raises(ParameterError, match=rf"^{name}\b"):
+                call(obj, value)
+    with pytest.raises(ParameterError, match=r"^radius\b"):
+        Sphere().capsule_distance([0, 0, 2.0], [0, 1.0, 2.0], -1.0)

@@ -62,7 +62,41 @@ def test_the_allegro_hand_closes_on_a_cylinder():
 
 def test_bad_planner_input():
     hand, ball, d = paradigmatic()
-    with pytest.raises(ParameterError, match="unknown quality index 'grip'"):
+    with pytest.raises(ParameterError, match=r"^index: unknown 'grip'"):
         plan_grasps(hand, ball, d, index="grip")
-    with pytest.raises(ParameterError, match="samples >= 1"):
+    with pytest.raises(ParameterError, match="^samples: expected an integer from 1"):
         plan_grasps(hand, ball, d, samples=0)
+
+
+HOSTILE = [float("nan"), float("inf"), True, 1 + 2j, "3", None, [], [1.0, 2.0]]
+
+
+@pytest.mark.parametrize("name, values", [
+    ("samples", HOSTILE + [0, -1, 2.0, 10**12]),
+    ("seed", HOSTILE + [-1, 1.5, 2**64]),
+    ("index", [None, "", "grip", 3, ["epsilon"]]),
+    ("mu", HOSTILE + [0.0, -1.0, 1e308]),
+    ("facets", HOSTILE + [2, 8.0, 10**12]),
+    ("spread", HOSTILE + [-1.0, 1e308]),
+    ("turn", HOSTILE + [-1.0, 4.0]),
+    ("progress", [None, 1, "yes"]),
+    ("grasp_options", ["k_c", [1], {"grip": 1.0}, {"k_c": -1.0}, {"k_q": True}, {"squeeze": float("nan")}]),
+    ("steps", HOSTILE + [1, 10**7]),
+    ("s_max", HOSTILE + [0.0, 1e308]),
+    ("tol", HOSTILE + [0.0, -1.0]),
+    ("link_radius", HOSTILE + [-1.0, 1e308]),
+    ("direction", HOSTILE[:-1] + [np.zeros(20), np.ones(19)]),
+    ("obj", [None, "ball"]),
+])
+def test_the_planner_refuses_hostile_arguments_before_any_sample(name, values):
+    """Each argument is refused by name before the first sample: a bad closing option is not
+    turned into as many rejected candidates."""
+    hand, ball, d = paradigmatic()
+    where = {"grasp_options": "(grasp_options|k_c|k_q|squeeze)", "obj": "obj"}.get(name, name)
+    for value in values:
+        args = dict(hand=hand, obj=ball, direction=d, samples=2, progress=False)
+        args[name] = value
+        with pytest.raises(ParameterError, match=rf"^{where}\b"):
+            plan_grasps(**args)
+    with pytest.raises(ParameterError, match=r"^close option: unknown 'step'"):
+        plan_grasps(hand, ball, d, samples=2, progress=False, step=3)
