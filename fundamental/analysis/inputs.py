@@ -71,7 +71,7 @@ def pose(value, name: str) -> np.ndarray:
     if (not np.allclose(R @ R.T, np.eye(3), atol=ROTATION_ATOL) or np.linalg.det(R) < 0
             or not np.array_equal(g[3], [0.0, 0.0, 0.0, 1.0])):
         raise ParameterError(f"{name}: a 4 x 4 rigid transformation has an orthonormal rotation of determinant +1 "
-                             f"and the last row (0, 0, 0, 1)")
+                             f"(a reflection would mirror what it places) and the last row (0, 0, 0, 1)")
     return g
 
 

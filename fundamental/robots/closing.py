@@ -226,14 +226,7 @@ def closing_arguments(hand, obj, direction, s_max=2.0, steps=80, link_radius=0.0
         if tips is not None:
             raise ParameterError("tips: only for a URDF hand (a chain of screws ends at its last link point)")
     else:
-        if isinstance(tips, str) or not isinstance(tips, (list, tuple)) or not tips:
-            raise ParameterError(f"tips: closing a URDF hand needs a non-empty list of its fingers' tip frames, "
-                                 f"got {tips!r}")
-        for k, tip in enumerate(tips):
-            hand.frame_id(checks.text(tip, f"tips[{k}]"))
-        if len(set(tips)) != len(tips):
-            raise ParameterError(f"tips: a frame repeats in {list(tips)}")
-        tips = list(tips)
+        tips = hand.frames(tips, "tips")
     return hand, d, s_max, steps, link_radius, tips, tol
 
 

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.params import real_array
+from .. import checks
+from ..analysis import inputs
 from ..errors import ParameterError
 from .hands import Chain, Joint
 
@@ -27,12 +28,14 @@ CONVENTIONS = ("standard", "modified")
 
 def rot_x(a: float) -> np.ndarray:
     """The homogeneous rotation by ``a`` about x."""
+    a = checks.real_scalar(a, "a")
     c, s = np.cos(a), np.sin(a)
     return np.array([[1.0, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
 
 
 def rot_z(a: float) -> np.ndarray:
     """The homogeneous rotation by ``a`` about z."""
+    a = checks.real_scalar(a, "a")
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1.0, 0], [0, 0, 0, 1]])
 
@@ -40,7 +43,7 @@ def rot_z(a: float) -> np.ndarray:
 def trans(x=0.0, y=0.0, z=0.0) -> np.ndarray:
     """The homogeneous translation by (x, y, z)."""
     g = np.eye(4)
-    g[:3, 3] = (x, y, z)
+    g[:3, 3] = inputs.point([x, y, z], "translation (x, y, z)")
     return g
 
 
@@ -49,12 +52,26 @@ def dh_transform(alpha: float, a: float, theta: float, d: float) -> np.ndarray:
     return rot_z(theta) @ trans(z=d) @ trans(x=a) @ rot_x(alpha)
 
 
-def _table(rows, name: str) -> np.ndarray:
-    t = real_array(rows, f"finger {name}: DH table")
-    if t.ndim != 2 or t.shape[1] != 4 or t.shape[0] == 0 or not np.all(np.isfinite(t)):
-        raise ParameterError(f"finger {name}: a DH table is one finite row (alpha, a, theta, d) per joint, "
-                             f"got shape {t.shape}")
+#: the most joints a finger's DH table holds (a row per joint)
+MAX_JOINTS = 1000
+
+
+def _table(rows, label: str) -> np.ndarray:
+    """A DH table: one row (alpha, a, theta, d) of finite reals per joint, 1 to MAX_JOINTS rows."""
+    t = inputs.reals(rows, label, shape=(None, 4))
+    checks.count(t.shape[0], f"{label}: the number of joints", least=1, most=MAX_JOINTS)
+    if np.abs(t).max() > inputs.MAX_LENGTH:
+        raise ParameterError(f"{label}: entries of at most {inputs.MAX_LENGTH:g} in magnitude, got {np.abs(t).max():g}")
     return t
+
+
+def _parent(parent, finger: str):
+    if parent is None:
+        return None
+    if not isinstance(parent, (list, tuple)) or len(parent) != 2:
+        raise ParameterError(f"parent of finger {finger}: expected (chain name, link index) or None, got {parent!r}")
+    return (checks.text(parent[0], f"parent of finger {finger}: chain name"),
+            checks.count(parent[1], f"parent of finger {finger}: link index", least=0, most=MAX_JOINTS - 1))
 
 
 def dh(name: str, rows, base=None, convention: str = "standard", joints=None, q_ref=None, tip=None,
@@ -67,19 +84,17 @@ def dh(name: str, rows, base=None, convention: str = "standard", joints=None, q_
     Raises:
         ParameterError: a malformed table, base, joint string or tip (named, with the shapes).
     """
-    table = _table(rows, name)
+    name = checks.text(name, "name")
+    table = _table(rows, f"rows of finger {name}")
     n = table.shape[0]
-    if convention not in CONVENTIONS:
-        raise ParameterError(f"finger {name}: DH convention {convention!r} is not one of {CONVENTIONS}")
-    kinds = joints or "R" * n
-    if len(kinds) != n or set(kinds) - {"R", "P"}:
-        raise ParameterError(f"finger {name}: joints is a string of {n} letters R or P, got {kinds!r}")
-    T = np.eye(4) if base is None else real_array(base, f"finger {name}: base")
-    if T.shape != (4, 4) or not np.allclose(T[3], [0, 0, 0, 1]) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3),
-                                                                                   atol=1e-9) \
-            or np.linalg.det(T[:3, :3]) < 0:
-        raise ParameterError(f"finger {name}: base must be a 4 x 4 rigid transformation (a rotation, det +1: "
-                             f"a reflection would mirror the finger)")
+    convention = checks.choice(convention, "convention", CONVENTIONS)
+    kinds = "R" * n if joints is None else joints
+    if not isinstance(kinds, str) or len(kinds) != n or set(kinds) - {"R", "P"}:
+        raise ParameterError(f"joints of finger {name}: a string of {n} letters R or P, got {kinds!r}")
+    T = np.eye(4) if base is None else inputs.pose(base, f"base of finger {name}")
+    if q_ref is not None:
+        q_ref = inputs.reals(q_ref, f"q_ref of finger {name}", shape=(n,))
+    parent = _parent(parent, name)
     axes = []
     for (alpha, a, theta, d) in table:
         if convention == "standard":
@@ -88,7 +103,7 @@ def dh(name: str, rows, base=None, convention: str = "standard", joints=None, q_
         else:
             T = T @ rot_x(alpha) @ trans(x=a) @ rot_z(theta) @ trans(z=d)
             axes.append(T.copy())
-    end = T @ np.append(np.zeros(3) if tip is None else _tip(tip, name), 1.0)
+    end = T @ np.append(np.zeros(3) if tip is None else inputs.point(tip, f"tip of finger {name}"), 1.0)
     chain_joints, link_points = [], []
     for frame, kind in zip(axes, kinds, strict=True):
         z, o = frame[:3, 2], frame[:3, 3]
@@ -97,19 +112,13 @@ def dh(name: str, rows, base=None, convention: str = "standard", joints=None, q_
     return Chain(name, chain_joints, q_ref=q_ref, parent=parent, points=tuple(link_points + [tuple(end[:3])]))
 
 
-def _tip(tip, name):
-    p = real_array(tip, f"finger {name}: tip").ravel()
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
-        raise ParameterError(f"finger {name}: tip is a point (x, y, z) in the last frame, got shape {p.shape}")
-    return p
-
-
 def forward(rows, base=None, q=None, convention: str = "standard") -> np.ndarray:
     """The last frame of a DH table at joint values q (revolute joints), by the DH products
     themselves: the reference the screws are checked against."""
-    table = _table(rows, "forward")
-    T = np.eye(4) if base is None else np.asarray(base, dtype=float)
-    q = np.zeros(len(table)) if q is None else np.asarray(q, dtype=float)
+    table = _table(rows, "rows")
+    convention = checks.choice(convention, "convention", CONVENTIONS)
+    T = np.eye(4) if base is None else inputs.pose(base, "base")
+    q = np.zeros(len(table)) if q is None else inputs.reals(q, "q", shape=(len(table),))
     for (alpha, a, theta, d), qi in zip(table, q, strict=True):
         if convention == "standard":
             T = T @ dh_transform(alpha, a, theta + qi, d)

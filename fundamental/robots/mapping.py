@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..analysis import inputs
 from ..errors import ParameterError
 from .hands import Grasp, GraspContact
 
@@ -45,8 +46,13 @@ class VirtualSphere:
         return np.vstack(rows)
 
     def motion(self, tip_velocities) -> np.ndarray:
-        """(v, w, rho): the sphere motion nearest to the fingertip velocities (least squares)."""
-        return np.linalg.lstsq(self.model(), np.asarray(tip_velocities, dtype=float).ravel(), rcond=None)[0]
+        """(v, w, rho): the sphere motion nearest to the fingertip velocities (least squares), given
+        as n x 3 (a row per fingertip) or stacked (3 n)."""
+        n = len(self.tips)
+        v = inputs.reals(tip_velocities, "tip_velocities", ndim=(1, 2))
+        if v.shape not in ((n, 3), (3 * n,)):
+            raise ParameterError(f"tip_velocities: expected shape ({n}, 3) or ({3 * n},), got {v.shape}")
+        return np.linalg.lstsq(self.model(), v.ravel(), rcond=None)[0]
 
 
 def fingertips(hand, tips=None) -> tuple[np.ndarray, np.ndarray]:
@@ -54,6 +60,7 @@ def fingertips(hand, tips=None) -> tuple[np.ndarray, np.ndarray]:
     last link points (chains of screws), or the URDF frames ``tips``."""
     from .hands import ChainSet
 
+    hand, tips = _hand(hand, tips, "hand", "tips")
     if isinstance(hand, ChainSet):
         from . import kinematics as K
 
@@ -67,8 +74,6 @@ def fingertips(hand, tips=None) -> tuple[np.ndarray, np.ndarray]:
             contacts.append(GraspContact(c.name, len(c.joints) - 1, tuple(p), np.eye(3), "hard_finger"))
         chains = hand.chains
     else:
-        if not tips:
-            raise ParameterError("fingertips of a URDF hand: give the tip frames (tips=...)")
         points = [hand.frame_pose(t)[:3, 3] for t in tips]
         contacts = [GraspContact(t, frame=np.eye(3), model="hard_finger") for t in tips]
         chains = None
@@ -77,13 +82,33 @@ def fingertips(hand, tips=None) -> tuple[np.ndarray, np.ndarray]:
     return np.array(points), g.jacobian()
 
 
+def _hand(hand, tips, what: str, tips_what: str):
+    """A hand and its tip frames, checked: a ChainSet (no tips) or a URDF hand with at least three."""
+    from .hands import ChainSet
+    from .urdf import UrdfHand
+
+    if isinstance(hand, ChainSet):
+        if tips is not None:
+            raise ParameterError(f"{tips_what}: only for a URDF hand (a chain's fingertip is its last link point)")
+        return hand, None
+    if isinstance(hand, UrdfHand):
+        return hand, hand.frames(tips, tips_what, least=3)
+    raise ParameterError(f"{what}: expected a ChainSet or a UrdfHand, got {type(hand).__name__}")
+
+
 def virtual_sphere(points) -> VirtualSphere:
-    """The virtual sphere of fingertip points (at least three)."""
-    p = np.asarray(points, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] < 3:
-        raise ParameterError(f"virtual sphere: at least three fingertips (n x 3), got shape {p.shape}")
+    """The virtual sphere of fingertip points (at least three, not all at one point)."""
+    p = inputs.reals(points, "points", shape=(None, 3))
+    if p.shape[0] < 3:
+        raise ParameterError(f"points: at least three fingertips (n x 3) make a virtual sphere, got shape {p.shape}")
+    if np.abs(p).max() > inputs.MAX_LENGTH:
+        raise ParameterError(f"points: coordinates of at most {inputs.MAX_LENGTH:g} in magnitude")
     o = p.mean(axis=0)
-    return VirtualSphere(o, float(np.linalg.norm(p - o, axis=1).mean()), p)
+    r = float(np.linalg.norm(p - o, axis=1).mean())
+    if not r > 1e-12 * float(np.abs(p).max()):  # coincident to round-off: no radius to scale by
+        raise ParameterError(f"points: the fingertips coincide (mean distance {r:.3g} from their centre): "
+                             f"no virtual sphere")
+    return VirtualSphere(o, r, p)
 
 
 @dataclass
@@ -99,7 +124,8 @@ class SynergyMapping:
 
     def human_motion(self, S_human) -> np.ndarray:
         """The human sphere's motion per synergy (7 x n_s)."""
-        return np.linalg.lstsq(self.human.model(), self.J_human @ S_human, rcond=None)[0]
+        S = inputs.reals(S_human, "S_human", shape=(self.J_human.shape[1], None))
+        return np.linalg.lstsq(self.human.model(), self.J_human @ S, rcond=None)[0]
 
     def robot_motion(self) -> np.ndarray:
         """The robot sphere's motion per mapped synergy (7 x n_s)."""
@@ -109,11 +135,13 @@ class SynergyMapping:
 def map_synergies(human, S_human, robot, human_tips=None, robot_tips=None) -> SynergyMapping:
     """Map the human hand's synergies S_human (n_qh x n_s) to the robot hand through their
     virtual spheres (``human``/``robot``: ChainSets, or URDF hands with their tip frames)."""
-    S_h = np.asarray(S_human, dtype=float)
+    human, human_tips = _hand(human, human_tips, "human", "human_tips")
+    robot, robot_tips = _hand(robot, robot_tips, "robot", "robot_tips")
+    S_h = inputs.reals(S_human, "S_human", shape=(human.n_q, None))
+    if S_h.shape[1] < 1:
+        raise ParameterError(f"S_human: expected shape ({human.n_q}, n_s) with n_s >= 1, got {S_h.shape}")
     ph, Jh = fingertips(human, human_tips)
     pr, Jr = fingertips(robot, robot_tips)
-    if S_h.ndim != 2 or S_h.shape[0] != Jh.shape[1]:
-        raise ParameterError(f"human synergies: expected shape ({Jh.shape[1]}, n_s), got {S_h.shape}")
     sh, sr = virtual_sphere(ph), virtual_sphere(pr)
     k = sr.radius / sh.radius
     M = np.diag([k, k, k, 1.0, 1.0, 1.0, k])

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import checks
 from ..errors import ModelError, ParameterError
 
 
@@ -46,11 +47,29 @@ class FrameLookup:
         return [f.name for f in self.model.frames]
 
     def frame_id(self, name: str) -> int:
-        """The frame's index; ModelError with the closest names when it does not exist."""
-        if not self.model.existFrame(name):
-            close = difflib.get_close_matches(name, self.frame_names, n=4)
-            raise ModelError(f"no frame {name!r} in this robot; closest: {close}")
+        """The frame's index; ModelError naming the closest frames and listing the known ones when
+        it does not exist (a name that is not text included: pinocchio would raise its own error)."""
+        if not isinstance(name, str) or not self.model.existFrame(name):
+            close = difflib.get_close_matches(name, self.frame_names, n=4) if isinstance(name, str) else []
+            raise ModelError(f"no frame {name!r} in this robot; closest: {close}; known: {self.frame_names}")
         return self.model.getFrameId(name)
+
+    def frames(self, names, what: str, least: int = 1) -> list:
+        """``names`` checked as a list of at least ``least`` distinct frames of this robot.
+
+        Raises:
+            ParameterError: not a list of text, too short, or a repeated name (``what`` named).
+            ModelError: a frame the robot does not have (with the known ones).
+        """
+        if isinstance(names, str) or not isinstance(names, (list, tuple)) or len(names) < least:
+            raise ParameterError(f"{what}: expected a list of at least {least} frame names of this robot, "
+                                 f"got {names!r}")
+        for k, name in enumerate(names):
+            checks.text(name, f"{what}[{k}]")
+            self.frame_id(name)
+        if len(set(names)) != len(names):
+            raise ParameterError(f"{what}: a frame repeats in {list(names)}")
+        return list(names)
 
 
 class UrdfHand(FrameLookup):

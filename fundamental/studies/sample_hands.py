@@ -18,10 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ModelError, ParameterError
+from .. import checks
+from ..analysis import inputs
+from ..core.params import stiffness_matrix
+from ..errors import ParameterError
 from ..robots import kinematics as K
+from ..robots.closing import MAX_SQUEEZE
 from ..robots.dh import dh, rot_x, rot_z, trans
-from ..robots.hands import Grasp, GraspContact
+from ..robots.hands import Chain, Grasp, GraspContact
 
 SYNERGY_FILE = Path(__file__).resolve().parents[1] / "data" / "human_hand_synergies.json"
 FINGERS = ("thumb", "index", "middle", "ring", "little")
@@ -37,29 +41,48 @@ _PARADIGMATIC = {
 }
 
 
+#: a synergies file is a few kilobytes (20 x 20 numbers); far more is not one
+MAX_SYNERGY_FILE_BYTES = 1 << 20
+#: the most fingers and modules a modular hand has (each module a joint of the grasp)
+MAX_FINGERS, MAX_MODULES = 100, 100
+
+
 def load_synergies(path=None) -> tuple[np.ndarray, np.ndarray]:
-    """(S, q_m): the 20 x 15 synergy matrix and the 20 mean joint angles (rad), from ``path`` or
-    the packaged file; refused with the field named when the file does not hold them."""
-    p = Path(path) if path is not None else SYNERGY_FILE
+    """(S, q_m): the 20 x n_s synergy matrix (1 <= n_s <= 20) and the 20 mean joint angles (rad),
+    from ``path`` or the packaged file.
+
+    Raises:
+        ParameterError: starting with ``synergies_file`` and the path: not a readable file of at
+            most ``MAX_SYNERGY_FILE_BYTES``, not JSON, or without the fields: S (20 rows of
+            finite reals: booleans, text and nulls refused, not converted) and qm (20 finite
+            reals, a row or a column).
+    """
+    p = SYNERGY_FILE if path is None else checks.reading_file(path, "synergies_file",
+                                                              max_bytes=MAX_SYNERGY_FILE_BYTES)
+    what = f"synergies_file {p}"
     try:
-        data = json.loads(p.read_text())
-    except (OSError, ValueError) as e:
-        raise ParameterError(f"synergies file {p}: cannot be read as JSON ({e})") from None
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError) as e:
+        raise ParameterError(f"{what}: cannot be read as JSON ({e})") from None
     if not isinstance(data, dict):
-        raise ParameterError(f"synergies file {p}: expected an object with fields S and qm")
-    S = np.asarray(data.get("S", data.get("S_santello_20x15")), dtype=float)
-    qm = np.asarray(data.get("qm"), dtype=float).ravel()
-    if S.ndim != 2 or S.shape[0] != 20 or S.shape[1] < 1 or not np.all(np.isfinite(S)):
-        raise ParameterError(f"synergies file {p}: S must be 20 x n_s finite numbers, got shape {S.shape}")
-    if qm.shape != (20,) or not np.all(np.isfinite(qm)):
-        raise ParameterError(f"synergies file {p}: qm must hold 20 finite joint angles, got shape {qm.shape}")
+        raise ParameterError(f"{what}: expected an object with fields S and qm, got {type(data).__name__}")
+    S = inputs.reals(data.get("S", data.get("S_santello_20x15")), f"{what}: S", shape=(20, None))
+    qm = inputs.reals(data.get("qm"), f"{what}: qm", ndim=(1, 2))
+    if qm.shape not in ((20,), (20, 1)):  # SynGrasp writes the mean posture as a column
+        raise ParameterError(f"{what}: qm: expected shape (20,) or (20, 1), got {qm.shape}")
+    qm = qm.ravel()
+    checks.count(S.shape[1], f"{what}: S, its number of synergies", least=1, most=20)
     return S, qm
+
+
+def _q_ref(q_ref, n: int) -> np.ndarray:
+    return np.zeros(n) if q_ref is None else inputs.reals(q_ref, "q_ref", shape=(n,))
 
 
 def paradigmatic_chains(q_ref=None) -> list:
     """The paradigmatic hand's five fingers as chains (standard DH), at ``q_ref`` (20 angles,
     thumb first; default zeros)."""
-    q_ref = np.zeros(20) if q_ref is None else np.asarray(q_ref, dtype=float)
+    q_ref = _q_ref(q_ref, 20)
     chains = []
     for k, name in enumerate(FINGERS):
         lengths, (x, y), alphas = _PARADIGMATIC[name]
@@ -72,7 +95,8 @@ def three_fingered_chains(q_ref=None, radius=0.05, length=0.05) -> list:
     """A three-fingered gripper (Barrett-like, our layout): three fingers at 120 degrees on a circle
     of ``radius`` in the palm plane, each pointing up (+z); the first has two flexion joints, the
     other two a spread joint about the palm normal first. Links of ``length``."""
-    q_ref = np.zeros(8) if q_ref is None else np.asarray(q_ref, dtype=float)
+    q_ref = _q_ref(q_ref, 8)
+    radius, length = inputs.length(radius, "radius"), inputs.length(length, "length")
     chains, at = [], 0
     for k, angle in enumerate((0.0, 2 * np.pi / 3, -2 * np.pi / 3)):
         # the finger's frame: x up the finger, z along the flexion axis (tangent to the circle)
@@ -92,9 +116,10 @@ def modular_chains(fingers: int = 3, modules: int = 3, length: float = 0.03, spa
     """A modular hand (SynGrasp's modular hand, our layout): ``fingers`` identical fingers in a row
     along x, ``spacing`` apart, each ``modules`` identical flexion modules of ``length`` about x,
     pointing up (+z) at q = 0 and curling towards +y as they flex."""
-    if not (isinstance(fingers, int) and fingers >= 1 and isinstance(modules, int) and modules >= 1):
-        raise ModelError(f"modular hand: at least one finger of at least one module, got {fingers}, {modules}")
-    q_ref = np.zeros(fingers * modules) if q_ref is None else np.asarray(q_ref, dtype=float)
+    fingers = checks.count(fingers, "fingers", least=1, most=MAX_FINGERS)
+    modules = checks.count(modules, "modules", least=1, most=MAX_MODULES)
+    length, spacing = inputs.length(length, "length"), inputs.length(spacing, "spacing")
+    q_ref = _q_ref(q_ref, fingers * modules)
     # the finger's frame: x (the links) up, z (the flexion axis) along -x
     turn = np.array([[0.0, 0, -1, 0], [0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 1]])
     out = []
@@ -115,7 +140,25 @@ def fingertip_sphere_grasp(chains, name, k_c=1000.0, k_q=1.0, synergies=None, k_
                            squeeze=1.0) -> Grasp:
     """Hard-finger contacts at the fingertips on the sphere centred at their centroid (its radius
     the mean distance), z axes along the inward normals; the preload the internal force (G f = 0)
-    nearest to ``squeeze`` along each normal."""
+    nearest to ``squeeze`` along each normal.
+
+    Raises:
+        ParameterError: chains that are not at least two chains with link points (robots.dh), a
+            name that is not text, a stiffness that is not a number, a diagonal or an SPD matrix,
+            synergies that are not (n_q, n_s) reals, a squeeze that is not a finite number.
+    """
+    if (not isinstance(chains, (list, tuple)) or len(chains) < 2
+            or not all(isinstance(c, Chain) and c.points is not None for c in chains)):
+        raise ParameterError("chains: expected a list of at least two Chains with their link points (robots.dh)")
+    name = checks.text(name, "name")
+    n_q = sum(len(c.joints) for c in chains)
+    stiffness_matrix(k_c, 3, "k_c")
+    stiffness_matrix(k_q, n_q, "k_q")
+    if synergies is not None:
+        synergies = inputs.reals(synergies, "synergies", shape=(n_q, None))
+        checks.count(synergies.shape[1], "synergies, their number", least=1, most=n_q)
+        stiffness_matrix(k_sigma, synergies.shape[1], "k_sigma")
+    squeeze = checks.real_scalar(squeeze, "squeeze", low=-MAX_SQUEEZE, high=MAX_SQUEEZE)
     tips = [_tip(c) for c in chains]
     centre = np.mean(tips, axis=0)
     contacts = [GraspContact(c.name, len(c.joints) - 1, tuple(p), K.frame_with_z(centre - p), "hard_finger", k_c)
@@ -132,8 +175,7 @@ def paradigmatic_sphere(synergies: int = 2, synergies_file=None, k_c: float = 10
     """The paradigmatic hand at Santello's mean posture holding a sphere with its five fingertips,
     actuated by the first ``synergies`` postural synergies (0: fully actuated)."""
     S, qm = load_synergies(synergies_file)
-    if not (isinstance(synergies, (int, np.integer)) and 0 <= synergies <= S.shape[1]):
-        raise ModelError(f"paradigmatic-hand: synergies is a count from 0 to {S.shape[1]}, got {synergies!r}")
+    synergies = checks.count(synergies, "synergies", least=0, most=S.shape[1])
     chains = paradigmatic_chains(qm)
     return fingertip_sphere_grasp(chains, "paradigmatic-hand", k_c, k_q, S[:, :synergies] if synergies else None,
                                   k_sigma, squeeze)

@@ -50,12 +50,54 @@ def test_the_jacobian_is_the_derivative_of_the_dh_fingertip():
 
 
 def test_bad_tables_are_refused():
-    with pytest.raises(ParameterError, match="one finite row"):
+    with pytest.raises(ParameterError, match=r"^rows of finger f: expected shape \(any, 4\), got \(1, 3\)"):
         dh("f", [[0.0, 1.0, 0.0]])
-    with pytest.raises(ParameterError, match="joints is a string of 2 letters"):
+    with pytest.raises(ParameterError, match="^joints of finger f: a string of 2 letters"):
         dh("f", [[0, 1, 0, 0], [0, 1, 0, 0]], joints="RX")
-    with pytest.raises(ParameterError, match="convention"):
+    with pytest.raises(ParameterError, match="^convention: unknown 'craig'"):
         dh("f", [[0, 1, 0, 0]], convention="craig")
     mirror = np.diag([1.0, 1.0, -1.0, 1.0])
-    with pytest.raises(ParameterError, match="a reflection"):
+    with pytest.raises(ParameterError, match="^base of finger f: .*a reflection"):
         dh("f", [[0, 1, 0, 0]], base=mirror)
+
+
+HOSTILE = [float("nan"), float("inf"), True, 1 + 2j, "3", None, [], -1, 10**12]
+NOT_NONE = [v for v in HOSTILE if v is not None]  # None is the default of q_ref, tip and q
+ROW = [0.0, 0.03, 0.0, 0.0]
+
+
+@pytest.mark.parametrize("name, values", [
+    ("rows", HOSTILE + [[ROW[:3]], [[True, 0.03, 0.0, 0.0]], [[0.0, 1 + 2j, 0.0, 0.0]], [["0", 0.03, 0.0, 0.0]],
+                        [[0.0, float("nan"), 0.0, 0.0]], [[0.0, 1e308, 0.0, 0.0]], [ROW] * 1001, np.zeros((0, 4)),
+                        [ROW, ROW[:3]]]),
+    ("base", [float("nan"), True, "3", [], [0.0, float("inf"), 0.0], np.ones((4, 4)), np.eye(3),
+              [[True, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]]),
+    ("joints", [True, 3, "RR", "X", ["R"]]),
+    ("q_ref", NOT_NONE + [[0.0, 0.0], [float("nan")], [True]]),
+    ("tip", NOT_NONE + [[0.0, 0.0], [True, 0.0, 0.0]]),
+    ("parent", [True, "thumb", ("thumb",), ("thumb", -1), ("thumb", 1.0), (None, 0), ("thumb", True)]),
+    ("convention", [None, True, "craig", 3]),
+    ("name", [None, "", 3, True]),
+])
+def test_dh_refuses_hostile_arguments_by_name(name, values):
+    """Booleans, complex numbers and text in a DH table are refused, not converted; so is every
+    malformed base, joint string, posture, tip or parent, with the argument named first."""
+    for value in values:
+        args = {"name": "f", "rows": [ROW]}
+        args[name] = value
+        with pytest.raises(ParameterError, match=rf"^{name}\b"):
+            dh(**args)
+
+
+@pytest.mark.parametrize("name, values", [
+    ("rows", HOSTILE + [[[True, 0.03, 0.0, 0.0]]]),
+    ("q", NOT_NONE + [[0.0, 0.0], [True]]),
+    ("base", [True, "3", [0.0, float("nan"), 0.0]]),
+    ("convention", [None, "craig"]),
+])
+def test_forward_refuses_hostile_arguments_by_name(name, values):
+    for value in values:
+        args = {"rows": [ROW]}
+        args[name] = value
+        with pytest.raises(ParameterError, match=rf"^{name}\b"):
+            forward(**args)

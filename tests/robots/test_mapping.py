@@ -37,9 +37,60 @@ def test_the_allegro_hand_reproduces_the_human_virtual_sphere():
 
 def test_bad_mapping_input():
     human = F.examples.load("paradigmatic-hand")
-    with pytest.raises(ParameterError, match="human synergies: expected shape"):
+    with pytest.raises(ParameterError, match=r"^S_human: expected shape \(20, any\), got \(19, 2\)"):
         map_synergies(human.hand, np.ones((19, 2)), human.hand)
-    with pytest.raises(ParameterError, match="at least three fingertips"):
+    with pytest.raises(ParameterError, match="^points: at least three fingertips"):
         virtual_sphere(np.ones((2, 3)))
-    with pytest.raises(ParameterError, match="tip frames"):
+    with pytest.raises(ParameterError, match="^robot_tips: expected a list of at least 3 frame names"):
         map_synergies(human.hand, human.synergies, F.examples.load("allegro-sphere").hand)
+
+
+HOSTILE = [float("nan"), float("inf"), True, 1 + 2j, "3", None, [], -1, 10**12]
+
+
+def test_map_synergies_refuses_hostile_synergies_and_hands_by_name():
+    """Booleans, complex numbers and text in S_human are refused, not converted (the README's
+    promise); so are hands that are not hands and tips on a chain of screws."""
+    human = F.examples.load("paradigmatic-hand", synergies=2)
+    S = human.synergies
+    bad = HOSTILE + [S.tolist()[:-1], S[:, 0], np.zeros((20, 0)), np.where(S > 0, 1 + 2j, S),
+                     [[True] + row[1:] for row in S.tolist()], [[*row[:-1], "3"] for row in S.tolist()],
+                     np.where(S > 0, np.nan, S)]
+    for value in bad:
+        with pytest.raises(ParameterError, match=r"^S_human\b"):
+            map_synergies(human.hand, value, human.hand)
+    for kw, name in ((dict(human=None), "human"), (dict(robot="allegro"), "robot"),
+                     (dict(human_tips=["thumb"]), "human_tips"), (dict(robot_tips=[]), "robot_tips")):
+        args = {"human": human.hand, "S_human": S, "robot": human.hand} | kw
+        with pytest.raises(ParameterError, match=rf"^{name}\b"):
+            map_synergies(**args)
+
+
+def test_urdf_tips_are_checked_by_name():
+    robot = F.examples.load("allegro-sphere").hand
+    human = F.examples.load("paradigmatic-hand", synergies=2)
+    tips = list(ALLEGRO_TIPS)
+    for value, error, pattern in ((tips[:2], ParameterError, "^robot_tips: expected a list of at least 3"),
+                                  (tips[:2] + [tips[0]], ParameterError, "^robot_tips: a frame repeats"),
+                                  (tips[:2] + [3], ParameterError, r"^robot_tips\[2\]: expected text"),
+                                  (tips[:2] + ["link_3.0_tipp"], F.ModelError,
+                                   r"no frame 'link_3.0_tipp'.*closest: \['link_3.0_tip'.*known: \[")):
+        with pytest.raises(error, match=pattern):
+            map_synergies(human.hand, human.synergies, robot, robot_tips=value)
+
+
+@pytest.mark.parametrize("value", HOSTILE + [np.zeros((3, 3)), np.ones((5, 2)), [[True, 0, 0]] * 3,
+                                             [[0, 0, 0], [1, 0, 0], [0, 1e308, 0]]])
+def test_virtual_sphere_refuses_hostile_points(value):
+    with pytest.raises(ParameterError, match=r"^points\b"):
+        virtual_sphere(value)
+
+
+def test_virtual_sphere_motion_refuses_hostile_velocities():
+    """The velocity of a sphere turning about z (w = e_z) is recovered; bad velocities are refused."""
+    tips = np.array([[1.0, 0, 0], [0, 1.0, 0], [-1.0, 0, 0], [0, -1.0, 0]])
+    s = virtual_sphere(tips)
+    assert np.allclose(s.motion(np.cross([0, 0, 1.0], tips)), [0, 0, 0, 0, 0, 1.0, 0])
+    for value in HOSTILE + [np.ones(11), np.ones((3, 4)), [[True, 0, 0]] * 4]:
+        with pytest.raises(ParameterError, match=r"^tip_velocities\b"):
+            s.motion(value)

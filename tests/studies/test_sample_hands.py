@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import fundamental as F
-from fundamental.errors import ModelError, ParameterError
+from fundamental.errors import ParameterError
 from fundamental.robots.dh import forward, rot_z, trans
 from fundamental.studies import sample_hands as SH
 
@@ -25,14 +25,98 @@ def test_a_users_file_in_the_same_format(tmp_path):
     path.write_text(json.dumps({"S": (2 * S[:, :3]).tolist(), "qm": qm.tolist()}))
     g = F.examples.load("paradigmatic-hand", synergies=3, synergies_file=path)
     assert np.allclose(g.synergies, 2 * S[:, :3])
-    with pytest.raises(ModelError, match="synergies is a count from 0 to 3"):
+    with pytest.raises(ParameterError, match="^synergies: expected an integer from 0 to 3, got 4"):
         F.examples.load("paradigmatic-hand", synergies=4, synergies_file=path)
     path.write_text(json.dumps({"S": S[:10].tolist(), "qm": qm.tolist()}))
-    with pytest.raises(ParameterError, match="S must be 20 x n_s"):
+    with pytest.raises(ParameterError, match=r"^synergies_file .*: S: expected shape \(20, any\), got \(10, 15\)"):
         SH.load_synergies(path)
     path.write_text("not json")
-    with pytest.raises(ParameterError, match="cannot be read as JSON"):
+    with pytest.raises(ParameterError, match="^synergies_file .*: cannot be read as JSON"):
         SH.load_synergies(path)
+
+
+def _entries(S, value):
+    rows = S.tolist()
+    rows[3][1] = value
+    return rows
+
+
+@pytest.mark.parametrize("field, value", [
+    ("S", True), ("S", "0.5"), ("S", None), ("S", [0.5]), ("S", float("nan")), ("S", float("inf")),
+    ("qm", True), ("qm", "0.5"), ("qm", None), ("qm", float("nan")),
+])
+def test_a_synergies_file_with_booleans_text_or_nulls_is_refused(tmp_path, field, value):
+    """JSON true, a string, null, a nested list, NaN or Infinity among the numbers is refused,
+    naming the file and the field, not converted to a number (true would have been 1.0)."""
+    S, qm = SH.load_synergies()
+    data = {"S": S.tolist(), "qm": qm.tolist()}
+    if field == "S":
+        data["S"] = _entries(S, value)
+    else:
+        data["qm"] = qm.tolist()[:5] + [value] + qm.tolist()[6:]
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(ParameterError, match=rf"^synergies_file .*bad.json: {field}\b"):
+        SH.load_synergies(path)
+
+
+@pytest.mark.parametrize("data, pattern", [
+    ([1, 2], "expected an object"), ({"qm": [0.0] * 20}, r"S: expected real numbers, got None"),
+    ({"S": [[0.0]] * 20}, r"qm: expected real numbers, got None"),
+    ({"S": [[]] * 20, "qm": [0.0] * 20}, r"S, its number of synergies"),
+    ({"S": [[0.0] * 21] * 20, "qm": [0.0] * 20}, r"S, its number of synergies: expected an integer from 1 to 20"),
+    ({"S": [[0.0]] * 20, "qm": [0.0] * 19}, r"qm: expected shape \(20,\) or \(20, 1\)"),
+])
+def test_a_synergies_file_without_its_fields_is_refused(tmp_path, data, pattern):
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(ParameterError, match="^synergies_file .*: " + pattern):
+        SH.load_synergies(path)
+
+
+@pytest.mark.parametrize("value", [True, 3, "", "\0", [], "/nonexistent/synergies.json"])
+def test_a_synergies_path_that_is_not_a_file_is_refused(tmp_path, value):
+    with pytest.raises(ParameterError, match="^synergies_file"):
+        SH.load_synergies(value)
+    with pytest.raises(ParameterError, match="^synergies_file .*is a folder"):
+        SH.load_synergies(tmp_path)
+
+
+HOSTILE = [float("nan"), float("inf"), True, 1 + 2j, "3", None, [], -1, 10**12]
+LENGTHS = [v for v in HOSTILE if v != 10**12] + [0.0, 1e308]  # 1e12 is a length (in um, say)
+
+
+@pytest.mark.parametrize("name, values", [
+    ("synergies", HOSTILE + [2.0, 16]),
+    ("k_c", [float("nan"), True, 1 + 2j, "3", None, -1.0, 0.0]),
+    ("k_q", [float("nan"), True, "3", -1.0, np.ones(3)]),
+    ("k_sigma", [float("nan"), True, "3", -1.0, -np.eye(2)]),
+    ("squeeze", [float("nan"), float("inf"), True, 1 + 2j, "3", None, 1e308]),
+])
+def test_the_paradigmatic_sphere_refuses_hostile_arguments_by_name(name, values):
+    for value in values:
+        args = {"synergies": 2, name: value}
+        with pytest.raises(ParameterError, match=rf"^{name}\b"):
+            SH.paradigmatic_sphere(**args)
+
+
+@pytest.mark.parametrize("call, name, values", [
+    (lambda v: SH.modular_chains(fingers=v), "fingers", HOSTILE + [0, 2.0, 101]),
+    (lambda v: SH.modular_chains(modules=v), "modules", HOSTILE + [0, 2.0, 101]),
+    (lambda v: SH.modular_chains(length=v), "length", LENGTHS),
+    (lambda v: SH.modular_chains(spacing=v), "spacing", LENGTHS),
+    (lambda v: SH.modular_chains(q_ref=v), "q_ref", [v for v in HOSTILE if v is not None] + [np.zeros(8)]),
+    (lambda v: SH.three_fingered_chains(radius=v), "radius", LENGTHS),
+    (lambda v: SH.three_fingered_chains(length=v), "length", LENGTHS),
+    (lambda v: SH.three_fingered_chains(q_ref=v), "q_ref", [True, "3", np.zeros(7), [True] * 8]),
+    (lambda v: SH.paradigmatic_chains(q_ref=v), "q_ref", [True, "3", np.zeros(19), [np.nan] * 20]),
+    (lambda v: SH.fingertip_sphere_grasp(v, "g"), "chains", [None, [], "chains", [1, 2]]),
+    (lambda v: SH.fingertip_sphere_grasp(SH.three_fingered_chains(), v), "name", [None, "", 3]),
+])
+def test_sample_hands_refuse_hostile_arguments_by_name(call, name, values):
+    for value in values:
+        with pytest.raises(ParameterError, match=rf"^{name}\b"):
+            call(value)
 
 
 def test_the_paradigmatic_fingertips_are_the_dh_fingertips():
@@ -92,5 +176,5 @@ def test_the_modular_hand_and_the_underactuated_sample():
     assert np.allclose(SH._tip(flexed[0]), [0.0, 2.0, 0.0], atol=1e-12)  # curls towards +y
     adaptive, _, _ = F.examples.softhand_like()
     assert adaptive.levels == ["adaptive_synergy"]
-    with pytest.raises(ModelError, match="at least one finger"):
+    with pytest.raises(ParameterError, match="^fingers: expected an integer from 1"):
         SH.modular_chains(fingers=0)
