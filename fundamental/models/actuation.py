@@ -44,29 +44,29 @@ def resolve_levels(levels) -> tuple[str, list]:
     """A named stack or a list of level names -> (description, validated level list)."""
     if isinstance(levels, str):
         if levels not in NAMED_STACKS:
-            raise ModelError(f"unknown stack {levels!r}; named stacks are {sorted(NAMED_STACKS)}, "
+            raise ModelError(f"levels: unknown stack {levels!r}; named stacks are {sorted(NAMED_STACKS)}, "
                              f"or pass a list of levels from {LEVELS}")
         return NAMED_STACKS[levels]
     if not isinstance(levels, (list, tuple)):
-        raise ModelError(f"levels must be a named stack ({sorted(NAMED_STACKS)}) or a list of levels from {LEVELS}, "
+        raise ModelError(f"levels: expected a named stack ({sorted(NAMED_STACKS)}) or a list of levels from {LEVELS}, "
                          f"got {levels!r}")
     levels = list(levels)
     for lv in levels:
-        if lv not in LEVELS:
-            raise ModelError(f"unknown level {lv!r}; levels are {LEVELS}")
+        if not isinstance(lv, str) or lv not in LEVELS:
+            raise ModelError(f"levels: unknown level {lv!r}; levels are {LEVELS}")
     if len(set(levels)) != len(levels):
-        raise ModelError(f"level stack {levels} repeats a level")
+        raise ModelError(f"levels: the stack {levels} repeats a level")
     if "elastic_joints" in levels and levels[0] != "elastic_joints":
-        raise ModelError(f"level stack {levels}: elastic_joints acts on q and must come first")
+        raise ModelError(f"levels: the stack {levels}: elastic_joints acts on q and must come first")
     if "elastic_synergy" in levels and (
             "synergy" not in levels or levels.index("elastic_synergy") < levels.index("synergy")):
-        raise ModelError(f"level stack {levels}: elastic_synergy needs a synergy level before it")
+        raise ModelError(f"levels: the stack {levels}: elastic_synergy needs a synergy level before it")
     if "variable_stiffness" in levels and (levels[-1] != "variable_stiffness" or not
                                            {"elastic_joints", "elastic_synergy"} & set(levels)):
-        raise ModelError(f"level stack {levels}: variable_stiffness comes last, after an elastic level "
+        raise ModelError(f"levels: the stack {levels}: variable_stiffness comes last, after an elastic level "
                          f"(elastic_joints or elastic_synergy) whose stiffness it varies")
     if "adaptive_synergy" in levels and levels != ["adaptive_synergy"]:
-        raise ModelError(f"level stack {levels}: adaptive_synergy acts on rigid joints and stands alone "
+        raise ModelError(f"levels: the stack {levels}: adaptive_synergy acts on rigid joints and stands alone "
                          f"(its joint springs E replace elastic_joints)")
     for description, stack in NAMED_STACKS.values():  # a list that is a named stack reads as one
         if stack == levels:

@@ -14,11 +14,11 @@ from dataclasses import replace
 import sympy as sp
 
 from ..core.blocks import BlockSystem
-from ..core.sizes import size
 from ..errors import ModelError
 from .actuation import NAMED_STACKS, resolve_levels
-from .wholebody import Body, Chains, Contacts, wholebody
+from .wholebody import Body, Chains, Contacts, size, wholebody
 
+SIZE_NAMES = ("n_c", "n_q", "n_s", "n_p")
 SIZE_SYMBOLS = {name: sp.Symbol(name, integer=True, positive=True) for name in ("n_c", "n_q", "n_s", "n_w", "n_p")}
 
 # Sizes at which "generically invertible" is checked: an Allegro-like spatial hand, and the
@@ -51,16 +51,26 @@ def grasp(levels="soft_synergy_elastic", preload=True, n_w=6, object_jacobian=Fa
     load (the one the preload balances: the object's weight) is fixed in the world, so the object
     equilibrium gains W u with W = d(w_0)/du (a preload term; docs/theory/manifold.md).
     ``sizes``: integers (or symbol names) for ``n_c``, ``n_q``, ``n_s``, ``n_p``; symbolic by default.
+
+    Raises:
+        ModelError: an unknown stack or level; an unknown size name; a size that is not a
+            positive integer up to ``wholebody.MAX_SIZE``, a symbol name or a SymPy size
+            expression (2.5, "12", True, None are refused by name); a flag that is not a bool.
     """
     description, stack = resolve_levels(levels)
+    if sizes is not None and not isinstance(sizes, dict):
+        raise ModelError(f"sizes: expected a dict from n_c, n_q, n_s, n_p to sizes, got {type(sizes).__name__}")
     sizes = dict(sizes or {})
-    unknown = set(sizes) - {"n_c", "n_q", "n_s", "n_p"}
+    unknown = [k for k in sizes if k not in SIZE_NAMES]
     if unknown:
-        raise ModelError(f"unknown sizes {sorted(unknown)}; give n_c, n_q, n_s, n_p (n_w has its own argument)")
-    if n_w not in (6, 3) and not isinstance(n_w, (str, sp.Symbol)):
-        raise ModelError(f"n_w must be 6 (spatial), 3 (planar) or a symbol name, got {n_w!r}")
-    n_w_size = sp.Symbol(n_w, integer=True, positive=True) if isinstance(n_w, str) else n_w
-    n_c, n_q, n_s, n_p = (size(sizes.get(k, SIZE_SYMBOLS[k]), k) for k in ("n_c", "n_q", "n_s", "n_p"))
+        raise ModelError(f"sizes: unknown {unknown!r}; give n_c, n_q, n_s, n_p (n_w has its own argument)")
+    for what, value in (("preload", preload), ("object_jacobian", object_jacobian), ("world_load", world_load)):
+        if not isinstance(value, bool):
+            raise ModelError(f"{what}: expected True or False, got {type(value).__name__} {value!r}")
+    if isinstance(n_w, bool) or not (n_w in (6, 3) and isinstance(n_w, int) or isinstance(n_w, (str, sp.Symbol))):
+        raise ModelError(f"n_w: expected 6 (spatial), 3 (planar) or a symbol name, got {n_w!r}")
+    n_w_size = size(n_w, "n_w")
+    n_c, n_q, n_s, n_p = (size(sizes.get(k, SIZE_SYMBOLS[k]), k) for k in SIZE_NAMES)
     defaults = GENERIC_SIZES.get(n_w_size, GENERIC_SIZES[6])
     named = [k for k, (_, st) in NAMED_STACKS.items() if st == stack]
     name = levels if isinstance(levels, str) else named[0] if named else None

@@ -26,12 +26,59 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
+from .. import checks
 from ..core.blocks import BlockSystem, Equation, Parameter, Variable
-from ..core.sizes import size
-from ..errors import ModelError
+from ..errors import FundamentalError, ModelError
 from .actuation import actuate, resolve_levels
+
+#: the largest integer block size a model takes: a dense block of 10^5 x 10^5 doubles is 80 GB,
+#: beyond any machine this runs on (symbolic sizes have no bound: they are bound to numbers later)
+MAX_SIZE = 10**5
+
+
+def size(value, what: str):
+    """A block size: a positive integer up to ``MAX_SIZE``, a symbol name (an identifier such as
+    ``n_c``; text that is a number is refused), or a SymPy integer, symbol or expression that is
+    not provably non-positive or non-integer.
+
+    Raises:
+        ModelError: starting with ``what``; a bool, a float, a complex number, None, a list, text
+            that is not an identifier, a SymPy number that is not a positive integer.
+    """
+    if isinstance(value, str):
+        try:
+            checks.identifier(value, what)
+        except FundamentalError:
+            raise ModelError(f"{what}: a size given as text is a symbol name (a letter, then letters, digits or _), "
+                             f"got {value!r}") from None
+        return sp.Symbol(value, integer=True, positive=True)
+    if isinstance(value, (sp.Integer, np.integer)) and not isinstance(value, np.bool_):
+        value = int(value)
+    if isinstance(value, (int, sp.Basic)) and not isinstance(value, bool):
+        if isinstance(value, int):
+            if not 1 <= value <= MAX_SIZE:
+                raise ModelError(f"{what}: a size must be a positive integer up to {MAX_SIZE}, got {value}")
+            return value
+        if isinstance(value, sp.Expr) and value.free_symbols and value.is_integer is not False \
+                and value.is_positive is not False:
+            return value
+    raise ModelError(f"{what}: a size must be a positive integer up to {MAX_SIZE}, a symbol name or a SymPy size "
+                     f"expression, got {type(value).__name__} {value!r}")
+
+
+def _name(value, what: str) -> str:
+    if not isinstance(value, str) or not value:
+        raise ModelError(f"{what}: expected a name (non-empty text), got {type(value).__name__} {value!r}")
+    return value
+
+
+def _flag(value, what: str) -> bool:
+    if not isinstance(value, bool):
+        raise ModelError(f"{what}: expected True or False, got {type(value).__name__} {value!r}")
+    return value
 
 
 @dataclass(frozen=True)
@@ -40,6 +87,11 @@ class Body:
     name: str
     floating: bool = True
     n_w: object = 6          # twist / wrench dimension: 6 spatial, 3 planar, or a size name
+
+    def __post_init__(self):
+        _name(self.name, "name of a body")
+        _flag(self.floating, f"floating of body {self.name}")
+        size(self.n_w, f"n_w of body {self.name}")
 
 
 @dataclass(frozen=True)
@@ -54,6 +106,13 @@ class Chains:
     com: bool = False
     n_p: object = "n_p"  # stiffness inputs, with a variable_stiffness level
 
+    def __post_init__(self):
+        _name(self.name, "name of a chain set")
+        _name(self.root, f"root of chain set {self.name}")
+        for what in ("n_q", "n_s", "n_p"):
+            size(getattr(self, what), f"{what} of chain set {self.name}")
+        _flag(self.com, f"com of chain set {self.name}")
+
 
 @dataclass(frozen=True)
 class Contacts:
@@ -63,6 +122,14 @@ class Contacts:
     body: str
     n_c: object = "n_c"
     model: str = ""
+
+    def __post_init__(self):
+        _name(self.name, "name of a contact set")
+        _name(self.side, f"side of contact set {self.name}")
+        _name(self.body, f"body of contact set {self.name}")
+        size(self.n_c, f"n_c of contact set {self.name}")
+        if not isinstance(self.model, str):
+            raise ModelError(f"model of contact set {self.name}: expected text, got {self.model!r}")
 
 
 class _Builder:
@@ -84,6 +151,9 @@ class _Builder:
 
 
 def _check(bodies, chains, contacts):
+    for what, items, kind in (("bodies", bodies, Body), ("chains", chains, Chains), ("contacts", contacts, Contacts)):
+        if not all(isinstance(x, kind) for x in items):
+            raise ModelError(f"{what}: expected a list of {kind.__name__}, got {[type(x).__name__ for x in items]}")
     names = [b.name for b in bodies] + [c.name for c in chains] + [k.name for k in contacts]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
@@ -121,16 +191,24 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
     the symbol a paper writes for each named block (``C_g``, ``R_f``, ...).
 
     Raises:
-        ModelError: names repeat, a chain's root or a contact's body is not a body, a side is
+        ModelError: an argument of the wrong kind (named: the lists, the flags, a size that is
+            not a positive integer up to ``MAX_SIZE`` or a symbol), names repeat, a chain's root or a contact's body is not a body, a side is
             neither a chain set nor a body, a body touches itself, a centre-of-mass row sits on
             a fixed root, no body floats, or a level stack is invalid.
     """
+    for what, items in (("bodies", bodies), ("chains", chains), ("contacts", contacts)):
+        if not isinstance(items, (list, tuple)):
+            raise ModelError(f"{what}: expected a list, got {type(items).__name__}")
+    for what, value in (("geometric", geometric), ("body_geometric", body_geometric),
+                        ("object_jacobian", object_jacobian), ("commands_first", commands_first),
+                        ("world_load", world_load)):
+        _flag(value, what)
     bodies, chains, contacts = list(bodies), list(chains), list(contacts)
     by_body, by_chain = _check(bodies, chains, contacts)
     b = _Builder(rename)
     I = sp.Identity
     floating = [x for x in bodies if x.floating]
-    n_w = {x.name: size(x.n_w, f"n_w of {x.name}") for x in bodies}
+    n_w = {x.name: size(x.n_w, f"n_w of body {x.name}") for x in bodies}
     u = {x.name: b.name(f"u_{x.name}") for x in floating}
     w = {x.name: b.name(f"w_{x.name}") for x in floating}
 
@@ -141,7 +219,7 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
     # contact sets: forces, displacements, the constitutive and congruence rows
     touched = {}   # body -> [(contact set, sign)]: + for forces into the body, - for reactions
     for k in contacts:
-        n_c = size(k.n_c, f"n_c of {k.name}")
+        n_c = size(k.n_c, f"n_c of contact set {k.name}")
         f, c = b.name(f"f_{k.name}"), b.name(f"c_{k.name}")
         forces.append(Variable(f, n_c, "force", f"contact forces of {k.name} ({k.side} on {k.body})"))
         contact_disp.append(Variable(c, n_c, "displacement", f"{k.side}-side contact-frame displacements"))
@@ -156,7 +234,7 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
         b.put(cong, c, I(n_c))
         root = by_chain[k.side].root if k.side in by_chain else k.side
         if k.side in by_chain:
-            J = b.param(f"J_{k.name}", n_c, size(by_chain[k.side].n_q), meaning=f"Jacobian of {k.name}")
+            J = b.param(f"J_{k.name}", n_c, size(by_chain[k.side].n_q, f"n_q of chain set {k.side}"), meaning=f"Jacobian of {k.name}")
             b.put(cong, f"q_{k.side}", -J)
         if by_body[root].floating:
             G_r = b.param(f"G_{root}_{k.name}", n_w[root], n_c, meaning=f"{k.name} forces to the wrench on {root}")
@@ -177,7 +255,7 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
 
     # chain sets: joint equilibrium, geometric terms, actuation, centre of mass
     for ch in chains:
-        n_q, n_s = size(ch.n_q, f"n_q of {ch.name}"), size(ch.n_s, f"n_s of {ch.name}")
+        n_q, n_s = size(ch.n_q, f"n_q of chain set {ch.name}"), size(ch.n_s, f"n_s of chain set {ch.name}")
         q, tau = b.name(f"q_{ch.name}"), b.name(f"tau_{ch.name}")
         forces.append(Variable(tau, n_q, "force", f"joint torques of {ch.name}"))
         row = f"{ch.name}_equilibrium"
@@ -195,7 +273,7 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
             b.put(row, q, -b.param(f"Q_{ch.name}", n_q, n_q, meaning="d(J^T f)/dq at the reference", preload=True))
         _, stack = resolve_levels(ch.levels)
         act = actuate(stack, n_q, n_s, b.param, b.name, geometric, q=q, tau=tau,
-                      n_p=size(ch.n_p, f"n_p of {ch.name}"))
+                      n_p=size(ch.n_p, f"n_p of chain set {ch.name}"))
         forces += act.forces
         head += act.head
         tail += act.tail
@@ -232,7 +310,7 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
         if body_geometric:
             for ch in chains:
                 if ch.root == x.name or any(k.side == ch.name and k.body == x.name for k in contacts):
-                    b.put(row, f"q_{ch.name}", b.param(f"Q_{x.name}_{ch.name}", n_w[x.name], size(ch.n_q),
+                    b.put(row, f"q_{ch.name}", b.param(f"Q_{x.name}_{ch.name}", n_w[x.name], size(ch.n_q, f"n_q of chain set {ch.name}"),
                                                       meaning=f"d(G f)/dq on {x.name}, with gravity",
                                                       preload=True))
             linked = {y for k, _, _ in here for y in (k.body, by_chain[k.side].root if k.side in by_chain else k.side)
@@ -275,6 +353,8 @@ def _default_named(contacts, floating, commands, b) -> dict:
 def humanoid_with_box(joints="elastic", geometric=True, com=True) -> BlockSystem:
     """A humanoid carrying a box: two floating bodies (base, box), the feet on the ground and
     the hands on the box. Inputs: the joint references (or joints), the wrenches on base and box."""
+    if joints not in ("elastic", "rigid"):
+        raise ModelError(f"joints: expected 'elastic' or 'rigid', got {joints!r}")
     levels = "elastic" if joints == "elastic" else "rigid"
     return wholebody(
         [Body("ground", floating=False), Body("base"), Body("box")],

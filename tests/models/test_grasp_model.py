@@ -119,3 +119,36 @@ def test_describe_and_block_matrix():
     assert "contact" in text and "(-K_c) c_h" in text
     bm = sys.matrix()
     assert bm.blockshape == (9, 11)
+
+
+HOSTILE_SIZES = [2.5, "12", "", "n c", True, None, [], 1 + 2j, -1, 0, 10**12, sp.Float(2.0), sp.Rational(1, 2),
+                 sp.Symbol("k", negative=True), sp.Symbol("x", integer=False)]
+
+
+@pytest.mark.parametrize("name", ["n_c", "n_q", "n_s", "n_p"])
+@pytest.mark.parametrize("value", HOSTILE_SIZES, ids=repr)
+def test_grasp_refuses_hostile_sizes_by_name(name, value):
+    """A size is a positive integer (bounded) or a SymPy size: 2.5 no longer reaches SymPy's own
+    ValueError, and the text "12" is not turned into a symbol named 12."""
+    with pytest.raises(F.FundamentalError, match=rf"^{name}\b"):
+        F.models.grasp("elastic", sizes={name: value})
+
+
+def test_grasp_takes_integer_and_symbolic_sizes():
+    """Integers (numpy's too), symbol names and SymPy expressions are sizes: the FGE's f has n_c rows."""
+    m = sp.Symbol("m", integer=True, positive=True)
+    for value, rows in ((12, 12), (np.int64(12), 12), (sp.Integer(12), 12), ("m", m), (2 * m, 2 * m)):
+        g = F.models.grasp("elastic", sizes={"n_c": value})
+        assert sp.simplify(g.variable("f").size - rows) == 0
+
+
+@pytest.mark.parametrize("kw, name", [
+    (dict(n_w=6.0), "n_w"), (dict(n_w=True), "n_w"), (dict(n_w="12"), "n_w"), (dict(n_w=2), "n_w"),
+    (dict(n_w=None), "n_w"), (dict(sizes=[("n_c", 2)]), "sizes"), (dict(sizes={"n_x": 2}), "sizes"),
+    (dict(sizes={3: 2}), "sizes"), (dict(preload=1), "preload"), (dict(world_load="yes"), "world_load"),
+    (dict(object_jacobian=None), "object_jacobian"), (dict(levels="soft"), "levels"),
+    (dict(levels=["elastic_joints", 3]), "levels"), (dict(levels=None), "levels"),
+])
+def test_grasp_refuses_hostile_arguments_by_name(kw, name):
+    with pytest.raises(F.FundamentalError, match=rf"^{name}\b"):
+        F.models.grasp(**kw)

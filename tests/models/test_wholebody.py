@@ -138,3 +138,42 @@ def test_humanoid_box_cli(capsys):
                  "--sizes", "n_f=12,n_h=6,n_q=8"]) == 0
     out = capsys.readouterr().out
     assert "controllable_hand_forces" in out and "PASS" in out
+
+
+NAMES = [None, 2.5, True, 1 + 2j, [], "", 3]
+FLAGS = [None, 2.5, 1, "yes", []]
+SIZES = [None, 2.5, True, 1 + 2j, [], "", "12", -1, 0, 10**12]
+
+
+@pytest.mark.parametrize("make, name, values", [
+    (lambda v: Body(v), "name of a body", NAMES), (lambda v: Body("b", floating=v), "floating of body b", FLAGS),
+    (lambda v: Body("b", n_w=v), "n_w of body b", SIZES), (lambda v: Chains(v, "palm"), "name of a chain set", NAMES),
+    (lambda v: Chains("h", v), "root of chain set h", NAMES),
+    (lambda v: Chains("h", "palm", n_q=v), "n_q of chain set h", SIZES),
+    (lambda v: Chains("h", "palm", n_s=v), "n_s of chain set h", SIZES),
+    (lambda v: Chains("h", "palm", com=v), "com of chain set h", FLAGS),
+    (lambda v: Contacts(v, "h", "o"), "name of a contact set", NAMES),
+    (lambda v: Contacts("c", v, "o"), "side of contact set c", NAMES),
+    (lambda v: Contacts("c", "h", v), "body of contact set c", NAMES),
+    (lambda v: Contacts("c", "h", "o", n_c=v), "n_c of contact set c", SIZES),
+])
+def test_whole_body_parts_refuse_hostile_fields_by_name(make, name, values):
+    """Every field of a body, chain set or contact set is checked when it is made; text is a
+    name or a symbol name, never a number."""
+    for value in values:
+        with pytest.raises(F.ModelError, match=rf"^{name}"):
+            make(value)
+
+
+@pytest.mark.parametrize("kw, name", [
+    (dict(bodies="palm"), "bodies"), (dict(chains=[("hand", "palm")]), "chains"), (dict(contacts=None), "contacts"),
+    (dict(geometric=1), "geometric"), (dict(body_geometric=None), "body_geometric"),
+    (dict(commands_first="no"), "commands_first"), (dict(world_load=0), "world_load"),
+])
+def test_wholebody_refuses_hostile_arguments_by_name(kw, name):
+    args = dict(bodies=[Body("palm", floating=False), Body("object")], chains=[Chains("hand", "palm")],
+                contacts=[Contacts("c", "hand", "object")]) | kw
+    with pytest.raises(F.ModelError, match=rf"^{name}\b"):
+        wholebody(**args)
+    with pytest.raises(F.ModelError, match=r"^joints\b"):
+        F.models.humanoid_with_box(joints="soft")
