@@ -18,13 +18,16 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
+from .. import checks
 from ..core.algebra import BlockEvaluator
+from ..core.blocks import BlockSystem
 from ..core.dense import column_slices, dense, row_slices
 from ..core.exact import exact_matrix, is_exact
 from ..core.params import bind
 from ..core.rational import ExplicitBlockEvaluator
 from ..core.tolerance import RANK_RTOL, TINY, null_basis, numeric_rank, row_space_basis
 from ..errors import ModelError, ParameterError
+from . import inputs
 
 DEFAULT_RTOL = RANK_RTOL
 
@@ -111,17 +114,107 @@ class _Exact:
 
 
 def _is_exact(params: dict) -> bool:
-    return all(is_exact(v) for v in params.values())
+    exact = []
+    for name, value in params.items():
+        try:
+            exact.append(is_exact(value))
+        except (ValueError, TypeError):  # numpy refuses a ragged nesting of lists
+            raise ParameterError(f"{name}: expected a rectangular matrix (rows of equal length)") from None
+    return all(exact)
+
+
+def _names(value, what: str) -> tuple:
+    """A list of variable names (a single name is not split into its letters)."""
+    if isinstance(value, str) or not isinstance(value, (list, tuple)):
+        raise ModelError(f"{what}: expected a list of variable names, got {type(value).__name__} {value!r}")
+    for v in value:
+        if not isinstance(v, str):
+            raise ModelError(f"{what}: variable names are text, got {v!r}")
+    return tuple(value)
+
+
+def _params(system, params) -> dict:
+    """``params`` checked as a dict with every parameter of ``system`` and no other (the numeric
+    path's ``bind`` says the same; the exact path needs it before it reads a matrix)."""
+    if not isinstance(params, dict):
+        raise ParameterError(f"params: expected a dict from parameter names to matrices, got {type(params).__name__}")
+    unknown = sorted(map(str, set(params) - set(system.parameters)))
+    missing = sorted(set(system.parameters) - set(params))
+    if unknown:
+        raise ParameterError(f"params: unknown parameter(s) {unknown}; {system.title} takes {sorted(system.parameters)}")
+    if missing:
+        raise ParameterError(f"params: missing parameter(s) {missing}; {system.title} takes {sorted(system.parameters)}")
+    for name, value in params.items():
+        if isinstance(value, (str, bytes)) or value is None:
+            raise ParameterError(f"{name}: expected a matrix of numbers or SymPy expressions, got {value!r}")
+    return params
+
+
+def _exact_entries(name: str, m: sp.Matrix):
+    """Every entry real (not provably complex) and finite: an exact matrix holds no I, nan or oo."""
+    for (i, j), x in np.ndenumerate(np.array(m.tolist(), dtype=object)):
+        if x.has(sp.nan, sp.oo, -sp.oo, sp.zoo) or x.is_real is False:
+            raise ParameterError(f"{name}[{i}, {j}]: entries must be finite real numbers or real expressions, "
+                                 f"got {x}")
+
+
+def _exact_spd(name: str, m: sp.Matrix):
+    """The exact counterpart of ``core.params.check_spd``: square, symmetric exactly, positive
+    definite (decided exactly for numbers; refused when provably not for expressions)."""
+    if m.rows != m.cols:
+        raise ParameterError(f"{name}: a stiffness must be square (SPD), got shape {m.shape}")
+    if not sp.simplify(m - m.T).is_zero_matrix:
+        raise ParameterError(f"{name}: a stiffness must be symmetric (SPD); {name} - {name}^T is not zero")
+    if m.free_symbols:
+        definite = m.is_positive_definite
+        if definite is False:
+            raise ParameterError(f"{name}: a stiffness must be positive definite; this one is not for any value "
+                                 f"of {sorted(map(str, m.free_symbols))}")
+        return
+    minors = [m[:k, :k].det() for k in range(1, m.rows + 1)]  # Sylvester: every leading minor > 0
+    bad = next((k for k, d in enumerate(minors, 1) if not d > 0), None)
+    if bad is not None:
+        raise ParameterError(f"{name}: a stiffness must be positive definite; its leading {bad} x {bad} minor is "
+                             f"{minors[bad - 1]}")
+
+
+def _exact_bind(system, params: dict) -> tuple[dict, dict]:
+    """Exact matrices for every parameter, their sizes bound, and the checks ``bind`` makes on
+    numbers: 2-D, of the declared shape, sizes in agreement, real and finite, SPD stiffnesses."""
+    mats, sizes, source = {}, {}, {}
+    for name, p in system.parameters.items():
+        m = exact_matrix(params[name], name)
+        for dim, got in zip((p.rows, p.cols), m.shape, strict=True):
+            dim = sp.sympify(dim)
+            if dim.is_Integer and int(dim) != got:
+                raise ParameterError(f"{name}: expected shape {(p.rows, p.cols)}, got {m.shape}")
+            if dim.is_Symbol:
+                if dim in sizes and sizes[dim] != got:
+                    raise ParameterError(f"size conflict on {dim}: {source[dim]} {mats[source[dim]].shape} gives "
+                                         f"{dim} = {sizes[dim]}, but {name} {m.shape} gives {dim} = {got}")
+                sizes.setdefault(dim, got)
+                source.setdefault(dim, name)
+        _exact_entries(name, m)
+        if p.structure == "spd":
+            _exact_spd(name, m)
+        mats[name] = m
+    for name, p in system.parameters.items():  # compound sizes (n_f + n_h) once every symbol is bound
+        want = tuple(int(sp.sympify(d).subs(sizes)) for d in (p.rows, p.cols))
+        if want != mats[name].shape:
+            raise ParameterError(f"{name}: expected shape {(p.rows, p.cols)} = {want}, got {mats[name].shape}")
+    return sizes, mats
 
 
 class SolutionSpace:
     """A basis of the FGE's solutions, numeric or exact, with its variables' row blocks."""
 
     def __init__(self, system, params: dict, rtol: float = DEFAULT_RTOL):
-        if not rtol > 0:
-            raise ParameterError(f"the tolerance must be positive, got {rtol}")
+        rtol = checks.real_scalar(rtol, "rtol", low=0.0, high=1.0, low_open=True, high_open=True)
+        if not isinstance(system, BlockSystem):
+            raise ModelError(f"system: expected a BlockSystem (fundamental.models), got {type(system).__name__}")
         if not system.variables or not system.equations:
-            raise ModelError("an empty system has no solution space to analyse")
+            raise ModelError("system: an empty system has no solution space to analyse")
+        params = _params(system, params)
         self.system = system
         self.exact = _is_exact(params)
         self.alg = _Exact() if self.exact else _Numeric(rtol)
@@ -146,14 +239,16 @@ class SolutionSpace:
         Raises:
             ModelError: an unknown variable, or one asked to be both zero and non-zero.
         """
-        zero, nonzero = tuple(zero), tuple(nonzero)
+        zero, nonzero = _names(zero, "zero"), _names(nonzero, "nonzero")
         names = set(self.system.variable_names)
-        for v in zero + nonzero:
-            if v not in names:
-                raise ModelError(f"unknown variable {v!r} in the task; variables are {self.system.variable_names}")
+        for what, given in (("zero", zero), ("nonzero", nonzero)):
+            for v in given:
+                if v not in names:
+                    raise ModelError(f"{what}: unknown variable {v!r} in the task; variables are "
+                                     f"{self.system.variable_names}")
         both = set(zero) & set(nonzero)
         if both:
-            raise ModelError(f"variables {sorted(both)} are asked to be both zero and non-zero")
+            raise ModelError(f"zero, nonzero: variables {sorted(both)} are asked to be both zero and non-zero")
         alg, N = self.alg, self.basis
         cols = N.shape[1]
         Z = alg.stack([self.block(v) for v in zero], cols)
@@ -172,12 +267,8 @@ class SolutionSpace:
 
 
 def _exact_phi(system, params):
-    """Phi with exact entries, from SymPy (or integer) matrices."""
-    mats = {k: exact_matrix(v, k) for k, v in params.items()}
-    sizes = {}
-    for name, p in system.parameters.items():
-        for d, got in zip((p.rows, p.cols), mats[name].shape, strict=True):
-            sizes[sp.sympify(d)] = got
+    """Phi with exact entries, from SymPy (or integer) matrices, checked as ``bind`` checks numbers."""
+    sizes, mats = _exact_bind(system, _params(system, params))
     ev = ExplicitBlockEvaluator(mats, factor=False)
     rows = row_slices(system, sizes)
     cols = column_slices(system, sizes)
@@ -202,15 +293,29 @@ def all_named_tasks(system, params: dict, rtol: float = DEFAULT_RTOL) -> dict:
 
 def grasp_classes(params: dict, rtol: float = DEFAULT_RTOL) -> dict:
     """docs/theory/tasks.md: graspable (ker G), indeterminate (ker G^T), redundant (ker J), defective
-    (ker J^T), hyperstatic (ker [J^T; G]); each with the dimension of its subspace."""
+    (ker J^T), hyperstatic (ker [J^T; G]); each with the dimension of its subspace.
+
+    Raises:
+        ParameterError: params without G or J, entries that are not real numbers (or, exact,
+            real SymPy expressions), G and J of different contact counts, a bad rtol.
+    """
+    rtol = checks.real_scalar(rtol, "rtol", low=0.0, high=1.0, low_open=True, high_open=True)
+    if not isinstance(params, dict) or "G" not in params or "J" not in params:
+        raise ParameterError("params: expected a dict with the grasp matrix G and the hand Jacobian J")
     alg = _Exact() if _is_exact({"G": params["G"], "J": params["J"]}) else _Numeric(rtol)
     G, J = params["G"], params["J"]
     if isinstance(alg, _Exact):
         G, J = exact_matrix(G, "G"), exact_matrix(J, "J")
+        _exact_entries("G", G)
+        _exact_entries("J", J)
+    else:
+        G, J = inputs.reals(G, "G", ndim=2), inputs.reals(J, "J", ndim=2)
+    if G.shape[1] != J.shape[0]:
+        raise ParameterError(f"G, J: G (n_w x n_c) and J (n_c x n_q) disagree on n_c: G {G.shape}, J {J.shape}")
+    if isinstance(alg, _Exact):
         JtG = sp.Matrix.vstack(J.T, G)
         shape = lambda m: m.shape  # noqa: E731
     else:
-        G, J = np.asarray(G, dtype=float), np.asarray(J, dtype=float)
         JtG = np.vstack([J.T, G])
         shape = np.shape
     def r(m):  # G and J against their own scale (they are data, not bases)

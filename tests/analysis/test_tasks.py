@@ -130,11 +130,82 @@ def test_bad_task_input():
         tasks.task(sys, p, zero=["v"])
     with pytest.raises(F.ModelError, match=r"\['u'\] are asked to be both zero and non-zero"):
         tasks.task(sys, p, zero=["u"], nonzero=["u"])
-    with pytest.raises(F.ParameterError, match=r"tolerance must be positive"):
+    with pytest.raises(F.ParameterError, match=r"^rtol: expected a number in \(0, 1\)"):
         tasks.task(sys, p, rtol=0)
     empty = F.BlockSystem("empty", [], [], {}, {}, ())
-    with pytest.raises(F.ModelError, match=r"empty system"):
+    with pytest.raises(F.ModelError, match=r"^system: an empty system"):
         tasks.SolutionSpace(empty, {})
+
+
+def _without(p, name):
+    return {k: v for k, v in p.items() if k != name}
+
+
+ELASTIC = F.models.grasp("elastic", preload=False, n_w=3)
+k = sp.Symbol("k", positive=True)
+HOSTILE_EXACT = [
+    # the exact path read every matrix before asking whether all were given: a KeyError
+    (lambda p: _without(p, "K_q"), r"^params: missing parameter\(s\) \['K_q'\]"),
+    (lambda p: p | {"X": np.eye(2, dtype=int)}, r"^params: unknown parameter\(s\) \['X'\]"),
+    # a stiffness is SPD on every path: -I, a non-symmetric one, one singular, -k I for k > 0
+    (lambda p: p | {"K_c": -np.eye(4, dtype=int)}, r"^K_c: a stiffness must be positive definite"),
+    (lambda p: p | {"K_q": np.diag([1, 0, 2])}, r"^K_q: a stiffness must be positive definite"),
+    (lambda p: p | {"K_c": np.eye(4, dtype=int) + np.eye(4, k=1, dtype=int)}, r"^K_c: a stiffness must be symmetric"),
+    (lambda p: p | {"K_c": -k * sp.eye(4)}, r"^K_c: a stiffness must be positive definite; this one is not"),
+    (lambda p: p | {"K_c": np.ones((4, 3), dtype=int)}, r"^size conflict on n_c: .* but K_c \(4, 3\)"),
+    # entries: complex, infinite, text, booleans; shapes that disagree
+    (lambda p: p | {"K_c": sp.I * sp.eye(4)}, r"^K_c\[0, 0\]: entries must be finite real"),
+    (lambda p: p | {"G": sp.Matrix(3, 4, lambda i, j: sp.oo if i == j == 0 else 1)},
+     r"^G\[0, 0\]: entries must be finite real"),
+    (lambda p: p | {"G": [["1", 0, 0, 0]] * 3}, r"^G\b"),
+    (lambda p: p | {"J": np.array([[True, 0, 0]] * 4, dtype=object)}, r"^J\b"),
+    (lambda p: p | {"K_q": np.eye(4, dtype=int)}, r"^size conflict on n_q"),
+    (lambda p: p | {"G": [[1, 0, 0, 0], [0, 1]]}, r"^G: expected a rectangular matrix"),
+    (lambda p: p | {"G": None}, r"^G\b"),
+    (lambda p: [p], r"^params: expected a dict"),
+]
+
+
+@pytest.mark.parametrize("make, pattern", HOSTILE_EXACT)
+def test_the_exact_path_refuses_what_the_numeric_path_refuses(make, pattern):
+    """Exact task analysis checks its matrices as ``bind`` checks numbers, before any SymPy work."""
+    with pytest.raises(F.FundamentalError, match=pattern):
+        tasks.task(ELASTIC, make(integer_grasp(2)), ["w_e"])
+
+
+def test_the_exact_path_takes_a_symbolic_positive_stiffness():
+    """k I with k > 0 is SPD for every k: the internal motions are one per joint reference, as with numbers."""
+    p = integer_grasp(1) | {"K_c": k * sp.eye(4)}
+    t = tasks.task(ELASTIC, p, ["w_e"])
+    assert t.feasible and t.dimension == tasks.task(ELASTIC, integer_grasp(1), ["w_e"]).dimension == 3
+
+
+@pytest.mark.parametrize("kw, error, pattern", [
+    (dict(rtol=float("nan")), F.ParameterError, "^rtol"), (dict(rtol=True), F.ParameterError, "^rtol"),
+    (dict(rtol="1e-9"), F.ParameterError, "^rtol"), (dict(rtol=1.5), F.ParameterError, "^rtol"),
+    (dict(zero="w_e"), F.ModelError, "^zero: expected a list"), (dict(nonzero=[3]), F.ModelError, "^nonzero"),
+    (dict(zero=None), F.ModelError, "^zero"), (dict(nonzero=["v"]), F.ModelError, "^nonzero: unknown variable 'v'"),
+])
+def test_task_refuses_hostile_arguments_by_name(kw, error, pattern):
+    sys, p = _instance("elastic", False, 0)
+    with pytest.raises(error, match=pattern):
+        tasks.task(sys, p, **kw)
+    with pytest.raises(F.ModelError, match="^system"):
+        tasks.task("FGE", p)
+
+
+@pytest.mark.parametrize("params, pattern", [
+    ({"G": np.eye(3)}, "^params: expected a dict with the grasp matrix G and the hand Jacobian J"),
+    ({"G": np.eye(3), "J": np.eye(4)}, r"^G, J: .*disagree on n_c"),
+    ({"G": [[1.0, True, 0.0]] * 3, "J": np.eye(3)}, r"^G: expected real numbers, got the boolean True"),
+    ({"G": np.eye(3), "J": np.full((3, 3), np.nan)}, r"^J: non-finite"),
+    ({"G": np.eye(3, dtype=int), "J": sp.I * sp.eye(3)}, r"^J\[0, 0\]"),
+    ({"G": np.eye(3), "J": np.ones(3)}, r"^J: expected an array of 2 dimensions"),
+    ([np.eye(3)], "^params"),
+])
+def test_grasp_classes_refuse_hostile_matrices(params, pattern):
+    with pytest.raises(F.ParameterError, match=pattern):
+        tasks.grasp_classes(params)
 
 
 def test_cli_tasks(capsys):
