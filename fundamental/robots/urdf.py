@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import checks
+from ..analysis import inputs
 from ..errors import ModelError, ParameterError
 
 
@@ -32,6 +33,8 @@ def example_robot_path(relative: str) -> Path:
     return path
 
 
+#: a URDF of a hand is tens of kilobytes; one of more than this is not a hand's
+MAX_URDF_BYTES = 1 << 26
 HANDS = {"allegro_right_hand": "allegro_hand_description/urdf/allegro_right_hand.urdf",
           "allegro_left_hand": "allegro_hand_description/urdf/allegro_left_hand.urdf"}
 
@@ -76,13 +79,32 @@ class UrdfHand(FrameLookup):
     """A hand from a URDF; joints are revolute or prismatic, q_ref its reference posture."""
 
     def __init__(self, urdf=None, xml: str | None = None, robot: str | None = None, q_ref=None):
+        """Load the hand from exactly one of ``urdf`` (a path), ``xml`` (the URDF text) or
+        ``robot`` (a name of ``HANDS``), at reference posture ``q_ref`` (zeros by default).
+
+        Raises:
+            ModelError: none or several sources, an unknown robot (with the known ones), a path
+                that is not a readable file, a URDF that does not load or has joints other than
+                revolute and prismatic.
+            ParameterError: xml that is not text, a q_ref that is not n_q finite reals.
+        """
         import pinocchio as pin
 
         self.pin = pin
+        given = [k for k, v in (("urdf", urdf), ("xml", xml), ("robot", robot)) if v is not None]
+        if len(given) != 1:
+            raise ModelError(f"urdf, xml, robot: give exactly one source of the hand, got {given or 'none'}")
+        if robot is not None and (not isinstance(robot, str) or robot not in HANDS):
+            raise ModelError(f"robot: unknown robot {robot!r}; known: {sorted(HANDS)}")
+        if xml is not None:
+            checks.text(xml, "xml", max_len=MAX_URDF_BYTES)
+        if urdf is not None:
+            try:
+                urdf = checks.reading_file(urdf, "urdf", max_bytes=MAX_URDF_BYTES)
+            except ParameterError as e:  # a model that cannot be read, as one that cannot be parsed
+                raise ModelError(f"{e} (the URDF does not load)") from None
         try:
             if robot is not None:
-                if robot not in HANDS:
-                    raise ModelError(f"unknown robot {robot!r}; known: {sorted(HANDS)}")
                 urdf = example_robot_path(HANDS[robot])
             self.model = pin.buildModelFromXML(xml) if xml is not None else pin.buildModelFromUrdf(str(urdf))
         except ModelError:
@@ -96,11 +118,12 @@ class UrdfHand(FrameLookup):
         self.path = None if xml is not None else Path(str(urdf))
         self._set_reference(np.zeros(self.n_q) if q_ref is None else q_ref)
 
+    def _q(self, q, what: str) -> np.ndarray:
+        """A posture of this hand: n_q finite reals (booleans, text and other shapes refused)."""
+        return inputs.reals(q, what, shape=(self.n_q,))
+
     def _set_reference(self, q_ref):
-        q = np.asarray(q_ref, dtype=float).ravel()
-        if q.shape != (self.n_q,) or not np.all(np.isfinite(q)):
-            raise ParameterError(f"q_ref: expected {self.n_q} finite joint values for this URDF, "
-                                 f"got {np.asarray(q_ref).ravel().tolist()}")
+        q = self._q(q_ref, "q_ref")
         self.q_ref = q
         self.pin.framesForwardKinematics(self.model, self.data, q)
         # frame poses at the reference (``support`` moves ``data`` to other postures)
@@ -124,7 +147,7 @@ class UrdfHand(FrameLookup):
     def link_pose(self, ct, q) -> np.ndarray:
         """g_{a link}(q): the pose of the contact's frame at posture q."""
         fid = self.frame_id(ct.chain)  # data holds no state another method reads (see _set_reference)
-        self.pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        self.pin.framesForwardKinematics(self.model, self.data, self._q(q, "q"))
         return self.data.oMf[fid].homogeneous.copy()
 
     def validate(self, i: int, ct):
@@ -138,7 +161,7 @@ class UrdfHand(FrameLookup):
         joint = model.frames[fid].parentJoint
         joints = [j for j in model.supports[joint] if j > 0]  # from the root out
         idx = np.array([model.joints[j].idx_v for j in joints], dtype=int)
-        J = pin.computeFrameJacobian(model, self.data, np.asarray(q, dtype=float), fid, pin.ReferenceFrame.WORLD)
+        J = pin.computeFrameJacobian(model, self.data, self._q(q, "q"), fid, pin.ReferenceFrame.WORLD)
         return idx, J[:, idx]
 
     def position(self, ct):

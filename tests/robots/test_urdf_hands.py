@@ -80,10 +80,49 @@ def test_urdf_bad_input():
         UrdfHand(xml="<robot name='x'><link name='a'/><joint name='j' type='revolute'></joint></robot>")
     with pytest.raises(F.ModelError, match=r"unknown robot 'shadow_hand'"):
         UrdfHand(robot="shadow_hand")
-    with pytest.raises(F.ParameterError, match=r"q_ref: expected 16 finite joint values"):
+    with pytest.raises(F.ParameterError, match=r"^q_ref: expected shape \(16,\), got \(15,\)"):
         UrdfHand(robot="allegro_right_hand", q_ref=np.zeros(15))
-    with pytest.raises(F.ParameterError, match=r"q_ref: expected 16 finite"):
+    with pytest.raises(F.ParameterError, match=r"^q_ref: non-finite"):
         UrdfHand(robot="allegro_right_hand", q_ref=np.full(16, np.nan))
     hand = UrdfHand(robot="allegro_right_hand")
     with pytest.raises(F.ModelError, match=r"no frame 'link_3.0_tipp' in this robot; closest: \['link_3.0_tip'"):
         Grasp(None, [Contact("link_3.0_tipp")], hand=hand)
+
+
+@pytest.mark.parametrize("kw, error, pattern", [
+    (dict(robot="shadow_hand"), F.ModelError, r"^robot: unknown robot 'shadow_hand'; known: \['allegro_left_hand'"),
+    (dict(robot=3), F.ModelError, r"^robot: unknown robot 3; known"),
+    (dict(robot=["allegro_right_hand"]), F.ModelError, r"^robot: unknown"),
+    (dict(), F.ModelError, r"^urdf, xml, robot: give exactly one source"),
+    (dict(robot="allegro_right_hand", xml="<robot/>"), F.ModelError, r"^urdf, xml, robot: give exactly one"),
+    (dict(xml=3), F.ParameterError, r"^xml: expected text"), (dict(xml=""), F.ParameterError, r"^xml: empty"),
+    (dict(urdf="/nonexistent.urdf"), F.ModelError, r"^urdf /nonexistent.urdf: .*does not load"),
+    (dict(urdf=3), F.ModelError, r"^urdf: expected a path"), (dict(urdf="/"), F.ModelError, r"^urdf /: is a folder"),
+])
+def test_urdf_hands_refuse_unknown_robots_and_sources_by_name(kw, error, pattern):
+    with pytest.raises(error, match=pattern):
+        UrdfHand(**kw)
+
+
+HOSTILE_Q = [np.full(16, np.nan), np.full(16, np.inf), True, 1 + 2j, "3", [], np.zeros(15), np.zeros((16, 1)),
+             [True] + [0.0] * 15, [1 + 2j] + [0.0] * 15, ["0"] * 16]
+
+
+def test_urdf_postures_and_frames_are_refused_by_name():
+    """Postures (q_ref, q) are 16 finite reals; an unknown link or frame name, or one that is not
+    text, is a ModelError listing the known frames, never pinocchio's own error."""
+    hand = UrdfHand(robot="allegro_right_hand")
+    for value in HOSTILE_Q:
+        with pytest.raises(F.ParameterError, match=r"^q_ref\b"):
+            UrdfHand(robot="allegro_right_hand", q_ref=value)
+        with pytest.raises(F.ParameterError, match=r"^q_ref\b"):
+            hand.at(value)
+        with pytest.raises(F.ParameterError, match=r"^q\b"):
+            hand.support(value, Contact("link_3.0_tip"))
+        with pytest.raises(F.ParameterError, match=r"^q\b"):
+            hand.link_pose(Contact("link_3.0_tip"), value)
+    for name in ("link_99_tip", "", None, 3, ["link_3.0_tip"]):
+        with pytest.raises(F.ModelError, match=r"^no frame .*; known: \[.*'link_3.0_tip'"):
+            hand.frame_pose(name)
+        with pytest.raises(F.ModelError, match=r"^no frame .*; known: "):
+            Grasp(None, [Contact(name)], hand=hand)
