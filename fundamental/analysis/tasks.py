@@ -123,6 +123,13 @@ def _is_exact(params: dict) -> bool:
     return all(exact)
 
 
+def _rtol(value) -> float:
+    try:
+        return checks.real_scalar(value, "rtol", low=0.0, high=1.0, low_open=True, high_open=True)
+    except ParameterError as e:
+        raise ParameterError(f"{e} (the tolerance must be positive, below 1)") from None
+
+
 def _names(value, what: str) -> tuple:
     """A list of variable names (a single name is not split into its letters)."""
     if isinstance(value, str) or not isinstance(value, (list, tuple)):
@@ -209,7 +216,7 @@ class SolutionSpace:
     """A basis of the FGE's solutions, numeric or exact, with its variables' row blocks."""
 
     def __init__(self, system, params: dict, rtol: float = DEFAULT_RTOL):
-        rtol = checks.real_scalar(rtol, "rtol", low=0.0, high=1.0, low_open=True, high_open=True)
+        rtol = _rtol(rtol)
         if not isinstance(system, BlockSystem):
             raise ModelError(f"system: expected a BlockSystem (fundamental.models), got {type(system).__name__}")
         if not system.variables or not system.equations:
@@ -299,7 +306,7 @@ def grasp_classes(params: dict, rtol: float = DEFAULT_RTOL) -> dict:
         ParameterError: params without G or J, entries that are not real numbers (or, exact,
             real SymPy expressions), G and J of different contact counts, a bad rtol.
     """
-    rtol = checks.real_scalar(rtol, "rtol", low=0.0, high=1.0, low_open=True, high_open=True)
+    rtol = _rtol(rtol)
     if not isinstance(params, dict) or "G" not in params or "J" not in params:
         raise ParameterError("params: expected a dict with the grasp matrix G and the hand Jacobian J")
     alg = _Exact() if _is_exact({"G": params["G"], "J": params["J"]}) else _Numeric(rtol)

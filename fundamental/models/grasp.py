@@ -63,12 +63,12 @@ def grasp(levels="soft_synergy_elastic", preload=True, n_w=6, object_jacobian=Fa
     sizes = dict(sizes or {})
     unknown = [k for k in sizes if k not in SIZE_NAMES]
     if unknown:
-        raise ModelError(f"sizes: unknown {unknown!r}; give n_c, n_q, n_s, n_p (n_w has its own argument)")
+        raise ModelError(f"sizes: unknown sizes {unknown!r}; give n_c, n_q, n_s, n_p (n_w has its own argument)")
     for what, value in (("preload", preload), ("object_jacobian", object_jacobian), ("world_load", world_load)):
         if not isinstance(value, bool):
             raise ModelError(f"{what}: expected True or False, got {type(value).__name__} {value!r}")
     if isinstance(n_w, bool) or not (n_w in (6, 3) and isinstance(n_w, int) or isinstance(n_w, (str, sp.Symbol))):
-        raise ModelError(f"n_w: expected 6 (spatial), 3 (planar) or a symbol name, got {n_w!r}")
+        raise ModelError(f"n_w must be 6 (spatial), 3 (planar) or a symbol name, got {n_w!r}")
     n_w_size = size(n_w, "n_w")
     n_c, n_q, n_s, n_p = (size(sizes.get(k, SIZE_SYMBOLS[k]), k) for k in SIZE_NAMES)
     defaults = GENERIC_SIZES.get(n_w_size, GENERIC_SIZES[6])
