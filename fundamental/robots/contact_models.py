@@ -58,7 +58,7 @@ ALIASES = {m.alias: m.name for m in MODELS.values() if m.alias}
 def contact_model(name: str, planar: bool = False) -> ContactModel:
     """The model of that name (or alias); refused with the list of names when unknown or not
     available in the plane."""
-    model = MODELS.get(ALIASES.get(name, name))
+    model = MODELS.get(ALIASES.get(name, name)) if isinstance(name, str) else None
     choices = sorted(n for n, m in MODELS.items() if m.planar is not None or not planar)
     if model is None or (planar and model.planar is None):
         aliases = ", ".join(f"{a} = {n}" for a, n in ALIASES.items())

@@ -16,7 +16,7 @@ import dataclasses
 
 import numpy as np
 
-from ..core.params import real_array
+from ..analysis import inputs
 from ..errors import ModelError, ParameterError
 from . import kinematics as K
 from .hands import PALM, ChainSet, Grasp, Joint
@@ -35,11 +35,20 @@ def _carried(joint: Joint, g: np.ndarray, planar: bool) -> Joint:
 def block_joints(grasp: Grasp, joints) -> Grasp:
     """The grasp with ``joints`` (indices into the hand's joint vector) frozen at their reference
     angles (``ModelError`` for a URDF hand, an index out of range, or a contact left on a chain
-    with no joint before it that the palm could not carry)."""
+    with no joint before it that the palm could not carry; ``ParameterError`` for indices that are
+    not integers: 1.5 or True are not joints)."""
+    if not isinstance(grasp, Grasp):
+        raise ParameterError(f"grasp: expected a Grasp, got {type(grasp).__name__}")
     if not isinstance(grasp.hand, ChainSet):
         raise ModelError(f"{grasp.name}: blocking joints needs a hand of screws (a URDF hand fixes its joints in "
                          f"its file)")
-    blocked = sorted({int(j) for j in np.atleast_1d(joints)})
+    given = list(joints) if isinstance(joints, (list, tuple, np.ndarray)) else [joints]
+    if not given:
+        raise ParameterError("joints: expected at least one joint index to block, got none")
+    for j in given:
+        if isinstance(j, (bool, np.bool_)) or not isinstance(j, (int, np.integer)):
+            raise ParameterError(f"joints: expected integer joint indices, got {type(j).__name__} {j!r}")
+    blocked = sorted({int(j) for j in given})
     if any(not 0 <= j < grasp.n_q for j in blocked):
         raise ModelError(f"{grasp.name}: joints to block must lie in 0..{grasp.n_q - 1}, got {blocked}")
     chains, link_map = [], {}
@@ -101,12 +110,14 @@ def _vsa_rows(vsa, keep):
 
 def synergy_posture(grasp: Grasp, sigma) -> np.ndarray:
     """q_ref + S sigma (ParameterError without synergies or for a sigma of the wrong size)."""
+    if not isinstance(grasp, Grasp):
+        raise ParameterError(f"grasp: expected a Grasp, got {type(grasp).__name__}")
     if grasp.synergies is None:
         raise ParameterError(f"{grasp.name}: no synergy matrix to move along")
     S = np.asarray(grasp.synergies, dtype=float)
-    s = real_array(sigma, "sigma").ravel()
-    if s.shape != (S.shape[1],) or not np.all(np.isfinite(s)):
-        raise ParameterError(f"sigma: {S.shape[1]} finite values (one per synergy), got shape {np.shape(sigma)}")
+    s = inputs.reals(sigma, "sigma", shape=(S.shape[1],))  # one value per synergy
+    if np.abs(s).max(initial=0.0) > inputs.MAX_LENGTH:
+        raise ParameterError(f"sigma: values of at most {inputs.MAX_LENGTH:g} in magnitude")
     return grasp.q_ref + S @ s
 
 

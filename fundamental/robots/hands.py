@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .. import models
+from .. import checks, models
+from ..analysis import inputs
 from ..core.params import stiffness_matrix
 from ..core.tolerance import numeric_rank
 from ..errors import ModelError, ParameterError
@@ -30,12 +31,22 @@ def rot_z(angle: float) -> np.ndarray:
 
 
 def _point(p, planar: bool, what: str) -> np.ndarray:
-    p = np.asarray(p, dtype=float).ravel()
-    if planar and p.size == 2:
-        return np.array([p[0], p[1], 0.0])
-    if p.size != 3 or not np.all(np.isfinite(p)):
-        raise ParameterError(f"{what}: expected {'(x, y)' if planar else '(x, y, z)'} finite, got {p.tolist()}")
-    return p
+    """A point or direction: (x, y, z), or (x, y) in the plane; finite reals only."""
+    q = inputs.reals(p, what, ndim=1)
+    if planar and q.size == 2:
+        return np.array([q[0], q[1], 0.0])
+    if q.size != 3 or np.abs(q).max() > inputs.MAX_LENGTH:
+        raise ParameterError(f"{what}: expected {'(x, y) or ' if planar else ''}(x, y, z), each at most "
+                             f"{inputs.MAX_LENGTH:g} in magnitude, got {q.tolist()}")
+    return q
+
+
+def _direction(axis, planar: bool, what: str) -> np.ndarray:
+    """A joint axis: a finite, non-zero direction."""
+    w = _point(axis, planar, what)
+    if not np.linalg.norm(w) > 0:
+        raise ParameterError(f"{what}: a direction cannot be zero")
+    return w
 
 
 def frame_rotation(R, planar: bool, what: str) -> np.ndarray:
@@ -43,9 +54,11 @@ def frame_rotation(R, planar: bool, what: str) -> np.ndarray:
     rotation matrix (checked orthonormal with det 1; ParameterError naming ``what`` otherwise)."""
     if R is None:
         return np.eye(3)
-    if np.ndim(R) == 0:
+    if not isinstance(R, (list, tuple, np.ndarray)):  # an angle: a real number (True or "3" are not)
+        return rot_z(checks.real_scalar(R, what))
+    R = inputs.reals(R, what)
+    if R.ndim == 0:
         return rot_z(float(R))
-    R = np.asarray(R, dtype=float)
     if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
         raise ParameterError(f"{what}: a frame is a rotation matrix (3 x 3, orthonormal, det 1) or an angle")
     return R
@@ -59,23 +72,28 @@ class Joint:
     axis: tuple = (0.0, 0.0, 1.0)
     point: tuple = (0.0, 0.0, 0.0)
 
+    def __post_init__(self):
+        if self.kind not in ("revolute", "prismatic"):
+            raise ModelError(f"joint kind {self.kind!r} is not revolute or prismatic")
+        # (x, y) in the plane: the hand's planar flag decides, when a screw is asked
+        self.axis = tuple(_direction(self.axis, True, "joint axis")[:len(np.ravel(self.axis))])
+        self.point = tuple(_point(self.point, True, "joint point")[:len(np.ravel(self.point))])
+
     def screw(self, planar: bool) -> np.ndarray:
         """The joint's unit twist in the palm frame."""
         if self.kind == "revolute":
-            return K.revolute(self.axis, _point(self.point, planar, "joint point"))
-        if self.kind == "prismatic":
-            return K.prismatic(_point(self.axis, planar, "joint axis"))
-        raise ModelError(f"joint kind {self.kind!r} is not revolute or prismatic")
+            return K.revolute(_direction(self.axis, False, "joint axis"), _point(self.point, planar, "joint point"))
+        return K.prismatic(_direction(self.axis, planar, "joint axis"))
 
 
 def revolute(point, axis=(0.0, 0.0, 1.0)) -> Joint:
     """A revolute joint through ``point`` about ``axis`` (z by default: planar hands)."""
-    return Joint("revolute", tuple(axis), tuple(np.ravel(point)))
+    return Joint("revolute", axis, point)
 
 
 def prismatic(axis) -> Joint:
     """A prismatic joint along ``axis``."""
-    return Joint("prismatic", tuple(np.ravel(axis)))
+    return Joint("prismatic", axis)
 
 
 @dataclass
@@ -90,10 +108,23 @@ class Chain:
     points: tuple = None  # at q = 0, palm frame: each joint's origin, then the tip (drawing, contact detection)
 
     def __post_init__(self):
-        self.q_ref = np.zeros(len(self.joints)) if self.q_ref is None else np.asarray(self.q_ref, dtype=float)
-        if self.q_ref.shape != (len(self.joints),) or not np.all(np.isfinite(self.q_ref)):
-            raise ParameterError(f"chain {self.name}: q_ref needs {len(self.joints)} finite values, "
-                                 f"got {np.ravel(self.q_ref).tolist()}")
+        self.name = checks.text(self.name, "chain name")
+        if not isinstance(self.joints, (list, tuple)) or not all(isinstance(j, Joint) for j in self.joints):
+            raise ParameterError(f"joints of chain {self.name}: expected a list of Joints, got {self.joints!r}")
+        self.joints = list(self.joints)
+        n = len(self.joints)
+        q = np.zeros(n) if self.q_ref is None else inputs.reals(self.q_ref, f"q_ref of chain {self.name}", finite=False)
+        if q.shape != (n,) or not np.all(np.isfinite(q)):
+            raise ParameterError(f"q_ref of chain {self.name}: q_ref needs {n} finite values, got {np.ravel(q).tolist()}")
+        self.q_ref = q
+        if self.parent is not None:
+            if not isinstance(self.parent, (list, tuple)) or len(self.parent) != 2:
+                raise ParameterError(f"parent of chain {self.name}: expected (chain name, link index), got {self.parent!r}")
+            self.parent = (checks.text(self.parent[0], f"parent of chain {self.name}"),
+                           checks.count(self.parent[1], f"parent of chain {self.name}: link index", least=0))
+        if self.points is not None:
+            pts = inputs.reals(self.points, f"points of chain {self.name}", shape=(n + 1, 3))
+            self.points = tuple(map(tuple, pts))
 
 
 @dataclass
@@ -114,6 +145,18 @@ class GraspContact:
     stiffness: object = 1.0
     preload: tuple = None
 
+    def __post_init__(self):
+        # a contact on a URDF hand names a frame: the hand checks it (with the known frames)
+        if isinstance(self.chain, str):
+            checks.text(self.chain, "contact chain")
+        if self.link is not None:
+            self.link = checks.count(self.link, f"link of contact on {self.chain}", least=0)
+        if self.position is not None:
+            self.position = tuple(inputs.reals(self.position, f"position of contact on {self.chain}", ndim=1))
+        if self.preload is not None:
+            self.preload = tuple(inputs.reals(self.preload, f"preload of contact on {self.chain}", ndim=1,
+                                              finite=False))
+
 
 PALM = "palm"  # the chain name of a contact on the palm itself (no joint moves it)
 LOADS = ("object", "world")
@@ -123,6 +166,10 @@ class ChainSet:
     """Serial chains given by screws: the kinematics a Grasp asks of a hand."""
 
     def __init__(self, chains: list, planar: bool):
+        if not isinstance(chains, (list, tuple)) or not all(isinstance(c, Chain) for c in chains):
+            raise ParameterError(f"chains: expected a list of Chains, got {chains!r}"[:200])
+        chains = list(chains)
+        planar = checks.flag(planar, "planar")
         names = [c.name for c in chains]
         if len(set(names)) != len(names):
             raise ModelError(f"chain names repeat: {names}")
@@ -192,7 +239,7 @@ class ChainSet:
         """The same chains with reference configuration ``q``."""
         import dataclasses
 
-        q = np.asarray(q, dtype=float).ravel()
+        q = inputs.reals(q, "q", shape=(self.n_q,))
         return ChainSet([dataclasses.replace(c, q_ref=q[self.offset[c.name]:self.offset[c.name] + len(c.joints)])
                          for c in self.chains], self.planar)
 
@@ -226,20 +273,34 @@ class Grasp:
     variable_stiffness: object = None  # a vsa.VariableStiffness: K_q(p), K_sigma(p)
 
     def __post_init__(self):
+        self.name = checks.text(self.name, "name")
+        self.planar = checks.flag(self.planar, "planar")
+        if not isinstance(self.contacts, (list, tuple)) or not all(isinstance(c, GraspContact) for c in self.contacts):
+            raise ParameterError(f"contacts: expected a list of GraspContacts, got {self.contacts!r}"[:200])
+        self.contacts = list(self.contacts)
         if self.hand is None:
             self.hand = ChainSet(self.chains or [], self.planar)
+        elif not hasattr(self.hand, "support"):
+            raise ParameterError(f"hand: expected a ChainSet or a UrdfHand, got {type(self.hand).__name__}")
         self.n_q = self.hand.n_q
         for i, ct in enumerate(self.contacts):
             self.hand.validate(i, ct)
         self.B = [selection(ct.model, self.planar) for ct in self.contacts]
         self.n_c = sum(b.shape[1] for b in self.B)
+        self.object_pose()  # the object's position and frame, checked now
         if self.synergies is not None:
-            S = np.asarray(self.synergies, dtype=float)
-            if S.ndim != 2 or S.shape[0] != self.n_q:
+            S = inputs.reals(self.synergies, "synergy matrix S", ndim=(0, 1, 2, 3))
+            if S.ndim != 2 or S.shape[0] != self.n_q or S.shape[1] < 1:
                 raise ParameterError(f"synergy matrix S: expected shape ({self.n_q}, n_s), got {S.shape}")
+            self.synergies = S
+        if self.tendon_routing is not None:
+            R = inputs.reals(self.tendon_routing, "tendon routing R", ndim=(0, 1, 2, 3))
+            if R.ndim != 2 or R.shape[1] != self.n_q or R.shape[0] < 1:
+                raise ParameterError(f"tendon routing R: expected shape (n_s, {self.n_q}), got {R.shape}")
+            self.tendon_routing = R
         if self.synergy_stiffness is not None and self.synergies is None:
             raise ModelError("synergy stiffness given without a synergy matrix")
-        if self.load not in LOADS:
+        if not isinstance(self.load, str) or self.load not in LOADS:
             raise ModelError(f"{self.name}: load {self.load!r} is not one of {LOADS} (the frame the reference load "
                              f"is fixed in)")
         self._check_stiffness()
@@ -303,7 +364,8 @@ class Grasp:
         return g
 
     def _twist(self, u) -> np.ndarray:
-        return K.PLANAR @ np.asarray(u, dtype=float) if self.planar else np.asarray(u, dtype=float)
+        u = inputs.reals(u, "u", shape=(3 if self.planar else 6,))
+        return K.PLANAR @ u if self.planar else u
 
     def _object_contact_frames(self, u=None) -> list:
         """g_{a c_o,i}: at the reference the given contact frames; they move with the object."""
@@ -326,6 +388,7 @@ class Grasp:
     def squeeze(self, squeeze: float = 1.0):
         """Set the preload to the internal force (G f = 0) nearest to ``squeeze`` along each
         contact frame's normal axis (z; y in the plane)."""
+        squeeze = checks.real_scalar(squeeze, "squeeze", low=-inputs.MAX_LENGTH, high=inputs.MAX_LENGTH)
         G = self.grasp_matrix()
         axis = 1 if self.planar else 2
         target = np.concatenate([squeeze * (np.argmax(B, axis=0) == axis) for B in self.B])
@@ -350,7 +413,7 @@ class Grasp:
 
     def jacobian(self, q=None, u=None) -> np.ndarray:
         """J(q, u) = B^T Ad_{g_{c_o a}(u)} J^s(q), stacked over the contacts (n_c x n_q)."""
-        q = self.q_ref if q is None else np.asarray(q, dtype=float)
+        q = self.q_ref if q is None else inputs.reals(q, "q", shape=(self.n_q,))
         frames = self._object_contact_frames(u)
         return np.vstack([B.T @ K.adjoint(K.inverse(g)) @ self._link_jacobian(q, ct)
                           for B, g, ct in zip(self.B, frames, self.contacts, strict=True)])
@@ -369,7 +432,8 @@ class Grasp:
         """The reference contact forces f_0 (hand on object, contact frames), stacked; zeros where none."""
         parts = []
         for i, (ct, B) in enumerate(zip(self.contacts, self.B, strict=True)):
-            f = np.zeros(B.shape[1]) if ct.preload is None else np.asarray(ct.preload, dtype=float).ravel()
+            f = np.zeros(B.shape[1]) if ct.preload is None else \
+                inputs.reals(ct.preload, f"contact {i}: preload", ndim=1, finite=False)
             if f.shape != (B.shape[1],) or not np.all(np.isfinite(f)):
                 raise ParameterError(f"contact {i}: preload needs {B.shape[1]} finite values ({ct.model}), "
                                      f"got {np.ravel(ct.preload).tolist()}")
@@ -409,15 +473,12 @@ class Grasp:
              "K_c": scipy.linalg.block_diag(*[self._stiffness(ct.stiffness, B.shape[1], f"contact {i} stiffness")
                                              for i, (ct, B) in enumerate(zip(self.contacts, self.B, strict=True))])}
         if self.tendon_routing is not None:
-            R = np.asarray(self.tendon_routing, dtype=float)
-            if R.ndim != 2 or R.shape[1] != self.n_q:
-                raise ParameterError(f"tendon routing R: expected shape (n_s, {self.n_q}), got {R.shape}")
-            p["R"] = R
+            p["R"] = self.tendon_routing
             p["E"] = self._stiffness(self.joint_springs, self.n_q, "joint springs E")
         if self.joint_stiffness is not None:
             p["K_q"] = self._stiffness(self.joint_stiffness, self.n_q, "joint stiffness")
         if self.synergies is not None:
-            S = np.asarray(self.synergies, dtype=float)
+            S = self.synergies
             p["S"] = S
             if self.synergy_stiffness is not None:
                 p["K_sigma"] = self._stiffness(self.synergy_stiffness, S.shape[1], "synergy stiffness")
@@ -461,7 +522,7 @@ class Grasp:
         n_s = np.asarray(self.synergies).shape[1]
         if self.synergy_derivative is None:
             return np.zeros((n_s, n_s))
-        dS = np.asarray(self.synergy_derivative, dtype=float)
+        dS = inputs.reals(self.synergy_derivative, "synergy derivative", finite=False)
         if dS.shape != (n_s, self.n_q, n_s) or not np.all(np.isfinite(dS)):
             raise ParameterError(f"synergy derivative: expected {n_s} finite matrices dS/dsigma_j of shape "
                                  f"({self.n_q}, {n_s}), i.e. an array ({n_s}, {self.n_q}, {n_s}); got {dS.shape}")

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import models
+from .. import checks, models
+from ..analysis import inputs
 from ..analysis.synergies import adaptive_maps
 from ..core.tolerance import numeric_rank
-from ..errors import ModelError
+from ..errors import ModelError, ParameterError
 from ..robots import kinematics as K
 from ..robots.hands import Chain, Grasp, GraspContact, Joint, revolute
 from ..robots.urdf import UrdfHand
@@ -25,6 +26,8 @@ def precision_grasp(L=1.0, R=1.0, theta=np.pi / 3, k_q=10.0, k_c=10.0, k_sigma=1
     contact frames are aligned with the palm. ``synergies`` None: fully actuated (elastic
     joints, inputs q_r); otherwise an n_q x n_s synergy matrix with synergy stiffness k_sigma.
     """
+    L, R = inputs.length(L, "L"), inputs.length(R, "R")
+    theta = checks.real_scalar(theta, "theta", low=-np.pi, high=np.pi)
     n = 2 * (R + L * np.cos(theta))
     tip_y = L + L * np.sin(theta)
     chains = [Chain("finger1", [revolute((0.0, 0.0)), revolute((0.0, L))]),
@@ -173,12 +176,13 @@ def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0
 # excerpt does not give S).
 TWO_SYNERGIES = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
 
-def paradigmatic_hand(**kwargs) -> Grasp:
+def paradigmatic_hand(synergies=2, synergies_file=None, k_c=1000.0, k_q=1.0, k_sigma=1.0, squeeze=1.0) -> Grasp:
     """SynGrasp's 20-joint paradigmatic human hand at Santello's mean posture, holding a sphere
-    with its five fingertips, actuated by two postural synergies (``sample_hands``)."""
+    with its five fingertips, actuated by the first ``synergies`` postural synergies
+    (``sample_hands.paradigmatic_sphere``, whose arguments these are)."""
     from .sample_hands import paradigmatic_sphere
 
-    return paradigmatic_sphere(**kwargs)
+    return paradigmatic_sphere(synergies, synergies_file, k_c, k_q, k_sigma, squeeze)
 
 
 EXAMPLES = {"precision-grasp": precision_grasp, "power-grasp": power_grasp, "allegro-sphere": allegro_sphere,
@@ -204,6 +208,12 @@ def with_variable_stiffness(grasp: Grasp, gain: float | None = None, lower: floa
     stiffness, so that p = -0.5 halves it and p = 2 triples it."""
     import dataclasses
 
+    if gain is not None:
+        gain = checks.positive(gain, "gain", high=inputs.MAX_LENGTH)
+    lower = checks.real_scalar(lower, "lower", low=-inputs.MAX_LENGTH, high=inputs.MAX_LENGTH)
+    upper = checks.real_scalar(upper, "upper", low=-inputs.MAX_LENGTH, high=inputs.MAX_LENGTH)
+    if not lower < upper:
+        raise ParameterError(f"lower, upper: expected lower < upper, got {lower:g}, {upper:g}")
     if grasp.joint_stiffness is None:
         raise ModelError(f"{grasp.name}: variable stiffness joints need elastic joints")
     k = np.mean(np.diag(np.atleast_2d(grasp._stiffness(grasp.joint_stiffness, grasp.n_q, "joint stiffness"))))
@@ -215,9 +225,20 @@ def with_variable_stiffness(grasp: Grasp, gain: float | None = None, lower: floa
 
 
 def load(name: str, **kwargs) -> Grasp:
-    """An example grasp by name (keyword arguments change its parameters)."""
-    if name not in EXAMPLES:
+    """An example grasp by name (keyword arguments change its parameters).
+
+    Raises:
+        ModelError: an unknown example (with the known ones).
+        ParameterError: a keyword the example does not take (with the ones it takes).
+    """
+    import inspect
+
+    if not isinstance(name, str) or name not in EXAMPLES:
         raise ModelError(f"unknown example {name!r}; examples are {sorted(EXAMPLES)}")
+    takes = [k for k, p in inspect.signature(EXAMPLES[name]).parameters.items()
+             if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    for key in kwargs:
+        checks.choice(key, f"keyword of example {name}", takes)
     return EXAMPLES[name](**kwargs)
 
 

@@ -186,6 +186,30 @@ def test_bad_optimization_input():
         forces.optimize(fs, bad)
 
 
+def test_hostile_optimization_arguments_are_refused_not_raised_raw():
+    """Unhashable or mistyped choices reached the cache (a TypeError) or numpy (a silent cast)."""
+    st, fs = flat()
+    for kw, pattern in ((dict(cone=["exact"]), "cone must be one of"), (dict(cone=None), "cone must be one of"),
+                        (dict(cone="inner", facets=4.0), "facets must be an integer"),
+                        (dict(cone="inner", facets=True), "facets must be an integer"),
+                        (dict(objective=["margin"]), "objective must be one of"),
+                        (dict(solver=["clarabel"]), "unknown solver"),
+                        (dict(linear=[True] + [0.0] * 11), "^linear objective: expected real numbers, got the boolean"),
+                        (dict(linear=np.full(12, 1 + 2j)), "^linear objective: expected real numbers"),
+                        (dict(linear="1"), "^linear objective")):
+        with pytest.raises(F.ParameterError, match=pattern):
+            forces.optimize(fs, st.contacts, **kw)
+    for contacts in (None, "c", 3):
+        with pytest.raises(F.ParameterError, match="^contacts"):
+            forces.optimize(fs, contacts)
+    for value in ("fs", None, {"a": 1}):
+        with pytest.raises(F.ParameterError, match="^fs: expected a ForceSet"):
+            forces.optimize(value, st.contacts)
+    boolean = forces.ForceSet("b", fs.a.astype(bool), fs.B, fs.C, fs.d)
+    with pytest.raises(F.ParameterError, match=r"^force set 'b': a: expected real numbers, got booleans"):
+        forces.optimize(boolean, st.contacts)
+
+
 @pytest.mark.parametrize("load", [1.0, 10.0, 100.0, 1000.0])
 def test_cones_and_pyramids_agree_on_feasibility_at_any_load(load):
     """The same verdict from the inner pyramid, the exact cone and the outer pyramid at 1x to

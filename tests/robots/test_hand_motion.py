@@ -54,5 +54,21 @@ def test_bad_blocking_and_motion():
         block_joints(F.examples.load("allegro-sphere"), [0])
     with pytest.raises(ParameterError, match="no synergy matrix"):
         synergy_posture(g, [0.1])
-    with pytest.raises(ParameterError, match="sigma: 2 finite values"):
+    with pytest.raises(ParameterError, match=r"^sigma: expected shape \(2,\), got \(3,\)"):
         synergy_posture(F.examples.load("paradigmatic-hand"), [0.1, 0.2, 0.3])
+
+
+def test_hostile_joints_and_synergy_values_are_refused_by_name():
+    """A joint index is an integer (1.5 was truncated to 1, True taken as 1); sigma holds one finite
+    real per synergy (a boolean, text or a column is not it)."""
+    g = F.examples.load("precision-grasp")
+    for value in (1.5, True, "1", None, [], [0, 1.0], [np.bool_(True)], [[0]]):
+        with pytest.raises(ParameterError, match=r"^joints\b"):
+            block_joints(g, value)
+    with pytest.raises(ParameterError, match=r"^grasp\b"):
+        block_joints("precision-grasp", [0])
+    hand = F.examples.load("paradigmatic-hand")
+    for value in (float("nan"), True, "3", None, [], [True, 0.0], [0.1, np.inf], [[0.1], [0.2]], [1e308, 0.0],
+                  [1 + 2j, 0.0]):
+        with pytest.raises(ParameterError, match=r"^sigma\b"):
+            synergy_posture(hand, value)

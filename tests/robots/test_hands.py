@@ -198,3 +198,64 @@ def test_palm_contact_and_an_inadmissible_grasp():
         p = one.parameters()
     with pytest.raises(F.SingularPivot, match=r"C_u := .* is singular on these numbers: numeric rank 2 of 3"):
         F.canonical_form(one.system()).evaluate(p)
+
+
+HOSTILE = [float("nan"), float("inf"), True, 1 + 2j, "3", None, [], -1, 10**12]
+ONE = [Chain("a", [Joint("revolute")])]
+AT = dict(chains=ONE, contacts=[Contact("a", 0, (0.0, 0.0, 0.0))])
+
+
+@pytest.mark.parametrize("make, name, values", [
+    (lambda v: Joint("revolute", axis=v), "joint axis", [v for v in HOSTILE if v is not None] + [(0.0, 0.0, 0.0),
+                                                                                                (True, 0.0, 1.0)]),
+    (lambda v: Joint("revolute", point=v), "joint point", [v for v in HOSTILE if v is not None] + [(1e308, 0, 0)]),
+    (lambda v: Joint(v), "joint kind", [None, True, "hinge", 3]),
+    (lambda v: Chain(v, [Joint("revolute")]), "chain name", [None, "", 3, True]),
+    (lambda v: Chain("a", v), "joints of chain a", [None, "R", [1], 3]),
+    (lambda v: Chain("a", [Joint("revolute")], q_ref=v), "q_ref of chain a",
+     [float("nan"), True, 1 + 2j, "3", [], [True], ["0"], [0.0, 0.0]]),
+    (lambda v: Chain("a", [Joint("revolute")], parent=v), "parent of chain a", [True, "b", ("b",), ("b", -1),
+                                                                                 ("b", 1.5), (3, 0)]),
+    (lambda v: Chain("a", [Joint("revolute")], points=v), "points of chain a", [True, "3", [(0, 0, 0)],
+                                                                                [(0, 0, 0), (0, True, 0)]]),
+    (lambda v: Contact("a", link=v), "link of contact", [True, -1, 1.0, "0"]),
+    (lambda v: Contact("a", position=v), "position of contact", [True, "3", [True, 0.0, 0.0], [1 + 2j, 0, 0]]),
+    (lambda v: Contact("a", preload=v), "preload of contact", [True, "3", [True, 0.0, 0.0], [1 + 2j, 0, 0]]),
+])
+def test_hand_parts_refuse_hostile_fields_by_name(make, name, values):
+    """Joints, chains and contacts check their fields when they are made: booleans, complex
+    numbers and text are refused, not converted."""
+    for value in values:
+        with pytest.raises(F.FundamentalError, match=rf"^{name}\b"):
+            make(value)
+
+
+@pytest.mark.parametrize("field, name, values", [
+    ("object_position", "object position", [float("nan"), True, "3", [True, 0, 0], [0.0, np.inf, 0.0], [0.0, 0.0]]),
+    ("object_frame", "object frame", [True, "3", 1 + 2j, float("nan"), np.ones((3, 3)), np.diag([1.0, 1.0, -1.0])]),
+    ("synergies", "synergy matrix S", [True, "3", [[True]], [[1 + 2j]], np.zeros((1, 0)), [[np.nan]]]),
+    ("tendon_routing", "tendon routing R", [True, "3", [[True]], np.ones((1, 2))]),
+    ("planar", "planar", [None, 1, "yes"]), ("name", "name", [None, "", 3]),
+    ("contacts", "contacts", [None, "a", [("a", 0)]]), ("hand", "hand", ["allegro", 3]),
+    ("joint_stiffness", "grasp: joint stiffness", [True, "3", -1.0, [[1.0, 1.0]]]),
+])
+def test_grasp_refuses_hostile_fields_by_name(field, name, values):
+    for value in values:
+        with pytest.raises(F.FundamentalError, match=rf"^{name}\b"):
+            Grasp(**(AT | {field: value}))
+
+
+def test_grasp_queries_refuse_hostile_postures_and_twists():
+    g = Grasp(**AT, joint_stiffness=1.0)
+    for value in [float("nan"), True, "3", [], [True], [np.nan], [0.0, 0.0]]:
+        with pytest.raises(F.ParameterError, match=r"^q\b"):
+            g.jacobian(value)
+        with pytest.raises(F.ParameterError, match=r"^u\b"):
+            g.jacobian(None, value)
+        with pytest.raises(F.ParameterError, match=r"^q\b"):
+            g.hand.at(value)
+    for value in [float("nan"), True, "3", None, 1e308]:
+        with pytest.raises(F.ParameterError, match=r"^squeeze\b"):
+            g.squeeze(value)
+    with pytest.raises(F.ModelError, match=r"^contact model \[1\] is not one of"):
+        Grasp(**(AT | {"contacts": [Contact("a", 0, (0.0, 0.0, 0.0), model=[1])]}))

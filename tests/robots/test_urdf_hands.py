@@ -124,5 +124,6 @@ def test_urdf_postures_and_frames_are_refused_by_name():
     for name in ("link_99_tip", "", None, 3, ["link_3.0_tip"]):
         with pytest.raises(F.ModelError, match=r"^no frame .*; known: \[.*'link_3.0_tip'"):
             hand.frame_pose(name)
-        with pytest.raises(F.ModelError, match=r"^no frame .*; known: "):
+        error, pattern = (F.ParameterError, "^contact chain: empty") if name == "" else (F.ModelError, "^no frame")
+        with pytest.raises(error, match=pattern):
             Grasp(None, [Contact(name)], hand=hand)

@@ -120,3 +120,24 @@ def test_allegro_report_has_3d_figures(tmp_path):
     pngs = sorted(p.name for p in tmp_path.glob("*.png"))
     assert pngs == ["allegro-sphere-fully-actuated.png", "allegro-sphere-two-synergies.png"]
     assert all((tmp_path / n).stat().st_size > 10_000 for n in pngs)
+
+
+def test_examples_refuse_unknown_names_and_keywords():
+    """An unknown example or keyword is refused with the known ones, not a TypeError."""
+    import fundamental as F
+
+    for name in ("grip", None, 3):
+        with pytest.raises(F.ModelError, match=r"unknown example .*; examples are \['allegro-sphere'"):
+            examples.load(name)
+    with pytest.raises(F.ParameterError, match=r"^keyword of example precision-grasp: unknown 'k_x'.*'k_c'"):
+        examples.load("precision-grasp", k_x=1.0)
+    with pytest.raises(F.ParameterError, match=r"^keyword of example paradigmatic-hand: unknown 'synergy'"):
+        examples.load("paradigmatic-hand", synergy=2)
+    for name, value in (("L", True), ("L", -1.0), ("R", "1"), ("theta", float("nan")), ("theta", 1e308)):
+        with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
+            examples.load("precision-grasp", **{name: value})
+    g = examples.load("precision-grasp")
+    for kw, name in ((dict(gain=-1.0), "gain"), (dict(lower=True), "lower"), (dict(upper="2"), "upper"),
+                     (dict(lower=2.0, upper=1.0), "lower, upper")):
+        with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
+            examples.with_variable_stiffness(g, **kw)

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ... import checks
 from ...errors import ModelError, ParameterError
 
 CONES = ("exact", "inner", "outer")
@@ -72,8 +73,24 @@ def _facets(k: int) -> np.ndarray:
 
 
 def constraints(contacts, n_f: int, cone="exact", facets=4) -> Constraints:
-    """The margins of every contact, in the components of f (robot on environment)."""
-    return _constraints(tuple(contacts), n_f, cone, facets)
+    """The margins of every contact, in the components of f (robot on environment).
+
+    Raises:
+        ParameterError: a cone not in ``CONES``, a facet count that is not an integer from 3 to
+            ``MAX_FACETS`` (for a pyramid), contacts that are not a list, a bad n_f.
+    """
+    if not isinstance(cone, str) or cone not in CONES:  # checked before the cache hashes it
+        raise ParameterError(f"cone must be one of {CONES}, got {cone!r}")
+    if cone != "exact" and (isinstance(facets, bool) or not isinstance(facets, (int, np.integer))
+                            or not 3 <= facets <= MAX_FACETS):
+        raise ParameterError(f"facets must be an integer from 3 to {MAX_FACETS} for a pyramid, got {facets!r}")
+    if isinstance(contacts, (str, bytes)) or not isinstance(contacts, (list, tuple)):
+        raise ParameterError(f"contacts: expected a list of contacts (HumanoidContact), got {type(contacts).__name__}")
+    n_f = checks.count(n_f, "n_f", least=0)
+    try:
+        return _constraints(tuple(contacts), n_f, cone, int(facets))
+    except TypeError:  # lru_cache hashes every contact: only frozen contacts are
+        raise ParameterError("contacts: expected immutable contacts (robots.humanoid.HumanoidContact)") from None
 
 
 @functools.lru_cache(maxsize=256)

@@ -12,6 +12,7 @@ import numpy as np
 
 from ...core.tolerance import FEASIBILITY_RTOL
 from ...errors import ModelError, ParameterError
+from .. import inputs
 from .barrier import BARRIER_EPS, barrier
 from .constraints import Constraints, constraints
 from .result import ForceResult, verify
@@ -34,6 +35,11 @@ def default_solver(cone: str, objective: str) -> str:
 
 def _check_set(fs):
     """A force set of consistent shapes and finite numbers (a NaN load is an input error)."""
+    if not isinstance(fs, ForceSet):
+        raise ParameterError(f"fs: expected a ForceSet (rigid_set, compliant_set, with_columns), "
+                             f"got {type(fs).__name__}")
+    for field in ("a", "B", "C", "d"):  # real numbers: a boolean or complex set is not converted
+        inputs.reals(getattr(fs, field), f"force set {fs.name!r}: {field}", finite=False)
     n, nz = fs.a.shape[0], fs.B.shape[1]
     shapes = {"a": (fs.a.shape, (n,)), "B": (fs.B.shape, (n, nz)), "C": (fs.C.shape, (fs.d.shape[0], nz)),
               "d": (fs.d.shape, (fs.C.shape[0],))}
@@ -91,9 +97,9 @@ def optimize(fs, contacts, objective: str = "margin", cone: str = "exact", facet
 
 def _optimize(fs, contacts, objective, cone, facets, solver, linear) -> ForceResult:
     """``optimize`` with one solver."""
-    if objective not in OBJECTIVES and linear is None:
+    if linear is None and (not isinstance(objective, str) or objective not in OBJECTIVES):
         raise ParameterError(f"objective must be one of {OBJECTIVES} (or pass linear=c), got {objective!r}")
-    if solver is not None and solver not in SOLVERS:
+    if solver is not None and (not isinstance(solver, str) or solver not in SOLVERS):
         raise ParameterError(f"unknown solver {solver!r}; solvers are {SOLVERS}")
     _check_set(fs)
     cons = constraints(contacts, fs.a.size, cone, facets)
@@ -110,7 +116,7 @@ def _optimize(fs, contacts, objective, cone, facets, solver, linear) -> ForceRes
         return verify(barrier(fs, cons, label, start=start), fs, cons)
     nz = fs.n_z
     if linear is not None:
-        c = np.asarray(linear, dtype=float)
+        c = inputs.reals(linear, "linear objective", finite=False)
         if c.shape != (nz,) or not np.all(np.isfinite(c)):
             raise ParameterError(f"linear objective: expected {nz} finite coefficients, got shape {c.shape}")
     scale = max(1.0, *(float(np.abs(v).max()) for v in (fs.a, fs.d, cons.h) if v.size))
