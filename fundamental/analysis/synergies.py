@@ -13,33 +13,68 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import checks
+from ..core.params import stiffness_matrix
 from ..core.tolerance import RANK_RTOL, TINY, numeric_rank
+from ..errors import ParameterError
+from . import inputs
+
+
+def _matrix(value, name: str, rows=None) -> np.ndarray:
+    return inputs.reals(value, name, shape=(rows, None))
+
+
+def _rtol(value) -> float:
+    return checks.real_scalar(value, "rtol", low=0.0, high=1.0, low_open=True, high_open=True)
 
 
 def adaptive_maps(R, E) -> tuple[np.ndarray, np.ndarray]:
-    """S_a and C_a of docs/theory/design.md."""
-    R, E = np.asarray(R, dtype=float), np.asarray(E, dtype=float)
+    """S_a and C_a of docs/theory/design.md.
+
+    Raises:
+        ParameterError: R not an (n_s, n_q) real matrix of full row rank (R E^-1 R^T would be
+            singular), E not an SPD n_q x n_q stiffness (a number or n_q values: a diagonal).
+    """
+    R = _matrix(R, "R")
+    E = stiffness_matrix(E, R.shape[1], "E")
+    if numeric_rank(R) < R.shape[0]:
+        raise ParameterError(f"R: the tendon routing must have full row rank (independent tendons), rank "
+                             f"{numeric_rank(R)} < {R.shape[0]}")
     Ei = np.linalg.inv(E)
     S_a = Ei @ R.T @ np.linalg.inv(R @ Ei @ R.T)
     return S_a, Ei - S_a @ R @ Ei
 
 
 def soft_compliance(K_q, S=None, K_sigma=None) -> np.ndarray:
-    """C_s = K_q^-1 + S K_sigma^-1 S^T (K_q^-1 alone without synergy stiffness)."""
+    """C_s = K_q^-1 + S K_sigma^-1 S^T (K_q^-1 alone without synergy stiffness).
+
+    Raises:
+        ParameterError: K_q not an SPD matrix, K_sigma not an SPD stiffness (a number, n_s values
+            or a matrix), S not an (n_q, n_s) real matrix.
+    """
+    K_q = inputs.reals(K_q, "K_q", ndim=2)
+    K_q = stiffness_matrix(K_q, K_q.shape[0], "K_q")
     C = np.linalg.inv(K_q)
     if S is not None and K_sigma is not None:
-        C = C + S @ np.linalg.inv(K_sigma) @ S.T
+        S = _matrix(S, "S", K_q.shape[0])
+        C = C + S @ np.linalg.inv(stiffness_matrix(K_sigma, S.shape[1], "K_sigma")) @ S.T
     return C
 
 
 def same_span(A, B, rtol=RANK_RTOL) -> bool:
     """Whether the columns of A and B span the same subspace (numerically)."""
+    A, rtol = _matrix(A, "A"), _rtol(rtol)
+    B = _matrix(B, "B", A.shape[0])
     r = numeric_rank(np.hstack([A, B]), rtol)
     return r == numeric_rank(A, rtol) == numeric_rank(B, rtol)
 
 
 def equivalence(J, S, C_s, S_a, C_a, rtol=RANK_RTOL) -> dict:
     """The conditions of docs/theory/design.md, and whether both hold."""
+    J = _matrix(J, "J")
+    n_q = J.shape[1]
+    S, S_a = _matrix(S, "S", n_q), _matrix(S_a, "S_a", n_q)
+    C_s, C_a = inputs.reals(C_s, "C_s", shape=(n_q, n_q)), inputs.reals(C_a, "C_a", shape=(n_q, n_q))
     spans = same_span(J @ S, J @ S_a, rtol)
     a, b = J @ C_s @ J.T, J @ C_a @ J.T
     compliances = np.linalg.norm(a - b) <= rtol * max(np.linalg.norm(b), np.linalg.norm(a), TINY) * 1e3

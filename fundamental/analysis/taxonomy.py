@@ -15,10 +15,14 @@ import itertools
 import sys
 from dataclasses import dataclass, field
 
+from .. import checks
 from ..core.expr import from_sympy
 from ..core.tolerance import RANK_RTOL
+from ..errors import ModelError
 from .tasks import SolutionSpace
 
+#: the most patterns a taxonomy may test (each a rank computation on the solution space)
+MAX_PATTERNS = 2**20
 LEVELS = {"object": ["w_e", "u"], "interface": ["f", "c_h", "c_o"], "hand": ["tau", "q", "q_r"],
           "synergy": ["eta", "sigma", "sigma_r"]}
 
@@ -82,11 +86,22 @@ def forbidden(pattern: dict, rows: list) -> bool:
 def taxonomy(system, params: dict, rtol: float = RANK_RTOL, progress: bool = False) -> Taxonomy:
     """The complete taxonomy of ``system`` at ``params``: every zero / non-zero pattern over the
     variables, level by level, pruned by the equations and tested with ``tasks``; ``progress``
-    prints a counter on stderr."""
+    prints a counter on stderr.
+
+    Raises:
+        ModelError: a system whose patterns may exceed ``MAX_PATTERNS`` (2 to the number of its
+            variables in ``LEVELS``, before pruning), or an argument ``tasks.SolutionSpace`` refuses.
+        ParameterError: a progress that is not a bool, or what ``SolutionSpace`` refuses.
+    """
+    progress = checks.flag(progress, "progress")
     space = SolutionSpace(system, params, rtol)
     present = set(system.variable_names)
     levels = {k: [v for v in vs if v in present] for k, vs in LEVELS.items()}
     levels = {k: vs for k, vs in levels.items() if vs}
+    n = sum(len(vs) for vs in levels.values())
+    if 2**n > MAX_PATTERNS:
+        raise ModelError(f"system: {n} variables make up to 2^{n} patterns, more than the {MAX_PATTERNS} a "
+                         f"taxonomy tests")
     rows = _injective_rows(system)
     tax = Taxonomy(levels)
     tax.pruned_patterns = []

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import checks
 from ..core import gerome
 from ..core.algebra import BlockEvaluator
 from ..core.dense import numeric_canonical_form
@@ -23,8 +24,11 @@ from ..core.maps import NumericForm
 from ..core.params import bind, random_params
 from ..core.tolerance import COMPARE_RTOL, block_errors
 from ..errors import ParameterError
+from . import inputs
 
 DEFAULT_TOL = COMPARE_RTOL
+#: the most random instances one comparison draws (each a dense solve and every method)
+MAX_INSTANCES = 100_000
 DEFAULT_SIZES = {6: {"n_c": 9, "n_q": 8, "n_s": 2}, 3: {"n_c": 4, "n_q": 4, "n_s": 2}}
 
 
@@ -116,12 +120,21 @@ def compare(cf, n: int, seed: int = 0, sizes: dict | None = None, tol: float = D
         The Report: worst error per block and method.
 
     Raises:
-        ParameterError: n below 1 or a tolerance that is not positive.
+        ParameterError: n not an integer from 1 to ``MAX_INSTANCES``, a seed that is not an
+            integer in [0, 2^63), a tolerance that is not positive, sizes that are not a dict,
+            extra methods that are not callables by name.
     """
-    if n < 1:
-        raise ParameterError(f"the number of random instances must be at least 1, got {n}")
-    if not tol > 0:
-        raise ParameterError(f"the tolerance must be positive, got {tol}")
+    n = checks.count(n, "n: the number of random instances (at least 1)", least=1, most=MAX_INSTANCES)
+    seed = inputs.seed(seed, "seed")
+    try:
+        tol = checks.positive(tol, "tol", high=1.0)
+    except ParameterError as e:
+        raise ParameterError(f"{e} (the tolerance must be positive, at most 1)") from None
+    if sizes is not None and not isinstance(sizes, dict):
+        raise ParameterError(f"sizes: expected a dict from size names to integers, got {type(sizes).__name__}")
+    if extra is not None and (not isinstance(extra, dict)
+                              or not all(isinstance(k, str) and callable(f) for k, f in extra.items())):
+        raise ParameterError("extra: expected a dict from method names to callables params -> NumericForm")
     system = cf.system
     sizes = {**default_sizes(system), **(sizes or {})}  # given sizes override the defaults
     rng = np.random.default_rng(seed)

@@ -294,10 +294,7 @@ class Grasp:
                 raise ParameterError(f"synergy matrix S: expected shape ({self.n_q}, n_s), got {S.shape}")
             self.synergies = S
         if self.tendon_routing is not None:
-            R = inputs.reals(self.tendon_routing, "tendon routing R", ndim=(0, 1, 2, 3))
-            if R.ndim != 2 or R.shape[1] != self.n_q or R.shape[0] < 1:
-                raise ParameterError(f"tendon routing R: expected shape (n_s, {self.n_q}), got {R.shape}")
-            self.tendon_routing = R
+            self.tendon_routing = self._routing()
         if self.synergy_stiffness is not None and self.synergies is None:
             raise ModelError("synergy stiffness given without a synergy matrix")
         if not isinstance(self.load, str) or self.load not in LOADS:
@@ -462,6 +459,12 @@ class Grasp:
         return Q, (U @ K.PLANAR if self.planar else U)
 
     # -- parameters -------------------------------------------------------------------
+    def _routing(self) -> np.ndarray:
+        R = inputs.reals(self.tendon_routing, "tendon routing R", ndim=(0, 1, 2, 3))
+        if R.ndim != 2 or R.shape[1] != self.n_q or R.shape[0] < 1:
+            raise ParameterError(f"tendon routing R: expected shape (n_s, {self.n_q}), got {R.shape}")
+        return R
+
     def _stiffness(self, value, n: int, what: str) -> np.ndarray:
         return stiffness_matrix(value, n, f"{self.name}: {what}")
 
@@ -473,7 +476,7 @@ class Grasp:
              "K_c": scipy.linalg.block_diag(*[self._stiffness(ct.stiffness, B.shape[1], f"contact {i} stiffness")
                                              for i, (ct, B) in enumerate(zip(self.contacts, self.B, strict=True))])}
         if self.tendon_routing is not None:
-            p["R"] = self.tendon_routing
+            p["R"] = self._routing()  # checked again: a field may have been set since
             p["E"] = self._stiffness(self.joint_springs, self.n_q, "joint springs E")
         if self.joint_stiffness is not None:
             p["K_q"] = self._stiffness(self.joint_stiffness, self.n_q, "joint stiffness")

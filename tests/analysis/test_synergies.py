@@ -58,3 +58,30 @@ def test_adaptive_bad_input():
     adaptive.tendon_routing = np.ones((1, 5))
     with pytest.raises(F.ParameterError, match=r"tendon routing R: expected shape \(n_s, 6\)"):
         adaptive.parameters()
+
+
+def test_adaptive_and_soft_maps_refuse_hostile_matrices_by_name():
+    """A singular E or R E^-1 R^T was a raw LinAlgError; booleans and text were converted."""
+    from fundamental.analysis import synergies as SY
+
+    R, E = np.ones((1, 3)), np.eye(3)
+    S_a, C_a = SY.adaptive_maps(R, E)
+    assert np.allclose(R @ S_a, 1.0) and np.allclose(C_a @ R.T, 0.0, atol=1e-12)  # R S_a = I, C_a R^T = 0
+    for value, name in (([[True, 1.0, 1.0]], "R"), ("R", "R"), (np.ones(3), "R"), (np.ones((2, 3)), "R"),
+                        ([[1.0, np.nan, 1.0]], "R")):
+        with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
+            SY.adaptive_maps(value, E)
+    for value in (np.zeros((3, 3)), -np.eye(3), np.eye(2), "E", True, np.eye(3) + np.eye(3, k=1)):
+        with pytest.raises(F.ParameterError, match=r"^E\b"):
+            SY.adaptive_maps(R, value)
+    assert np.allclose(SY.soft_compliance(2 * np.eye(3)), np.eye(3) / 2)
+    for kw, name in ((dict(K_q=np.zeros((3, 3))), "K_q"), (dict(K_q=2.0), "K_q"), (dict(S=np.ones((2, 1))), "S"),
+                     (dict(K_sigma=-1.0), "K_sigma"), (dict(S=[[True]] * 3), "S")):
+        args = {"K_q": np.eye(3), "S": np.ones((3, 1)), "K_sigma": 1.0} | kw
+        with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
+            SY.soft_compliance(**args)
+    for kw, name in ((dict(A="A"), "A"), (dict(B=np.ones((2, 1))), "B"), (dict(rtol=0.0), "rtol"),
+                     (dict(rtol=True), "rtol")):
+        args = {"A": np.ones((3, 1)), "B": np.ones((3, 1))} | kw
+        with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
+            SY.same_span(**args)
