@@ -15,9 +15,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .. import checks
 from ..analysis import forces
 from ..analysis.forces import optimize, unit
 from ..core.tolerance import null_basis, numeric_rank
+from ..errors import ConvergenceError, ParameterError
 from ..robots.humanoid import Humanoid
 
 G0 = 9.81
@@ -84,6 +86,10 @@ def push(robot: Humanoid, mus=(0.1, 0.2, 0.3, 0.5, 0.8), cone="exact", facets=4,
     otherwise slipping does. Multipliers are not used for this: at an unloaded corner the cone's apex
     makes them ambiguous, and a sole that is not exactly flat couples the two limits weakly.
     """
+    mus = _frictions(mus, "mus")
+    sets = _choices(sets, "sets", ("rigid", "compliant"))
+    cone = checks.choice(cone, "cone", forces.CONES)
+    rtol = checks.real_scalar(rtol, "rtol", low=0.0, high=1.0, low_open=True, high_open=True)
     out = []
     for mu in mus:
         stance = push_stance(robot, mu, feet=feet, extra=extra)
@@ -99,11 +105,42 @@ def push(robot: Humanoid, mus=(0.1, 0.2, 0.3, 0.5, 0.8), cone="exact", facets=4,
     return out
 
 
+#: the most friction values one study sweeps (each a handful of conic solves)
+MAX_FRICTIONS = 1000
+#: the largest friction coefficient taken (a cone this wide is a half-space to 1e-6 rad)
+MAX_MU = 1e6
+#: bisections on the inclination: 60 halve 85 degrees to below 1e-16 degree
+MAX_BISECTIONS = 60
+#: the finest inclination tolerance: the conic solver decides feasibility to about 1e-8, and
+#: closer to the limit it reports no progress instead of a verdict
+MIN_TOL_DEG = 1e-6
+
+
+def _friction(value, name: str) -> float:
+    return checks.positive(value, name, high=MAX_MU)
+
+
+def _frictions(values, name: str) -> list:
+    if isinstance(values, (str, bytes)) or not isinstance(values, (list, tuple, np.ndarray)):
+        raise ParameterError(f"{name}: expected a list of friction coefficients, got {type(values).__name__}")
+    checks.count(len(values), f"{name}: the number of friction coefficients", least=1, most=MAX_FRICTIONS)
+    return [_friction(v, f"{name}[{k}]") for k, v in enumerate(values)]
+
+
+def _choices(values, name: str, known) -> list:
+    if isinstance(values, str) or not isinstance(values, (list, tuple)) or not values:
+        raise ParameterError(f"{name}: expected a non-empty list from {list(known)}, got {values!r}")
+    return [checks.choice(v, name, known) for v in values]
+
+
 # -- slope --------------------------------------------------------------------------------------
 def gravity_wrench(stance, theta: float, recentre=True, heading=0.0) -> np.ndarray:
     """The gravity wrench on the base (base frame) on a slope of inclination theta, facing
     uphill along ``heading`` (rad, about z); with ``recentre`` the CoM is moved along gravity
     over the centre of the support, as a robot that leans into the slope would do."""
+    theta = checks.real_scalar(theta, "theta", low=-np.pi / 2, high=np.pi / 2)
+    heading = checks.real_scalar(heading, "heading", low=-2 * np.pi, high=2 * np.pi)
+    recentre = checks.flag(recentre, "recentre")
     robot = stance.robot
     up = np.array([np.cos(heading), np.sin(heading), 0.0])
     g = G0 * (-np.sin(theta) * up - np.array([0, 0, np.cos(theta)]))
@@ -121,7 +158,7 @@ def stands(stance, contacts, theta, cone="exact", facets=4, recentre=True) -> bo
     fs = forces.rigid_set(stance, gravity_wrench(stance, theta, recentre))
     res = optimize(fs, contacts, "min_norm", cone, facets)
     if res.status not in ("optimal", "infeasible"):
-        raise RuntimeError(f"slope at {np.degrees(theta):.3f} deg: solver {res.solver} returned {res.status}")
+        raise ConvergenceError(f"slope at {np.degrees(theta):.3f} deg: solver {res.solver} returned {res.status}")
     return res.ok
 
 
@@ -133,21 +170,34 @@ def slope_stance(robot: Humanoid, feet="corners"):
 def steepest_slope(stance, mu_left: float, mu_right: float | None = None, cone="exact", facets=4,
                    recentre=True, tol_deg=1e-3) -> float:
     """The steepest inclination (degrees) at which some contact force balances gravity, by
-    bisection on the inclination (feasibility is monotone in it for a convex stance)."""
+    bisection on the inclination (feasibility is monotone in it for a convex stance), to
+    ``tol_deg`` (from ``MIN_TOL_DEG`` to 85).
+
+    Raises:
+        ParameterError: a friction that is not a positive real, an unknown cone, a tol_deg out
+            of range.
+        ConvergenceError: the solver gives no verdict at some inclination.
+    """
+    mu_left = _friction(mu_left, "mu_left")
+    mu_right = mu_left if mu_right is None else _friction(mu_right, "mu_right")
+    cone = checks.choice(cone, "cone", forces.CONES)
+    tol_deg = checks.real_scalar(tol_deg, "tol_deg", low=MIN_TOL_DEG, high=85.0)
     left = stance.robot.info["feet"][0]
-    mu_right = mu_left if mu_right is None else mu_right
     contacts = [replace(c, mu=mu_left if c.frame == left else mu_right) for c in stance.contacts]
     lo, hi = 0.0, np.radians(85.0)
     if not stands(stance, contacts, lo, cone, facets, recentre):
         return 0.0
-    while np.degrees(hi - lo) > tol_deg:
+    for _ in range(MAX_BISECTIONS):  # bounded: a tol_deg below float spacing would never be met
         mid = 0.5 * (lo + hi)
+        if not np.degrees(hi - lo) > tol_deg or not lo < mid < hi:
+            break
         lo, hi = (mid, hi) if stands(stance, contacts, mid, cone, facets, recentre) else (lo, mid)
     return float(np.degrees(lo))
 
 
 def slope_grid(stance, mus_left, mus_right, **kw) -> np.ndarray:
     """Steepest slope (degrees) for each (left, right) foot friction pair."""
+    mus_left, mus_right = _frictions(mus_left, "mus_left"), _frictions(mus_right, "mus_right")
     return np.array([[steepest_slope(stance, a, b, **kw) for b in mus_right] for a in mus_left])
 
 

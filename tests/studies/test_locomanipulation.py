@@ -5,6 +5,7 @@ from functools import lru_cache
 import numpy as np
 import pytest
 
+import fundamental as F
 from fundamental.cli import main
 from fundamental.robots.humanoid import Humanoid
 from fundamental.studies import locomanipulation as lm
@@ -126,3 +127,35 @@ def test_humanoid_cli(tmp_path, capsys):
     assert "unknown ['wings']" in capsys.readouterr().err
     assert main(["humanoid", "push", "--mu", "0.2,-1"]) == 2
     assert "--mu: friction coefficients lie in (0, 10]" in capsys.readouterr().err
+
+
+HOSTILE_MU = [float("nan"), float("inf"), True, 1 + 2j, "0.5", None, [], -1.0, 0.0, 1e308]
+
+
+def test_slope_and_push_arguments_are_refused_by_name_before_any_solve():
+    """Frictions are positive reals, tol_deg at least MIN_TOL_DEG (1e-300 looped for ever, then
+    drove the solver past its accuracy), choices are names; all refused before a solver runs."""
+    st = feet_stance()
+    for value in HOSTILE_MU:
+        with pytest.raises(F.ParameterError, match=r"^mu_left\b"):
+            lm.steepest_slope(st, value)
+        if value is not None:  # None: the right foot's friction is the left one's
+            with pytest.raises(F.ParameterError, match=r"^mu_right\b"):
+                lm.steepest_slope(st, 0.5, value)
+        with pytest.raises(F.ParameterError, match=r"^mus\[0\]"):
+            lm.push(talos(), mus=(value,))
+    for value in (0.0, 1e-300, -1.0, float("nan"), True, "1e-3", 100.0):
+        with pytest.raises(F.ParameterError, match=r"^tol_deg\b"):
+            lm.steepest_slope(st, 0.5, tol_deg=value)
+    for kw, name in ((dict(mus=()), "mus"), (dict(mus=0.5), "mus"), (dict(mus=[0.5] * 1001), "mus"),
+                     (dict(sets="rigid"), "sets"), (dict(sets=("soft",)), "sets"), (dict(cone="round"), "cone"),
+                     (dict(rtol=0.0), "rtol"), (dict(rtol=True), "rtol")):
+        with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
+            lm.push(talos(), **kw)
+    for kw, name in ((dict(theta=float("nan")), "theta"), (dict(theta=2.0), "theta"), (dict(theta=True), "theta"),
+                     (dict(theta=0.1, heading="x"), "heading"), (dict(theta=0.1, recentre=1), "recentre")):
+        with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
+            lm.gravity_wrench(st, **kw)
+    with pytest.raises(F.ParameterError, match=r"^mus_left\b"):
+        lm.slope_grid(st, "0.2", (0.2,))
+
