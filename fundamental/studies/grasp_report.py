@@ -6,7 +6,6 @@ controllable internal forces."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -14,8 +13,9 @@ from .. import figures, files
 from ..analysis.verification import errors
 from ..canonical import canonical_form, numeric_canonical_form
 from ..core.tolerance import numeric_rank as rank  # scale-aware: singular values above 1e-9 of the largest
-from ..errors import ModelError
+from ..errors import ModelError, ParameterError
 from ..printing import definition_lines, map_lines
+from ..robots.hands import Grasp
 from . import examples
 
 
@@ -46,6 +46,10 @@ class Analysis:
 
 def analyse(grasp, label: str = "") -> Analysis:
     """Parameters, canonical form, its numbers and their worst error against the dense solve."""
+    if not isinstance(grasp, Grasp):
+        raise ParameterError(f"grasp: expected a Grasp, got {type(grasp).__name__}")
+    if not isinstance(label, str):
+        raise ParameterError(f"label: expected text, got {type(label).__name__} {label!r}")
     params = grasp.parameters()
     system = grasp.system()
     cf = canonical_form(system)
@@ -96,12 +100,13 @@ def summary(analyses: list) -> str:
 def run_example(name: str, out_dir=None) -> str:
     """The whole pipeline for a named example; writes report.md and a figure into ``out_dir``
     (only if given) and returns the summary text."""
+    if not isinstance(name, str) or name not in examples.EXAMPLES:
+        raise ModelError(f"unknown example {name!r}; examples are {sorted(examples.EXAMPLES)}")
+    out = None if out_dir is None else files.folder(out_dir, "out_dir")  # checked before the work
     variants = examples.VARIANTS.get(name, {"": {}})
     analyses = [analyse(examples.load(name, **kwargs), label or name) for label, kwargs in variants.items()]
     text = summary(analyses)
-    if out_dir is not None:
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+    if out is not None:
         images = []
         for a in analyses:
             fname = f"{name}-{a.label.replace(' ', '-')}.png"
@@ -116,8 +121,10 @@ def symbolic_example(name: str, progress=None):
     ``text``, ``latex``, ``latex_document`` and ``markdown`` print its parameters and named
     blocks in the example's own symbols. ``progress`` (a callable taking a line) hears each step.
     """
+    if progress is not None and not callable(progress):
+        raise ParameterError(f"progress: expected a callable taking a line, got {type(progress).__name__}")
     say = progress or (lambda line: None)
-    if name not in examples.SYMBOLIC:
+    if not isinstance(name, str) or name not in examples.SYMBOLIC:
         raise ModelError(f"example {name!r} has no symbolic model; those with one: {sorted(examples.SYMBOLIC)}")
     system, params, _ = examples.SYMBOLIC[name]()
     say(f"{name}: GEROME-B on {system.title}")
@@ -134,7 +141,6 @@ SYMBOLIC_FILES = ("closed-forms.tex", "closed-forms-fragment.tex", "closed-forms
 def write_symbolic(form, out_dir, command: str) -> list:
     r"""Write the closed forms into ``out_dir``: a complete LaTeX document, the ``align*``
     fragment to ``\input`` in a paper, and Markdown. Returns the paths."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = files.folder(out_dir, "out_dir")
     texts = (form.latex_document(command), form.latex(), form.markdown())
     return [files.write(out / f, t) for f, t in zip(SYMBOLIC_FILES, texts, strict=True)]

@@ -20,9 +20,7 @@ DEFAULT_MUS = (0.1, 0.15, 0.2, 0.3, 0.5, 0.8)
 def _out(out) -> Path | None:
     if out is None:
         return None
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+    return files.folder(out, "out")
 
 
 # -- push ---------------------------------------------------------------------------------------

@@ -141,3 +141,27 @@ def test_examples_refuse_unknown_names_and_keywords():
                      (dict(lower=2.0, upper=1.0), "lower, upper")):
         with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
             examples.with_variable_stiffness(g, **kw)
+
+
+def test_reports_refuse_unknown_examples_and_unsafe_folders(tmp_path):
+    """An unknown example is refused before any analysis; a report folder that is a symbolic link
+    or a file is refused by the one writer's folder check, not written through."""
+    import fundamental as F
+    from fundamental.studies.grasp_report import symbolic_example
+
+    for name in ("grip", None, 3):
+        with pytest.raises(F.ModelError, match=r"unknown example"):
+            run_example(name)
+    (tmp_path / "file").write_text("x")
+    (tmp_path / "link").symlink_to(tmp_path / "elsewhere")
+    for target, pattern in ((tmp_path / "file", "is a file"), (tmp_path / "link", "symbolic link")):
+        with pytest.raises(F.FundamentalError, match=rf"^out_dir .*{pattern}"):
+            run_example("precision-grasp", target)
+    assert not (tmp_path / "elsewhere").exists()
+    for value in ("grasp", None):
+        with pytest.raises(F.ParameterError, match=r"^grasp: expected a Grasp"):
+            analyse(value)
+    with pytest.raises(F.ParameterError, match=r"^label\b"):
+        analyse(examples.load("precision-grasp"), label=3)
+    with pytest.raises(F.ParameterError, match=r"^progress\b"):
+        symbolic_example("precision-grasp", progress="yes")
