@@ -8,16 +8,25 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import figures
-from ..errors import ParameterError
+from .. import checks, figures
+from ..analysis.inputs import MAX_LENGTH, reals
+from ..analysis.inputs import seed as checked_seed
+from ..errors import ModelError, ParameterError
 from ..manifold import EquilibriumEquations, plan, regulate, solve, trace
-from ..robots.hands import rot_z
+from ..robots.hands import LOADS, rot_z
 from . import examples
+
+#: the longest an OMPL plan may search (seconds)
+MAX_TIME_LIMIT = 3600.0
 
 
 def grasp_for(name: str, synergies: bool = False, vsa: bool = False, load: str = "object"):
     """An example grasp for the manifold: its two-synergy variant, variable stiffness joints, the
     frame its reference load is fixed in."""
+    if not isinstance(name, str) or name not in examples.VARIANTS:
+        raise ModelError(f"unknown example {name!r} for the manifold; examples are {sorted(examples.VARIANTS)}")
+    synergies, vsa = checks.flag(synergies, "synergies"), checks.flag(vsa, "vsa")
+    load = checks.choice(load, "load", LOADS)
     kwargs = {"synergies": examples.VARIANTS[name]["two synergies"]["synergies"]} if synergies else {}
     grasp = examples.load(name, **kwargs)
     grasp.load = load
@@ -89,8 +98,9 @@ def regulation_report(eqs: EquilibriumEquations, target, kind: str, entries, dir
 
 def goal_pose(eqs: EquilibriumEquations, rotate: float, move) -> np.ndarray:
     """The object's reference pose turned by ``rotate`` (about z) and moved by ``move`` (palm frame)."""
-    move = np.asarray(move, dtype=float).ravel()
-    if move.size != (2 if eqs.planar else 3):
+    rotate = checks.real_scalar(rotate, "rotate", low=-2 * np.pi, high=2 * np.pi)
+    move = reals(move, "--move", ndim=1)
+    if move.size != (2 if eqs.planar else 3) or np.abs(move).max() > MAX_LENGTH:
         raise ParameterError(f"--move: {2 if eqs.planar else 3} values (palm frame), got {move.size}")
     g = eqs.pose_ref.copy()
     g[:3, :3] = rot_z(rotate) @ g[:3, :3]
@@ -101,6 +111,8 @@ def goal_pose(eqs: EquilibriumEquations, rotate: float, move) -> np.ndarray:
 def plan_report(eqs: EquilibriumEquations, goal: np.ndarray, friction, seed: int, time_limit: float,
                 out: Path | None) -> str:
     """An OMPL plan to the goal pose: its states, residuals and friction margins."""
+    seed = checked_seed(seed, "seed")
+    time_limit = checks.positive(time_limit, "time_limit", high=MAX_TIME_LIMIT)
     res = plan(eqs, goal, friction=friction, seed=seed, time_limit=time_limit)
     lines = [f"{eqs.grasp.name}: planned motion of the object to u = {_vec(eqs.twist(eqs.pose_ref, goal))} "
              f"(body twist from the reference)",

@@ -165,3 +165,18 @@ def test_reports_refuse_unknown_examples_and_unsafe_folders(tmp_path):
         analyse(examples.load("precision-grasp"), label=3)
     with pytest.raises(F.ParameterError, match=r"^progress\b"):
         symbolic_example("precision-grasp", progress="yes")
+
+
+def test_the_manifold_example_is_refused_by_name():
+    """An unknown example was a KeyError; flags and the load frame are checked."""
+    import fundamental as F
+    from fundamental.studies.manifold_report import grasp_for
+
+    for kw, error, pattern in ((dict(name="grip"), F.ModelError, "^unknown example 'grip'"),
+                               (dict(name=None), F.ModelError, "^unknown example"),
+                               (dict(synergies=1), F.ParameterError, "^synergies"),
+                               (dict(vsa="yes"), F.ParameterError, "^vsa"),
+                               (dict(load="sky"), F.ParameterError, r"^load: unknown 'sky'")):
+        with pytest.raises(error, match=pattern):
+            grasp_for(**({"name": "precision-grasp"} | kw))
+    assert grasp_for("precision-grasp", load="world").load == "world"
