@@ -24,12 +24,14 @@ against finite differences on the configuration manifold.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import checks
 from ..analysis import inputs
 from ..analysis.forces import reference_forces
 from ..analysis.forces.constraints import unit
@@ -111,8 +113,8 @@ class HumanoidContact:
         # sequences as tuples, so that a contact given lists still hashes (contacts are checked once)
         for name in ("offset", "normal", "half_size"):
             v = getattr(self, name)
-            if isinstance(v, (list, np.ndarray)):
-                object.__setattr__(self, name, tuple(np.ravel(v).tolist()))
+            if isinstance(v, (list, np.ndarray)):  # as given: a boolean stays one, for check() to refuse
+                object.__setattr__(self, name, _tuples(v.tolist() if isinstance(v, np.ndarray) else v))
 
     def check(self):
         """Validate every field; raise ModelError / ParameterError naming the contact and field."""
@@ -147,6 +149,19 @@ class HumanoidContact:
             half = inputs.reals(self.half_size, f"{where}: half_size", finite=False)
             if half.shape != (2,) or not np.all(np.isfinite(half)) or not np.all(half > 0):
                 raise ParameterError(f"{where}: half_size must be two positive lengths, got {self.half_size}")
+
+
+def _tuples(v):
+    """Nested lists as nested tuples, entries untouched (hashable, and nothing converted)."""
+    return tuple(_tuples(x) for x in v) if isinstance(v, (list, tuple)) else v
+
+
+def _readable(path, what: str):
+    """A URDF or SRDF path to read: a readable file (ModelError, as a file that does not parse)."""
+    try:
+        return checks.reading_file(path, what)
+    except ParameterError as e:
+        raise ModelError(f"{e} (the robot does not load)") from None
 
 
 def _real(value, what: str, finite: bool = True) -> float:
@@ -186,11 +201,14 @@ class Humanoid(FrameLookup):
         self.pin = pin
         self.info = {}
         if urdf is None:
-            if robot not in HUMANOIDS:
+            if not isinstance(robot, str) or robot not in HUMANOIDS:
                 raise ModelError(f"unknown humanoid {robot!r}; known: {sorted(HUMANOIDS)} (or pass urdf=)")
             self.info = HUMANOIDS[robot]
             urdf, srdf = example_robot_path(self.info["urdf"]), example_robot_path(self.info["srdf"])
             posture = self.info["posture"] if posture is None else posture
+        else:
+            urdf = _readable(urdf, "urdf")
+            srdf = None if srdf is None else _readable(srdf, "srdf")
         self.urdf_path = urdf
         try:
             self.model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
@@ -267,10 +285,21 @@ class Humanoid(FrameLookup):
                              f"values for this robot, got {p.size}")
 
     # -- standard contact sets ------------------------------------------------------------------
+    def _documented(self, what: str, kw: dict, fixed=()):
+        """Refuse a standard contact set this robot does not document, and keywords a
+        HumanoidContact does not take (or that the set fixes), by name."""
+        if not self.info:
+            raise ModelError(f"{what}(): this robot has no documented {what} frames; build HumanoidContact()s by hand")
+        known = [f.name for f in dataclasses.fields(HumanoidContact) if f.name not in ("frame", *fixed)]
+        for key in kw:
+            checks.choice(key, f"{what}(): keyword", known)
+
     def feet(self, model="corners", **kw) -> list:
         """Both soles: 4 corner points each, or one 6-D surface contact each."""
-        if not self.info:
-            raise ModelError("feet(): this robot has no documented sole frames; build HumanoidContact()s by hand")
+        if model not in ("corners", "surface"):
+            raise ModelError(f"feet model must be 'corners' or 'surface', got {model!r}")
+        self._documented("feet", kw, ("kind", "half_size", "offset", "name") if model == "corners" else
+                         ("kind", "half_size"))
         if model == "corners":
             return [c for f in self.info["feet"] for c in foot_corners(f, self.info["foot"], **kw)]
         if model == "surface":
@@ -280,14 +309,17 @@ class Humanoid(FrameLookup):
 
     def hands(self, normal=(-1.0, 0.0, 0.0), kind="point", **kw) -> list:
         """Both grippers as point (or soft-finger) contacts; by default pushing forward (+x)."""
+        self._documented("hands", kw, ("kind", "normal"))
         return [HumanoidContact(f, kind, normal=normal, **kw) for f in self.info["hands"]]
 
     def knees(self, normal=(-1.0, 0.0, 0.0), **kw) -> list:
         """Both knees (the knee joints' origins) against a support in front of them."""
+        self._documented("knees", kw, ("kind", "normal", "name"))
         return [HumanoidContact(f, "point", normal=normal, name=f"knee {f}", **kw) for f in self.info["knees"]]
 
     def torso(self, offset=(-0.15, 0.0, 0.1), normal=(1.0, 0.0, 0.0), **kw) -> HumanoidContact:
         """The torso's back against a wall behind it."""
+        self._documented("torso", kw, ("kind", "offset", "normal", "name"))
         return HumanoidContact(self.info["torso"], "point", offset=offset, normal=normal, name="torso (back)", **kw)
 
     CONTACT_SETS = ("feet", "soles", "hands", "knees", "torso")
@@ -296,7 +328,9 @@ class Humanoid(FrameLookup):
         """Named standard contacts: feet (sole corners), soles (6-D), hands, knees, torso."""
         make = {"feet": lambda: self.feet("corners"), "soles": lambda: self.feet("surface"),
                 "hands": self.hands, "knees": self.knees, "torso": lambda: [self.torso()]}
-        unknown = [n for n in names if n not in make]
+        if isinstance(names, str) or not isinstance(names, (list, tuple)):
+            raise ModelError(f"contacts: expected a list of names from {list(self.CONTACT_SETS)}, got {names!r}")
+        unknown = [n for n in names if not isinstance(n, str) or n not in make]
         if unknown or not names:
             raise ModelError(f"contacts: unknown {unknown or 'empty set'}; choose from {list(self.CONTACT_SETS)}")
         return [c for n in names for c in make[n]()]

@@ -176,3 +176,29 @@ def test_a_failed_stance_leaves_the_robot_as_it_was():
     assert len(h._contact_frames) == frames
     after = h.stance(h.feet() + h.hands())
     assert np.array_equal(after.dF, before.dF) and np.array_equal(after.f0, before.f0)
+
+
+def test_humanoids_refuse_unknown_robots_files_contact_sets_and_keywords_by_name(tmp_path):
+    """An unhashable robot name, a missing file, a contact set given as text, an unknown keyword
+    of a standard contact set: each a FundamentalError naming it, not a TypeError or KeyError."""
+    for robot in ("asimo", ["talos"], 3):
+        with pytest.raises(F.ModelError, match=r"^unknown humanoid .*; known: \['talos'"):
+            Humanoid(robot)
+    for kw, pattern in ((dict(urdf="/nonexistent.urdf"), r"^urdf /nonexistent.urdf: .*does not load"),
+                        (dict(urdf=tmp_path), r"^urdf .*: is a folder"), (dict(urdf=3), r"^urdf: expected a path")):
+        with pytest.raises(F.ModelError, match=pattern):
+            Humanoid(**kw)
+    h = talos()
+    for names in ("feet", None, [["feet"]], [3], [], ["wings"]):
+        with pytest.raises(F.ModelError, match=r"^contacts: "):
+            h.contact_set(names)
+    for call, name in ((lambda: h.feet(mu=0.5, grip=1), "feet"), (lambda: h.feet("corners", offset=(0, 0, 0)), "feet"),
+                       (lambda: h.hands(kind_="point"), "hands"), (lambda: h.knees(normal_=(1, 0, 0)), "knees"),
+                       (lambda: h.torso(size=1), "torso")):
+        with pytest.raises(F.ParameterError, match=rf"^{name}\(\): keyword: unknown"):
+            call()
+    with pytest.raises(F.ModelError, match=r"^feet model must be"):
+        h.feet("toes")
+    for value in ([True, 0.0, 1.0], [1 + 2j, 0, 1], ["0", 0, 1]):
+        with pytest.raises(F.ParameterError, match=r"normal"):
+            h.stance([Contact(h.info["feet"][0], normal=value)])
