@@ -14,6 +14,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
+from ..analysis.inputs import reals
+from ..errors import ParameterError
+
 
 def hat3(w) -> np.ndarray:
     """The skew matrix of w: its product with x is the cross product w x x."""
@@ -35,12 +38,13 @@ def exp_twist(xi, theta: float = 1.0) -> np.ndarray:
 
 
 def pose(R=None, p=None) -> np.ndarray:
-    """The homogeneous matrix of rotation R and translation p."""
+    """The homogeneous matrix of rotation R (3 x 3) and translation p (3), as given (not checked
+    a rotation: ``robots.hands.frame_rotation`` checks the user's frames)."""
     g = np.eye(4)
     if R is not None:
-        g[:3, :3] = R
+        g[:3, :3] = reals(R, "R", shape=(3, 3))
     if p is not None:
-        g[:3, 3] = p
+        g[:3, 3] = reals(p, "p", shape=(3,))
     return g
 
 
@@ -78,17 +82,29 @@ def coad(w) -> np.ndarray:
     return out
 
 
+def _unit(v, name: str) -> np.ndarray:
+    """A direction (3 finite reals, not zero) as a unit vector."""
+    v = reals(v, name, shape=(3,))
+    norm = np.linalg.norm(v)
+    if not 0 < norm < np.inf:
+        raise ParameterError(f"{name}: a direction is a finite non-zero 3-vector, got {v.tolist()}")
+    return v / norm
+
+
 def revolute(axis, point) -> np.ndarray:
-    """The unit twist of a revolute joint about ``axis`` through ``point`` (palm frame)."""
-    w = np.asarray(axis, dtype=float)
-    w = w / np.linalg.norm(w)
-    return np.concatenate([-np.cross(w, np.asarray(point, dtype=float)), w])
+    """The unit twist of a revolute joint about ``axis`` through ``point`` (palm frame).
+
+    Raises:
+        ParameterError: an axis that is not a finite non-zero 3-vector, a point that is not 3
+            finite reals.
+    """
+    w = _unit(axis, "axis")
+    return np.concatenate([-np.cross(w, reals(point, "point", shape=(3,))), w])
 
 
 def prismatic(axis) -> np.ndarray:
-    """The unit twist of a prismatic joint along ``axis``."""
-    v = np.asarray(axis, dtype=float)
-    return np.concatenate([v / np.linalg.norm(v), np.zeros(3)])
+    """The unit twist of a prismatic joint along ``axis`` (a finite non-zero 3-vector)."""
+    return np.concatenate([_unit(axis, "axis"), np.zeros(3)])
 
 
 def spatial_jacobian(screws: list, q) -> tuple[np.ndarray, np.ndarray]:
@@ -114,8 +130,8 @@ def jacobian_derivative_transpose(columns: np.ndarray, wrench: np.ndarray) -> np
 
 def frame_with_z(n) -> np.ndarray:
     """A rotation whose z axis is the unit vector along n (x completes it deterministically): a
-    contact frame from its normal."""
-    z = np.asarray(n, dtype=float) / np.linalg.norm(n)
+    contact frame from its normal (a finite non-zero 3-vector)."""
+    z = _unit(n, "n")
     helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     x = np.cross(helper, z)
     x /= np.linalg.norm(x)

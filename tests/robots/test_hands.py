@@ -259,3 +259,16 @@ def test_grasp_queries_refuse_hostile_postures_and_twists():
             g.squeeze(value)
     with pytest.raises(F.ModelError, match=r"^contact model \[1\] is not one of"):
         Grasp(**(AT | {"contacts": [Contact("a", 0, (0.0, 0.0, 0.0), model=[1])]}))
+
+
+def test_screws_and_frames_refuse_degenerate_directions():
+    """A zero axis or normal gave a NaN screw or frame (a division by its zero norm); now refused."""
+    assert np.allclose(kinematics.revolute([0, 0, 2.0], [1.0, 0, 0]), [0, -1, 0, 0, 0, 1])  # -w x p, w
+    for value in ([0.0, 0.0, 0.0], [True, 0.0, 1.0], "z", [0.0, 0.0, np.nan], [0.0, 1.0], None):
+        for call in (lambda v: kinematics.revolute(v, [0.0, 0.0, 0.0]), kinematics.prismatic):
+            with pytest.raises(F.ParameterError, match=r"^axis\b"):
+                call(value)
+        with pytest.raises(F.ParameterError, match=r"^n\b"):
+            kinematics.frame_with_z(value)
+    with pytest.raises(F.ParameterError, match=r"^point\b"):
+        kinematics.revolute([0, 0, 1.0], [0.0, True, 0.0])
