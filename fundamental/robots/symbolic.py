@@ -18,7 +18,9 @@ import xml.etree.ElementTree as ET
 import casadi as ca
 import numpy as np
 
-from ..errors import ModelError
+from .. import checks
+from ..errors import FundamentalError, ModelError
+from .urdf import MAX_URDF_BYTES
 
 
 def hat(w):
@@ -99,7 +101,12 @@ def readable_urdf(path) -> tuple[str, list]:
     """The URDF's XML with the defaults of the URDF specification written out where adam needs
     them (an ``<origin>`` on every ``<inertial>`` and ``<joint>``, an ``<axis>`` on every moving
     joint) and without ``<transmission>`` elements (actuators, not kinematics); and the elements
-    that were filled in. A joint whose parent or child link does not exist is refused by name."""
+    that were filled in. A joint whose parent or child link does not exist is refused by name,
+    and so is a path that is not a readable regular file (a FIFO would block the parser)."""
+    try:
+        path = checks.reading_file(path, "urdf", max_bytes=MAX_URDF_BYTES)
+    except FundamentalError as e:
+        raise ModelError(f"{e} (the URDF is not readable)") from None
     try:
         root = ET.parse(str(path)).getroot()
     except (ET.ParseError, OSError) as e:
@@ -147,12 +154,15 @@ class UrdfKinematics:
     def pose(self, frame: str, H, s):
         """The 4 x 4 pose of URDF link ``frame`` in the root's frame (ModelError, with the
         closest names, for a link the URDF lacks)."""
+        if not isinstance(frame, str) or not frame:
+            raise ModelError(f"no link {frame!r} in this URDF for the CasADi kinematics; known: {self.link_names()}")
         if frame not in self._fk:
             try:
                 self._fk[frame] = self.kd.forward_kinematics_fun(frame)
             except Exception:
                 close = difflib.get_close_matches(frame, self.link_names(), n=4)
-                raise ModelError(f"no link {frame!r} in this URDF for the CasADi kinematics; closest: {close}") from None
+                raise ModelError(f"no link {frame!r} in this URDF for the CasADi kinematics; closest: {close}; "
+                                 f"known: {self.link_names()}") from None
         return self._fk[frame](H, s)
 
     def link_names(self) -> list:

@@ -2,6 +2,8 @@
 screws) on random postures, and their preload and geometric terms against central finite
 differences of J^T f_0 (+ gravity) on the configuration manifold."""
 
+import os
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -123,6 +125,11 @@ def test_unknown_frame_and_unreadable_urdf_are_named(tmp_path):
     bad.write_text("<robot name='r'><link name='a'>")
     with pytest.raises(ModelError, match="is not readable XML"):
         symbolic.UrdfKinematics(bad, [])
+    os.mkfifo(tmp_path / "fifo.urdf")  # the parser would block on it: refused as not a regular file
+    for path, pattern in ((tmp_path / "fifo.urdf", r"^urdf .*fifo.urdf: is a FIFO, not a file"),
+                          (tmp_path / "none.urdf", r"^urdf .*none.urdf: no such file"), (3, r"^urdf: expected a path")):
+        with pytest.raises(ModelError, match=pattern):
+            symbolic.readable_urdf(path)
 
 
 def test_urdf_defaults_are_filled_for_adam(tmp_path):
