@@ -73,3 +73,16 @@ def test_spatial_ellipsoid_projections(tmp_path):
     assert ells["full"]["kinematic"].dimension == 6 and ells["two"]["kinematic"].dimension == 2
     plot(ells, tmp_path / "s.png", planar=False)
     assert (tmp_path / "s.png").stat().st_size > 10_000
+
+
+def test_ellipsoid_of_refuses_hostile_maps():
+    """The ellipsoid of diag(3, 2) has those semi-axes and volume pi 3 2; bad maps are refused."""
+    from fundamental.analysis.manipulability import ellipsoid_of
+
+    e = ellipsoid_of(np.diag([3.0, 2.0]), "kinematic")
+    assert np.allclose(np.sort(e.semi_axes), [2.0, 3.0]) and abs(e.volume - 6 * np.pi) < 1e-12
+    for value in (True, "a", np.ones(3), [[True, 0.0]], [[np.nan, 1.0]], [[1 + 2j]]):
+        with pytest.raises(F.ParameterError, match=r"^a\b"):
+            ellipsoid_of(value, "kinematic")
+    with pytest.raises(F.ParameterError, match=r"^kind\b"):
+        ellipsoid_of(np.eye(2), None)
