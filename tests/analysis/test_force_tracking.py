@@ -64,6 +64,20 @@ def test_tracker_refuses_bad_input(trajectory):
         tracker.solve(st.f0, R_f, st.G_b[:, :29])
     with pytest.raises(ParameterError, match="f_0 has non-finite values"):
         tracker.solve(np.full(30, np.nan), R_f, st.G_b)
+    for kw, pattern in ((dict(cone=["inner"]), "is not offered"), (dict(objective=None), "is not offered"),
+                        (dict(scale=0.0), "^scale"), (dict(scale=True), "^scale"), (dict(scale="1"), "^scale"),
+                        (dict(contacts="feet"), "^contacts"), (dict(cone="inner", facets=2.0), "facets must be")):
+        with pytest.raises(ParameterError, match=pattern):
+            ForceTracker(**({"contacts": contacts} | kw))
+
+
+def test_the_barrier_bounds_its_iterations(trajectory):
+    contacts, path = trajectory
+    st, _ = path[0]
+    fs, cons = forces.rigid_set(st), forces.constraints(contacts, st.n_c)
+    for value in (0, -1, 1.5, True, "100", 10**12):
+        with pytest.raises(ParameterError, match=r"^iters\b"):
+            forces.barrier(fs, cons, "exact", iters=value)
 
 
 @pytest.mark.parametrize("cone, objective", [("inner", "min_norm"), ("exact", "margin")])

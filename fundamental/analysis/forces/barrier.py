@@ -6,10 +6,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ... import checks
 from ...core.tolerance import null_basis
 from .result import ForceResult
 
 BARRIER_EPS = 1e-2     # phi switches to its quadratic extension below this margin (N)
+
+
+#: the most damped Newton steps (each a solve of the free directions' Hessian)
+MAX_ITERATIONS = 10_000
 
 
 def phi(s, eps=BARRIER_EPS):
@@ -45,7 +50,9 @@ def _barrier_functions(cons, n_f: int, m: int):
 
 def barrier(fs, cons, cone: str, iters=100, start=None) -> ForceResult:
     """Minimize V(y) = sum phi(s_j) over the set's free directions by damped Newton steps, from
-    ``start`` (a point z of the set; default its least-squares point)."""
+    ``start`` (a point z of the set; default its least-squares point), at most ``iters`` steps
+    (1 to ``MAX_ITERATIONS``)."""
+    iters = checks.count(iters, "iters", least=1, most=MAX_ITERATIONS)
     # free directions: z = z_p + N y with C z_p = d
     if fs.d.size:
         z_p = np.linalg.lstsq(fs.C, fs.d, rcond=None)[0]

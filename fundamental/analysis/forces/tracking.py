@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ... import checks
 from ...core.tolerance import FEASIBILITY_RTOL, null_basis, singular_rank
 from ...errors import ParameterError
 from .constraints import constraints
@@ -66,9 +67,13 @@ class ForceTracker:
 
     def __init__(self, contacts, objective: str = "min_norm", cone: str = "inner", facets: int = 4,
                  scale: float | None = None):
-        if (cone, objective) not in PAIRS:
+        if not isinstance(cone, str) or not isinstance(objective, str) or (cone, objective) not in PAIRS:
             raise ParameterError(f"ForceTracker: cone {cone!r} with objective {objective!r} is not offered; "
                                  f"choose from {sorted(PAIRS)}")
+        if scale is not None:
+            scale = checks.positive(scale, "scale")
+        if isinstance(contacts, (str, bytes)) or not isinstance(contacts, (list, tuple)):
+            raise ParameterError(f"contacts: expected a list of contacts (HumanoidContact), got {type(contacts).__name__}")
         self.contacts, self.objective, self.cone = list(contacts), objective, cone
         self.solver = PAIRS[cone, objective]
         self.n_f = sum(c.dim for c in self.contacts)
