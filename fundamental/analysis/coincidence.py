@@ -9,7 +9,9 @@ the maps, in the elimination's normal form), not numbers.
 
 from __future__ import annotations
 
+from ..core.derivation import Derivation
 from ..core.expr import Atom, Poly
+from ..errors import ParameterError
 
 # grasp named block -> (humanoid named block, sign)
 PAIRS = {"controllable_internal_forces": ("controllable_contact_forces", 1),
@@ -29,7 +31,15 @@ def _renamed(p: Poly, syms: dict) -> Poly:
 
 
 def coincide(grasp_cf, humanoid_cf) -> dict:
-    """Block by block: do the grasp's and the humanoid's forms coincide under the renaming?"""
+    """Block by block: do the grasp's and the humanoid's forms coincide under the renaming?
+
+    Raises:
+        ParameterError: an argument that is not a canonical form (``fundamental.canonical_form``).
+    """
+    for name, cf in (("grasp_cf", grasp_cf), ("humanoid_cf", humanoid_cf)):
+        if not isinstance(cf, Derivation):
+            raise ParameterError(f"{name}: expected a canonical form (fundamental.canonical_form), got "
+                                 f"{type(cf).__name__}")
     target = {d.sym.name: d.sym for d in humanoid_cf.definitions}
     target.update(humanoid_cf.system.syms())
     syms = {}

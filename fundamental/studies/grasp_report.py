@@ -68,6 +68,8 @@ def _matrix(a: np.ndarray) -> str:
 
 def summary(analyses: list) -> str:
     """The Markdown report of the analyses of one example (its variants side by side)."""
+    if not isinstance(analyses, (list, tuple)) or not analyses or not all(isinstance(a, Analysis) for a in analyses):
+        raise ParameterError("analyses: expected a non-empty list of Analysis (grasp_report.analyse)")
     first = analyses[0]
     lines = [f"# {first.grasp.name}", ""]
     for a in analyses:

@@ -180,3 +180,16 @@ def test_the_manifold_example_is_refused_by_name():
         with pytest.raises(error, match=pattern):
             grasp_for(**({"name": "precision-grasp"} | kw))
     assert grasp_for("precision-grasp", load="world").load == "world"
+
+
+def test_summary_and_coincide_refuse_what_is_not_theirs():
+    import fundamental as F
+    from fundamental.analysis.coincidence import coincide
+    from fundamental.studies.grasp_report import summary
+
+    for value in ([], None, ["analysis"]):
+        with pytest.raises(F.ParameterError, match=r"^analyses\b"):
+            summary(value)
+    for args, name in (((None, None), "grasp_cf"), ((F.canonical_form(F.models.humanoid()), "cf"), "humanoid_cf")):
+        with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
+            coincide(*args)
