@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import figures
+from .. import figures, files
 from ..analysis.manipulability import ellipsoids
 from . import examples
 
@@ -23,7 +23,10 @@ def designs() -> dict:
 
 def compare_designs(plot_path=None) -> tuple[str, dict]:
     """A table of ellipsoid dimensions, semi-axes and volumes, with gains over the plain
-    gripper (volumes compare only between ellipsoids of the same dimension)."""
+    gripper (volumes compare only between ellipsoids of the same dimension). ``plot_path``, if
+    given, is checked as a file to write (not a link, a folder or a device) before the work."""
+    if plot_path is not None:
+        plot_path = files.target(plot_path, "plot_path", force=True)
     results = {name: ellipsoids(g.system(), g.parameters()) for name, g in designs().items()}
     base = results["plain (4 joints)"]
     lines = [f"{'design':20s} {'inputs':>6s}  {'kinematic: dim, semi-axes, volume, gain':52s}  force: dim, volume, gain"]

@@ -36,6 +36,7 @@ def push_table(rows) -> str:
 
 def push_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out=None) -> str:
     """The push study's table (and, with ``out``, its Markdown and figure files)."""
+    out = _out(out)  # the folder is checked (and made) before the work
     rows = [r for cone in cones for r in lm.push(robot, mus, cone, facets)]
     text = push_table(rows)
     rigid = {(r.mu, r.cone): r.force for r in rows if r.set == "rigid"}
@@ -44,7 +45,6 @@ def push_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out=
     if drops:
         text += (f"\n\ncompliance-aware push is {100 * min(drops):.0f}-{100 * max(drops):.0f}% below the "
                  f"rigid-body one")
-    out = _out(out)
     if out:
         files.write(out / "push.md", text + "\n")
         figures.push(rows, cones, out / "push.png")
@@ -55,6 +55,7 @@ def push_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out=
 # -- slope --------------------------------------------------------------------------------------
 def slope_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out=None, grid=True) -> str:
     """The slope study's tables (and, with ``out``, its Markdown and figure files)."""
+    out = _out(out)  # the folder is checked (and made) before the work
     stance = lm.slope_stance(robot)
     curves = {(cone, rc): [lm.steepest_slope(stance, mu, cone=cone, facets=facets, recentre=rc) for mu in mus]
               for cone in cones for rc in (True, False)}
@@ -70,7 +71,6 @@ def slope_report(robot, mus=DEFAULT_MUS, cones=("exact", "inner"), facets=4, out
         rows = [f"| {a:g} | " + " | ".join(f"{v:.2f}" for v in row) + " |" for a, row in zip(mus, table, strict=True)]
         text += (f"\n\ndifferent friction on the two feet ({cones[0]} cones, CoM re-centred):\n\n"
                  + "\n".join([head, "|---" * (len(mus) + 1) + "|"] + rows))
-    out = _out(out)
     if out:
         files.write(out / "slope.md", text + "\n")
         figures.slope(mus, curves, table, out / "slope.png")
@@ -110,6 +110,7 @@ def forces_report(stance, objectives=("margin", "min_norm", "barrier"), cones=("
 # -- controllability ----------------------------------------------------------------------------
 def controllability_report(robot, out=None) -> str:
     """The controllability table (and, with ``out``, its Markdown and figure files)."""
+    out = _out(out)  # the folder is checked (and made) before the work
     rows = lm.controllability(robot)
     lines = ["| contacts | n_c: force components | n_c - 6 = dim ker G_b: internal forces "
              "| no geometric terms: rank R_f (steerable internal forces) "
@@ -127,7 +128,6 @@ def controllability_report(robot, out=None) -> str:
             "With the geometric and gravity terms a change of posture also changes the load the base carries "
             "(G_b R_f != 0): rank R_f may exceed n_c - 6, and its internal part (projected on ker G_b) is what "
             "compares with n_c - 6. R_g = M[x_g, q_r] moves the centre of mass.\n\n" + "\n".join(lines))
-    out = _out(out)
     if out:
         files.write(out / "controllability.md", text + "\n")
         figures.controllability(rows, out / "controllability.png")

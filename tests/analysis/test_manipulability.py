@@ -86,3 +86,14 @@ def test_ellipsoid_of_refuses_hostile_maps():
             ellipsoid_of(value, "kinematic")
     with pytest.raises(F.ParameterError, match=r"^kind\b"):
         ellipsoid_of(np.eye(2), None)
+
+
+def test_the_design_plot_path_is_checked_before_the_work(tmp_path):
+    from fundamental.studies.designs import compare_designs
+
+    (tmp_path / "link.png").symlink_to(tmp_path / "elsewhere.png")
+    for target, pattern in ((tmp_path, "is a folder"), (tmp_path / "link.png", "symbolic link"),
+                            (tmp_path / "missing" / "d.png", "does not exist")):
+        with pytest.raises(F.FundamentalError, match=rf"^plot_path .*{pattern}"):
+            compare_designs(target)
+    assert not (tmp_path / "elsewhere.png").exists()
