@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import checks
 from ..errors import ModelError
 
 
@@ -70,5 +71,5 @@ def contact_model(name: str, planar: bool = False) -> ContactModel:
 def selection(name: str, planar: bool) -> np.ndarray:
     """B_i (6 x c_i): the wrench components a contact transmits, in its contact frame (columns of
     the identity on twist/wrench coordinates)."""
-    m = contact_model(name, planar)
+    m = contact_model(name, checks.flag(planar, "planar"))
     return np.eye(6)[:, list(m.planar if planar else m.spatial)]

@@ -302,6 +302,9 @@ class Grasp:
                              f"is fixed in)")
         self._check_stiffness()
         if self.variable_stiffness is not None:
+            if not hasattr(self.variable_stiffness, "bind"):
+                raise ParameterError(f"variable_stiffness: expected a robots.vsa.VariableStiffness, got "
+                                     f"{type(self.variable_stiffness).__name__}")
             if self.joint_stiffness is None and self.synergy_stiffness is None:
                 raise ModelError(f"{self.name}: a variable stiffness needs elastic joints or elastic synergies")
             n_s = np.asarray(self.synergies).shape[1] if self.synergy_stiffness is not None else None

@@ -238,6 +238,7 @@ def test_hand_parts_refuse_hostile_fields_by_name(make, name, values):
     ("planar", "planar", [None, 1, "yes"]), ("name", "name", [None, "", 3]),
     ("contacts", "contacts", [None, "a", [("a", 0)]]), ("hand", "hand", ["allegro", 3]),
     ("joint_stiffness", "grasp: joint stiffness", [True, "3", -1.0, [[1.0, 1.0]]]),
+    ("variable_stiffness", "variable_stiffness", [{"joints": 1.0}, "vsa", 3]),
 ])
 def test_grasp_refuses_hostile_fields_by_name(field, name, values):
     for value in values:
