@@ -60,13 +60,14 @@ def size(value, what: str):
     if isinstance(value, (int, sp.Basic)) and not isinstance(value, bool):
         if isinstance(value, int):
             if not 1 <= value <= MAX_SIZE:
-                raise ModelError(f"{what}: a size must be a positive integer up to {MAX_SIZE}, got {value}")
+                raise ModelError(f"{what}: size {what.split()[0]} must be a positive integer up to {MAX_SIZE}, "
+                                 f"got {value}")
             return value
         if isinstance(value, sp.Expr) and value.free_symbols and value.is_integer is not False \
                 and value.is_positive is not False:
             return value
-    raise ModelError(f"{what}: a size must be a positive integer up to {MAX_SIZE}, a symbol name or a SymPy size "
-                     f"expression, got {type(value).__name__} {value!r}")
+    raise ModelError(f"{what}: size {what.split()[0]} must be a positive integer up to {MAX_SIZE}, a symbol name or "
+                     f"a SymPy size expression, got {type(value).__name__} {value!r}")
 
 
 def _name(value, what: str) -> str:
