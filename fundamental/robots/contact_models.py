@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import checks
 from ..errors import ModelError
 
 
@@ -58,7 +59,7 @@ ALIASES = {m.alias: m.name for m in MODELS.values() if m.alias}
 def contact_model(name: str, planar: bool = False) -> ContactModel:
     """The model of that name (or alias); refused with the list of names when unknown or not
     available in the plane."""
-    model = MODELS.get(ALIASES.get(name, name))
+    model = MODELS.get(ALIASES.get(name, name)) if isinstance(name, str) else None
     choices = sorted(n for n, m in MODELS.items() if m.planar is not None or not planar)
     if model is None or (planar and model.planar is None):
         aliases = ", ".join(f"{a} = {n}" for a, n in ALIASES.items())
@@ -70,5 +71,5 @@ def contact_model(name: str, planar: bool = False) -> ContactModel:
 def selection(name: str, planar: bool) -> np.ndarray:
     """B_i (6 x c_i): the wrench components a contact transmits, in its contact frame (columns of
     the identity on twist/wrench coordinates)."""
-    m = contact_model(name, planar)
+    m = contact_model(name, checks.flag(planar, "planar"))
     return np.eye(6)[:, list(m.planar if planar else m.spatial)]

@@ -120,3 +120,76 @@ def test_allegro_report_has_3d_figures(tmp_path):
     pngs = sorted(p.name for p in tmp_path.glob("*.png"))
     assert pngs == ["allegro-sphere-fully-actuated.png", "allegro-sphere-two-synergies.png"]
     assert all((tmp_path / n).stat().st_size > 10_000 for n in pngs)
+
+
+def test_examples_refuse_unknown_names_and_keywords():
+    """An unknown example or keyword is refused with the known ones, not a TypeError."""
+    import fundamental as F
+
+    for name in ("grip", None, 3):
+        with pytest.raises(F.ModelError, match=r"unknown example .*; examples are \['allegro-sphere'"):
+            examples.load(name)
+    with pytest.raises(F.ParameterError, match=r"^keyword of example precision-grasp: unknown 'k_x'.*'k_c'"):
+        examples.load("precision-grasp", k_x=1.0)
+    with pytest.raises(F.ParameterError, match=r"^keyword of example paradigmatic-hand: unknown 'synergy'"):
+        examples.load("paradigmatic-hand", synergy=2)
+    for name, value in (("L", True), ("L", -1.0), ("R", "1"), ("theta", float("nan")), ("theta", 1e308)):
+        with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
+            examples.load("precision-grasp", **{name: value})
+    g = examples.load("precision-grasp")
+    for kw, name in ((dict(gain=-1.0), "gain"), (dict(lower=True), "lower"), (dict(upper="2"), "upper"),
+                     (dict(lower=2.0, upper=1.0), "lower, upper")):
+        with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
+            examples.with_variable_stiffness(g, **kw)
+
+
+def test_reports_refuse_unknown_examples_and_unsafe_folders(tmp_path):
+    """An unknown example is refused before any analysis; a report folder that is a symbolic link
+    or a file is refused by the one writer's folder check, not written through."""
+    import fundamental as F
+    from fundamental.studies.grasp_report import symbolic_example
+
+    for name in ("grip", None, 3):
+        with pytest.raises(F.ModelError, match=r"unknown example"):
+            run_example(name)
+    (tmp_path / "file").write_text("x")
+    (tmp_path / "link").symlink_to(tmp_path / "elsewhere")
+    for target, pattern in ((tmp_path / "file", "is a file"), (tmp_path / "link", "symbolic link")):
+        with pytest.raises(F.FundamentalError, match=rf"^out_dir .*{pattern}"):
+            run_example("precision-grasp", target)
+    assert not (tmp_path / "elsewhere").exists()
+    for value in ("grasp", None):
+        with pytest.raises(F.ParameterError, match=r"^grasp: expected a Grasp"):
+            analyse(value)
+    with pytest.raises(F.ParameterError, match=r"^label\b"):
+        analyse(examples.load("precision-grasp"), label=3)
+    with pytest.raises(F.ParameterError, match=r"^progress\b"):
+        symbolic_example("precision-grasp", progress="yes")
+
+
+def test_the_manifold_example_is_refused_by_name():
+    """An unknown example was a KeyError; flags and the load frame are checked."""
+    import fundamental as F
+    from fundamental.studies.manifold_report import grasp_for
+
+    for kw, error, pattern in ((dict(name="grip"), F.ModelError, "^unknown example 'grip'"),
+                               (dict(name=None), F.ModelError, "^unknown example"),
+                               (dict(synergies=1), F.ParameterError, "^synergies"),
+                               (dict(vsa="yes"), F.ParameterError, "^vsa"),
+                               (dict(load="sky"), F.ParameterError, r"^load: unknown 'sky'")):
+        with pytest.raises(error, match=pattern):
+            grasp_for(**({"name": "precision-grasp"} | kw))
+    assert grasp_for("precision-grasp", load="world").load == "world"
+
+
+def test_summary_and_coincide_refuse_what_is_not_theirs():
+    import fundamental as F
+    from fundamental.analysis.coincidence import coincide
+    from fundamental.studies.grasp_report import summary
+
+    for value in ([], None, ["analysis"]):
+        with pytest.raises(F.ParameterError, match=r"^analyses\b"):
+            summary(value)
+    for args, name in (((None, None), "grasp_cf"), ((F.canonical_form(F.models.humanoid()), "cf"), "humanoid_cf")):
+        with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
+            coincide(*args)
