@@ -40,6 +40,30 @@ def _shown(value, limit: int = 60) -> str:
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
+#: the deepest nesting of lists ``real_array`` walks for booleans (no array of the toolkit has more)
+_MAX_DEPTH = 8
+#: seeds are what numpy's generators take without folding: non-negative integers below 2^63
+MAX_SEED = 2**63 - 1
+#: the largest length (a size, a coordinate) taken: far beyond any object in any unit, and small
+#: enough that squares and products of lengths stay finite in double precision
+MAX_LENGTH = 1e100
+#: a rotation is orthonormal to this (a pose computed in double precision, not an approximate one)
+RIGID_TOL = 1e-9
+
+
+def _no_booleans(value, name: str, depth: int = 0):
+    """Refuse a boolean anywhere in nested lists: numpy turns [True, 0.5] into [1.0, 0.5], a
+    float array whose dtype no longer shows it."""
+    if isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name}: expected real numbers, got booleans ({value!r})")
+    if isinstance(value, (list, tuple)):
+        if depth >= _MAX_DEPTH:
+            raise ParameterError(f"{name}: expected an array of real numbers, got lists nested deeper than "
+                                 f"{_MAX_DEPTH}")
+        for item in value:
+            _no_booleans(item, name, depth + 1)
+
+
 def real_array(value, name: str, shape=None, finite: bool = True, ndim=None) -> np.ndarray:
     """``value`` as a float array of real numbers.
 
@@ -58,6 +82,9 @@ def real_array(value, name: str, shape=None, finite: bool = True, ndim=None) -> 
     """
     if isinstance(value, (str, bytes)):
         raise ParameterError(f"{name}: expected real numbers, got text {_shown(value)}")
+    if value is None:
+        raise ParameterError(f"{name}: expected real numbers, got None")
+    _no_booleans(value, name)
     try:
         a = np.asarray(value)
     except (ValueError, TypeError):  # a ragged nesting of lists
@@ -111,6 +138,58 @@ def real_scalar(value, name: str, low=None, high=None, low_open: bool = False, h
 def positive(value, name: str, high=None) -> float:
     """A finite number > 0 (a stiffness, a size, a step), at most ``high``."""
     return real_scalar(value, name, low=0.0, low_open=True, high=high)
+
+
+def length(value, name: str) -> float:
+    """A length (a radius, a side, a height): a finite real number in (0, ``MAX_LENGTH``]."""
+    return positive(value, name, high=MAX_LENGTH)
+
+
+def point(value, name: str, dims: int = 3) -> np.ndarray:
+    """A point of ``dims`` finite coordinates, each at most ``MAX_LENGTH`` in magnitude."""
+    p = real_array(value, name, shape=(dims,))
+    if np.abs(p).max(initial=0.0) > MAX_LENGTH:
+        raise ParameterError(f"{name}: coordinates of at most {MAX_LENGTH:g} in magnitude, got {np.abs(p).max():g}")
+    return p
+
+
+def rigid_transform(value, name: str, atol: float = RIGID_TOL) -> np.ndarray:
+    """A 4 x 4 rigid transformation: finite, coordinates at most ``MAX_LENGTH``, a rotation
+    orthonormal to ``atol`` with determinant +1 (a reflection would mirror what it places), and
+    the last row (0, 0, 0, 1).
+
+    Raises:
+        ParameterError: naming ``name``, with the shape or the defect.
+    """
+    g = real_array(value, name, shape=(4, 4))
+    if np.abs(g).max() > MAX_LENGTH:
+        raise ParameterError(f"{name}: coordinates of at most {MAX_LENGTH:g} in magnitude, got {np.abs(g).max():g}")
+    if np.abs(g[3] - [0.0, 0.0, 0.0, 1.0]).max() > atol:
+        raise ParameterError(f"{name}: a rigid transformation ends with the row (0, 0, 0, 1), got {g[3].tolist()}")
+    R = g[:3, :3]
+    off = float(np.abs(R.T @ R - np.eye(3)).max())
+    if off > atol:
+        raise ParameterError(f"{name}: the rotation is not orthonormal (R^T R - I off by {off:.1e}): not a rigid pose")
+    if np.linalg.det(R) < 0:
+        raise ParameterError(f"{name}: the rotation has determinant -1 (a reflection): not a rigid pose")
+    return g
+
+
+def placement(value, name: str) -> np.ndarray:
+    """A rigid placement as a 4 x 4 transformation: a position (3 values) or a rigid transform."""
+    g = real_array(value, name, ndim=(1, 2))
+    if g.shape == (3,):
+        out = np.eye(4)
+        out[:3, 3] = point(g, name)
+        return out
+    if g.shape != (4, 4):
+        raise ParameterError(f"{name}: expected a position (3,) or a 4 x 4 rigid transformation, got shape {g.shape}")
+    return rigid_transform(g, name)
+
+
+def seed(value, name: str = "seed") -> int:
+    """A random generator's seed: an integer from 0 to 2^63 - 1 (a bool or a float is refused)."""
+    return count(value, name, least=0, most=MAX_SEED)
 
 
 def count(value, name: str, least: int = 1, most: int = MAX_COUNT) -> int:

@@ -70,7 +70,7 @@ def test_input_errors():
             lambda: F.canonical_form(sys, ("u", "q")))
     _raises(F.ModelError, r"unknown variable 'zeta'", lambda: F.canonical_form(sys, ("w_e", "zeta")))
     _raises(F.InadmissibleInputs, r"name a variable twice", lambda: F.canonical_form(sys, ("w_e", "w_e")))
-    _raises(F.InadmissibleInputs, r"non-empty sequence", lambda: F.canonical_form(sys, "w_e"))
+    _raises(F.InadmissibleInputs, r"inputs: expected a non-empty list or tuple", lambda: F.canonical_form(sys, "w_e"))
 
 
 def test_inadmissible_inputs_name_the_columns_without_pivot():

@@ -17,7 +17,6 @@ import numpy as np
 from .. import checks
 from ..canonical import canonical_form
 from ..core.tolerance import split
-from . import inputs
 
 
 @dataclass
@@ -46,7 +45,7 @@ class Ellipsoid:
 
 def ellipsoid_of(a: np.ndarray, kind: str) -> Ellipsoid:
     """The image of the unit ball under ``a``, restricted to its range (numerical rank)."""
-    a = inputs.reals(a, "a", ndim=2)
+    a = checks.real_array(a, "a", ndim=2)
     kind = checks.text(kind, "kind")
     r, U, s, _ = split(a)
     return Ellipsoid(kind, U[:, :r], s[:r], a)

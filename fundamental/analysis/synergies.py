@@ -17,11 +17,10 @@ from .. import checks
 from ..core.params import stiffness_matrix
 from ..core.tolerance import RANK_RTOL, TINY, numeric_rank
 from ..errors import ParameterError
-from . import inputs
 
 
 def _matrix(value, name: str, rows=None) -> np.ndarray:
-    return inputs.reals(value, name, shape=(rows, None))
+    return checks.real_array(value, name, shape=(rows, None))
 
 
 def _rtol(value) -> float:
@@ -52,7 +51,7 @@ def soft_compliance(K_q, S=None, K_sigma=None) -> np.ndarray:
         ParameterError: K_q not an SPD matrix, K_sigma not an SPD stiffness (a number, n_s values
             or a matrix), S not an (n_q, n_s) real matrix.
     """
-    K_q = inputs.reals(K_q, "K_q", ndim=2)
+    K_q = checks.real_array(K_q, "K_q", ndim=2)
     K_q = stiffness_matrix(K_q, K_q.shape[0], "K_q")
     C = np.linalg.inv(K_q)
     if S is not None and K_sigma is not None:
@@ -74,7 +73,7 @@ def equivalence(J, S, C_s, S_a, C_a, rtol=RANK_RTOL) -> dict:
     J = _matrix(J, "J")
     n_q = J.shape[1]
     S, S_a = _matrix(S, "S", n_q), _matrix(S_a, "S_a", n_q)
-    C_s, C_a = inputs.reals(C_s, "C_s", shape=(n_q, n_q)), inputs.reals(C_a, "C_a", shape=(n_q, n_q))
+    C_s, C_a = checks.real_array(C_s, "C_s", shape=(n_q, n_q)), checks.real_array(C_a, "C_a", shape=(n_q, n_q))
     spans = same_span(J @ S, J @ S_a, rtol)
     a, b = J @ C_s @ J.T, J @ C_a @ J.T
     compliances = np.linalg.norm(a - b) <= rtol * max(np.linalg.norm(b), np.linalg.norm(a), TINY) * 1e3

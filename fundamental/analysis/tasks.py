@@ -27,7 +27,6 @@ from ..core.params import bind
 from ..core.rational import ExplicitBlockEvaluator
 from ..core.tolerance import RANK_RTOL, TINY, null_basis, numeric_rank, row_space_basis
 from ..errors import ModelError, ParameterError
-from . import inputs
 
 DEFAULT_RTOL = RANK_RTOL
 
@@ -316,7 +315,7 @@ def grasp_classes(params: dict, rtol: float = DEFAULT_RTOL) -> dict:
         _exact_entries("G", G)
         _exact_entries("J", J)
     else:
-        G, J = inputs.reals(G, "G", ndim=2), inputs.reals(J, "J", ndim=2)
+        G, J = checks.real_array(G, "G", ndim=2), checks.real_array(J, "J", ndim=2)
     if G.shape[1] != J.shape[0]:
         raise ParameterError(f"G, J: G (n_w x n_c) and J (n_c x n_q) disagree on n_c: G {G.shape}, J {J.shape}")
     if isinstance(alg, _Exact):

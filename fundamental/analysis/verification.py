@@ -24,7 +24,6 @@ from ..core.maps import NumericForm
 from ..core.params import bind, random_params
 from ..core.tolerance import COMPARE_RTOL, block_errors
 from ..errors import ParameterError
-from . import inputs
 
 DEFAULT_TOL = COMPARE_RTOL
 #: the most random instances one comparison draws (each a dense solve and every method)
@@ -125,7 +124,7 @@ def compare(cf, n: int, seed: int = 0, sizes: dict | None = None, tol: float = D
             extra methods that are not callables by name.
     """
     n = checks.count(n, "n: the number of random instances (at least 1)", least=1, most=MAX_INSTANCES)
-    seed = inputs.seed(seed, "seed")
+    seed = checks.seed(seed, "seed")
     try:
         tol = checks.positive(tol, "tol", high=1.0)
     except ParameterError as e:

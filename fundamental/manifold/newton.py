@@ -57,15 +57,8 @@ def check_pose(eqs: EquilibriumEquations, pose, name: str = "pose") -> np.ndarra
     Raises:
         ParameterError: naming ``name`` and what is wrong.
     """
-    g = checks.real_array(pose, name, shape=(4, 4))
+    g = checks.rigid_transform(pose, name, RIGID_TOL)
     R = g[:3, :3]
-    if np.abs(g[3] - [0.0, 0.0, 0.0, 1.0]).max() > RIGID_TOL:
-        raise ParameterError(f"{name}: a homogeneous transform ends with the row (0, 0, 0, 1), got {g[3].tolist()}")
-    off = float(np.abs(R.T @ R - np.eye(3)).max())
-    if off > RIGID_TOL:
-        raise ParameterError(f"{name}: the rotation is not orthonormal (R^T R - I off by {off:.1e}): not a rigid pose")
-    if np.linalg.det(R) < 0:
-        raise ParameterError(f"{name}: the rotation has determinant -1 (a reflection): not a rigid pose")
     if eqs.planar:
         tilt = max(float(np.abs(R[2, :2]).max()), float(np.abs(R[:2, 2]).max()),
                    abs(g[2, 3] - eqs.pose_ref[2, 3]))

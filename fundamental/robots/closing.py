@@ -18,7 +18,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
-from ..analysis import inputs
 from ..core.params import stiffness_matrix
 from ..errors import ModelError, ParameterError
 from . import kinematics as K
@@ -121,7 +120,7 @@ def grasp_arguments(hand, planar, k_c=1000.0, k_q=1.0, synergies=None, k_sigma=1
     k_c = stiffness_matrix(k_c, selection("hard_finger", planar).shape[1], "k_c")
     k_q = stiffness_matrix(k_q, hand.n_q, "k_q")
     if synergies is not None:
-        synergies = inputs.reals(synergies, "synergies", shape=(hand.n_q, None))
+        synergies = checks.real_array(synergies, "synergies", shape=(hand.n_q, None))
         if synergies.shape[1] < 1:
             raise ParameterError(f"synergies: expected shape ({hand.n_q}, n_s) with n_s >= 1, got {synergies.shape}")
         k_sigma = stiffness_matrix(k_sigma, synergies.shape[1], "k_sigma")
@@ -215,12 +214,12 @@ def closing_arguments(hand, obj, direction, s_max=2.0, steps=80, link_radius=0.0
                              f"got {type(hand).__name__}")
     if not isinstance(obj, Primitive):
         raise ParameterError(f"obj: expected a Sphere, a Cylinder or a Box (robots.objects), got {type(obj).__name__}")
-    d = inputs.reals(direction, "direction", shape=(hand.n_q,))
+    d = checks.real_array(direction, "direction", shape=(hand.n_q,))
     if not np.any(d):
         raise ParameterError("direction: all zero; the hand would not move")
     s_max = checks.positive(s_max, "s_max", high=MAX_S)
     steps = checks.count(steps, "steps", least=2, most=MAX_STEPS)
-    link_radius = checks.real_scalar(link_radius, "link_radius", low=0.0, high=inputs.MAX_LENGTH)
+    link_radius = checks.real_scalar(link_radius, "link_radius", low=0.0, high=checks.MAX_LENGTH)
     tol = checks.positive(tol, "tol", high=s_max)
     if isinstance(hand, ChainSet):
         if tips is not None:

@@ -19,7 +19,6 @@ from __future__ import annotations
 import numpy as np
 
 from .. import checks
-from ..analysis import inputs
 from ..errors import ParameterError
 from .hands import Chain, Joint
 
@@ -43,7 +42,7 @@ def rot_z(a: float) -> np.ndarray:
 def trans(x=0.0, y=0.0, z=0.0) -> np.ndarray:
     """The homogeneous translation by (x, y, z)."""
     g = np.eye(4)
-    g[:3, 3] = inputs.point([x, y, z], "translation (x, y, z)")
+    g[:3, 3] = checks.point([x, y, z], "translation (x, y, z)")
     return g
 
 
@@ -58,10 +57,10 @@ MAX_JOINTS = 1000
 
 def _table(rows, label: str) -> np.ndarray:
     """A DH table: one row (alpha, a, theta, d) of finite reals per joint, 1 to MAX_JOINTS rows."""
-    t = inputs.reals(rows, label, shape=(None, 4))
+    t = checks.real_array(rows, label, shape=(None, 4))
     checks.count(t.shape[0], f"{label}: the number of joints", least=1, most=MAX_JOINTS)
-    if np.abs(t).max() > inputs.MAX_LENGTH:
-        raise ParameterError(f"{label}: entries of at most {inputs.MAX_LENGTH:g} in magnitude, got {np.abs(t).max():g}")
+    if np.abs(t).max() > checks.MAX_LENGTH:
+        raise ParameterError(f"{label}: entries of at most {checks.MAX_LENGTH:g} in magnitude, got {np.abs(t).max():g}")
     return t
 
 
@@ -91,9 +90,9 @@ def dh(name: str, rows, base=None, convention: str = "standard", joints=None, q_
     kinds = "R" * n if joints is None else joints
     if not isinstance(kinds, str) or len(kinds) != n or set(kinds) - {"R", "P"}:
         raise ParameterError(f"joints of finger {name}: a string of {n} letters R or P, got {kinds!r}")
-    T = np.eye(4) if base is None else inputs.pose(base, f"base of finger {name}")
+    T = np.eye(4) if base is None else checks.placement(base, f"base of finger {name}")
     if q_ref is not None:
-        q_ref = inputs.reals(q_ref, f"q_ref of finger {name}", shape=(n,))
+        q_ref = checks.real_array(q_ref, f"q_ref of finger {name}", shape=(n,))
     parent = _parent(parent, name)
     axes = []
     for (alpha, a, theta, d) in table:
@@ -103,7 +102,7 @@ def dh(name: str, rows, base=None, convention: str = "standard", joints=None, q_
         else:
             T = T @ rot_x(alpha) @ trans(x=a) @ rot_z(theta) @ trans(z=d)
             axes.append(T.copy())
-    end = T @ np.append(np.zeros(3) if tip is None else inputs.point(tip, f"tip of finger {name}"), 1.0)
+    end = T @ np.append(np.zeros(3) if tip is None else checks.point(tip, f"tip of finger {name}"), 1.0)
     chain_joints, link_points = [], []
     for frame, kind in zip(axes, kinds, strict=True):
         z, o = frame[:3, 2], frame[:3, 3]
@@ -117,8 +116,8 @@ def forward(rows, base=None, q=None, convention: str = "standard") -> np.ndarray
     themselves: the reference the screws are checked against."""
     table = _table(rows, "rows")
     convention = checks.choice(convention, "convention", CONVENTIONS)
-    T = np.eye(4) if base is None else inputs.pose(base, "base")
-    q = np.zeros(len(table)) if q is None else inputs.reals(q, "q", shape=(len(table),))
+    T = np.eye(4) if base is None else checks.placement(base, "base")
+    q = np.zeros(len(table)) if q is None else checks.real_array(q, "q", shape=(len(table),))
     for (alpha, a, theta, d), qi in zip(table, q, strict=True):
         if convention == "standard":
             T = T @ dh_transform(alpha, a, theta + qi, d)

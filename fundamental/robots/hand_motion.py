@@ -16,7 +16,7 @@ import dataclasses
 
 import numpy as np
 
-from ..analysis import inputs
+from .. import checks
 from ..errors import ModelError, ParameterError
 from . import kinematics as K
 from .hands import PALM, ChainSet, Grasp, Joint
@@ -115,9 +115,9 @@ def synergy_posture(grasp: Grasp, sigma) -> np.ndarray:
     if grasp.synergies is None:
         raise ParameterError(f"{grasp.name}: no synergy matrix to move along")
     S = np.asarray(grasp.synergies, dtype=float)
-    s = inputs.reals(sigma, "sigma", shape=(S.shape[1],))  # one value per synergy
-    if np.abs(s).max(initial=0.0) > inputs.MAX_LENGTH:
-        raise ParameterError(f"sigma: values of at most {inputs.MAX_LENGTH:g} in magnitude")
+    s = checks.real_array(sigma, "sigma", shape=(S.shape[1],))  # one value per synergy
+    if np.abs(s).max(initial=0.0) > checks.MAX_LENGTH:
+        raise ParameterError(f"sigma: values of at most {checks.MAX_LENGTH:g} in magnitude")
     return grasp.q_ref + S @ s
 
 

@@ -16,7 +16,6 @@ import numpy as np
 import scipy.linalg
 
 from .. import checks, models
-from ..analysis import inputs
 from ..core.params import stiffness_matrix
 from ..core.tolerance import numeric_rank
 from ..errors import ModelError, ParameterError
@@ -32,12 +31,12 @@ def rot_z(angle: float) -> np.ndarray:
 
 def _point(p, planar: bool, what: str) -> np.ndarray:
     """A point or direction: (x, y, z), or (x, y) in the plane; finite reals only."""
-    q = inputs.reals(p, what, ndim=1)
+    q = checks.real_array(p, what, ndim=1)
     if planar and q.size == 2:
         return np.array([q[0], q[1], 0.0])
-    if q.size != 3 or np.abs(q).max() > inputs.MAX_LENGTH:
+    if q.size != 3 or np.abs(q).max() > checks.MAX_LENGTH:
         raise ParameterError(f"{what}: expected {'(x, y) or ' if planar else ''}(x, y, z), each at most "
-                             f"{inputs.MAX_LENGTH:g} in magnitude, got {q.tolist()}")
+                             f"{checks.MAX_LENGTH:g} in magnitude, got {q.tolist()}")
     return q
 
 
@@ -56,7 +55,7 @@ def frame_rotation(R, planar: bool, what: str) -> np.ndarray:
         return np.eye(3)
     if not isinstance(R, (list, tuple, np.ndarray)):  # an angle: a real number (True or "3" are not)
         return rot_z(checks.real_scalar(R, what))
-    R = inputs.reals(R, what)
+    R = checks.real_array(R, what)
     if R.ndim == 0:
         return rot_z(float(R))
     if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
@@ -113,7 +112,7 @@ class Chain:
             raise ParameterError(f"joints of chain {self.name}: expected a list of Joints, got {self.joints!r}")
         self.joints = list(self.joints)
         n = len(self.joints)
-        q = np.zeros(n) if self.q_ref is None else inputs.reals(self.q_ref, f"q_ref of chain {self.name}", finite=False)
+        q = np.zeros(n) if self.q_ref is None else checks.real_array(self.q_ref, f"q_ref of chain {self.name}", finite=False)
         if q.shape != (n,) or not np.all(np.isfinite(q)):
             raise ParameterError(f"q_ref of chain {self.name}: q_ref needs {n} finite values, got {np.ravel(q).tolist()}")
         self.q_ref = q
@@ -123,7 +122,7 @@ class Chain:
             self.parent = (checks.text(self.parent[0], f"parent of chain {self.name}"),
                            checks.count(self.parent[1], f"parent of chain {self.name}: link index", least=0))
         if self.points is not None:
-            pts = inputs.reals(self.points, f"points of chain {self.name}", shape=(n + 1, 3))
+            pts = checks.real_array(self.points, f"points of chain {self.name}", shape=(n + 1, 3))
             self.points = tuple(map(tuple, pts))
 
 
@@ -152,9 +151,9 @@ class GraspContact:
         if self.link is not None:
             self.link = checks.count(self.link, f"link of contact on {self.chain}", least=0)
         if self.position is not None:
-            self.position = tuple(inputs.reals(self.position, f"position of contact on {self.chain}", ndim=1))
+            self.position = tuple(checks.real_array(self.position, f"position of contact on {self.chain}", ndim=1))
         if self.preload is not None:
-            self.preload = tuple(inputs.reals(self.preload, f"preload of contact on {self.chain}", ndim=1,
+            self.preload = tuple(checks.real_array(self.preload, f"preload of contact on {self.chain}", ndim=1,
                                               finite=False))
 
 
@@ -239,7 +238,7 @@ class ChainSet:
         """The same chains with reference configuration ``q``."""
         import dataclasses
 
-        q = inputs.reals(q, "q", shape=(self.n_q,))
+        q = checks.real_array(q, "q", shape=(self.n_q,))
         return ChainSet([dataclasses.replace(c, q_ref=q[self.offset[c.name]:self.offset[c.name] + len(c.joints)])
                          for c in self.chains], self.planar)
 
@@ -289,7 +288,7 @@ class Grasp:
         self.n_c = sum(b.shape[1] for b in self.B)
         self.object_pose()  # the object's position and frame, checked now
         if self.synergies is not None:
-            S = inputs.reals(self.synergies, "synergy matrix S", ndim=(0, 1, 2, 3))
+            S = checks.real_array(self.synergies, "synergy matrix S", ndim=(0, 1, 2, 3))
             if S.ndim != 2 or S.shape[0] != self.n_q or S.shape[1] < 1:
                 raise ParameterError(f"synergy matrix S: expected shape ({self.n_q}, n_s), got {S.shape}")
             self.synergies = S
@@ -364,7 +363,7 @@ class Grasp:
         return g
 
     def _twist(self, u) -> np.ndarray:
-        u = inputs.reals(u, "u", shape=(3 if self.planar else 6,))
+        u = checks.real_array(u, "u", shape=(3 if self.planar else 6,))
         return K.PLANAR @ u if self.planar else u
 
     def _object_contact_frames(self, u=None) -> list:
@@ -388,7 +387,7 @@ class Grasp:
     def squeeze(self, squeeze: float = 1.0):
         """Set the preload to the internal force (G f = 0) nearest to ``squeeze`` along each
         contact frame's normal axis (z; y in the plane)."""
-        squeeze = checks.real_scalar(squeeze, "squeeze", low=-inputs.MAX_LENGTH, high=inputs.MAX_LENGTH)
+        squeeze = checks.real_scalar(squeeze, "squeeze", low=-checks.MAX_LENGTH, high=checks.MAX_LENGTH)
         G = self.grasp_matrix()
         axis = 1 if self.planar else 2
         target = np.concatenate([squeeze * (np.argmax(B, axis=0) == axis) for B in self.B])
@@ -413,7 +412,7 @@ class Grasp:
 
     def jacobian(self, q=None, u=None) -> np.ndarray:
         """J(q, u) = B^T Ad_{g_{c_o a}(u)} J^s(q), stacked over the contacts (n_c x n_q)."""
-        q = self.q_ref if q is None else inputs.reals(q, "q", shape=(self.n_q,))
+        q = self.q_ref if q is None else checks.real_array(q, "q", shape=(self.n_q,))
         frames = self._object_contact_frames(u)
         return np.vstack([B.T @ K.adjoint(K.inverse(g)) @ self._link_jacobian(q, ct)
                           for B, g, ct in zip(self.B, frames, self.contacts, strict=True)])
@@ -433,7 +432,7 @@ class Grasp:
         parts = []
         for i, (ct, B) in enumerate(zip(self.contacts, self.B, strict=True)):
             f = np.zeros(B.shape[1]) if ct.preload is None else \
-                inputs.reals(ct.preload, f"contact {i}: preload", ndim=1, finite=False)
+                checks.real_array(ct.preload, f"contact {i}: preload", ndim=1, finite=False)
             if f.shape != (B.shape[1],) or not np.all(np.isfinite(f)):
                 raise ParameterError(f"contact {i}: preload needs {B.shape[1]} finite values ({ct.model}), "
                                      f"got {np.ravel(ct.preload).tolist()}")
@@ -463,7 +462,7 @@ class Grasp:
 
     # -- parameters -------------------------------------------------------------------
     def _routing(self) -> np.ndarray:
-        R = inputs.reals(self.tendon_routing, "tendon routing R", ndim=(0, 1, 2, 3))
+        R = checks.real_array(self.tendon_routing, "tendon routing R", ndim=(0, 1, 2, 3))
         if R.ndim != 2 or R.shape[1] != self.n_q or R.shape[0] < 1:
             raise ParameterError(f"tendon routing R: expected shape (n_s, {self.n_q}), got {R.shape}")
         return R
@@ -528,7 +527,7 @@ class Grasp:
         n_s = np.asarray(self.synergies).shape[1]
         if self.synergy_derivative is None:
             return np.zeros((n_s, n_s))
-        dS = inputs.reals(self.synergy_derivative, "synergy derivative", finite=False)
+        dS = checks.real_array(self.synergy_derivative, "synergy derivative", finite=False)
         if dS.shape != (n_s, self.n_q, n_s) or not np.all(np.isfinite(dS)):
             raise ParameterError(f"synergy derivative: expected {n_s} finite matrices dS/dsigma_j of shape "
                                  f"({self.n_q}, {n_s}), i.e. an array ({n_s}, {self.n_q}, {n_s}); got {dS.shape}")

@@ -32,7 +32,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import checks
-from ..analysis import inputs
 from ..analysis.forces import reference_forces
 from ..analysis.forces.constraints import unit
 from ..core.dense import numeric_canonical_form
@@ -128,10 +127,10 @@ class HumanoidContact:
                              f"got {self.kind!r}")
         if self.model.moments == "normal" and self.torsion is None:
             raise ParameterError(f"{where}: a soft finger needs a torsion coefficient (m), e.g. torsion=0.01")
-        n = inputs.reals(self.normal, f"{where}: normal", finite=False)
+        n = checks.real_array(self.normal, f"{where}: normal", finite=False)
         if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-12:
             raise ParameterError(f"{where}: normal must be a finite non-zero 3-vector, got {self.normal}")
-        offset = inputs.reals(self.offset, f"{where}: offset", finite=False)
+        offset = checks.real_array(self.offset, f"{where}: offset", finite=False)
         if offset.shape != (3,) or not np.all(np.isfinite(offset)):
             raise ParameterError(f"{where}: offset must be a finite 3-vector, got {self.offset}")
         mu, k, f_min = (_real(getattr(self, f), f"{where}: {f}") for f in ("mu", "stiffness", "f_min"))
@@ -146,7 +145,7 @@ class HumanoidContact:
         if self.torsion is not None and not _real(self.torsion, f"{where}: torsion") > 0:
             raise ParameterError(f"{where}: torsion coefficient must be positive, got {self.torsion}")
         if self.half_size is not None:
-            half = inputs.reals(self.half_size, f"{where}: half_size", finite=False)
+            half = checks.real_array(self.half_size, f"{where}: half_size", finite=False)
             if half.shape != (2,) or not np.all(np.isfinite(half)) or not np.all(half > 0):
                 raise ParameterError(f"{where}: half_size must be two positive lengths, got {self.half_size}")
 
@@ -270,7 +269,7 @@ class Humanoid(FrameLookup):
             if posture not in refs:
                 raise ParameterError(f"posture {posture!r} is not a reference configuration; known: {sorted(refs)}")
             return np.array(refs[posture], dtype=float)
-        p = inputs.reals(posture, "posture", ndim=1, finite=False)
+        p = checks.real_array(posture, "posture", ndim=1, finite=False)
         if not np.all(np.isfinite(p)):
             raise ParameterError("posture: non-finite value")
         if p.shape == (model.nq,):
@@ -387,7 +386,7 @@ class Stance:
     def _vector(self, name, v, n):
         if v is None:
             return np.zeros(n)
-        a = inputs.reals(v, name, finite=False)
+        a = checks.real_array(v, name, finite=False)
         if a.shape != (n,):
             raise ParameterError(f"{name}: expected shape ({n},), got {a.shape}")
         if not np.all(np.isfinite(a)):

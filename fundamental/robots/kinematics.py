@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from ..analysis.inputs import reals
+from .. import checks
 from ..errors import ParameterError
 
 
@@ -42,9 +42,9 @@ def pose(R=None, p=None) -> np.ndarray:
     a rotation: ``robots.hands.frame_rotation`` checks the user's frames)."""
     g = np.eye(4)
     if R is not None:
-        g[:3, :3] = reals(R, "R", shape=(3, 3))
+        g[:3, :3] = checks.real_array(R, "R", shape=(3, 3))
     if p is not None:
-        g[:3, 3] = reals(p, "p", shape=(3,))
+        g[:3, 3] = checks.real_array(p, "p", shape=(3,))
     return g
 
 
@@ -84,7 +84,7 @@ def coad(w) -> np.ndarray:
 
 def _unit(v, name: str) -> np.ndarray:
     """A direction (3 finite reals, not zero) as a unit vector."""
-    v = reals(v, name, shape=(3,))
+    v = checks.real_array(v, name, shape=(3,))
     norm = np.linalg.norm(v)
     if not 0 < norm < np.inf:
         raise ParameterError(f"{name}: a direction is a finite non-zero 3-vector, got {v.tolist()}")
@@ -99,7 +99,7 @@ def revolute(axis, point) -> np.ndarray:
             finite reals.
     """
     w = _unit(axis, "axis")
-    return np.concatenate([-np.cross(w, reals(point, "point", shape=(3,))), w])
+    return np.concatenate([-np.cross(w, checks.real_array(point, "point", shape=(3,))), w])
 
 
 def prismatic(axis) -> np.ndarray:

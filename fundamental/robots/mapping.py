@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis import inputs
+from .. import checks
 from ..errors import ParameterError
 from .hands import Grasp, GraspContact
 
@@ -49,7 +49,7 @@ class VirtualSphere:
         """(v, w, rho): the sphere motion nearest to the fingertip velocities (least squares), given
         as n x 3 (a row per fingertip) or stacked (3 n)."""
         n = len(self.tips)
-        v = inputs.reals(tip_velocities, "tip_velocities", ndim=(1, 2))
+        v = checks.real_array(tip_velocities, "tip_velocities", ndim=(1, 2))
         if v.shape not in ((n, 3), (3 * n,)):
             raise ParameterError(f"tip_velocities: expected shape ({n}, 3) or ({3 * n},), got {v.shape}")
         return np.linalg.lstsq(self.model(), v.ravel(), rcond=None)[0]
@@ -98,11 +98,11 @@ def _hand(hand, tips, what: str, tips_what: str):
 
 def virtual_sphere(points) -> VirtualSphere:
     """The virtual sphere of fingertip points (at least three, not all at one point)."""
-    p = inputs.reals(points, "points", shape=(None, 3))
+    p = checks.real_array(points, "points", shape=(None, 3))
     if p.shape[0] < 3:
         raise ParameterError(f"points: at least three fingertips (n x 3) make a virtual sphere, got shape {p.shape}")
-    if np.abs(p).max() > inputs.MAX_LENGTH:
-        raise ParameterError(f"points: coordinates of at most {inputs.MAX_LENGTH:g} in magnitude")
+    if np.abs(p).max() > checks.MAX_LENGTH:
+        raise ParameterError(f"points: coordinates of at most {checks.MAX_LENGTH:g} in magnitude")
     o = p.mean(axis=0)
     r = float(np.linalg.norm(p - o, axis=1).mean())
     if not r > 1e-12 * float(np.abs(p).max()):  # coincident to round-off: no radius to scale by
@@ -124,7 +124,7 @@ class SynergyMapping:
 
     def human_motion(self, S_human) -> np.ndarray:
         """The human sphere's motion per synergy (7 x n_s)."""
-        S = inputs.reals(S_human, "S_human", shape=(self.J_human.shape[1], None))
+        S = checks.real_array(S_human, "S_human", shape=(self.J_human.shape[1], None))
         return np.linalg.lstsq(self.human.model(), self.J_human @ S, rcond=None)[0]
 
     def robot_motion(self) -> np.ndarray:
@@ -137,7 +137,7 @@ def map_synergies(human, S_human, robot, human_tips=None, robot_tips=None) -> Sy
     virtual spheres (``human``/``robot``: ChainSets, or URDF hands with their tip frames)."""
     human, human_tips = _hand(human, human_tips, "human", "human_tips")
     robot, robot_tips = _hand(robot, robot_tips, "robot", "robot_tips")
-    S_h = inputs.reals(S_human, "S_human", shape=(human.n_q, None))
+    S_h = checks.real_array(S_human, "S_human", shape=(human.n_q, None))
     if S_h.shape[1] < 1:
         raise ParameterError(f"S_human: expected shape ({human.n_q}, n_s) with n_s >= 1, got {S_h.shape}")
     ph, Jh = fingertips(human, human_tips)

@@ -12,18 +12,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
-from ..analysis import inputs
 from ..errors import ParameterError
 
 
 def _pose(pose) -> np.ndarray:
-    return np.eye(4) if pose is None else inputs.pose(pose, "pose")
+    return np.eye(4) if pose is None else checks.placement(pose, "pose")
 
 
 def _capsule(a, b, radius):
     """The ends and the radius of a capsule, checked."""
-    return (inputs.point(a, "capsule end a"), inputs.point(b, "capsule end b"),
-            checks.real_scalar(radius, "radius", low=0.0, high=inputs.MAX_LENGTH))
+    return (checks.point(a, "capsule end a"), checks.point(b, "capsule end b"),
+            checks.real_scalar(radius, "radius", low=0.0, high=checks.MAX_LENGTH))
 
 
 @dataclass
@@ -41,20 +40,20 @@ class Primitive:
 
     def distance(self, p) -> float:
         """The signed distance of point p (palm frame): negative inside."""
-        return float(self.local_distance(self._local(inputs.point(p, "point"))))
+        return float(self.local_distance(self._local(checks.point(p, "point"))))
 
     def normal(self, p) -> np.ndarray:
         """The outward unit normal of the surface nearest to p (palm frame), by central differences
         of the distance (exact for the sphere and the cylinder's side, the face normal on a box)."""
         h = 1e-7 * max(1.0, float(np.abs(self.size).max()))
-        x = self._local(inputs.point(p, "point"))
+        x = self._local(checks.point(p, "point"))
         grad = np.array([(self.local_distance(x + h * e) - self.local_distance(x - h * e)) / (2 * h) for e in np.eye(3)])
         n = self.pose[:3, :3] @ grad
         return n / np.linalg.norm(n)
 
     def surface_point(self, p) -> np.ndarray:
         """The point of the surface nearest to p."""
-        p = inputs.point(p, "point")
+        p = checks.point(p, "point")
         return p - self.distance(p) * self.normal(p)
 
     def capsule_distance(self, a, b, radius: float) -> tuple[float, float]:
@@ -83,7 +82,7 @@ class Sphere(Primitive):
 
     def __post_init__(self):
         super().__post_init__()
-        self.radius = inputs.length(self.radius, "radius")
+        self.radius = checks.length(self.radius, "radius")
 
     @property
     def size(self):
@@ -110,8 +109,8 @@ class Cylinder(Primitive):
 
     def __post_init__(self):
         super().__post_init__()
-        self.radius = inputs.length(self.radius, "radius")
-        self.height = inputs.length(self.height, "height")
+        self.radius = checks.length(self.radius, "radius")
+        self.height = checks.length(self.height, "height")
 
     @property
     def size(self):
@@ -131,9 +130,9 @@ class Box(Primitive):
 
     def __post_init__(self):
         super().__post_init__()
-        s = inputs.reals(self.size, "size", shape=(3,))
-        if not np.all(s > 0) or s.max() > inputs.MAX_LENGTH:
-            raise ParameterError(f"size: three side lengths in (0, {inputs.MAX_LENGTH:g}], got {s.tolist()}")
+        s = checks.real_array(self.size, "size", shape=(3,))
+        if not np.all(s > 0) or s.max() > checks.MAX_LENGTH:
+            raise ParameterError(f"size: three side lengths in (0, {checks.MAX_LENGTH:g}], got {s.tolist()}")
         self.size = s
 
     def local_distance(self, x) -> float:

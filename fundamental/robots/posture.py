@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..analysis.inputs import reals
+from .. import checks
 from ..errors import ModelError, ParameterError
 from . import kinematics as K
 from . import symbolic as S
@@ -90,7 +90,7 @@ class PostureBlocks:
         out = dict(self.reference)
         for i in self.inputs:
             if i.name in given:
-                v = reals(given[i.name], f"posture input {i.name}", finite=False).ravel()
+                v = checks.real_array(given[i.name], f"posture input {i.name}", finite=False).ravel()
                 if v.shape != (i.rows,) or not np.all(np.isfinite(v)):
                     raise ParameterError(f"posture input {i.name} ({i.meaning}): expected {i.rows} finite "
                                          f"values, got shape {np.shape(given[i.name])}"

@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 
 from .. import checks
-from ..analysis import inputs
 from ..errors import ModelError, ParameterError
 
 
@@ -120,7 +119,7 @@ class UrdfHand(FrameLookup):
 
     def _q(self, q, what: str) -> np.ndarray:
         """A posture of this hand: n_q finite reals (booleans, text and other shapes refused)."""
-        return inputs.reals(q, what, shape=(self.n_q,))
+        return checks.real_array(q, what, shape=(self.n_q,))
 
     def _set_reference(self, q_ref):
         q = self._q(q_ref, "q_ref")

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.inputs import reals
+from .. import checks
 from ..errors import ParameterError
 
 
@@ -78,7 +78,7 @@ class VariableStiffness:
     def _matrix(a, rows, what, name):
         if a is None:
             return None
-        a = reals(a, f"{name}: variable stiffness {what}", finite=False)
+        a = checks.real_array(a, f"{name}: variable stiffness {what}", finite=False)
         if a.ndim != 2 or a.shape[0] != rows or not np.all(np.isfinite(a)):
             raise ParameterError(f"{name}: variable stiffness {what} must be a finite ({rows}, n_p) matrix, "
                                  f"got shape {a.shape}")
@@ -88,7 +88,7 @@ class VariableStiffness:
     def _vector(v, n, default, what, name):
         if v is None:
             return np.full(n, default)
-        v = reals(v, f"{name}: variable stiffness {what}", finite=False).ravel()
+        v = checks.real_array(v, f"{name}: variable stiffness {what}", finite=False).ravel()
         if v.shape != (n,) or np.any(np.isnan(v)):
             raise ParameterError(f"{name}: variable stiffness {what} needs {n} values (n_p), got shape {v.shape}")
         return v

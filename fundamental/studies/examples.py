@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from .. import checks, models
-from ..analysis import inputs
 from ..analysis.synergies import adaptive_maps
 from ..core.tolerance import numeric_rank
 from ..errors import ModelError, ParameterError
@@ -26,7 +25,7 @@ def precision_grasp(L=1.0, R=1.0, theta=np.pi / 3, k_q=10.0, k_c=10.0, k_sigma=1
     contact frames are aligned with the palm. ``synergies`` None: fully actuated (elastic
     joints, inputs q_r); otherwise an n_q x n_s synergy matrix with synergy stiffness k_sigma.
     """
-    L, R = inputs.length(L, "L"), inputs.length(R, "R")
+    L, R = checks.length(L, "L"), checks.length(R, "R")
     theta = checks.real_scalar(theta, "theta", low=-np.pi, high=np.pi)
     n = 2 * (R + L * np.cos(theta))
     tip_y = L + L * np.sin(theta)
@@ -209,9 +208,9 @@ def with_variable_stiffness(grasp: Grasp, gain: float | None = None, lower: floa
     import dataclasses
 
     if gain is not None:
-        gain = checks.positive(gain, "gain", high=inputs.MAX_LENGTH)
-    lower = checks.real_scalar(lower, "lower", low=-inputs.MAX_LENGTH, high=inputs.MAX_LENGTH)
-    upper = checks.real_scalar(upper, "upper", low=-inputs.MAX_LENGTH, high=inputs.MAX_LENGTH)
+        gain = checks.positive(gain, "gain", high=checks.MAX_LENGTH)
+    lower = checks.real_scalar(lower, "lower", low=-checks.MAX_LENGTH, high=checks.MAX_LENGTH)
+    upper = checks.real_scalar(upper, "upper", low=-checks.MAX_LENGTH, high=checks.MAX_LENGTH)
     if not lower < upper:
         raise ParameterError(f"lower, upper: expected lower < upper, got {lower:g}, {upper:g}")
     if grasp.joint_stiffness is None:

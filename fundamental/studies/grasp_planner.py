@@ -11,7 +11,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
-from ..analysis import inputs
 from ..analysis import quality as Q
 from ..analysis.forces.constraints import MAX_FACETS
 from ..core.tolerance import numeric_rank
@@ -38,10 +37,10 @@ def _options(given, known, what) -> dict:
 
 
 def _planner_arguments(samples, seed, index, mu, facets, spread, turn, progress) -> tuple:
-    return (checks.count(samples, "samples", least=1, most=MAX_SAMPLES), inputs.seed(seed, "seed"),
+    return (checks.count(samples, "samples", least=1, most=MAX_SAMPLES), checks.seed(seed, "seed"),
             checks.choice(index, "index", Q.INDICES), checks.positive(mu, "mu", high=MAX_MU),
             checks.count(facets, "facets", least=3, most=MAX_FACETS),
-            checks.real_scalar(spread, "spread", low=0.0, high=inputs.MAX_LENGTH),
+            checks.real_scalar(spread, "spread", low=0.0, high=checks.MAX_LENGTH),
             checks.real_scalar(turn, "turn", low=0.0, high=np.pi), checks.flag(progress, "progress"))
 
 

@@ -9,8 +9,6 @@ from pathlib import Path
 import numpy as np
 
 from .. import checks, figures
-from ..analysis.inputs import MAX_LENGTH, reals
-from ..analysis.inputs import seed as checked_seed
 from ..errors import ModelError, ParameterError
 from ..manifold import EquilibriumEquations, plan, regulate, solve, trace
 from ..robots.hands import LOADS, rot_z
@@ -99,8 +97,8 @@ def regulation_report(eqs: EquilibriumEquations, target, kind: str, entries, dir
 def goal_pose(eqs: EquilibriumEquations, rotate: float, move) -> np.ndarray:
     """The object's reference pose turned by ``rotate`` (about z) and moved by ``move`` (palm frame)."""
     rotate = checks.real_scalar(rotate, "rotate", low=-2 * np.pi, high=2 * np.pi)
-    move = reals(move, "--move", ndim=1)
-    if move.size != (2 if eqs.planar else 3) or np.abs(move).max() > MAX_LENGTH:
+    move = checks.real_array(move, "--move", ndim=1)
+    if move.size != (2 if eqs.planar else 3) or np.abs(move).max() > checks.MAX_LENGTH:
         raise ParameterError(f"--move: {2 if eqs.planar else 3} values (palm frame), got {move.size}")
     g = eqs.pose_ref.copy()
     g[:3, :3] = rot_z(rotate) @ g[:3, :3]
@@ -111,7 +109,7 @@ def goal_pose(eqs: EquilibriumEquations, rotate: float, move) -> np.ndarray:
 def plan_report(eqs: EquilibriumEquations, goal: np.ndarray, friction, seed: int, time_limit: float,
                 out: Path | None) -> str:
     """An OMPL plan to the goal pose: its states, residuals and friction margins."""
-    seed = checked_seed(seed, "seed")
+    seed = checks.seed(seed, "seed")
     time_limit = checks.positive(time_limit, "time_limit", high=MAX_TIME_LIMIT)
     res = plan(eqs, goal, friction=friction, seed=seed, time_limit=time_limit)
     lines = [f"{eqs.grasp.name}: planned motion of the object to u = {_vec(eqs.twist(eqs.pose_ref, goal))} "

@@ -19,7 +19,6 @@ from pathlib import Path
 import numpy as np
 
 from .. import checks
-from ..analysis import inputs
 from ..core.params import stiffness_matrix
 from ..errors import ParameterError
 from ..robots import kinematics as K
@@ -66,8 +65,8 @@ def load_synergies(path=None) -> tuple[np.ndarray, np.ndarray]:
         raise ParameterError(f"{what}: cannot be read as JSON ({e})") from None
     if not isinstance(data, dict):
         raise ParameterError(f"{what}: expected an object with fields S and qm, got {type(data).__name__}")
-    S = inputs.reals(data.get("S", data.get("S_santello_20x15")), f"{what}: S", shape=(20, None))
-    qm = inputs.reals(data.get("qm"), f"{what}: qm", ndim=(1, 2))
+    S = checks.real_array(data.get("S", data.get("S_santello_20x15")), f"{what}: S", shape=(20, None))
+    qm = checks.real_array(data.get("qm"), f"{what}: qm", ndim=(1, 2))
     if qm.shape not in ((20,), (20, 1)):  # SynGrasp writes the mean posture as a column
         raise ParameterError(f"{what}: qm: expected shape (20,) or (20, 1), got {qm.shape}")
     qm = qm.ravel()
@@ -76,7 +75,7 @@ def load_synergies(path=None) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _q_ref(q_ref, n: int) -> np.ndarray:
-    return np.zeros(n) if q_ref is None else inputs.reals(q_ref, "q_ref", shape=(n,))
+    return np.zeros(n) if q_ref is None else checks.real_array(q_ref, "q_ref", shape=(n,))
 
 
 def paradigmatic_chains(q_ref=None) -> list:
@@ -96,7 +95,7 @@ def three_fingered_chains(q_ref=None, radius=0.05, length=0.05) -> list:
     of ``radius`` in the palm plane, each pointing up (+z); the first has two flexion joints, the
     other two a spread joint about the palm normal first. Links of ``length``."""
     q_ref = _q_ref(q_ref, 8)
-    radius, length = inputs.length(radius, "radius"), inputs.length(length, "length")
+    radius, length = checks.length(radius, "radius"), checks.length(length, "length")
     chains, at = [], 0
     for k, angle in enumerate((0.0, 2 * np.pi / 3, -2 * np.pi / 3)):
         # the finger's frame: x up the finger, z along the flexion axis (tangent to the circle)
@@ -118,7 +117,7 @@ def modular_chains(fingers: int = 3, modules: int = 3, length: float = 0.03, spa
     pointing up (+z) at q = 0 and curling towards +y as they flex."""
     fingers = checks.count(fingers, "fingers", least=1, most=MAX_FINGERS)
     modules = checks.count(modules, "modules", least=1, most=MAX_MODULES)
-    length, spacing = inputs.length(length, "length"), inputs.length(spacing, "spacing")
+    length, spacing = checks.length(length, "length"), checks.length(spacing, "spacing")
     q_ref = _q_ref(q_ref, fingers * modules)
     # the finger's frame: x (the links) up, z (the flexion axis) along -x
     turn = np.array([[0.0, 0, -1, 0], [0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 1]])
@@ -155,7 +154,7 @@ def fingertip_sphere_grasp(chains, name, k_c=1000.0, k_q=1.0, synergies=None, k_
     stiffness_matrix(k_c, 3, "k_c")
     stiffness_matrix(k_q, n_q, "k_q")
     if synergies is not None:
-        synergies = inputs.reals(synergies, "synergies", shape=(n_q, None))
+        synergies = checks.real_array(synergies, "synergies", shape=(n_q, None))
         checks.count(synergies.shape[1], "synergies, their number", least=1, most=n_q)
         stiffness_matrix(k_sigma, synergies.shape[1], "k_sigma")
     squeeze = checks.real_scalar(squeeze, "squeeze", low=-MAX_SQUEEZE, high=MAX_SQUEEZE)

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ... import checks
 from ...core.tolerance import FEASIBILITY_RTOL
 from ...errors import ModelError, ParameterError
-from .. import inputs
 from .barrier import BARRIER_EPS, barrier
 from .constraints import Constraints, constraints
 from .result import ForceResult, verify
@@ -39,7 +39,7 @@ def _check_set(fs):
         raise ParameterError(f"fs: expected a ForceSet (rigid_set, compliant_set, with_columns), "
                              f"got {type(fs).__name__}")
     for field in ("a", "B", "C", "d"):  # real numbers: a boolean or complex set is not converted
-        inputs.reals(getattr(fs, field), f"force set {fs.name!r}: {field}", finite=False)
+        checks.real_array(getattr(fs, field), f"force set {fs.name!r}: {field}", finite=False)
     n, nz = fs.a.shape[0], fs.B.shape[1]
     shapes = {"a": (fs.a.shape, (n,)), "B": (fs.B.shape, (n, nz)), "C": (fs.C.shape, (fs.d.shape[0], nz)),
               "d": (fs.d.shape, (fs.C.shape[0],))}
@@ -116,7 +116,7 @@ def _optimize(fs, contacts, objective, cone, facets, solver, linear) -> ForceRes
         return verify(barrier(fs, cons, label, start=start), fs, cons)
     nz = fs.n_z
     if linear is not None:
-        c = inputs.reals(linear, "linear objective", finite=False)
+        c = checks.real_array(linear, "linear objective", finite=False)
         if c.shape != (nz,) or not np.all(np.isfinite(c)):
             raise ParameterError(f"linear objective: expected {nz} finite coefficients, got shape {c.shape}")
     scale = max(1.0, *(float(np.abs(v).max()) for v in (fs.a, fs.d, cons.h) if v.size))
