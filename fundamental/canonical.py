@@ -12,6 +12,7 @@ from __future__ import annotations
 import sympy as sp
 
 from . import forms, printing
+from .checks import arguments
 from .core import gerome
 from .core.dense import numeric_canonical_form
 from .core.derivation import Derivation
@@ -113,6 +114,7 @@ class CanonicalForm(Derivation):
         return self.text()
 
 
+@arguments()
 def canonical_form(system, inputs=None, generic_sizes=None, policies=None) -> CanonicalForm:
     """GEROME-B on ``system`` with the given inputs.
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from . import files
 from .analysis.taxonomy import unique_patterns
+from .checks import arguments
 from .core.tolerance import numeric_rank
 from .robots import kinematics as K
 from .robots.hands import frame_rotation
@@ -29,6 +30,7 @@ def pyplot():
     return plt
 
 
+@arguments()
 def save(fig, path, dpi: int = 120):
     """Lay out ``fig``, write it to ``path`` and free it."""
     fig.tight_layout()
@@ -67,6 +69,7 @@ def _squeeze_sign(grasp, basis, centre) -> np.ndarray:
     return np.where(totals < 0, -1.0, 1.0)
 
 
+@arguments()
 def grasp_figure(analysis, path):
     """Planar grasps: links, object, contact frames, a basis of controllable internal forces."""
     plt = pyplot()
@@ -122,6 +125,7 @@ def _equal_3d(ax, points):
     ax.set_box_aspect((1, 1, 1))
 
 
+@arguments()
 def grasp_figure_3d(analysis, path):
     """Spatial grasps: the fingers' joints up to each contact, the object, the contact
     normals and a basis of controllable internal forces (the first three directions)."""
@@ -166,6 +170,7 @@ def grasp_figure_3d(analysis, path):
 
 
 # -- the taxonomy -------------------------------------------------------------------------------
+@arguments()
 def labyrinth(tax, path):
     """The labyrinth: one row of nodes per level (each level's own pattern), edges between
     patterns that extend one another."""
@@ -232,6 +237,7 @@ def _ellipsoids_3d(ellipsoids_by_design: dict, path):
     save(fig, path, dpi=110)
 
 
+@arguments()
 def ellipsoids(ellipsoids_by_design: dict, path, planar: bool):
     """Side-by-side ellipses, one colour per design: planar grasps as 2-D ellipses (the
     (u_x, u_y) and (u_x, alpha) projections), spatial ones as 3-D ellipsoid projections."""
@@ -263,6 +269,7 @@ def ellipsoids(ellipsoids_by_design: dict, path, planar: bool):
 
 
 # -- humanoids ---------------------------------------------------------------------------------
+@arguments()
 def push(rows, cones, path):
     """The largest push per hand over foot friction, per set and cone model."""
     plt = pyplot()
@@ -279,6 +286,7 @@ def push(rows, cones, path):
     save(fig, path)
 
 
+@arguments()
 def slope(mus, curves, table, path):
     """The steepest slope over friction, and over left/right friction when ``table`` is given."""
     plt = pyplot()
@@ -298,6 +306,7 @@ def slope(mus, curves, table, path):
     save(fig, path)
 
 
+@arguments()
 def controllability(rows, path):
     """Per contact set: the internal forces (n_c - 6), the steerable ones (R_f's part in ker G_b)
     and every direction the joints move the forces in (rank R_f, geometric terms included)."""
@@ -314,6 +323,7 @@ def controllability(rows, path):
 
 
 # -- sweeps ------------------------------------------------------------------------------------
+@arguments()
 def sweep(table, design, metric: str, path):
     """The main metric of a sweep: a heat map over two grid axes, a curve over one, else a histogram."""
     plt = pyplot()
@@ -351,6 +361,7 @@ def _event_lines(ax, events):
         ax.axvline(e.t, color={"singular": "k", "pull": "tab:red", "slip": "tab:orange"}[e.kind], ls="--", lw=1)
 
 
+@arguments()
 def manifold_path(eqs, path, friction, out):
     """A continuation path: object displacement, normal forces (and friction margins), the FGM's
     condition, against the path parameter; events as dashed lines (red pull, orange slip)."""
@@ -379,6 +390,7 @@ def manifold_path(eqs, path, friction, out):
     save(fig, out)
 
 
+@arguments()
 def manifold_regulation(eqs, run, out):
     """A compliance regulation run: relative error and the largest du per step, the stiffness inputs."""
     plt = pyplot()
@@ -399,6 +411,7 @@ def manifold_regulation(eqs, run, out):
     save(fig, out)
 
 
+@arguments()
 def manifold_plan(eqs, planned, out):
     """A planned motion: the hand and object at a few states (planar grasps), the object pose and
     the smallest margin along the path."""
@@ -489,6 +502,7 @@ def _finger_points(grasp) -> list:
     return []
 
 
+@arguments()
 def hand_figure(grasp, path, obj=None, forces=None, title=None):
     """A spatial grasp in 3-D, equal aspect: the fingers' links, the object (a primitive of
     ``robots.objects`` or the grasp's sphere), the contact points and the contact forces (``forces``,

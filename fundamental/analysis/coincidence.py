@@ -9,6 +9,7 @@ the maps, in the elimination's normal form), not numbers.
 
 from __future__ import annotations
 
+from ..checks import arguments
 from ..core.derivation import Derivation
 from ..core.expr import Atom, Poly
 from ..errors import ParameterError
@@ -30,6 +31,7 @@ def _renamed(p: Poly, syms: dict) -> Poly:
     return Poly(p.rows, p.cols, terms)
 
 
+@arguments()
 def coincide(grasp_cf, humanoid_cf) -> dict:
     """Block by block: do the grasp's and the humanoid's forms coincide under the renaming?
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import checks
 from ..canonical import canonical_form
+from ..checks import arguments
 from ..core.tolerance import split
 
 
@@ -43,6 +44,7 @@ class Ellipsoid:
                 f"{np.array2string(self.semi_axes, precision=4)}, volume {self.volume:.4g}")
 
 
+@arguments()
 def ellipsoid_of(a: np.ndarray, kind: str) -> Ellipsoid:
     """The image of the unit ball under ``a``, restricted to its range (numerical rank)."""
     a = checks.real_array(a, "a", ndim=2)
@@ -51,6 +53,7 @@ def ellipsoid_of(a: np.ndarray, kind: str) -> Ellipsoid:
     return Ellipsoid(kind, U[:, :r], s[:r], a)
 
 
+@arguments()
 def ellipsoids(system, params: dict) -> dict:
     """Kinematic and force manipulability ellipsoids of a grasp with its default command.
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..core.tolerance import numeric_rank
 from ..errors import FundamentalError, ParameterError
 from .manipulability import Ellipsoid, ellipsoid_of
@@ -44,6 +45,7 @@ def _matrices(G, J=None):
     return G, J
 
 
+@arguments()
 def hand_object_jacobian(G, J) -> np.ndarray:
     """H_O = (G^+)^T J = (G G^T)^-1 G J (n_w x n_q); refused when G loses rank (the contacts
     cannot balance every wrench, and G^+ is not G^T (G G^T)^-1)."""
@@ -54,11 +56,13 @@ def hand_object_jacobian(G, J) -> np.ndarray:
     return np.linalg.solve(G @ G.T, G @ J)
 
 
+@arguments()
 def min_singular_value_G(G, J=None) -> float:
     """sigma_min(G): the smallest wrench a unit contact force produces in the worst direction."""
     return float(np.linalg.svd(_matrices(G)[0], compute_uv=False)[-1])
 
 
+@arguments()
 def isotropy(G, J=None) -> float:
     """sigma_min(G) / sigma_max(G), 1 for an isotropic grasp, 0 at a singular one."""
     s = np.linalg.svd(_matrices(G)[0], compute_uv=False)
@@ -70,18 +74,21 @@ def _singular_values_H(G, J) -> np.ndarray:
     return s
 
 
+@arguments()
 def manipulability_volume(G, J) -> float:
     """sqrt(det(H_O H_O^T)): the product of H_O's singular values (the volume of the object
     velocities a unit joint velocity produces, up to the unit ball's volume)."""
     return float(np.prod(_singular_values_H(G, J)))
 
 
+@arguments()
 def singularity_distance(G, J) -> float:
     """sigma_min(H_O): how far the hand is from a configuration that cannot move the object in
     some direction."""
     return float(_singular_values_H(G, J)[-1])
 
 
+@arguments()
 def uniformity(G, J) -> float:
     """sigma_max(H_O) / sigma_min(H_O): 1 when every joint velocity moves the object alike in every
     direction; infinite at a singular configuration."""
@@ -89,6 +96,7 @@ def uniformity(G, J) -> float:
     return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
 
 
+@arguments()
 def rigid_body_ellipsoid(G, J) -> Ellipsoid:
     """The kinematic manipulability ellipsoid restricted to rigid-body motions: the object
     velocities u of the motions (q, u) with J q = G^T u (no contact stretches), for joint
@@ -109,6 +117,7 @@ def rigid_body_ellipsoid(G, J) -> Ellipsoid:
     return ellipsoid_of(Gu @ np.linalg.inv(L).T, "rigid-body kinematic")
 
 
+@arguments()
 def force_ellipsoids(grasp) -> dict:
     """Force manipulability (as SoftGrasp's AFME and PFME, with the internal forces beside):
 
@@ -158,6 +167,7 @@ MAX_FACETS = 64
 MAX_SUM_POINTS = 10**6
 
 
+@arguments()
 def cone_edges(normal, mu: float, k: int, planar: bool) -> np.ndarray:
     """The edges of a friction cone about the unit ``normal`` (contact-frame coordinates, a
     3-vector), each with unit normal force: the k edges of an inner pyramid in space, the cone's
@@ -203,6 +213,7 @@ def _primitive_wrenches(grasp, mu, k, torque_scale) -> tuple[list, float]:
     return per_contact, float(scale)
 
 
+@arguments()
 def wrench_space(grasp, mu: float, k: int = 8, norm: str = "L1", torque_scale: float | None = None) -> WrenchSpace:
     """The grasp wrench space of a grasp's contacts: unit normal forces along the inward normals
     (``Grasp.inward_normals``), friction cones of ``mu`` as k-facet inner pyramids, moments divided by
@@ -279,6 +290,7 @@ def _minkowski(sets: list) -> np.ndarray:
     return out
 
 
+@arguments()
 def indices(grasp, mu: float = 0.5, k: int = 8, which=None) -> dict:
     """The quality indices of a grasp by name (``INDICES``; ``which``, a list of names, to choose some)."""
     if which is None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..core.params import stiffness_matrix
 from ..core.tolerance import RANK_RTOL, TINY, numeric_rank
 from ..errors import ParameterError
@@ -27,6 +28,7 @@ def _rtol(value) -> float:
     return checks.real_scalar(value, "rtol", low=0.0, high=1.0, low_open=True, high_open=True)
 
 
+@arguments()
 def adaptive_maps(R, E) -> tuple[np.ndarray, np.ndarray]:
     """S_a and C_a of docs/theory/design.md.
 
@@ -44,6 +46,7 @@ def adaptive_maps(R, E) -> tuple[np.ndarray, np.ndarray]:
     return S_a, Ei - S_a @ R @ Ei
 
 
+@arguments()
 def soft_compliance(K_q, S=None, K_sigma=None) -> np.ndarray:
     """C_s = K_q^-1 + S K_sigma^-1 S^T (K_q^-1 alone without synergy stiffness).
 
@@ -60,6 +63,7 @@ def soft_compliance(K_q, S=None, K_sigma=None) -> np.ndarray:
     return C
 
 
+@arguments()
 def same_span(A, B, rtol=RANK_RTOL) -> bool:
     """Whether the columns of A and B span the same subspace (numerically)."""
     A, rtol = _matrix(A, "A"), _rtol(rtol)
@@ -68,6 +72,7 @@ def same_span(A, B, rtol=RANK_RTOL) -> bool:
     return r == numeric_rank(A, rtol) == numeric_rank(B, rtol)
 
 
+@arguments()
 def equivalence(J, S, C_s, S_a, C_a, rtol=RANK_RTOL) -> dict:
     """The conditions of docs/theory/design.md, and whether both hold."""
     J = _matrix(J, "J")
@@ -81,6 +86,7 @@ def equivalence(J, S, C_s, S_a, C_a, rtol=RANK_RTOL) -> dict:
             "equivalent": spans and bool(compliances)}
 
 
+@arguments()
 def same_controllable_subspaces(num_a, num_b, rtol=RANK_RTOL) -> dict:
     """Whether two numeric canonical forms control the same internal forces and displacements."""
     return {name: same_span(num_a.named(name), num_b.named(name), rtol)

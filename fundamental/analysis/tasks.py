@@ -19,6 +19,7 @@ import numpy as np
 import sympy as sp
 
 from .. import checks
+from ..checks import arguments
 from ..core.algebra import BlockEvaluator
 from ..core.blocks import BlockSystem
 from ..core.dense import column_slices, dense, row_slices
@@ -33,6 +34,7 @@ DEFAULT_RTOL = RANK_RTOL
 DUAL = {"q": "tau", "q_r": "tau", "sigma": "eta", "sigma_r": "eta"}
 
 
+@arguments()
 def named_tasks(system) -> dict:
     """The tasks of docs/theory/tasks.md for this system: name -> (zero, nonzero)."""
     command = system.default_inputs[-1]
@@ -286,17 +288,20 @@ def _exact_phi(system, params):
     return phi, cols
 
 
+@arguments()
 def task(system, params: dict, zero=(), nonzero=(), rtol: float = DEFAULT_RTOL) -> Task:
     """Is there a solution with the ``zero`` variables zero and the ``nonzero`` ones not?"""
     return SolutionSpace(system, params, rtol).task(zero, nonzero)
 
 
+@arguments()
 def all_named_tasks(system, params: dict, rtol: float = DEFAULT_RTOL) -> dict:
     """Every named task of ``named_tasks`` on one solution space: name -> Task."""
     space = SolutionSpace(system, params, rtol)
     return {name: space.task(z, nz) for name, (z, nz) in named_tasks(system).items()}
 
 
+@arguments()
 def grasp_classes(params: dict, rtol: float = DEFAULT_RTOL) -> dict:
     """docs/theory/tasks.md: graspable (ker G), indeterminate (ker G^T), redundant (ker J), defective
     (ker J^T), hyperstatic (ker [J^T; G]); each with the dimension of its subspace.

@@ -16,6 +16,7 @@ import sys
 from dataclasses import dataclass, field
 
 from .. import checks
+from ..checks import arguments
 from ..core.expr import from_sympy
 from ..core.tolerance import RANK_RTOL
 from ..errors import ModelError
@@ -45,6 +46,7 @@ class Taxonomy:
         return "\n".join(rows)
 
 
+@arguments()
 def unique_patterns(patterns, names):
     """The patterns, one per distinct assignment of the variables ``names`` (first kept)."""
     seen, out = set(), []
@@ -72,6 +74,7 @@ def _injective_rows(system) -> list:
     return out
 
 
+@arguments()
 def forbidden(pattern: dict, rows: list) -> bool:
     """Some row with all its variables decided has exactly one non-zero variable, injective."""
     for row in rows:
@@ -83,6 +86,7 @@ def forbidden(pattern: dict, rows: list) -> bool:
     return False
 
 
+@arguments()
 def taxonomy(system, params: dict, rtol: float = RANK_RTOL, progress: bool = False) -> Taxonomy:
     """The complete taxonomy of ``system`` at ``params``: every zero / non-zero pattern over the
     variables, level by level, pruned by the equations and tested with ``tasks``; ``progress``
@@ -130,6 +134,7 @@ def taxonomy(system, params: dict, rtol: float = RANK_RTOL, progress: bool = Fal
     return tax
 
 
+@arguments()
 def key(pattern: dict) -> str:
     """A pattern as a string such as ``w_e0,u+`` (0: zero, +: non-zero)."""
     return ",".join(f"{v}{'+' if nz else '0'}" for v, nz in pattern.items())

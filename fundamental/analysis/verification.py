@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..core import gerome
 from ..core.algebra import BlockEvaluator
 from ..core.dense import numeric_canonical_form
@@ -31,6 +32,7 @@ MAX_INSTANCES = 100_000
 DEFAULT_SIZES = {6: {"n_c": 9, "n_q": 8, "n_s": 2}, 3: {"n_c": 4, "n_q": 4, "n_s": 2}}
 
 
+@arguments()
 def default_sizes(system) -> dict:
     """Sizes a comparison runs at when none are given: small spatial (or planar) hand sizes,
     and the model's generic sizes for whatever else it has."""
@@ -44,12 +46,14 @@ def default_sizes(system) -> dict:
     return {k: v for k, v in sizes.items() if k in used}
 
 
+@arguments()
 def errors(a: NumericForm, ref: NumericForm) -> dict:
     """(out, inp) -> relative error of ``a`` against ``ref`` (``core.tolerance.block_errors``)."""
     pairs = ref.pairs()
     return block_errors({p: a.map(*p) for p in pairs}, {p: ref.map(*p) for p in pairs})
 
 
+@arguments()
 def replayed(cf, params) -> NumericForm:
     """The pivot plan of ``cf`` run again on the numbers (GEROME-B's numeric twin)."""
     sizes, arrays = bind(cf.system, params)
@@ -103,6 +107,7 @@ class Report:
         return "\n".join(lines)
 
 
+@arguments()
 def compare(cf, n: int, seed: int = 0, sizes: dict | None = None, tol: float = DEFAULT_TOL,
             extra: dict | None = None) -> Report:
     """Evaluate ``cf`` on ``n`` random admissible instances against the dense solve.

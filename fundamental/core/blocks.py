@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from ..checks import arguments
 from ..errors import ModelError
 from .expr import Sym, from_sympy
 from .sizes import same_size
@@ -27,6 +28,7 @@ def _check_size(value, what: str):
 STRUCTURES = ("spd", "general", "deficient")  # deficient: square, but never invertible (a load's derivative)
 
 
+@arguments()
 @dataclass(frozen=True)
 class Variable:
     """A block column: one physical variable (a small variation around the equilibrium)."""
@@ -44,6 +46,7 @@ class Variable:
 ROLES = ("constitutive", "equilibrium", "congruence", "")
 
 
+@arguments()
 @dataclass(frozen=True)
 class Equation:
     """A block row. ``role`` (constitutive, equilibrium, congruence) guides the pivot policies
@@ -55,6 +58,7 @@ class Equation:
     role: str = ""
 
 
+@arguments()
 @dataclass(frozen=True)
 class Parameter:
     """A coefficient matrix symbol. ``spd`` ones are declared symmetric positive definite;

@@ -10,6 +10,7 @@ import numpy as np
 import sympy as sp
 
 from .. import checks
+from ..checks import arguments
 from ..errors import ParameterError
 from .sizes import shape_of, size_values
 from .tolerance import SYMMETRY_RTOL, TINY, frobenius
@@ -120,6 +121,7 @@ def check_spd(name: str, a: np.ndarray):
         raise ParameterError(f"{name}: a stiffness must be positive definite; smallest eigenvalue {w[0]:.3g}") from None
 
 
+@arguments()
 def random_params(system, sizes: dict, rng: np.random.Generator, preload_scale=0.3) -> dict:
     """A random admissible instance of ``system`` at ``sizes``.
 

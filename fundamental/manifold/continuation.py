@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..errors import ConvergenceError, ParameterError
 from .equations import Equilibrium, EquilibriumEquations
 from .newton import check_equilibrium, condition, solve
@@ -88,6 +89,7 @@ def _crossings(before, after) -> list:
     return found
 
 
+@arguments()
 def trace(eqs: EquilibriumEquations, target: dict, start: Equilibrium | None = None, step: float = 0.1,
           min_step: float = 1e-4, max_step: float = 0.25, friction: float | None = None,
           tol: float | None = None) -> Path:

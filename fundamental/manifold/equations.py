@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..checks import arguments
 from ..core.params import real_array
 from ..errors import ModelError, ParameterError
 from ..robots import kinematics as K
@@ -78,6 +79,7 @@ def _levels(grasp: Grasp) -> tuple[str, bool]:
                      f"levels {grasp.levels} are not supported (adaptive synergies have no nonlinear model here)")
 
 
+@arguments()
 class EquilibriumEquations:
     """The nonlinear equilibrium equations of ``grasp`` as one CasADi function of the state and the
     inputs, giving the residual, the FGM (Jacobian in the unknowns) and the input columns."""

@@ -15,6 +15,7 @@ import warnings
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..core.tolerance import TINY
 from ..errors import AccuracyWarning, ConvergenceError, ParameterError
 from .equations import Equilibrium, EquilibriumEquations
@@ -26,6 +27,7 @@ RELATIVE_TOL = 1e-10  # the default residual tolerance, relative to the forces p
 RIGID_TOL = 1e-9  # a pose's rotation may be off orthonormal by this much (round-off of products)
 
 
+@arguments()
 def force_scale(eqs: EquilibriumEquations, v: dict, inputs: dict) -> float:
     """The scale of the forces the residual sums at a state: the preload and the reference load,
     the external wrench, the contact forces f = f_0 + K_c d and the torques J^T f that balance the
@@ -49,6 +51,7 @@ def tolerance(eqs: EquilibriumEquations, tol: float | None, v: dict | None = Non
     return RELATIVE_TOL * max(float(scale), TINY)
 
 
+@arguments()
 def check_pose(eqs: EquilibriumEquations, pose, name: str = "pose") -> np.ndarray:
     """``pose`` as a rigid transform of the object: a finite 4 x 4 array whose rotation is
     orthonormal with determinant +1 (to ``RIGID_TOL``) and last row (0, 0, 0, 1); in the plane
@@ -106,6 +109,7 @@ def _newton_step(eqs, A, r, history):
     return -sl.lu_solve(lu, r, check_finite=False)
 
 
+@arguments()
 def solve(eqs: EquilibriumEquations, inputs: dict | None = None, start: Equilibrium | None = None,
           tol: float | None = None, max_iterations: int = MAX_ITERATIONS) -> Equilibrium:
     """The equilibrium at ``inputs`` (variations from the reference) by Newton's method from
@@ -188,6 +192,7 @@ def check_equilibrium(eqs: EquilibriumEquations, eq: Equilibrium, tol: float | N
     return v
 
 
+@arguments()
 def hold(eqs: EquilibriumEquations, pose: np.ndarray, start: Equilibrium, controls: list | None = None,
          tol: float | None = None, max_iterations: int = MAX_ITERATIONS, keep_forces: bool = False) -> Equilibrium:
     """The equilibrium with the object at ``pose`` (4 x 4), reached by changing the inputs named in

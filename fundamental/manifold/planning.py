@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..errors import ConvergenceError, ParameterError
 from ..robots import kinematics as K
 from ..robots.hands import rot_z
@@ -152,6 +153,7 @@ class _Validity:
         return float(min(parts))
 
 
+@arguments()
 def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None, friction: float | None = None,
          joint_limits=None, controls=None, time_limit: float = 10.0, seed: int = 1, tol: float | None = None,
          delta: float = 0.05, manifold_space: str = "atlas") -> PlannedPath:

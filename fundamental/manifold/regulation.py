@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..core.params import real_array
 from ..core.tolerance import numeric_rank
 from ..errors import ConvergenceError, ParameterError
@@ -128,6 +129,7 @@ class _Objective:
         return (self.values(C) - self.target) / self.scale
 
 
+@arguments()
 def regulate(eqs: EquilibriumEquations, target, start: Equilibrium | None = None, kind: str = "matrix",
              entries=None, directions=None, controls=None, friction: float | None = None, tol: float = 1e-6,
              max_steps: int = 100, max_step: float = 0.1) -> Regulation:

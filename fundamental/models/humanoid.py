@@ -10,6 +10,7 @@ the robot exerts on the environment.
 
 from __future__ import annotations
 
+from ..checks import arguments
 from ..core.blocks import BlockSystem
 from ..errors import ModelError
 from .wholebody import Body, Chains, Contacts, wholebody
@@ -27,6 +28,7 @@ HUMANOID_NAMES = {"f_contact": "f", "c_contact": "c_r", "K_contact": "K_c", "J_c
                   "J_gb_robot": "J_gb", "centre_of_mass_robot": "centre_of_mass"}
 
 
+@arguments()
 def humanoid(joints="elastic", geometric=True, com=True) -> BlockSystem:
     """The FLME of a compliant humanoid (docs/theory/flme.md).
 

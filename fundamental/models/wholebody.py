@@ -30,6 +30,7 @@ import numpy as np
 import sympy as sp
 
 from .. import checks
+from ..checks import arguments
 from ..core.blocks import BlockSystem, Equation, Parameter, Variable
 from ..errors import FundamentalError, ModelError
 from .actuation import actuate, resolve_levels
@@ -39,6 +40,7 @@ from .actuation import actuate, resolve_levels
 MAX_SIZE = 10**5
 
 
+@arguments()
 def size(value, what: str):
     """A block size: a positive integer up to ``MAX_SIZE``, a symbol name (an identifier such as
     ``n_c``; text that is a number is refused), or a SymPy integer, symbol or expression that is
@@ -82,6 +84,7 @@ def _flag(value, what: str) -> bool:
     return value
 
 
+@arguments()
 @dataclass(frozen=True)
 class Body:
     """A body: fixed (the palm, the ground) or floating (an object, a base), with its twist size n_w."""
@@ -95,6 +98,7 @@ class Body:
         size(self.n_w, f"n_w of body {self.name}")
 
 
+@arguments()
 @dataclass(frozen=True)
 class Chains:
     """A chain set rooted on a body: n_q joints, actuation ``levels`` (a named stack or a list),
@@ -115,6 +119,7 @@ class Chains:
         _flag(self.com, f"com of chain set {self.name}")
 
 
+@arguments()
 @dataclass(frozen=True)
 class Contacts:
     """A contact set: the links of chain set (or the body) ``side`` against ``body``."""
@@ -179,6 +184,7 @@ def _check(bodies, chains, contacts):
     return by_body, by_chain
 
 
+@arguments()
 def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, rename=None, title=None,
               named_blocks=None, generic_sizes=None, object_jacobian=False, pivot_names=None,
               fixed_sizes=None, commands_first=False, param_order=(), block_symbols=None,
@@ -351,6 +357,7 @@ def _default_named(contacts, floating, commands, b) -> dict:
     return named
 
 
+@arguments()
 def humanoid_with_box(joints="elastic", geometric=True, com=True) -> BlockSystem:
     """A humanoid carrying a box: two floating bodies (base, box), the feet on the ground and
     the hands on the box. Inputs: the joint references (or joints), the wrenches on base and box."""

@@ -17,6 +17,7 @@ from functools import reduce
 
 import sympy as sp
 
+from ..checks import arguments
 from .documents import LATEX_BUDGET, SOURCE_WIDTH, TEXT_WIDTH, _display, broken, tex_text, width, wrap
 
 SHARED_LENGTH = 20   # a factor used by two entries is named beyond this many characters
@@ -188,6 +189,7 @@ def _head(form) -> str:
     return f"{form.system.title}; symbols {', '.join(form.symbols)}"
 
 
+@arguments()
 def document(form, fmt: str) -> str:
     """An explicit form (``canonical.ExplicitForm``) as text, LaTeX (``align*``) or Markdown."""
     params, blocks = _parts(form)
@@ -213,6 +215,7 @@ _RULE = ("Factors of more than one term that several entries share, or that are 
          "(Delta_1, Delta_2, ... in the order the blocks use them).")
 
 
+@arguments()
 def latex_document(form, command: str) -> str:
     """A standalone LaTeX document of the parameters, named factors and named blocks
     (``templates/closed_forms.tex.j2``)."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import re
 
+from ..checks import arguments
 from ..forms import TEXT, render
 from .styles import LATEX, LATEX_BREAKABLE
 from .subexpressions import needed, printed
@@ -109,6 +110,7 @@ def _var_tex(cf, name):
     return cf.system.variable(name).tex()
 
 
+@arguments()
 def definition_lines(cf, fmt: str, for_maps=None) -> list:
     """One line per definition, in dependency order, in ``fmt`` (text or latex): a named
     intermediate ``C := (X)^-1``, or a repeated sub-expression ``X_1 := ...``
@@ -129,6 +131,7 @@ def definition_lines(cf, fmt: str, for_maps=None) -> list:
     return out
 
 
+@arguments()
 def map_lines(cf, fmt: str) -> list:
     """One line per map, the named ones first, annotated with their physical names."""
     names = {cf.system.named_blocks[n]: n for n in cf.names}
@@ -158,6 +161,7 @@ def _align(lines) -> str:
     return "\\begin{align*}\n" + " \\\\\n".join(lines) + "\n\\end{align*}"
 
 
+@arguments()
 def document(cf, fmt: str) -> str:
     """The whole canonical form as one document in ``fmt``: text, latex or markdown."""
     head = f"{cf.system.title}; inputs ({', '.join(cf.inputs)})"
@@ -185,6 +189,7 @@ def _display(line: str) -> str:
     return "$$\n\\begin{aligned}\n" + line.replace("&&", "\\qquad") + "\n\\end{aligned}\n$$"
 
 
+@arguments()
 def notebook_latex(cf) -> str:
     """The definitions and maps as one ``aligned`` display, for Jupyter's LaTeX rendering."""
     lines = definition_lines(cf, "latex") + map_lines(cf, "latex")
@@ -198,6 +203,7 @@ def tex_text(text: str) -> str:
     return "".join(special.get(ch, ch) for ch in str(text))
 
 
+@arguments()
 def latex_document(cf, command: str = "fundamental derive ...") -> str:
     """A standalone LaTeX document of the definitions and maps (templates/derivation.tex.j2)."""
     from ..templating import render as render_template

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..core.params import stiffness_matrix
 from ..errors import ModelError, ParameterError
 from . import kinematics as K
@@ -32,6 +33,7 @@ MAX_S = 1e6
 MAX_BISECTIONS = 200
 
 
+@arguments()
 @dataclass
 class Finger:
     """A finger of the hand being closed: its name, its joints in q, and (URDF) its tip frame."""
@@ -106,6 +108,7 @@ GRASP_OPTIONS = ("k_c", "k_q", "synergies", "k_sigma", "squeeze", "name")
 MAX_SQUEEZE = 1e100
 
 
+@arguments()
 def grasp_arguments(hand, planar, k_c=1000.0, k_q=1.0, synergies=None, k_sigma=1.0, squeeze=1.0,
                     name="closed grasp") -> tuple:
     """The arguments of ``Closure.grasp``, checked: the stiffnesses k_c (per hard-finger contact),
@@ -195,6 +198,7 @@ def _clearance(obj, pts, radius) -> tuple[float, int, float]:
     return best
 
 
+@arguments()
 def closing_arguments(hand, obj, direction, s_max=2.0, steps=80, link_radius=0.0, tips=None, tol=1e-9) -> tuple:
     """The arguments of ``close``, checked and in the form it uses: (hand as a ChainSet or a URDF
     hand, direction, s_max, steps, link_radius, tips, tol). The planner checks them once, before
@@ -229,6 +233,7 @@ def closing_arguments(hand, obj, direction, s_max=2.0, steps=80, link_radius=0.0
     return hand, d, s_max, steps, link_radius, tips, tol
 
 
+@arguments()
 def close(hand, obj, direction, s_max: float = 2.0, steps: int = 80, link_radius: float = 0.0, tips=None,
           tol: float = 1e-9) -> Closure:
     """Close ``hand`` (a ChainSet, a list of Chains with their ``planar`` flag via ChainSet, or a URDF

@@ -19,12 +19,14 @@ from __future__ import annotations
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..errors import ParameterError
 from .hands import Chain, Joint
 
 CONVENTIONS = ("standard", "modified")
 
 
+@arguments()
 def rot_x(a: float) -> np.ndarray:
     """The homogeneous rotation by ``a`` about x."""
     a = checks.real_scalar(a, "a")
@@ -32,6 +34,7 @@ def rot_x(a: float) -> np.ndarray:
     return np.array([[1.0, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
 
 
+@arguments()
 def rot_z(a: float) -> np.ndarray:
     """The homogeneous rotation by ``a`` about z."""
     a = checks.real_scalar(a, "a")
@@ -39,6 +42,7 @@ def rot_z(a: float) -> np.ndarray:
     return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1.0, 0], [0, 0, 0, 1]])
 
 
+@arguments()
 def trans(x=0.0, y=0.0, z=0.0) -> np.ndarray:
     """The homogeneous translation by (x, y, z)."""
     g = np.eye(4)
@@ -46,6 +50,7 @@ def trans(x=0.0, y=0.0, z=0.0) -> np.ndarray:
     return g
 
 
+@arguments()
 def dh_transform(alpha: float, a: float, theta: float, d: float) -> np.ndarray:
     """One standard DH step: Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
     return rot_z(theta) @ trans(z=d) @ trans(x=a) @ rot_x(alpha)
@@ -73,6 +78,7 @@ def _parent(parent, finger: str):
             checks.count(parent[1], f"parent of finger {finger}: link index", least=0, most=MAX_JOINTS - 1))
 
 
+@arguments()
 def dh(name: str, rows, base=None, convention: str = "standard", joints=None, q_ref=None, tip=None,
        parent=None) -> Chain:
     """A finger from its Denavit-Hartenberg table: ``rows`` (n x 4) of (alpha, a, theta, d), as
@@ -111,6 +117,7 @@ def dh(name: str, rows, base=None, convention: str = "standard", joints=None, q_
     return Chain(name, chain_joints, q_ref=q_ref, parent=parent, points=tuple(link_points + [tuple(end[:3])]))
 
 
+@arguments()
 def forward(rows, base=None, q=None, convention: str = "standard") -> np.ndarray:
     """The last frame of a DH table at joint values q (revolute joints), by the DH products
     themselves: the reference the screws are checked against."""

@@ -17,6 +17,7 @@ import dataclasses
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..errors import ModelError, ParameterError
 from . import kinematics as K
 from .hands import PALM, ChainSet, Grasp, Joint
@@ -32,6 +33,7 @@ def _carried(joint: Joint, g: np.ndarray, planar: bool) -> Joint:
     return Joint("revolute", tuple(w), tuple(point[:2]) if planar else tuple(point))
 
 
+@arguments()
 def block_joints(grasp: Grasp, joints) -> Grasp:
     """The grasp with ``joints`` (indices into the hand's joint vector) frozen at their reference
     angles (``ModelError`` for a URDF hand, an index out of range, or a contact left on a chain
@@ -108,6 +110,7 @@ def _vsa_rows(vsa, keep):
     return dataclasses.replace(vsa, joints=None if vsa.joints is None else vsa.joints[keep])
 
 
+@arguments()
 def synergy_posture(grasp: Grasp, sigma) -> np.ndarray:
     """q_ref + S sigma (ParameterError without synergies or for a sigma of the wrong size)."""
     if not isinstance(grasp, Grasp):
@@ -121,6 +124,7 @@ def synergy_posture(grasp: Grasp, sigma) -> np.ndarray:
     return grasp.q_ref + S @ s
 
 
+@arguments()
 def move_along_synergies(grasp: Grasp, sigma):
     """The hand at the posture q_ref + S sigma (its chains with that reference)."""
     return grasp.hand.at(synergy_posture(grasp, sigma))

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..errors import ParameterError
 from .hands import Grasp, GraspContact
 
@@ -55,6 +56,7 @@ class VirtualSphere:
         return np.linalg.lstsq(self.model(), v.ravel(), rcond=None)[0]
 
 
+@arguments()
 def fingertips(hand, tips=None) -> tuple[np.ndarray, np.ndarray]:
     """(fingertip points n x 3, their Jacobian 3 n x n_q) of a hand at its reference: the chains'
     last link points (chains of screws), or the URDF frames ``tips``."""
@@ -96,6 +98,7 @@ def _hand(hand, tips, what: str, tips_what: str):
     raise ParameterError(f"{what}: expected a ChainSet or a UrdfHand, got {type(hand).__name__}")
 
 
+@arguments()
 def virtual_sphere(points) -> VirtualSphere:
     """The virtual sphere of fingertip points (at least three, not all at one point)."""
     p = checks.real_array(points, "points", shape=(None, 3))
@@ -132,6 +135,7 @@ class SynergyMapping:
         return np.linalg.lstsq(self.robot.model(), self.J_robot @ self.S_robot, rcond=None)[0]
 
 
+@arguments()
 def map_synergies(human, S_human, robot, human_tips=None, robot_tips=None) -> SynergyMapping:
     """Map the human hand's synergies S_human (n_qh x n_s) to the robot hand through their
     virtual spheres (``human``/``robot``: ChainSets, or URDF hands with their tip frames)."""

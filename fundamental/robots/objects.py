@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..errors import ParameterError
 
 
@@ -75,6 +76,7 @@ class Primitive:
         return self.pose[:3, :3].T @ (p - self.pose[:3, 3])
 
 
+@arguments()
 @dataclass
 class Sphere(Primitive):
     """A sphere of ``radius`` (a circle in the plane)."""
@@ -101,6 +103,7 @@ class Sphere(Primitive):
         return float(np.linalg.norm(a + t * ab - self.centre) - self.radius - radius), t
 
 
+@arguments()
 @dataclass
 class Cylinder(Primitive):
     """A cylinder of ``radius`` and ``height`` about the object frame's z axis, centred."""
@@ -123,6 +126,7 @@ class Cylinder(Primitive):
         return float(min(max(d[0], d[1]), 0.0) + np.linalg.norm(np.maximum(d, 0.0)))
 
 
+@arguments()
 @dataclass
 class Box(Primitive):
     """A box of full side lengths ``size`` (3 values) along the object frame's axes, centred."""

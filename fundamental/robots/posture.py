@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..errors import ModelError, ParameterError
 from . import kinematics as K
 from . import symbolic as S
@@ -331,6 +332,7 @@ def stance_at(stance, v: dict):
     return robot.stance(stance.contacts, f0=v["f_0"], joint_stiffness=stance.K_q)
 
 
+@arguments()
 def posture_blocks(model) -> PostureBlocks:
     """The posture kinematics of a ``Grasp`` (``grasp_blocks``) or a ``Stance`` (``humanoid_blocks``)."""
     from .humanoid import Stance

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..errors import ModelError, ParameterError
 
 
@@ -74,6 +75,7 @@ class FrameLookup:
         return list(names)
 
 
+@arguments()
 class UrdfHand(FrameLookup):
     """A hand from a URDF; joints are revolute or prismatic, q_ref its reference posture."""
 

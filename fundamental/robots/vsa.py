@@ -20,9 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..errors import ParameterError
 
 
+@arguments()
 @dataclass
 class VariableStiffness:
     """Stiffness inputs p (n_p) and their action: ``joints`` (A_q, n_q x n_p) and ``synergies``

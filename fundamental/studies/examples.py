@@ -6,6 +6,7 @@ import numpy as np
 
 from .. import checks, models
 from ..analysis.synergies import adaptive_maps
+from ..checks import arguments
 from ..core.tolerance import numeric_rank
 from ..errors import ModelError, ParameterError
 from ..robots import kinematics as K
@@ -14,6 +15,7 @@ from ..robots.urdf import UrdfHand
 from ..robots.vsa import VariableStiffness
 
 
+@arguments()
 def precision_grasp(L=1.0, R=1.0, theta=np.pi / 3, k_q=10.0, k_c=10.0, k_sigma=10.0,
                     synergies=None, preload=((1.0, 1.0), (-1.0, 1.0))) -> Grasp:
     """Thesis 2.10.1 (IJRR 2013, 9.1): a planar two-fingered hand, each finger two links of
@@ -56,6 +58,7 @@ def _right_normal(direction) -> np.ndarray:
     return np.array([d[1], -d[0]])
 
 
+@arguments()
 def power_grasp(k_q=10.0, k_c=10.0, k_sigma=10.0, synergies=None, squeeze=1.0) -> Grasp:
     """Thesis 2.10.2: a square held by a two-fingered, spider-like planar hand with contacts on
     the inner phalanges as well as on the distal ones. Our geometry (the excerpt gives none):
@@ -87,7 +90,8 @@ def power_grasp(k_q=10.0, k_c=10.0, k_sigma=10.0, synergies=None, squeeze=1.0) -
     return g
 
 
-def active_surface_gripper(belts="all", k_belt=10.0, synergies=None) -> Grasp:
+@arguments()
+def active_surface_gripper(belts: str | None = "all", k_belt=10.0, synergies=None) -> Grasp:
     """The power-grasp gripper with conveyor belts on its phalanges: each belt is an extra
     input, a prismatic joint on the phalanx that slides the contact point along it (an extra
     column of J), elastic like the joints. ``belts``: "all" (on the four phalanges), "distal"
@@ -117,6 +121,7 @@ def active_surface_gripper(belts="all", k_belt=10.0, synergies=None) -> Grasp:
 ALLEGRO_TIPS = ("link_3.0_tip", "link_7.0_tip", "link_11.0_tip", "link_15.0_tip")  # index, middle, ring, thumb
 
 
+@arguments()
 def allegro_synergies(hand) -> np.ndarray:
     """Two postural synergies for the Allegro hand (our choice): S1 closes the fingers (the
     three flexion joints of index, middle and ring) and the thumb's two distal joints; S2
@@ -135,6 +140,7 @@ def allegro_synergies(hand) -> np.ndarray:
     return S
 
 
+@arguments()
 def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0, flexion=0.5,
                    tips=ALLEGRO_TIPS, robot="allegro_right_hand") -> Grasp:
     """The Allegro right hand of example-robot-data holding a sphere with four hard-finger
@@ -175,6 +181,7 @@ def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0
 # excerpt does not give S).
 TWO_SYNERGIES = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
 
+@arguments()
 def paradigmatic_hand(synergies=2, synergies_file=None, k_c=1000.0, k_q=1.0, k_sigma=1.0, squeeze=1.0) -> Grasp:
     """SynGrasp's 20-joint paradigmatic human hand at Santello's mean posture, holding a sphere
     with its five fingertips, actuated by the first ``synergies`` postural synergies
@@ -200,6 +207,7 @@ VARIANTS["allegro-sphere"] = {"fully actuated": {}, "two synergies": {"synergies
 VARIANTS["paradigmatic-hand"] = {"fully actuated": {"synergies": 0}, "two synergies": {"synergies": 2}}
 
 
+@arguments()
 def with_variable_stiffness(grasp: Grasp, gain: float | None = None, lower: float = -0.5,
                             upper: float = 2.0) -> Grasp:
     """The grasp with a variable stiffness actuator on every joint (``robots.vsa``): joint j's
@@ -223,6 +231,7 @@ def with_variable_stiffness(grasp: Grasp, gain: float | None = None, lower: floa
     return out
 
 
+@arguments()
 def load(name: str, **kwargs) -> Grasp:
     """An example grasp by name (keyword arguments change its parameters).
 
@@ -241,6 +250,7 @@ def load(name: str, **kwargs) -> Grasp:
     return EXAMPLES[name](**kwargs)
 
 
+@arguments()
 def precision_grasp_symbolic(synergies=None):
     """The precision grasp with L, R, theta, k_c, k_q (and k_sigma) as SymPy symbols, without
     preload: (system, explicit parameter matrices, symbols). G and J are written from the
@@ -271,6 +281,7 @@ def precision_grasp_symbolic(synergies=None):
 SYMBOLIC = {"precision-grasp": precision_grasp_symbolic}
 
 
+@arguments()
 def softhand_like(k_e=1.0, k_c=10.0):
     """A SoftHand-like planar hand: two fingers of three joints each (the middle joint off the
     line of the others), ONE tendon closing all six (R = [1 .8 .6 -1 -.8 -.6]), joint springs

@@ -13,6 +13,7 @@ import numpy as np
 from .. import checks
 from ..analysis import quality as Q
 from ..analysis.forces.constraints import MAX_FACETS
+from ..checks import arguments
 from ..core.tolerance import numeric_rank
 from ..errors import FundamentalError, ParameterError
 from ..robots.closing import GRASP_OPTIONS, close, closing_arguments, grasp_arguments
@@ -64,6 +65,7 @@ def _turn(rng, max_angle: float) -> np.ndarray:
     return np.eye(3) + np.sin(a) * Kx + (1 - np.cos(a)) * Kx @ Kx
 
 
+@arguments()
 def plan_grasps(hand, obj, direction, samples: int = 20, seed: int = 0, index: str = "epsilon", mu: float = 0.5,
                 facets: int = 8, spread: float = 0.01, turn: float = 0.3, progress: bool = True,
                 grasp_options: dict | None = None, **close_options) -> list:

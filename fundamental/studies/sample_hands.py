@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..core.params import stiffness_matrix
 from ..errors import ParameterError
 from ..robots import kinematics as K
@@ -46,6 +47,7 @@ MAX_SYNERGY_FILE_BYTES = 1 << 20
 MAX_FINGERS, MAX_MODULES = 100, 100
 
 
+@arguments()
 def load_synergies(path=None) -> tuple[np.ndarray, np.ndarray]:
     """(S, q_m): the 20 x n_s synergy matrix (1 <= n_s <= 20) and the 20 mean joint angles (rad),
     from ``path`` or the packaged file.
@@ -78,6 +80,7 @@ def _q_ref(q_ref, n: int) -> np.ndarray:
     return np.zeros(n) if q_ref is None else checks.real_array(q_ref, "q_ref", shape=(n,))
 
 
+@arguments()
 def paradigmatic_chains(q_ref=None) -> list:
     """The paradigmatic hand's five fingers as chains (standard DH), at ``q_ref`` (20 angles,
     thumb first; default zeros)."""
@@ -90,6 +93,7 @@ def paradigmatic_chains(q_ref=None) -> list:
     return chains
 
 
+@arguments()
 def three_fingered_chains(q_ref=None, radius=0.05, length=0.05) -> list:
     """A three-fingered gripper (Barrett-like, our layout): three fingers at 120 degrees on a circle
     of ``radius`` in the palm plane, each pointing up (+z); the first has two flexion joints, the
@@ -110,6 +114,7 @@ def three_fingered_chains(q_ref=None, radius=0.05, length=0.05) -> list:
     return chains
 
 
+@arguments()
 def modular_chains(fingers: int = 3, modules: int = 3, length: float = 0.03, spacing: float = 0.04,
                    q_ref=None) -> list:
     """A modular hand (SynGrasp's modular hand, our layout): ``fingers`` identical fingers in a row
@@ -135,6 +140,7 @@ def _tip(chain) -> np.ndarray:
     return (g @ np.append(chain.points[-1], 1.0))[:3]
 
 
+@arguments()
 def fingertip_sphere_grasp(chains, name, k_c=1000.0, k_q=1.0, synergies=None, k_sigma=1.0,
                            squeeze=1.0) -> Grasp:
     """Hard-finger contacts at the fingertips on the sphere centred at their centroid (its radius
@@ -169,6 +175,7 @@ def fingertip_sphere_grasp(chains, name, k_c=1000.0, k_q=1.0, synergies=None, k_
     return g
 
 
+@arguments()
 def paradigmatic_sphere(synergies: int = 2, synergies_file=None, k_c: float = 1000.0, k_q: float = 1.0,
                         k_sigma: float = 1.0, squeeze: float = 1.0) -> Grasp:
     """The paradigmatic hand at Santello's mean posture holding a sphere with its five fingertips,

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import checks
+from ..checks import arguments
 from ..errors import ParameterError
 
 #: the most values one grid axis holds (a tuple of 10^6 floats is about 32 MB)
@@ -62,6 +63,7 @@ def _number(name: str, v) -> float:
         raise ParameterError(f"{name}: expected a number, got {type(v).__name__} {v!r}") from None
 
 
+@arguments()
 def linspace(name: str, start, stop, num) -> tuple:
     """``num`` values from ``start`` to ``stop`` (both included), checked.
 
@@ -84,6 +86,7 @@ def _mapping(value, kind: str) -> Mapping:
     return value
 
 
+@arguments()
 @dataclass(frozen=True)
 class Design:
     """A sweep design over the parameters of ``problem`` (``sweeps.problems.PROBLEMS``).

@@ -47,6 +47,7 @@ import sys
 from pathlib import Path
 
 from .. import checks, files
+from ..checks import arguments
 from ..errors import FundamentalError, ParameterError
 from .design import MAX_INSTANCES, Design
 from .problems import PROBLEMS, check_metrics, problem
@@ -72,11 +73,13 @@ def max_workers() -> int:
     return min(MAX_WORKERS, 4 * (os.cpu_count() or 1))
 
 
+@arguments()
 def columns(design: Design, metrics: list) -> list:
     """The table's columns, in order: index, every parameter, every metric, status, error."""
     return ["index", *problem(design.problem).parameters, *metrics, "status", "error"]
 
 
+@arguments()
 def table_bytes(design: Design, metrics: list) -> int:
     """An upper estimate of the memory the sweep's table takes, from the axes' lengths alone."""
     return design.size * (8 * len(columns(design, metrics)) + _ROW_TEXT) * _COPIES
@@ -378,6 +381,7 @@ def _progress(total: int, enabled: bool):
     return tqdm(total=total, unit="instance", file=sys.stderr, desc="sweep")
 
 
+@arguments()
 def sweep(design: Design, out=None, metrics=None, scheduler: str = "local", workers: int | None = None,
           chunk: int = CHUNK, resume: bool = False, force: bool = False, progress: bool = True,
           evaluator=None, simd: bool = False, max_instances: int | None = None):

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ... import checks
+from ...checks import arguments
 from ...errors import ModelError, ParameterError
 
 CONES = ("exact", "inner", "outer")
@@ -72,6 +73,7 @@ def _facets(k: int) -> np.ndarray:
     return np.stack([np.cos(th), np.sin(th)], axis=1)
 
 
+@arguments()
 def constraints(contacts, n_f: int, cone="exact", facets=4) -> Constraints:
     """The margins of every contact, in the components of f (robot on environment).
 

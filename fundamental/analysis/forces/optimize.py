@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import checks
+from ...checks import arguments
 from ...core.tolerance import FEASIBILITY_RTOL
 from ...errors import ModelError, ParameterError
 from .barrier import BARRIER_EPS, barrier
@@ -26,6 +27,7 @@ SOLVERS = ("clarabel", "ipopt", "daqp", "qpoases", "highs")
 CONIC = ("clarabel", "ipopt")
 
 
+@arguments()
 def default_solver(cone: str, objective: str) -> str:
     """Clarabel for exact cones; DAQP for a QP over pyramids, HiGHS for an LP."""
     if cone == "exact":
@@ -59,6 +61,7 @@ def _scaled(fs, cons, s: float):
             Constraints(cons.G, cons.h / s, [(c0, h0 / s, T) for c0, h0, T in cons.socs], cons.labels))
 
 
+@arguments()
 def optimize(fs, contacts, objective: str = "margin", cone: str = "exact", facets: int = 4,
              solver: str | None = None, linear=None) -> ForceResult:
     """Optimize over a force set.
@@ -162,6 +165,7 @@ def _solve(fs, cons, P_z, q_z, t_mode, solver, name):
     return casadi_qp(fs, cons, P_z, q_z, t_mode, solver)
 
 
+@arguments()
 def reference_forces(stance) -> np.ndarray:
     """Minimum-norm forces inside exact friction cones that balance the reference load."""
     res = optimize(rigid_set(stance), stance.contacts, "min_norm", "exact")
@@ -171,6 +175,7 @@ def reference_forces(stance) -> np.ndarray:
     return res.f
 
 
+@arguments()
 def side_by_side(stance, objective="margin", cone="exact", facets=4, solver=None) -> dict:
     """The rigid-body and the compliance-aware optimum of one objective."""
     return {s.name: optimize(s, stance.contacts, objective, cone, facets, solver)

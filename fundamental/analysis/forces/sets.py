@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...checks import arguments
 from ...core.tolerance import null_basis, range_basis
 
 
@@ -38,6 +39,7 @@ class ForceSet:
         return self.a + self.B @ z
 
 
+@arguments()
 def rigid_set(stance, w=None) -> ForceSet:
     """Every f with G_b f = w (default: the reference load w_g + w_e0)."""
     n = stance.n_c
@@ -45,6 +47,7 @@ def rigid_set(stance, w=None) -> ForceSet:
     return ForceSet("rigid", np.zeros(n), np.eye(n), stance.G_b.copy(), w)
 
 
+@arguments()
 def compliant_set(stance, R_f=None, joints="elastic", geometric=True) -> ForceSet:
     """F = f_0 + E y: the forces the joint references can produce from the reference that
     still balance the reference load (G_b E = 0).
@@ -63,6 +66,7 @@ def compliant_set(stance, R_f=None, joints="elastic", geometric=True) -> ForceSe
     return ForceSet("compliant", stance.f0.copy(), E, np.zeros((0, E.shape[1])), np.zeros(0), E=E, R_f=R_f)
 
 
+@arguments()
 def with_columns(fs: ForceSet, columns: np.ndarray, equal_rows=None, equal_to=None) -> ForceSet:
     """Add decision variables: f = a + B z + columns p (e.g. a push magnitude)."""
     B = np.hstack([fs.B, columns])

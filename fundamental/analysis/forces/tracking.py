@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import checks
+from ...checks import arguments
 from ...core.tolerance import FEASIBILITY_RTOL, null_basis, singular_rank
 from ...errors import ParameterError
 from .constraints import constraints
@@ -53,6 +54,7 @@ class Tracked:
         return self.status == "optimal"
 
 
+@arguments()
 class ForceTracker:
     """Follow the compliance-aware optimum over postures: ``tracker.solve(f_0, R_f, G_b)``.
 
