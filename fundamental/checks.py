@@ -275,6 +275,7 @@ def _kind(mode: int) -> str:
 def kind_of(path: Path) -> str | None:
     """What ``path`` is, not following a link ('a file', 'a folder', 'a symbolic link', 'a FIFO',
     ...), or None if it does not exist."""
+    path = path_text(path, "path")
     try:
         return _kind(os.lstat(path).st_mode)
     except FileNotFoundError:
@@ -360,6 +361,7 @@ def _by_default(value, name: str, default):
 #: module, at the bottom of the layers, imports none of them)
 ARRAY_NAMES = frozenset({"G", "J", "S", "A", "B", "R", "E", "K_q", "K_c", "K_sigma", "C_s", "S_a", "C_a", "S_human",
                          "points", "normal", "v", "direction", "sigma", "q"})
+PATH_NAMES = frozenset({"path", "out_dir"})
 TYPE_NAMES = {"system": "BlockSystem", "grasp": "Grasp", "cf": "CanonicalForm", "eqs": "EquilibriumEquations",
               "design": "Design", "params": "dict", "grasp_cf": "CanonicalForm",
               "humanoid_cf": "CanonicalForm"}
@@ -393,6 +395,8 @@ def _kind_of_parameter(p, reals, arrays, types) -> tuple:
         return None, optional
     if p.name in ARRAY_NAMES:
         return "array", optional
+    if p.name in PATH_NAMES:
+        return "path", optional
     if p.name in TYPE_NAMES:
         return ("type", TYPE_NAMES[p.name]), optional
     return None, optional
@@ -409,6 +413,9 @@ def _by_kind(value, name: str, kind, optional: bool):
         return flag(value, name)
     if kind == "str":
         return text(value, name)
+    if kind == "path":
+        path_text(value, name)
+        return value
     if kind == "array":
         if isinstance(value, (str, bytes)) or value is None:
             raise ParameterError(f"{name}: expected an array of real numbers, got {_shown(value)}")

@@ -14,7 +14,7 @@ import sympy as sp
 from ..checks import arguments
 from ..errors import ModelError
 from .expr import Sym, from_sympy
-from .sizes import same_size
+from .sizes import block_size, same_size
 
 KINDS = ("force", "displacement", "wrench")
 
@@ -38,9 +38,18 @@ class Variable:
     kind: str
     meaning: str = ""
 
+    def __post_init__(self):
+        _check_size(self.size, f"size of variable {self.name}")
+
     def tex(self) -> str:
         """The variable's name in LaTeX."""
         return sp.latex(sp.Symbol(self.name))
+
+
+def _check_size(value, what: str):
+    """A block's size is a positive integer, a symbol name or a SymPy size (``sizes.block_size``);
+    it is checked, not converted (a name stays the symbol the model spells)."""
+    block_size(value, what)
 
 
 ROLES = ("constitutive", "equilibrium", "congruence", "")
@@ -56,6 +65,9 @@ class Equation:
     size: object
     meaning: str = ""
     role: str = ""
+
+    def __post_init__(self):
+        _check_size(self.size, f"size of equation {self.name}")
 
 
 @arguments()

@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from ..errors import ModelError, ParameterError
+from .. import checks
+from ..errors import FundamentalError, ModelError, ParameterError
 
 
 def size(value, what: str = "a size"):
@@ -56,3 +57,39 @@ def size_values(system, sizes: dict) -> dict:
 def shape_of(p, sizes: dict) -> tuple:
     """The integer shape of a parameter (anything with ``rows`` and ``cols``) at ``sizes``."""
     return tuple(dim(d, sizes) for d in (p.rows, p.cols))
+
+
+#: the largest integer block size a model takes: a dense block of 10^5 x 10^5 doubles is 80 GB,
+#: beyond any machine this runs on (symbolic sizes have no bound: they are bound to numbers later)
+MAX_SIZE = 10**5
+
+
+def block_size(value, what: str):
+    """A block size: a positive integer up to ``MAX_SIZE``, a symbol name (an identifier such as
+    ``n_c``; text that is a number is refused), or a SymPy integer, symbol or expression that is
+    not provably non-positive or non-integer.
+
+    Raises:
+        ModelError: starting with ``what``; a bool, a float, a complex number, None, a list, text
+            that is not an identifier, a SymPy number that is not a positive integer.
+    """
+    if isinstance(value, str):
+        try:
+            checks.identifier(value, what)
+        except FundamentalError:
+            raise ModelError(f"{what}: a size given as text is a symbol name (a letter, then letters, digits or _), "
+                             f"got {value!r}") from None
+        return sp.Symbol(value, integer=True, positive=True)
+    if isinstance(value, (sp.Integer, np.integer)) and not isinstance(value, np.bool_):
+        value = int(value)
+    if isinstance(value, (int, sp.Basic)) and not isinstance(value, bool):
+        if isinstance(value, int):
+            if not 1 <= value <= MAX_SIZE:
+                raise ModelError(f"{what}: size {what.split()[0]} must be a positive integer up to {MAX_SIZE}, "
+                                 f"got {value}")
+            return value
+        if isinstance(value, sp.Expr) and value.free_symbols and value.is_integer is not False \
+                and value.is_positive is not False:
+            return value
+    raise ModelError(f"{what}: size {what.split()[0]} must be a positive integer up to {MAX_SIZE}, a symbol name or "
+                     f"a SymPy size expression, got {type(value).__name__} {value!r}")

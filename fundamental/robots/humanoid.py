@@ -204,7 +204,7 @@ class Humanoid(FrameLookup):
         self.info = {}
         if urdf is None:
             if not isinstance(robot, str) or robot not in HUMANOIDS:
-                raise ModelError(f"unknown humanoid {robot!r}; known: {sorted(HUMANOIDS)} (or pass urdf=)")
+                raise ModelError(f"robot: unknown humanoid {robot!r}; known: {sorted(HUMANOIDS)} (or pass urdf=)")
             self.info = HUMANOIDS[robot]
             urdf, srdf = example_robot_path(self.info["urdf"]), example_robot_path(self.info["srdf"])
             posture = self.info["posture"] if posture is None else posture

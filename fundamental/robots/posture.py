@@ -341,7 +341,7 @@ def posture_blocks(model) -> PostureBlocks:
         return grasp_blocks(model)
     if isinstance(model, Stance):
         return humanoid_blocks(model)
-    raise ModelError(f"posture kinematics are made from a Grasp or a Stance, got {type(model).__name__}")
+    raise ModelError(f"model: posture kinematics are made from a Grasp or a Stance, got {type(model).__name__}")
 
 
 __all__ = ["posture_blocks", "PostureBlocks", "PostureInput", "grasp_blocks", "humanoid_blocks", "grasp_at", "stance_at"]

@@ -121,7 +121,7 @@ def active_surface_gripper(belts: str | None = "all", k_belt=10.0, synergies=Non
 ALLEGRO_TIPS = ("link_3.0_tip", "link_7.0_tip", "link_11.0_tip", "link_15.0_tip")  # index, middle, ring, thumb
 
 
-@arguments()
+@arguments(types={"hand": "UrdfHand"})
 def allegro_synergies(hand) -> np.ndarray:
     """Two postural synergies for the Allegro hand (our choice): S1 closes the fingers (the
     three flexion joints of index, middle and ring) and the thumb's two distal joints; S2
