@@ -20,6 +20,7 @@ import re
 import threading
 import warnings
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 
@@ -27,7 +28,7 @@ import numpy as np
 
 from fundamental.core.params import check_count, check_spd, check_values, real_array
 from fundamental.core.tolerance import STRUCTURE_RTOL, SYMMETRY_RTOL, TINY
-from fundamental.errors import NonFiniteResult, ParameterError, SingularPivot
+from fundamental.errors import AccuracyWarning, NonFiniteResult, ParameterError, SingularPivot
 
 from .emit import pack_stack
 from .folder import LIBRARY, read_manifest, verify
@@ -35,7 +36,27 @@ from .graph import InputSpec
 from .lanes import compile_lanes
 from .toolchain import build_once, cflags, compiler
 
-CODES = {1: "a pivot block is singular", 2: "an output is not finite", 3: "the numerical core failed"}
+CODES = {1: "a pivot block is singular", 2: "an output is not finite", 3: "the numerical core failed",
+         5: "the outputs may be inaccurate"}
+INACCURATE = 5  # the C's code for outputs written whose estimated error exceeds its ACCURACY_RTOL
+
+
+@dataclass(frozen=True)
+class EvaluatorAccuracy:
+    """What a generated evaluator says about the accuracy of one call's outputs (its header,
+    Accuracy): ``error_estimate`` of their relative error, ``condition`` the largest estimated
+    kappa_1 of its scaled pivot blocks, ``conditions`` each one's (factorization name -> kappa_1),
+    ``rtol`` the threshold past which the C returned code 5."""
+
+    error_estimate: float
+    condition: float
+    conditions: dict
+    rtol: float
+
+    def __str__(self):
+        worst = max(self.conditions, key=self.conditions.get) if self.conditions else None
+        where = f", condition {self.condition:.1e} of {worst}" if worst else ""
+        return f"estimated relative error {self.error_estimate:.1e}{where}"
 
 
 def compile_library(out_dir, flags=None, meta=None) -> Path:
@@ -107,6 +128,17 @@ class Outputs:
         self._pairs, self._named = index or output_index(meta)
         self._arrays = arrays
         self.status, self.problems = None, {}
+        self._accuracy = None  # a value, or a callable making it when asked for (a prepared call)
+
+    @property
+    def accuracy(self):
+        """One call: its ``EvaluatorAccuracy``; a batch: each instance's estimate of the relative
+        error of its outputs (NaN where the instance was refused)."""
+        return self._accuracy() if callable(self._accuracy) else self._accuracy
+
+    @accuracy.setter
+    def accuracy(self, value):
+        self._accuracy = value
 
     @property
     def arrays(self) -> dict:
@@ -177,7 +209,7 @@ class CompiledEvaluator:
         self._raw = getattr(self.lib, f"{self.name}_eval_raw")
         self._raw.argtypes, self._raw.restype = [ctypes.c_void_p] * 4, ctypes.c_int
         self._batch_raw = getattr(self.lib, f"{self.name}_eval_batch_raw")
-        self._batch_raw.argtypes = [ctypes.c_long, ctypes.c_long] + [ctypes.c_void_p] * 4
+        self._batch_raw.argtypes = [ctypes.c_long, ctypes.c_long] + [ctypes.c_void_p] * 5
         self._batch_raw.restype = ctypes.c_long
         self._layout = [(i.name, (i.rows, i.cols)) for i in self.inputs]
         self._InPtrs = ctypes.c_void_p * len(self.inputs)
@@ -253,22 +285,22 @@ class CompiledEvaluator:
         ins, problems = self._packed(params, batch)
         outs = {o["name"]: np.zeros(count * o["rows"] * o["cols"]) for o in self.meta["outputs"]}
         work = np.zeros(self.work_size)
-        ptr = [a.ctypes.data for a in ins] + [a.ctypes.data for a in outs.values()] + [work.ctypes.data]
-        if batch is None:
-            rc = self._eval(*ptr)
-            if rc == 1:
-                raise SingularPivot(f"evaluator {self.name}: {CODES[1]} (code 1)")
-            if rc:
-                raise NonFiniteResult(f"evaluator {self.name}: {CODES.get(rc, 'error')} (code {rc})")
-            status = None
-        else:
-            status = np.zeros(count, dtype=np.intc)
-            self._batch(count, *ptr, status.ctypes.data)
+        status, estimates = np.zeros(count, dtype=np.intc), np.full(count, np.nan)
+        sizes = [i.nnz for i in self.inputs] + [o["rows"] * o["cols"] for o in self.meta["outputs"]]
+        bases = [a.ctypes.data for a in ins] + [a.ctypes.data for a in outs.values()]
+        for n in range(count):  # one instance at a time: each one's estimate is in work[0] after it
+            status[n] = self._eval(*[b + 8 * n * k for b, k in zip(bases, sizes, strict=True)], work.ctypes.data)
+            estimates[n] = work[0]
         arrays = {}
         for o in self.meta["outputs"]:
             a = outs[o["name"]].reshape(count, o["cols"], o["rows"]).transpose(0, 2, 1)  # column-major
             arrays[o["name"]] = a[0].copy() if batch is None else a.copy()
-        return self._flagged(arrays, status, problems)
+        if batch is None:
+            rc = int(status[0])
+            if rc not in (0, INACCURATE):
+                self._raise(rc, -1, params)
+            return self._single(arrays, work, rc)
+        return self._flagged(arrays, status, problems, estimates)
 
     def _fast(self, params):
         """The inputs if the C host entry point can take them once copied into the bound buffers:
@@ -296,6 +328,22 @@ class CompiledEvaluator:
         return {name: buf[count * start:count * (start + r * c)].reshape(count, c, r).transpose(0, 2, 1)
                 for name, (start, r, c) in self._slots.items()}
 
+    def _accuracy(self, work: np.ndarray) -> EvaluatorAccuracy:
+        """The accuracy the C left in its work buffer (work[0] the estimate, then the kappas)."""
+        names = self.meta["factors"]
+        kappas = [float(k) for k in work[1:1 + len(names)]]
+        return EvaluatorAccuracy(float(work[0]), max(kappas, default=1.0), dict(zip(names, kappas, strict=True)),
+                                 self.meta["accuracy_rtol"])
+
+    def _single(self, arrays, work: np.ndarray, rc: int) -> Outputs:
+        """One call's Outputs with its accuracy; an AccuracyWarning where the C returned code 5."""
+        result = Outputs(self.meta, arrays, self._index)
+        result.accuracy = self._accuracy(work)
+        if rc == INACCURATE:
+            warnings.warn(f"evaluator {self.name}: the outputs may be inaccurate on these numbers (code 5): "
+                          f"{result.accuracy}, above {result.accuracy.rtol:g}", AccuracyWarning, stacklevel=3)
+        return result
+
     def _raise(self, rc: int, which: int, params):
         """A failed C call as the error of the family: an input refused in C is checked again in
         Python, whose message names the field and says why."""
@@ -315,18 +363,19 @@ class CompiledEvaluator:
         if self._host is not None and type(params) is dict:
             buf = np.empty(self._out_offsets[-1])
             rc = self._host.call(self._address, params, *self._host_args, buf, bound.work)
-            if rc:
-                if rc != -1:
+            if rc and rc != -1:
+                if rc[0] != INACCURATE:
                     self._raise(*rc, params)
+                rc = INACCURATE
         if rc == -1:  # the host module did not take these inputs: the ctypes path, or Python's
             arrays = self._fast(params)
             if arrays is None:
                 return self._call(params, None)
             for dst, src in zip(bound.buffers, arrays, strict=True):
                 np.copyto(dst, src)
-            bound.run(params)
+            rc = bound.run(params)
             buf = bound.out.copy()
-        return Outputs(self.meta, lambda name: self._view(buf, name), self._index)  # views made when asked for
+        return self._single(lambda name: self._view(buf, name), bound.work, rc)  # views made when asked for
 
     def prepare(self, params: dict) -> "Prepared":
         """Buffers for a loop: ``call = ev.prepare(params)`` checks ``params`` once, copies them into
@@ -375,7 +424,7 @@ class CompiledEvaluator:
             fn = False
             if lib is not None:
                 fn = getattr(ctypes.CDLL(str(lib)), f"{self.name}_eval_batch_lanes")
-                fn.argtypes = [ctypes.c_long, ctypes.c_long] + [ctypes.c_void_p] * 4
+                fn.argtypes = [ctypes.c_long, ctypes.c_long] + [ctypes.c_void_p] * 5
                 fn.restype = ctypes.c_long
             self._lanes = fn
         return self._lanes or None
@@ -394,7 +443,7 @@ class CompiledEvaluator:
                 raise ParameterError(f"{name}: expected shape {(count, *shape)}, got {a.shape}")
             stacks.append(a)
         buf = np.empty(count * self._out_offsets[-1])
-        status = np.zeros(count, dtype=np.intc)
+        status, estimates = np.zeros(count, dtype=np.intc), np.full(count, np.nan)
         ins = self._InPtrs(*[a.ctypes.data for a in stacks])
         entry = (self.lanes() if simd else None) or self._batch_raw
         if simd and entry is self._batch_raw:
@@ -405,7 +454,7 @@ class CompiledEvaluator:
         def run(first: int):
             n = min(CHUNK, count - first)
             work = np.empty(self.raw_work_size)
-            if entry(first, n, ins, outs, work.ctypes.data, status.ctypes.data) < 0:
+            if entry(first, n, ins, outs, work.ctypes.data, status.ctypes.data, estimates.ctypes.data) < 0:
                 raise MemoryError(f"batch: the SIMD entry point of {self.name} could not allocate its buffers")
         starts = range(0, count, CHUNK)
         if threads == 1 or len(starts) == 1:
@@ -416,16 +465,28 @@ class CompiledEvaluator:
                 list(pool.map(run, starts))
         arrays = self._views(buf, count)
         problems = self._problems(stacks, np.flatnonzero(status >= 10))
-        return self._flagged(arrays, status, problems)
+        return self._flagged(arrays, status, problems, estimates)
 
-    def _flagged(self, arrays: dict, status, problems: dict) -> Outputs:
-        """The batch's Outputs, each refused instance flagged: NaN outputs, its status, its reason."""
+    def _flagged(self, arrays: dict, status, problems: dict, estimates: np.ndarray) -> Outputs:
+        """The batch's Outputs, each refused instance flagged: NaN outputs, its status, its reason;
+        each instance the C found inaccurate (code 5) keeps its outputs, with its estimate in
+        ``accuracy`` and ``problems``, and one AccuracyWarning says how many there are."""
         for k, why in problems.items():
             status[k] = 2 if "non-finite" in why else ERR_INPUT
+            estimates[k] = np.nan
             for a in arrays.values():
                 a[k] = np.nan
+        rtol = self.meta["accuracy_rtol"]
+        inaccurate = np.flatnonzero(status == INACCURATE)
+        for k in inaccurate.tolist():
+            problems[k] = (f"instance {k}: the outputs may be inaccurate (code 5): estimated relative error "
+                           f"{estimates[k]:.1e}, above {rtol:g}")
+        if inaccurate.size:
+            warnings.warn(f"batch: evaluator {self.name}: {inaccurate.size} of {status.size} instances may be "
+                          f"inaccurate (status 5, estimated relative error above {rtol:g}; see .problems, "
+                          f".accuracy)", AccuracyWarning, stacklevel=3)
         result = Outputs(self.meta, arrays)
-        result.status, result.problems = status, problems
+        result.status, result.problems, result.accuracy = status, problems, estimates
         return result
 
     def _problems(self, stacks: list, flagged: np.ndarray) -> dict:
@@ -497,11 +558,13 @@ class Bound:
         self.addresses = (ev._address, ctypes.addressof(self.args[0]), ctypes.addressof(self.args[1]),
                           self.work.ctypes.data, ctypes.addressof(self.which))
 
-    def run(self, params):
-        """Evaluate what the buffers hold; a failure raises (``params``: what to name in it)."""
+    def run(self, params) -> int:
+        """Evaluate what the buffers hold; a failure raises (``params``: what to name in it).
+        Returns 0, or INACCURATE (the outputs are written; work[0] holds the estimate)."""
         rc = self.fn(*self.args)
-        if rc:
+        if rc and rc != INACCURATE:
             self.ev._raise(rc, self.which.value, dict(params))
+        return rc
 
 
 class Prepared:
@@ -515,6 +578,7 @@ class Prepared:
                                                                             strict=True)})
         self.update(**{name: params[name] for name in self.inputs})
         self.outputs = Outputs(ev.meta, ev._views(self._bound.out, None))
+        self.outputs.accuracy = lambda: ev._accuracy(self._bound.work)  # the last call's, when asked for
 
     def update(self, **values):
         """Copy new values into the input buffers (names and shapes checked; values at the call)."""
@@ -531,10 +595,13 @@ class Prepared:
         ev, b = self.ev, self._bound
         if ev._host is not None:  # the pointers were made once: the host module passes them on
             rc = ev._host.call_bound(*b.addresses)
-            if rc:
+            if rc and rc != INACCURATE:
                 ev._raise(rc, b.which.value, dict(self.inputs))
         else:
-            b.run(self.inputs)
+            rc = b.run(self.inputs)
+        if rc == INACCURATE:
+            warnings.warn(f"evaluator {ev.name}: the outputs may be inaccurate on these numbers (code 5): "
+                          f"{self.outputs.accuracy}, above {ev.meta['accuracy_rtol']:g}", AccuracyWarning, stacklevel=2)
         return self.outputs
 
 

@@ -17,7 +17,8 @@ import numpy as np
 
 from fundamental.core.params import random_params
 from fundamental.core.sizes import size_values
-from fundamental.core.tolerance import C_PIVOT_RTOL, RESIDUAL_RTOL, STRUCTURE_RTOL, SYMMETRY_RTOL
+from fundamental.core.tolerance import (ACCURACY_RTOL, C_PIVOT_RTOL, RESIDUAL_RTOL, STRUCTURE_RTOL,
+                                        SYMMETRY_RTOL)
 from fundamental.errors import ParameterError
 from fundamental.templating import render
 from fundamental.version import __version__
@@ -31,6 +32,10 @@ from .toolchain import OPT
 # compiled with, about a third of that); use compact kernel calls.
 AUTO_SX_LIMIT = 50_000
 AUTO_ESTIMATE_MARGIN = 8
+# The accuracy estimate's growth factor g (g * eps * sum of the kappas): this many times the order
+# of the largest factorization, at least ACCURACY_GROWTH_LEAST (calibrated: tests/test_three_way.py)
+ACCURACY_GROWTH_PER_ORDER = 1
+ACCURACY_GROWTH_LEAST = 10
 C_KEYWORDS = set("""auto break case char const continue default do double else enum extern float for goto if
 inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void
 volatile while _Bool _Complex _Imaginary""".split())
@@ -221,14 +226,16 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     command = command or (f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
                           f"outputs={outputs!r}, name={name!r}, shape={shape!r})")
     spd = _spd(cf)
-    work = fn.sz_w() + spec.n_pivots + spec.n_residuals
+    estimate = estimate_scratch(spec)
+    work = work_size(spec, fn.sz_w())
     starts = packed_offsets(spec.inputs)
     packed = starts[-1]
     scratch = max([i.rows * i.rows for i in spec.inputs if i.name in spd], default=0)  # one Cholesky at a time
     ctx = dict(
         spec=spec, name=name, NAME=name.upper(), version=__version__, command=command,
         core=core, top=top, sz_w=fn.sz_w(), sz_iw=fn.sz_iw(), sz_arg=fn.sz_arg(), sz_res=fn.sz_res(),
-        pivot_rtol=C_PIVOT_RTOL, residual_rtol=RESIDUAL_RTOL, structure=resolved,
+        pivot_rtol=C_PIVOT_RTOL, residual_rtol=RESIDUAL_RTOL, structure=resolved, work_size=work,
+        estimate_scratch=estimate, accuracy_rtol=ACCURACY_RTOL, accuracy_growth=accuracy_growth(spec),
         test_inputs={i.name: c_array(pack(i, params[i.name])) for i in spec.inputs},
         test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},
         n_instructions=fn.n_instructions(),
@@ -250,6 +257,25 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     }
     return write_atomically(out, rendered, manifest(cf, spec, list(rendered), resolved, work, command,
                                                     work + packed + scratch))
+
+
+def estimate_scratch(spec) -> int:
+    """Doubles the condition estimates need: a vector and a sign vector (with one more slot) of
+    the largest factorization, and an LU (with its row swaps) of the largest linear-solver block."""
+    big, lu = spec.largest_factor, spec.lu_factor
+    return 2 * (big + 1) + lu * lu + lu if big else 0
+
+
+def work_size(spec, sz_w: int) -> int:
+    """The work buffer of the embedded entry point: the estimate, the kappas, the pivots, the
+    residuals, the conditioning output, the estimator's scratch, then CasADi's work."""
+    return 1 + len(spec.factors) + spec.n_pivots + spec.n_residuals + spec.n_conditioning + estimate_scratch(spec) + sz_w
+
+
+def accuracy_growth(spec) -> int:
+    """The growth factor of the accuracy estimate (evaluator.h.j2, Accuracy): ACCURACY_GROWTH_PER_ORDER
+    times the order of the largest factorization, at least ACCURACY_GROWTH_LEAST."""
+    return max(ACCURACY_GROWTH_LEAST, ACCURACY_GROWTH_PER_ORDER * spec.largest_factor)
 
 
 def _spd(cf) -> set:
@@ -279,5 +305,6 @@ def manifest(cf, spec, files, structure, work_size: int, command: str, raw_work_
                    for i in spec.inputs],
         "outputs": [dict(name=o.name, out=o.out, inp=o.inp, rows=o.rows, cols=o.cols, physical=o.physical)
                     for o in spec.outputs],
-        "n_pivots": spec.n_pivots,
+        "n_pivots": spec.n_pivots, "n_conditioning": spec.n_conditioning, "accuracy_rtol": ACCURACY_RTOL,
+        "factors": [f.name for f in spec.factors],
     }

@@ -25,7 +25,8 @@ from pathlib import Path
 from fundamental.errors import ParameterError
 
 MANIFEST = ".fundamental-codegen.json"
-MANIFEST_VERSION = 3  # 3: the host entry points (raw inputs checked in C) and raw_work_size
+MANIFEST_VERSION = 4  # 3: the host entry points (raw inputs checked in C) and raw_work_size; 4: the
+#                       accuracy estimate (code 5, the batch's accuracy argument, the factors' names)
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 FILE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 LIBRARY = re.compile(r"lib(?P<name>[A-Za-z][A-Za-z0-9_]*)-[0-9a-f]{12}\.so")
@@ -140,6 +141,10 @@ def _check_manifest(meta, path):
         raise ParameterError(f"{path}: the hashes do not cover the files; regenerate the evaluator")
     _field(meta, "work_size", int, path)
     _field(meta, "raw_work_size", int, path)
+    _field(meta, "accuracy_rtol", float, path)
+    for f in _field(meta, "factors", list, path):
+        if not isinstance(f, str):
+            raise ParameterError(f"{path}: factor name {f!r} is not text; regenerate the evaluator")
     for key in ("inputs", "outputs"):
         for item in _field(meta, key, list, path):
             n = _field(item, "name", str, path)

@@ -28,6 +28,14 @@ from fundamental.errors import ModelError, ParameterError
 from fundamental.forms import Prod, Sum
 
 STRUCTURES = ("dense", "diagonal", "symmetric", "zero")
+# The core's outputs after the maps: the kernels' pivots, the linear solvers' residuals, and every
+# factorization's data for its condition estimate (ESTIMATORS)
+HEALTH = ("pivots", "residuals", "conditioning")
+# How the C estimates kappa_1 of each factorization's scaled block, from what the core writes:
+# cholesky: L (n x n, column-major), diag(X), ||S^-1 X S^-1||_1 (S = diag(X)^(1/2));
+# qr: the reflectors and R (n x 2n), beta (n), the column 1-norms of X (n);
+# lu: X itself (n x n) for a linear-solver factor, whose factors stay inside CasADi's solver.
+ESTIMATORS = ("cholesky", "qr", "lu")
 SHAPES = ("sx", "mx", "auto")
 
 
@@ -83,6 +91,14 @@ class FactorSpec:
     method: str  # cholesky | qr
     formula: str
     offset: int  # of its pivots in the pivots output; -1 for a linear-solver factor
+    estimator: str = "cholesky"  # how the C estimates its condition number: ESTIMATORS
+    data: int = 0  # where its data for the estimate starts in the conditioning output
+
+    @property
+    def data_size(self) -> int:
+        """Doubles of the conditioning output this factorization fills (ESTIMATORS)."""
+        n = self.n
+        return {"cholesky": n * n + n + 1, "qr": 2 * n * n + 2 * n, "lu": n * n}[self.estimator]
 
 
 @dataclass
@@ -98,6 +114,21 @@ class Spec:
     outputs: list = field(default_factory=list)
     factors: list = field(default_factory=list)
     n_residuals: int = 0
+
+    @property
+    def n_conditioning(self) -> int:
+        """Doubles of the conditioning output (every factorization's data for its estimate)."""
+        return sum(f.data_size for f in self.factors)
+
+    @property
+    def largest_factor(self) -> int:
+        """The order of the largest factorization (0 if none): the estimator's scratch."""
+        return max((f.n for f in self.factors), default=0)
+
+    @property
+    def lu_factor(self) -> int:
+        """The order of the largest block the C factors itself (LU) for its estimate, or 0."""
+        return max((f.n for f in self.factors if f.estimator == "lu"), default=0)
 
     @property
     def kernel_factors(self) -> list:
@@ -165,7 +196,13 @@ def _cholesky(n: int) -> ca.Function:
         L[j, j] = ca.sqrt(s)
         for i in range(j + 1, n):
             L[i, j] = (X[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))) / L[j, j]
-    return ca.Function(f"cholesky_{n}", [X], [L, d], ["X"], ["L", "pivots"])
+    # what the condition estimate needs beside L: the diagonal of X (the symmetric scaling
+    # S = diag(X)^(1/2)) and ||S^-1 X S^-1||_1 of the scaled block (unit diagonal)
+    # (the lower triangle, as the factorization reads it)
+    r = [1 / ca.sqrt(X[j, j]) for j in range(n)]
+    scaled = [r[j] * sum((ca.fabs(X[max(i, j), min(i, j)]) * r[i] for i in range(n)), ca.SX(0)) for j in range(n)]
+    aux = ca.vertcat(*[X[j, j] for j in range(n)], ca.mmax(ca.vertcat(*scaled)))
+    return ca.Function(f"cholesky_{n}", [X], [L, d, aux], ["X"], ["L", "pivots", "aux"])
 
 
 def _householder(n: int) -> ca.Function:
@@ -188,7 +225,11 @@ def _householder(n: int) -> ca.Function:
         beta[k] = b
         piv[k] = ca.fabs(alpha)
     R = ca.triu(A)
-    return ca.Function(f"householder_{n}", [X], [ca.horzcat(V, R), beta, piv], ["X"], ["VR", "beta", "pivots"])
+    # what the condition estimate needs beside the factors: the column 1-norms c_j of X (the
+    # column scaling X diag(c)^-1 has unit 1-norm)
+    aux = ca.vertcat(*[ca.sum1(ca.fabs(X[:, j])) for j in range(n)])
+    return ca.Function(f"householder_{n}", [X], [ca.horzcat(V, R), beta, piv, aux], ["X"],
+                       ["VR", "beta", "pivots", "aux"])
 
 
 def _lower_solve(L, B):
@@ -258,12 +299,15 @@ class Factor:
         self.lowering, self.method, self.n, self.X = lowering, method, X.shape[0], X
         self.linsol = not lowering.inline and FACTOR_FLOPS[method](self.n) > FLAT_KERNEL_FLOPS
         self.pivots, self.residuals = None, []
-        if self.linsol:
+        if self.linsol:  # the C estimates the condition from its own LU of X (ESTIMATORS)
+            self.conditioning = ca.vec(ca.densify(X))
             return
         if method == "cholesky":
-            self.L, self.pivots = lowering.kernel(("chol", self.n), lambda: _cholesky(self.n))(X)
+            self.L, self.pivots, aux = lowering.kernel(("chol", self.n), lambda: _cholesky(self.n))(X)
+            self.conditioning = ca.vertcat(ca.vec(self.L), aux)
         else:
-            self.VR, self.beta, self.pivots = lowering.kernel(("qr", self.n), lambda: _householder(self.n))(X)
+            self.VR, self.beta, self.pivots, aux = lowering.kernel(("qr", self.n), lambda: _householder(self.n))(X)
+            self.conditioning = ca.vertcat(ca.vec(self.VR), self.beta, aux)
 
     def solve(self, B, transpose: bool = False):
         """X^{-1} B (or X^{-T} B) with this factorization."""
@@ -485,19 +529,24 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
         outs.append(ca.densify(value))
         physical = named.get((o, i), "")
         spec.outputs.append(OutputSpec(c_name(system, o, i, physical), o, i, r, c, physical, forms.text(poly)))
-    # the kernels' pivots may depend on linear-solver results too: resolve them with the outputs
+    # the kernels' pivots and every factor's data for the condition estimate may depend on
+    # linear-solver results too: resolve them with the outputs
     kernel_pivots = [f.pivots for f in low.factors.values() if not f.linsol]
+    conditioning = [f.conditioning for f in low.factors.values()]
     if low.pending:
-        resolved = resolve(low.pending, outs + kernel_pivots)
-        outs, kernel_pivots = resolved[:len(outs)], resolved[len(outs):]
+        resolved = resolve(low.pending, outs + kernel_pivots + conditioning)
+        outs, rest = resolved[:len(outs)], resolved[len(outs):]
+        kernel_pivots, conditioning = rest[:len(kernel_pivots)], rest[len(kernel_pivots):]
     kernel_pivots = iter(kernel_pivots)
-    offset, pivots, residuals = 0, [], []
+    offset, data, pivots, residuals = 0, 0, [], []
     formulas = {d.sym.name: forms.text(d.block) for d in cf.definitions}
     for key, f in low.factors.items():
         # a named intermediate C := X^{-1} factors X; a stiffness K^{-1} factors K
         label, formula = (key, formulas[key]) if isinstance(key, str) else (key[1], key[1])
         method = f"{'ldl' if f.method == 'cholesky' else 'qr'} linear solver" if f.linsol else f.method
-        spec.factors.append(FactorSpec(label, f.n, method, formula, offset if not f.linsol else -1))
+        estimator = "lu" if f.linsol else f.method
+        spec.factors.append(FactorSpec(label, f.n, method, formula, offset if not f.linsol else -1, estimator, data))
+        data += spec.factors[-1].data_size
         if f.linsol:
             residuals += f.residuals
         else:
@@ -506,9 +555,10 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
     spec.n_residuals = len(residuals)
     spec.inputs = [s for s, _ in low.symbols.values()]
     ins = [sym for _, sym in low.symbols.values()]
-    health = [ca.vertcat(*pivots) if pivots else low.X(0, 1), ca.vertcat(*residuals) if residuals else low.X(0, 1)]
+    health = [ca.vertcat(*pivots) if pivots else low.X(0, 1), ca.vertcat(*residuals) if residuals else low.X(0, 1),
+              ca.densify(ca.vertcat(*conditioning)) if conditioning else low.X(0, 1)]
     fn = ca.Function(f"{name}_core", ins, outs + health,
-                     [s.name for s in spec.inputs], [s.name for s in spec.outputs] + ["pivots", "residuals"])
+                     [s.name for s in spec.inputs], [s.name for s in spec.outputs] + list(HEALTH))
     return fn, spec
 
 

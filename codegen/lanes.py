@@ -28,7 +28,9 @@ from .toolchain import build_once, compiler
 LANES = 4  # instances per group: one AVX2 register per value (wider vectors are split, and their
 #           comparisons and selects scalarized, by the compiler on AVX2: 7x slower, measured)
 PART = 500  # statements per part function: gcc compiles the Allegro preload core in 16 s (2000: 60 s)
-HELPERS = ("pivots_ok", "residuals_ok", "finite", "take", "take_all")  # the evaluator's own checks, copied
+# the evaluator's own checks and accuracy estimate, copied (those it has: no factorization, no estimator)
+HELPERS = ("pivots_ok", "residuals_ok", "apply", "lu", "norm1", "largest", "inverse_norm1", "accuracy", "finite",
+           "take", "take_all")
 FLAGS = ["-std=gnu99", "-O2", "-march=native", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared"]
 
 PRELUDE = """#define LANES {LANES}
@@ -158,14 +160,15 @@ def lane_source(out: Path, meta: dict) -> str | None:
     name = meta["name"]
     source = (out / f"{name}.c").read_text()
     top = re.search(r"if \(casadi_f(\d+)\(arg, res,", source)
-    residuals = re.search(r"pivots\[\d+\],residuals\[(\d+)\]\)", source)
+    residuals = re.search(r"pivots\[\d+\],residuals\[(\d+)\],conditioning\[(\d+)\]\)", source)
     body = lane_core(source, int(top.group(1))) if top and residuals else None
     if body is None:
         return None
     prelude = PRELUDE.format(LANES=LANES)
-    helpers = "\n".join(_function(source, f"{name}_{f}") for f in HELPERS)
+    helpers = "\n".join(filter(None, (_function(source, f"{name}_{f}") for f in HELPERS)))
     upper, outputs = name.upper(), meta["outputs"]
     n_in, n_out, n_piv, n_res = len(meta["inputs"]), len(outputs), meta["n_pivots"], int(residuals.group(1))
+    n_cond, n_factors = int(residuals.group(2)), len(meta["factors"])
     sizes = [o["rows"] * o["cols"] for o in outputs]
     offsets = [sum(sizes[:k]) for k in range(n_out + 1)]
     in_starts = packed_offsets([InputSpec(i["name"], i["rows"], i["cols"], i["structure"], "") for i in meta["inputs"]])
@@ -184,24 +187,29 @@ static const long out_size[{n_out}] = {{ {", ".join(map(str, sizes))} }};
 static const long out_offset[{n_out + 1}] = {{ {", ".join(map(str, offsets))} }};
 static const long in_offset[{n_in + 1}] = {{ {", ".join(map(str, in_starts))} }};
 
-/* One instance per lane: take, transpose, evaluate, check and put back, group by group.
-   work: {upper}_RAW_WORK_SIZE doubles (the takes' scratch). Returns the count of failures,
-   or -1 if the group buffers could not be allocated. */
+/* One instance per lane: take, transpose, evaluate, check, estimate and put back, group by group.
+   work: {upper}_RAW_WORK_SIZE doubles (the takes' and the estimate's scratch). Returns the count of
+   instances not OK, or -1 if the group buffers could not be allocated. */
 long {name}_eval_batch_lanes(long first, long count, const double *const *raw, double *const *out,
-                             double *work, int *status) {{
-  enum {{ PK = {upper}_PACKED_SIZE, NO = {offsets[-1]}, NP = {n_piv}, NR = {n_res} }};
-  double *soa_in = malloc(sizeof(double) * LANES * (PK + NO + NP + NR + LANE_SLOTS));
-  double *soa_out = soa_in + LANES * PK, *slots = soa_out + LANES * (NO + NP + NR), *packed = work + {upper}_WORK_SIZE, *scratch = packed + PK;
-  double lane_vals[NO + NP + NR + 1];
+                             double *work, int *status, double *accuracy) {{
+  enum {{ PK = {upper}_PACKED_SIZE, NO = {offsets[-1]}, NP = {n_piv}, NR = {n_res}, NC = {n_cond}, NV = NO + NP + NR + NC }};
+  double *soa_in = malloc(sizeof(double) * LANES * (PK + NV + LANE_SLOTS));
+  double *soa_out = soa_in + LANES * PK, *slots = soa_out + LANES * NV, *packed = work + {upper}_WORK_SIZE, *scratch = packed + PK;
+  double *kappa = work + 1, *estimate_scratch = kappa + {n_factors}, *lane_vals = malloc(sizeof(double) * (NV + 1)), estimate;
   const double *arg[{n_in}], *raw_n[{n_in}];
-  double *res[{n_out + 2}];
+  double *res[{n_out + 3}];
   long g, n, end = first + count, failed = 0;
   int rc[LANES], i, l, k;
-  if (!soa_in) return -1;
+  if (!soa_in || !lane_vals) {{
+    free(soa_in);
+    free(lane_vals);
+    return -1;
+  }}
   for (i = 0; i < {n_in}; ++i) arg[i] = soa_in + LANES * in_offset[i];
   for (i = 0; i < {n_out}; ++i) res[i] = soa_out + LANES * out_offset[i];
   res[{n_out}] = soa_out + LANES * NO;
   res[{n_out + 1}] = soa_out + LANES * (NO + NP);
+  res[{n_out + 2}] = soa_out + LANES * (NO + NP + NR);
   for (g = first; g < end; g += LANES) {{
     for (l = 0; l < LANES; ++l) {{
       n = g + l < end ? g + l : end - 1;
@@ -213,28 +221,41 @@ long {name}_eval_batch_lanes(long first, long count, const double *const *raw, d
     lane_core(arg, res, slots);
     for (l = 0; l < LANES && g + l < end; ++l) {{
       n = g + l;
-      for (k = 0; k < NO + NP + NR; ++k) lane_vals[k] = soa_out[k * LANES + l];
+      for (k = 0; k < NV; ++k) lane_vals[k] = soa_out[k * LANES + l];
+      estimate = NAN;
       if (!rc[l]) {{
-        if (!{name}_pivots_ok(lane_vals + NO) || !{name}_residuals_ok(lane_vals + NO + NP))
+        if (!{name}_pivots_ok(lane_vals + NO) || !{name}_residuals_ok(lane_vals + NO + NP)) {{
           rc[l] = {upper}_ERR_SINGULAR;
-        else if (!{name}_finite(lane_vals, NO))
-          rc[l] = {upper}_ERR_NONFINITE;
+          estimate = INFINITY;
+        }} else {{
+          estimate = {name}_accuracy(lane_vals + NO + NP + NR, kappa, estimate_scratch);
+          if (!{name}_finite(lane_vals, NO))
+            rc[l] = {upper}_ERR_NONFINITE;
+          else if (!(estimate <= {upper}_ACCURACY_RTOL))
+            rc[l] = {upper}_INACCURATE;
+        }}
         for (i = 0; i < {n_out}; ++i)  /* written whatever the status, as the scalar batch does */
           memcpy(out[i] + n * out_size[i], lane_vals + out_offset[i], sizeof(double) * out_size[i]);
       }}
       if (status) status[n] = rc[l];
+      if (accuracy) accuracy[n] = estimate;
       if (rc[l]) ++failed;
     }}
   }}
   free(soa_in);
+  free(lane_vals);
   return failed;
 }}
 """
 
 
 def _function(source: str, name: str) -> str:
-    """The text of the static function ``name`` in ``source`` (its line to its closing brace)."""
-    start = re.search(rf"^static int {name}\(", source, flags=re.M).start()
+    """The text of the static function ``name`` in ``source`` (its line to its closing brace),
+    or "" if there is none."""
+    found = re.search(rf"^static \w+ {name}\(", source, flags=re.M)
+    if not found:
+        return ""
+    start = found.start()
     depth, i = 0, source.index("{", start)
     while True:
         depth += {"{": 1, "}": -1}.get(source[i], 0)

@@ -81,7 +81,7 @@ def compose(fn: ca.Function, spec, kinematics, produced: list, blocks) -> tuple:
         raise ParameterError(f"inputs and outputs {clash} would share a C name; rename the evaluator's outputs")
     opts = {"cse": True} if X is ca.SX else {}
     composed = ca.Function(fn.name(), posture + [rest_syms[i.name] for i in rest], outs,
-                           [i.name for i in inputs], names + [block_name(b) for b in blocks] + ["pivots", "residuals"], opts)
+                           [i.name for i in inputs], names + [block_name(b) for b in blocks] + list(graph.HEALTH), opts)
     block_specs = [OutputSpec(block_name(b), b, "", *kinematics.blocks[b].shape, "", kinematics.meanings[b]) for b in blocks]
     title = f"{spec.title}, from the posture ({', '.join(kinematics.names)})"
     return composed, dataclasses.replace(spec, title=title, inputs=inputs, outputs=spec.outputs + block_specs)
