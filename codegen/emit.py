@@ -34,7 +34,7 @@ AUTO_SX_LIMIT = 50_000
 AUTO_ESTIMATE_MARGIN = 8
 # The accuracy estimate's growth factor g (g * eps * sum of the kappas): this many times the order
 # of the largest factorization, at least ACCURACY_GROWTH_LEAST (calibrated: tests/test_three_way.py)
-ACCURACY_GROWTH_PER_ORDER = 1
+ACCURACY_GROWTH_PER_ORDER = 10
 ACCURACY_GROWTH_LEAST = 10
 C_KEYWORDS = set("""auto break case char const continue default do double else enum extern float for goto if
 inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void

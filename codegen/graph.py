@@ -35,7 +35,8 @@ HEALTH = ("pivots", "residuals", "conditioning")
 # cholesky: L (n x n, column-major), diag(X), ||S^-1 X S^-1||_1 (S = diag(X)^(1/2));
 # qr: the reflectors and R (n x 2n), beta (n), the column 1-norms of X (n);
 # lu: X itself (n x n) for a linear-solver factor, whose factors stay inside CasADi's solver.
-ESTIMATORS = ("cholesky", "qr", "lu")
+# ratio: a diagonal stiffness's max(d) / min(d), its condition number (no factorization).
+ESTIMATORS = ("cholesky", "qr", "lu", "ratio")
 SHAPES = ("sx", "mx", "auto")
 
 
@@ -98,7 +99,7 @@ class FactorSpec:
     def data_size(self) -> int:
         """Doubles of the conditioning output this factorization fills (ESTIMATORS)."""
         n = self.n
-        return {"cholesky": n * n + n + 1, "qr": 2 * n * n + 2 * n, "lu": n * n}[self.estimator]
+        return {"cholesky": n * n + n + 1, "qr": 2 * n * n + 2 * n, "lu": n * n, "ratio": 1}[self.estimator]
 
 
 @dataclass
@@ -121,9 +122,14 @@ class Spec:
         return sum(f.data_size for f in self.factors)
 
     @property
+    def solved_factors(self) -> list:
+        """The factorizations whose inverse's norm the C estimates (all but the ratios)."""
+        return [f for f in self.factors if f.estimator != "ratio"]
+
+    @property
     def largest_factor(self) -> int:
         """The order of the largest factorization (0 if none): the estimator's scratch."""
-        return max((f.n for f in self.factors), default=0)
+        return max((f.n for f in self.solved_factors), default=0)
 
     @property
     def lu_factor(self) -> int:
@@ -186,7 +192,8 @@ def resolve_outputs(cf, outputs) -> list:
 
 
 # -- factorizations as SX kernels ---------------------------------------------------------
-def _cholesky(n: int) -> ca.Function:
+def _cholesky(n: int, scaled: bool = True) -> ca.Function:
+    """X = L L^T, its pivots, and what the condition estimate needs (see below)."""
     X = ca.SX.sym("X", n, n)
     L = ca.SX.zeros(n, n)
     d = ca.SX.zeros(n, 1)
@@ -197,12 +204,13 @@ def _cholesky(n: int) -> ca.Function:
         for i in range(j + 1, n):
             L[i, j] = (X[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))) / L[j, j]
     # what the condition estimate needs beside L: the diagonal of X (the symmetric scaling
-    # S = diag(X)^(1/2)) and ||S^-1 X S^-1||_1 of the scaled block (unit diagonal)
-    # (the lower triangle, as the factorization reads it)
-    r = [1 / ca.sqrt(X[j, j]) for j in range(n)]
-    scaled = [r[j] * sum((ca.fabs(X[max(i, j), min(i, j)]) * r[i] for i in range(n)), ca.SX(0)) for j in range(n)]
-    aux = ca.vertcat(*[X[j, j] for j in range(n)], ca.mmax(ca.vertcat(*scaled)))
-    return ca.Function(f"cholesky_{n}", [X], [L, d, aux], ["X"], ["L", "pivots", "aux"])
+    # S = diag(X)^(1/2)) and ||S^-1 X S^-1||_1 of the scaled block (unit diagonal), in the lower
+    # triangle the factorization reads; unscaled (a stiffness): S = I and ||X||_1
+    r = [1 / ca.sqrt(X[j, j]) if scaled else ca.SX(1) for j in range(n)]
+    columns = [r[j] * sum((ca.fabs(X[max(i, j), min(i, j)]) * r[i] for i in range(n)), ca.SX(0)) for j in range(n)]
+    diag = [X[j, j] if scaled else ca.SX(1) for j in range(n)]
+    aux = ca.vertcat(*diag, ca.mmax(ca.vertcat(*columns)))
+    return ca.Function(f"cholesky_{n}{'' if scaled else '_unscaled'}", [X], [L, d, aux], ["X"], ["L", "pivots", "aux"])
 
 
 def _householder(n: int) -> ca.Function:
@@ -295,15 +303,16 @@ class Factor:
     ||X x - B|| / (||X|| ||x|| + ||B||) of each solve is reported instead.
     """
 
-    def __init__(self, lowering, X, method: str):
+    def __init__(self, lowering, X, method: str, scaled: bool = True):
         self.lowering, self.method, self.n, self.X = lowering, method, X.shape[0], X
         self.linsol = not lowering.inline and FACTOR_FLOPS[method](self.n) > FLAT_KERNEL_FLOPS
-        self.pivots, self.residuals = None, []
+        self.pivots, self.residuals, self.estimate_only = None, [], False
         if self.linsol:  # the C estimates the condition from its own LU of X (ESTIMATORS)
             self.conditioning = ca.vec(ca.densify(X))
             return
         if method == "cholesky":
-            self.L, self.pivots, aux = lowering.kernel(("chol", self.n), lambda: _cholesky(self.n))(X)
+            make = lowering.kernel(("chol", self.n, scaled), lambda: _cholesky(self.n, scaled))
+            self.L, self.pivots, aux = make(X)
             self.conditioning = ca.vertcat(ca.vec(self.L), aux)
         else:
             self.VR, self.beta, self.pivots, aux = lowering.kernel(("qr", self.n), lambda: _householder(self.n))(X)
@@ -320,6 +329,17 @@ class Factor:
             return self.lowering.kernel(("chols", n, m), lambda: _cholesky_solve(n, m))(self.L, B)
         f = self.lowering.kernel(("qrs", n, m, transpose), lambda: _householder_solve(n, m, transpose))
         return f(self.VR, self.beta, B)
+
+
+class Ratio:
+    """A diagonal stiffness in the accuracy estimate: no factorization, its condition number
+    max(d) / min(d) computed in the core (the estimator ``ratio``)."""
+
+    method, linsol, estimate_only, pivots, residuals = "ratio", False, True, None, []
+
+    def __init__(self, K):
+        d = ca.diag(K)
+        self.n, self.conditioning = K.shape[0], ca.mmax(d) / ca.mmin(d)
 
 
 PLACEHOLDER = "_solve_"
@@ -477,6 +497,20 @@ class Lowering(_Shapes):
         v = self.values[a.sym.name]
         return v.T if a.T else v
 
+    def condition_stiffnesses(self):
+        """A Cholesky of every full stiffness the maps multiply by but never solve with, for the
+        accuracy estimate only: a product K v amplifies the error of v by up to the condition of K
+        that no diagonal scaling removes (a diagonal K amplifies nothing; it needs none)."""
+        for name, p in self.cf.system.parameters.items():
+            key = ("parameter", name)
+            if p.structure != "spd" or key in self.factors or self.structure[name] == "zero":
+                continue
+            if self.structure[name] == "diagonal":
+                self.factors[key] = Ratio(self.values[name])
+            else:
+                self.factors[key] = Factor(self, ca.densify(self.values[name]), "cholesky", scaled=False)
+                self.factors[key].estimate_only = True
+
     def parameter_solve(self, name: str, right):
         """K^{-1} B for a stiffness K: reciprocals if diagonal, else one Cholesky factor."""
         v = self.values[name]
@@ -484,7 +518,7 @@ class Lowering(_Shapes):
             return ca.mtimes(ca.diag(1 / ca.diag(v)), right)
         key = ("parameter", name)
         if key not in self.factors:
-            self.factors[key] = Factor(self, ca.densify(v), "cholesky")
+            self.factors[key] = Factor(self, ca.densify(v), "cholesky", scaled=False)
         return self.factors[key].solve(right)
 
 
@@ -529,9 +563,10 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
         outs.append(ca.densify(value))
         physical = named.get((o, i), "")
         spec.outputs.append(OutputSpec(c_name(system, o, i, physical), o, i, r, c, physical, forms.text(poly)))
+    low.condition_stiffnesses()
     # the kernels' pivots and every factor's data for the condition estimate may depend on
     # linear-solver results too: resolve them with the outputs
-    kernel_pivots = [f.pivots for f in low.factors.values() if not f.linsol]
+    kernel_pivots = [f.pivots for f in low.factors.values() if f.pivots is not None]
     conditioning = [f.conditioning for f in low.factors.values()]
     if low.pending:
         resolved = resolve(low.pending, outs + kernel_pivots + conditioning)
@@ -544,12 +579,16 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
         # a named intermediate C := X^{-1} factors X; a stiffness K^{-1} factors K
         label, formula = (key, formulas[key]) if isinstance(key, str) else (key[1], key[1])
         method = f"{'ldl' if f.method == 'cholesky' else 'qr'} linear solver" if f.linsol else f.method
+        if f.method == "ratio":
+            method = "diagonal: its condition max(d) / min(d), for the accuracy estimate"
+        elif f.estimate_only:
+            method += " (for the accuracy estimate: the maps multiply by it)"
         estimator = "lu" if f.linsol else f.method
-        spec.factors.append(FactorSpec(label, f.n, method, formula, offset if not f.linsol else -1, estimator, data))
+        has_pivots = f.pivots is not None
+        spec.factors.append(FactorSpec(label, f.n, method, formula, offset if has_pivots else -1, estimator, data))
         data += spec.factors[-1].data_size
-        if f.linsol:
-            residuals += f.residuals
-        else:
+        residuals += f.residuals
+        if has_pivots:
             pivots.append(next(kernel_pivots))
             offset += f.n
     spec.n_residuals = len(residuals)

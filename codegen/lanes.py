@@ -3,7 +3,8 @@ LANES instances at once, one instance per lane of GCC/Clang vector types, built 
 host's own flags (``-march=native``). Host only: the embedded C the generator writes is not
 touched, this source is derived from it when a batch is loaded on the machine that runs it.
 
-Why it is exact: the core is straight-line code of ``+ - * /``, ``sqrt`` and squares; run lane by
+Why it is exact: the core is straight-line code of ``+ - * /``, ``sqrt``, squares, ``fabs``, ``fmax``
+and ``fmin``; run lane by
 lane with the same operations in the same order, contraction into FMA off, every lane rounds
 as the scalar core does, so a batch gives the bits ``ev(params)`` gives (a test holds it to
 that). The instances are taken (checked and packed) one by one by the evaluator's own host
@@ -44,6 +45,8 @@ LANE void lane_store(double *p, lane_t x) {{ memcpy(p, &x, sizeof x); }}
 LANE lane_t lane_splat(double x) {{ lane_t r; int l; for (l = 0; l < LANES; ++l) r[l] = x; return r; }}
 LANE lane_t lane_sqrt(lane_t x) {{ lane_t r; int l; for (l = 0; l < LANES; ++l) r[l] = sqrt(x[l]); return r; }}
 LANE lane_t lane_fabs(lane_t x) {{ lane_t r; int l; for (l = 0; l < LANES; ++l) r[l] = fabs(x[l]); return r; }}
+LANE lane_t lane_fmax(lane_t x, lane_t y) {{ lane_t r; int l; for (l = 0; l < LANES; ++l) r[l] = fmax(x[l], y[l]); return r; }}
+LANE lane_t lane_fmin(lane_t x, lane_t y) {{ lane_t r; int l; for (l = 0; l < LANES; ++l) r[l] = fmin(x[l], y[l]); return r; }}
 /* C's 0/1 of a comparison, and its c ? x : y (c true where not zero, NaN included) */
 LANE lane_t lane_bool(lane_m m) {{ return (lane_t)((lane_m)lane_splat(1.) & m); }}
 LANE lane_t lane_select(lane_t c, lane_t x, lane_t y) {{
@@ -68,6 +71,8 @@ _FORMS = [  # CasADi's SX statements (right-hand sides) and their lane forms
     (re.compile(rf"casadi_sq\({_X}\)"), lambda x: f"{x}*{x}"),
     (re.compile(rf"sqrt\({_X}\)"), lambda x: f"lane_sqrt({x})"),
     (re.compile(rf"(?:casadi_)?fabs\({_X}\)"), lambda x: f"lane_fabs({x})"),
+    (re.compile(rf"casadi_fmax\({_X},{_X}\)"), lambda x, y: f"lane_fmax({x}, {y})"),
+    (re.compile(rf"casadi_fmin\({_X},{_X}\)"), lambda x, y: f"lane_fmin({x}, {y})"),
     (re.compile(_X), lambda x: x),
 ]
 
@@ -173,6 +178,7 @@ def lane_source(out: Path, meta: dict) -> str | None:
     offsets = [sum(sizes[:k]) for k in range(n_out + 1)]
     in_starts = packed_offsets([InputSpec(i["name"], i["rows"], i["cols"], i["structure"], "") for i in meta["inputs"]])
     return f"""/* Derived from {name}.c by fundamental's codegen.lanes for this host; not portable. */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

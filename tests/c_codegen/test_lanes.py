@@ -14,6 +14,7 @@ from oracles import assert_blocks_close, generated_evaluator, positive_params
 import fundamental as F
 from codegen import lanes
 from codegen.toolchain import compiler
+from fundamental.core.tolerance import ACCURACY_RTOL
 
 FORMS = ["(a0<a1)", "(a0<=a1)", "(a0==a1)", "(a0!=a1)", "(a0&&a1)", "(a0||a1)", "(!a0)", "(a0?a1:0)",
          "casadi_fabs(a0)", "sqrt(a0)", "casadi_sq(a1)", "(2./a0)", "(-a1)", "-1.5", "(a0/a1)", "(a0-a1)",
@@ -120,10 +121,14 @@ def test_lanes_give_the_bits_of_the_scalar_batch(built):
         simd = ev.batch(st, threads=threads, simd=True)
         assert np.array_equal(simd.status, scalar.status)
         assert simd.problems == scalar.problems
+        # the same accuracy estimate: the estimator runs on each lane's factors, bit for bit
+        assert np.array_equal(simd.accuracy, scalar.accuracy, equal_nan=True)
         for name, a in scalar.arrays.items():
             ok = simd.status == 0
             assert np.array_equal(simd.arrays[name][ok], a[ok]), name
     assert list(np.flatnonzero(scalar.status)) == [3, 6, 9] and scalar.status[9] == 1
+    assert np.isnan(scalar.accuracy[[3, 6]]).all() and scalar.accuracy[9] == np.inf
+    assert np.all(scalar.accuracy[scalar.status == 0] <= ACCURACY_RTOL)
     one = ev(p)  # and a batch's instance is the single call's
     first = ev.batch({k: v[None] for k, v in p.items()}, simd=True)
     ref = F.numeric_canonical_form(sys, p)
