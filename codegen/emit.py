@@ -260,10 +260,11 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
 
 
 def estimate_scratch(spec) -> int:
-    """Doubles the condition estimates need: a vector and a sign vector (with one more slot) of
-    the largest factorization, and an LU (with its row swaps) of the largest linear-solver block."""
+    """Doubles the condition estimates need: a vector and a sign vector (with one more slot), the
+    reciprocals of a triangular factor's diagonal and the scaling, of the largest factorization,
+    and an LU (with its row swaps) of the largest linear-solver block."""
     big, lu = spec.largest_factor, spec.lu_factor
-    return 2 * (big + 1) + lu * lu + lu if big else 0
+    return 2 * (big + 1) + 2 * big + lu * lu + lu if big else 0
 
 
 def work_size(spec, sz_w: int) -> int:
