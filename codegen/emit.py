@@ -15,6 +15,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from fundamental.checks import MAX_IDENTIFIER, identifier
 from fundamental.core.params import random_params
 from fundamental.core.sizes import size_values
 from fundamental.core.tolerance import (ACCURACY_RTOL, C_PIVOT_RTOL, RESIDUAL_RTOL, STRUCTURE_RTOL,
@@ -203,6 +204,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     Raises:
         ParameterError: a bad name, size, structure, output, shape or output folder.
     """
+    if not isinstance(name, str) or len(name) > MAX_IDENTIFIER:
+        identifier(name, "name")  # refused with the bound (a file system limit otherwise, as a raw OSError)
     name = check_name(name)
     if kinematics is not None:
         sizes = posture.sizes_of(cf, kinematics, sizes)
@@ -214,7 +217,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     resolved = graph.resolve_structure(cf.system, structure)
     blocks = tuple(blocks)
     produced = posture.check(cf, kinematics, resolved, blocks) if kinematics is not None else []
-    out = check_out_dir(out_dir, force)
+    out = check_out_dir(out_dir, force, written_files(name))
     if kinematics is not None:
         fn, spec = posture.build(cf, sizes, resolved, outputs, shape, name, kinematics, produced, blocks)
         params, expected = posture.test_values(cf, spec, kinematics, seed)
@@ -277,6 +280,11 @@ def accuracy_growth(spec) -> int:
     """The growth factor of the accuracy estimate (evaluator.h.j2, Accuracy): ACCURACY_GROWTH_PER_ORDER
     times the order of the largest factorization, at least ACCURACY_GROWTH_LEAST."""
     return max(ACCURACY_GROWTH_LEAST, ACCURACY_GROWTH_PER_ORDER * spec.largest_factor)
+
+
+def written_files(name: str) -> list:
+    """The files ``generate`` writes for an evaluator called ``name`` (the manifest aside)."""
+    return [f"{name}.h", f"{name}.c", f"test_{name}.c", "CMakeLists.txt", "Makefile", "README.md"]
 
 
 def _spd(cf) -> set:

@@ -22,6 +22,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from fundamental.checks import path_text
 from fundamental.errors import ParameterError
 
 MANIFEST = ".fundamental-codegen.json"
@@ -41,16 +42,25 @@ def _is_build_product(p: Path) -> bool:
     return p.suffix in (".so", ".o") or p.name in ("build", "test_runner") or p.name.startswith(".lib")
 
 
-def check_out_dir(out_dir, force: bool) -> Path:
+def check_out_dir(out_dir, force: bool, writes=()) -> Path:
     """The output folder, refused if it is a symbolic link, not a folder, or (unless ``force``)
-    holds files the generator did not write."""
+    holds files the generator did not write. Forced, the generator writes beside such files,
+    never over them: one of ``writes`` (the names it is about to write) that is there and was not
+    written by it (not in the folder's manifest) is refused too."""
     if out_dir is None:
         raise ParameterError("out_dir is required: the generator writes only where it is asked to")
-    out = Path(out_dir)
+    out = path_text(out_dir, "out_dir")
     if out.is_symlink():
         raise ParameterError(f"output directory {out} is a symbolic link; give the real folder")
     if out.exists() and not out.is_dir():
         raise ParameterError(f"output directory {out} exists and is not a directory")
+    if out.exists() and force:
+        ours = set(recorded_files(out)) | {MANIFEST}
+        clash = sorted(n for n in writes if n not in ours and (out / n).exists())
+        if clash:
+            raise ParameterError(f"output directory {out} holds {clash}, which the generator did not write and would "
+                                 f"replace; force writes beside other files, never over them: move them or choose "
+                                 f"another directory")
     if out.exists() and not force:
         ours = set(recorded_files(out)) | {MANIFEST}
         foreign = sorted(p.name for p in out.iterdir() if p.name not in ours and not _is_build_product(p))

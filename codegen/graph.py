@@ -177,8 +177,15 @@ def resolve_outputs(cf, outputs) -> list:
         return [(o, i) for o in cf.outputs for i in cf.inputs]
     if isinstance(outputs, str):
         outputs = [o for o in outputs.split(",") if o]
+    if isinstance(outputs, (str, bytes)) or not hasattr(outputs, "__iter__"):
+        raise ParameterError(f"outputs: 'named', 'all', or a list of 'out:inp' pairs, got {outputs!r}")
+    outputs = list(outputs)
+    if not outputs:
+        raise ParameterError("outputs: no map chosen (an empty list); pass 'named', 'all' or 'out:inp' pairs")
     pairs = []
     for item in outputs:
+        if not isinstance(item, str) and not (isinstance(item, (tuple, list)) and len(item) == 2):
+            raise ParameterError(f"outputs: {item!r} is not an 'out:inp' pair")
         o, sep, i = item.partition(":") if isinstance(item, str) else (item[0], ":", item[1])
         if not sep:
             raise ParameterError(f"output {item!r}: write it as out:inp (e.g. f:sigma_r)")

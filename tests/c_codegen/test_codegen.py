@@ -203,6 +203,13 @@ def test_bad_input(tmp_path):
         (dict(sizes=ok, name="3d hand"), r"not a valid C identifier.*try 'd_hand'"),
         (dict(sizes=ok, name="int"), r"not a valid C identifier"),
         (dict(sizes=ok, shape="sse"), r"shape must be one of"),
+        (dict(sizes=ok, outputs=[]), r"^outputs: no map chosen"),
+        (dict(sizes=ok, outputs=""), r"^outputs: no map chosen"),
+        (dict(sizes=ok, outputs=[3]), r"^outputs: 3 is not an 'out:inp' pair"),
+        (dict(sizes=ok, outputs=7), r"^outputs: 'named', 'all'"),
+        (dict(sizes=ok, name="h" * 300), r"^name: expected a C identifier .* at most 64"),
+        (dict(sizes=ok, name=3), r"^name: expected a C identifier"),
+        (dict(sizes=ok, out_dir=""), r"^out_dir: "),
     ]
     for kwargs, message in cases:
         kwargs = {"name": "ev", "out_dir": tmp_path / "x", **kwargs}
@@ -225,6 +232,15 @@ def test_foreign_files_are_protected(tmp_path):
     (d / "notes.txt").unlink()
     codegen.generate(cf, sizes={"n_c": 6, "n_q": 5}, name="ev", out_dir=d)  # its own files: fine
     codegen.load(d)
+    # forced, the generator writes beside foreign files, never over them (nor deletes any)
+    e = tmp_path / "mine"
+    e.mkdir()
+    (e / "README.md").write_text("my notes")
+    (e / "libev-0123456789ab.so.txt").write_text("kept")
+    with pytest.raises(F.FundamentalError, match=r"holds \['README.md'\], which the generator did not write"):
+        codegen.generate(cf, sizes={"n_c": 6, "n_q": 4}, name="ev", out_dir=e, force=True)
+    assert sorted(p.name for p in e.iterdir()) == ["README.md", "libev-0123456789ab.so.txt"]
+    assert (e / "README.md").read_text() == "my notes"
 
 
 def test_loader_checks_its_inputs(generated):
