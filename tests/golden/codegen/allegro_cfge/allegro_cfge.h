@@ -24,8 +24,11 @@ extern "C" {
 #define ALLEGRO_CFGE_N_S 2
 #define ALLEGRO_CFGE_N_W 6
 
-/* Doubles of work buffer every call needs */
-#define ALLEGRO_CFGE_WORK_SIZE 521
+/* Doubles of work buffer every call needs. After a call, work[0] holds the accuracy estimate and
+   work[1 .. ALLEGRO_CFGE_FACTORS] each factorization's condition estimate (see Accuracy below). */
+#define ALLEGRO_CFGE_WORK_SIZE 865
+#define ALLEGRO_CFGE_FACTORS 5
+#define ALLEGRO_CFGE_ESTIMATE_SCRATCH 50
 
 /* Return codes */
 #define ALLEGRO_CFGE_OK 0
@@ -33,8 +36,46 @@ extern "C" {
                                       (or a linear-solver residual above ALLEGRO_CFGE_RESIDUAL_RTOL) */
 #define ALLEGRO_CFGE_ERR_NONFINITE 2 /* an input or an output is not finite (NaN or inf given, or overflow) */
 #define ALLEGRO_CFGE_ERR_INTERNAL 3  /* the numerical core reported a failure */
+#define ALLEGRO_CFGE_INACCURATE 5    /* the outputs are written and finite, but their estimated relative error
+                                      (work[0]) exceeds ALLEGRO_CFGE_ACCURACY_RTOL: fewer digits may be right */
 #define ALLEGRO_CFGE_PIVOT_RTOL 1e-12
 #define ALLEGRO_CFGE_RESIDUAL_RTOL 1e-08
+
+/* Accuracy. Every factorization F_k above stands for a block B_k: S^-1 X S^-1 for a Cholesky of a
+   named intermediate's X (S = diag(X)^(1/2)), X C^-1 for a QR (C the column 1-norms of X), the
+   stiffness itself (unscaled) for a stiffness's Cholesky; a linear-solver factor is factored once
+   more here (LU with partial pivoting of X C^-1), its factors being inside CasADi's solver; a
+   diagonal stiffness is its own: kappa = max(d) / min(d). kappa_k = ||B_k||_1 ||B_k^-1||_1, the
+   inverse's norm estimated from below by Hager's method with Higham's refinements (as LAPACK's
+   xPOCON / xGECON do, with fewer steps: ALLEGRO_CFGE_ESTIMATE_STEPS - 1 gradient steps after the first
+   solve, two solves with the factors each, O(n^2), and one more trial vector; Hager's method
+   usually converges in two or three solves, and 2 keeps the estimate under 10% of an Allegro call),
+   is written to work[k + 1]. The estimate
+   of the relative error of the outputs taken together (||dM||_F / ||M||_F over every output,
+   stacked), written to work[0], is
+       ALLEGRO_CFGE_ACCURACY_GROWTH * DBL_EPSILON * (kappa_1 + ... + kappa_5)
+   first-order: each solve with a backward-stable factorization contributes a relative error up to
+   its kappa times the unit round-off, each product with a stiffness up to the stiffness's, times a
+   modest growth (the order of the blocks, the rounding in forming them, an estimator short by up
+   to 3), and the contributions add. The growth, 10 times the order of the largest block, is
+   calibrated against extended-precision solves at stiffness ratios up to 1e12 (tests/test_three_way.py,
+   benchmarks/accuracy.py --coverage). One output block much smaller than the largest may be off by
+   more, relative to its own norm, than this estimate. Past ALLEGRO_CFGE_ACCURACY_RTOL the call returns
+   ALLEGRO_CFGE_INACCURATE. Compile with -DALLEGRO_CFGE_ACCURACY_RTOL=... to move the threshold, and with
+   -DALLEGRO_CFGE_ESTIMATE_ACCURACY=0 to leave the estimate out (work[0] is then NaN and code 5 never
+   returned: only to measure its cost). A refused input leaves NaN in work[0], a singular pivot inf. */
+#ifndef ALLEGRO_CFGE_ACCURACY_RTOL
+#define ALLEGRO_CFGE_ACCURACY_RTOL 1e-06
+#endif
+#ifndef ALLEGRO_CFGE_ACCURACY_GROWTH
+#define ALLEGRO_CFGE_ACCURACY_GROWTH 120
+#endif
+#ifndef ALLEGRO_CFGE_ESTIMATE_STEPS
+#define ALLEGRO_CFGE_ESTIMATE_STEPS 2
+#endif
+#ifndef ALLEGRO_CFGE_ESTIMATE_ACCURACY
+#define ALLEGRO_CFGE_ESTIMATE_ACCURACY 1
+#endif
 
 /* Inputs: each the column-major values of its pattern.
      G        grasp matrix of contact on object: 6 x 12, column-major
@@ -64,19 +105,24 @@ extern "C" {
    linear solvers: refactored per solve, their residuals decide it):
      K        12 x 12, cholesky: K := (J (K_q^-1 + S K_sigma^-1 S^T) J^T + K_c^-1)^-1
      C_u      6 x 6, cholesky: C_u := (G K G^T)^-1
+     K_c      12 x 12, diagonal: its condition max(d) / min(d), for the accuracy estimate
+     K_q      16 x 16, diagonal: its condition max(d) / min(d), for the accuracy estimate
+     K_sigma  2 x 2, diagonal: its condition max(d) / min(d), for the accuracy estimate
 */
 #define ALLEGRO_CFGE_C_G_SIZE 36
 #define ALLEGRO_CFGE_T_F_SIZE 72
 #define ALLEGRO_CFGE_R_F_SIZE 24
 #define ALLEGRO_CFGE_R_U_SIZE 12
 
-/* Evaluate the maps. Returns ALLEGRO_CFGE_OK, or an error code (then the outputs are not valid). */
+/* Evaluate the maps. Returns ALLEGRO_CFGE_OK, ALLEGRO_CFGE_INACCURATE (the outputs written, their estimated
+   error in work[0] above ALLEGRO_CFGE_ACCURACY_RTOL), or an error code (then the outputs are not valid). */
 int allegro_cfge_eval(const double *G, const double *J, const double *K_c, const double *K_q, const double *S, const double *K_sigma,
     double *C_g, double *T_f, double *R_f, double *R_u, double *work);
 
 /* Evaluate count instances stored one after the other (input k of instance n at
    k + n * ALLEGRO_CFGE_<INPUT>_SIZE, likewise the outputs). status[n] (if status is not NULL)
-   receives each instance's return code; returns the number of instances that failed. */
+   receives each instance's return code; returns the number of instances that did not return
+   ALLEGRO_CFGE_OK (ALLEGRO_CFGE_INACCURATE included; call allegro_cfge_eval for each one's estimate). */
 long allegro_cfge_eval_batch(long count, const double *G, const double *J, const double *K_c, const double *K_q, const double *S, const double *K_sigma,
     double *C_g, double *T_f, double *R_f, double *R_u, double *work, int *status);
 
@@ -86,7 +132,7 @@ long allegro_cfge_eval_batch(long count, const double *G, const double *J, const
    definite), then evaluated. An input that fails returns a ALLEGRO_CFGE_BAD_* code, its index in
    *which (if not NULL). The work buffer holds ALLEGRO_CFGE_RAW_WORK_SIZE doubles. */
 #define ALLEGRO_CFGE_PACKED_SIZE 326
-#define ALLEGRO_CFGE_RAW_WORK_SIZE 1103  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
+#define ALLEGRO_CFGE_RAW_WORK_SIZE 1447  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
 #define ALLEGRO_CFGE_SYMMETRY_RTOL 1e-10
 #define ALLEGRO_CFGE_STRUCTURE_RTOL 1e-12
 #define ALLEGRO_CFGE_BAD_NONFINITE 10   /* an input holds NaN or inf */
@@ -96,10 +142,11 @@ long allegro_cfge_eval_batch(long count, const double *G, const double *J, const
 int allegro_cfge_eval_raw(const double *const *raw, double *const *out, double *work, int *which);
 
 /* Instances first .. first + count - 1 of raw stacks (input k of instance n at
-   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code; returns how
-   many failed. Ranges that do not overlap may run on threads at once, each with its own work. */
+   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code and
+   accuracy[n] its estimate (each if not NULL); returns how many did not return ALLEGRO_CFGE_OK. Ranges
+   that do not overlap may run on threads at once, each with its own work. */
 long allegro_cfge_eval_batch_raw(long first, long count, const double *const *raw, double *const *out,
-                               double *work, int *status);
+                               double *work, int *status, double *accuracy);
 
 #ifdef __cplusplus
 }

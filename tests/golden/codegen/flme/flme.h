@@ -22,8 +22,11 @@ extern "C" {
 #define FLME_N_C 12
 #define FLME_N_Q 10
 
-/* Doubles of work buffer every call needs */
-#define FLME_WORK_SIZE 862
+/* Doubles of work buffer every call needs. After a call, work[0] holds the accuracy estimate and
+   work[1 .. FLME_FACTORS] each factorization's condition estimate (see Accuracy below). */
+#define FLME_WORK_SIZE 1459
+#define FLME_FACTORS 4
+#define FLME_ESTIMATE_SCRATCH 42
 
 /* Return codes */
 #define FLME_OK 0
@@ -31,8 +34,46 @@ extern "C" {
                                       (or a linear-solver residual above FLME_RESIDUAL_RTOL) */
 #define FLME_ERR_NONFINITE 2 /* an input or an output is not finite (NaN or inf given, or overflow) */
 #define FLME_ERR_INTERNAL 3  /* the numerical core reported a failure */
+#define FLME_INACCURATE 5    /* the outputs are written and finite, but their estimated relative error
+                                      (work[0]) exceeds FLME_ACCURACY_RTOL: fewer digits may be right */
 #define FLME_PIVOT_RTOL 1e-12
 #define FLME_RESIDUAL_RTOL 1e-08
+
+/* Accuracy. Every factorization F_k above stands for a block B_k: S^-1 X S^-1 for a Cholesky of a
+   named intermediate's X (S = diag(X)^(1/2)), X C^-1 for a QR (C the column 1-norms of X), the
+   stiffness itself (unscaled) for a stiffness's Cholesky; a linear-solver factor is factored once
+   more here (LU with partial pivoting of X C^-1), its factors being inside CasADi's solver; a
+   diagonal stiffness is its own: kappa = max(d) / min(d). kappa_k = ||B_k||_1 ||B_k^-1||_1, the
+   inverse's norm estimated from below by Hager's method with Higham's refinements (as LAPACK's
+   xPOCON / xGECON do, with fewer steps: FLME_ESTIMATE_STEPS - 1 gradient steps after the first
+   solve, two solves with the factors each, O(n^2), and one more trial vector; Hager's method
+   usually converges in two or three solves, and 2 keeps the estimate under 10% of an Allegro call),
+   is written to work[k + 1]. The estimate
+   of the relative error of the outputs taken together (||dM||_F / ||M||_F over every output,
+   stacked), written to work[0], is
+       FLME_ACCURACY_GROWTH * DBL_EPSILON * (kappa_1 + ... + kappa_4)
+   first-order: each solve with a backward-stable factorization contributes a relative error up to
+   its kappa times the unit round-off, each product with a stiffness up to the stiffness's, times a
+   modest growth (the order of the blocks, the rounding in forming them, an estimator short by up
+   to 3), and the contributions add. The growth, 10 times the order of the largest block, is
+   calibrated against extended-precision solves at stiffness ratios up to 1e12 (tests/test_three_way.py,
+   benchmarks/accuracy.py --coverage). One output block much smaller than the largest may be off by
+   more, relative to its own norm, than this estimate. Past FLME_ACCURACY_RTOL the call returns
+   FLME_INACCURATE. Compile with -DFLME_ACCURACY_RTOL=... to move the threshold, and with
+   -DFLME_ESTIMATE_ACCURACY=0 to leave the estimate out (work[0] is then NaN and code 5 never
+   returned: only to measure its cost). A refused input leaves NaN in work[0], a singular pivot inf. */
+#ifndef FLME_ACCURACY_RTOL
+#define FLME_ACCURACY_RTOL 1e-06
+#endif
+#ifndef FLME_ACCURACY_GROWTH
+#define FLME_ACCURACY_GROWTH 100
+#endif
+#ifndef FLME_ESTIMATE_STEPS
+#define FLME_ESTIMATE_STEPS 2
+#endif
+#ifndef FLME_ESTIMATE_ACCURACY
+#define FLME_ESTIMATE_ACCURACY 1
+#endif
 
 /* Inputs: each the column-major values of its pattern.
      G_b      contact forces to the wrench on base: 6 x 12, column-major
@@ -72,6 +113,8 @@ extern "C" {
    linear solvers: refactored per solve, their residuals decide it):
      C_q      10 x 10, qr: C_q := (Q + K_q + J^T K_c J)^-1
      C_u      6 x 6, qr: C_u := (((Q_b + G_b K_c J) C_q J^T - G_b) K_c G_b^T + (Q_b + G_b K_c J) C_q U - U_b)^-1
+     K_c      12 x 12, diagonal: its condition max(d) / min(d), for the accuracy estimate
+     K_q      10 x 10, cholesky (for the accuracy estimate: the maps multiply by it)
 */
 #define FLME_R_F_SIZE 120
 #define FLME_R_U_SIZE 60
@@ -79,13 +122,15 @@ extern "C" {
 #define FLME_T_F_SIZE 72
 #define FLME_R_G_SIZE 30
 
-/* Evaluate the maps. Returns FLME_OK, or an error code (then the outputs are not valid). */
+/* Evaluate the maps. Returns FLME_OK, FLME_INACCURATE (the outputs written, their estimated
+   error in work[0] above FLME_ACCURACY_RTOL), or an error code (then the outputs are not valid). */
 int flme_eval(const double *G_b, const double *J, const double *K_c, const double *U, const double *Q, const double *Q_b, const double *U_b, const double *J_g, const double *J_gb, const double *K_q,
     double *R_f, double *R_u, double *C_b, double *T_f, double *R_g, double *work);
 
 /* Evaluate count instances stored one after the other (input k of instance n at
    k + n * FLME_<INPUT>_SIZE, likewise the outputs). status[n] (if status is not NULL)
-   receives each instance's return code; returns the number of instances that failed. */
+   receives each instance's return code; returns the number of instances that did not return
+   FLME_OK (FLME_INACCURATE included; call flme_eval for each one's estimate). */
 long flme_eval_batch(long count, const double *G_b, const double *J, const double *K_c, const double *U, const double *Q, const double *Q_b, const double *U_b, const double *J_g, const double *J_gb, const double *K_q,
     double *R_f, double *R_u, double *C_b, double *T_f, double *R_g, double *work, int *status);
 
@@ -95,7 +140,7 @@ long flme_eval_batch(long count, const double *G_b, const double *J, const doubl
    definite), then evaluated. An input that fails returns a FLME_BAD_* code, its index in
    *which (if not NULL). The work buffer holds FLME_RAW_WORK_SIZE doubles. */
 #define FLME_PACKED_SIZE 608
-#define FLME_RAW_WORK_SIZE 1614  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
+#define FLME_RAW_WORK_SIZE 2211  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
 #define FLME_SYMMETRY_RTOL 1e-10
 #define FLME_STRUCTURE_RTOL 1e-12
 #define FLME_BAD_NONFINITE 10   /* an input holds NaN or inf */
@@ -105,10 +150,11 @@ long flme_eval_batch(long count, const double *G_b, const double *J, const doubl
 int flme_eval_raw(const double *const *raw, double *const *out, double *work, int *which);
 
 /* Instances first .. first + count - 1 of raw stacks (input k of instance n at
-   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code; returns how
-   many failed. Ranges that do not overlap may run on threads at once, each with its own work. */
+   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code and
+   accuracy[n] its estimate (each if not NULL); returns how many did not return FLME_OK. Ranges
+   that do not overlap may run on threads at once, each with its own work. */
 long flme_eval_batch_raw(long first, long count, const double *const *raw, double *const *out,
-                               double *work, int *status);
+                               double *work, int *status, double *accuracy);
 
 #ifdef __cplusplus
 }

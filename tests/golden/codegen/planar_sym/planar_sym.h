@@ -23,8 +23,11 @@ extern "C" {
 #define PLANAR_SYM_N_Q 4
 #define PLANAR_SYM_N_W 3
 
-/* Doubles of work buffer every call needs */
-#define PLANAR_SYM_WORK_SIZE 154
+/* Doubles of work buffer every call needs. After a call, work[0] holds the accuracy estimate and
+   work[1 .. PLANAR_SYM_FACTORS] each factorization's condition estimate (see Accuracy below). */
+#define PLANAR_SYM_WORK_SIZE 382
+#define PLANAR_SYM_FACTORS 5
+#define PLANAR_SYM_ESTIMATE_SCRATCH 18
 
 /* Return codes */
 #define PLANAR_SYM_OK 0
@@ -32,8 +35,46 @@ extern "C" {
                                       (or a linear-solver residual above PLANAR_SYM_RESIDUAL_RTOL) */
 #define PLANAR_SYM_ERR_NONFINITE 2 /* an input or an output is not finite (NaN or inf given, or overflow) */
 #define PLANAR_SYM_ERR_INTERNAL 3  /* the numerical core reported a failure */
+#define PLANAR_SYM_INACCURATE 5    /* the outputs are written and finite, but their estimated relative error
+                                      (work[0]) exceeds PLANAR_SYM_ACCURACY_RTOL: fewer digits may be right */
 #define PLANAR_SYM_PIVOT_RTOL 1e-12
 #define PLANAR_SYM_RESIDUAL_RTOL 1e-08
+
+/* Accuracy. Every factorization F_k above stands for a block B_k: S^-1 X S^-1 for a Cholesky of a
+   named intermediate's X (S = diag(X)^(1/2)), X C^-1 for a QR (C the column 1-norms of X), the
+   stiffness itself (unscaled) for a stiffness's Cholesky; a linear-solver factor is factored once
+   more here (LU with partial pivoting of X C^-1), its factors being inside CasADi's solver; a
+   diagonal stiffness is its own: kappa = max(d) / min(d). kappa_k = ||B_k||_1 ||B_k^-1||_1, the
+   inverse's norm estimated from below by Hager's method with Higham's refinements (as LAPACK's
+   xPOCON / xGECON do, with fewer steps: PLANAR_SYM_ESTIMATE_STEPS - 1 gradient steps after the first
+   solve, two solves with the factors each, O(n^2), and one more trial vector; Hager's method
+   usually converges in two or three solves, and 2 keeps the estimate under 10% of an Allegro call),
+   is written to work[k + 1]. The estimate
+   of the relative error of the outputs taken together (||dM||_F / ||M||_F over every output,
+   stacked), written to work[0], is
+       PLANAR_SYM_ACCURACY_GROWTH * DBL_EPSILON * (kappa_1 + ... + kappa_5)
+   first-order: each solve with a backward-stable factorization contributes a relative error up to
+   its kappa times the unit round-off, each product with a stiffness up to the stiffness's, times a
+   modest growth (the order of the blocks, the rounding in forming them, an estimator short by up
+   to 3), and the contributions add. The growth, 10 times the order of the largest block, is
+   calibrated against extended-precision solves at stiffness ratios up to 1e12 (tests/test_three_way.py,
+   benchmarks/accuracy.py --coverage). One output block much smaller than the largest may be off by
+   more, relative to its own norm, than this estimate. Past PLANAR_SYM_ACCURACY_RTOL the call returns
+   PLANAR_SYM_INACCURATE. Compile with -DPLANAR_SYM_ACCURACY_RTOL=... to move the threshold, and with
+   -DPLANAR_SYM_ESTIMATE_ACCURACY=0 to leave the estimate out (work[0] is then NaN and code 5 never
+   returned: only to measure its cost). A refused input leaves NaN in work[0], a singular pivot inf. */
+#ifndef PLANAR_SYM_ACCURACY_RTOL
+#define PLANAR_SYM_ACCURACY_RTOL 1e-06
+#endif
+#ifndef PLANAR_SYM_ACCURACY_GROWTH
+#define PLANAR_SYM_ACCURACY_GROWTH 40
+#endif
+#ifndef PLANAR_SYM_ESTIMATE_STEPS
+#define PLANAR_SYM_ESTIMATE_STEPS 2
+#endif
+#ifndef PLANAR_SYM_ESTIMATE_ACCURACY
+#define PLANAR_SYM_ESTIMATE_ACCURACY 1
+#endif
 
 /* Inputs: each the column-major values of its pattern.
      G        grasp matrix of contact on object: 3 x 4, column-major
@@ -60,17 +101,20 @@ extern "C" {
      K_c      4 x 4, cholesky
      K        4 x 4, qr: K := (K_c^-1 + J C_q J^T)^-1
      C_u      3 x 3, qr: C_u := (G K (G^T + J C_q U))^-1
+     K_q      4 x 4, cholesky (for the accuracy estimate: the maps multiply by it)
 */
 #define PLANAR_SYM_R_F_SIZE 16
 #define PLANAR_SYM_C_G_SIZE 9
 
-/* Evaluate the maps. Returns PLANAR_SYM_OK, or an error code (then the outputs are not valid). */
+/* Evaluate the maps. Returns PLANAR_SYM_OK, PLANAR_SYM_INACCURATE (the outputs written, their estimated
+   error in work[0] above PLANAR_SYM_ACCURACY_RTOL), or an error code (then the outputs are not valid). */
 int planar_sym_eval(const double *G, const double *J, const double *K_c, const double *Q, const double *K_q,
     double *R_f, double *C_g, double *work);
 
 /* Evaluate count instances stored one after the other (input k of instance n at
    k + n * PLANAR_SYM_<INPUT>_SIZE, likewise the outputs). status[n] (if status is not NULL)
-   receives each instance's return code; returns the number of instances that failed. */
+   receives each instance's return code; returns the number of instances that did not return
+   PLANAR_SYM_OK (PLANAR_SYM_INACCURATE included; call planar_sym_eval for each one's estimate). */
 long planar_sym_eval_batch(long count, const double *G, const double *J, const double *K_c, const double *Q, const double *K_q,
     double *R_f, double *C_g, double *work, int *status);
 
@@ -80,7 +124,7 @@ long planar_sym_eval_batch(long count, const double *G, const double *J, const d
    definite), then evaluated. An input that fails returns a PLANAR_SYM_BAD_* code, its index in
    *which (if not NULL). The work buffer holds PLANAR_SYM_RAW_WORK_SIZE doubles. */
 #define PLANAR_SYM_PACKED_SIZE 70
-#define PLANAR_SYM_RAW_WORK_SIZE 240  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
+#define PLANAR_SYM_RAW_WORK_SIZE 468  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
 #define PLANAR_SYM_SYMMETRY_RTOL 1e-10
 #define PLANAR_SYM_STRUCTURE_RTOL 1e-12
 #define PLANAR_SYM_BAD_NONFINITE 10   /* an input holds NaN or inf */
@@ -90,10 +134,11 @@ long planar_sym_eval_batch(long count, const double *G, const double *J, const d
 int planar_sym_eval_raw(const double *const *raw, double *const *out, double *work, int *which);
 
 /* Instances first .. first + count - 1 of raw stacks (input k of instance n at
-   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code; returns how
-   many failed. Ranges that do not overlap may run on threads at once, each with its own work. */
+   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code and
+   accuracy[n] its estimate (each if not NULL); returns how many did not return PLANAR_SYM_OK. Ranges
+   that do not overlap may run on threads at once, each with its own work. */
 long planar_sym_eval_batch_raw(long first, long count, const double *const *raw, double *const *out,
-                               double *work, int *status);
+                               double *work, int *status, double *accuracy);
 
 #ifdef __cplusplus
 }

@@ -24,8 +24,11 @@ extern "C" {
 #define PRELOAD_MX_N_S 2
 #define PRELOAD_MX_N_W 6
 
-/* Doubles of work buffer every call needs */
-#define PRELOAD_MX_WORK_SIZE 2099
+/* Doubles of work buffer every call needs. After a call, work[0] holds the accuracy estimate and
+   work[1 .. PRELOAD_MX_FACTORS] each factorization's condition estimate (see Accuracy below). */
+#define PRELOAD_MX_WORK_SIZE 3522
+#define PRELOAD_MX_FACTORS 6
+#define PRELOAD_MX_ESTIMATE_SCRATCH 38
 
 /* Return codes */
 #define PRELOAD_MX_OK 0
@@ -33,8 +36,46 @@ extern "C" {
                                       (or a linear-solver residual above PRELOAD_MX_RESIDUAL_RTOL) */
 #define PRELOAD_MX_ERR_NONFINITE 2 /* an input or an output is not finite (NaN or inf given, or overflow) */
 #define PRELOAD_MX_ERR_INTERNAL 3  /* the numerical core reported a failure */
+#define PRELOAD_MX_INACCURATE 5    /* the outputs are written and finite, but their estimated relative error
+                                      (work[0]) exceeds PRELOAD_MX_ACCURACY_RTOL: fewer digits may be right */
 #define PRELOAD_MX_PIVOT_RTOL 1e-12
 #define PRELOAD_MX_RESIDUAL_RTOL 1e-08
+
+/* Accuracy. Every factorization F_k above stands for a block B_k: S^-1 X S^-1 for a Cholesky of a
+   named intermediate's X (S = diag(X)^(1/2)), X C^-1 for a QR (C the column 1-norms of X), the
+   stiffness itself (unscaled) for a stiffness's Cholesky; a linear-solver factor is factored once
+   more here (LU with partial pivoting of X C^-1), its factors being inside CasADi's solver; a
+   diagonal stiffness is its own: kappa = max(d) / min(d). kappa_k = ||B_k||_1 ||B_k^-1||_1, the
+   inverse's norm estimated from below by Hager's method with Higham's refinements (as LAPACK's
+   xPOCON / xGECON do, with fewer steps: PRELOAD_MX_ESTIMATE_STEPS - 1 gradient steps after the first
+   solve, two solves with the factors each, O(n^2), and one more trial vector; Hager's method
+   usually converges in two or three solves, and 2 keeps the estimate under 10% of an Allegro call),
+   is written to work[k + 1]. The estimate
+   of the relative error of the outputs taken together (||dM||_F / ||M||_F over every output,
+   stacked), written to work[0], is
+       PRELOAD_MX_ACCURACY_GROWTH * DBL_EPSILON * (kappa_1 + ... + kappa_6)
+   first-order: each solve with a backward-stable factorization contributes a relative error up to
+   its kappa times the unit round-off, each product with a stiffness up to the stiffness's, times a
+   modest growth (the order of the blocks, the rounding in forming them, an estimator short by up
+   to 3), and the contributions add. The growth, 10 times the order of the largest block, is
+   calibrated against extended-precision solves at stiffness ratios up to 1e12 (tests/test_three_way.py,
+   benchmarks/accuracy.py --coverage). One output block much smaller than the largest may be off by
+   more, relative to its own norm, than this estimate. Past PRELOAD_MX_ACCURACY_RTOL the call returns
+   PRELOAD_MX_INACCURATE. Compile with -DPRELOAD_MX_ACCURACY_RTOL=... to move the threshold, and with
+   -DPRELOAD_MX_ESTIMATE_ACCURACY=0 to leave the estimate out (work[0] is then NaN and code 5 never
+   returned: only to measure its cost). A refused input leaves NaN in work[0], a singular pivot inf. */
+#ifndef PRELOAD_MX_ACCURACY_RTOL
+#define PRELOAD_MX_ACCURACY_RTOL 1e-06
+#endif
+#ifndef PRELOAD_MX_ACCURACY_GROWTH
+#define PRELOAD_MX_ACCURACY_GROWTH 90
+#endif
+#ifndef PRELOAD_MX_ESTIMATE_STEPS
+#define PRELOAD_MX_ESTIMATE_STEPS 2
+#endif
+#ifndef PRELOAD_MX_ESTIMATE_ACCURACY
+#define PRELOAD_MX_ESTIMATE_ACCURACY 1
+#endif
 
 /* Inputs: each the column-major values of its pattern.
      G        grasp matrix of contact on object: 6 x 9, column-major
@@ -99,6 +140,9 @@ extern "C" {
      C_sigma  2 x 2, qr: C_sigma := (Sigma + K_sigma + S^T K_q S)^-1
      C_q      8 x 8, qr: C_q := (Q + K_q + J^T K_c J - K_q S C_sigma S^T K_q)^-1
      C_u      6 x 6, qr: C_u := (G K_c (J C_q (U - J^T K_c G^T) + G^T))^-1
+     K_c      9 x 9, cholesky (for the accuracy estimate: the maps multiply by it)
+     K_q      8 x 8, cholesky (for the accuracy estimate: the maps multiply by it)
+     K_sigma  2 x 2, cholesky (for the accuracy estimate: the maps multiply by it)
 */
 #define PRELOAD_MX_T_F_SIZE 54
 #define PRELOAD_MX_R_F_SIZE 18
@@ -119,13 +163,15 @@ extern "C" {
 #define PRELOAD_MX_M_SIGMA_W_E_SIZE 12
 #define PRELOAD_MX_M_SIGMA_SIGMA_R_SIZE 4
 
-/* Evaluate the maps. Returns PRELOAD_MX_OK, or an error code (then the outputs are not valid). */
+/* Evaluate the maps. Returns PRELOAD_MX_OK, PRELOAD_MX_INACCURATE (the outputs written, their estimated
+   error in work[0] above PRELOAD_MX_ACCURACY_RTOL), or an error code (then the outputs are not valid). */
 int preload_mx_eval(const double *G, const double *J, const double *K_c, const double *Q, const double *U, const double *K_q, const double *S, const double *Sigma, const double *K_sigma,
     double *T_f, double *R_f, double *M_tau_w_e, double *M_tau_sigma_r, double *M_eta_w_e, double *M_eta_sigma_r, double *C_g, double *R_u, double *M_c_h_w_e, double *M_c_h_sigma_r, double *M_c_o_w_e, double *M_c_o_sigma_r, double *M_q_w_e, double *M_q_sigma_r, double *M_q_r_w_e, double *M_q_r_sigma_r, double *M_sigma_w_e, double *M_sigma_sigma_r, double *work);
 
 /* Evaluate count instances stored one after the other (input k of instance n at
    k + n * PRELOAD_MX_<INPUT>_SIZE, likewise the outputs). status[n] (if status is not NULL)
-   receives each instance's return code; returns the number of instances that failed. */
+   receives each instance's return code; returns the number of instances that did not return
+   PRELOAD_MX_OK (PRELOAD_MX_INACCURATE included; call preload_mx_eval for each one's estimate). */
 long preload_mx_eval_batch(long count, const double *G, const double *J, const double *K_c, const double *Q, const double *U, const double *K_q, const double *S, const double *Sigma, const double *K_sigma,
     double *T_f, double *R_f, double *M_tau_w_e, double *M_tau_sigma_r, double *M_eta_w_e, double *M_eta_sigma_r, double *C_g, double *R_u, double *M_c_h_w_e, double *M_c_h_sigma_r, double *M_c_o_w_e, double *M_c_o_sigma_r, double *M_q_w_e, double *M_q_sigma_r, double *M_q_r_w_e, double *M_q_r_sigma_r, double *M_sigma_w_e, double *M_sigma_sigma_r, double *work, int *status);
 
@@ -135,7 +181,7 @@ long preload_mx_eval_batch(long count, const double *G, const double *J, const d
    definite), then evaluated. An input that fails returns a PRELOAD_MX_BAD_* code, its index in
    *which (if not NULL). The work buffer holds PRELOAD_MX_RAW_WORK_SIZE doubles. */
 #define PRELOAD_MX_PACKED_SIZE 407
-#define PRELOAD_MX_RAW_WORK_SIZE 2587  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
+#define PRELOAD_MX_RAW_WORK_SIZE 4010  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
 #define PRELOAD_MX_SYMMETRY_RTOL 1e-10
 #define PRELOAD_MX_STRUCTURE_RTOL 1e-12
 #define PRELOAD_MX_BAD_NONFINITE 10   /* an input holds NaN or inf */
@@ -145,10 +191,11 @@ long preload_mx_eval_batch(long count, const double *G, const double *J, const d
 int preload_mx_eval_raw(const double *const *raw, double *const *out, double *work, int *which);
 
 /* Instances first .. first + count - 1 of raw stacks (input k of instance n at
-   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code; returns how
-   many failed. Ranges that do not overlap may run on threads at once, each with its own work. */
+   raw[k] + n * rows_k * cols_k; outputs likewise): status[n] gets each return code and
+   accuracy[n] its estimate (each if not NULL); returns how many did not return PRELOAD_MX_OK. Ranges
+   that do not overlap may run on threads at once, each with its own work. */
 long preload_mx_eval_batch_raw(long first, long count, const double *const *raw, double *const *out,
-                               double *work, int *status);
+                               double *work, int *status, double *accuracy);
 
 #ifdef __cplusplus
 }
