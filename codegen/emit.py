@@ -18,8 +18,7 @@ import numpy as np
 from fundamental.checks import MAX_IDENTIFIER, identifier
 from fundamental.core.params import random_params
 from fundamental.core.sizes import size_values
-from fundamental.core.tolerance import (ACCURACY_RTOL, C_PIVOT_RTOL, RESIDUAL_RTOL, STRUCTURE_RTOL,
-                                        SYMMETRY_RTOL)
+from fundamental.core.tolerance import ACCURACY_RTOL, C_PIVOT_RTOL, RESIDUAL_RTOL, STRUCTURE_RTOL, SYMMETRY_RTOL
 from fundamental.errors import ParameterError
 from fundamental.templating import render
 from fundamental.version import __version__
