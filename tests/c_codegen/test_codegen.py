@@ -184,7 +184,11 @@ def test_spd_blocks_get_cholesky_and_preload_blocks_qr():
                                                          "K_sigma": "cholesky", "K_c": "cholesky"}
     _, spec = codegen.graph.build(canonical("soft_synergy_elastic", True), {"n_c": 7, "n_q": 5, "n_s": 2},
                                   None, "named", "sx", "a")
-    assert {f.method for f in spec.factors} == {"qr"}
+    # the named intermediates factored by QR; the stiffnesses the maps multiply by, by a Cholesky
+    # kept for the accuracy estimate only
+    assert {f.name: f.method.split(" ")[0] for f in spec.factors} == {
+        "C_sigma": "qr", "C_q": "qr", "C_u": "qr", "K_c": "cholesky", "K_q": "cholesky", "K_sigma": "cholesky"}
+    assert all("for the accuracy estimate" in f.method for f in spec.factors if f.name.startswith("K_"))
 
 
 def test_bad_input(tmp_path):
