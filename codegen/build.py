@@ -355,7 +355,9 @@ class CompiledEvaluator:
         raise NonFiniteResult(f"evaluator {self.name}: {CODES.get(rc, 'error')} (code {rc})")
 
     def __call__(self, params: dict) -> Outputs:
-        """One instance; ParameterError on bad input, SingularPivot (code 1), NonFiniteResult (code 2)."""
+        """One instance; ParameterError on bad input, SingularPivot (code 1), NonFiniteResult (code 2).
+        The result's ``accuracy`` (an ``EvaluatorAccuracy``) is the C's estimate of its relative
+        error; past the C's ACCURACY_RTOL (code 5) the outputs come with an AccuracyWarning."""
         bound = getattr(self._local, "bound", None)
         if bound is None:  # one set of buffers per thread: calls from several threads do not meet
             bound = self._local.bound = Bound(self)
@@ -389,7 +391,9 @@ class CompiledEvaluator:
     def batch(self, params: dict, threads: int | None = None, simd: bool = False) -> Outputs:
         """Many instances: every array with a leading batch axis; ``.status`` per instance (0, or the
         C's code, or 2 / 4 for an instance whose values are non-finite / invalid, ``.problems``
-        saying why), never the whole batch refused for one instance. The instances run in chunks
+        saying why), never the whole batch refused for one instance. ``.accuracy`` holds each
+        instance's error estimate; status 5 marks one above the C's ACCURACY_RTOL (its outputs
+        kept, the estimate in ``.problems``, one AccuracyWarning for the batch). The instances run in chunks
         on ``threads`` threads (default: every core), each C call releasing the GIL.
 
         ``simd=True`` runs them LANES at a time across SIMD lanes (``codegen.lanes``: the same
