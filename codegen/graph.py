@@ -573,7 +573,8 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
     low.condition_stiffnesses()
     # the kernels' pivots and every factor's data for the condition estimate may depend on
     # linear-solver results too: resolve them with the outputs
-    kernel_pivots = [f.pivots for f in low.factors.values() if f.pivots is not None]
+    # (an estimate-only factor's pivots decide nothing: a stiffness past the pivot test is inaccurate, code 5)
+    kernel_pivots = [f.pivots for f in low.factors.values() if f.pivots is not None and not f.estimate_only]
     conditioning = [f.conditioning for f in low.factors.values()]
     if low.pending:
         resolved = resolve(low.pending, outs + kernel_pivots + conditioning)
@@ -591,7 +592,7 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
         elif f.estimate_only:
             method += " (for the accuracy estimate: the maps multiply by it)"
         estimator = "lu" if f.linsol else f.method
-        has_pivots = f.pivots is not None
+        has_pivots = f.pivots is not None and not f.estimate_only
         spec.factors.append(FactorSpec(label, f.n, method, formula, offset if has_pivots else -1, estimator, data))
         data += spec.factors[-1].data_size
         residuals += f.residuals

@@ -24,7 +24,7 @@ extern "C" {
 
 /* Doubles of work buffer every call needs. After a call, work[0] holds the accuracy estimate and
    work[1 .. FLME_FACTORS] each factorization's condition estimate (see Accuracy below). */
-#define FLME_WORK_SIZE 1459
+#define FLME_WORK_SIZE 1449
 #define FLME_FACTORS 4
 #define FLME_ESTIMATE_SCRATCH 42
 
@@ -140,7 +140,7 @@ long flme_eval_batch(long count, const double *G_b, const double *J, const doubl
    definite), then evaluated. An input that fails returns a FLME_BAD_* code, its index in
    *which (if not NULL). The work buffer holds FLME_RAW_WORK_SIZE doubles. */
 #define FLME_PACKED_SIZE 608
-#define FLME_RAW_WORK_SIZE 2211  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
+#define FLME_RAW_WORK_SIZE 2201  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
 #define FLME_SYMMETRY_RTOL 1e-10
 #define FLME_STRUCTURE_RTOL 1e-12
 #define FLME_BAD_NONFINITE 10   /* an input holds NaN or inf */

@@ -25,7 +25,7 @@ extern "C" {
 
 /* Doubles of work buffer every call needs. After a call, work[0] holds the accuracy estimate and
    work[1 .. PLANAR_SYM_FACTORS] each factorization's condition estimate (see Accuracy below). */
-#define PLANAR_SYM_WORK_SIZE 382
+#define PLANAR_SYM_WORK_SIZE 378
 #define PLANAR_SYM_FACTORS 5
 #define PLANAR_SYM_ESTIMATE_SCRATCH 18
 
@@ -124,7 +124,7 @@ long planar_sym_eval_batch(long count, const double *G, const double *J, const d
    definite), then evaluated. An input that fails returns a PLANAR_SYM_BAD_* code, its index in
    *which (if not NULL). The work buffer holds PLANAR_SYM_RAW_WORK_SIZE doubles. */
 #define PLANAR_SYM_PACKED_SIZE 70
-#define PLANAR_SYM_RAW_WORK_SIZE 468  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
+#define PLANAR_SYM_RAW_WORK_SIZE 464  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
 #define PLANAR_SYM_SYMMETRY_RTOL 1e-10
 #define PLANAR_SYM_STRUCTURE_RTOL 1e-12
 #define PLANAR_SYM_BAD_NONFINITE 10   /* an input holds NaN or inf */

@@ -26,7 +26,7 @@ extern "C" {
 
 /* Doubles of work buffer every call needs. After a call, work[0] holds the accuracy estimate and
    work[1 .. PRELOAD_MX_FACTORS] each factorization's condition estimate (see Accuracy below). */
-#define PRELOAD_MX_WORK_SIZE 3522
+#define PRELOAD_MX_WORK_SIZE 3503
 #define PRELOAD_MX_FACTORS 6
 #define PRELOAD_MX_ESTIMATE_SCRATCH 38
 
@@ -181,7 +181,7 @@ long preload_mx_eval_batch(long count, const double *G, const double *J, const d
    definite), then evaluated. An input that fails returns a PRELOAD_MX_BAD_* code, its index in
    *which (if not NULL). The work buffer holds PRELOAD_MX_RAW_WORK_SIZE doubles. */
 #define PRELOAD_MX_PACKED_SIZE 407
-#define PRELOAD_MX_RAW_WORK_SIZE 4010  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
+#define PRELOAD_MX_RAW_WORK_SIZE 3991  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
 #define PRELOAD_MX_SYMMETRY_RTOL 1e-10
 #define PRELOAD_MX_STRUCTURE_RTOL 1e-12
 #define PRELOAD_MX_BAD_NONFINITE 10   /* an input holds NaN or inf */
