@@ -14080,74 +14080,80 @@ static int allegro_cfge_residuals_ok(const double *residuals) {
 #if ALLEGRO_CFGE_ESTIMATE_ACCURACY
 /* x := B^-1 x (B^-T x if transpose) for the factorization data f of an n x n block; inv holds the
    reciprocals of the triangular factor's diagonal and s the scaling (see accuracy), made once per
-   block so that a solve multiplies where it would divide. */
+   block so that a solve multiplies where it would divide. The triangular solves go by columns:
+   once x[k] is known it is subtracted from every later entry, updates that do not wait on each
+   other (a dot product per entry would be one chain of dependent additions). */
 static void allegro_cfge_apply(int kind, int n, const double *f, const double *inv, const double *s, double *x,
                              int transpose) {
   int i, k;
+  double t;
   if (kind == 0) { /* Cholesky, X = L L^T: B^-1 = S L^-T L^-1 S, symmetric */
-    for (i = 0; i < n; ++i) {
-      double t = x[i] * s[i];
-      for (k = 0; k < i; ++k) t -= f[k * n + i] * x[k];
-      x[i] = t * inv[i];
+    for (i = 0; i < n; ++i) x[i] *= s[i];
+    for (k = 0; k < n; ++k) { /* L y = x */
+      t = x[k] *= inv[k];
+      for (i = k + 1; i < n; ++i) x[i] -= f[k * n + i] * t;
     }
-    for (i = n - 1; i >= 0; --i) {
-      double t = x[i];
-      for (k = i + 1; k < n; ++k) t -= f[i * n + k] * x[k];
-      x[i] = t * inv[i];
+    for (i = n - 1; i >= 0; --i) { /* L^T z = y */
+      t = x[i] *= inv[i];
+      for (k = 0; k < i; ++k) x[k] -= f[k * n + i] * t;
     }
     for (i = 0; i < n; ++i) x[i] *= s[i];
   } else if (kind == 1) { /* QR, X = Q R, Q the reflectors I - beta_k v_k v_k^T: B^-1 = C R^-1 Q^T */
     const double *v = f, *r = f + n * n, *beta = f + 2 * n * n;
     if (!transpose) {
       for (k = 0; k < n; ++k) {
-        double t = 0.0;
-        for (i = k; i < n; ++i) t += v[k * n + i] * x[i];
-        t *= beta[k];
+        double t0 = 0.0, t1 = 0.0;
+        for (i = k; i + 1 < n; i += 2) {
+          t0 += v[k * n + i] * x[i];
+          t1 += v[k * n + i + 1] * x[i + 1];
+        }
+        if (i < n) t0 += v[k * n + i] * x[i];
+        t = beta[k] * (t0 + t1);
         for (i = k; i < n; ++i) x[i] -= t * v[k * n + i];
       }
-      for (i = n - 1; i >= 0; --i) {
-        double t = x[i];
-        for (k = i + 1; k < n; ++k) t -= r[k * n + i] * x[k];
-        x[i] = t * inv[i];
+      for (i = n - 1; i >= 0; --i) { /* R x = y */
+        t = x[i] *= inv[i];
+        for (k = 0; k < i; ++k) x[k] -= r[i * n + k] * t;
       }
       for (i = 0; i < n; ++i) x[i] *= s[i];
     } else { /* B^-T = Q R^-T C */
-      for (i = 0; i < n; ++i) {
-        double t = x[i] * s[i];
-        for (k = 0; k < i; ++k) t -= r[i * n + k] * x[k];
-        x[i] = t * inv[i];
+      for (i = 0; i < n; ++i) x[i] *= s[i];
+      for (k = 0; k < n; ++k) { /* R^T y = x */
+        t = x[k] *= inv[k];
+        for (i = k + 1; i < n; ++i) x[i] -= r[i * n + k] * t;
       }
       for (k = n - 1; k >= 0; --k) {
-        double t = 0.0;
-        for (i = k; i < n; ++i) t += v[k * n + i] * x[i];
-        t *= beta[k];
+        double t0 = 0.0, t1 = 0.0;
+        for (i = k; i + 1 < n; i += 2) {
+          t0 += v[k * n + i] * x[i];
+          t1 += v[k * n + i + 1] * x[i + 1];
+        }
+        if (i < n) t0 += v[k * n + i] * x[i];
+        t = beta[k] * (t0 + t1);
         for (i = k; i < n; ++i) x[i] -= t * v[k * n + i];
       }
     }
   } else { /* LU of B with partial pivoting, P B = L U (f: L and U in place, then the row swaps) */
     const double *swap = f + n * n;
-    double t;
     (void)s;
     if (!transpose) {
       for (k = 0; k < n; ++k) {
         i = (int)swap[k];
         t = x[k]; x[k] = x[i]; x[i] = t;
       }
-      for (i = 0; i < n; ++i)
-        for (k = 0; k < i; ++k) x[i] -= f[k * n + i] * x[k];
-      for (i = n - 1; i >= 0; --i) {
-        t = x[i];
-        for (k = i + 1; k < n; ++k) t -= f[k * n + i] * x[k];
-        x[i] = t * inv[i];
+      for (k = 0; k < n; ++k) /* L y = P x, L unit lower */
+        for (i = k + 1; i < n; ++i) x[i] -= f[k * n + i] * x[k];
+      for (i = n - 1; i >= 0; --i) { /* U z = y */
+        t = x[i] *= inv[i];
+        for (k = 0; k < i; ++k) x[k] -= f[i * n + k] * t;
       }
     } else { /* B^-T = P^T L^-T U^-T */
-      for (i = 0; i < n; ++i) {
-        t = x[i];
-        for (k = 0; k < i; ++k) t -= f[i * n + k] * x[k];
-        x[i] = t * inv[i];
+      for (k = 0; k < n; ++k) { /* U^T y = x */
+        t = x[k] *= inv[k];
+        for (i = k + 1; i < n; ++i) x[i] -= f[i * n + k] * t;
       }
-      for (i = n - 1; i >= 0; --i)
-        for (k = i + 1; k < n; ++k) x[i] -= f[i * n + k] * x[k];
+      for (i = n - 1; i >= 0; --i) /* L^T z = y */
+        for (k = 0; k < i; ++k) x[k] -= f[k * n + i] * x[i];
       for (k = n - 1; k >= 0; --k) {
         i = (int)swap[k];
         t = x[k]; x[k] = x[i]; x[i] = t;

@@ -55,8 +55,8 @@ extern "C" {
        PLANAR_SYM_ACCURACY_GROWTH * DBL_EPSILON * (kappa_1 + ... + kappa_5)
    first-order: each solve with a backward-stable factorization contributes a relative error up to
    its kappa times the unit round-off, each product with a stiffness up to the stiffness's, times a
-   modest growth (the order of the blocks, the rounding in forming them, an estimator short by up
-   to 3), and the contributions add. The growth, 10 times the order of the largest block, is
+   modest growth (the order of the blocks, the rounding in forming them, an estimator that may fall
+   short, by a factor of a few), and the contributions add. The growth, 10 times the order of the largest block, is
    calibrated against extended-precision solves at stiffness ratios up to 1e12 (tests/test_three_way.py,
    benchmarks/accuracy.py --coverage). One output block much smaller than the largest may be off by
    more, relative to its own norm, than this estimate. Past PLANAR_SYM_ACCURACY_RTOL the call returns
