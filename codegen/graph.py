@@ -28,6 +28,15 @@ from fundamental.errors import ModelError, ParameterError
 from fundamental.forms import Prod, Sum
 
 STRUCTURES = ("dense", "diagonal", "symmetric", "zero")
+# The core's outputs after the maps: the kernels' pivots, the linear solvers' residuals, and every
+# factorization's data for its condition estimate (ESTIMATORS)
+HEALTH = ("pivots", "residuals", "conditioning")
+# How the C estimates kappa_1 of each factorization's scaled block, from what the core writes:
+# cholesky: L (n x n, column-major), diag(X), ||S^-1 X S^-1||_1 (S = diag(X)^(1/2));
+# qr: the reflectors and R (n x 2n), beta (n), the column 1-norms of X (n);
+# lu: X itself (n x n) for a linear-solver factor, whose factors stay inside CasADi's solver.
+# ratio: a diagonal stiffness's max(d) / min(d), its condition number (no factorization).
+ESTIMATORS = ("cholesky", "qr", "lu", "ratio")
 SHAPES = ("sx", "mx", "auto")
 
 
@@ -83,6 +92,14 @@ class FactorSpec:
     method: str  # cholesky | qr
     formula: str
     offset: int  # of its pivots in the pivots output; -1 for a linear-solver factor
+    estimator: str = "cholesky"  # how the C estimates its condition number: ESTIMATORS
+    data: int = 0  # where its data for the estimate starts in the conditioning output
+
+    @property
+    def data_size(self) -> int:
+        """Doubles of the conditioning output this factorization fills (ESTIMATORS)."""
+        n = self.n
+        return {"cholesky": n * n + n + 1, "qr": 2 * n * n + 2 * n, "lu": n * n, "ratio": 1}[self.estimator]
 
 
 @dataclass
@@ -98,6 +115,26 @@ class Spec:
     outputs: list = field(default_factory=list)
     factors: list = field(default_factory=list)
     n_residuals: int = 0
+
+    @property
+    def n_conditioning(self) -> int:
+        """Doubles of the conditioning output (every factorization's data for its estimate)."""
+        return sum(f.data_size for f in self.factors)
+
+    @property
+    def solved_factors(self) -> list:
+        """The factorizations whose inverse's norm the C estimates (all but the ratios)."""
+        return [f for f in self.factors if f.estimator != "ratio"]
+
+    @property
+    def largest_factor(self) -> int:
+        """The order of the largest factorization (0 if none): the estimator's scratch."""
+        return max((f.n for f in self.solved_factors), default=0)
+
+    @property
+    def lu_factor(self) -> int:
+        """The order of the largest block the C factors itself (LU) for its estimate, or 0."""
+        return max((f.n for f in self.factors if f.estimator == "lu"), default=0)
 
     @property
     def kernel_factors(self) -> list:
@@ -140,8 +177,15 @@ def resolve_outputs(cf, outputs) -> list:
         return [(o, i) for o in cf.outputs for i in cf.inputs]
     if isinstance(outputs, str):
         outputs = [o for o in outputs.split(",") if o]
+    if isinstance(outputs, (str, bytes)) or not hasattr(outputs, "__iter__"):
+        raise ParameterError(f"outputs: 'named', 'all', or a list of 'out:inp' pairs, got {outputs!r}")
+    outputs = list(outputs)
+    if not outputs:
+        raise ParameterError("outputs: no map chosen (an empty list); pass 'named', 'all' or 'out:inp' pairs")
     pairs = []
     for item in outputs:
+        if not isinstance(item, str) and not (isinstance(item, (tuple, list)) and len(item) == 2):
+            raise ParameterError(f"outputs: {item!r} is not an 'out:inp' pair")
         o, sep, i = item.partition(":") if isinstance(item, str) else (item[0], ":", item[1])
         if not sep:
             raise ParameterError(f"output {item!r}: write it as out:inp (e.g. f:sigma_r)")
@@ -155,7 +199,8 @@ def resolve_outputs(cf, outputs) -> list:
 
 
 # -- factorizations as SX kernels ---------------------------------------------------------
-def _cholesky(n: int) -> ca.Function:
+def _cholesky(n: int, scaled: bool = True) -> ca.Function:
+    """X = L L^T, its pivots, and what the condition estimate needs (see below)."""
     X = ca.SX.sym("X", n, n)
     L = ca.SX.zeros(n, n)
     d = ca.SX.zeros(n, 1)
@@ -165,7 +210,14 @@ def _cholesky(n: int) -> ca.Function:
         L[j, j] = ca.sqrt(s)
         for i in range(j + 1, n):
             L[i, j] = (X[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))) / L[j, j]
-    return ca.Function(f"cholesky_{n}", [X], [L, d], ["X"], ["L", "pivots"])
+    # what the condition estimate needs beside L: the diagonal of X (the symmetric scaling
+    # S = diag(X)^(1/2)) and ||S^-1 X S^-1||_1 of the scaled block (unit diagonal), in the lower
+    # triangle the factorization reads; unscaled (a stiffness): S = I and ||X||_1
+    r = [1 / ca.sqrt(X[j, j]) if scaled else ca.SX(1) for j in range(n)]
+    columns = [r[j] * sum((ca.fabs(X[max(i, j), min(i, j)]) * r[i] for i in range(n)), ca.SX(0)) for j in range(n)]
+    diag = [X[j, j] if scaled else ca.SX(1) for j in range(n)]
+    aux = ca.vertcat(*diag, ca.mmax(ca.vertcat(*columns)))
+    return ca.Function(f"cholesky_{n}{'' if scaled else '_unscaled'}", [X], [L, d, aux], ["X"], ["L", "pivots", "aux"])
 
 
 def _householder(n: int) -> ca.Function:
@@ -188,7 +240,11 @@ def _householder(n: int) -> ca.Function:
         beta[k] = b
         piv[k] = ca.fabs(alpha)
     R = ca.triu(A)
-    return ca.Function(f"householder_{n}", [X], [ca.horzcat(V, R), beta, piv], ["X"], ["VR", "beta", "pivots"])
+    # what the condition estimate needs beside the factors: the column 1-norms c_j of X (the
+    # column scaling X diag(c)^-1 has unit 1-norm)
+    aux = ca.vertcat(*[ca.sum1(ca.fabs(X[:, j])) for j in range(n)])
+    return ca.Function(f"householder_{n}", [X], [ca.horzcat(V, R), beta, piv, aux], ["X"],
+                       ["VR", "beta", "pivots", "aux"])
 
 
 def _lower_solve(L, B):
@@ -254,16 +310,20 @@ class Factor:
     ||X x - B|| / (||X|| ||x|| + ||B||) of each solve is reported instead.
     """
 
-    def __init__(self, lowering, X, method: str):
+    def __init__(self, lowering, X, method: str, scaled: bool = True):
         self.lowering, self.method, self.n, self.X = lowering, method, X.shape[0], X
         self.linsol = not lowering.inline and FACTOR_FLOPS[method](self.n) > FLAT_KERNEL_FLOPS
-        self.pivots, self.residuals = None, []
-        if self.linsol:
+        self.pivots, self.residuals, self.estimate_only = None, [], False
+        if self.linsol:  # the C estimates the condition from its own LU of X (ESTIMATORS)
+            self.conditioning = ca.vec(ca.densify(X))
             return
         if method == "cholesky":
-            self.L, self.pivots = lowering.kernel(("chol", self.n), lambda: _cholesky(self.n))(X)
+            make = lowering.kernel(("chol", self.n, scaled), lambda: _cholesky(self.n, scaled))
+            self.L, self.pivots, aux = make(X)
+            self.conditioning = ca.vertcat(ca.vec(self.L), aux)
         else:
-            self.VR, self.beta, self.pivots = lowering.kernel(("qr", self.n), lambda: _householder(self.n))(X)
+            self.VR, self.beta, self.pivots, aux = lowering.kernel(("qr", self.n), lambda: _householder(self.n))(X)
+            self.conditioning = ca.vertcat(ca.vec(self.VR), self.beta, aux)
 
     def solve(self, B, transpose: bool = False):
         """X^{-1} B (or X^{-T} B) with this factorization."""
@@ -276,6 +336,17 @@ class Factor:
             return self.lowering.kernel(("chols", n, m), lambda: _cholesky_solve(n, m))(self.L, B)
         f = self.lowering.kernel(("qrs", n, m, transpose), lambda: _householder_solve(n, m, transpose))
         return f(self.VR, self.beta, B)
+
+
+class Ratio:
+    """A diagonal stiffness in the accuracy estimate: no factorization, its condition number
+    max(d) / min(d) computed in the core (the estimator ``ratio``)."""
+
+    method, linsol, estimate_only, pivots, residuals = "ratio", False, True, None, []
+
+    def __init__(self, K):
+        d = ca.diag(K)
+        self.n, self.conditioning = K.shape[0], ca.mmax(d) / ca.mmin(d)
 
 
 PLACEHOLDER = "_solve_"
@@ -433,6 +504,20 @@ class Lowering(_Shapes):
         v = self.values[a.sym.name]
         return v.T if a.T else v
 
+    def condition_stiffnesses(self):
+        """A Cholesky of every full stiffness the maps multiply by but never solve with, for the
+        accuracy estimate only: a product K v amplifies the error of v by up to the condition of K
+        that no diagonal scaling removes (a diagonal K amplifies nothing; it needs none)."""
+        for name, p in self.cf.system.parameters.items():
+            key = ("parameter", name)
+            if p.structure != "spd" or key in self.factors or self.structure[name] == "zero":
+                continue
+            if self.structure[name] == "diagonal":
+                self.factors[key] = Ratio(self.values[name])
+            else:
+                self.factors[key] = Factor(self, ca.densify(self.values[name]), "cholesky", scaled=False)
+                self.factors[key].estimate_only = True
+
     def parameter_solve(self, name: str, right):
         """K^{-1} B for a stiffness K: reciprocals if diagonal, else one Cholesky factor."""
         v = self.values[name]
@@ -440,7 +525,7 @@ class Lowering(_Shapes):
             return ca.mtimes(ca.diag(1 / ca.diag(v)), right)
         key = ("parameter", name)
         if key not in self.factors:
-            self.factors[key] = Factor(self, ca.densify(v), "cholesky")
+            self.factors[key] = Factor(self, ca.densify(v), "cholesky", scaled=False)
         return self.factors[key].solve(right)
 
 
@@ -485,30 +570,42 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
         outs.append(ca.densify(value))
         physical = named.get((o, i), "")
         spec.outputs.append(OutputSpec(c_name(system, o, i, physical), o, i, r, c, physical, forms.text(poly)))
-    # the kernels' pivots may depend on linear-solver results too: resolve them with the outputs
-    kernel_pivots = [f.pivots for f in low.factors.values() if not f.linsol]
+    low.condition_stiffnesses()
+    # the kernels' pivots and every factor's data for the condition estimate may depend on
+    # linear-solver results too: resolve them with the outputs
+    # (an estimate-only factor's pivots decide nothing: a stiffness past the pivot test is inaccurate, code 5)
+    kernel_pivots = [f.pivots for f in low.factors.values() if f.pivots is not None and not f.estimate_only]
+    conditioning = [f.conditioning for f in low.factors.values()]
     if low.pending:
-        resolved = resolve(low.pending, outs + kernel_pivots)
-        outs, kernel_pivots = resolved[:len(outs)], resolved[len(outs):]
+        resolved = resolve(low.pending, outs + kernel_pivots + conditioning)
+        outs, rest = resolved[:len(outs)], resolved[len(outs):]
+        kernel_pivots, conditioning = rest[:len(kernel_pivots)], rest[len(kernel_pivots):]
     kernel_pivots = iter(kernel_pivots)
-    offset, pivots, residuals = 0, [], []
+    offset, data, pivots, residuals = 0, 0, [], []
     formulas = {d.sym.name: forms.text(d.block) for d in cf.definitions}
     for key, f in low.factors.items():
         # a named intermediate C := X^{-1} factors X; a stiffness K^{-1} factors K
         label, formula = (key, formulas[key]) if isinstance(key, str) else (key[1], key[1])
         method = f"{'ldl' if f.method == 'cholesky' else 'qr'} linear solver" if f.linsol else f.method
-        spec.factors.append(FactorSpec(label, f.n, method, formula, offset if not f.linsol else -1))
-        if f.linsol:
-            residuals += f.residuals
-        else:
+        if f.method == "ratio":
+            method = "diagonal: its condition max(d) / min(d), for the accuracy estimate"
+        elif f.estimate_only:
+            method += " (for the accuracy estimate: the maps multiply by it)"
+        estimator = "lu" if f.linsol else f.method
+        has_pivots = f.pivots is not None and not f.estimate_only
+        spec.factors.append(FactorSpec(label, f.n, method, formula, offset if has_pivots else -1, estimator, data))
+        data += spec.factors[-1].data_size
+        residuals += f.residuals
+        if has_pivots:
             pivots.append(next(kernel_pivots))
             offset += f.n
     spec.n_residuals = len(residuals)
     spec.inputs = [s for s, _ in low.symbols.values()]
     ins = [sym for _, sym in low.symbols.values()]
-    health = [ca.vertcat(*pivots) if pivots else low.X(0, 1), ca.vertcat(*residuals) if residuals else low.X(0, 1)]
+    health = [ca.vertcat(*pivots) if pivots else low.X(0, 1), ca.vertcat(*residuals) if residuals else low.X(0, 1),
+              ca.densify(ca.vertcat(*conditioning)) if conditioning else low.X(0, 1)]
     fn = ca.Function(f"{name}_core", ins, outs + health,
-                     [s.name for s in spec.inputs], [s.name for s in spec.outputs] + ["pivots", "residuals"])
+                     [s.name for s in spec.inputs], [s.name for s in spec.outputs] + list(HEALTH))
     return fn, spec
 
 
