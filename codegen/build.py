@@ -26,6 +26,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from fundamental.checks import arguments
 from fundamental.core.params import check_count, check_spd, check_values, real_array
 from fundamental.core.tolerance import STRUCTURE_RTOL, SYMMETRY_RTOL, TINY
 from fundamental.errors import AccuracyWarning, NonFiniteResult, ParameterError, SingularPivot
@@ -179,6 +180,7 @@ F64 = np.dtype(np.float64)
 CHUNK = 512  # instances per thread task of a batch: large enough that a task outweighs its dispatch
 
 
+@arguments()
 class CompiledEvaluator:
     """A compiled evaluator: ``ev(params)`` -> Outputs; ``ev.batch(params)`` for stacks.
 
@@ -609,6 +611,7 @@ class Prepared:
         return self.outputs
 
 
+@arguments()
 def load(out_dir) -> CompiledEvaluator:
     """Compile (if needed) and load the evaluator generated in ``out_dir``."""
     return CompiledEvaluator(out_dir)

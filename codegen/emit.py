@@ -15,7 +15,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from fundamental.checks import MAX_IDENTIFIER, identifier
+from fundamental.checks import MAX_IDENTIFIER, arguments, identifier
 from fundamental.core.params import random_params
 from fundamental.core.sizes import size_values
 from fundamental.core.tolerance import ACCURACY_RTOL, C_PIVOT_RTOL, RESIDUAL_RTOL, STRUCTURE_RTOL, SYMMETRY_RTOL
@@ -172,6 +172,7 @@ def c_array(values) -> str:
     return ", ".join(repr(float(v)) for v in np.ravel(values)) or "0.0"
 
 
+@arguments()
 def generate(cf, sizes: dict | None = None, structure: dict | None = None, outputs="named", name: str = "evaluator",
              out_dir=None, shape: str = "auto", seed: int = 0, force: bool = False, command: str | None = None,
              kinematics=None, blocks=()) -> Path:

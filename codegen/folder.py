@@ -22,7 +22,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from fundamental.checks import path_text
+from fundamental.checks import arguments, path_text
 from fundamental.errors import ParameterError
 
 MANIFEST = ".fundamental-codegen.json"
@@ -113,6 +113,7 @@ def write_atomically(out: Path, rendered: dict, manifest: dict) -> Path:
     return out
 
 
+@arguments()
 def read_manifest(out_dir) -> dict:
     """The manifest of a generated folder, its fields checked (not yet its hashes)."""
     out = Path(out_dir)

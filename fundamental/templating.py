@@ -14,11 +14,12 @@ import jinja2
 
 
 def template_dir() -> Path:
-    """The installed data package, or ``templates/`` beside the package in a source checkout."""
-    try:
-        return Path(str(files("fundamental.templates")))
-    except ModuleNotFoundError:
-        return Path(__file__).resolve().parent.parent / "templates"
+    """``templates/`` beside the package in a source checkout (each checkout renders its own, an
+    editable install or not), else the installed data package."""
+    here = Path(__file__).resolve().parent.parent / "templates"
+    if (here / "evaluator.c.j2").is_file() or any(here.glob("*.j2")):
+        return here
+    return Path(str(files("fundamental.templates")))
 
 
 def comment(text) -> str:
