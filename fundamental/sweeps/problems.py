@@ -12,7 +12,8 @@ metrics, and evaluates a list of instances into rows, one per instance.
   (drawn from the instance's seed): the dimension of every named task.
 
 An instance that fails gives a row with its status (``error``) and the message; the metrics of
-that row are NaN, and the others go on.
+that row are NaN, and the others go on. An instance the generated C computed but estimates
+inaccurate (its code 5) keeps its metrics with the status ``inaccurate`` and the estimate.
 """
 
 from __future__ import annotations
@@ -47,6 +48,9 @@ class Problem:
     generated: bool = False
 
 
+INACCURATE = 5  # the generated C's code: outputs written, its accuracy estimate above its tolerance
+
+
 def _rows(instances, metrics, one) -> list:
     """One row per instance: ``one(instance)`` gives its metrics; a failure is a row too."""
     out = []
@@ -54,7 +58,7 @@ def _rows(instances, metrics, one) -> list:
         try:
             values = one(inst)
             row = {m: float(values[m]) for m in metrics}
-            row.update(status="ok", error="")
+            row.update(status=values.get("status", "ok"), error=values.get("error", ""))
         except Exception as e:  # noqa: BLE001 - any failure of one instance is that row's result
             row = {m: float("nan") for m in metrics}
             row.update(status="error", error=f"{type(e).__name__}: {e}")
@@ -108,6 +112,9 @@ def _allegro(instances, metrics, evaluator=None) -> list:
             raise p
         if k in computed:
             C, R_f, status, why = computed[k]
+            if status == INACCURATE:  # the numbers are kept, and said to be inaccurate
+                return {**_compliance_metrics(C, R_f), "status": "inaccurate",
+                        "error": why or "the generated evaluator's accuracy estimate exceeds its tolerance"}
             if status:
                 raise ParameterError(why or f"the generated evaluator returned code {status}")
         else:

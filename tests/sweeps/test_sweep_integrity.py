@@ -402,3 +402,20 @@ def test_the_memory_estimate_grows_with_the_table():
     assert runner.table_bytes(large, ["push", "tipping"]) == 100 * runner.table_bytes(small, ["push", "tipping"])
     assert runner.table_bytes(large, ["push", "tipping"]) >= cells
     assert os.cpu_count() is None or runner.max_workers() == min(256, 4 * os.cpu_count())
+
+
+def test_an_inaccurate_instance_keeps_its_metrics_and_says_so():
+    """A row the generated C computed with its code 5 keeps the numbers, status 'inaccurate'."""
+    from fundamental.sweeps.problems import _rows
+
+    def one(k):
+        if k == 1:
+            return {"m": 2.5, "status": "inaccurate", "error": "estimate 3e-5 above 1e-6"}
+        if k == 2:
+            raise ValueError("bad")
+        return {"m": float(k)}
+
+    rows = _rows(range(3), ["m"], one)
+    assert [r["status"] for r in rows] == ["ok", "inaccurate", "error"]
+    assert rows[1]["m"] == 2.5 and "3e-5" in rows[1]["error"]
+    assert rows[2]["m"] != rows[2]["m"]  # NaN
