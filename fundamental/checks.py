@@ -361,7 +361,7 @@ def _by_default(value, name: str, default):
 #: module, at the bottom of the layers, imports none of them)
 ARRAY_NAMES = frozenset({"G", "J", "S", "A", "B", "R", "E", "K_q", "K_c", "K_sigma", "C_s", "S_a", "C_a", "S_human",
                          "points", "normal", "v", "direction", "sigma", "q"})
-PATH_NAMES = frozenset({"path", "out_dir"})
+PATH_NAMES = frozenset({"out_dir"})  # not "path": a manifold's Path record goes by that name too
 TYPE_NAMES = {"system": "BlockSystem", "grasp": "Grasp", "cf": "CanonicalForm", "eqs": "EquilibriumEquations",
               "design": "Design", "params": "dict", "grasp_cf": "CanonicalForm",
               "humanoid_cf": "CanonicalForm"}
@@ -389,8 +389,6 @@ def _kind_of_parameter(p, reals, arrays, types) -> tuple:
         return "real", optional
     if len(parts) == 1 and parts[0] in _ANNOTATED:
         return _ANNOTATED[parts[0]], optional
-    if len(parts) == 1 and parts[0][:1].isupper() and parts[0].isidentifier():
-        return ("type", parts[0]), optional
     if parts or p.default not in (inspect.Parameter.empty, None):  # the annotation or the default tells
         return None, optional
     if p.name in ARRAY_NAMES:
@@ -440,8 +438,11 @@ def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | Non
     anything but a complex number, NaN or an infinity. Explicitly: ``counts`` (name -> (least,
     most)) integers in that range; ``reals`` int-default names that take any real; ``arrays``
     names of finite real arrays (their shapes are the function's to check); ``types`` (name ->
-    class or tuple of classes) instances. The contract test (tests/contract) reads
-    ``__checked__``.
+    a class name) instances of that class. Without those, a parameter's annotation (float, int,
+    bool, str, np.ndarray, dict; ``| None`` admits None) or its name (``ARRAY_NAMES``,
+    ``TYPE_NAMES``, ``PATH_NAMES``) tells; a class named in an annotation is not enforced, since
+    the toolkit passes look-alikes (a generated evaluator's outputs for a ``NumericForm``). On a
+    class, its constructor is checked. The contract test (tests/contract) reads ``__checked__``.
 
     Example:
         >>> @arguments(counts={"steps": (1, 1000)})

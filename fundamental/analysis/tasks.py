@@ -288,20 +288,17 @@ def _exact_phi(system, params):
     return phi, cols
 
 
-@arguments()
 def task(system, params: dict, zero=(), nonzero=(), rtol: float = DEFAULT_RTOL) -> Task:
     """Is there a solution with the ``zero`` variables zero and the ``nonzero`` ones not?"""
     return SolutionSpace(system, params, rtol).task(zero, nonzero)
 
 
-@arguments()
 def all_named_tasks(system, params: dict, rtol: float = DEFAULT_RTOL) -> dict:
     """Every named task of ``named_tasks`` on one solution space: name -> Task."""
     space = SolutionSpace(system, params, rtol)
     return {name: space.task(z, nz) for name, (z, nz) in named_tasks(system).items()}
 
 
-@arguments()
 def grasp_classes(params: dict, rtol: float = DEFAULT_RTOL) -> dict:
     """docs/theory/tasks.md: graspable (ker G), indeterminate (ker G^T), redundant (ker J), defective
     (ker J^T), hyperstatic (ker [J^T; G]); each with the dimension of its subspace.

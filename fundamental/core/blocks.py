@@ -14,7 +14,7 @@ import sympy as sp
 from ..checks import arguments
 from ..errors import ModelError
 from .expr import Sym, from_sympy
-from .sizes import block_size, same_size
+from .sizes import MAX_SIZE, same_size
 
 KINDS = ("force", "displacement", "wrench")
 
@@ -22,8 +22,9 @@ KINDS = ("force", "displacement", "wrench")
 def _check_size(value, what: str):
     """A size is a positive integer or a SymPy expression; text would be evaluated by SymPy, so
     it is refused (``core.sizes.size`` turns a name into a symbol)."""
-    if isinstance(value, bool) or not isinstance(value, (int, sp.Expr)) or (isinstance(value, int) and value <= 0):
-        raise ModelError(f"{what}: a size must be a positive integer or a SymPy expression "
+    if isinstance(value, bool) or not isinstance(value, (int, sp.Expr)) or (isinstance(value, int)
+                                                                             and not 0 < value <= MAX_SIZE):
+        raise ModelError(f"{what}: a size must be a positive integer up to {MAX_SIZE} or a SymPy expression "
                          f"(sympy.Symbol('n_c', integer=True, positive=True)), got {value!r}")
 STRUCTURES = ("spd", "general", "deficient")  # deficient: square, but never invertible (a load's derivative)
 
@@ -44,12 +45,6 @@ class Variable:
     def tex(self) -> str:
         """The variable's name in LaTeX."""
         return sp.latex(sp.Symbol(self.name))
-
-
-def _check_size(value, what: str):
-    """A block's size is a positive integer, a symbol name or a SymPy size (``sizes.block_size``);
-    it is checked, not converted (a name stays the symbol the model spells)."""
-    block_size(value, what)
 
 
 ROLES = ("constitutive", "equilibrium", "congruence", "")

@@ -13,7 +13,6 @@ from dataclasses import replace
 
 import sympy as sp
 
-from ..checks import arguments
 from ..core.blocks import BlockSystem
 from ..errors import ModelError
 from .actuation import NAMED_STACKS, resolve_levels
@@ -39,7 +38,6 @@ GRASP_NAMES = {"f_contact": "f", "c_contact": "c_h", "c_contact_object": "c_o", 
                "U_hand_object": "U", "Q_hand": "Q", "W_object": "W"}
 
 
-@arguments()
 def grasp(levels="soft_synergy_elastic", preload=True, n_w=6, object_jacobian=False, sizes=None,
           world_load=False) -> BlockSystem:
     """Build the FGE of docs/theory/fge.md for a hand with the given actuation levels: the

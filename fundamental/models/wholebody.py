@@ -47,7 +47,6 @@ def _flag(value, what: str) -> bool:
     return value
 
 
-@arguments()
 @dataclass(frozen=True)
 class Body:
     """A body: fixed (the palm, the ground) or floating (an object, a base), with its twist size n_w."""
@@ -61,7 +60,6 @@ class Body:
         size(self.n_w, f"n_w of body {self.name}")
 
 
-@arguments()
 @dataclass(frozen=True)
 class Chains:
     """A chain set rooted on a body: n_q joints, actuation ``levels`` (a named stack or a list),
@@ -82,7 +80,6 @@ class Chains:
         _flag(self.com, f"com of chain set {self.name}")
 
 
-@arguments()
 @dataclass(frozen=True)
 class Contacts:
     """A contact set: the links of chain set (or the body) ``side`` against ``body``."""
@@ -147,7 +144,6 @@ def _check(bodies, chains, contacts):
     return by_body, by_chain
 
 
-@arguments()
 def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, rename=None, title=None,
               named_blocks=None, generic_sizes=None, object_jacobian=False, pivot_names=None,
               fixed_sizes=None, commands_first=False, param_order=(), block_symbols=None,

@@ -16,7 +16,6 @@ import numpy as np
 import scipy.linalg
 
 from .. import checks, models
-from ..checks import arguments
 from ..core.params import stiffness_matrix
 from ..core.tolerance import numeric_rank
 from ..errors import ModelError, ParameterError
@@ -64,7 +63,6 @@ def frame_rotation(R, planar: bool, what: str) -> np.ndarray:
     return R
 
 
-@arguments()
 @dataclass
 class Joint:
     """A joint of a chain of screws: revolute about ``axis`` through ``point``, or prismatic along
@@ -97,7 +95,6 @@ def prismatic(axis) -> Joint:
     return Joint("prismatic", axis)
 
 
-@arguments()
 @dataclass
 class Chain:
     """A serial chain rooted at the palm (or, with ``parent``, on a link of another chain: a
@@ -129,7 +126,6 @@ class Chain:
             self.points = tuple(map(tuple, pts))
 
 
-@arguments()
 @dataclass
 class GraspContact:
     """A contact of link ``link`` (0-based joint index) of chain ``chain`` with the object.
@@ -247,7 +243,6 @@ class ChainSet:
                          for c in self.chains], self.planar)
 
 
-@arguments()
 @dataclass
 class Grasp:
     """A grasp: a hand (chains of screws, or a URDF hand), its contacts with the object, the

@@ -34,7 +34,6 @@ import numpy as np
 from .. import checks
 from ..analysis.forces import reference_forces
 from ..analysis.forces.constraints import unit
-from ..checks import arguments
 from ..core.dense import numeric_canonical_form
 from ..core.params import stiffness_matrix
 from ..core.tolerance import TINY
@@ -60,7 +59,6 @@ HUMANOIDS = {
 }
 
 
-@arguments()
 @dataclass(frozen=True)
 class HumanoidContact:
     """A contact of the robot with the fixed environment.
@@ -187,7 +185,6 @@ def _cross_rows(a, b) -> np.ndarray:
                      a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
 
 
-@arguments()
 class Humanoid(FrameLookup):
     """A floating-base robot from a URDF (free flyer) in a reference posture.
 
@@ -342,7 +339,6 @@ class Humanoid(FrameLookup):
         return Stance(self, contacts, f0=f0, w_e0=w_e0, joint_stiffness=joint_stiffness)
 
 
-@arguments()
 @dataclass
 class Stance:
     """A humanoid, its contacts and a reference equilibrium: the numbers of the FLME.

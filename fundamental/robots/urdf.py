@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 
 from .. import checks
-from ..checks import arguments
 from ..errors import ModelError, ParameterError
 
 
@@ -75,7 +74,6 @@ class FrameLookup:
         return list(names)
 
 
-@arguments()
 class UrdfHand(FrameLookup):
     """A hand from a URDF; joints are revolute or prismatic, q_ref its reference posture."""
 

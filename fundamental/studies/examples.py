@@ -231,7 +231,6 @@ def with_variable_stiffness(grasp: Grasp, gain: float | None = None, lower: floa
     return out
 
 
-@arguments()
 def load(name: str, **kwargs) -> Grasp:
     """An example grasp by name (keyword arguments change its parameters).
 

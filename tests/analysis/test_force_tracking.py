@@ -64,9 +64,9 @@ def test_tracker_refuses_bad_input(trajectory):
         tracker.solve(st.f0, R_f, st.G_b[:, :29])
     with pytest.raises(ParameterError, match="f_0 has non-finite values"):
         tracker.solve(np.full(30, np.nan), R_f, st.G_b)
-    for kw, pattern in ((dict(cone=["inner"]), "is not offered"), (dict(objective=None), "is not offered"),
+    for kw, pattern in ((dict(cone=["inner"]), "^cone"), (dict(objective=None), "^objective"),
                         (dict(scale=0.0), "^scale"), (dict(scale=True), "^scale"), (dict(scale="1"), "^scale"),
-                        (dict(contacts="feet"), "^contacts"), (dict(cone="inner", facets=2.0), "facets must be")):
+                        (dict(contacts="feet"), "^contacts"), (dict(cone="inner", facets=2.0), "^facets")):
         with pytest.raises(ParameterError, match=pattern):
             ForceTracker(**({"contacts": contacts} | kw))
 

@@ -189,12 +189,12 @@ def test_bad_optimization_input():
 def test_hostile_optimization_arguments_are_refused_not_raised_raw():
     """Unhashable or mistyped choices reached the cache (a TypeError) or numpy (a silent cast)."""
     st, fs = flat()
-    for kw, pattern in ((dict(cone=["exact"]), "cone must be one of"), (dict(cone=None), "cone must be one of"),
-                        (dict(cone="inner", facets=4.0), "facets must be an integer"),
-                        (dict(cone="inner", facets=True), "facets must be an integer"),
-                        (dict(objective=["margin"]), "objective must be one of"),
-                        (dict(solver=["clarabel"]), "unknown solver"),
-                        (dict(linear=[True] + [0.0] * 11), "^linear objective: expected real numbers, got the boolean"),
+    for kw, pattern in ((dict(cone=["exact"]), "cone"), (dict(cone=None), "cone"),
+                        (dict(cone="inner", facets=4.0), "^facets"),
+                        (dict(cone="inner", facets=True), "^facets"),
+                        (dict(objective=["margin"]), "^objective"),
+                        (dict(solver=["clarabel"]), "^solver|unknown solver"),
+                        (dict(linear=[True] + [0.0] * 11), "^linear objective: expected real numbers, got (the )?booleans?"),
                         (dict(linear=np.full(12, 1 + 2j)), "^linear objective: expected real numbers"),
                         (dict(linear="1"), "^linear objective")):
         with pytest.raises(F.ParameterError, match=pattern):

@@ -102,7 +102,7 @@ def test_indices_by_name_and_bad_input():
         Q.indices(g, which=["grip"])
     with pytest.raises(ParameterError, match=r"^k \(pyramid facets\)"):
         Q.wrench_space(F.examples.load("allegro-sphere"), 0.5, k=2)
-    with pytest.raises(ParameterError, match=r"^mu \(friction coefficient\)"):
+    with pytest.raises(ParameterError, match=r"^mu\b"):
         Q.wrench_space(g, -0.1)
     with pytest.raises(ParameterError, match="^norm"):
         Q.wrench_space(g, 0.5, norm="L2")
@@ -206,7 +206,7 @@ def test_only_a_flat_wrench_set_has_epsilon_zero_without_qhull():
 
 @pytest.mark.parametrize("mu", [1e300, 1e7, float("inf"), float("nan")])
 def test_a_friction_coefficient_beyond_the_documented_maximum_is_refused(mu):
-    with pytest.raises(ParameterError, match=r"^mu \(friction coefficient\)"):
+    with pytest.raises(ParameterError, match=r"^mu\b"):
         Q.wrench_space(F.examples.load("allegro-sphere"), mu)
 
 

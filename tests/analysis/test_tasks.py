@@ -197,7 +197,7 @@ def test_task_refuses_hostile_arguments_by_name(kw, error, pattern):
 @pytest.mark.parametrize("params, pattern", [
     ({"G": np.eye(3)}, "^params: expected a dict with the grasp matrix G and the hand Jacobian J"),
     ({"G": np.eye(3), "J": np.eye(4)}, r"^G, J: .*disagree on n_c"),
-    ({"G": [[1.0, True, 0.0]] * 3, "J": np.eye(3)}, r"^G: expected real numbers, got the boolean True"),
+    ({"G": [[1.0, True, 0.0]] * 3, "J": np.eye(3)}, r"^G: expected real numbers, got booleans"),
     ({"G": np.eye(3), "J": np.full((3, 3), np.nan)}, r"^J: non-finite"),
     ({"G": np.eye(3, dtype=int), "J": sp.I * sp.eye(3)}, r"^J\[0, 0\]"),
     ({"G": np.eye(3), "J": np.ones(3)}, r"^J: expected an array of 2 dimensions"),

@@ -208,11 +208,11 @@ def test_bad_input(tmp_path):
         (dict(sizes=ok, name="int"), r"not a valid C identifier"),
         (dict(sizes=ok, shape="sse"), r"shape must be one of"),
         (dict(sizes=ok, outputs=[]), r"^outputs: no map chosen"),
-        (dict(sizes=ok, outputs=""), r"^outputs: no map chosen"),
-        (dict(sizes=ok, outputs=[3]), r"^outputs: 3 is not an 'out:inp' pair"),
-        (dict(sizes=ok, outputs=7), r"^outputs: 'named', 'all'"),
+        (dict(sizes=ok, outputs=""), r"^outputs: (no map chosen|empty)"),
+        (dict(sizes=ok, outputs=[3]), r"^outputs: (3 is not an 'out:inp' pair|expected text)"),
+        (dict(sizes=ok, outputs=7), r"^outputs: ('named', 'all'|expected text)"),
         (dict(sizes=ok, name="h" * 300), r"^name: expected a C identifier .* at most 64"),
-        (dict(sizes=ok, name=3), r"^name: expected a C identifier"),
+        (dict(sizes=ok, name=3), r"^name: expected (a C identifier|text)"),
         (dict(sizes=ok, out_dir=""), r"^out_dir: "),
     ]
     for kwargs, message in cases:

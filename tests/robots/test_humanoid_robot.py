@@ -182,7 +182,7 @@ def test_humanoids_refuse_unknown_robots_files_contact_sets_and_keywords_by_name
     """An unhashable robot name, a missing file, a contact set given as text, an unknown keyword
     of a standard contact set: each a FundamentalError naming it, not a TypeError or KeyError."""
     for robot in ("asimo", ["talos"], 3):
-        with pytest.raises(F.ModelError, match=r"^unknown humanoid .*; known: \['talos'"):
+        with pytest.raises(F.ModelError, match=r"^robot: unknown humanoid .*; known: \['talos'"):
             Humanoid(robot)
     for kw, pattern in ((dict(urdf="/nonexistent.urdf"), r"^urdf /nonexistent.urdf: .*does not load"),
                         (dict(urdf=tmp_path), r"^urdf .*: is a folder"), (dict(urdf=3), r"^urdf: expected a path")):
