@@ -373,7 +373,7 @@ def _is(value, type_name: str) -> bool:
     return any(c.__name__ == type_name for c in type(value).__mro__)
 
 
-def _kind_of_parameter(p, reals, arrays, types) -> tuple:
+def _kind_of_parameter(p, reals, arrays, types, paths=()) -> tuple:
     """(kind, None allowed) of a parameter: explicit, then its annotation, its name, its default."""
     import inspect
 
@@ -387,9 +387,15 @@ def _kind_of_parameter(p, reals, arrays, types) -> tuple:
         return ("type", types[p.name]), optional
     if p.name in reals:
         return "real", optional
+    if p.name in paths:
+        return "path", optional
     if len(parts) == 1 and parts[0] in _ANNOTATED:
         return _ANNOTATED[parts[0]], optional
-    if parts or p.default not in (inspect.Parameter.empty, None):  # the annotation or the default tells
+    if p.default not in (inspect.Parameter.empty, None):  # the default tells
+        return None, optional
+    if p.name in TYPE_NAMES:  # a model by its theory name, whatever class an annotation names
+        return ("type", TYPE_NAMES[p.name]), optional
+    if parts:
         return None, optional
     if p.name in ARRAY_NAMES:
         return "array", optional
@@ -427,7 +433,7 @@ def _by_kind(value, name: str, kind, optional: bool):
     return value
 
 
-def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | None = None):
+def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | None = None, paths=()):
     """Decorate a public function so that its arguments pass the vocabulary on every call, the
     refusal naming the parameter, before the function runs.
 
@@ -437,7 +443,8 @@ def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | Non
     True or False only; a text default text (not empty, if the default is not); a None default
     anything but a complex number, NaN or an infinity. Explicitly: ``counts`` (name -> (least,
     most)) integers in that range; ``reals`` int-default names that take any real; ``arrays``
-    names of finite real arrays (their shapes are the function's to check); ``types`` (name ->
+    names of finite real arrays (their shapes are the function's to check); ``paths`` names of
+    file paths (text or os.PathLike, not empty); ``types`` (name ->
     a class name) instances of that class. Without those, a parameter's annotation (float, int,
     bool, str, np.ndarray, dict; ``| None`` admits None) or its name (``ARRAY_NAMES``,
     ``TYPE_NAMES``, ``PATH_NAMES``) tells; a class named in an annotation is not enforced, since
@@ -462,12 +469,12 @@ def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | Non
         for p in sig.parameters.values():
             if type(p.default) is int and p.name not in reals:
                 spec.setdefault(p.name, (min(0, p.default), MAX_COUNT))
-        unknown = (set(spec) | set(reals) | set(arrays) | set(types or {})) - set(sig.parameters)
+        unknown = (set(spec) | set(reals) | set(arrays) | set(types or {}) | set(paths)) - set(sig.parameters)
         if unknown:
             raise TypeError(f"arguments: {fn.__qualname__} has no parameters {sorted(unknown)}")
         defaults = {p.name: p.default for p in sig.parameters.values() if p.default is not inspect.Parameter.empty}
 
-        kinds = {p.name: _kind_of_parameter(p, reals, arrays, types) for p in sig.parameters.values()}
+        kinds = {p.name: _kind_of_parameter(p, reals, arrays, types, paths) for p in sig.parameters.values()}
 
         def check(name, value):
             if name in spec:

@@ -30,7 +30,7 @@ def pyplot():
     return plt
 
 
-@arguments()
+@arguments(paths=("path",))
 def save(fig, path, dpi: int = 120):
     """Lay out ``fig``, write it to ``path`` and free it."""
     fig.tight_layout()
@@ -69,7 +69,7 @@ def _squeeze_sign(grasp, basis, centre) -> np.ndarray:
     return np.where(totals < 0, -1.0, 1.0)
 
 
-@arguments()
+@arguments(paths=("path",))
 def grasp_figure(analysis, path):
     """Planar grasps: links, object, contact frames, a basis of controllable internal forces."""
     plt = pyplot()
@@ -125,7 +125,7 @@ def _equal_3d(ax, points):
     ax.set_box_aspect((1, 1, 1))
 
 
-@arguments()
+@arguments(paths=("path",))
 def grasp_figure_3d(analysis, path):
     """Spatial grasps: the fingers' joints up to each contact, the object, the contact
     normals and a basis of controllable internal forces (the first three directions)."""
@@ -170,7 +170,7 @@ def grasp_figure_3d(analysis, path):
 
 
 # -- the taxonomy -------------------------------------------------------------------------------
-@arguments()
+@arguments(paths=("path",))
 def labyrinth(tax, path):
     """The labyrinth: one row of nodes per level (each level's own pattern), edges between
     patterns that extend one another."""
@@ -237,7 +237,7 @@ def _ellipsoids_3d(ellipsoids_by_design: dict, path):
     save(fig, path, dpi=110)
 
 
-@arguments()
+@arguments(paths=("path",))
 def ellipsoids(ellipsoids_by_design: dict, path, planar: bool):
     """Side-by-side ellipses, one colour per design: planar grasps as 2-D ellipses (the
     (u_x, u_y) and (u_x, alpha) projections), spatial ones as 3-D ellipsoid projections."""
@@ -269,7 +269,7 @@ def ellipsoids(ellipsoids_by_design: dict, path, planar: bool):
 
 
 # -- humanoids ---------------------------------------------------------------------------------
-@arguments()
+@arguments(paths=("path",))
 def push(rows, cones, path):
     """The largest push per hand over foot friction, per set and cone model."""
     plt = pyplot()
@@ -286,7 +286,7 @@ def push(rows, cones, path):
     save(fig, path)
 
 
-@arguments()
+@arguments(paths=("path",))
 def slope(mus, curves, table, path):
     """The steepest slope over friction, and over left/right friction when ``table`` is given."""
     plt = pyplot()
@@ -306,7 +306,7 @@ def slope(mus, curves, table, path):
     save(fig, path)
 
 
-@arguments()
+@arguments(paths=("path",))
 def controllability(rows, path):
     """Per contact set: the internal forces (n_c - 6), the steerable ones (R_f's part in ker G_b)
     and every direction the joints move the forces in (rank R_f, geometric terms included)."""
@@ -323,7 +323,7 @@ def controllability(rows, path):
 
 
 # -- sweeps ------------------------------------------------------------------------------------
-@arguments()
+@arguments(paths=("path",))
 def sweep(table, design, metric: str, path):
     """The main metric of a sweep: a heat map over two grid axes, a curve over one, else a histogram."""
     plt = pyplot()
@@ -361,7 +361,7 @@ def _event_lines(ax, events):
         ax.axvline(e.t, color={"singular": "k", "pull": "tab:red", "slip": "tab:orange"}[e.kind], ls="--", lw=1)
 
 
-@arguments()
+@arguments(paths=("path",))
 def manifold_path(eqs, path, friction, out):
     """A continuation path: object displacement, normal forces (and friction margins), the FGM's
     condition, against the path parameter; events as dashed lines (red pull, orange slip)."""
@@ -502,7 +502,7 @@ def _finger_points(grasp) -> list:
     return []
 
 
-@arguments()
+@arguments(paths=("path",))
 def hand_figure(grasp, path, obj=None, forces=None, title=None):
     """A spatial grasp in 3-D, equal aspect: the fingers' links, the object (a primitive of
     ``robots.objects`` or the grasp's sphere), the contact points and the contact forces (``forces``,

@@ -67,7 +67,7 @@ def soft_compliance(K_q, S=None, K_sigma=None) -> np.ndarray:
 def same_span(A, B, rtol=RANK_RTOL) -> bool:
     """Whether the columns of A and B span the same subspace (numerically)."""
     A, rtol = _matrix(A, "A"), _rtol(rtol)
-    B = _matrix(B, "B", A.shape[0])
+    B = _matrix(B, "B (as many rows as A)", A.shape[0])
     r = numeric_rank(np.hstack([A, B]), rtol)
     return r == numeric_rank(A, rtol) == numeric_rank(B, rtol)
 

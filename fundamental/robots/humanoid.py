@@ -200,6 +200,8 @@ class Humanoid(FrameLookup):
         self.pin = pin
         self.info = {}
         if urdf is None:
+            if srdf is not None:  # the robot's own SRDF is loaded: a given one would be ignored
+                raise ModelError(f"srdf: given with robot={robot!r}, whose SRDF is the one loaded; pass urdf= too")
             if not isinstance(robot, str) or robot not in HUMANOIDS:
                 raise ModelError(f"robot: unknown humanoid {robot!r}; known: {sorted(HUMANOIDS)} (or pass urdf=)")
             self.info = HUMANOIDS[robot]

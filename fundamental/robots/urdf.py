@@ -90,6 +90,8 @@ class UrdfHand(FrameLookup):
         import pinocchio as pin
 
         self.pin = pin
+        if q_ref is not None:  # checked before the URDF is read: its length is checked once it is
+            checks.real_array(q_ref, "q_ref", ndim=1)
         given = [k for k, v in (("urdf", urdf), ("xml", xml), ("robot", robot)) if v is not None]
         if len(given) != 1:
             raise ModelError(f"urdf, xml, robot: give exactly one source of the hand, got {given or 'none'}")

@@ -71,7 +71,7 @@ def linspace(name: str, start, stop, num) -> tuple:
         ParameterError: naming ``name``: a bound that is not a finite number, ``num`` not an
             integer from 1 to ``MAX_AXIS``, or several values of an empty range.
     """
-    a, b = _number(name, start), _number(name, stop)
+    a, b = _number(f"{name} start", start), _number(f"{name} stop", stop)
     num = checks.count(num, f"{name}: the number of values", most=MAX_AXIS)  # before any allocation
     if num > 1 and a == b:
         raise ParameterError(f"{name}: an empty range ({a:g} to {b:g}) with {num} values")

@@ -171,6 +171,15 @@ EXTRA = {
         _cf().system), "out_dir": "gen"},
 }
 
+#: (callable, parameter, value) a parameter admits, with the reason
+ADMITTED = {
+    ("fundamental.sweeps.linspace", "start", "3"): "the command line's text: linspace parses it",
+    ("fundamental.sweeps.linspace", "stop", "3"): "the command line's text: linspace parses it",
+    ("fundamental.sweeps.linspace", "start", 1e308): "a finite end; the range's width is checked",
+    ("fundamental.sweeps.linspace", "stop", 1e308): "a finite end; the range's width is checked",
+    ("fundamental.analysis.manipulability.ellipsoid_of", "a", "shape"): "any matrix has one (a zero one's is empty)",
+}
+
 #: callables not attacked, with the reason
 EXEMPT = {
     "fundamental.manifold.Equilibrium": "a result record the solvers build",
@@ -272,6 +281,8 @@ def _attacks(qual, obj):
                 continue
             if v == 1e308 and only is not None:  # the vocabulary takes any finite number unless told a range
                 continue
+            if (qual, p.name, v) in ADMITTED:
+                continue
             yield p.name, kind, v
 
 
@@ -339,8 +350,13 @@ UNCOVERED = {
     'fundamental.analysis.taxonomy.key': ['pattern'],
     'fundamental.analysis.taxonomy.unique_patterns': ['patterns', 'names'],
     'fundamental.analysis.verification.errors': ['ref'],
+    'fundamental.checks.length': ['value'],
+    'fundamental.checks.placement': ['value'],
+    'fundamental.checks.point': ['value'],
     'fundamental.checks.reading_file': ['value'],
     'fundamental.checks.reading_folder': ['value'],
+    'fundamental.checks.rigid_transform': ['value'],
+    'fundamental.checks.seed': ['value'],
     'fundamental.figures.controllability': ['rows'],
     'fundamental.figures.ellipsoids': ['ellipsoids_by_design', 'planar'],
     'fundamental.figures.grasp_figure': ['analysis'],
@@ -358,6 +374,8 @@ UNCOVERED = {
     'fundamental.models.wholebody': ['bodies', 'contacts'],
     'fundamental.printing.latex': ['p'],
     'fundamental.robots.closing.Finger': ['joints'],
+    'fundamental.robots.closing.closing_arguments': ['obj', 'direction'],
+    'fundamental.robots.closing.grasp_arguments': ['planar'],
     'fundamental.robots.hand_motion.block_joints': ['joints'],
     'fundamental.robots.mapping.map_synergies': ['human', 'S_human', 'robot'],
     'fundamental.studies.grasp_planner.plan_grasps': ['obj', 'direction'],

@@ -28,15 +28,20 @@ MAX_FACETS = 64  # beyond this a pyramid is the cone to 0.1 %, at the cost of ro
 
 @arguments(arrays=("v",))
 def unit(v) -> np.ndarray:
-    """``v`` scaled to unit length."""
+    """``v`` scaled to unit length (a vector of zero length has no direction: refused)."""
     v = np.asarray(v, dtype=float)
-    return v / np.linalg.norm(v)
+    norm = np.linalg.norm(v)
+    if v.ndim != 1 or not norm > 0:
+        raise ParameterError(f"v: expected a vector of non-zero length, got shape {v.shape} and length {norm:g}")
+    return v / norm
 
 
 @arguments(arrays=("n",))
 def tangents(n) -> np.ndarray:
     """Two unit tangents (t1, t2) of the plane with normal ``n``, t1 along the world x axis
     projected on the plane (or y when n is nearly x)."""
+    if np.shape(n) != (3,):
+        raise ParameterError(f"n: expected a normal of 3 components, got shape {np.shape(n)}")
     n = unit(n)
     seed = np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0])
     t1 = unit(seed - (seed @ n) * n)
