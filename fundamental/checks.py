@@ -362,6 +362,8 @@ def _by_default(value, name: str, default):
 ARRAY_NAMES = frozenset({"G", "J", "S", "A", "B", "R", "E", "K_q", "K_c", "K_sigma", "C_s", "S_a", "C_a", "S_human",
                          "points", "normal", "v", "direction", "sigma", "q"})
 PATH_NAMES = frozenset({"out_dir"})  # not "path": a manifold's Path record goes by that name too
+#: a model passed by what it has, not by its class (the force tests hand a namespace for a stance)
+DUCK_NAMES = {"stance": ("n_c", "G_b", "contacts")}
 TYPE_NAMES = {"system": "BlockSystem", "grasp": "Grasp", "cf": "CanonicalForm", "eqs": "EquilibriumEquations",
               "design": "Design", "params": "dict", "grasp_cf": "CanonicalForm",
               "humanoid_cf": "CanonicalForm"}
@@ -395,6 +397,8 @@ def _kind_of_parameter(p, reals, arrays, types, paths=()) -> tuple:
         return None, optional
     if p.name in TYPE_NAMES:  # a model by its theory name, whatever class an annotation names
         return ("type", TYPE_NAMES[p.name]), optional
+    if p.name in DUCK_NAMES:
+        return ("has", DUCK_NAMES[p.name]), optional
     if parts:
         return None, optional
     if p.name in ARRAY_NAMES:
@@ -424,6 +428,12 @@ def _by_kind(value, name: str, kind, optional: bool):
         if isinstance(value, (str, bytes)) or value is None:
             raise ParameterError(f"{name}: expected an array of real numbers, got {_shown(value)}")
         real_array(value, name)
+        return value
+    if isinstance(kind, tuple) and kind[0] == "has":
+        missing = [a for a in kind[1] if not hasattr(value, a)]
+        if missing:
+            raise ParameterError(f"{name}: expected a {name} (with {', '.join(kind[1])}), got {type(value).__name__} "
+                                 f"{_shown(value)}")
         return value
     want = "dict" if kind == "dict" else kind[1]
     if want == "dict" and isinstance(value, dict):

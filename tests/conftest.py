@@ -1,5 +1,10 @@
 import os
 
+# one BLAS thread per test process: the suite runs a process per core (pytest-xdist), and small
+# solves on several threads each are slower, not faster; set before numpy is imported anywhere
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
 from hypothesis import HealthCheck, settings
 
 # Derivations are cached per model, so examples are cheap; keep CI bounded and reproducible.

@@ -75,9 +75,20 @@ def _two_fingers():
                      for n, x in (("left", -1.0), ("right", 1.0))], planar=True)
 
 
+@functools.lru_cache(maxsize=None)
+def _stance():
+    from fundamental.robots.humanoid import Humanoid
+    robot = Humanoid("talos")
+    return robot.stance(robot.contact_set(["feet"]))
+
+
 #: valid arguments by parameter name, each a function (made only when a case needs it)
 FIXTURES = {
     "grasp": _precision,
+    "stance": _stance,
+    "fs": lambda: __import__("fundamental.analysis.forces", fromlist=["x"]).rigid_set(_stance()),
+    "cone": lambda: "inner",
+    "objective": lambda: "min_norm",
     "system": lambda: _precision().system(),
     "params": lambda: _precision().parameters(),
     "cf": _cf,
@@ -156,6 +167,15 @@ OVERRIDES = {
     "fundamental.checks.identifier:value": lambda: "x",
     "fundamental.checks.file_name:value": lambda: "x",
     "fundamental.checks.path_text:value": lambda: "x",
+    **{f"fundamental.analysis.forces.{f}:contacts": lambda: _stance().contacts
+       for f in ("optimize", "constraints", "ForceTracker")},
+    "fundamental.checks.length:value": lambda: 1.0,
+    "fundamental.checks.point:value": lambda: [0.0, 0.0, 0.0],
+    "fundamental.checks.placement:value": lambda: [0.0, 0.0, 0.0],
+    "fundamental.checks.rigid_transform:value": lambda: np.eye(4),
+    "fundamental.checks.seed:value": lambda: 0,
+    "fundamental.checks.reading_file:value": lambda: __file__,
+    "fundamental.checks.reading_folder:value": lambda: os.path.dirname(__file__),
     **{f"fundamental.checks.{f}:name": lambda: "value" for f in ("real_array", "real_scalar", "positive", "count",
                                                                   "flag", "text", "choice", "identifier", "file_name",
                                                                   "path_text", "reading_file", "reading_folder")},
@@ -177,6 +197,7 @@ ADMITTED = {
     ("fundamental.sweeps.linspace", "stop", "3"): "the command line's text: linspace parses it",
     ("fundamental.sweeps.linspace", "start", 1e308): "a finite end; the range's width is checked",
     ("fundamental.sweeps.linspace", "stop", 1e308): "a finite end; the range's width is checked",
+    ("fundamental.checks.seed", "value", 10**12): "a seed goes up to 2^63 - 1, numpy's range",
     ("fundamental.analysis.manipulability.ellipsoid_of", "a", "shape"): "any matrix has one (a zero one's is empty)",
 }
 
@@ -334,15 +355,8 @@ UNCOVERED = {
     'fundamental.analysis.coincidence.coincide': ['grasp_cf', 'humanoid_cf'],
     'fundamental.analysis.forces.Constraints': ['h'],
     'fundamental.analysis.forces.ForceSet': ['C', 'd'],
-    'fundamental.analysis.forces.ForceTracker': ['contacts'],
-    'fundamental.analysis.forces.compliant_set': ['stance'],
-    'fundamental.analysis.forces.constraints': ['contacts', 'n_f'],
-    'fundamental.analysis.forces.default_solver': ['cone', 'objective'],
-    'fundamental.analysis.forces.optimize': ['fs', 'contacts'],
-    'fundamental.analysis.forces.reference_forces': ['stance'],
-    'fundamental.analysis.forces.rigid_set': ['stance'],
-    'fundamental.analysis.forces.side_by_side': ['stance'],
-    'fundamental.analysis.forces.with_columns': ['fs', 'columns'],
+    'fundamental.analysis.forces.constraints': ['n_f'],
+    'fundamental.analysis.forces.with_columns': ['columns'],
     'fundamental.analysis.synergies.adaptive_maps': ['R', 'E'],
     'fundamental.analysis.synergies.equivalence': ['S', 'C_s', 'S_a', 'C_a'],
     'fundamental.analysis.synergies.same_controllable_subspaces': ['num_a', 'num_b'],
@@ -350,13 +364,6 @@ UNCOVERED = {
     'fundamental.analysis.taxonomy.key': ['pattern'],
     'fundamental.analysis.taxonomy.unique_patterns': ['patterns', 'names'],
     'fundamental.analysis.verification.errors': ['ref'],
-    'fundamental.checks.length': ['value'],
-    'fundamental.checks.placement': ['value'],
-    'fundamental.checks.point': ['value'],
-    'fundamental.checks.reading_file': ['value'],
-    'fundamental.checks.reading_folder': ['value'],
-    'fundamental.checks.rigid_transform': ['value'],
-    'fundamental.checks.seed': ['value'],
     'fundamental.figures.controllability': ['rows'],
     'fundamental.figures.ellipsoids': ['ellipsoids_by_design', 'planar'],
     'fundamental.figures.grasp_figure': ['analysis'],
@@ -405,6 +412,8 @@ def test_hostile_value_is_refused_by_name(qual, param, kind, value, tmp_path, mo
     obj = PUBLIC[qual]
     kwargs = {p.name: _fixture(qual, p.name)() for p in _parameters(obj) if p.default is inspect.Parameter.empty}
     kwargs.update(EXTRA[qual]() if qual in EXTRA else {})
+    if qual.startswith("fundamental.checks.") and "name" in inspect.signature(obj).parameters:
+        kwargs["name"] = "value"  # the vocabulary's message names its label
     if kind == "array":
         value = _hostile_array(np.asarray(kwargs[param]), value)
     kwargs[param] = value
