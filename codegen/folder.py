@@ -22,7 +22,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from fundamental.checks import arguments, path_text
+from fundamental.checks import arguments, path_text, reading_file
 from fundamental.errors import ParameterError
 
 MANIFEST = ".fundamental-codegen.json"
@@ -122,8 +122,11 @@ def read_manifest(out_dir) -> dict:
         raise ParameterError(f"{out_dir} holds no generated evaluator (no {MANIFEST})")
     if path.is_symlink():
         raise ParameterError(f"{path} is a symbolic link; refusing to trust it")
+    reading_file(path, "out_dir: the manifest", max_bytes=1 << 24)  # a FIFO would block the read
     try:
         meta = json.loads(path.read_text())
+    except RecursionError:
+        raise ParameterError(f"{path} is not a readable manifest (nested too deep); regenerate the evaluator") from None
     except (ValueError, UnicodeDecodeError) as e:
         raise ParameterError(f"{path} is not a readable manifest ({e}); regenerate the evaluator") from None
     _check_manifest(meta, path)

@@ -39,6 +39,7 @@ def main(argv=None) -> int:
     ours = (out / ".buildinfo").is_file()  # Sphinx's stamp: a site built here before is rebuilt in place
     try:
         files.out_folder(out, "--out", force=args.force or ours)
+        files.folder(out, "--out")  # made now: a folder that cannot be made is one line, not Sphinx's crash
         if args.executed:
             from fundamental.checks import reading_folder
             reading_folder(args.executed, "--executed")

@@ -477,8 +477,8 @@ def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | Non
         sig = inspect.signature(fn)
         spec = dict(counts or {})
         for p in sig.parameters.values():
-            if type(p.default) is int and p.name not in reals:
-                spec.setdefault(p.name, (min(0, p.default), MAX_COUNT))
+            if type(p.default) is int and p.name not in reals:  # a seed goes as far as numpy's generators
+                spec.setdefault(p.name, (0, MAX_SEED) if p.name == "seed" else (min(0, p.default), MAX_COUNT))
         unknown = (set(spec) | set(reals) | set(arrays) | set(types or {}) | set(paths)) - set(sig.parameters)
         if unknown:
             raise TypeError(f"arguments: {fn.__qualname__} has no parameters {sorted(unknown)}")

@@ -361,7 +361,7 @@ def _event_lines(ax, events):
         ax.axvline(e.t, color={"singular": "k", "pull": "tab:red", "slip": "tab:orange"}[e.kind], ls="--", lw=1)
 
 
-@arguments(paths=("path",))
+@arguments()  # its path is the continuation's Path record; the files go to out
 def manifold_path(eqs, path, friction, out):
     """A continuation path: object displacement, normal forces (and friction margins), the FGM's
     condition, against the path parameter; events as dashed lines (red pull, orange slip)."""

@@ -84,6 +84,10 @@ def out_folder(path, name: str = "--out", force: bool = False) -> Path:
             raise FundamentalError(f"{name} {p}: {_reason(e)}") from None
         if full and not force:
             raise FundamentalError(f"{name} {p}: the folder is not empty; choose an empty or new one, or pass --force")
+        odd = sorted(e.name for e in os.scandir(p) if kind_of(Path(e.path)) not in ("a file", "a folder"))
+        if odd:  # what the toolkit would write there could land elsewhere, or on a device
+            raise FundamentalError(f"{name} {p}: holds {kind_of(p / odd[0])} {odd[0]!r}; the toolkit writes only "
+                                   f"regular files, never through links or devices")
         _writable(p, name, p)
         return p
     ancestor = next((q for q in p.absolute().parents if kind_of(q) is not None), Path("/"))

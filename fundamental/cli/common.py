@@ -59,12 +59,25 @@ def TEXT(text: str) -> str:  # noqa: N802 (an argparse type, named like the othe
 TEXT.kind = "text"
 
 
+class _StoreOnce(argparse._StoreAction):
+    """A flag that takes one value refuses a second (argparse would keep the last silently)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        given = namespace.__dict__.setdefault("_flags_given", set())
+        if self.dest in given:
+            parser.error(f"argument {option_string}: given twice; give it once")
+        given.add(self.dest)
+        setattr(namespace, self.dest, values)
+
+
 def check_every_flag(p: argparse.ArgumentParser):
-    """Give every flag that takes free text the TEXT type, so that no flag, today's or
-    tomorrow's, reaches a command without passing the vocabulary of checks."""
+    """Give every flag that takes free text the TEXT type, and every one-value flag the refusal
+    of a repeat, so that no flag, today's or tomorrow's, reaches a command unchecked."""
     for a in p._actions:
         if a.nargs != 0 and a.type is None and a.choices is None:
             a.type = TEXT
+        if type(a) is argparse._StoreAction and a.option_strings:
+            a.__class__ = _StoreOnce
 
 
 def names(text: str | None, flag: str) -> list | None:

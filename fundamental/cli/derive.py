@@ -6,6 +6,7 @@ from __future__ import annotations
 import sys
 
 from ..analysis.verification import DEFAULT_TOL
+from ..errors import FundamentalError
 from .common import COUNT, FRACTION, SEED, build_form, emit, file_target, model_args, parse_sizes, run_compare
 
 
@@ -13,6 +14,8 @@ def cmd_derive(args) -> int:
     """``fundamental derive``: print (and optionally write and check) a canonical form."""
     latex = file_target(args.latex, "--latex", args.force) if args.latex else False
     markdown = file_target(args.markdown, "--markdown", args.force) if args.markdown else False
+    if latex and markdown and latex.resolve() == markdown.resolve():
+        raise FundamentalError(f"--latex, --markdown: the same file {latex}; the second would replace the first")
     sizes = parse_sizes(args.sizes) if args.sizes else None
     system, cf = build_form(args)
     print(cf.text())

@@ -43,7 +43,6 @@ def cmd_codegen(args) -> int:
         from ..robots.posture import posture_blocks
 
         system, model = _posture_model(args)
-        print(f"kinematics of {model.name if hasattr(model, 'name') else args.robot} in CasADi ...", file=sys.stderr)
         kinematics = posture_blocks(model)
         cf = canonical_form(system, input_names(args))
     else:

@@ -34,6 +34,8 @@ def cmd_manifold(args) -> int:
         inputs = eqs.check_inputs(_manifold_inputs(eqs, args.set, 0.05))
         if args.action == "path" and not args.set:
             inputs = {eqs.command: np.full(dict(eqs.inputs)[eqs.command], 0.3)}
+    if args.out is not None and args.action == "equilibrium":
+        raise FundamentalError("--out: manifold equilibrium writes no files (path, regulation and plan do)")
     if args.action == "plan":
         move = floats(args.move, "--move") if args.move else (0.0, -0.3) if eqs.planar else (0.0, 0.0, 0.0)
         goal = mr.goal_pose(eqs, 0.2 if args.rotate is None else args.rotate, move)

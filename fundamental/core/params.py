@@ -121,6 +121,10 @@ def check_spd(name: str, a: np.ndarray):
         raise ParameterError(f"{name}: a stiffness must be positive definite; smallest eigenvalue {w[0]:.3g}") from None
 
 
+#: the most entries a random instance holds (about 0.8 GB of doubles)
+MAX_ENTRIES = 10**8
+
+
 @arguments()
 def random_params(system, sizes: dict, rng: np.random.Generator, preload_scale=0.3) -> dict:
     """A random admissible instance of ``system`` at ``sizes``.
@@ -149,10 +153,17 @@ def random_params(system, sizes: dict, rng: np.random.Generator, preload_scale=0
         >>> p["K_c"].shape
         (6, 6)
     """
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError(f"rng: expected a numpy Generator (np.random.default_rng(seed)), got {type(rng).__name__}")
     sizes = size_values(system, sizes)
+    shapes = {name: shape_of(p, sizes) for name, p in system.parameters.items()}
+    entries = sum(int(r) * int(c) for r, c in shapes.values())
+    if entries > MAX_ENTRIES:  # sized before anything is drawn: a huge instance is refused, not a MemoryError
+        raise ParameterError(f"sizes: an instance of {entries:.3g} entries ({8 * entries / 2**30:.3g} GiB) is more "
+                             f"than the {MAX_ENTRIES:.0e} a random instance is made of")
     out = {}
     for name, p in system.parameters.items():
-        r, c = shape_of(p, sizes)
+        r, c = shapes[name]
         if p.structure == "spd":
             a = rng.standard_normal((r, r))
             out[name] = a @ a.T / r + np.eye(r)

@@ -66,6 +66,11 @@ class Path:
         return self.status == "complete"
 
 
+#: the smallest step of the path parameter t in [0, 1] (a million steps cross it), and the most
+#: steps (accepted or rejected) one trace takes: past them a path is reported stopped, not run on
+MIN_STEP = 1e-6
+MAX_STEPS = 20_000
+
 def _indicators(eqs, eq, v, friction) -> dict:
     """The event indicators at an equilibrium: sign of det(FGM) and its condition, normal forces,
     friction margins (positive inside)."""
@@ -99,7 +104,7 @@ def trace(eqs: EquilibriumEquations, target: dict, start: Equilibrium | None = N
     Raises:
         ParameterError: bad inputs, a start that is not an equilibrium, bad step sizes.
     """
-    step, min_step, max_step = (checks.real_scalar(v, n, low=0.0, high=1.0, low_open=True)
+    step, min_step, max_step = (checks.real_scalar(v, n, low=MIN_STEP, high=1.0)
                                 for v, n in ((step, "step"), (min_step, "min_step"), (max_step, "max_step")))
     if not min_step <= step <= max_step:
         raise ParameterError(f"step: the steps must satisfy 0 < min_step <= step <= max_step <= 1, got {min_step}, "
@@ -118,6 +123,9 @@ def trace(eqs: EquilibriumEquations, target: dict, start: Equilibrium | None = N
     path = Path([0.0], [eq], [], "complete")
     ind = _indicators(eqs, eq, v, friction)
     while t < 1 - 1e-12:
+        if len(path.t) + path.steps_rejected > MAX_STEPS:  # a bound on the work, whatever the steps
+            path.status = f"stopped at t = {t:.4f}: more than {MAX_STEPS} steps"
+            break
         h = min(h, 1 - t)
         nxt = _advance(eqs, eq, x0 + (t + h) * (x1 - x0), (x1 - x0) * h, tol)
         if nxt is None:

@@ -75,6 +75,11 @@ def _check_start(start, name="start") -> Equilibrium:
     if not isinstance(start, Equilibrium):
         raise ParameterError(f"{name}: expected an Equilibrium (solve(...), EquilibriumEquations.reference()), got "
                              f"{type(start).__name__}")
+    checks.rigid_transform(start.pose, f"{name}.pose", RIGID_TOL)
+    for field in ("q", "sigma", "forces"):
+        value = getattr(start, field, None)
+        if value is not None:
+            checks.real_array(value, f"{name}.{field}")
     return start
 
 

@@ -176,7 +176,7 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
 
     goal_pose = check_pose(eqs, goal_pose, "goal_pose")
     time_limit = checks.positive(time_limit, "time_limit", high=MAX_TIME)
-    delta = checks.positive(delta, "delta")
+    delta = checks.real_scalar(delta, "delta", low=1e-6, high=1.0)  # OMPL refuses steps far below its tolerance
     if friction is not None:
         friction = checks.positive(friction, "friction")
     if tol is not None:

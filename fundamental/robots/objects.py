@@ -50,7 +50,11 @@ class Primitive:
         x = self._local(checks.point(p, "point"))
         grad = np.array([(self.local_distance(x + h * e) - self.local_distance(x - h * e)) / (2 * h) for e in np.eye(3)])
         n = self.pose[:3, :3] @ grad
-        return n / np.linalg.norm(n)
+        length = np.linalg.norm(n)
+        if not length > 1e-6:  # at a centre or an axis every direction is nearest: there is no normal
+            raise ParameterError(f"point: {np.asarray(p).tolist()} is equidistant from the surface in every direction; "
+                                 f"the normal is undefined there")
+        return n / length
 
     def surface_point(self, p) -> np.ndarray:
         """The point of the surface nearest to p."""

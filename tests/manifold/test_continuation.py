@@ -51,7 +51,7 @@ def test_a_fold_ahead_is_reported_as_singular(eqs):
 
 def test_bad_paths_are_refused(eqs):
     ref = eqs.reference()
-    with pytest.raises(ParameterError, match=r"^step: expected a number in \(0, 1\]"):
+    with pytest.raises(ParameterError, match=r"^step: expected a number in \[1e-06, 1\]"):
         trace(eqs, {"q_r": np.ones(4)}, step=2.0)
     with pytest.raises(ParameterError, match="^step: the steps must satisfy"):
         trace(eqs, {"q_r": np.ones(4)}, step=0.5, max_step=0.25)
