@@ -304,6 +304,8 @@ def _attacks(qual, obj):
                 continue
             if (qual, p.name, v) in ADMITTED:
                 continue
+            if p.name == "seed" and v == 10**12:  # a seed goes to 2^63 - 1 (numpy's range): past it
+                v = 2**64
             yield p.name, kind, v
 
 
