@@ -196,7 +196,12 @@ class CompiledEvaluator:
         verify(out_dir, self.meta)
         self.name = self.meta["name"]
         self._check_header(Path(out_dir))
-        self.lib = ctypes.CDLL(str(compile_library(out_dir, meta=self.meta)))
+        library = compile_library(out_dir, meta=self.meta)
+        try:
+            self.lib = ctypes.CDLL(str(library))
+        except OSError as e:  # a library that is not one (truncated, foreign): named, not raw
+            raise ParameterError(f"out_dir {out_dir}: its library {Path(library).name} does not load ({e}); "
+                                 f"regenerate the evaluator") from None
         self.inputs = [InputSpec(d["name"], d["rows"], d["cols"], d["structure"], "") for d in self.meta["inputs"]]
         self.spd = {d["name"] for d in self.meta["inputs"] if d.get("spd")}
         n_args = len(self.inputs) + len(self.meta["outputs"])

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .. import checks
 from ..checks import arguments
 from ..core.params import real_array
 from ..errors import ModelError, ParameterError
@@ -128,7 +129,13 @@ class EquilibriumEquations:
         for name, value in (inputs or {}).items():
             if name not in out:
                 raise ParameterError(f"{self.grasp.name}: unknown input {name!r}; this grasp's inputs are {names}")
-            v = real_array(value, f"input {name}").ravel()
+            v = real_array(value, f"input {name}")
+            if v.ndim != 1:  # a (1, 3) array is not a vector of 3: nothing is flattened silently
+                raise ParameterError(f"{self.grasp.name}: input {name} needs a vector of {out[name].size} values, got "
+                                     f"shape {v.shape}")
+            if np.any(np.abs(v[np.isfinite(v)]) > checks.MAX_MAGNITUDE):
+                raise ParameterError(f"{self.grasp.name}: input {name} has values beyond {checks.MAX_MAGNITUDE:g} in "
+                                     f"magnitude: no equilibrium is computed in such units")
             if v.shape != out[name].shape or not np.all(np.isfinite(v)):
                 raise ParameterError(f"{self.grasp.name}: input {name} needs {out[name].size} finite values, got shape "
                                      f"{np.shape(value)}{'' if v.shape != out[name].shape else ' with a non-finite value'}")
