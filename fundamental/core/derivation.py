@@ -9,9 +9,11 @@ numbers (``evaluate``) and explicit SymPy matrices of scalar symbols (``explicit
 from __future__ import annotations
 
 import sympy as sp
+from sympy.polys.matrices.exceptions import DMError
+from sympy.polys.polyerrors import CoercionFailed, PolificationFailed
 
 from .. import checks
-from ..errors import ParameterError
+from ..errors import ParameterError, SingularPivot
 from .algebra import BlockEvaluator
 from .dense import assess_form, warn_if_inaccurate
 from .exact import exact_matrix
@@ -21,6 +23,17 @@ from .maps import Maps, NumericForm, named_pair
 from .params import bind
 from .rational import ExplicitBlockEvaluator
 
+#: what SymPy's exact arithmetic raises on a singular block (a non-invertible matrix, a zero
+#: divisor): reported as a singular pivot, not as SymPy's own error
+_EXACT_FAILURES = (ZeroDivisionError, DMError, PolificationFailed, CoercionFailed)
+
+def _check_exact_spd(name: str, m: sp.Matrix):
+    """A stiffness given exactly: square and symmetric; positive definite by Sylvester's
+    criterion when its entries are numbers (with symbols, left to the model's assumptions)."""
+    if m.rows != m.cols or (m - m.T).applyfunc(sp.simplify) != sp.zeros(m.rows, m.cols):
+        raise ParameterError(f"{name}: a stiffness must be symmetric (SPD), got a non-symmetric {m.shape} matrix")
+    if not m.free_symbols and not all(m[:k, :k].det() > 0 for k in range(1, m.rows + 1)):
+        raise ParameterError(f"{name}: a stiffness must be positive definite (SPD); a leading minor is not positive")
 
 class Derivation(Maps):
     """The symbolic canonical form: maps as Polys over the parameters and named intermediates."""
@@ -118,6 +131,10 @@ class Derivation(Maps):
         if unknown or missing:
             raise ParameterError(f"explicit parameters: unknown {sorted(unknown)}, missing {sorted(missing)}")
         matrices = {k: exact_matrix(v, k) for k, v in matrices.items()}  # text is refused, never evaluated
+        simplify = checks.flag(simplify, "simplify")
+        for name, m in matrices.items():  # a stiffness is symmetric, and positive definite when it is all numbers
+            if self.system.parameters[name].structure == "spd":
+                _check_exact_spd(name, m)
         sizes = {}
         for name, m in matrices.items():
             p = self.system.parameters[name]
@@ -127,8 +144,19 @@ class Derivation(Maps):
                     raise ParameterError(f"{name}: shape {m.shape} does not fit ({p.rows}, {p.cols})")
         ev = ExplicitBlockEvaluator(matrices, factor=simplify)
         dim = BlockEvaluator({}, sizes).dim
-        for d in self.definitions:
-            ev.define(d.sym.name, ev(d.block, dim(d.block.rows), dim(d.block.cols)))
-        pairs = [self.system.named_blocks[n] for n in self.names] if pairs is None else pairs
-        maps = {key: ev.sympy(ev(p, dim(p.rows), dim(p.cols))) for key, p in self._maps.items() if key in pairs}
+        try:
+            for d in self.definitions:
+                ev.define(d.sym.name, ev(d.block, dim(d.block.rows), dim(d.block.cols)))
+        except _EXACT_FAILURES as e:
+            raise SingularPivot(f"matrices: a pivot block is singular on these explicit parameters "
+                                f"({type(e).__name__}: {' '.join(str(e).split())[:120]})") from None
+        pairs = [self.system.named_blocks[n] for n in self.names] if pairs is None else list(pairs)
+        unknown = [p for p in pairs if p not in self._maps]
+        if unknown:
+            raise ParameterError(f"pairs: {unknown[:3]} are not maps of this canonical form; it has {sorted(self._maps)[:6]} ...")
+        try:
+            maps = {key: ev.sympy(ev(p, dim(p.rows), dim(p.cols))) for key, p in self._maps.items() if key in pairs}
+        except _EXACT_FAILURES as e:
+            raise SingularPivot(f"matrices: a pivot block is singular on these explicit parameters "
+                                f"({type(e).__name__}: {' '.join(str(e).split())[:120]})") from None
         return NumericForm(self.system, self.inputs, self.outputs, maps, sizes)

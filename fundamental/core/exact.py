@@ -22,11 +22,15 @@ def exact_entry(x, what: str):
                              f"(build symbols with sympy.symbols(...); text is never evaluated)")
     if isinstance(x, (bool, np.bool_)):
         raise ParameterError(f"{what}: entries must be numbers or SymPy expressions, got the boolean {x!r}")
-    if isinstance(x, sp.Basic):
-        return x
-    if isinstance(x, (numbers.Number, np.number)):
-        return sp.sympify(x, strict=True)
-    raise ParameterError(f"{what}: entries must be numbers or SymPy expressions, got {type(x).__name__}")
+    if isinstance(x, (numbers.Number, np.number)) and not isinstance(x, sp.Basic):
+        x = sp.sympify(x, strict=True)
+    if not isinstance(x, sp.Basic):
+        raise ParameterError(f"{what}: entries must be numbers or SymPy expressions, got {type(x).__name__}")
+    if x.has(sp.nan, sp.oo, -sp.oo, sp.zoo):
+        raise ParameterError(f"{what}: entries must be finite real numbers or expressions, got {x}")
+    if x.has(sp.I) or x.is_real is False:
+        raise ParameterError(f"{what}: entries must be finite real numbers or expressions, got {x}")
+    return x
 
 
 def exact_matrix(value, what: str) -> sp.Matrix:
