@@ -117,6 +117,8 @@ def write_atomically(out: Path, rendered: dict, manifest: dict) -> Path:
 def read_manifest(out_dir) -> dict:
     """The manifest of a generated folder, its fields checked (not yet its hashes)."""
     out = Path(out_dir)
+    if out.is_symlink():  # the folder trusted is the one named, not another one a link leads to
+        raise ParameterError(f"out_dir {out}: is a symbolic link; load the real folder")
     path = out / MANIFEST
     if not path.exists():
         raise ParameterError(f"{out_dir} holds no generated evaluator (no {MANIFEST})")

@@ -175,3 +175,13 @@ def test_the_c_returns_code_2_for_non_finite_input(pristine, tmp_path):
     out = subprocess.run(["make", "-s", "-C", str(d), "check"], capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "non-finite instance: return code 2 (expected 2)" in out.stdout
+
+
+def test_a_folder_reached_through_a_link_is_not_loaded(pristine, tmp_path):
+    """The folder trusted is the one named: a link to a generated folder is refused by name."""
+    import os
+
+    link = tmp_path / "link"
+    os.symlink(pristine, link)
+    with pytest.raises(F.ParameterError, match="symbolic link"):
+        codegen.load(link)
