@@ -15,7 +15,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from fundamental.checks import MAX_IDENTIFIER, arguments, identifier
+from fundamental.checks import IDENTIFIER, MAX_IDENTIFIER, arguments, identifier
 from fundamental.core.params import random_params
 from fundamental.core.sizes import size_values
 from fundamental.core.tolerance import ACCURACY_RTOL, C_PIVOT_RTOL, RESIDUAL_RTOL, STRUCTURE_RTOL, SYMMETRY_RTOL
@@ -44,7 +44,9 @@ volatile while _Bool _Complex _Imaginary""".split())
 
 def check_name(name: str) -> str:
     """A valid, non-reserved C identifier, refused (with a suggestion) otherwise."""
-    ok = re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name or "") and name not in C_KEYWORDS
+    if not isinstance(name, str) or len(name) > MAX_IDENTIFIER:
+        identifier(name, "name")  # refused with the bound (a file system limit otherwise, as a raw OSError)
+    ok = IDENTIFIER.match(name) and name not in C_KEYWORDS
     if not ok or name.startswith("casadi") or keyword.iskeyword(name):
         suggestion = re.sub(r"[^A-Za-z0-9_]", "_", name or "evaluator").lstrip("_0123456789") or "evaluator"
         if suggestion in C_KEYWORDS or suggestion.startswith("casadi"):
@@ -204,8 +206,6 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     Raises:
         ParameterError: a bad name, size, structure, output, shape or output folder.
     """
-    if not isinstance(name, str) or len(name) > MAX_IDENTIFIER:
-        identifier(name, "name")  # refused with the bound (a file system limit otherwise, as a raw OSError)
     name = check_name(name)
     if kinematics is not None:
         sizes = posture.sizes_of(cf, kinematics, sizes)

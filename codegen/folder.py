@@ -22,13 +22,12 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from fundamental.checks import arguments, path_text, reading_file
+from fundamental.checks import IDENTIFIER, arguments, path_text, reading_file
 from fundamental.errors import ParameterError
 
 MANIFEST = ".fundamental-codegen.json"
 MANIFEST_VERSION = 4  # 3: the host entry points (raw inputs checked in C) and raw_work_size; 4: the
 #                       accuracy estimate (code 5, the batch's accuracy argument, the factors' names)
-IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 FILE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 LIBRARY = re.compile(r"lib(?P<name>[A-Za-z][A-Za-z0-9_]*)-[0-9a-f]{12}\.so")
 

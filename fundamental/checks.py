@@ -376,7 +376,8 @@ def _is(value, type_name: str) -> bool:
 
 
 def _kind_of_parameter(p, reals, arrays, types, paths=()) -> tuple:
-    """(kind, None allowed) of a parameter: explicit, then its annotation, its name, its default."""
+    """(kind, None allowed) of a parameter: explicit, then a simple annotation, then its default,
+    then its theory name."""
     import inspect
 
     ann = p.annotation if isinstance(p.annotation, str) else getattr(p.annotation, "__name__", "")
@@ -405,8 +406,6 @@ def _kind_of_parameter(p, reals, arrays, types, paths=()) -> tuple:
         return "array", optional
     if p.name in PATH_NAMES:
         return "path", optional
-    if p.name in TYPE_NAMES:
-        return ("type", TYPE_NAMES[p.name]), optional
     return None, optional
 
 

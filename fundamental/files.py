@@ -26,6 +26,17 @@ from .checks import kind_of, path_text
 from .errors import FundamentalError
 
 
+def _read_umask() -> int:
+    mask = os.umask(0)  # the only way to read it is to set it: done once, at import, not per write
+    os.umask(mask)
+    return mask
+
+
+#: the process's umask, read at import: reading it per write would set it to 0 for an instant,
+#: and a file another thread made then would be world-writable
+_UMASK = _read_umask()
+
+
 def _reason(e: OSError) -> str:
     return (e.strerror or str(e)).lower()
 
@@ -158,9 +169,7 @@ def write(path, data, what: str = "") -> Path:
             raise FundamentalError(f"writing {label} to {p}: the temporary file was replaced meanwhile")
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        os.chmod(tmp, 0o666 & ~_UMASK)
         _refuse_kind(p, f"writing {label} to", "a file")  # again: the target may have changed meanwhile
         os.replace(tmp, p)
     except OSError as e:

@@ -224,6 +224,8 @@ EXEMPT = {
     "fundamental.CanonicalForm": "built by canonical_form(), which checks its arguments",
     "fundamental.analysis.forces.phi": "the barrier's scalar function, called by barrier() on checked numbers",
     "fundamental.analysis.forces.barrier": "the inner loop of optimize(), which checks its arguments",
+    "fundamental.analysis.forces.unit": "inside the optimizers' loops, on normals constraints() checked",
+    "fundamental.analysis.forces.tangents": "inside the optimizers' loops, on normals constraints() checked",
     "fundamental.figures.pyplot": "takes no arguments",
     "fundamental.studies.examples.paradigmatic_hand": "takes no arguments",
 }

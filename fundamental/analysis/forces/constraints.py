@@ -26,7 +26,6 @@ CONES = ("exact", "inner", "outer")
 MAX_FACETS = 64  # beyond this a pyramid is the cone to 0.1 %, at the cost of rows
 
 
-@arguments(arrays=("v",))
 def unit(v) -> np.ndarray:
     """``v`` scaled to unit length (a vector of zero length has no direction: refused)."""
     v = np.asarray(v, dtype=float)
@@ -36,7 +35,6 @@ def unit(v) -> np.ndarray:
     return v / norm
 
 
-@arguments(arrays=("n",))
 def tangents(n) -> np.ndarray:
     """Two unit tangents (t1, t2) of the plane with normal ``n``, t1 along the world x axis
     projected on the plane (or y when n is nearly x)."""
