@@ -132,6 +132,11 @@ class Spec:
         return max((f.n for f in self.solved_factors), default=0)
 
     @property
+    def has_cholesky(self) -> bool:
+        """Whether a factorization's estimate solves with a Cholesky factor (the C's fast path)."""
+        return any(f.estimator == "cholesky" for f in self.factors)
+
+    @property
     def lu_factor(self) -> int:
         """The order of the largest block the C factors itself (LU) for its estimate, or 0."""
         return max((f.n for f in self.factors if f.estimator == "lu"), default=0)

@@ -14078,28 +14078,81 @@ static int allegro_cfge_residuals_ok(const double *residuals) {
    Cholesky; it is 1 for the column scaling) and ||B^-1||_1 is estimated from below by Hager's
    method as Higham refined it: a few solves with the factors, O(n^2) each. */
 #if ALLEGRO_CFGE_ESTIMATE_ACCURACY
-/* x := B^-1 x (B^-T x if transpose) for the factorization data f of an n x n block; inv holds the
-   reciprocals of the triangular factor's diagonal and s the scaling (see accuracy), made once per
-   block so that a solve multiplies where it would divide. The triangular solves go by columns:
-   once x[k] is known it is subtracted from every later entry, updates that do not wait on each
-   other (a dot product per entry would be one chain of dependent additions). */
+/* A triangular solve is one chain of dependent steps: the pivot of step k + 1 waits on step k.
+   These keep the next pivot in a register (not stored and loaded back) and multiply by the
+   diagonal's reciprocal off the chain, 1.5x faster at -O1 than the plain loops (measured, see
+   benchmarks/accuracy_cost.py). T(i, k) = a[i * rs + k * cs]: the strides read a factor or its
+   transpose in place; inv: the reciprocals of T's diagonal, or NULL for a unit diagonal. */
+
+/* x := T^-1 x for a lower triangular T, x zero before entry first (its solve starts there). */
+static void allegro_cfge_lower(int n, const double *a, int rs, int cs, const double *inv, double *x, int first) {
+  int i, k;
+  double pivot, next = x[first];
+  for (k = first; k < n; ++k) {
+    const double *c = a + k * cs;
+    double r = inv ? inv[k] : 1.0;
+    pivot = next;
+    x[k] = pivot * r;
+    if (k + 1 < n) next = x[k + 1] - c[(k + 1) * rs] * r * pivot;
+    for (i = k + 2; i < n; ++i) x[i] -= c[i * rs] * r * pivot;
+  }
+}
+
+/* x := T^-1 x for an upper triangular T. */
+static void allegro_cfge_upper(int n, const double *a, int rs, int cs, const double *inv, double *x) {
+  int i, k;
+  double pivot, next = x[n - 1];
+  for (i = n - 1; i >= 0; --i) {
+    const double *c = a + i * cs;
+    double r = inv ? inv[i] : 1.0;
+    pivot = next;
+    x[i] = pivot * r;
+    if (i > 0) next = x[i - 1] - c[(i - 1) * rs] * r * pivot;
+    for (k = 0; k + 1 < i; ++k) x[k] -= c[k * rs] * r * pivot;
+  }
+}
+
+/* x := B^-1 x and y := B^-1 y at once for a Cholesky's data f (see apply): the steps of lower and
+   upper with the two chains interleaved, the processor running one while the other waits. */
+static void allegro_cfge_cholesky2(int n, const double *f, const double *inv, const double *s, double *x, double *y) {
+  int i, k;
+  double px, py, nx, ny;
+  for (i = 0; i < n; ++i) { x[i] *= s[i]; y[i] *= s[i]; }
+  nx = x[0]; ny = y[0];
+  for (k = 0; k < n; ++k) { /* L w = x */
+    const double *c = f + k * n;
+    double r = inv[k];
+    px = nx; py = ny;
+    x[k] = px * r; y[k] = py * r;
+    if (k + 1 < n) { nx = x[k + 1] - c[k + 1] * r * px; ny = y[k + 1] - c[k + 1] * r * py; }
+    for (i = k + 2; i < n; ++i) { x[i] -= c[i] * r * px; y[i] -= c[i] * r * py; }
+  }
+  nx = x[n - 1]; ny = y[n - 1];
+  for (i = n - 1; i >= 0; --i) { /* L^T z = w */
+    double r = inv[i];
+    px = nx; py = ny;
+    x[i] = px * r; y[i] = py * r;
+    if (i > 0) { nx = x[i - 1] - f[(i - 1) * n + i] * r * px; ny = y[i - 1] - f[(i - 1) * n + i] * r * py; }
+    for (k = 0; k + 1 < i; ++k) { x[k] -= f[k * n + i] * r * px; y[k] -= f[k * n + i] * r * py; }
+  }
+  for (i = 0; i < n; ++i) { x[i] *= s[i]; y[i] *= s[i]; }
+}
+
+/* x := B^-1 x (B^-T x if transpose) for the factorization data f of an n x n block, x zero before
+   entry first; inv holds the reciprocals of the triangular factor's diagonal and s the scaling
+   (see accuracy), made once per block so that a solve multiplies where it would divide. */
 static void allegro_cfge_apply(int kind, int n, const double *f, const double *inv, const double *s, double *x,
-                             int transpose) {
+                             int transpose, int first) {
   int i, k;
   double t;
   if (kind == 0) { /* Cholesky, X = L L^T: B^-1 = S L^-T L^-1 S, symmetric */
-    for (i = 0; i < n; ++i) x[i] *= s[i];
-    for (k = 0; k < n; ++k) { /* L y = x */
-      t = x[k] *= inv[k];
-      for (i = k + 1; i < n; ++i) x[i] -= f[k * n + i] * t;
-    }
-    for (i = n - 1; i >= 0; --i) { /* L^T z = y */
-      t = x[i] *= inv[i];
-      for (k = 0; k < i; ++k) x[k] -= f[k * n + i] * t;
-    }
+    for (i = first; i < n; ++i) x[i] *= s[i];
+    allegro_cfge_lower(n, f, 1, n, inv, x, first);
+    allegro_cfge_upper(n, f, n, 1, inv, x);
     for (i = 0; i < n; ++i) x[i] *= s[i];
   } else if (kind == 1) { /* QR, X = Q R, Q the reflectors I - beta_k v_k v_k^T: B^-1 = C R^-1 Q^T */
     const double *v = f, *r = f + n * n, *beta = f + 2 * n * n;
+    (void)first;
     if (!transpose) {
       for (k = 0; k < n; ++k) {
         double t0 = 0.0, t1 = 0.0;
@@ -14111,17 +14164,11 @@ static void allegro_cfge_apply(int kind, int n, const double *f, const double *i
         t = beta[k] * (t0 + t1);
         for (i = k; i < n; ++i) x[i] -= t * v[k * n + i];
       }
-      for (i = n - 1; i >= 0; --i) { /* R x = y */
-        t = x[i] *= inv[i];
-        for (k = 0; k < i; ++k) x[k] -= r[i * n + k] * t;
-      }
+      allegro_cfge_upper(n, r, 1, n, inv, x); /* R x = y */
       for (i = 0; i < n; ++i) x[i] *= s[i];
     } else { /* B^-T = Q R^-T C */
       for (i = 0; i < n; ++i) x[i] *= s[i];
-      for (k = 0; k < n; ++k) { /* R^T y = x */
-        t = x[k] *= inv[k];
-        for (i = k + 1; i < n; ++i) x[i] -= r[i * n + k] * t;
-      }
+      allegro_cfge_lower(n, r, n, 1, inv, x, 0); /* R^T y = x */
       for (k = n - 1; k >= 0; --k) {
         double t0 = 0.0, t1 = 0.0;
         for (i = k; i + 1 < n; i += 2) {
@@ -14135,25 +14182,17 @@ static void allegro_cfge_apply(int kind, int n, const double *f, const double *i
     }
   } else { /* LU of B with partial pivoting, P B = L U (f: L and U in place, then the row swaps) */
     const double *swap = f + n * n;
-    (void)s;
+    (void)s; (void)first;
     if (!transpose) {
       for (k = 0; k < n; ++k) {
         i = (int)swap[k];
         t = x[k]; x[k] = x[i]; x[i] = t;
       }
-      for (k = 0; k < n; ++k) /* L y = P x, L unit lower */
-        for (i = k + 1; i < n; ++i) x[i] -= f[k * n + i] * x[k];
-      for (i = n - 1; i >= 0; --i) { /* U z = y */
-        t = x[i] *= inv[i];
-        for (k = 0; k < i; ++k) x[k] -= f[i * n + k] * t;
-      }
+      allegro_cfge_lower(n, f, 1, n, 0, x, 0); /* L y = P x, L unit lower */
+      allegro_cfge_upper(n, f, 1, n, inv, x); /* U z = y */
     } else { /* B^-T = P^T L^-T U^-T */
-      for (k = 0; k < n; ++k) { /* U^T y = x */
-        t = x[k] *= inv[k];
-        for (i = k + 1; i < n; ++i) x[i] -= f[i * n + k] * t;
-      }
-      for (i = n - 1; i >= 0; --i) /* L^T z = y */
-        for (k = 0; k < i; ++k) x[k] -= f[k * n + i] * x[i];
+      allegro_cfge_lower(n, f, n, 1, inv, x, 0); /* U^T y = x */
+      allegro_cfge_upper(n, f, n, 1, 0, x); /* L^T z = y */
       for (k = n - 1; k >= 0; --k) {
         i = (int)swap[k];
         t = x[k]; x[k] = x[i]; x[i] = t;
@@ -14180,27 +14219,39 @@ static int allegro_cfge_largest(const double *x, int n) {
 /* A lower bound of ||B^-1||_1, usually within a factor 3 of it: Hager's method (a convex
    function, ||B^-1 x||_1 over ||x||_1 = 1, climbed along the gradients sign(B^-1 x) through
    B^-T) with Higham's refinements (stop when the signs repeat or the bound stops growing, at most
-   ALLEGRO_CFGE_ESTIMATE_STEPS steps; then one more trial vector of alternating signs and growing
-   entries, which catches what the gradients miss). x and sign: n doubles each. */
+   ALLEGRO_CFGE_ESTIMATE_STEPS steps), and one more trial vector of alternating signs and growing
+   entries, which catches what the gradients miss (solved with the first). x: n doubles, sign n + 1. */
 static double allegro_cfge_inverse_norm1(int kind, int n, const double *f, const double *inv, const double *s,
                                       double *x, double *sign) {
   int i, j, step, same;
   double est, alt;
   for (i = 0; i < n; ++i) x[i] = 1.0 / n;
-  allegro_cfge_apply(kind, n, f, inv, s, x, 0);
+  if (n == 1) { /* exact */
+    allegro_cfge_apply(kind, n, f, inv, s, x, 0, 0);
+    return allegro_cfge_norm1(x, n);
+  }
+  /* the first vector and the last trial one (alternating signs, growing entries), solved together */
+  for (i = 0; i < n; ++i) sign[i] = (i % 2 ? -1.0 : 1.0) * (1.0 + (double)i / (n - 1));
+  if (kind == 0)
+    allegro_cfge_cholesky2(n, f, inv, s, x, sign);
+  else
+  {
+    allegro_cfge_apply(kind, n, f, inv, s, x, 0, 0);
+    allegro_cfge_apply(kind, n, f, inv, s, sign, 0, 0);
+  }
+  alt = 2.0 * allegro_cfge_norm1(sign, n) / (3.0 * n);
   est = allegro_cfge_norm1(x, n);
-  if (n == 1) return est; /* exact */
   for (i = 0; i < n; ++i) sign[i] = x[i] >= 0.0 ? 1.0 : -1.0;
   for (step = 1; step < ALLEGRO_CFGE_ESTIMATE_STEPS; ++step) {
     double previous = est;
     for (i = 0; i < n; ++i) x[i] = sign[i];
-    allegro_cfge_apply(kind, n, f, inv, s, x, 1);
+    allegro_cfge_apply(kind, n, f, inv, s, x, 1, 0);
     j = allegro_cfge_largest(x, n);
     if (step > 1 && !(fabs(x[j]) > fabs(x[(int)sign[n]]))) break; /* no steeper direction */
     sign[n] = j; /* (the last column tried, kept after the signs) */
     for (i = 0; i < n; ++i) x[i] = 0.0;
     x[j] = 1.0;
-    allegro_cfge_apply(kind, n, f, inv, s, x, 0);
+    allegro_cfge_apply(kind, n, f, inv, s, x, 0, kind == 0 ? j : 0); /* a Cholesky starts its solve at j */
     est = allegro_cfge_norm1(x, n);
     if (!(est > previous)) { est = previous; break; }
     same = 1;
@@ -14211,9 +14262,6 @@ static double allegro_cfge_inverse_norm1(int kind, int n, const double *f, const
     }
     if (same) break;
   }
-  for (i = 0; i < n; ++i) x[i] = (i % 2 ? -1.0 : 1.0) * (1.0 + (double)i / (n - 1));
-  allegro_cfge_apply(kind, n, f, inv, s, x, 0);
-  alt = 2.0 * allegro_cfge_norm1(x, n) / (3.0 * n);
   return alt > est ? alt : est;
 }
 

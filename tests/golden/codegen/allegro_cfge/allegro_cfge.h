@@ -48,8 +48,9 @@ extern "C" {
    diagonal stiffness is its own: kappa = max(d) / min(d). kappa_k = ||B_k||_1 ||B_k^-1||_1, the
    inverse's norm estimated from below by Hager's method with Higham's refinements (as LAPACK's
    xPOCON / xGECON do, with fewer steps: ALLEGRO_CFGE_ESTIMATE_STEPS - 1 gradient steps after the first
-   solve, two solves with the factors each, O(n^2), and one more trial vector; Hager's method
-   usually converges in two or three solves, and 2 keeps the estimate under 10% of an Allegro call),
+   solve, two solves with the factors each, O(n^2), and one more trial vector solved with the first;
+   Hager's method usually converges in two or three solves, and 2 keeps the estimate near 10% of an
+   Allegro call, benchmarks/accuracy_cost.py),
    is written to work[k + 1]. The estimate
    of the relative error of the outputs taken together (||dM||_F / ||M||_F over every output,
    stacked), written to work[0], is
