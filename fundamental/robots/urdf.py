@@ -115,9 +115,20 @@ class UrdfHand(FrameLookup):
         if self.model.nq != self.model.nv:
             raise ModelError("only revolute and prismatic joints are supported (nq != nv in this URDF)")
         self.data = self.model.createData()
+        self._check_axes()
         self.n_q = self.model.nv
         self.path = None if xml is not None else Path(str(urdf))
         self._set_reference(np.zeros(self.n_q) if q_ref is None else q_ref)
+
+    def _check_axes(self):
+        """Every joint moves something: urdfdom takes an axis of (0, 0, 0), and pinocchio builds a
+        joint whose Jacobian column is zero at every posture (a hand with a dead joint)."""
+        pin = self.pin
+        J = pin.computeJointJacobians(self.model, self.data, pin.neutral(self.model))
+        for j in range(1, self.model.njoints):
+            v = self.model.joints[j].idx_v
+            if not np.linalg.norm(J[:, v]) > 1e-12:
+                raise ModelError(f"joint {self.model.names[j]!r} has a zero axis in this URDF (it moves nothing)")
 
     def _q(self, q, what: str) -> np.ndarray:
         """A posture of this hand: n_q finite reals (booleans, text and other shapes refused)."""

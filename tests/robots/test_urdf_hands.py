@@ -84,6 +84,9 @@ def test_urdf_bad_input():
         UrdfHand(robot="allegro_right_hand", q_ref=np.zeros(15))
     with pytest.raises(F.ParameterError, match=r"^q_ref: non-finite"):
         UrdfHand(robot="allegro_right_hand", q_ref=np.full(16, np.nan))
+    with pytest.raises(F.ModelError, match=r"joint 'f1j2' has a zero axis"):  # urdfdom takes "0 0 0"
+        UrdfHand(xml=planar_two_finger_urdf().replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', 2)
+                 .replace('<axis xyz="0 0 0"/>', '<axis xyz="0 0 1"/>', 1))
     hand = UrdfHand(robot="allegro_right_hand")
     with pytest.raises(F.ModelError, match=r"no frame 'link_3.0_tipp' in this robot; closest: \['link_3.0_tip'"):
         Grasp(None, [Contact("link_3.0_tipp")], hand=hand)
