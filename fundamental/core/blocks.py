@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from .. import checks
 from ..checks import arguments
 from ..errors import ModelError
 from .expr import Sym, from_sympy
@@ -81,6 +82,11 @@ class Parameter:
     meaning: str = ""
     preload: bool = False
 
+    def __post_init__(self):
+        _check_size(self.rows, f"rows of parameter {self.name}")
+        _check_size(self.cols, f"cols of parameter {self.name}")
+        checks.choice(self.structure, f"structure of parameter {self.name}", STRUCTURES)
+
     def sym(self) -> Sym:
         """The symbol the elimination's normal form uses for this parameter."""
         spd = self.structure == "spd"
@@ -121,6 +127,18 @@ class BlockSystem:
     bodies: tuple = ()
 
     def __post_init__(self):
+        self.title = checks.text(self.title, "title")
+        for what, items, kind in (("variables", self.variables, Variable), ("equations", self.equations, Equation),
+                                  ("default_inputs", self.default_inputs, str)):
+            if isinstance(items, (str, bytes)) or not isinstance(items, (list, tuple)) \
+                    or not all(isinstance(x, kind) for x in items):
+                raise ModelError(f"{what}: expected a sequence of {kind.__name__}s, got {type(items).__name__} "
+                                 f"{items!r:.60}")
+        if not isinstance(self.parameters, dict) or not all(isinstance(x, Parameter) for x in self.parameters.values()):
+            raise ModelError(f"parameters: expected a dict of Parameters, got {type(self.parameters).__name__} "
+                             f"{self.parameters!r:.60}")
+        if not isinstance(self.blocks, dict):
+            raise ModelError(f"blocks: expected a dict (equation, variable) -> block, got {type(self.blocks).__name__}")
         self.variables = tuple(self.variables)
         self.equations = tuple(self.equations)
         self._check()

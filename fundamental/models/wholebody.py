@@ -78,6 +78,7 @@ class Chains:
         for what in ("n_q", "n_s", "n_p"):
             size(getattr(self, what), f"{what} of chain set {self.name}")
         _flag(self.com, f"com of chain set {self.name}")
+        resolve_levels(self.levels)  # checked here, not when a model is built of it
 
 
 @dataclass(frozen=True)
@@ -169,6 +170,18 @@ def wholebody(bodies, chains, contacts, geometric=True, body_geometric=True, ren
                         ("object_jacobian", object_jacobian), ("commands_first", commands_first),
                         ("world_load", world_load)):
         _flag(value, what)
+    if title is not None:
+        _name(title, "title")
+    for what, value in (("rename", rename), ("named_blocks", named_blocks), ("generic_sizes", generic_sizes),
+                        ("pivot_names", pivot_names), ("fixed_sizes", fixed_sizes), ("block_symbols", block_symbols)):
+        if value is not None and (not isinstance(value, dict) or not all(isinstance(k, str) for k in value)):
+            raise ModelError(f"{what}: expected a dict keyed by names, got {type(value).__name__} {value!r:.60}")
+    if rename and not all(isinstance(v, str) and v for v in rename.values()):
+        raise ModelError(f"rename: expected names (non-empty text) for the new names, got {list(rename.values())!r:.60}")
+    if isinstance(param_order, (str, bytes)) or not isinstance(param_order, (list, tuple)) \
+            or not all(isinstance(n, str) for n in param_order):
+        raise ModelError(f"param_order: expected a list of parameter names, got {type(param_order).__name__} "
+                         f"{param_order!r:.60}")
     bodies, chains, contacts = list(bodies), list(chains), list(contacts)
     by_body, by_chain = _check(bodies, chains, contacts)
     b = _Builder(rename)
