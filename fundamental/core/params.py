@@ -103,6 +103,8 @@ def stiffness_matrix(value, n: int, what: str) -> np.ndarray:
         raise ParameterError(f"{what}: expected a number, {n} values or a {n} x {n} matrix, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
         raise ParameterError(f"{what}: non-finite value")
+    if np.abs(a).max(initial=0.0) > checks.MAX_MAGNITUDE:  # its products with lengths and forces would overflow
+        raise ParameterError(f"{what}: entries of at most {checks.MAX_MAGNITUDE:g} in magnitude, got {np.abs(a).max():g}")
     check_spd(what, a)
     return a
 

@@ -20,7 +20,7 @@ from ..core.params import stiffness_matrix
 from ..core.tolerance import numeric_rank
 from ..errors import ModelError, ParameterError
 from . import kinematics as K
-from .contact_models import selection
+from .contact_models import contact_model, selection
 
 
 def rot_z(angle: float) -> np.ndarray:
@@ -146,8 +146,7 @@ class GraspContact:
 
     def __post_init__(self):
         # a contact on a URDF hand names a frame: the hand checks it (with the known frames)
-        if isinstance(self.chain, str):
-            checks.text(self.chain, "contact chain")
+        checks.text(self.chain, "contact chain")
         if self.link is not None:
             self.link = checks.count(self.link, f"link of contact on {self.chain}", least=0)
         if self.position is not None:
@@ -155,6 +154,12 @@ class GraspContact:
         if self.preload is not None:
             self.preload = tuple(checks.real_array(self.preload, f"preload of contact on {self.chain}", ndim=1,
                                               finite=False))
+        frame_rotation(self.frame, False, f"contact frame of {self.chain}")  # a rotation or an angle, or None
+        contact_model(self.model)  # the grasp checks that it exists in its plane
+        k = checks.real_array(self.stiffness, f"stiffness of contact on {self.chain}", ndim=(0, 1, 2))
+        if np.abs(k).max(initial=0.0) > checks.MAX_MAGNITUDE or (k.ndim == 0 and not k > 0):
+            raise ParameterError(f"stiffness of contact on {self.chain}: expected a positive number, a diagonal or an "
+                                 f"SPD matrix of entries at most {checks.MAX_MAGNITUDE:g}, got {self.stiffness!r:.60}")
 
 
 PALM = "palm"  # the chain name of a contact on the palm itself (no joint moves it)
@@ -288,14 +293,17 @@ class Grasp:
         self.n_c = sum(b.shape[1] for b in self.B)
         self.object_pose()  # the object's position and frame, checked now
         if self.synergies is not None:
-            S = checks.real_array(self.synergies, "synergy matrix S", ndim=(0, 1, 2, 3))
+            S = checks.real_array(self.synergies, "synergies (the synergy matrix S)", ndim=(0, 1, 2, 3))
             if S.ndim != 2 or S.shape[0] != self.n_q or S.shape[1] < 1:
-                raise ParameterError(f"synergy matrix S: expected shape ({self.n_q}, n_s), got {S.shape}")
+                raise ParameterError(f"synergies (the synergy matrix S): expected shape ({self.n_q}, n_s), got {S.shape}")
             self.synergies = S
         if self.tendon_routing is not None:
             self.tendon_routing = self._routing()
-        if self.synergy_stiffness is not None and self.synergies is None:
-            raise ModelError("synergy stiffness given without a synergy matrix")
+        for what in ("synergy_stiffness", "synergy_derivative"):
+            if getattr(self, what) is not None and self.synergies is None:
+                raise ModelError(f"{what}: given without a synergy matrix (synergies)")
+        if self.synergy_derivative is not None:
+            self._synergy_derivative()
         if not isinstance(self.load, str) or self.load not in LOADS:
             raise ModelError(f"{self.name}: load {self.load!r} is not one of {LOADS} (the frame the reference load "
                              f"is fixed in)")
@@ -314,11 +322,11 @@ class Grasp:
         for i, (ct, B) in enumerate(zip(self.contacts, self.B, strict=True)):
             self._stiffness(ct.stiffness, B.shape[1], f"contact {i} stiffness")
         if self.joint_stiffness is not None:
-            self._stiffness(self.joint_stiffness, self.n_q, "joint stiffness")
+            self._stiffness(self.joint_stiffness, self.n_q, "joint_stiffness")
         if self.joint_springs is not None:
-            self._stiffness(self.joint_springs, self.n_q, "joint springs E")
+            self._stiffness(self.joint_springs, self.n_q, "joint_springs (E)")
         if self.synergy_stiffness is not None:
-            self._stiffness(self.synergy_stiffness, np.asarray(self.synergies).shape[1], "synergy stiffness")
+            self._stiffness(self.synergy_stiffness, np.asarray(self.synergies).shape[1], "synergy_stiffness")
 
     # -- model ------------------------------------------------------------------------
     @property
@@ -356,8 +364,8 @@ class Grasp:
 
     def object_pose(self, u=None) -> np.ndarray:
         """g_{a o}: the object frame in the palm frame, moved by the body twist ``u`` when given."""
-        g = K.pose(frame_rotation(self.object_frame, self.planar, "object frame"),
-                   _point(self.object_position, self.planar, "object position"))
+        g = K.pose(frame_rotation(self.object_frame, self.planar, "object_frame"),
+                   _point(self.object_position, self.planar, "object_position"))
         if u is not None:
             g = g @ K.exp_twist(self._twist(u))
         return g
@@ -462,9 +470,9 @@ class Grasp:
 
     # -- parameters -------------------------------------------------------------------
     def _routing(self) -> np.ndarray:
-        R = checks.real_array(self.tendon_routing, "tendon routing R", ndim=(0, 1, 2, 3))
+        R = checks.real_array(self.tendon_routing, "tendon_routing (R)", ndim=(0, 1, 2, 3))
         if R.ndim != 2 or R.shape[1] != self.n_q or R.shape[0] < 1:
-            raise ParameterError(f"tendon routing R: expected shape (n_s, {self.n_q}), got {R.shape}")
+            raise ParameterError(f"tendon_routing (R): expected shape (n_s, {self.n_q}), got {R.shape}")
         return R
 
     def _stiffness(self, value, n: int, what: str) -> np.ndarray:
@@ -479,14 +487,14 @@ class Grasp:
                                              for i, (ct, B) in enumerate(zip(self.contacts, self.B, strict=True))])}
         if self.tendon_routing is not None:
             p["R"] = self._routing()  # checked again: a field may have been set since
-            p["E"] = self._stiffness(self.joint_springs, self.n_q, "joint springs E")
+            p["E"] = self._stiffness(self.joint_springs, self.n_q, "joint_springs (E)")
         if self.joint_stiffness is not None:
-            p["K_q"] = self._stiffness(self.joint_stiffness, self.n_q, "joint stiffness")
+            p["K_q"] = self._stiffness(self.joint_stiffness, self.n_q, "joint_stiffness")
         if self.synergies is not None:
             S = self.synergies
             p["S"] = S
             if self.synergy_stiffness is not None:
-                p["K_sigma"] = self._stiffness(self.synergy_stiffness, S.shape[1], "synergy stiffness")
+                p["K_sigma"] = self._stiffness(self.synergy_stiffness, S.shape[1], "synergy_stiffness")
         if preload:
             p["Q"], p["U"] = self.preload_terms()
             if self.synergies is not None and self.tendon_routing is None:
@@ -527,11 +535,16 @@ class Grasp:
         n_s = np.asarray(self.synergies).shape[1]
         if self.synergy_derivative is None:
             return np.zeros((n_s, n_s))
-        dS = checks.real_array(self.synergy_derivative, "synergy derivative", finite=False)
-        if dS.shape != (n_s, self.n_q, n_s) or not np.all(np.isfinite(dS)):
-            raise ParameterError(f"synergy derivative: expected {n_s} finite matrices dS/dsigma_j of shape "
-                                 f"({self.n_q}, {n_s}), i.e. an array ({n_s}, {self.n_q}, {n_s}); got {dS.shape}")
+        dS = self._synergy_derivative()  # checked again: a field may have been set since
         return np.column_stack([dS[j].T @ tau for j in range(n_s)])
+
+    def _synergy_derivative(self) -> np.ndarray:
+        n_s = np.asarray(self.synergies).shape[1]
+        dS = checks.real_array(self.synergy_derivative, "synergy_derivative", finite=False)
+        if dS.shape != (n_s, self.n_q, n_s) or not np.all(np.isfinite(dS)):
+            raise ParameterError(f"synergy_derivative: expected {n_s} finite matrices dS/dsigma_j of shape "
+                                 f"({self.n_q}, {n_s}), i.e. an array ({n_s}, {self.n_q}, {n_s}); got {dS.shape}")
+        return dS
 
     def _warn_rank(self, G, J):
         """A grasp whose G or J loses rank still has parameters, but the user should know

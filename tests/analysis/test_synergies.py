@@ -56,7 +56,7 @@ def test_adaptive_bad_input():
         F.models.grasp(["elastic_joints", "adaptive_synergy"])
     adaptive, _, _ = examples.softhand_like()
     adaptive.tendon_routing = np.ones((1, 5))
-    with pytest.raises(F.ParameterError, match=r"tendon routing R: expected shape \(n_s, 6\)"):
+    with pytest.raises(F.ParameterError, match=r"tendon_routing \(R\): expected shape \(n_s, 6\)"):
         adaptive.parameters()
 
 

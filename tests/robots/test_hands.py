@@ -128,7 +128,7 @@ def test_bad_grasp_descriptions():
         Grasp([Chain("a", [Joint("revolute")])], [Contact("thumb", 0, (0, 0, 0))])
     with pytest.raises(F.ModelError, match=r"chain a has links 0..0, got link 3"):
         Grasp([Chain("a", [Joint("revolute")])], [Contact("a", 3, (0, 0, 0))])
-    with pytest.raises(F.ParameterError, match=r"synergy matrix S: expected shape \(1, n_s\)"):
+    with pytest.raises(F.ParameterError, match=r"synergies \(the synergy matrix S\): expected shape \(1, n_s\)"):
         Grasp([Chain("a", [Joint("revolute")])], [Contact("a", 0, (0, 0, 0))], synergies=np.ones((2, 1)))
     with pytest.raises(F.ParameterError, match=r"q_ref needs 1 finite values"):
         Chain("a", [Joint("revolute")], q_ref=[np.nan])
@@ -178,7 +178,7 @@ def test_sigma_against_finite_differences_of_a_configuration_dependent_synergy()
     assert np.allclose(p["Sigma"], fd, atol=1e-8) and np.abs(p["Sigma"]).max() > 0.1
     assert np.allclose(g0.parameters()["G"], p["G"])
     g.synergy_derivative = np.zeros((2, 4, 3))
-    with pytest.raises(F.ParameterError, match=r"synergy derivative: expected 2 finite matrices"):
+    with pytest.raises(F.ParameterError, match=r"synergy_derivative: expected 2 finite matrices"):
         g.parameters()
 
 
@@ -231,13 +231,13 @@ def test_hand_parts_refuse_hostile_fields_by_name(make, name, values):
 
 
 @pytest.mark.parametrize("field, name, values", [
-    ("object_position", "object position", [float("nan"), True, "3", [True, 0, 0], [0.0, np.inf, 0.0], [0.0, 0.0]]),
-    ("object_frame", "object frame", [True, "3", 1 + 2j, float("nan"), np.ones((3, 3)), np.diag([1.0, 1.0, -1.0])]),
-    ("synergies", "synergy matrix S", [True, "3", [[True]], [[1 + 2j]], np.zeros((1, 0)), [[np.nan]]]),
-    ("tendon_routing", "tendon routing R", [True, "3", [[True]], np.ones((1, 2))]),
+    ("object_position", "object_position", [float("nan"), True, "3", [True, 0, 0], [0.0, np.inf, 0.0], [0.0, 0.0]]),
+    ("object_frame", "object_frame", [True, "3", 1 + 2j, float("nan"), np.ones((3, 3)), np.diag([1.0, 1.0, -1.0])]),
+    ("synergies", "synergies", [True, "3", [[True]], [[1 + 2j]], np.zeros((1, 0)), [[np.nan]]]),
+    ("tendon_routing", "tendon_routing", [True, "3", [[True]], np.ones((1, 2))]),
     ("planar", "planar", [None, 1, "yes"]), ("name", "name", [None, "", 3]),
     ("contacts", "contacts", [None, "a", [("a", 0)]]), ("hand", "hand", ["allegro", 3]),
-    ("joint_stiffness", "grasp: joint stiffness", [True, "3", -1.0, [[1.0, 1.0]]]),
+    ("joint_stiffness", "grasp: joint_stiffness", [True, "3", -1.0, [[1.0, 1.0]]]),
     ("variable_stiffness", "variable_stiffness", [{"joints": 1.0}, "vsa", 3]),
 ])
 def test_grasp_refuses_hostile_fields_by_name(field, name, values):

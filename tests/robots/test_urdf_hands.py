@@ -124,6 +124,7 @@ def test_urdf_postures_and_frames_are_refused_by_name():
     for name in ("link_99_tip", "", None, 3, ["link_3.0_tip"]):
         with pytest.raises(F.ModelError, match=r"^no frame .*; known: \[.*'link_3.0_tip'"):
             hand.frame_pose(name)
-        error, pattern = (F.ParameterError, "^contact chain: empty") if name == "" else (F.ModelError, "^no frame")
+        error, pattern = (F.ModelError, "^no frame") if isinstance(name, str) and name else \
+            (F.ParameterError, "^contact chain: (empty|expected text)")  # refused when the contact is made
         with pytest.raises(error, match=pattern):
             Grasp(None, [Contact(name)], hand=hand)
