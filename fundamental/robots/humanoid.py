@@ -114,13 +114,15 @@ class HumanoidContact:
             v = getattr(self, name)
             if isinstance(v, (list, np.ndarray)):  # as given: a boolean stays one, for check() to refuse
                 object.__setattr__(self, name, _tuples(v.tolist() if isinstance(v, np.ndarray) else v))
+        self.check()  # refused when made, not when a stance or an optimizer first reads it
 
     def check(self):
         """Validate every field; raise ModelError / ParameterError naming the contact and field."""
         where = f"contact {self.label!r}"
         allowed = ("point", "hard_finger", "soft_finger", "surface", "complete")
-        if not isinstance(self.frame, str) or not isinstance(self.name, str):
-            raise ParameterError(f"{where}: frame and name must be text, got {self.frame!r}, {self.name!r}")
+        if not isinstance(self.frame, str) or not isinstance(self.name, str) or not self.frame.strip():
+            raise ParameterError(f"{where}: frame and name must be text (a frame is not empty), got {self.frame!r}, "
+                                 f"{self.name!r}")
         if self.kind not in allowed:
             raise ModelError(f"{where}: kind must be one of {list(allowed)} (point = hard_finger, "
                              f"surface = complete: a contact on a humanoid transmits the whole force), "
@@ -169,6 +171,8 @@ def _real(value, what: str, finite: bool = True) -> float:
         raise ParameterError(f"{what} must be a real number, got {value!r}")
     if finite and not np.isfinite(value):
         raise ParameterError(f"{what} must be finite, got {value!r}")
+    if np.isfinite(value) and abs(value) > checks.MAX_MAGNITUDE:  # its products would overflow
+        raise ParameterError(f"{what} must be at most {checks.MAX_MAGNITUDE:g} in magnitude, got {value!r}")
     return float(value)
 
 
@@ -376,6 +380,12 @@ class Stance:
 
     # -- validation -----------------------------------------------------------------------------
     def _check_contacts(self):
+        if not isinstance(self.robot, Humanoid):
+            raise ParameterError(f"robot: expected a Humanoid, got {type(self.robot).__name__} {self.robot!r:.60}")
+        if isinstance(self.contacts, (str, bytes)) or not isinstance(self.contacts, (list, tuple)) \
+                or not all(isinstance(c, HumanoidContact) for c in self.contacts):
+            raise ParameterError(f"contacts: expected a list of HumanoidContacts (Humanoid.contact_set, feet, ...), "
+                                 f"got {type(self.contacts).__name__} {self.contacts!r:.60}")
         if not self.contacts:
             raise ModelError("a stance needs at least one contact")
         labels = [c.label for c in self.contacts]

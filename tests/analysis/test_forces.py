@@ -181,9 +181,8 @@ def test_bad_optimization_input():
         forces.optimize(fs, st.contacts, linear=np.ones(3))
     with pytest.raises(F.ParameterError, match="objective must be one of"):
         forces.optimize(fs, st.contacts, "max_volume")
-    bad = [Contact("c", mu=0.0, name="c0")] + st.contacts[1:]
     with pytest.raises(F.ParameterError, match="contact 'c0': friction coefficient mu must be positive"):
-        forces.optimize(fs, bad)
+        forces.optimize(fs, [Contact("c", mu=0.0, name="c0")] + st.contacts[1:])  # refused when made
 
 
 def test_hostile_optimization_arguments_are_refused_not_raised_raw():
