@@ -375,7 +375,7 @@ def _is(value, type_name: str) -> bool:
     return any(c.__name__ == type_name for c in type(value).__mro__)
 
 
-def _kind_of_parameter(p, reals, arrays, types, paths=()) -> tuple:
+def _kind_of_parameter(p, reals, arrays, types, paths=(), has=None) -> tuple:
     """(kind, None allowed) of a parameter: explicit, then a simple annotation, then its default,
     then its theory name."""
     import inspect
@@ -386,6 +386,8 @@ def _kind_of_parameter(p, reals, arrays, types, paths=()) -> tuple:
     parts = [t for t in parts if t != "None"]
     if p.name in arrays:
         return "array", optional
+    if has and p.name in has:
+        return ("has", tuple(has[p.name])), optional
     if types and p.name in types:
         return ("type", types[p.name]), optional
     if p.name in reals:
@@ -442,7 +444,8 @@ def _by_kind(value, name: str, kind, optional: bool):
     return value
 
 
-def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | None = None, paths=()):
+def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | None = None, paths=(),
+              has: dict | None = None):
     """Decorate a public function so that its arguments pass the vocabulary on every call, the
     refusal naming the parameter, before the function runs.
 
@@ -454,7 +457,8 @@ def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | Non
     most)) integers in that range; ``reals`` int-default names that take any real; ``arrays``
     names of finite real arrays (their shapes are the function's to check); ``paths`` names of
     file paths (text or os.PathLike, not empty); ``types`` (name ->
-    a class name) instances of that class. Without those, a parameter's annotation (float, int,
+    a class name) instances of that class; ``has`` (name -> attribute names) a result or a model
+    passed by what it has (a figure's analysis, a look-alike of a record). Without those, a parameter's annotation (float, int,
     bool, str, np.ndarray, dict; ``| None`` admits None) or its name (``ARRAY_NAMES``,
     ``TYPE_NAMES``, ``PATH_NAMES``) tells; a class named in an annotation is not enforced, since
     the toolkit passes look-alikes (a generated evaluator's outputs for a ``NumericForm``). On a
@@ -478,12 +482,13 @@ def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | Non
         for p in sig.parameters.values():
             if type(p.default) is int and p.name not in reals:  # a seed goes as far as numpy's generators
                 spec.setdefault(p.name, (0, MAX_SEED) if p.name == "seed" else (min(0, p.default), MAX_COUNT))
-        unknown = (set(spec) | set(reals) | set(arrays) | set(types or {}) | set(paths)) - set(sig.parameters)
+        unknown = (set(spec) | set(reals) | set(arrays) | set(types or {}) | set(paths) | set(has or {})) \
+            - set(sig.parameters)
         if unknown:
             raise TypeError(f"arguments: {fn.__qualname__} has no parameters {sorted(unknown)}")
         defaults = {p.name: p.default for p in sig.parameters.values() if p.default is not inspect.Parameter.empty}
 
-        kinds = {p.name: _kind_of_parameter(p, reals, arrays, types, paths) for p in sig.parameters.values()}
+        kinds = {p.name: _kind_of_parameter(p, reals, arrays, types, paths, has) for p in sig.parameters.values()}
 
         def check(name, value):
             if name in spec:
@@ -505,7 +510,7 @@ def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | Non
             return fn(*bound.args, **bound.kwargs)
 
         checked.__checked__ = {"counts": spec, "reals": tuple(reals), "arrays": tuple(arrays),
-                               "types": dict(types or {})}
+                               "types": dict(types or {}), "has": dict(has or {})}
         return checked
 
     def wrap_any(obj):

@@ -37,7 +37,7 @@ def adaptive_maps(R, E) -> tuple[np.ndarray, np.ndarray]:
             singular), E not an SPD n_q x n_q stiffness (a number or n_q values: a diagonal).
     """
     R = _matrix(R, "R")
-    E = stiffness_matrix(E, R.shape[1], "E")
+    E = stiffness_matrix(E, R.shape[1], "E (n_q x n_q, n_q the columns of R)")
     if numeric_rank(R) < R.shape[0]:
         raise ParameterError(f"R: the tendon routing must have full row rank (independent tendons), rank "
                              f"{numeric_rank(R)} < {R.shape[0]}")
@@ -77,8 +77,10 @@ def equivalence(J, S, C_s, S_a, C_a, rtol=RANK_RTOL) -> dict:
     """The conditions of docs/theory/design.md, and whether both hold."""
     J = _matrix(J, "J")
     n_q = J.shape[1]
-    S, S_a = _matrix(S, "S", n_q), _matrix(S_a, "S_a", n_q)
-    C_s, C_a = checks.real_array(C_s, "C_s", shape=(n_q, n_q)), checks.real_array(C_a, "C_a", shape=(n_q, n_q))
+    rows = " (n_q rows, n_q the columns of J)"
+    S, S_a = _matrix(S, "S" + rows, n_q), _matrix(S_a, "S_a" + rows, n_q)
+    C_s = checks.real_array(C_s, "C_s (n_q x n_q, n_q the columns of J)", shape=(n_q, n_q))
+    C_a = checks.real_array(C_a, "C_a (n_q x n_q, n_q the columns of J)", shape=(n_q, n_q))
     spans = same_span(J @ S, J @ S_a, rtol)
     a, b = J @ C_s @ J.T, J @ C_a @ J.T
     compliances = np.linalg.norm(a - b) <= rtol * max(np.linalg.norm(b), np.linalg.norm(a), TINY) * 1e3
@@ -86,7 +88,7 @@ def equivalence(J, S, C_s, S_a, C_a, rtol=RANK_RTOL) -> dict:
             "equivalent": spans and bool(compliances)}
 
 
-@arguments()
+@arguments(has={"num_a": ("named",), "num_b": ("named",)})
 def same_controllable_subspaces(num_a, num_b, rtol=RANK_RTOL) -> dict:
     """Whether two numeric canonical forms control the same internal forces and displacements."""
     return {name: same_span(num_a.named(name), num_b.named(name), rtol)

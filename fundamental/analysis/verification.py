@@ -46,7 +46,7 @@ def default_sizes(system) -> dict:
     return {k: v for k, v in sizes.items() if k in used}
 
 
-@arguments()
+@arguments(has={"a": ("map",), "ref": ("pairs", "map")})  # a NumericForm or a look-alike (generated C's)
 def errors(a: NumericForm, ref: NumericForm) -> dict:
     """(out, inp) -> relative error of ``a`` against ``ref`` (``core.tolerance.block_errors``)."""
     pairs = ref.pairs()

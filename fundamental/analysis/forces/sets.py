@@ -14,7 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ... import checks
 from ...checks import arguments
+from ...errors import ParameterError
 from ...core.tolerance import null_basis, range_basis
 
 
@@ -66,12 +68,19 @@ def compliant_set(stance, R_f=None, joints="elastic", geometric=True) -> ForceSe
     return ForceSet("compliant", stance.f0.copy(), E, np.zeros((0, E.shape[1])), np.zeros(0), E=E, R_f=R_f)
 
 
-@arguments()
+@arguments(types={"fs": "ForceSet"})
 def with_columns(fs: ForceSet, columns: np.ndarray, equal_rows=None, equal_to=None) -> ForceSet:
-    """Add decision variables: f = a + B z + columns p (e.g. a push magnitude)."""
+    """Add decision variables: f = a + B z + columns p (e.g. a push magnitude); ``equal_rows``
+    (k x (n_z + p)) and ``equal_to`` (k) add equalities on the new z."""
+    columns = checks.real_array(columns, "columns (n_f rows, as the force set's a)", shape=(fs.a.shape[0], None))
     B = np.hstack([fs.B, columns])
     C = np.hstack([fs.C, np.zeros((fs.C.shape[0], columns.shape[1]))])
     d = fs.d
+    if (equal_rows is None) != (equal_to is None):
+        raise ParameterError("equal_rows, equal_to: give both (the rows and their values) or neither")
     if equal_rows is not None:
-        C, d = np.vstack([C, equal_rows]), np.concatenate([d, equal_to])
+        rows = checks.real_array(equal_rows, "equal_rows (k x n_z, n_z the set's and the new columns)",
+                                 shape=(None, B.shape[1]))
+        to = checks.real_array(equal_to, "equal_to (one value per row of equal_rows)", shape=(rows.shape[0],))
+        C, d = np.vstack([C, rows]), np.concatenate([d, to])
     return ForceSet(fs.name, fs.a, B, C, d, fs.E, fs.R_f)
