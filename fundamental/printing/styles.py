@@ -19,7 +19,7 @@ LATEX = Style(_latex_atom, lambda c: f"{sp.latex(c)} ", lambda inner: f"\\left({
 LATEX_BREAKABLE = Style(_latex_atom, lambda c: f"{sp.latex(c)} ", lambda inner: f"\\bigl({inner}\\bigr)")
 
 
-@arguments()
+@arguments(types={"p": "Poly"})
 def latex(p: Poly) -> str:
     r"""A block in LaTeX (math mode), factored: ``\left(I - K G^{T} C_{u} G\right) K J S``."""
     return render(tree(p), LATEX)

@@ -119,7 +119,10 @@ def grasp_arguments(hand, planar, k_c=1000.0, k_q=1.0, synergies=None, k_sigma=1
         ParameterError: naming the argument.
     """
     from .contact_models import selection
+    from .urdf import UrdfHand
 
+    if not isinstance(hand, (ChainSet, UrdfHand)):
+        raise ParameterError(f"hand: expected a ChainSet or a UrdfHand, got {type(hand).__name__}")
     k_c = stiffness_matrix(k_c, selection("hard_finger", planar).shape[1], "k_c")
     k_q = stiffness_matrix(k_q, hand.n_q, "k_q")
     if synergies is not None:
