@@ -12,10 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import files
+from . import checks, files
 from .analysis.taxonomy import unique_patterns
 from .checks import arguments
 from .core.tolerance import numeric_rank
+from .errors import ParameterError
 from .robots import kinematics as K
 from .robots.hands import frame_rotation
 
@@ -30,7 +31,12 @@ def pyplot():
     return plt
 
 
-@arguments(paths=("path",))
+#: the finest resolution a figure is written at: print quality is 300 to 600 dots per inch, and the
+#: widest figure here (13 inches) stays well under matplotlib's 2^16 pixels a side
+MAX_DPI = 2400
+
+
+@arguments(paths=("path",), has={"fig": ("savefig", "tight_layout")}, counts={"dpi": (1, MAX_DPI)})
 def save(fig, path, dpi: int = 120):
     """Lay out ``fig``, write it to ``path`` and free it."""
     fig.tight_layout()
@@ -69,7 +75,7 @@ def _squeeze_sign(grasp, basis, centre) -> np.ndarray:
     return np.where(totals < 0, -1.0, 1.0)
 
 
-@arguments(paths=("path",))
+@arguments(paths=("path",), has={"analysis": ("grasp", "numeric", "label")})
 def grasp_figure(analysis, path):
     """Planar grasps: links, object, contact frames, a basis of controllable internal forces."""
     plt = pyplot()
@@ -125,7 +131,7 @@ def _equal_3d(ax, points):
     ax.set_box_aspect((1, 1, 1))
 
 
-@arguments(paths=("path",))
+@arguments(paths=("path",), has={"analysis": ("grasp", "numeric", "label")})
 def grasp_figure_3d(analysis, path):
     """Spatial grasps: the fingers' joints up to each contact, the object, the contact
     normals and a basis of controllable internal forces (the first three directions)."""
@@ -170,7 +176,7 @@ def grasp_figure_3d(analysis, path):
 
 
 # -- the taxonomy -------------------------------------------------------------------------------
-@arguments(paths=("path",))
+@arguments(paths=("path",), has={"tax": ("levels", "feasible")})
 def labyrinth(tax, path):
     """The labyrinth: one row of nodes per level (each level's own pattern), edges between
     patterns that extend one another."""
@@ -289,6 +295,14 @@ def push(rows, cones, path):
 @arguments(paths=("path",))
 def slope(mus, curves, table, path):
     """The steepest slope over friction, and over left/right friction when ``table`` is given."""
+    mus = checks.real_array(mus, "mus", ndim=1)
+    if not len(mus):
+        raise ParameterError("mus: expected at least one friction coefficient, got none")
+    if not isinstance(curves, dict):
+        raise ParameterError(f"curves: expected a dict (cone, re-centred) -> slopes, got {type(curves).__name__}")
+    curves = {k: checks.real_array(v, f"curves[{k!r}] (one slope per mu of mus)", shape=mus.shape) for k, v in curves.items()}
+    if table is not None:
+        table = checks.real_array(table, "table (one slope per left and right mu of mus)", shape=(len(mus), len(mus)))
     plt = pyplot()
     fig, axes = plt.subplots(1, 2 if table is not None else 1, figsize=(11 if table is not None else 6, 4.2))
     ax = axes[0] if table is not None else axes
@@ -323,9 +337,10 @@ def controllability(rows, path):
 
 
 # -- sweeps ------------------------------------------------------------------------------------
-@arguments(paths=("path",))
+@arguments(paths=("path",), has={"table": ("columns",)})
 def sweep(table, design, metric: str, path):
     """The main metric of a sweep: a heat map over two grid axes, a curve over one, else a histogram."""
+    checks.choice(metric, "metric", [c for c in table.columns if c != "status"])
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     ok = table[table["status"] == "ok"]
@@ -361,10 +376,13 @@ def _event_lines(ax, events):
         ax.axvline(e.t, color={"singular": "k", "pull": "tab:red", "slip": "tab:orange"}[e.kind], ls="--", lw=1)
 
 
-@arguments()  # its path is the continuation's Path record; the files go to out
+@arguments(paths=("out",), has={"path": ("t", "equilibria", "events", "status")})  # path: the continuation's record
 def manifold_path(eqs, path, friction, out):
     """A continuation path: object displacement, normal forces (and friction margins), the FGM's
-    condition, against the path parameter; events as dashed lines (red pull, orange slip)."""
+    condition, against the path parameter; events as dashed lines (red pull, orange slip); no
+    friction margins with ``friction`` None."""
+    if friction is not None:
+        friction = checks.positive(friction, "friction", high=checks.MAX_MAGNITUDE)
     plt = pyplot()
     t = np.array(path.t)
     u = np.array([eqs.displacement(e) for e in path.equilibria])
@@ -390,7 +408,7 @@ def manifold_path(eqs, path, friction, out):
     save(fig, out)
 
 
-@arguments()
+@arguments(paths=("out",), has={"run": ("errors", "displacements", "equilibria", "status")})
 def manifold_regulation(eqs, run, out):
     """A compliance regulation run: relative error and the largest du per step, the stiffness inputs."""
     plt = pyplot()
@@ -411,7 +429,7 @@ def manifold_regulation(eqs, run, out):
     save(fig, out)
 
 
-@arguments()
+@arguments(paths=("out",), has={"planned": ("equilibria", "margins", "status")})
 def manifold_plan(eqs, planned, out):
     """A planned motion: the hand and object at a few states (planar grasps), the object pose and
     the smallest margin along the path."""
