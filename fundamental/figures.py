@@ -275,9 +275,21 @@ def ellipsoids(ellipsoids_by_design: dict, path, planar: bool):
 
 
 # -- humanoids ---------------------------------------------------------------------------------
+def _rows(rows, name: str, fields: tuple):
+    """A study's rows: a list of records with those fields."""
+    if isinstance(rows, (str, bytes)) or not isinstance(rows, (list, tuple)) or not all(
+            all(hasattr(r, f) for f in fields) for r in rows):
+        raise ParameterError(f"{name}: expected a list of records with {', '.join(fields)}, got {type(rows).__name__} "
+                             f"{rows!r:.60}")
+
+
 @arguments(paths=("path",))
 def push(rows, cones, path):
     """The largest push per hand over foot friction, per set and cone model."""
+    _rows(rows, "rows (studies.locomanipulation.push)", ("mu", "set", "cone", "force", "binding"))
+    if isinstance(cones, (str, bytes)) or not isinstance(cones, (list, tuple)) or not all(
+            isinstance(c, str) for c in cones):
+        raise ParameterError(f"cones: expected a list of cone models, got {type(cones).__name__} {cones!r:.60}")
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     combos = [(c, s) for c in cones for s in ("rigid", "compliant")]
@@ -324,6 +336,8 @@ def slope(mus, curves, table, path):
 def controllability(rows, path):
     """Per contact set: the internal forces (n_c - 6), the steerable ones (R_f's part in ker G_b)
     and every direction the joints move the forces in (rank R_f, geometric terms included)."""
+    _rows(rows, "rows (studies.locomanipulation.controllability)", ("case", "internal", "rank_internal",
+                                                                     "rank_geometric"))
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.2))
     x = np.arange(len(rows))

@@ -218,7 +218,7 @@ ROWS = [
     ("grasp synergy stiffness", lambda: _precision(synergies=np.ones((4, 2)), k_sigma=np.inf), F.ParameterError,
      "^k_sigma: expected a finite|synergy_stiffness"),
     ("grasp preload length", lambda: _precision(preload=((1.0, 1.0, 1.0), (1.0, 1.0))).parameters(),
-     F.ParameterError, "contact 0: preload"),
+     F.ParameterError, "^preload"),
     ("grasp frame", lambda: F.Grasp([F.Chain("a", [F.revolute((0, 0))])], [F.GraspContact(
         "a", 0, (1, 0, 0), np.ones((3, 3)))]).parameters(), F.ParameterError, "contact frame"),
     ("chain q_ref", lambda: F.Chain("a", [F.revolute((0, 0))], q_ref=(np.nan,)), F.ParameterError, "chain a: q_ref"),

@@ -19,7 +19,7 @@ from .. import checks
 from ..checks import arguments
 from ..core.expr import from_sympy
 from ..core.tolerance import RANK_RTOL
-from ..errors import ModelError
+from ..errors import ModelError, ParameterError
 from .tasks import SolutionSpace
 
 #: the most patterns a taxonomy may test (each a rank computation on the solution space)
@@ -46,9 +46,25 @@ class Taxonomy:
         return "\n".join(rows)
 
 
+def _patterns(value, name: str) -> list:
+    """A list of patterns (dicts variable -> bool), or rows (dicts variable -> injective)."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)) \
+            or not all(isinstance(p, dict) for p in value):
+        raise ParameterError(f"{name}: expected a list of dicts (variable name -> bool), got {type(value).__name__} "
+                             f"{value!r:.60}")
+    return value
+
+
 @arguments()
 def unique_patterns(patterns, names):
     """The patterns, one per distinct assignment of the variables ``names`` (first kept)."""
+    _patterns(patterns, "patterns")
+    if isinstance(names, (str, bytes)) or not isinstance(names, (list, tuple)) \
+            or not all(isinstance(v, str) for v in names):
+        raise ParameterError(f"names: expected a list of variable names, got {type(names).__name__} {names!r:.60}")
+    missing = sorted({v for p in patterns for v in names if v not in p})
+    if missing:
+        raise ParameterError(f"names: {missing} are not variables of the patterns")
     seen, out = set(), []
     for p in patterns:
         key = tuple(p[v] for v in names)
@@ -77,7 +93,7 @@ def _injective_rows(system) -> list:
 @arguments()
 def forbidden(pattern: dict, rows: list) -> bool:
     """Some row with all its variables decided has exactly one non-zero variable, injective."""
-    for row in rows:
+    for row in _patterns(rows, "rows"):
         if not all(v in pattern for v in row):
             continue
         nonzero = [v for v in row if pattern[v]]

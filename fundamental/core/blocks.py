@@ -137,6 +137,10 @@ class BlockSystem:
         if not isinstance(self.parameters, dict) or not all(isinstance(x, Parameter) for x in self.parameters.values()):
             raise ModelError(f"parameters: expected a dict of Parameters, got {type(self.parameters).__name__} "
                              f"{self.parameters!r:.60}")
+        if isinstance(self.bodies, (str, bytes)) or not isinstance(self.bodies, (list, tuple)) or not all(
+                isinstance(b, (list, tuple)) and len(b) == 2 and all(isinstance(v, str) for v in b) for b in self.bodies):
+            raise ModelError(f"bodies: expected (displacement, wrench) pairs of variable names, got "
+                             f"{type(self.bodies).__name__} {self.bodies!r:.60}")
         if not isinstance(self.blocks, dict):
             raise ModelError(f"blocks: expected a dict (equation, variable) -> block, got {type(self.blocks).__name__}")
         self.variables = tuple(self.variables)

@@ -29,6 +29,10 @@ def precision_grasp(L=1.0, R=1.0, theta=np.pi / 3, k_q=10.0, k_c=10.0, k_sigma=1
     """
     L, R = checks.length(L, "L"), checks.length(R, "R")
     theta = checks.real_scalar(theta, "theta", low=-np.pi, high=np.pi)
+    if preload is None or preload is False or (isinstance(preload, (list, tuple)) and not preload):
+        preload = None  # no preload
+    else:
+        preload = [tuple(f) for f in checks.real_array(preload, "preload (the two contact forces, planar)", shape=(2, 2))]
     n = 2 * (R + L * np.cos(theta))
     tip_y = L + L * np.sin(theta)
     chains = [Chain("finger1", [revolute((0.0, 0.0)), revolute((0.0, L))]),
@@ -154,10 +158,7 @@ def allegro_sphere(k_q=1.0, k_c=1000.0, k_sigma=1.0, synergies=None, squeeze=1.0
     default the four fingertips); ``robot``: the right or the left hand."""
     q = np.zeros(16)
     hand = UrdfHand(robot=robot)
-    if len(tips) < 2 or len(set(tips)) != len(tips):
-        raise ModelError(f"allegro-sphere: at least two distinct contact frames, got {list(tips)}")
-    for tip in tips:
-        hand.frame_id(tip)  # an unknown frame is named, with the closest, before any work
+    tips = hand.frames(tips, "tips", least=2)  # an unknown frame is named, with the closest, before any work
     for finger in (0, 4, 8):
         for k in (1, 2, 3):
             q[hand.model.joints[hand.model.getJointId(f"joint_{finger + k}.0")].idx_v] = flexion

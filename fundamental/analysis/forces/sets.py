@@ -16,8 +16,8 @@ import numpy as np
 
 from ... import checks
 from ...checks import arguments
-from ...errors import ParameterError
 from ...core.tolerance import null_basis, range_basis
+from ...errors import ParameterError
 
 
 @dataclass
