@@ -5,11 +5,11 @@ FundamentalError naming it, within a time bound, writing nothing.
 
 A parameter's kind comes from its default (a float, an int, a bool, a string) or, for a required
 one, from its fixture (FIXTURES, by parameter name, OVERRIDES by callable and name): a number, an
-array (NaN, a complex, a boolean and a wrong-shaped one, text), an object of the toolkit (text,
-a number). Parameters whose default is None take many kinds and are fed only what no kind
-admits (see NONE_HOSTILE). Callables none of whose required arguments can be made are on EXEMPT,
-with the reason; cases that fail today are on tests/contract/known_gaps.txt (strict xfail: a
-gap that closes must leave the list).
+array (NaN, a complex, a boolean and a wrong-shaped one, text), an object of the toolkit or a
+list, tuple or dict (text, a number). Parameters whose default is None take many kinds and are
+fed only what no kind admits (see NONE_HOSTILE). Callables none of whose required arguments
+can be made are on EXEMPT, with the reason; cases that fail today are on
+tests/contract/known_gaps.txt (strict xfail: a gap that closes must leave the list).
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ HOSTILE = {
     "str": ["", 123, None],
     "array": ["nan", "complex", "bool", "shape", "text"],
     "object": ["text", 3.5],
+    "container": ["text", 3.5],
 }
 NONE_HOSTILE = [1 + 2j, math.nan]  # a parameter whose default is None: no kind admits these
 TIME_BOUND = 30
@@ -80,6 +81,66 @@ def _stance():
     from fundamental.robots.humanoid import Humanoid
     robot = Humanoid("talos")
     return robot.stance(robot.contact_set(["feet"]))
+
+
+@functools.lru_cache(maxsize=None)
+def _spatial():
+    """Three fingers on a sphere at their fingertips (a spatial grasp of chains with link points)."""
+    from fundamental.studies import sample_hands
+    q_ref = np.array([0.6, 0.5, 0.0, 0.6, 0.5, 0.0, 0.6, 0.5])  # tests/studies/test_sample_hands.py: J of full rank
+    return sample_hands.fingertip_sphere_grasp(sample_hands.three_fingered_chains(q_ref), "spatial")
+
+
+@functools.lru_cache(maxsize=None)
+def _analysis(spatial: bool = False):
+    """What studies.grasp_report.analyse gives the grasp figures (without the dense check)."""
+    import fundamental as F
+    from fundamental.studies.grasp_report import Analysis
+    g = _spatial() if spatial else _precision()
+    params, cf = g.parameters(), _cf() if not spatial else F.canonical_form(g.system())
+    return Analysis("fixture", g, params, cf, cf.evaluate(params), 0.0)
+
+
+@functools.lru_cache(maxsize=None)
+def _numeric():
+    return _cf().evaluate(_precision().parameters())
+
+
+@functools.lru_cache(maxsize=None)
+def _coinciding():
+    """The forms coincide() compares: a rigid grasp and a rigid humanoid without geometric terms."""
+    import fundamental as F
+    return (F.canonical_form(F.models.grasp("rigid", preload=False)),
+            F.canonical_form(F.models.humanoid("rigid", geometric=False, com=False)))
+
+
+def _records():
+    """A continuation path, a planned path and a regulation run at the reference (the manifold figures)."""
+    from fundamental.manifold import Path, PlannedPath, Regulation
+    ref = _eqs().reference()
+    return {"path": Path([0.0, 1.0], [ref, ref], [], "complete"),
+            "planned": PlannedPath([ref, ref], np.zeros(2), np.ones(2), "Exact solution", 0.0, 1e-9),
+            "run": Regulation([ref, ref], [1.0, 0.1], [0.0, 0.0], "reached")}
+
+
+@functools.lru_cache(maxsize=None)
+def _paradigmatic():
+    import warnings
+
+    from fundamental.studies import examples
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return examples.load("paradigmatic-hand", synergies=2)
+
+
+@functools.lru_cache(maxsize=None)
+def _allegro():
+    from fundamental.robots.urdf import UrdfHand
+    return UrdfHand(robot="allegro_right_hand")
+
+
+def _figure():
+    return __import__("fundamental.figures", fromlist=["x"]).pyplot().figure()
 
 
 #: valid arguments by parameter name, each a function (made only when a case needs it)
@@ -124,6 +185,11 @@ FIXTURES = {
     "hand": lambda: _precision().hand if hasattr(_precision(), "hand") else None,
     "out_dir": lambda: "out",
     "path": lambda: "out.png",
+    "out": lambda: "out.png",
+    "analysis": _analysis,
+    "obj": lambda: __import__("fundamental.robots.objects", fromlist=["x"]).Sphere(pose=[0.0, 1.0, 0.0], radius=0.5),
+    "direction": lambda: np.array([-1.0, 1.0]),
+    "planar": lambda: True,
 }
 #: by "module.name:parameter", where a name means something else there
 OVERRIDES = {
@@ -148,14 +214,10 @@ OVERRIDES = {
     "fundamental.analysis.quality.hand_object_jacobian:J": lambda: _precision().jacobian(),
     "fundamental.analysis.manipulability.ellipsoid_of:a": lambda: np.eye(3),
     "fundamental.analysis.manipulability.ellipsoid_of:kind": lambda: "compliance",
-    "fundamental.robots.closing.close:hand": _two_fingers,
     "fundamental.robots.hand_motion.synergy_posture:grasp": lambda: __import__("fundamental").examples.load(
         "precision-grasp", synergies=np.eye(4)[:, :2]),
     "fundamental.robots.hand_motion.move_along_synergies:grasp": lambda: __import__("fundamental").examples.load(
         "precision-grasp", synergies=np.eye(4)[:, :2]),
-    "fundamental.robots.closing.close:obj": lambda: __import__("fundamental.robots.objects", fromlist=["x"]).Sphere(
-        pose=[0.0, 1.0, 0.0], radius=0.5),
-    "fundamental.robots.closing.close:direction": lambda: [-1.0, 1.0],
     "fundamental.checks.real_array:value": lambda: [1.0],
     "fundamental.checks.real_scalar:value": lambda: 1.0,
     "fundamental.checks.positive:value": lambda: 1.0,
@@ -180,6 +242,83 @@ OVERRIDES = {
                                                                   "flag", "text", "choice", "identifier", "file_name",
                                                                   "path_text", "reading_file", "reading_folder")},
     **{f"fundamental.files.{f}:name": lambda: "path" for f in ("target", "out_folder", "folder")},
+    # the constructors of models and hands, from the precision grasp, a spatial one and the TALOS stance
+    **{f"fundamental.BlockSystem:{f}": (lambda f=f: getattr(_precision().system(), f))
+       for f in ("variables", "equations", "parameters", "blocks", "default_inputs")},
+    "fundamental.Parameter:rows": lambda: 2,
+    "fundamental.Parameter:cols": lambda: 3,
+    "fundamental.Chain:joints": lambda: [__import__("fundamental").revolute((0.0, 0.0))],
+    "fundamental.Grasp:chains": lambda: _spatial().chains,
+    "fundamental.Grasp:contacts": lambda: [__import__("dataclasses").replace(c) for c in _spatial().contacts],
+    "fundamental.GraspContact:chain": lambda: "index",
+    "fundamental.HumanoidContact:frame": lambda: "left_sole_link",
+    "fundamental.Stance:robot": lambda: _stance().robot,
+    "fundamental.Stance:contacts": lambda: _stance().robot.contact_set(["soles"]),
+    "fundamental.models.Chains:root": lambda: "palm",
+    "fundamental.models.Contacts:side": lambda: "hand",
+    "fundamental.models.Contacts:body": lambda: "object",
+    "fundamental.models.wholebody:bodies": lambda: [
+        __import__("fundamental.models.wholebody", fromlist=["x"]).Body("palm", floating=False),
+        __import__("fundamental.models.wholebody", fromlist=["x"]).Body("object")],
+    "fundamental.models.wholebody:chains": lambda: [__import__("fundamental").models.Chains("hand", "palm")],
+    "fundamental.models.wholebody:contacts": lambda: [__import__("fundamental").models.Contacts("c", "hand", "object")],
+    "fundamental.robots.closing.Finger:joints": lambda: np.arange(2),
+    "fundamental.robots.hand_motion.block_joints:joints": lambda: [0],
+    # fixtures that were not valid arguments there (the cases attacked a call that failed anyway)
+    "fundamental.random_params:sizes": lambda: {"n_c": 4, "n_q": 4},
+    "fundamental.robots.mapping.fingertips:hand": lambda: _paradigmatic().hand,
+    "fundamental.studies.examples.allegro_synergies:hand": lambda: _allegro(),
+    "fundamental.manifold.regulate:target": lambda: _eqs().compliance(_eqs().evaluated(_eqs().reference())),
+    # analyses
+    "fundamental.analysis.coincidence.coincide:grasp_cf": lambda: _coinciding()[0],
+    "fundamental.analysis.coincidence.coincide:humanoid_cf": lambda: _coinciding()[1],
+    "fundamental.analysis.forces.constraints:n_f": lambda: _stance().n_c,
+    "fundamental.analysis.forces.with_columns:columns": lambda: np.zeros((_stance().n_c, 1)),
+    "fundamental.analysis.synergies.adaptive_maps:R": lambda: np.ones((1, 4)),
+    "fundamental.analysis.synergies.adaptive_maps:E": lambda: np.eye(4),
+    "fundamental.analysis.synergies.equivalence:J": lambda: _precision().jacobian(),
+    **{f"fundamental.analysis.synergies.equivalence:{f}": (lambda: np.eye(4)[:, :2]) for f in ("S", "S_a")},
+    **{f"fundamental.analysis.synergies.equivalence:{f}": (lambda: 0.1 * np.eye(4)) for f in ("C_s", "C_a")},
+    "fundamental.analysis.synergies.same_controllable_subspaces:num_a": _numeric,
+    "fundamental.analysis.synergies.same_controllable_subspaces:num_b": _numeric,
+    "fundamental.analysis.taxonomy.forbidden:pattern": lambda: {"w_e": False, "u": True},
+    "fundamental.analysis.taxonomy.forbidden:rows": lambda: [{"w_e": True, "u": False}],
+    "fundamental.analysis.taxonomy.key:pattern": lambda: {"w_e": False, "u": True},
+    "fundamental.analysis.taxonomy.unique_patterns:patterns": lambda: [{"w_e": False, "u": True}],
+    "fundamental.analysis.taxonomy.unique_patterns:names": lambda: ["w_e", "u"],
+    "fundamental.analysis.verification.errors:a": _numeric,
+    "fundamental.analysis.verification.errors:ref": _numeric,
+    "fundamental.printing.latex:p": lambda: _cf().named_poly("grasp_compliance"),
+    # the hands being closed: two planar fingers about a circle between them
+    **{f"fundamental.{f}:hand": _two_fingers for f in ("robots.closing.close", "robots.closing.closing_arguments",
+                                                       "robots.closing.grasp_arguments",
+                                                       "studies.grasp_planner.plan_grasps")},
+    "fundamental.robots.mapping.map_synergies:human": lambda: _paradigmatic().hand,
+    "fundamental.robots.mapping.map_synergies:robot": lambda: _paradigmatic().hand,
+    "fundamental.robots.mapping.map_synergies:S_human": lambda: _paradigmatic().synergies,
+    # the figures: the results they draw, small
+    "fundamental.figures.grasp_figure_3d:analysis": lambda: _analysis(spatial=True),
+    "fundamental.figures.hand_figure:grasp": _spatial,
+    "fundamental.figures.labyrinth:tax": lambda: __import__("fundamental.analysis.taxonomy", fromlist=["x"]).Taxonomy(
+        {"object": ["w_e", "u"]}, {"object": [{"w_e": False, "u": True}]}),
+    "fundamental.figures.ellipsoids:ellipsoids_by_design": lambda: {"precision": __import__(
+        "fundamental.analysis.manipulability", fromlist=["x"]).ellipsoids(_precision().system(), _precision().parameters())},
+    "fundamental.figures.push:rows": lambda: [__import__("fundamental.studies.locomanipulation", fromlist=["x"]).Push(
+        0.5, "rigid", "exact", 100.0, "slipping", None)],
+    "fundamental.figures.push:cones": lambda: ("exact",),
+    "fundamental.figures.controllability:rows": lambda: [__import__(
+        "fundamental.studies.locomanipulation", fromlist=["x"]).Controllability("feet", 24, 18, 6, 8, 6, 9, 9)],
+    "fundamental.figures.slope:mus": lambda: np.array([0.3, 0.5]),
+    "fundamental.figures.slope:curves": lambda: {("exact", True): [10.0, 20.0]},
+    "fundamental.figures.slope:table": lambda: np.array([[10.0, 12.0], [12.0, 20.0]]),
+    "fundamental.figures.sweep:table": lambda: __import__("pandas").DataFrame(
+        {"status": ["ok", "ok"], "dim_internal": [1.0, 2.0]}),
+    "fundamental.figures.sweep:metric": lambda: "dim_internal",
+    "fundamental.figures.manifold_path:path": lambda: _records()["path"],
+    "fundamental.figures.manifold_path:friction": lambda: 0.5,
+    "fundamental.figures.manifold_plan:planned": lambda: _records()["planned"],
+    "fundamental.figures.manifold_regulation:run": lambda: _records()["run"],
+    "fundamental.figures.save:fig": _figure,
 }
 #: parameters whose fixture is fed but not attacked: the name of a check, the message's label
 NOT_ATTACKED = {"name", "what"}
@@ -187,6 +326,7 @@ NOT_ATTACKED = {"name", "what"}
 ONLY_ATTACKED = {"fundamental.checks": {"value", "path"}, "fundamental.files": {"path"}}
 #: keyword arguments a callable needs beyond its required ones to reach its checks
 EXTRA = {
+    "fundamental.UrdfHand": lambda: {"robot": "allegro_right_hand"},
     "codegen.generate": lambda: {"sizes": __import__("fundamental.analysis.verification", fromlist=["x"]).default_sizes(
         _cf().system), "out_dir": "gen"},
 }
@@ -199,10 +339,17 @@ ADMITTED = {
     ("fundamental.sweeps.linspace", "stop", 1e308): "a finite end; the range's width is checked",
     ("fundamental.checks.seed", "value", 10**12): "a seed goes up to 2^63 - 1, numpy's range",
     ("fundamental.analysis.manipulability.ellipsoid_of", "a", "shape"): "any matrix has one (a zero one's is empty)",
+    ("fundamental.checks.real_array", "value", 3.5): "a number is an array of no dimensions unless told a shape",
+    ("fundamental.figures.manifold_path", "friction", None): "None: the path is drawn without friction margins",
+    **{(f"fundamental.models.{c}", n, 123): "a size is a symbol's name or a positive integer"
+       for c, n in (("Chains", "n_q"), ("Chains", "n_s"), ("Chains", "n_p"), ("Contacts", "n_c"))},
 }
 
 #: callables not attacked, with the reason
 EXEMPT = {
+    "fundamental.analysis.forces.ForceSet": "a result record rigid_set() / compliant_set() / with_columns() build; "
+                                           "optimize() checks the one it is given",
+    "fundamental.analysis.forces.Constraints": "a result record constraints() builds",
     "fundamental.manifold.Equilibrium": "a result record the solvers build",
     "fundamental.manifold.Path": "a result record the continuation builds",
     "fundamental.manifold.Event": "a result record the continuation builds",
@@ -277,6 +424,8 @@ def _kind(value) -> str | None:
         return "array"
     if type(value).__module__.split(".")[0] in ("fundamental", "codegen"):
         return "object"
+    if isinstance(value, (list, tuple, dict)):
+        return "container"
     return None
 
 
@@ -348,49 +497,7 @@ def test_every_public_callable_is_covered():
 
 #: callables whose required arguments have no fixture yet (what they lack): kept equal to what
 #: the coverage test finds, so that a new one is seen and one made coverable leaves the list
-UNCOVERED = {
-    'fundamental.BlockSystem': ['variables', 'equations', 'parameters', 'blocks', 'default_inputs'],
-    'fundamental.Chain': ['joints'],
-    'fundamental.Grasp': ['contacts'],
-    'fundamental.GraspContact': ['chain'],
-    'fundamental.HumanoidContact': ['frame'],
-    'fundamental.Parameter': ['rows', 'cols'],
-    'fundamental.Stance': ['robot', 'contacts'],
-    'fundamental.analysis.coincidence.coincide': ['grasp_cf', 'humanoid_cf'],
-    'fundamental.analysis.forces.Constraints': ['h'],
-    'fundamental.analysis.forces.ForceSet': ['C', 'd'],
-    'fundamental.analysis.forces.constraints': ['n_f'],
-    'fundamental.analysis.forces.with_columns': ['columns'],
-    'fundamental.analysis.synergies.adaptive_maps': ['R', 'E'],
-    'fundamental.analysis.synergies.equivalence': ['S', 'C_s', 'S_a', 'C_a'],
-    'fundamental.analysis.synergies.same_controllable_subspaces': ['num_a', 'num_b'],
-    'fundamental.analysis.taxonomy.forbidden': ['pattern', 'rows'],
-    'fundamental.analysis.taxonomy.key': ['pattern'],
-    'fundamental.analysis.taxonomy.unique_patterns': ['patterns', 'names'],
-    'fundamental.analysis.verification.errors': ['ref'],
-    'fundamental.figures.controllability': ['rows'],
-    'fundamental.figures.ellipsoids': ['ellipsoids_by_design', 'planar'],
-    'fundamental.figures.grasp_figure': ['analysis'],
-    'fundamental.figures.grasp_figure_3d': ['analysis'],
-    'fundamental.figures.labyrinth': ['tax'],
-    'fundamental.figures.manifold_path': ['friction', 'out'],
-    'fundamental.figures.manifold_plan': ['planned', 'out'],
-    'fundamental.figures.manifold_regulation': ['run', 'out'],
-    'fundamental.figures.push': ['rows', 'cones'],
-    'fundamental.figures.save': ['fig'],
-    'fundamental.figures.slope': ['mus', 'curves', 'table'],
-    'fundamental.figures.sweep': ['table', 'metric'],
-    'fundamental.models.Chains': ['root'],
-    'fundamental.models.Contacts': ['side', 'body'],
-    'fundamental.models.wholebody': ['bodies', 'contacts'],
-    'fundamental.printing.latex': ['p'],
-    'fundamental.robots.closing.Finger': ['joints'],
-    'fundamental.robots.closing.closing_arguments': ['obj', 'direction'],
-    'fundamental.robots.closing.grasp_arguments': ['planar'],
-    'fundamental.robots.hand_motion.block_joints': ['joints'],
-    'fundamental.robots.mapping.map_synergies': ['human', 'S_human', 'robot'],
-    'fundamental.studies.grasp_planner.plan_grasps': ['obj', 'direction'],
-}
+UNCOVERED: dict = {}
 
 
 def test_known_gaps_name_real_cases():
