@@ -32,6 +32,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sl
 
+from .. import checks
+
 RANK_RTOL = 1e-9
 SYMMETRY_RTOL = 1e-10
 STRUCTURE_RTOL = 1e-12
@@ -52,20 +54,35 @@ def singular_rank(s: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = 
     return int(np.sum(s > rtol * max(ref, TINY)))
 
 
+def _matrix(a, rtol, scale) -> tuple:
+    """The arguments of a rank decision, checked by the vocabulary: ``a`` a finite real 2-D array
+    (booleans, text, complex numbers, NaN and other shapes refused, not cast), ``rtol`` a positive
+    number, ``scale`` None or a finite number >= 0."""
+    a = checks.real_array(a, "a", ndim=2)
+    rtol = checks.positive(rtol, "rtol")
+    if scale is not None:
+        scale = checks.real_scalar(scale, "scale", low=0.0)
+    return a, rtol, scale
+
+
 def numeric_rank(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None) -> int:
     """The numerical rank of ``a``: singular values above ``rtol`` times ``scale``.
 
     Args:
-        a: a 2-D array (an empty one has rank 0).
-        rtol: the relative threshold.
-        scale: the reference the threshold is relative to; ``None`` means the largest singular
-            value of ``a`` itself.
+        a: a finite real 2-D array (an empty one has rank 0).
+        rtol: the relative threshold, a positive number.
+        scale: the reference the threshold is relative to, a finite number >= 0; ``None`` means
+            the largest singular value of ``a`` itself.
+
+    Raises:
+        ParameterError: ``a`` not a finite real 2-D array, ``rtol`` not positive, a bad ``scale``
+            (each named, with the shape or the value).
 
     Example:
         >>> numeric_rank(np.diag([1.0, 1e-12]))
         1
     """
-    a = np.asarray(a, dtype=float)
+    a, rtol, scale = _matrix(a, rtol, scale)
     if a.size == 0:
         return 0
     return singular_rank(np.linalg.svd(a, compute_uv=False), rtol, scale)
@@ -73,14 +90,16 @@ def numeric_rank(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = N
 
 def split(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None):
     """(rank, U, s, V^T) of one full SVD of ``a``: the columns of U and rows of V^T before
-    ``rank`` span the range and the row space, those after it the left and right null spaces."""
-    u, s, vt = np.linalg.svd(np.asarray(a, dtype=float))
+    ``rank`` span the range and the row space, those after it the left and right null spaces
+    (arguments as ``numeric_rank``'s)."""
+    a, rtol, scale = _matrix(a, rtol, scale)
+    u, s, vt = np.linalg.svd(a)
     return singular_rank(s, rtol, scale), u, s, vt
 
 
 def range_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None) -> np.ndarray:
-    """An orthonormal basis (columns) of the range of ``a``."""
-    a = np.asarray(a, dtype=float)
+    """An orthonormal basis (columns) of the range of ``a`` (arguments as ``numeric_rank``'s)."""
+    a, rtol, scale = _matrix(a, rtol, scale)
     if a.size == 0:
         return np.zeros((a.shape[0], 0))
     u, s, _ = np.linalg.svd(a, full_matrices=False)
@@ -89,8 +108,8 @@ def range_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = No
 
 def null_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None) -> np.ndarray:
     """An orthonormal basis (columns) of the null space of ``a``; a matrix with no rows
-    constrains nothing, so its null space is everything."""
-    a = np.asarray(a, dtype=float)
+    constrains nothing, so its null space is everything (arguments as ``numeric_rank``'s)."""
+    a, rtol, scale = _matrix(a, rtol, scale)
     if a.shape[0] == 0:
         return np.eye(a.shape[1])
     r, _, _, vt = split(a, rtol, scale)
@@ -99,8 +118,8 @@ def null_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = Non
 
 def row_space_basis(a: np.ndarray, rtol: float = RANK_RTOL, scale: float | None = None) -> np.ndarray:
     """An orthonormal basis (columns) of the row space of ``a``: the directions along which
-    ``a`` does not vanish."""
-    a = np.asarray(a, dtype=float)
+    ``a`` does not vanish (arguments as ``numeric_rank``'s)."""
+    a, rtol, scale = _matrix(a, rtol, scale)
     if a.size == 0:
         return np.zeros((a.shape[1], 0))
     r, _, _, vt = split(a, rtol, scale)
