@@ -19,14 +19,15 @@ velocities that rigid contacts would impose (the definitions SynGrasp's quality 
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import checks
 from ..checks import arguments
-from ..core.tolerance import numeric_rank
-from ..errors import FundamentalError, ParameterError
+from ..core.tolerance import ACCURACY_RTOL, numeric_rank
+from ..errors import AccuracyWarning, FundamentalError, ParameterError
 from .manipulability import Ellipsoid, ellipsoid_of
 
 INDICES = ("min_singular_value_G", "isotropy", "manipulability_volume", "singularity_distance", "uniformity",
@@ -143,18 +144,21 @@ def force_ellipsoids(grasp) -> dict:
 class WrenchSpace:
     """The grasp wrench space: its primitive wrenches, the hull, ``epsilon`` (the largest ball about
     the origin inside it; 0 when the origin is not inside: no force closure), its ``volume``, the
-    norm bounding the contact forces and the torque scale moments were divided by."""
+    norm bounding the contact forces, the torque scale moments were divided by, the hull's facets
+    and ``error``, the estimated error of epsilon (see ``wrench_space``)."""
     points: np.ndarray
     epsilon: float
     volume: float
     norm: str
     torque_scale: float
     facets: int
+    error: float = 0.0
 
     @property
     def force_closure(self) -> bool:
-        """Whether the origin is strictly inside: every wrench can be resisted."""
-        return self.epsilon > 0
+        """Whether the origin is strictly inside, by more than the estimated error: every wrench can
+        be resisted."""
+        return self.epsilon > self.error
 
 
 #: the largest friction coefficient accepted: real contacts have mu below a few, and beyond this
@@ -221,12 +225,22 @@ def wrench_space(grasp, mu: float, k: int = 8, norm: str = "L1", torque_scale: f
     origin). ``norm`` L1: the convex hull of the primitive wrenches (total normal force at most
     1); Linf: their Minkowski sum (each normal force at most 1). Qhull (SciPy) builds the hull.
 
-    epsilon is 0 in two cases only: the wrenches are flat (their span, or their affine hull, has
-    fewer dimensions than the wrench space: an SVD with the tolerance policy's rank decides), or
-    the origin is not inside the hull. A hull Qhull fails to build is retried with joggled
-    points ('QJ'); epsilon is then taken from the original points, as the least support value
-    max_i n . w_i over the hull's facet normals n (exact for an exact hull, an upper bound
-    within the joggle otherwise).
+    A convex hull's facets do not change under an affine map, so the hull is built in the
+    wrenches' principal coordinates (``_principal``: centred, turned onto the singular vectors
+    and divided by the singular values), where a thin set (a small mu: the wrenches spread
+    about mu across and 1 along) is as round as a thick one; the facet planes are mapped back to
+    the wrenches' own metric for the distances. epsilon is the least support value
+    max_i n . w_i over the facet normals n (exact for an exact hull, an upper bound within the
+    joggle otherwise), the volume the principal hull's times the product of the singular values.
+
+    epsilon is 0 in two cases only: the wrenches are flat to working precision (fewer than
+    n_w + 1 of them, or a singular value of the centred wrenches at most ``FLAT_RTOL`` times the
+    largest: a spread at round-off level), or the origin is not inside the hull. ``error``
+    estimates epsilon's error: one rounding of the largest wrench (a perturbation of every wrench
+    by at most that much moves the hull's boundary by at most as much). When it exceeds
+    ``ACCURACY_RTOL`` times the origin's distance from the boundary (a spread too thin for six
+    digits), an ``AccuracyWarning`` says so; ``force_closure`` holds only for an epsilon above
+    ``error``. A hull Qhull fails to build is retried with joggled points ('QJ').
 
     Raises:
         ParameterError: a bad ``mu``, ``k``, ``norm`` or ``torque_scale`` (``cone_edges``;
@@ -247,22 +261,43 @@ def wrench_space(grasp, mu: float, k: int = 8, norm: str = "L1", torque_scale: f
                                  f"use fewer facets or the L1 norm")
     points = np.vstack(W) if norm == "L1" else _minkowski(W)
     points = np.unique(points, axis=0)  # a repeated point adds nothing and can trip Qhull
-    if _flat(points):
-        return WrenchSpace(points, 0.0, 0.0, norm, scale, 0)
-    hull = _hull(points)
-    # the support value of the points along each facet normal: the facet's distance from the origin
-    support = (points @ hull.equations[:, :-1].T).max(axis=0)
-    epsilon = float(max(0.0, support.min()))
-    return WrenchSpace(points, epsilon, float(hull.volume), norm, scale, len(hull.equations))
-
-
-def _flat(points) -> bool:
-    """Whether the wrenches span less than the whole space (no force closure, epsilon and volume
-    0): as vectors from the origin, or their affine hull (points on a plane off the origin)."""
     d = points.shape[1]
-    if points.shape[0] <= d:
-        return True
-    return numeric_rank(points) < d or numeric_rank(points - points.mean(axis=0)) < d
+    error = float(np.finfo(float).eps * np.linalg.norm(points, axis=1).max(initial=0.0))
+    centre, s, vt = _principal(points)
+    if points.shape[0] <= d or _flat_rank(s) < d:
+        return WrenchSpace(points, 0.0, 0.0, norm, scale, 0, error)
+    hull = _hull((points - centre) @ vt.T / s)
+    # a facet a . y + b = 0 in principal coordinates y = S^-1 V^T (w - c) has the normal V S^-1 a in w
+    normals = (hull.equations[:, :-1] / s) @ vt
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    # the support value of the points along each facet normal: the facet's distance from the origin
+    support = (points @ normals.T).max(axis=0)
+    margin = float(support.min())
+    if error > ACCURACY_RTOL * abs(margin):
+        warnings.warn(f"{grasp.name}: the wrench space is too thin for epsilon to six digits (mu = {mu:g}: the origin "
+                      f"is {margin:.3g} from its boundary, the wrenches' round-off {error:.1e})", AccuracyWarning,
+                      stacklevel=3)
+    volume = float(hull.volume * np.prod(s))
+    return WrenchSpace(points, max(0.0, margin), volume, norm, scale, len(hull.equations), error)
+
+
+#: a set of wrenches whose centred singular values fall to this fraction of the largest is flat:
+#: a spread of a few hundred roundings of the largest wrench is round-off, not a dimension
+FLAT_RTOL = 256 * np.finfo(float).eps
+
+
+def _principal(points) -> tuple:
+    """(centre c, singular values s, V^T) of the centred points: w = c + y diag(s) V^T, with y
+    the principal coordinates, in which the point set spreads alike along every axis."""
+    centre = points.mean(axis=0)
+    _, s, vt = np.linalg.svd(points - centre, full_matrices=False)
+    return centre, s, vt
+
+
+def _flat_rank(s) -> int:
+    """How many of the centred singular values ``s`` (descending) are above round-off: the
+    dimension of the points' affine hull to working precision (``FLAT_RTOL``)."""
+    return int(np.sum(s > FLAT_RTOL * s[0])) if s.size and s[0] > 0 else 0
 
 
 def _hull(points):
@@ -283,11 +318,22 @@ def _minkowski(sets: list) -> np.ndarray:
     out = np.zeros((1, sets[0].shape[1]))
     for s in sets:
         out = (out[:, None, :] + s[None, :, :]).reshape(-1, s.shape[1])
-        if out.shape[0] > 20000:  # keep the hull of the sum so far: the sum's vertices are among its sums
-            from scipy.spatial import ConvexHull
-
-            out = out[ConvexHull(out).vertices]
+        if out.shape[0] > 20000:  # keep the hull's vertices: the sum's vertices are among their sums
+            out = out[_vertices(out)]
     return out
+
+
+def _vertices(points) -> np.ndarray:
+    """The indices of the vertices of the points' convex hull, found in the principal coordinates
+    of their affine hull (a flat or thin set too: vertices do not change under an affine map)."""
+    centre, s, vt = _principal(points)
+    r = _flat_rank(s)
+    if r == 0:
+        return np.arange(min(1, points.shape[0]))
+    y = (points - centre) @ vt[:r].T / s[:r]
+    if r == 1:
+        return np.unique([int(np.argmin(y[:, 0])), int(np.argmax(y[:, 0]))])
+    return _hull(y).vertices
 
 
 @arguments()

@@ -248,3 +248,42 @@ def test_booleans_complex_numbers_and_text_are_refused_by_name(call, name):
     with pytest.raises(ParameterError) as e:
         call(F.examples.load("precision-grasp"))
     assert str(e.value).startswith(name)
+
+
+def test_a_thin_wrench_space_is_not_flat_epsilon_is_linear_in_mu():
+    """The antipodal precision grasp's primitive wrenches are (+-1, +-mu, -+mu) and (-1, +-mu, +-mu),
+    a tetrahedron whose faces lie at mu / sqrt(mu^2 + 2) from the origin (the face through
+    (-1, -mu, -mu), (-1, mu, mu), (1, -mu, mu) has normal (mu, 1, -1)), of volume 8 mu^2 / 3: for a
+    small mu the set spreads 1 along and mu across, thin but not flat. (Before, a rank test
+    relative to 1e-9 called it flat for mu <= 1e-9 and returned epsilon 0.)"""
+    import warnings
+
+    g = F.examples.load("precision-grasp")
+    for mu in np.logspace(-12, -2, 11):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            ws = Q.wrench_space(g, mu)
+        exact = mu / np.sqrt(mu * mu + 2)
+        assert ws.force_closure and abs(ws.epsilon - exact) <= 1e-9 * exact, mu
+        assert abs(ws.volume - 8 * mu * mu / 3) <= 1e-9 * 8 * mu * mu / 3
+        # a warning exactly where one rounding of the largest wrench exceeds 1e-6 of epsilon
+        thin = np.finfo(float).eps * np.sqrt(1 + 2 * mu * mu) > 1e-6 * exact
+        assert any(issubclass(w.category, F.errors.AccuracyWarning) for w in caught) == thin, mu
+    assert not Q.wrench_space(g, 1e-14).force_closure  # a spread of 45 roundings: flat to working precision
+
+
+@pytest.mark.parametrize("a, kw, name", [
+    (np.array([[np.nan, 1.0]]), {}, "a"), (np.ones(3), {}, "a"), (np.ones((2, 2), bool), {}, "a"),
+    ([[True, False]], {}, "a"), ("ab", {}, "a"), (np.eye(2) + 1j, {}, "a"), ([["1", "0"]], {}, "a"),
+    (np.eye(2), {"rtol": -1}, "rtol"), (np.eye(2), {"rtol": 0.0}, "rtol"), (np.eye(2), {"rtol": True}, "rtol"),
+    (np.eye(2), {"scale": float("nan")}, "scale"),
+])
+def test_numeric_rank_checks_its_matrix_and_tolerance(a, kw, name):
+    """numeric_rank (re-exported by the grasp planner) refuses by name what is not a finite real
+    matrix or a positive tolerance: nothing is cast (a complex matrix would lose its imaginary part)."""
+    from fundamental.studies.grasp_planner import numeric_rank
+
+    with pytest.raises(ParameterError) as e:
+        numeric_rank(a, **kw)
+    assert str(e.value).startswith(name)
+    assert Q.numeric_rank(np.diag([2.0, 1e-12])) == 1 and Q.numeric_rank(np.diag([2.0, 1e-12]), rtol=1e-13) == 2

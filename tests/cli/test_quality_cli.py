@@ -24,3 +24,11 @@ def test_bad_quality_input(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_thin_wrench_space_prints_its_epsilon_not_zero(capsys):
+    """mu = 1e-9: the antipodal grasp's epsilon is mu / sqrt(mu^2 + 2) (docs/theory/quality.md's
+    tetrahedron), not the 0 a rank test relative to 1e-9 gave."""
+    assert main(["quality", "precision-grasp", "--mu", "1e-9", "--index", "epsilon"]) == 0
+    value = float(capsys.readouterr().out.split()[-1])
+    assert abs(value - 1e-9 / (1e-18 + 2) ** 0.5) < 1e-5 * 1e-9  # printed to six digits
