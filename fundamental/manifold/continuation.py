@@ -14,7 +14,9 @@ after an easy correction and halves after a hard or failed one. Events on the wa
 
 An event is located by linear interpolation of its indicator between the two equilibria it
 falls between, and reported with the equilibrium there; the path goes on through pull and
-slip events (the springs model holds; the contact would not) and stops at a singular one.
+slip events (the springs model holds; the contact would not) and stops at a singular one. A
+contact already outside at the start (pulling, or outside its cone) is an event at t = 0 with
+``at_start`` set and the indicator's (negative) value there: the path starts violating it.
 """
 
 from __future__ import annotations
@@ -37,17 +39,20 @@ CORRECTOR_ITERATIONS = 8
 @dataclass
 class Event:
     """Something that happens on a path: ``kind`` (singular, pull, slip), where (the path
-    parameter t), which contact (None for singular), the indicator's value there."""
+    parameter t), which contact (None for singular), the indicator's value there; ``at_start``:
+    the contact is already outside its bound at the start (t = 0), not crossing it on the way."""
     kind: str
     t: float
     contact: int | None
     value: float
     equilibrium: Equilibrium = field(repr=False, default=None)
+    at_start: bool = False
 
     def describe(self) -> str:
         """One line for the terminal."""
         where = f"contact {self.contact}" if self.contact is not None else "the FGM"
-        return f"{self.kind} at t = {self.t:.4f} ({where}: {self.value:.3g})"
+        already = "; already at the start" if self.at_start else ""
+        return f"{self.kind} at t = {self.t:.4f} ({where}: {self.value:.3g}{already})"
 
 
 @dataclass
@@ -99,7 +104,9 @@ def trace(eqs: EquilibriumEquations, target: dict, start: Equilibrium | None = N
           min_step: float = 1e-4, max_step: float = 0.25, friction: float | None = None,
           tol: float | None = None) -> Path:
     """Follow the equilibria from ``start`` (default: the reference) as the inputs move linearly
-    to ``target`` (variations from the reference, completed with the start's).
+    to ``target`` (variations from the reference, completed with the start's). A contact that
+    pulls, or (with ``friction``) leaves its cone, already at the start is reported as an event
+    at t = 0 (``Event.at_start``); others as they cross (the module's docstring).
 
     Raises:
         ParameterError: bad inputs, a start that is not an equilibrium, bad step sizes.
@@ -122,6 +129,9 @@ def trace(eqs: EquilibriumEquations, target: dict, start: Equilibrium | None = N
     eq, t, h = eqs.evaluated(start), 0.0, step
     path = Path([0.0], [eq], [], "complete")
     ind = _indicators(eqs, eq, v, friction)
+    for kind in ("pull", "slip"):  # a bound the start already violates: no crossing would report it
+        path.events += [Event(kind, 0.0, i, float(value), eq, at_start=True)
+                        for i, value in enumerate(ind[kind]) if value < 0]
     while t < 1 - 1e-12:
         if len(path.t) + path.steps_rejected > MAX_STEPS:  # a bound on the work, whatever the steps
             path.status = f"stopped at t = {t:.4f}: more than {MAX_STEPS} steps"

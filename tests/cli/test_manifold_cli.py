@@ -28,6 +28,14 @@ def test_path_regulation_and_plan_write_their_figures(tmp_path, capsys):
     assert "OMPL: Exact solution" in text
 
 
+def test_a_path_that_starts_outside_the_cones_says_so(capsys):
+    """With cones of 0.5 the precision grasp's reference forces (45 degrees) slip from the start."""
+    assert main(["manifold", "precision-grasp", "path", "--friction", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "slip at t = 0.0000 (contact 0: -0.5; already at the start)" in out
+    assert "slip at t = 0.0000 (contact 1: -0.5; already at the start)" in out
+
+
 @pytest.mark.parametrize("argv, message", [
     (["manifold", "precision-grasp", "path", "--friction", "-1"], "argument --friction: expected a number in (0, 10], got -1"),
     (["manifold", "precision-grasp", "equilibrium", "--set", "sigma_r=0.1"], "unknown input 'sigma_r'"),

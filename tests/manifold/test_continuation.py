@@ -40,6 +40,21 @@ def test_pull_and_slip_events_sit_where_the_forces_cross(eqs):
         assert abs(e.value) < 1e-8
 
 
+def test_a_start_outside_the_cones_is_a_slip_event_at_t_0(eqs):
+    """The reference forces lean 45 degrees (|f| = sqrt(2) per contact, f_n = |f_t| = 1:
+    tests/manifold/test_planning.py), so with mu = 0.5 each margin mu f_n - |f_t| is -0.5 from
+    the start: a slip event at t = 0 per contact, not a path without events."""
+    f = eqs.reference().forces.reshape(2, 2)
+    lean = np.linalg.norm(f, axis=1) / np.sqrt(2)  # f_n = |f_t| = |f| / sqrt(2)
+    out = trace(eqs, {"q_r": [0.2, 0.1, -0.2, -0.1]}, friction=0.5)
+    start = [e for e in out.events if e.at_start]
+    assert [(e.kind, e.contact, e.t) for e in start] == [("slip", 0, 0.0), ("slip", 1, 0.0)]
+    assert np.allclose([e.value for e in start], (0.5 - 1) * lean, atol=1e-12)
+    assert "already at the start" in start[0].describe()
+    inside = trace(eqs, {"q_r": [0.2, 0.1, -0.2, -0.1]}, friction=1.2)  # a cone of 1.2 holds the start
+    assert not any(e.at_start for e in inside.events)
+
+
 def test_a_fold_ahead_is_reported_as_singular(eqs):
     out = trace(eqs, {"q_r": [0.0, 0.0, 1.5, -1.5]})
     assert not out.complete and "fold ahead" in out.status
