@@ -176,7 +176,9 @@ def resolve_outputs(cf, outputs) -> list:
     if outputs == "all":
         return [(o, i) for o in cf.outputs for i in cf.inputs]
     if isinstance(outputs, str):
-        outputs = [o for o in outputs.split(",") if o]
+        outputs = [o.strip() for o in outputs.split(",")]
+        if not all(outputs):  # an empty item is refused, never dropped
+            raise ParameterError(f"outputs {','.join(outputs)!r}: an empty item; separate the 'out:inp' pairs by one ','")
     if isinstance(outputs, (str, bytes)) or not hasattr(outputs, "__iter__"):
         raise ParameterError(f"outputs: 'named', 'all', or a list of 'out:inp' pairs, got {outputs!r}")
     outputs = list(outputs)

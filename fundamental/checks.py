@@ -187,6 +187,35 @@ def placement(value, name: str) -> np.ndarray:
     return rigid_transform(g, name)
 
 
+#: an integer in text: ASCII digits with an optional sign ('²'.isdigit() is True, and int()
+#: reads '٣' and '1_0': none of them is a number a user types)
+INTEGER_TEXT = re.compile(r"[+-]?[0-9]+")
+
+
+def number_text(value, name: str, kind=float):
+    """The int or float (``kind``) that text spells (the command line's and a sweep's numbers):
+    an int only from ASCII digits with an optional sign (``INTEGER_TEXT``), a float only from
+    ASCII text without '_' (Python's float() also reads other scripts' digits and digit groups).
+    Surrounding blanks are allowed; the value's range is the caller's to check.
+
+    Raises:
+        ParameterError: naming ``name``: not text, or text that is not such a number.
+    """
+    if not isinstance(value, str):
+        raise ParameterError(f"{name}: expected text, got {type(value).__name__} {_shown(value)}")
+    t = value.strip()
+    if kind is int:
+        if INTEGER_TEXT.fullmatch(t):
+            return int(t)
+        raise ParameterError(f"{name}: expected an integer (ASCII digits), got {_shown(value)}")
+    if t.isascii() and "_" not in t:
+        try:
+            return float(t)
+        except ValueError:
+            pass
+    raise ParameterError(f"{name}: expected a number, got {_shown(value)}")
+
+
 def seed(value, name: str = "seed") -> int:
     """A random generator's seed: an integer from 0 to 2^63 - 1 (a bool or a float is refused)."""
     return count(value, name, least=0, most=MAX_SEED)

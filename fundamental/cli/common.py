@@ -23,13 +23,22 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {message}\n")
 
 
+def number(kind, text: str):
+    """The int or float (``kind``) a flag's item spells (``checks.number_text``: ASCII digits
+    only), or ValueError."""
+    try:
+        return checks.number_text(text, "value", kind)
+    except ParameterError:
+        raise ValueError(text) from None
+
+
 def typed(kind, check, what: str):
-    """An argparse type: ``kind`` of the text (int or float), then ``check(value, name)`` from the
-    vocabulary of checks; a refusal is one line, argparse names the flag."""
+    """An argparse type: ``kind`` of the text (int or float, ``number``), then ``check(value,
+    name)`` from the vocabulary of checks; a refusal is one line, argparse names the flag."""
     def parse(text: str):
         text = checks_text(text)
         try:
-            value = kind(text)
+            value = number(kind, text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
         try:
@@ -98,7 +107,7 @@ def scheduler(text: str) -> str:
     if text in ("local", "serial"):
         return text
     host, sep, port = text.removeprefix("tcp://").rpartition(":")
-    if not sep or not re.fullmatch(r"[A-Za-z0-9_.\-]+|\[[0-9A-Fa-f:]+\]", host) or not port.isdigit() \
+    if not sep or not re.fullmatch(r"[A-Za-z0-9_.\-]+|\[[0-9A-Fa-f:]+\]", host) or not re.fullmatch(r"[0-9]+", port) \
             or not 1 <= int(port) <= 65535:
         raise argparse.ArgumentTypeError(f"expected local, serial or a scheduler address tcp://HOST:PORT, got {text!r}")
     return text
@@ -235,27 +244,34 @@ def run_compare(cf, n, seed, sizes, tol, backend="python") -> int:
     return 0 if report.ok else 1
 
 
+def items(text: str, flag: str, sep: str = ",") -> list:
+    """``text`` split at ``sep``, each item stripped; an empty item (two separators in a row, or
+    one at an end) is refused, never dropped."""
+    parts = [t.strip() for t in text.split(sep)]
+    if not all(parts):
+        raise ParameterError(f"{flag} {text!r}: an empty item; separate the items by one {sep!r}")
+    return parts
+
+
 def parse_sizes(text: str) -> dict:
-    """'n_c=9,n_q=8' -> {'n_c': 9, 'n_q': 8} (for the command line)."""
+    """'n_c=9,n_q=8' -> {'n_c': 9, 'n_q': 8} (for the command line): each size ASCII digits."""
     out = {}
-    for item in filter(None, (t.strip() for t in text.split(","))):
+    for item in items(text, "--sizes"):
         key, sep, value = item.partition("=")
-        if not sep or not value.strip().isdigit() or not key.strip():
+        if not sep or not checks.INTEGER_TEXT.fullmatch(value.strip()) or not key.strip():
             raise ParameterError(f"--sizes: expected name=positive-integer items, got {item!r}")
         if key.strip() in out:
             raise ParameterError(f"--sizes: {key.strip()} is given twice")
         out[key.strip()] = checks.count(int(value), f"--sizes {key.strip()}", 1, MAX_SIZE)
-    if not out:
-        raise ParameterError(f"--sizes: no sizes in {text!r}")
     return out
 
 
 def parse_structure(text: str) -> dict:
-    """'K_c=diagonal,K_q=diagonal' -> {'K_c': 'diagonal', 'K_q': 'diagonal'}."""
+    """'K_c=diagonal,K_q=diagonal' -> {'K_c': 'diagonal', 'K_q': 'diagonal'} (none for no text)."""
     out = {}
-    for item in filter(None, (t.strip() for t in (text or "").split(","))):
+    for item in items(text, "--structure") if text else []:
         key, sep, value = item.partition("=")
-        if not sep:
+        if not sep or not key.strip() or not value.strip():
             raise FundamentalError(f"--structure: expected name=kind items, got {item!r}")
         if key.strip() in out:
             raise FundamentalError(f"--structure: {key.strip()} is given twice")
@@ -275,19 +291,30 @@ def known_name(name: str, known, what: str) -> str:
 
 
 def floats(text: str, what: str) -> tuple:
-    """'1,2.5' -> (1.0, 2.5), each a finite number (``checks.real_scalar``), at least one."""
+    """'1,2.5' -> (1.0, 2.5), each a finite number (``checks.real_scalar``), at least one; an
+    empty item is refused (``items``)."""
+    parts = items(text, what)
     try:
-        values = tuple(float(v) for v in text.split(",") if v.strip())
+        values = tuple(number(float, v) for v in parts)
     except ValueError:
         raise FundamentalError(f"{what}: expected comma-separated numbers, got {text!r}") from None
-    if not values:
-        raise FundamentalError(f"{what}: no values in {text!r}")
     return tuple(checks.real_scalar(v, what) for v in values)
 
 
-def groups(text: str, flag: str, width: int) -> list:
-    """'0,0;2,2' -> [(0, 0), (2, 2)] (indices) or rows of floats, each ``width`` long."""
-    rows = [floats(part, flag) for part in text.split(";") if part.strip()]
-    if not rows or any(len(r) != width for r in rows):
+def integers(text: str, what: str) -> tuple:
+    """'0,2' -> (0, 2): comma-separated integers of ASCII digits (0.7 is refused, not truncated)."""
+    parts = items(text, what)
+    try:
+        values = tuple(number(int, v) for v in parts)
+    except ValueError:
+        raise FundamentalError(f"{what}: expected comma-separated integers, got {text!r}") from None
+    return tuple(checks.count(v, what, -checks.MAX_COUNT, checks.MAX_COUNT) for v in values)
+
+
+def groups(text: str, flag: str, width: int, parse=floats) -> list:
+    """'0,0;2,2' -> [(0.0, 0.0), (2.0, 2.0)]: ;-separated groups, each ``width`` items read by
+    ``parse`` (``floats``, or ``integers`` for indices); an empty group is refused."""
+    rows = [parse(part, flag) for part in items(text, flag, ";")]
+    if any(len(r) != width for r in rows):
         raise FundamentalError(f"{flag} {text!r}: expected ;-separated groups of {width} numbers")
     return rows

@@ -7,7 +7,7 @@ import math
 
 from .. import files
 from ..errors import FundamentalError
-from .common import count_type, floats, groups, out_dir, real_type
+from .common import count_type, floats, groups, integers, out_dir, real_type
 
 MANIFOLD_ONLY = {"equilibrium": ("set",), "path": ("set", "friction"),
                  "regulation": ("friction", "scale", "entries", "eigenvalues", "directions", "values"),
@@ -65,6 +65,8 @@ def _manifold_inputs(eqs, items, default_step: float) -> dict:
         name, sep, value = text.partition("=")
         if not sep:
             raise FundamentalError(f"--set {text!r}: expected NAME=v1,v2,... (inputs {[n for n, _ in eqs.inputs]})")
+        if name.strip() in out:  # a dict would keep the last silently
+            raise FundamentalError(f"--set {name.strip()}: given twice; give each input once")
         out[name.strip()] = floats(value, f"--set {name.strip()}")
     return out
 
@@ -89,7 +91,7 @@ def _regulation_target(args, eqs):
     scale = 0.8 if args.scale is None else args.scale
     if not scale > 0:
         raise FundamentalError(f"--scale: a positive factor on C_g, got {scale}")
-    entries = [tuple(int(v) for v in r) for r in groups(args.entries, "--entries", 2)] if args.entries else [(0, 0)]
+    entries = groups(args.entries, "--entries", 2, integers) if args.entries else [(0, 0)]
     return scale * C0, "matrix", entries, None
 
 

@@ -6,7 +6,7 @@ import argparse
 import textwrap
 
 from ..errors import FundamentalError
-from .common import COUNT, SEED, count_type, names, scheduler
+from .common import COUNT, SEED, count_type, items, names, number, scheduler
 
 
 def _sweep_parameters() -> str:
@@ -43,11 +43,11 @@ def _axis(text: str, flag: str):
         if len(parts) != 3:
             raise FundamentalError(f"--grid {text!r}: expected NAME=START:STOP:NUM or NAME=V1,V2,...")
         try:
-            num = int(parts[2])
+            num = number(int, parts[2])
         except ValueError:
             raise FundamentalError(f"--grid {name}: the number of values {parts[2]!r} is not an integer") from None
         return name, linspace(f"--grid {name}", parts[0], parts[1], num)
-    return name, tuple(v for v in value.split(",") if v.strip())
+    return name, tuple(items(value, f"--grid {name}"))
 
 
 def _axes(items: list, flag: str) -> dict:

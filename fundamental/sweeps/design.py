@@ -46,8 +46,8 @@ def _number(name: str, v) -> float:
     complex number or a non-numeric text is refused."""
     if isinstance(v, str):
         try:
-            x = float(v)
-        except ValueError:
+            x = checks.number_text(v, name)  # ASCII only: float() would read '٣' as 3
+        except ParameterError:
             raise ParameterError(f"{name}: expected a number, got {v!r}") from None
         if not math.isfinite(x):
             raise ParameterError(f"{name}: {v!r} is not a finite number")

@@ -61,10 +61,27 @@ def test_compare_fails_above_its_tolerance(capsys):
     (["compare", "grasp", "--random", "0"], "argument --random: expected an integer from 1 to 1000000, got 0"),
     (["compare", "grasp", "--tol", "-1"], "argument --tol: expected a number in (0, 1), got -1"),
     (["derive", "grasp", "--inputs", "u,q"], "total size"),
+    # '²'.isdigit() is True but int('²') raises: a traceback and exit 1 before; int('٣') is 3
+    (["compare", "grasp", "--random", "2", "--seed", "1", "--sizes", "n_c=\u00b2"], "got 'n_c=\u00b2'"),
+    (["compare", "grasp", "--random", "2", "--sizes", "n_c=\u0663"], "got 'n_c=\u0663'"),
+    (["codegen", "grasp", "--sizes", "n_c=\u00b2,n_q=4", "--out", "never"], "got 'n_c=\u00b2'"),
+    (["compare", "grasp", "--random", "\u00b2"], "argument --random: expected an integer"),
+    (["compare", "grasp", "--random", "1_0"], "argument --random: expected an integer"),
+    (["compare", "grasp", "--tol", "\u0661e-3"], "argument --tol: expected a number"),
+    # an empty item is refused, not dropped
+    (["compare", "grasp", "--random", "2", "--sizes", "n_c=9,,n_q=8"], "--sizes 'n_c=9,,n_q=8': an empty item"),
+    (["codegen", "grasp", "--sizes", "n_c=3,n_q=4,n_s=1", "--structure", "K_c=diagonal,", "--out", "never"],
+     "--structure 'K_c=diagonal,': an empty item"),
+    (["codegen", "grasp", "--sizes", "n_c=3,n_q=4,n_s=1", "--outputs", "f:sigma_r,,u:sigma_r", "--out", "never"],
+     "an empty item"),
+    (["humanoid", "push", "--mu", "0.1,,0.5"], "--mu '0.1,,0.5': an empty item"),
 ])
-def test_bad_input_exits_2_with_a_message(argv, message, capsys):
+def test_bad_input_exits_2_with_a_message(argv, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     assert main(argv) == 2
-    assert message in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "never").exists()
 
 
 def test_console_entry_point_runs():

@@ -50,6 +50,16 @@ def test_a_path_that_starts_outside_the_cones_says_so(capsys):
     (["manifold", "precision-grasp", "plan", "--rotate", "1.2", "--move", "0,0"], "no equilibrium holds the object"),
     (["manifold", "no-such-grasp", "plan"], "invalid choice"),
     (["manifold", "power-grasp", "regulation", "--vsa", "--load", "sky"], "invalid choice"),
+    # an index is an integer: 0.7 was truncated to 0 (the API refuses 0.5 by name)
+    (["manifold", "precision-grasp", "regulation", "--entries", "0.7,0"], "--entries: expected comma-separated integers"),
+    (["manifold", "precision-grasp", "regulation", "--entries", "0,0;;1,1"], "--entries '0,0;;1,1': an empty item"),
+    # an empty item was dropped: 0,,-0.3 moved by (0, -0.3)
+    (["manifold", "precision-grasp", "plan", "--move", "0,,-0.3"], "--move '0,,-0.3': an empty item"),
+    (["manifold", "precision-grasp", "equilibrium", "--set", "q_r=.1,,0,0,0"], "--set q_r '.1,,0,0,0': an empty item"),
+    # a repeated --set kept the last
+    (["manifold", "precision-grasp", "equilibrium", "--set", "q_r=.1,0,0,0", "--set", "q_r=.2,0,0,0"],
+     "--set q_r: given twice"),
+    (["manifold", "precision-grasp", "path", "--set", "q_r=.1,0,0,0", "--set", " q_r=.2,0,0,0"], "--set q_r: given twice"),
 ])
 def test_bad_input_exits_2_with_one_line(argv, message, capsys, tmp_path):
     out = tmp_path / "never"

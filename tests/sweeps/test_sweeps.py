@@ -143,6 +143,12 @@ def test_bad_specifications_are_refused_by_name(make, message):
     (["--metrics", "volume"], "'volume'"),
     (["--grid", "contacts=feet,hands"], "'hands' is not one of"),
     (["--scheduler", "tcp://127.0.0.1:9"], "no Dask scheduler"),
+    (["--grid", "mu=0.3,,0.6"], "--grid mu '0.3,,0.6': an empty item"),  # dropped before
+    (["--grid", "mu=0.3,0.6,"], "--grid mu '0.3,0.6,': an empty item"),
+    (["--grid", "mu=0.2:0.8:\u00b3"], "not an integer"),  # '³'.isdigit() is True, int('³') fails
+    (["--grid", "mu=0.2:0.8:\u0663"], "not an integer"),  # int('٣') is 3: not ASCII digits
+    (["--grid", "mu=\u0660.\u0663,0.6"], "expected a number"),  # float('٠.٣') is 0.3
+    (["--scheduler", "127.0.0.1:\u0669"], "scheduler address"),
 ])
 def test_cli_bad_sweeps_exit_2_naming_the_field(argv, message, capsys, tmp_path):
     out = tmp_path / "out"
