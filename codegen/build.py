@@ -26,7 +26,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from fundamental.checks import arguments
+from fundamental.checks import MAX_MAGNITUDE, arguments
 from fundamental.core.params import check_count, check_spd, check_values, real_array
 from fundamental.core.tolerance import STRUCTURE_RTOL, SYMMETRY_RTOL, TINY
 from fundamental.errors import AccuracyWarning, NonFiniteResult, ParameterError, SingularPivot
@@ -520,6 +520,10 @@ def _instance_problems(i: InputSpec, a: np.ndarray, spd: bool) -> dict:
     finite = np.all(np.isfinite(a), axis=(1, 2))
     for k in np.flatnonzero(~finite):
         out[int(k)] = f"instance {k}: {i.name} has non-finite values"
+    huge = finite & (np.abs(np.where(np.isfinite(a), a, 0.0)).max(axis=(1, 2), initial=0.0) > MAX_MAGNITUDE)
+    for k in np.flatnonzero(huge):
+        out[int(k)] = f"instance {k}: {i.name} has values beyond {MAX_MAGNITUDE:g} in magnitude"
+    finite = finite & ~huge
     ok = np.flatnonzero(finite)
     b = a[ok]
     if i.structure == "diagonal":

@@ -43,6 +43,14 @@ def test_parameter_errors(full, path):
     _raises(F.ParameterError, r"K_q: a stiffness must be symmetric", lambda: run(dict(p, K_q=K)))
     _raises(F.ParameterError, r"K_sigma: a stiffness must be positive definite; smallest eigenvalue",
             lambda: run(dict(p, K_sigma=-p["K_sigma"])))
+    # past the README's cap (checks.MAX_MAGNITUDE = 1e100) a product of two entries overflows: refused by name
+    big = np.abs(p["K_c"]).max() * 1e300
+    _raises(F.ParameterError, r"K_c: value .* at index \(\d+, \d+\) is beyond 1e\+100 in magnitude",
+            lambda: run(dict(p, K_c=p["K_c"] * 1e300)))
+    assert not np.isfinite(big * big)  # the reason for the cap
+    J = p["J"].copy()
+    J[0, 1] = -2e100
+    _raises(F.ParameterError, r"J: value -2e\+100 at index \(0, 1\) is beyond 1e\+100", lambda: run(dict(p, J=J)))
 
 
 def test_singular_pivot_names_the_block_and_rank(full):

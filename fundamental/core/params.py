@@ -28,7 +28,8 @@ def bind(system, params: dict) -> tuple[dict, dict]:
 
     Raises:
         ParameterError: a parameter is unknown, missing, not 2-D, of the wrong shape, in size
-            conflict with another, non-finite, or (declared SPD) not symmetric positive definite.
+            conflict with another, non-finite, beyond ``checks.MAX_MAGNITUDE`` in magnitude, or
+            (declared SPD) not symmetric positive definite.
     """
     if not isinstance(params, dict):
         raise ParameterError(f"params must be a dict from symbol names to arrays, got {type(params).__name__}")
@@ -70,11 +71,16 @@ def bind(system, params: dict) -> tuple[dict, dict]:
 
 
 def check_values(name: str, a: np.ndarray, spd: bool):
-    """Finite values, and for a stiffness (``spd``) a symmetric positive definite matrix: the one
-    check of values every numeric path (closed forms, dense solve, generated C) makes."""
+    """Finite values of magnitude at most ``checks.MAX_MAGNITUDE`` (past it a product of two
+    overflows), and for a stiffness (``spd``) a symmetric positive definite matrix: the one check
+    of values every numeric path (closed forms, dense solve, generated C) makes."""
     if not np.all(np.isfinite(a)):
         bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
         raise ParameterError(f"{name}: non-finite value {a[bad]} at index {bad}")
+    if a.size and np.abs(a).max() > checks.MAX_MAGNITUDE:
+        bad = tuple(int(i) for i in np.unravel_index(np.argmax(np.abs(a)), a.shape))
+        raise ParameterError(f"{name}: value {a[bad]:g} at index {bad} is beyond {checks.MAX_MAGNITUDE:g} in magnitude: "
+                             f"no result could be trusted in such units")
     if spd:
         check_spd(name, a)
 
