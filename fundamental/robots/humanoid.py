@@ -114,9 +114,14 @@ class HumanoidContact:
             v = getattr(self, name)
             if isinstance(v, (list, np.ndarray)):  # as given: a boolean stays one, for check() to refuse
                 object.__setattr__(self, name, _tuples(v.tolist() if isinstance(v, np.ndarray) else v))
+        # checked where it is made, by every path (feet, hands, knees, torso, contact_set, a
+        # replace()): a contact with mu = -1 no longer waits for a stance to be refused
+        self.check()
 
     def check(self):
-        """Validate every field; raise ModelError / ParameterError naming the contact and field."""
+        """Validate every field; raise ModelError / ParameterError naming the contact and field
+        (construction calls it: a contact that exists is valid; the force optimizers call it again
+        on what they are handed)."""
         where = f"contact {self.label!r}"
         allowed = ("point", "hard_finger", "soft_finger", "surface", "complete")
         if not isinstance(self.frame, str) or not isinstance(self.name, str):

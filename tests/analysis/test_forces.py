@@ -181,9 +181,12 @@ def test_bad_optimization_input():
         forces.optimize(fs, st.contacts, linear=np.ones(3))
     with pytest.raises(F.ParameterError, match="objective must be one of"):
         forces.optimize(fs, st.contacts, "max_volume")
-    bad = [Contact("c", mu=0.0, name="c0")] + st.contacts[1:]
     with pytest.raises(F.ParameterError, match="contact 'c0': friction coefficient mu must be positive"):
-        forces.optimize(fs, bad)
+        Contact("c", mu=0.0, name="c0")  # refused where it is made
+    broken = Contact("c", name="c0")
+    object.__setattr__(broken, "mu", 0.0)  # past the frozen dataclass: the optimizer checks again
+    with pytest.raises(F.ParameterError, match="contact 'c0': friction coefficient mu must be positive"):
+        forces.optimize(fs, [broken] + st.contacts[1:])
 
 
 def test_hostile_optimization_arguments_are_refused_not_raised_raw():

@@ -162,6 +162,22 @@ def test_bad_humanoid_input():
         Humanoid("asimo")
 
 
+@pytest.mark.parametrize("mu", [-1.0, 0.0, float("nan"), float("inf"), True, "0.5"])
+def test_every_contact_entry_point_refuses_a_bad_mu(mu):
+    """A contact is checked where it is made: feet() with mu = -1 returned contacts of mu = -1
+    (only a stance refused them); every standard set, a hand-made contact and a replace() refuse."""
+    import dataclasses
+
+    h = talos()
+    calls = [lambda: h.feet("corners", mu=mu), lambda: h.feet("surface", mu=mu), lambda: h.hands(mu=mu),
+             lambda: h.knees(mu=mu), lambda: h.torso(mu=mu), lambda: Contact("left_sole_link", mu=mu),
+             lambda: dataclasses.replace(h.feet()[0], mu=mu)]
+    for call in calls:
+        with pytest.raises(F.ParameterError, match=r"contact '.*': (friction coefficient )?mu must be"):
+            call()
+    assert all(c.mu == 0.7 for c in h.feet("corners", mu=0.7))  # a valid mu is taken as given
+
+
 def test_a_failed_stance_leaves_the_robot_as_it_was():
     """A contact with a NaN offset is refused before the robot's model is touched, and a stance
     that fails later (no forces balance it) removes the frames it added: the next stance is the
