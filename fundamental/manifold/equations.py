@@ -53,7 +53,13 @@ class Equilibrium:
     angles q, the synergy displacements sigma, the inputs (variations from the reference), the
     contact forces f (contact frames, hand on object) and the joint torques tau; ``residual`` is
     the largest residual entry, ``history`` Newton's residuals, ``condition`` the condition
-    number of the FGM (the Newton matrix) there (LAPACK's 1-norm estimate)."""
+    number of the FGM (the Newton matrix) there (LAPACK's 1-norm estimate).
+
+    A state carries only what was computed for it: one made by ``EquilibriumEquations.step``
+    (moved) has no forces or torques (None) and a residual and condition of NaN, one made by
+    ``with_inputs`` keeps its forces and torques (they depend on the state, not on the inputs)
+    with a NaN residual and condition; ``EquilibriumEquations.evaluated`` or a solver fills them
+    in."""
     pose: np.ndarray
     q: np.ndarray
     sigma: np.ndarray
@@ -65,8 +71,10 @@ class Equilibrium:
     condition: float = float("nan")
 
     def with_inputs(self, **inputs) -> "Equilibrium":
-        """The same state with some inputs replaced (a start for Newton)."""
-        return dataclasses.replace(self, inputs={**self.inputs, **inputs}, history=[])
+        """The same state with some inputs replaced (a start for Newton): its residual and the
+        FGM's condition at the new inputs are not computed (NaN)."""
+        return dataclasses.replace(self, inputs={**self.inputs, **inputs}, history=[], residual=float("nan"),
+                                   condition=float("nan"))
 
 
 def _levels(grasp: Grasp) -> tuple[str, bool]:
@@ -285,7 +293,9 @@ class EquilibriumEquations:
                                    condition=float(condition(v["A"])[1]))
 
     def step(self, eq: Equilibrium, dz: np.ndarray) -> Equilibrium:
-        """The state moved by dz in the unknowns: the object by the body twist, on the group."""
+        """The state moved by dz in the unknowns: the object by the body twist, on the group.
+        Nothing is evaluated there: forces and torques None, residual and condition NaN (not
+        computed; ``evaluated`` computes them)."""
         import pinocchio as pin
 
         du, at = dz[:self.n_w], self.n_w
@@ -296,7 +306,8 @@ class EquilibriumEquations:
             q, at = q + dz[at:at + self.n_q], at + self.n_q
         if self.elastic_synergy:
             sigma = sigma + dz[at:at + self.n_s]
-        return dataclasses.replace(eq, pose=pose, q=q, sigma=sigma)
+        return dataclasses.replace(eq, pose=pose, q=q, sigma=sigma, forces=None, torques=None, residual=float("nan"),
+                                   history=[], condition=float("nan"))
 
     def twist(self, g_from, g_to) -> np.ndarray:
         """The object's body twist from pose g_from to pose g_to (log of g_from^-1 g_to; its

@@ -182,3 +182,20 @@ def test_no_convergence_is_refused_with_the_residuals(planar):
     with pytest.raises(ConvergenceError, match="residual per iteration") as e:
         solve(planar, {"q_r": [3.0, -3.0, 3.0, 3.0]}, max_iterations=3)
     assert len(e.value.history) == 4
+
+
+def test_a_stepped_state_carries_no_residual_it_did_not_compute():
+    """step() moved the state but kept the reference's residual 0.0 (and its forces), so a state
+    trace refuses as "not an equilibrium" reported itself converged. Now the residual, condition
+    and forces are not computed (NaN, None) until evaluated: then the object row holds the two
+    springs' pull, -2 k_c du for the object moved by du = 0.01 along x (k_c = 10 per contact)."""
+    eqs = EquilibriumEquations(precision())
+    ref = eqs.reference()
+    moved = eqs.step(ref, np.r_[0.01, 0, 0, 0, 0, 0, 0])
+    assert np.isnan(moved.residual) and np.isnan(moved.condition) and moved.forces is None and moved.torques is None
+    k_c = eqs.params["K_c"][0, 0]
+    done = eqs.evaluated(moved)
+    assert done.residual >= 2 * k_c * 0.01 - 1e-12 and abs(eqs.evaluate(moved)["r"][4] + 2 * k_c * 0.01) < 1e-12
+    other = ref.with_inputs(q_r=np.full(4, 0.1))  # new inputs: the residual there is not the reference's 0
+    assert np.isnan(other.residual) and np.isnan(other.condition) and np.array_equal(other.forces, ref.forces)
+    assert eqs.evaluated(other).residual > 0
