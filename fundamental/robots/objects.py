@@ -3,6 +3,10 @@
 Each gives the signed distance of a point (negative inside), the outward normal at the surface
 point nearest to it, and the signed distance of a capsule (a link: a segment with a radius).
 Planar grasps use the sphere as a circle and the box as a rectangle in the plane z = 0.
+
+Objects are immutable: their fields are checked once, at construction, so they are frozen
+dataclasses whose arrays (the pose, a box's sizes) are read-only; ``dataclasses.replace`` makes a
+changed object, checked again.
 """
 
 from __future__ import annotations
@@ -17,7 +21,19 @@ from ..errors import ParameterError
 
 
 def _pose(pose) -> np.ndarray:
-    return np.eye(4) if pose is None else checks.placement(pose, "pose")
+    return _frozen(np.eye(4) if pose is None else checks.placement(pose, "pose"))
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """A read-only copy of a checked array (an object's array cannot change after its checks)."""
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+def _set(obj, name: str, value):
+    """Set a field of a frozen object in its own __post_init__, after its check."""
+    object.__setattr__(obj, name, value)
 
 
 def _capsule(a, b, radius):
@@ -26,13 +42,14 @@ def _capsule(a, b, radius):
             checks.real_scalar(radius, "radius", low=0.0, high=checks.MAX_LENGTH))
 
 
-@dataclass
+@dataclass(frozen=True)
 class Primitive:
-    """An object: its pose g_ao (palm frame) and shape; subclasses give ``local_distance``."""
+    """An object: its pose g_ao (palm frame) and shape; subclasses give ``local_distance``.
+    Immutable (frozen, its arrays read-only): what was checked at construction stays true."""
     pose: object = None
 
     def __post_init__(self):
-        self.pose = _pose(self.pose)
+        _set(self, "pose", _pose(self.pose))
 
     @property
     def centre(self) -> np.ndarray:
@@ -81,14 +98,14 @@ class Primitive:
 
 
 @arguments()
-@dataclass
+@dataclass(frozen=True)
 class Sphere(Primitive):
     """A sphere of ``radius`` (a circle in the plane)."""
     radius: float = 1.0
 
     def __post_init__(self):
         super().__post_init__()
-        self.radius = checks.length(self.radius, "radius")
+        _set(self, "radius", checks.length(self.radius, "radius"))
 
     @property
     def size(self):
@@ -108,7 +125,7 @@ class Sphere(Primitive):
 
 
 @arguments()
-@dataclass
+@dataclass(frozen=True)
 class Cylinder(Primitive):
     """A cylinder of ``radius`` and ``height`` about the object frame's z axis, centred."""
     radius: float = 1.0
@@ -116,8 +133,8 @@ class Cylinder(Primitive):
 
     def __post_init__(self):
         super().__post_init__()
-        self.radius = checks.length(self.radius, "radius")
-        self.height = checks.length(self.height, "height")
+        _set(self, "radius", checks.length(self.radius, "radius"))
+        _set(self, "height", checks.length(self.height, "height"))
 
     @property
     def size(self):
@@ -131,7 +148,7 @@ class Cylinder(Primitive):
 
 
 @arguments()
-@dataclass
+@dataclass(frozen=True)
 class Box(Primitive):
     """A box of full side lengths ``size`` (3 values) along the object frame's axes, centred."""
     size: object = (1.0, 1.0, 1.0)
@@ -141,7 +158,7 @@ class Box(Primitive):
         s = checks.real_array(self.size, "size", shape=(3,))
         if not np.all(s > 0) or s.max() > checks.MAX_LENGTH:
             raise ParameterError(f"size: three side lengths in (0, {checks.MAX_LENGTH:g}], got {s.tolist()}")
-        self.size = s
+        _set(self, "size", _frozen(s))
 
     def local_distance(self, x) -> float:
         """The signed distance in the object frame (exact, also inside)."""

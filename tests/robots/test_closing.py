@@ -166,3 +166,33 @@ def test_object_queries_refuse_hostile_points(call, name):
                 call(obj, value)
     with pytest.raises(ParameterError, match=r"^radius\b"):
         Sphere().capsule_distance([0, 0, 2.0], [0, 1.0, 2.0], -1.0)
+
+
+@pytest.mark.parametrize("make, fields", [
+    (lambda: Sphere(pose=[0.0, 1.0, 0.0], radius=0.5), {"radius": -5.0, "pose": None}),
+    (lambda: Cylinder(radius=0.5, height=2.0), {"radius": -1.0, "height": 0.0, "pose": None}),
+    (lambda: Box(size=(1.0, 2.0, 3.0)), {"size": (-1.0, 2.0, 3.0), "pose": None}),
+])
+def test_objects_cannot_be_broken_after_their_checks(make, fields):
+    """Sphere().radius = -5 made distance([3, 0, 0]) 8 (|p| - r): the fields were checked once, at
+    construction, and could then change. Now neither a field nor an entry of the pose or a box's
+    sizes can be set; dataclasses.replace makes a new object, checked again."""
+    import dataclasses
+
+    obj = make()
+    point = np.array([3.0, 0.4, 0.2])
+    before = obj.distance(point)
+    for name, value in fields.items():
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(obj, name, value)
+    with pytest.raises(ValueError, match="read-only"):
+        obj.pose[0, 3] = 5.0
+    if isinstance(obj, Box):
+        with pytest.raises(ValueError, match="read-only"):
+            obj.size[0] = -1.0
+    assert obj.distance(point) == before
+    name, value = next((n, v) for n, v in fields.items() if n != "pose")
+    with pytest.raises(ParameterError, match=f"^{name}"):
+        dataclasses.replace(obj, **{name: value})
+    sphere = Sphere(radius=1.0)
+    assert dataclasses.replace(sphere, radius=2.0).distance([3.0, 0.0, 0.0]) == 1.0  # |p| - r by hand
