@@ -5,6 +5,7 @@ import sys
 
 import pytest
 
+import fundamental as F
 from fundamental.cli import main
 
 
@@ -89,3 +90,18 @@ def test_console_entry_point_runs():
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert "grasp_compliance" in r.stdout
+
+
+def test_numbers_in_text_are_ascii_digits_only():
+    """checks.number_text, under every number a flag reads: Python's int() and float() read other
+    scripts' digits ('\u0663' is 3) and digit groups ('1_0' is 10), and '\u00b2'.isdigit() is True
+    though int('\u00b2') fails; none of them is refused by a parse, each is refused by name here."""
+    from fundamental import checks
+
+    for text, kind, value in (("12", int, 12), (" -3 ", int, -3), ("+7", int, 7), ("2.5e-3", float, 0.0025),
+                              ("-1", float, -1.0), (".5", float, 0.5)):
+        assert checks.number_text(text, "n", kind) == value and type(checks.number_text(text, "n", kind)) is kind
+    for text, kind in (("\u00b2", int), ("\u0663", int), ("1_0", int), ("2.0", int), ("", int), ("\u0661.\u0665", float),
+                       ("1_0.5", float), ("x", float), ("\uff18", float)):
+        with pytest.raises(F.ParameterError, match="^n: expected"):
+            checks.number_text(text, "n", kind)

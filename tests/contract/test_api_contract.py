@@ -174,11 +174,13 @@ OVERRIDES = {
     "fundamental.checks.placement:value": lambda: [0.0, 0.0, 0.0],
     "fundamental.checks.rigid_transform:value": lambda: np.eye(4),
     "fundamental.checks.seed:value": lambda: 0,
+    "fundamental.checks.number_text:value": lambda: "1.5",
     "fundamental.checks.reading_file:value": lambda: __file__,
     "fundamental.checks.reading_folder:value": lambda: os.path.dirname(__file__),
     **{f"fundamental.checks.{f}:name": lambda: "value" for f in ("real_array", "real_scalar", "positive", "count",
                                                                   "flag", "text", "choice", "identifier", "file_name",
-                                                                  "path_text", "reading_file", "reading_folder")},
+                                                                  "path_text", "reading_file", "reading_folder",
+                                                                  "number_text")},
     **{f"fundamental.files.{f}:name": lambda: "path" for f in ("target", "out_folder", "folder")},
 }
 #: parameters whose fixture is fed but not attacked: the name of a check, the message's label
