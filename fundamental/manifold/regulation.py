@@ -169,6 +169,13 @@ class _Run:
         self.C = eqs.compliance(self.eq)
         self.out = Regulation([self.eq], [self._norm(goal.error(self.C))], [0.0], "running", target=goal.target)
         self.frozen: set = set()
+        if friction is not None:  # said first: a start outside the cones limits every step after it
+            margins = eqs.friction_margins(self.eq.forces, friction)
+            outside = [int(i) for i in np.flatnonzero(margins < 0)]
+            if outside:
+                self.out.limits.append(f"the start is already outside the friction cones of contacts {outside} "
+                                       f"(margins {np.round(margins[outside], 6).tolist()}); a step is taken only "
+                                       f"into the cones")
 
     def _norm(self, e) -> float:
         return float(np.abs(e).max())

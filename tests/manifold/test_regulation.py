@@ -118,3 +118,12 @@ def test_bad_regulation_arguments_are_refused_by_name(planar, kwargs, name):
     with pytest.raises(ParameterError) as e:
         regulate(planar, 0.9 * planar.compliance(planar.reference()), **kwargs)
     assert str(e.value).startswith(name)
+
+
+def test_a_start_outside_the_cones_is_named_as_a_limit(planar):
+    """The precision grasp's reference forces lean 45 degrees (f_n = |f_t|), so cones of 0.5 leave
+    each margin at (0.5 - 1) f_n = -0.5 at the start: the run says so, not only "friction cones"."""
+    C0 = planar.compliance(planar.reference())
+    run = regulate(planar, 0.8 * C0, entries=[(0, 0)], friction=0.5)
+    assert run.limits[0].startswith("the start is already outside the friction cones of contacts [0, 1] "
+                                    "(margins [-0.5, -0.5])")
