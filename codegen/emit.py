@@ -15,7 +15,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from fundamental.checks import IDENTIFIER, MAX_IDENTIFIER, arguments, identifier
+from fundamental.checks import IDENTIFIER, MAX_IDENTIFIER, MAX_MAGNITUDE, arguments, identifier
 from fundamental.core.params import random_params
 from fundamental.core.sizes import size_values
 from fundamental.core.tolerance import ACCURACY_RTOL, C_PIVOT_RTOL, RESIDUAL_RTOL, STRUCTURE_RTOL, SYMMETRY_RTOL
@@ -237,7 +237,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     ctx = dict(
         spec=spec, name=name, NAME=name.upper(), version=__version__, command=command,
         core=core, top=top, sz_w=fn.sz_w(), sz_iw=fn.sz_iw(), sz_arg=fn.sz_arg(), sz_res=fn.sz_res(),
-        pivot_rtol=C_PIVOT_RTOL, residual_rtol=RESIDUAL_RTOL, structure=resolved, work_size=work,
+        pivot_rtol=C_PIVOT_RTOL, residual_rtol=RESIDUAL_RTOL, max_magnitude=f"{MAX_MAGNITUDE:g}", structure=resolved, work_size=work,
         estimate_scratch=estimate, accuracy_rtol=ACCURACY_RTOL, accuracy_growth=accuracy_growth(spec),
         test_inputs={i.name: c_array(pack(i, params[i.name])) for i in spec.inputs},
         test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},

@@ -169,12 +169,13 @@ def test_a_bad_instance_is_flagged_not_the_batch(pristine):
 
 def test_the_c_returns_code_2_for_non_finite_input(pristine, tmp_path):
     """The C checks its own inputs, so a caller that is not Python gets the documented code: the
-    generated test program feeds it a NaN and expects code 2."""
+    generated test program feeds it a NaN, then 1e101 (past the cap), and expects code 2."""
     d = tmp_path / "build"
     shutil.copytree(pristine, d)
     out = subprocess.run(["make", "-s", "-C", str(d), "check"], capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "non-finite instance: return code 2 (expected 2)" in out.stdout
+    assert "too large instance: return code 2 (expected 2)" in out.stdout  # past MAX_MAGNITUDE (1e100)
 
 
 def test_a_folder_reached_through_a_link_is_not_loaded(pristine, tmp_path):

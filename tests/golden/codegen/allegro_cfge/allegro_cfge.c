@@ -14310,6 +14310,15 @@ static int allegro_cfge_finite(const double *x, int n) {
   return 1;
 }
 
+/* Every |x[i]| at most ALLEGRO_CFGE_MAX_MAGNITUDE (NaN and inf fail too): an input past it overflows
+   the products of the core, and would be reported as a singular block. */
+static int allegro_cfge_bounded(const double *x, int n) {
+  int i;
+  for (i = 0; i < n; ++i)
+    if (!(fabs(x[i]) <= ALLEGRO_CFGE_MAX_MAGNITUDE)) return 0;
+  return 1;
+}
+
 int allegro_cfge_eval(const double *G, const double *J, const double *K_c, const double *K_q, const double *S, const double *K_sigma,
     double *C_g, double *T_f, double *R_f, double *R_u, double *work) {
   const casadi_real *arg[6];
@@ -14327,12 +14336,12 @@ int allegro_cfge_eval(const double *G, const double *J, const double *K_c, const
   res[2] = R_f;
   res[3] = R_u;
   work[0] = NAN; /* the estimate, once there is one */
-  if (!allegro_cfge_finite(G, ALLEGRO_CFGE_G_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
-  if (!allegro_cfge_finite(J, ALLEGRO_CFGE_J_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
-  if (!allegro_cfge_finite(K_c, ALLEGRO_CFGE_K_C_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
-  if (!allegro_cfge_finite(K_q, ALLEGRO_CFGE_K_Q_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
-  if (!allegro_cfge_finite(S, ALLEGRO_CFGE_S_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
-  if (!allegro_cfge_finite(K_sigma, ALLEGRO_CFGE_K_SIGMA_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
+  if (!allegro_cfge_bounded(G, ALLEGRO_CFGE_G_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
+  if (!allegro_cfge_bounded(J, ALLEGRO_CFGE_J_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
+  if (!allegro_cfge_bounded(K_c, ALLEGRO_CFGE_K_C_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
+  if (!allegro_cfge_bounded(K_q, ALLEGRO_CFGE_K_Q_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
+  if (!allegro_cfge_bounded(S, ALLEGRO_CFGE_S_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
+  if (!allegro_cfge_bounded(K_sigma, ALLEGRO_CFGE_K_SIGMA_SIZE)) return ALLEGRO_CFGE_ERR_NONFINITE;
   res[4] = pivots;
   res[5] = residuals;
   res[6] = conditioning;
@@ -14389,7 +14398,7 @@ static int allegro_cfge_take(const double *a, int rows, int cols, int kind, int 
     for (i = 0; i < rows; ++i)
       for (j = 0; j < cols; ++j) {
         double x = a[i * cols + j];
-        if (!isfinite(x)) return ALLEGRO_CFGE_BAD_NONFINITE;
+        if (!(fabs(x) <= ALLEGRO_CFGE_MAX_MAGNITUDE)) return ALLEGRO_CFGE_BAD_NONFINITE;
         if (i != j && x != 0.0) return ALLEGRO_CFGE_BAD_STRUCTURE;
       }
     for (i = 0; i < rows; ++i) {
@@ -14403,7 +14412,8 @@ static int allegro_cfge_take(const double *a, int rows, int cols, int kind, int 
     for (i = 0; i < rows; ++i)
       for (j = 0; j <= i; ++j) {
         double x = a[i * cols + j], y = a[j * cols + i], d = x - y;
-        if (!isfinite(x) || !isfinite(y)) return ALLEGRO_CFGE_BAD_NONFINITE;
+        if (!(fabs(x) <= ALLEGRO_CFGE_MAX_MAGNITUDE) || !(fabs(y) <= ALLEGRO_CFGE_MAX_MAGNITUDE))
+          return ALLEGRO_CFGE_BAD_NONFINITE;
         if (fabs(x) > largest) largest = fabs(x);
         if (fabs(y) > largest) largest = fabs(y);
         norm += (i == j) ? x * x : x * x + y * y;
@@ -14416,7 +14426,7 @@ static int allegro_cfge_take(const double *a, int rows, int cols, int kind, int 
       return ALLEGRO_CFGE_BAD_ASYMMETRIC;
   } else {
     for (k = 0; k < rows * cols; ++k)
-      if (!isfinite(a[k])) return ALLEGRO_CFGE_BAD_NONFINITE;
+      if (!(fabs(a[k]) <= ALLEGRO_CFGE_MAX_MAGNITUDE)) return ALLEGRO_CFGE_BAD_NONFINITE;
   }
   if (spd) { /* Cholesky of the lower triangle, as LAPACK's potrf reads it */
     for (j = 0; j < rows; ++j) {

@@ -92,6 +92,11 @@ int main(void) {
     rc = allegro_cfge_eval(nan_G, in_J, in_K_c, in_K_q, in_S, in_K_sigma, got_C_g, got_T_f, got_R_f, got_R_u, work);
     printf("non-finite instance: return code %d (expected %d)\n", rc, ALLEGRO_CFGE_ERR_NONFINITE);
     if (rc != ALLEGRO_CFGE_ERR_NONFINITE) ++failures;
+    /* a finite value past the largest magnitude taken: the same code, not an overflow met later */
+    nan_G[0] = 10 * ALLEGRO_CFGE_MAX_MAGNITUDE;
+    rc = allegro_cfge_eval(nan_G, in_J, in_K_c, in_K_q, in_S, in_K_sigma, got_C_g, got_T_f, got_R_f, got_R_u, work);
+    printf("too large instance: return code %d (expected %d)\n", rc, ALLEGRO_CFGE_ERR_NONFINITE);
+    if (rc != ALLEGRO_CFGE_ERR_NONFINITE) ++failures;
   }
   memcpy(batch_G, in_G, sizeof in_G);
   memcpy(batch_G + ALLEGRO_CFGE_G_SIZE, in_G, sizeof in_G);

@@ -46311,6 +46311,15 @@ static int flme_finite(const double *x, int n) {
   return 1;
 }
 
+/* Every |x[i]| at most FLME_MAX_MAGNITUDE (NaN and inf fail too): an input past it overflows
+   the products of the core, and would be reported as a singular block. */
+static int flme_bounded(const double *x, int n) {
+  int i;
+  for (i = 0; i < n; ++i)
+    if (!(fabs(x[i]) <= FLME_MAX_MAGNITUDE)) return 0;
+  return 1;
+}
+
 int flme_eval(const double *G_b, const double *J, const double *K_c, const double *U, const double *Q, const double *Q_b, const double *U_b, const double *J_g, const double *J_gb, const double *K_q,
     double *R_f, double *R_u, double *C_b, double *T_f, double *R_g, double *work) {
   const casadi_real *arg[10];
@@ -46333,16 +46342,16 @@ int flme_eval(const double *G_b, const double *J, const double *K_c, const doubl
   res[3] = T_f;
   res[4] = R_g;
   work[0] = NAN; /* the estimate, once there is one */
-  if (!flme_finite(G_b, FLME_G_B_SIZE)) return FLME_ERR_NONFINITE;
-  if (!flme_finite(J, FLME_J_SIZE)) return FLME_ERR_NONFINITE;
-  if (!flme_finite(K_c, FLME_K_C_SIZE)) return FLME_ERR_NONFINITE;
-  if (!flme_finite(U, FLME_U_SIZE)) return FLME_ERR_NONFINITE;
-  if (!flme_finite(Q, FLME_Q_SIZE)) return FLME_ERR_NONFINITE;
-  if (!flme_finite(Q_b, FLME_Q_B_SIZE)) return FLME_ERR_NONFINITE;
-  if (!flme_finite(U_b, FLME_U_B_SIZE)) return FLME_ERR_NONFINITE;
-  if (!flme_finite(J_g, FLME_J_G_SIZE)) return FLME_ERR_NONFINITE;
-  if (!flme_finite(J_gb, FLME_J_GB_SIZE)) return FLME_ERR_NONFINITE;
-  if (!flme_finite(K_q, FLME_K_Q_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_bounded(G_b, FLME_G_B_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_bounded(J, FLME_J_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_bounded(K_c, FLME_K_C_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_bounded(U, FLME_U_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_bounded(Q, FLME_Q_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_bounded(Q_b, FLME_Q_B_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_bounded(U_b, FLME_U_B_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_bounded(J_g, FLME_J_G_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_bounded(J_gb, FLME_J_GB_SIZE)) return FLME_ERR_NONFINITE;
+  if (!flme_bounded(K_q, FLME_K_Q_SIZE)) return FLME_ERR_NONFINITE;
   res[5] = pivots;
   res[6] = residuals;
   res[7] = conditioning;
@@ -46405,7 +46414,7 @@ static int flme_take(const double *a, int rows, int cols, int kind, int spd, dou
     for (i = 0; i < rows; ++i)
       for (j = 0; j < cols; ++j) {
         double x = a[i * cols + j];
-        if (!isfinite(x)) return FLME_BAD_NONFINITE;
+        if (!(fabs(x) <= FLME_MAX_MAGNITUDE)) return FLME_BAD_NONFINITE;
         if (i != j && x != 0.0) return FLME_BAD_STRUCTURE;
       }
     for (i = 0; i < rows; ++i) {
@@ -46419,7 +46428,8 @@ static int flme_take(const double *a, int rows, int cols, int kind, int spd, dou
     for (i = 0; i < rows; ++i)
       for (j = 0; j <= i; ++j) {
         double x = a[i * cols + j], y = a[j * cols + i], d = x - y;
-        if (!isfinite(x) || !isfinite(y)) return FLME_BAD_NONFINITE;
+        if (!(fabs(x) <= FLME_MAX_MAGNITUDE) || !(fabs(y) <= FLME_MAX_MAGNITUDE))
+          return FLME_BAD_NONFINITE;
         if (fabs(x) > largest) largest = fabs(x);
         if (fabs(y) > largest) largest = fabs(y);
         norm += (i == j) ? x * x : x * x + y * y;
@@ -46432,7 +46442,7 @@ static int flme_take(const double *a, int rows, int cols, int kind, int spd, dou
       return FLME_BAD_ASYMMETRIC;
   } else {
     for (k = 0; k < rows * cols; ++k)
-      if (!isfinite(a[k])) return FLME_BAD_NONFINITE;
+      if (!(fabs(a[k]) <= FLME_MAX_MAGNITUDE)) return FLME_BAD_NONFINITE;
   }
   if (spd) { /* Cholesky of the lower triangle, as LAPACK's potrf reads it */
     for (j = 0; j < rows; ++j) {

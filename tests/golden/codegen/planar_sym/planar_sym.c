@@ -3622,6 +3622,15 @@ static int planar_sym_finite(const double *x, int n) {
   return 1;
 }
 
+/* Every |x[i]| at most PLANAR_SYM_MAX_MAGNITUDE (NaN and inf fail too): an input past it overflows
+   the products of the core, and would be reported as a singular block. */
+static int planar_sym_bounded(const double *x, int n) {
+  int i;
+  for (i = 0; i < n; ++i)
+    if (!(fabs(x[i]) <= PLANAR_SYM_MAX_MAGNITUDE)) return 0;
+  return 1;
+}
+
 int planar_sym_eval(const double *G, const double *J, const double *K_c, const double *Q, const double *K_q,
     double *R_f, double *C_g, double *work) {
   const casadi_real *arg[5];
@@ -3636,11 +3645,11 @@ int planar_sym_eval(const double *G, const double *J, const double *K_c, const d
   res[0] = R_f;
   res[1] = C_g;
   work[0] = NAN; /* the estimate, once there is one */
-  if (!planar_sym_finite(G, PLANAR_SYM_G_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
-  if (!planar_sym_finite(J, PLANAR_SYM_J_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
-  if (!planar_sym_finite(K_c, PLANAR_SYM_K_C_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
-  if (!planar_sym_finite(Q, PLANAR_SYM_Q_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
-  if (!planar_sym_finite(K_q, PLANAR_SYM_K_Q_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
+  if (!planar_sym_bounded(G, PLANAR_SYM_G_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
+  if (!planar_sym_bounded(J, PLANAR_SYM_J_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
+  if (!planar_sym_bounded(K_c, PLANAR_SYM_K_C_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
+  if (!planar_sym_bounded(Q, PLANAR_SYM_Q_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
+  if (!planar_sym_bounded(K_q, PLANAR_SYM_K_Q_SIZE)) return PLANAR_SYM_ERR_NONFINITE;
   res[2] = pivots;
   res[3] = residuals;
   res[4] = conditioning;
@@ -3692,7 +3701,7 @@ static int planar_sym_take(const double *a, int rows, int cols, int kind, int sp
     for (i = 0; i < rows; ++i)
       for (j = 0; j < cols; ++j) {
         double x = a[i * cols + j];
-        if (!isfinite(x)) return PLANAR_SYM_BAD_NONFINITE;
+        if (!(fabs(x) <= PLANAR_SYM_MAX_MAGNITUDE)) return PLANAR_SYM_BAD_NONFINITE;
         if (i != j && x != 0.0) return PLANAR_SYM_BAD_STRUCTURE;
       }
     for (i = 0; i < rows; ++i) {
@@ -3706,7 +3715,8 @@ static int planar_sym_take(const double *a, int rows, int cols, int kind, int sp
     for (i = 0; i < rows; ++i)
       for (j = 0; j <= i; ++j) {
         double x = a[i * cols + j], y = a[j * cols + i], d = x - y;
-        if (!isfinite(x) || !isfinite(y)) return PLANAR_SYM_BAD_NONFINITE;
+        if (!(fabs(x) <= PLANAR_SYM_MAX_MAGNITUDE) || !(fabs(y) <= PLANAR_SYM_MAX_MAGNITUDE))
+          return PLANAR_SYM_BAD_NONFINITE;
         if (fabs(x) > largest) largest = fabs(x);
         if (fabs(y) > largest) largest = fabs(y);
         norm += (i == j) ? x * x : x * x + y * y;
@@ -3719,7 +3729,7 @@ static int planar_sym_take(const double *a, int rows, int cols, int kind, int sp
       return PLANAR_SYM_BAD_ASYMMETRIC;
   } else {
     for (k = 0; k < rows * cols; ++k)
-      if (!isfinite(a[k])) return PLANAR_SYM_BAD_NONFINITE;
+      if (!(fabs(a[k]) <= PLANAR_SYM_MAX_MAGNITUDE)) return PLANAR_SYM_BAD_NONFINITE;
   }
   if (spd) { /* Cholesky of the lower triangle, as LAPACK's potrf reads it */
     for (j = 0; j < rows; ++j) {

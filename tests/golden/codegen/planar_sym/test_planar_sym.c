@@ -78,6 +78,11 @@ int main(void) {
     rc = planar_sym_eval(nan_G, in_J, in_K_c, in_Q, in_K_q, got_R_f, got_C_g, work);
     printf("non-finite instance: return code %d (expected %d)\n", rc, PLANAR_SYM_ERR_NONFINITE);
     if (rc != PLANAR_SYM_ERR_NONFINITE) ++failures;
+    /* a finite value past the largest magnitude taken: the same code, not an overflow met later */
+    nan_G[0] = 10 * PLANAR_SYM_MAX_MAGNITUDE;
+    rc = planar_sym_eval(nan_G, in_J, in_K_c, in_Q, in_K_q, got_R_f, got_C_g, work);
+    printf("too large instance: return code %d (expected %d)\n", rc, PLANAR_SYM_ERR_NONFINITE);
+    if (rc != PLANAR_SYM_ERR_NONFINITE) ++failures;
   }
   memcpy(batch_G, in_G, sizeof in_G);
   memcpy(batch_G + PLANAR_SYM_G_SIZE, in_G, sizeof in_G);

@@ -8272,6 +8272,15 @@ static int preload_mx_finite(const double *x, int n) {
   return 1;
 }
 
+/* Every |x[i]| at most PRELOAD_MX_MAX_MAGNITUDE (NaN and inf fail too): an input past it overflows
+   the products of the core, and would be reported as a singular block. */
+static int preload_mx_bounded(const double *x, int n) {
+  int i;
+  for (i = 0; i < n; ++i)
+    if (!(fabs(x[i]) <= PRELOAD_MX_MAX_MAGNITUDE)) return 0;
+  return 1;
+}
+
 int preload_mx_eval(const double *G, const double *J, const double *K_c, const double *Q, const double *U, const double *K_q, const double *S, const double *Sigma, const double *K_sigma,
     double *T_f, double *R_f, double *M_tau_w_e, double *M_tau_sigma_r, double *M_eta_w_e, double *M_eta_sigma_r, double *C_g, double *R_u, double *M_c_h_w_e, double *M_c_h_sigma_r, double *M_c_o_w_e, double *M_c_o_sigma_r, double *M_q_w_e, double *M_q_sigma_r, double *M_q_r_w_e, double *M_q_r_sigma_r, double *M_sigma_w_e, double *M_sigma_sigma_r, double *work) {
   const casadi_real *arg[24];
@@ -8306,15 +8315,15 @@ int preload_mx_eval(const double *G, const double *J, const double *K_c, const d
   res[16] = M_sigma_w_e;
   res[17] = M_sigma_sigma_r;
   work[0] = NAN; /* the estimate, once there is one */
-  if (!preload_mx_finite(G, PRELOAD_MX_G_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
-  if (!preload_mx_finite(J, PRELOAD_MX_J_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
-  if (!preload_mx_finite(K_c, PRELOAD_MX_K_C_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
-  if (!preload_mx_finite(Q, PRELOAD_MX_Q_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
-  if (!preload_mx_finite(U, PRELOAD_MX_U_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
-  if (!preload_mx_finite(K_q, PRELOAD_MX_K_Q_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
-  if (!preload_mx_finite(S, PRELOAD_MX_S_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
-  if (!preload_mx_finite(Sigma, PRELOAD_MX_SIGMA_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
-  if (!preload_mx_finite(K_sigma, PRELOAD_MX_K_SIGMA_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_bounded(G, PRELOAD_MX_G_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_bounded(J, PRELOAD_MX_J_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_bounded(K_c, PRELOAD_MX_K_C_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_bounded(Q, PRELOAD_MX_Q_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_bounded(U, PRELOAD_MX_U_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_bounded(K_q, PRELOAD_MX_K_Q_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_bounded(S, PRELOAD_MX_S_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_bounded(Sigma, PRELOAD_MX_SIGMA_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
+  if (!preload_mx_bounded(K_sigma, PRELOAD_MX_K_SIGMA_SIZE)) return PRELOAD_MX_ERR_NONFINITE;
   res[18] = pivots;
   res[19] = residuals;
   res[20] = conditioning;
@@ -8402,7 +8411,7 @@ static int preload_mx_take(const double *a, int rows, int cols, int kind, int sp
     for (i = 0; i < rows; ++i)
       for (j = 0; j < cols; ++j) {
         double x = a[i * cols + j];
-        if (!isfinite(x)) return PRELOAD_MX_BAD_NONFINITE;
+        if (!(fabs(x) <= PRELOAD_MX_MAX_MAGNITUDE)) return PRELOAD_MX_BAD_NONFINITE;
         if (i != j && x != 0.0) return PRELOAD_MX_BAD_STRUCTURE;
       }
     for (i = 0; i < rows; ++i) {
@@ -8416,7 +8425,8 @@ static int preload_mx_take(const double *a, int rows, int cols, int kind, int sp
     for (i = 0; i < rows; ++i)
       for (j = 0; j <= i; ++j) {
         double x = a[i * cols + j], y = a[j * cols + i], d = x - y;
-        if (!isfinite(x) || !isfinite(y)) return PRELOAD_MX_BAD_NONFINITE;
+        if (!(fabs(x) <= PRELOAD_MX_MAX_MAGNITUDE) || !(fabs(y) <= PRELOAD_MX_MAX_MAGNITUDE))
+          return PRELOAD_MX_BAD_NONFINITE;
         if (fabs(x) > largest) largest = fabs(x);
         if (fabs(y) > largest) largest = fabs(y);
         norm += (i == j) ? x * x : x * x + y * y;
@@ -8429,7 +8439,7 @@ static int preload_mx_take(const double *a, int rows, int cols, int kind, int sp
       return PRELOAD_MX_BAD_ASYMMETRIC;
   } else {
     for (k = 0; k < rows * cols; ++k)
-      if (!isfinite(a[k])) return PRELOAD_MX_BAD_NONFINITE;
+      if (!(fabs(a[k]) <= PRELOAD_MX_MAX_MAGNITUDE)) return PRELOAD_MX_BAD_NONFINITE;
   }
   if (spd) { /* Cholesky of the lower triangle, as LAPACK's potrf reads it */
     for (j = 0; j < rows; ++j) {

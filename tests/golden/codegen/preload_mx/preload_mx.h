@@ -34,11 +34,13 @@ extern "C" {
 #define PRELOAD_MX_OK 0
 #define PRELOAD_MX_ERR_SINGULAR 1  /* a pivot block is singular: a pivot <= PRELOAD_MX_PIVOT_RTOL times the largest
                                       (or a linear-solver residual above PRELOAD_MX_RESIDUAL_RTOL) */
-#define PRELOAD_MX_ERR_NONFINITE 2 /* an input or an output is not finite (NaN or inf given, or overflow) */
+#define PRELOAD_MX_ERR_NONFINITE 2 /* an input is not finite or past PRELOAD_MX_MAX_MAGNITUDE, or an output is
+                                     not finite (overflow) */
 #define PRELOAD_MX_ERR_INTERNAL 3  /* the numerical core reported a failure */
 #define PRELOAD_MX_INACCURATE 5    /* the outputs are written and finite, but their estimated relative error
                                       (work[0]) exceeds PRELOAD_MX_ACCURACY_RTOL: fewer digits may be right */
 #define PRELOAD_MX_PIVOT_RTOL 1e-12
+#define PRELOAD_MX_MAX_MAGNITUDE 1e+100 /* the largest input magnitude taken (the Python API's cap) */
 #define PRELOAD_MX_RESIDUAL_RTOL 1e-08
 
 /* Accuracy. Every factorization F_k above stands for a block B_k: S^-1 X S^-1 for a Cholesky of a
@@ -185,7 +187,7 @@ long preload_mx_eval_batch(long count, const double *G, const double *J, const d
 #define PRELOAD_MX_RAW_WORK_SIZE 3991  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
 #define PRELOAD_MX_SYMMETRY_RTOL 1e-10
 #define PRELOAD_MX_STRUCTURE_RTOL 1e-12
-#define PRELOAD_MX_BAD_NONFINITE 10   /* an input holds NaN or inf */
+#define PRELOAD_MX_BAD_NONFINITE 10   /* an input holds NaN, inf or a value past PRELOAD_MX_MAX_MAGNITUDE */
 #define PRELOAD_MX_BAD_STRUCTURE 11   /* off the declared pattern (diagonal, symmetric) */
 #define PRELOAD_MX_BAD_ASYMMETRIC 12  /* a stiffness that is not symmetric */
 #define PRELOAD_MX_BAD_INDEFINITE 13  /* a stiffness that is not positive definite */

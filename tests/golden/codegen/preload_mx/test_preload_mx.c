@@ -182,6 +182,11 @@ int main(void) {
     rc = preload_mx_eval(nan_G, in_J, in_K_c, in_Q, in_U, in_K_q, in_S, in_Sigma, in_K_sigma, got_T_f, got_R_f, got_M_tau_w_e, got_M_tau_sigma_r, got_M_eta_w_e, got_M_eta_sigma_r, got_C_g, got_R_u, got_M_c_h_w_e, got_M_c_h_sigma_r, got_M_c_o_w_e, got_M_c_o_sigma_r, got_M_q_w_e, got_M_q_sigma_r, got_M_q_r_w_e, got_M_q_r_sigma_r, got_M_sigma_w_e, got_M_sigma_sigma_r, work);
     printf("non-finite instance: return code %d (expected %d)\n", rc, PRELOAD_MX_ERR_NONFINITE);
     if (rc != PRELOAD_MX_ERR_NONFINITE) ++failures;
+    /* a finite value past the largest magnitude taken: the same code, not an overflow met later */
+    nan_G[0] = 10 * PRELOAD_MX_MAX_MAGNITUDE;
+    rc = preload_mx_eval(nan_G, in_J, in_K_c, in_Q, in_U, in_K_q, in_S, in_Sigma, in_K_sigma, got_T_f, got_R_f, got_M_tau_w_e, got_M_tau_sigma_r, got_M_eta_w_e, got_M_eta_sigma_r, got_C_g, got_R_u, got_M_c_h_w_e, got_M_c_h_sigma_r, got_M_c_o_w_e, got_M_c_o_sigma_r, got_M_q_w_e, got_M_q_sigma_r, got_M_q_r_w_e, got_M_q_r_sigma_r, got_M_sigma_w_e, got_M_sigma_sigma_r, work);
+    printf("too large instance: return code %d (expected %d)\n", rc, PRELOAD_MX_ERR_NONFINITE);
+    if (rc != PRELOAD_MX_ERR_NONFINITE) ++failures;
   }
   memcpy(batch_G, in_G, sizeof in_G);
   memcpy(batch_G + PRELOAD_MX_G_SIZE, in_G, sizeof in_G);
