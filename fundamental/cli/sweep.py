@@ -23,8 +23,29 @@ def _sweep_parameters() -> str:
     return "\n".join(lines)
 
 
-def _axis(text: str, flag: str):
-    """NAME=A:B:N (a range), NAME=V1,V2 (values) or NAME=LO:HI: (name, parts), checked."""
+def _number(text: str, what: str) -> float:
+    """A flag's text read as a finite number (the API takes numbers, never text to convert)."""
+    import math
+
+    try:
+        x = float(text)
+    except ValueError:
+        raise FundamentalError(f"{what}: expected a number, got {text!r}") from None
+    if not math.isfinite(x):
+        raise FundamentalError(f"{what}: {text!r} is not a finite number")
+    return x
+
+
+def _value(parameters: dict, name: str, text: str, flag: str):
+    """A value of parameter ``name`` from its text: a number, or (a parameter with choices)
+    the name itself; an unknown parameter's text is left for the design to refuse by name."""
+    par = parameters.get(name)
+    return text if par is None or par.choices else _number(text, f"{flag} {name}")
+
+
+def _axis(text: str, flag: str, parameters: dict):
+    """NAME=A:B:N (a range), NAME=V1,V2 (values) or NAME=LO:HI: (name, values), checked, the
+    numbers read from the text here."""
     from ..sweeps import linspace
 
     name, sep, value = text.partition("=")
@@ -35,9 +56,9 @@ def _axis(text: str, flag: str):
         parts = value.split(":")
         if len(parts) != 2:
             raise FundamentalError(f"--random {text!r}: expected NAME=LO:HI")
-        return name, tuple(parts)
+        return name, tuple(_value(parameters, name, v, flag) for v in parts)
     if flag == "--set":
-        return name, value
+        return name, _value(parameters, name, value, flag)
     if ":" in value:
         parts = value.split(":")
         if len(parts) != 3:
@@ -46,15 +67,16 @@ def _axis(text: str, flag: str):
             num = int(parts[2])
         except ValueError:
             raise FundamentalError(f"--grid {name}: the number of values {parts[2]!r} is not an integer") from None
-        return name, linspace(f"--grid {name}", parts[0], parts[1], num)
-    return name, tuple(v for v in value.split(",") if v.strip())
+        start, stop = _number(parts[0], f"--grid {name} start"), _number(parts[1], f"--grid {name} stop")
+        return name, linspace(f"--grid {name}", start, stop, num)
+    return name, tuple(_value(parameters, name, v, flag) for v in value.split(",") if v.strip())
 
 
-def _axes(items: list, flag: str) -> dict:
+def _axes(items: list, flag: str, parameters: dict) -> dict:
     """The axes of one flag, a name given twice refused (a dict would keep the last silently)."""
     out = {}
     for text in items:
-        name, value = _axis(text, flag)
+        name, value = _axis(text, flag, parameters)
         if name in out:
             raise FundamentalError(f"{flag} {name}: given twice")
         out[name] = value
@@ -63,9 +85,10 @@ def _axes(items: list, flag: str) -> dict:
 
 def cmd_sweep(args) -> int:
     """``fundamental sweep``: a design on Dask, its table and figure."""
-    from ..sweeps import Design, sweep
+    from ..sweeps import Design, problem, sweep
 
-    axes = {flag: _axes(getattr(args, flag[2:]), flag) for flag in ("--grid", "--random", "--set")}
+    parameters = problem(args.problem).parameters
+    axes = {flag: _axes(getattr(args, flag[2:]), flag, parameters) for flag in ("--grid", "--random", "--set")}
     design = Design(args.problem, grid=axes["--grid"], random=axes["--random"], samples=args.samples, seed=args.seed,
                     fixed=axes["--set"])
     metrics = names(args.metrics, "--metrics")

@@ -42,16 +42,10 @@ MAX_LISTED = MAX_INSTANCES
 
 
 def _number(name: str, v) -> float:
-    """A finite real number, or text that reads as one (the command line gives text); a bool, a
-    complex number or a non-numeric text is refused."""
-    if isinstance(v, str):
-        try:
-            x = float(v)
-        except ValueError:
-            raise ParameterError(f"{name}: expected a number, got {v!r}") from None
-        if not math.isfinite(x):
-            raise ParameterError(f"{name}: {v!r} is not a finite number")
-        return x
+    """A finite real number; a bool, a complex number, text (even "100": the command line reads
+    its text into numbers itself, the API converts nothing) or NaN / infinity is refused."""
+    if isinstance(v, (str, bytes)):
+        raise ParameterError(f"{name}: expected a number, got text {v!r} (give the number itself)")
     if isinstance(v, int) and not isinstance(v, bool) and abs(v) > 2**1023:  # float() would overflow
         raise ParameterError(f"{name}: an integer of {len(str(abs(v)))} digits is not a finite number "
                              "(beyond a float's range)")
@@ -103,9 +97,10 @@ class Design:
 
     Raises:
         ParameterError: naming the parameter: an unknown problem or parameter, a parameter on
-            two axes, an empty or over-long axis, a value that is not a finite number (or not
-            one of a choice parameter's names), an empty random range, ``samples`` or ``seed``
-            out of range, or ``samples`` above 1 without a random axis.
+            two axes, an empty or over-long axis, a value that is not a finite number (text
+            such as "100", a bool or a complex number included; or not one of a choice
+            parameter's names), an empty random range, ``samples`` or ``seed`` out of range,
+            or ``samples`` above 1 without a random axis.
     """
 
     problem: str
@@ -173,7 +168,13 @@ class Design:
         return math.prod(len(v) for v in self.grid.values()) * (self.samples if self.random else 1)
 
     def point(self, k: int) -> dict:
-        """Grid parameter -> value of instance ``k`` (the last axis varies fastest)."""
+        """Grid parameter -> value of instance ``k`` (the last axis varies fastest).
+
+        Raises:
+            ParameterError: ``k`` not an integer from 0 to ``size - 1`` (a negative index or one
+                past the end would wrap around to another instance's values).
+        """
+        k = checks.count(k, "k", least=0, most=self.size - 1)
         p = k // (self.samples if self.random else 1)
         values = {}
         for name in reversed(list(self.grid)):

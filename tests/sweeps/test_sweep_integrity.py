@@ -380,6 +380,17 @@ def test_resume_or_force_without_an_output_folder_is_refused():
     (lambda: Design("talos-push", grid={"mu": (1 + 2j,)}), "grid parameter mu"),
     (lambda: Design("talos-push", grid={"mu": (10**400,)}), "grid parameter mu"),
     (lambda: Design("talos-push", grid={"mu": ("1e400",)}), "grid parameter mu"),
+    (lambda: Design("talos-push", grid={"mu": ("0.5",)}), "grid parameter mu"),  # text is not converted
+    (lambda: Design("talos-push", grid={"mu": (0.5, float("nan"))}), "grid parameter mu"),
+    (lambda: Design("talos-push", random={"mu": ("0.1", "0.9")}), "random parameter mu"),
+    (lambda: Design("talos-push", fixed={"mu": "0.5"}), "fixed parameter mu"),
+    (lambda: Design("talos-push", fixed={"crouch": False}), "fixed parameter crouch"),
+    (lambda: linspace("mu", "0.1", 0.9, 3), "mu start"),
+    (lambda: TINY.point(-1), "k"),  # would wrap around to the last instance
+    (lambda: TINY.point(2), "k"),  # would wrap around to the first
+    (lambda: TINY.point(1.0), "k"),
+    (lambda: TINY.point(True), "k"),
+    (lambda: TINY.point("1"), "k"),
     (lambda: Design("talos-push", random={"mu": (0.1, float("inf"))}), "random parameter mu"),
     (lambda: Design("talos-push", fixed={"contacts": 3}), "fixed parameter contacts"),
     (lambda: Design("talos-push", random={"mu": (-1e308, 1e308)}), "random parameter 'mu'"),
@@ -393,6 +404,23 @@ def test_design_bounds_are_refused_naming_the_parameter(make, name):
     with pytest.raises(F.ParameterError) as e:
         make()
     assert str(e.value).startswith(name), str(e.value)
+
+
+def test_point_k_is_the_kth_element_of_the_product_of_the_axes():
+    axes = {"mu": (0.2, 0.5, 0.8), "crouch": (0.9, 1.1), "contacts": ("feet", "soles")}
+    d = Design("talos-push", grid=axes)
+    expected = list(itertools.product(*axes.values()))
+    assert [tuple(d.point(k).values()) for k in range(d.size)] == expected
+    with pytest.raises(F.ParameterError, match=r"^k: expected an integer from 0 to 11, got 12"):
+        d.point(12)
+
+
+def test_cli_reads_its_numbers_from_the_text_and_the_design_holds_floats(tmp_path):
+    out = tmp_path / "s"
+    assert main(["sweep", "talos-push", "--grid", "mu=0.3,6e-1", "--set", "crouch=1", "--set", "contacts=feet",
+                 "--scheduler", "serial", "--out", str(out)]) == 0
+    held = json.loads((out / "sweep.json").read_text())["design"]
+    assert held["grid"] == {"mu": [0.3, 0.6]} and held["fixed"] == {"crouch": 1.0, "contacts": "feet"}
 
 
 def test_the_memory_estimate_grows_with_the_table():
