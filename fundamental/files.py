@@ -80,12 +80,40 @@ def target(path, name: str, force: bool = False) -> Path:
     return p
 
 
-def out_folder(path, name: str = "--out", force: bool = False) -> Path:
+def _only_files_and_folders(p: Path, name: str, subfolders) -> None:
+    """Refuse a link, a device, a FIFO or a socket in ``p`` or in any of its ``subfolders`` (names
+    relative to ``p``; a missing one is skipped): what the toolkit writes or removes there could
+    land elsewhere, or on a device."""
+    for sub in (None, *subfolders):
+        here = p if sub is None else p / sub
+        kind = kind_of(here)
+        if sub is not None and kind is None:
+            continue
+        if kind != "a folder":
+            raise FundamentalError(f"{name} {p}: {sub} is {kind}; the toolkit writes only regular files, "
+                                   "never through links or devices")
+        try:
+            with os.scandir(here) as entries:
+                odd = sorted(e.name for e in entries if kind_of(Path(e.path)) not in ("a file", "a folder"))
+        except OSError as e:
+            raise FundamentalError(f"{name} {p}: {sub or '.'}: {_reason(e)}") from None
+        if odd:
+            shown = odd[0] if sub is None else f"{sub}/{odd[0]}"
+            raise FundamentalError(f"{name} {p}: holds {kind_of(here / odd[0])} {shown!r}; the toolkit writes only "
+                                   f"regular files, never through links or devices")
+
+
+def out_folder(path, name: str = "--out", force: bool = False, subfolders=()) -> Path:
     """``path`` checked as a folder to write into, before any work (it is made by ``folder``).
+
+    ``subfolders``: the folders inside ``path`` (relative names) the caller writes into or removes
+    files from; each one there is checked like ``path`` itself (a folder, holding no link, device,
+    FIFO or socket), so that a forced run refuses before any work, not at its first write.
 
     Raises:
         FundamentalError: the path is a link or not a folder; it holds something and ``force``
-            is off; the nearest existing folder on its way is not writable.
+            is off; it or one of ``subfolders`` holds something that is not a regular file or a
+            folder; the nearest existing folder on its way is not writable.
     """
     p = path_text(path, name)
     if _refuse_kind(p, name, "a folder"):
@@ -95,11 +123,11 @@ def out_folder(path, name: str = "--out", force: bool = False) -> Path:
             raise FundamentalError(f"{name} {p}: {_reason(e)}") from None
         if full and not force:
             raise FundamentalError(f"{name} {p}: the folder is not empty; choose an empty or new one, or pass --force")
-        odd = sorted(e.name for e in os.scandir(p) if kind_of(Path(e.path)) not in ("a file", "a folder"))
-        if odd:  # what the toolkit would write there could land elsewhere, or on a device
-            raise FundamentalError(f"{name} {p}: holds {kind_of(p / odd[0])} {odd[0]!r}; the toolkit writes only "
-                                   f"regular files, never through links or devices")
+        _only_files_and_folders(p, name, subfolders)
         _writable(p, name, p)
+        for sub in subfolders:
+            if kind_of(p / sub) is not None:
+                _writable(p / sub, name, p / sub)
         return p
     ancestor = next((q for q in p.absolute().parents if kind_of(q) is not None), Path("/"))
     if kind_of(ancestor) != "a folder":

@@ -15,7 +15,8 @@ Nothing is lost and nothing is mixed in:
   have it computed again); nothing foreign is ever read as rows;
 * ``force=True`` into a folder that holds a sweep starts afresh: the sweep's own files
   (``sweep.json``, the results, the figure, and the chunks whose metadata says a sweep wrote
-  them) are removed first, other files are left alone and never read;
+  them) are removed first, other files are left alone and never read; a link, a device or a
+  FIFO in the folder or in its ``chunks`` is refused before any work or any write;
 * the results files are removed when a run starts and written only at its end, after the
   table is checked to hold every instance index exactly once: a folder whose run was
   interrupted holds ``sweep.json`` and finished chunks (it resumes), never results claiming
@@ -227,7 +228,7 @@ def _check_out(out, design: Design, metrics: list, resume: bool, force: bool, ch
         if not os.access(out, os.W_OK | os.X_OK):
             raise ParameterError(f"out {out}: the folder is not writable; its sweep cannot go on there")
     else:
-        out = files.out_folder(out, "out", force)
+        out = files.out_folder(out, "out", force, subfolders=("chunks",))  # its chunks are removed or written
     for name in ("chunks", RECORD, *RESULTS):
         kind = checks.kind_of(out / name)
         if kind not in (None, "a folder" if name == "chunks" else "a file"):

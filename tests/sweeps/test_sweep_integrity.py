@@ -95,6 +95,40 @@ def test_force_into_another_sweeps_folder_never_reads_its_chunks(done_a, tmp_pat
     assert_table(run(B, out, resume=True), B)  # and the new folder resumes as B
 
 
+def _linked_chunk(out, tmp_path):  # chunk 0 a link to a file elsewhere: a forced run would write through it
+    elsewhere = tmp_path / "elsewhere.parquet"
+    (out / "chunks" / "part-000000000.parquet").rename(elsewhere)
+    (out / "chunks" / "part-000000000.parquet").symlink_to(elsewhere)
+    return "a symbolic link 'chunks/part-000000000.parquet'"
+
+
+def _fifo_in_chunks(out, tmp_path):
+    os.mkfifo(out / "chunks" / "part-000000006.parquet")
+    return "a FIFO 'chunks/part-000000006.parquet'"
+
+
+@pytest.mark.parametrize("spoil", [_linked_chunk, _fifo_in_chunks])
+def test_force_refuses_a_link_or_fifo_among_the_chunks_before_any_work(done_a, tmp_path, monkeypatch, capsys, spoil):
+    out = copy(done_a, tmp_path)
+    why = spoil(out, tmp_path)
+    before = {p: (os.lstat(p).st_mtime_ns, p.is_symlink()) for p in sorted(out.rglob("*"))}
+    linked = {p: p.read_bytes() for p in tmp_path.glob("elsewhere*")}
+
+    def no_work(*a, **k):
+        raise AssertionError("work started")
+    monkeypatch.setattr(runner, "run_chunk", no_work)
+    monkeypatch.setattr(runner, "_client", no_work)
+    with pytest.raises(F.FundamentalError, match="^out ") as e:
+        run(B, out, force=True)
+    assert why in str(e.value)
+    assert main(["sweep", "precision-tasks", "--random", "n_s=0.6:3.4", "--samples", "4", "--seed", "9",
+                 "--scheduler", "serial", "--chunk", "2", "--out", str(out), "--force"]) == 2
+    err = capsys.readouterr().err
+    assert why in err and len(err.strip().splitlines()) == 1
+    after = {p: (os.lstat(p).st_mtime_ns, p.is_symlink()) for p in sorted(out.rglob("*"))}
+    assert after == before and {p: p.read_bytes() for p in linked} == linked  # nothing written, nothing removed
+
+
 def test_cli_force_into_another_sweeps_folder(done_a, tmp_path, capsys):
     out = copy(done_a, tmp_path)
     assert main(["sweep", "precision-tasks", "--random", "n_s=0.6:3.4", "--samples", "4", "--seed", "9",
