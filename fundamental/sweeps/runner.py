@@ -7,11 +7,13 @@ Nothing is lost and nothing is mixed in:
 * every chunk's rows are written, as soon as the chunk is done, to
   ``OUT/chunks/part-NNNNNNNNN.parquet`` (atomically, by ``fundamental.files``), and the file's
   Parquet key-value metadata (key ``fundamental.sweep``) records the design's digest, the
-  chunk's instance range ``[start, stop)``, its row count and its columns;
+  chunk's instance range ``[start, stop)``, its row count, its columns and the SHA-256 of its
+  contents (every column's values);
 * ``resume=True`` goes on with the sweep ``OUT/sweep.json`` records (the same design, chunk
   size and metrics): every chunk already there is verified (readable, this design's digest,
   its range, one row per instance, the index column equal to the range, the design's
-  parameter values) and a chunk that fails is refused by name, before any work (remove it to
+  parameter values, and its contents, metrics and statuses included, unchanged since written:
+  their SHA-256 the one recorded) and a chunk that fails is refused by name, before any work (remove it to
   have it computed again); nothing foreign is ever read as rows;
 * ``force=True`` into a folder that holds a sweep starts afresh: the sweep's own files
   (``sweep.json``, the results, the figure, and the chunks whose metadata says a sweep wrote
@@ -274,8 +276,9 @@ def _part(out: Path, start: int) -> Path:
     return out / "chunks" / f"part-{start:09d}.parquet"
 
 
-def _chunk_meta(path: Path) -> dict | None:
-    """The sweep record of a chunk file, or None (not Parquet, unreadable, or no record)."""
+def _chunk_meta(path) -> dict | None:
+    """The sweep record of a chunk file (a path or a buffer of its bytes), or None (not Parquet,
+    unreadable, or no record)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -287,28 +290,59 @@ def _chunk_meta(path: Path) -> dict | None:
     return record if isinstance(record, dict) else None
 
 
+def _contents_digest(t) -> str:
+    """The SHA-256 of a chunk's contents: every column's name, Arrow type and values (not the
+    file's bytes, which its own record is part of; not its metadata). The same table read back
+    from its Parquet file gives the same digest; any edited cell changes it."""
+    import hashlib
+
+    import numpy as np
+    import pyarrow as pa
+
+    h = hashlib.sha256()
+    for name, col in zip(t.column_names, t.columns, strict=True):
+        arr = col.combine_chunks()
+        h.update(json.dumps([name, str(arr.type), len(arr), arr.null_count]).encode())
+        if arr.null_count == 0 and (pa.types.is_integer(arr.type) or pa.types.is_floating(arr.type)):
+            values = arr.to_numpy()
+            h.update(np.ascontiguousarray(values, dtype=values.dtype.newbyteorder("<")).tobytes())
+        else:  # text, booleans, nulls: their values, exactly (floats by repr, NaN by name)
+            h.update(json.dumps(arr.to_pylist(), default=repr).encode())
+    return h.hexdigest()
+
+
 def _write_chunk(path: Path, table, design: Design, start: int, stop: int) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     t = pa.Table.from_pandas(table, preserve_index=False)
     record = {"digest": design.digest(), "start": start, "stop": stop, "rows": len(table),
-              "columns": list(table.columns)}
+              "columns": list(table.columns), "sha256": _contents_digest(t)}
     t = t.replace_schema_metadata({**(t.schema.metadata or {}), META: json.dumps(record).encode()})
     files.write(path, lambda tmp: pq.write_table(t, tmp), "a chunk of rows")
 
 
 def _chunk_fault(path: Path, design: Design, start: int, stop: int, cols: list):
-    """``(None, rows)`` if ``path`` is this design's chunk ``[start, stop)``, else ``(why, None)``."""
+    """``(None, rows)`` if ``path`` is this design's chunk ``[start, stop)``, as written, else ``(why, None)``."""
+    import io
+
     import numpy as np
     import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
     kind = checks.kind_of(path)
     if kind != "a file":
         return f"is {kind}, not a chunk file", None
     if path.stat().st_size > _MAX_CHUNK_BYTES:
         return "is larger than any chunk", None
-    record = _chunk_meta(path)
+    try:  # read once: the record, the table and the rows are of the same bytes
+        data = path.read_bytes()
+    except OSError as e:
+        return f"cannot be read ({e.strerror or e})", None
+    if len(data) > _MAX_CHUNK_BYTES:
+        return "is larger than any chunk", None
+    record = _chunk_meta(pa.BufferReader(data))
     if record is None:
         return "is not a chunk a sweep wrote (unreadable, or no fundamental.sweep record)", None
     if record.get("digest") != design.digest():
@@ -317,7 +351,8 @@ def _chunk_fault(path: Path, design: Design, start: int, stop: int, cols: list):
         return (f"holds instances {record.get('start')} to {record.get('stop')}, not {start} to {stop} "
                 "(another chunk size)"), None
     try:
-        rows = pd.read_parquet(path)
+        table = pq.read_table(pa.BufferReader(data))
+        rows = pd.read_parquet(io.BytesIO(data))
     except Exception as e:  # noqa: BLE001 - pyarrow raises several kinds for a damaged file
         return f"cannot be read ({type(e).__name__})", None
     if list(rows.columns) != cols:
@@ -328,6 +363,10 @@ def _chunk_fault(path: Path, design: Design, start: int, stop: int, cols: list):
     for name in expected.columns:
         if not np.array_equal(rows[name].to_numpy(), expected[name].to_numpy()):
             return f"its {name} values are not the design's", None
+    if not isinstance(record.get("sha256"), str):
+        return "records no SHA-256 of its contents (written by an older version): its rows cannot be verified", None
+    if _contents_digest(table) != record["sha256"]:
+        return "its contents changed since it was written (their SHA-256 is not the one its record holds)", None
     return None, rows
 
 

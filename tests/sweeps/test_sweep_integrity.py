@@ -176,6 +176,25 @@ def _other_values(out, tmp_path):
     _forged_rows(out, tmp_path, lambda rows: rows.__setitem__("n_s", rows["n_s"] + 0.1))
 
 
+def _edited_metric(out, tmp_path):  # a metric value edited, the record and the design's values kept
+    metric = next(iter(F.sweeps.problem(A.problem).metrics))
+    _forged_rows(out, tmp_path, lambda rows: rows.__setitem__(metric, rows[metric] + 1.0))
+
+
+def _edited_status(out, tmp_path):
+    _forged_rows(out, tmp_path, lambda rows: rows.__setitem__("status", ["error", "ok"]))
+
+
+def _no_contents_digest(out, tmp_path):  # a chunk whose record predates the digest of its contents
+    import pyarrow.parquet as pq
+
+    p = out / "chunks" / "part-000000002.parquet"
+    t = pq.read_table(p)
+    record = json.loads(t.schema.metadata[runner.META])
+    del record["sha256"]
+    pq.write_table(t.replace_schema_metadata({**t.schema.metadata, runner.META: json.dumps(record).encode()}), p)
+
+
 def _folder(out, tmp_path):
     p = out / "chunks" / "part-000000002.parquet"
     p.unlink()
@@ -189,6 +208,9 @@ def _folder(out, tmp_path):
     (_other_range, "holds instances 2 to 5, not 2 to 4"),
     (_duplicated, "whose index is not 2 to 3"),
     (_other_values, "n_s values are not the design's"),
+    (_edited_metric, "its contents changed since it was written"),
+    (_edited_status, "its contents changed since it was written"),
+    (_no_contents_digest, "records no SHA-256 of its contents"),
     (_folder, "is a folder"),
 ])
 def test_resume_refuses_a_foreign_or_damaged_chunk_by_name(done_a, tmp_path, spoil, why):
