@@ -508,6 +508,10 @@ def _run(design, metrics, todo, target, client, ev, progress, done) -> None:
                 finish(s, e, run_chunk(*args, s, e, metrics, *ev))
         else:
             _on_dask(client, todo, args, metrics, ev, finish)
+    except KeyboardInterrupt:
+        if bar is not None:  # erased from a terminal: the interrupt is reported in one line, by the caller
+            bar.leave = False
+        raise
     finally:
         if bar is not None:
             bar.close()
@@ -528,30 +532,87 @@ def _finish(design, prob, metrics, target, parts):
     return table
 
 
+#: the loggers of Dask and of what it runs on: silenced while a sweep stopped by an interrupt
+#: closes its cluster (its cancelled tasks and closed connections are not errors then)
+_DASK_LOGGERS = ("distributed", "tornado", "asyncio")
+
+
+def _silence_dask_logs() -> dict:
+    """Raise every Dask logger above CRITICAL; returns their levels before, to restore."""
+    import logging
+
+    names = [n for n in list(logging.root.manager.loggerDict) if n.split(".")[0] in _DASK_LOGGERS]
+    loggers = [logging.getLogger(n) for n in {*_DASK_LOGGERS, *names}]
+    before = {lg: lg.level for lg in loggers}
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    return before
+
+
+def dask_setup(worker) -> None:
+    """Dask's preload hook, run as each worker of a sweep's local cluster starts (``preload``):
+    the worker ignores SIGINT. A Ctrl-C in a terminal reaches every process of the foreground
+    group; this one's is handled here (the cluster closed, one line said), the workers'
+    would each print a traceback of their own."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _quiet_worker() -> None:
+    """Run on each worker of a local cluster being closed after an interrupt: its logs go to this
+    process's standard error, and its cancelled tasks and lost scheduler are no errors then."""
+    _silence_dask_logs()
+
+
 @contextlib.contextmanager
 def _client(scheduler: str, workers, needed: bool):
     """A Dask client (None for ``serial`` or when nothing is to run), connected before anything
-    is written: a scheduler that is not there is refused with the folder untouched."""
+    is written: a scheduler that is not there is refused with the folder untouched.
+
+    Interrupted (KeyboardInterrupt), the cluster is closed with Dask's loggers silenced, here
+    and on the local workers, and restored afterwards: the interrupt is reported once, by the
+    caller, not as the cancelled tasks, closed connections and killed workers Dask would log.
+    A normal run, and any other error, keeps Dask's logs as they are."""
     if scheduler == "serial" or not needed:
         yield None
         return
     from distributed import Client, LocalCluster
 
-    if scheduler == "local":
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                               processes=True, dashboard_address=None)
-        client = Client(cluster)
-    else:
-        try:
-            client, cluster = Client(scheduler, timeout="10s"), None
-        except (OSError, ValueError, TimeoutError) as e:
-            raise ParameterError(f"scheduler {scheduler}: no Dask scheduler there ({e})") from None
+    client = cluster = None
+    interrupted = False
     try:
+        if scheduler == "local":
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                   processes=True, dashboard_address=None, preload=[__name__],  # dask_setup
+                                   # its HTTP server (health checks) on a free port, not Dask's 8787: another
+                                   # cluster there would have it warn on standard error
+                                   scheduler_kwargs={"dashboard_address": ":0"})
+            client = Client(cluster)
+        else:
+            try:
+                client = Client(scheduler, timeout="10s")
+            except (OSError, ValueError, TimeoutError) as e:
+                raise ParameterError(f"scheduler {scheduler}: no Dask scheduler there ({e})") from None
         yield client
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
     finally:
-        client.close()
+        before = _silence_dask_logs() if interrupted else None
+        if interrupted and client is not None and cluster is not None:
+            with contextlib.suppress(Exception):  # a worker the interrupt stopped too has nothing to say
+                client.run(_quiet_worker)
+        # a second interrupt while closing leaves them silent: the process is ending
+        if client is not None:
+            client.close()
         if cluster is not None:
             cluster.close()
+        if before is not None:
+            for lg, level in before.items():
+                lg.setLevel(level)
 
 
 def _on_dask(client, todo, args, metrics, ev, finish):

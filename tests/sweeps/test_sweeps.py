@@ -4,8 +4,11 @@ loses nothing; a failing instance is a row; bad specifications are refused by na
 
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -176,3 +179,62 @@ def test_allegro_compliance_through_the_generated_c_batch_equals_the_closed_form
     with pytest.warns(UserWarning, match="no SIMD lane core"):  # this one has kernel calls (MX): said, and scalar
         lanes = sweep(d, scheduler="serial", progress=False, evaluator=ev_dir, simd=True)
     pd.testing.assert_frame_equal(lanes, c, check_exact=True)
+
+
+def _shown(stream: str) -> list:
+    """The lines a terminal shows of ``stream``: a carriage return goes back to the line's start
+    (a progress bar rewrites, then erases, its line)."""
+    lines = []
+    for line in stream.split("\n"):
+        shown = ""
+        for piece in line.split("\r"):
+            shown = piece + shown[len(piece):]
+        lines.append(shown.rstrip())
+    return [line for line in lines if line]
+
+
+def _local_cluster_starts() -> bool:
+    from distributed import LocalCluster
+
+    try:
+        with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None):
+            return True
+    except Exception:  # noqa: BLE001 - whatever keeps a cluster from starting here
+        return False
+
+
+@pytest.mark.parametrize("whole_group", [False, True], ids=["kill-INT", "ctrl-C"])
+def test_an_interrupted_local_sweep_says_one_line_and_exits_130(tmp_path, whole_group):
+    """SIGINT to the command (kill -INT) or to its whole process group (Ctrl-C in a terminal,
+    which reaches the workers too) while a local cluster computes: exit 130, and standard error
+    shows the one line (no Dask log of the cancelled tasks, closed connections, killed workers)."""
+    out = tmp_path / "s"
+    root = Path(F.__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    p = subprocess.Popen([sys.executable, "-m", "fundamental", "sweep", "precision-tasks", "--random", "n_s=0.6:3.4",
+                          "--samples", "2000", "--scheduler", "local", "--workers", "2", "--chunk", "1",
+                          "--out", str(out)], cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         start_new_session=True)  # bytes: text mode would read a carriage return as a new line
+    try:
+        deadline = time.monotonic() + 120
+        while p.poll() is None and time.monotonic() < deadline and not any((out / "chunks").glob("part-*.parquet")):
+            time.sleep(0.2)
+        if p.poll() is not None or not any((out / "chunks").glob("part-*.parquet")):
+            p.kill()
+            stdout, stderr = p.communicate(timeout=60)
+            if not _local_cluster_starts():
+                pytest.skip("Dask's local cluster cannot start here")
+            raise AssertionError(f"the sweep computed no chunk on the local cluster: {stderr[-2000:].decode()}")
+        if whole_group:
+            os.killpg(p.pid, signal.SIGINT)
+        else:
+            p.send_signal(signal.SIGINT)
+        stdout, stderr = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.communicate()
+    stderr = stderr.decode()
+    assert p.returncode == 130, stderr
+    assert _shown(stderr) == ["error: interrupted; files are written whole or not at all"], stderr
+    assert stdout == b"" and (out / "sweep.json").is_file() and not (out / "results.parquet").exists()
