@@ -204,7 +204,9 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         ``Makefile``, ``README.md`` and the manifest.
 
     Raises:
-        ParameterError: a bad name, size, structure, output, shape or output folder.
+        ParameterError: a bad name, size, structure, output, shape or output folder; sizes at
+            which the evaluator would hold more than ``graph.MAX_ELEMENTS`` elements (its C
+            could not be generated and built), before any work.
     """
     name = check_name(name)
     if kinematics is not None:
@@ -215,6 +217,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         raise ParameterError("sizes: required (an integer for every size symbol), unless kinematics give them")
     size_values(cf.system, sizes)  # sizes that do not fit the system fail here, before any work
     resolved = graph.resolve_structure(cf.system, structure)
+    if kinematics is None:  # sizes whose C could not be built (a posture's sizes are its robot's)
+        graph.check_elements(cf.system, sizes, "sizes", cf, resolved, outputs)
     blocks = tuple(blocks)
     produced = posture.check(cf, kinematics, resolved, blocks) if kinematics is not None else []
     out = check_out_dir(out_dir, force, written_files(name))

@@ -390,6 +390,54 @@ def resolve(pending: list, exprs: list) -> list:
     return ca.graph_substitute(exprs, names, values) if names else exprs
 
 
+# -- the size of the generated code, before any work ----------------------------------------
+#: The most elements (matrix entries of the inputs, the named intermediates and the outputs) an
+#: evaluator is generated for. Every element is in the generated C: the test program writes each
+#: input and output value as a decimal literal, and the evaluator holds CasADi's sparsity pattern
+#: of each dense block (an index per entry) and works on each entry. Measured on
+#: soft_synergy_elastic at n_c = 1000, n_q = 200 (1.3e6 elements): 38 MB of C, 51 s and 1.8 GB of
+#: memory to generate, then 12 s and 0.5 GB for gcc -O2; all grow linearly, so past 4e6 elements
+#: the generation alone needs more memory than a workstation has and the compiler minutes (and
+#: past 2^31, CasADi's int indices overflow: the raw std::bad_alloc at n_c = 10^9).
+MAX_ELEMENTS = 4 * 10**6
+
+
+def _entries(p, sizes: dict, structure: str = "dense") -> int:
+    rows, cols = shape_at(p, sizes)
+    return {"zero": 0, "diagonal": rows, "symmetric": rows * (rows + 1) // 2}.get(structure, rows * cols)
+
+
+def element_count(system, sizes: dict, cf=None, structure=None, outputs=None) -> dict:
+    """The elements an evaluator of ``system`` holds at ``sizes`` (integers, no graph built):
+    ``inputs`` (every parameter, by its declared structure), and with the canonical form ``cf``
+    ``intermediates`` (the named blocks, dense) and ``outputs`` (the chosen maps, dense)."""
+    values = size_values(system, sizes)
+    by_name = {**system.fixed_sizes, **{str(k): v for k, v in values.items()}}
+    kinds = resolve_structure(system, structure)
+    count = {"inputs": sum(_entries(p, by_name, kinds[n]) for n, p in system.parameters.items())}
+    if cf is not None:
+        count["intermediates"] = sum(_entries(d.block, by_name) for d in cf.definitions)
+        count["outputs"] = sum(_entries(cf.poly(o, i), by_name) for o, i in resolve_outputs(cf, outputs))
+    return count
+
+
+def check_elements(system, sizes: dict, name: str = "sizes", cf=None, structure=None, outputs=None) -> int:
+    """The evaluator's element count (``element_count``), refused above ``MAX_ELEMENTS``.
+
+    Raises:
+        ParameterError: starting with ``name`` and the sizes, with the count, before any work.
+    """
+    count = element_count(system, sizes, cf, structure, outputs)
+    total = sum(count.values())
+    if total > MAX_ELEMENTS:
+        given = ", ".join(f"{k}={v}" for k, v in sizes.items())
+        parts = ", ".join(f"{k} {v:.3g}" for k, v in count.items())
+        raise ParameterError(f"{name} {given}: the evaluator would hold {total:.3g} elements ({parts}), more than "
+                             f"the {MAX_ELEMENTS:.0e} whose generated C can be built (codegen.graph.MAX_ELEMENTS); "
+                             "choose smaller sizes")
+    return total
+
+
 # -- the lowering ------------------------------------------------------------------------
 class _Shapes:
     """Columns of the nodes of a factored tree (needs ``self.dim``): what the lowering and the

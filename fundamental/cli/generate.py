@@ -9,7 +9,6 @@ from ..canonical import canonical_form
 from ..errors import FundamentalError
 from .common import (
     SEED,
-    build_form,
     humanoid_flags,
     input_names,
     known_name,
@@ -26,6 +25,7 @@ def cmd_codegen(args) -> int:
     import codegen
     from codegen.emit import check_name
     from codegen.folder import check_out_dir
+    from codegen.graph import check_elements
 
     check_name(args.name)
     if not args.outputs.strip():
@@ -46,7 +46,9 @@ def cmd_codegen(args) -> int:
         kinematics = posture_blocks(model)
         cf = canonical_form(system, input_names(args))
     else:
-        _, cf = build_form(args)
+        system = model_system(args)
+        check_elements(system, sizes, "--sizes", structure=structure)  # C that could not be built: before the derivation
+        cf = canonical_form(system, input_names(args))
     command = "fundamental " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["codegen"] else None
     out = codegen.generate(cf, sizes=sizes, structure=structure,
                            outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,

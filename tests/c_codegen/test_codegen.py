@@ -224,6 +224,36 @@ def test_bad_input(tmp_path):
         codegen.generate(cf, sizes={"n_c": 3, "n_q": 5, "n_s": 2}, name="ev", out_dir=tmp_path / "y")
 
 
+def test_sizes_whose_c_cannot_be_built_are_refused_naming_them_before_any_work(tmp_path, monkeypatch, capsys):
+    """The element count, by hand for the elastic grasp (G 6 x n_c, J n_c x n_q, K_c, K_q; K and
+    C_u; the four named maps), and sizes past graph.MAX_ELEMENTS refused before any graph is
+    built (n_c = 10^9 took 16-30 s to end in CasADi's raw std::bad_alloc)."""
+    from codegen import graph
+
+    elastic = canonical("elastic", False)
+    n_c, n_q = 7, 5
+    assert graph.element_count(elastic.system, {"n_c": n_c, "n_q": n_q}, elastic) == {
+        "inputs": 6 * n_c + n_c * n_q + n_c**2 + n_q**2, "intermediates": n_c**2 + 6 * 6,
+        "outputs": 6 * 6 + n_c * 6 + n_c * n_q + 6 * n_q}
+    assert graph.element_count(elastic.system, {"n_c": n_c, "n_q": n_q}, elastic, {"K_c": "diagonal"})["inputs"] \
+        == 6 * n_c + n_c * n_q + n_c + n_q**2
+
+    def no_work(*a, **k):
+        raise AssertionError("work started")
+    monkeypatch.setattr(graph, "build", no_work)
+    for cf, sizes in ((canonical("soft_synergy_elastic", True), {"n_c": 10**9, "n_q": 5, "n_s": 2}),
+                      (elastic, {"n_c": 1500, "n_q": 1000})):  # 2.25e6 in K_c and as many in K: past 4e6
+        with pytest.raises(F.ParameterError, match=rf"^sizes n_c={sizes['n_c']}, n_q={sizes['n_q']}.* elements"):
+            codegen.generate(cf, sizes, out_dir=tmp_path / "big")
+        assert not (tmp_path / "big").exists()
+    monkeypatch.setattr("fundamental.cli.generate.canonical_form", no_work)  # refused before the derivation
+    assert main(["codegen", "grasp", "--levels", "elastic", "--no-preload", "--sizes", "n_c=10000,n_q=10000",
+                 "--out", str(tmp_path / "big")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --sizes n_c=10000, n_q=10000") and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "big").exists()
+
+
 def test_foreign_files_are_protected(tmp_path):
     cf = canonical("elastic", False)
     d = tmp_path / "out"
