@@ -28,7 +28,8 @@ def push_table(rows) -> str:
     """The push results as a Markdown table."""
     lines = ["| foot mu | set | cones | push per hand (N) | binds | tipping limit (N) |", "|---|---|---|---|---|---|"]
     for r in rows:
-        force = f"{r.force:.2f}" if r.force is not None else "-"
+        force = "-" if r.force is None else f"{r.force:.2f}" if r.accuracy is None else \
+            f"{r.force:.3g} +- {r.accuracy:.1e} (inaccurate)"
         tip = f"{r.tipping_force:.2f}" if r.tipping_force is not None else "-"
         lines.append(f"| {r.mu:g} | {r.set} | {r.cone} | {force} | {r.binding} | {tip} |")
     return "\n".join(lines)

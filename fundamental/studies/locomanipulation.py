@@ -40,6 +40,7 @@ class Push:
     binding: str                 # tipping, slipping, or the solver status
     result: forces.ForceResult
     tipping_force: float | None = None   # the push with friction relaxed: the tipping limit
+    accuracy: float | None = None        # the push's estimated error (N) when above ACCURACY_RTOL of it, else None
 
 
 def push_stance(robot: Humanoid, mu: float, hand_mu=0.5, feet="corners", extra=()):
@@ -81,6 +82,10 @@ def push(robot: Humanoid, mus=(0.1, 0.2, 0.3, 0.5, 0.8), cone="exact", facets=4,
     """The largest forward push per hand, over foot friction; ``extra`` contact sets (the torso
     against a wall behind, the knees against a support in front) brace the robot.
 
+    A push whose estimated error is above ``ACCURACY_RTOL`` of it (at a foot friction near 1e-9,
+    where the friction forces are a billionth of the load) keeps its value with the estimate in
+    ``accuracy``; its optimization warns (``AccuracyWarning``) and its result says ``inaccurate``.
+
     Which limit binds is decided by relaxing friction (mu = max(RELAXED_MU, 2 mu) on the feet):
     if the push does not grow by more than ``rtol``, tipping binds (a sole edge unloads),
     otherwise slipping does. Multipliers are not used for this: at an unloaded corner the cone's apex
@@ -91,17 +96,21 @@ def push(robot: Humanoid, mus=(0.1, 0.2, 0.3, 0.5, 0.8), cone="exact", facets=4,
     cone = checks.choice(cone, "cone", forces.CONES)
     rtol = checks.real_scalar(rtol, "rtol", low=0.0, high=1.0, low_open=True, high_open=True)
     out = []
+
+    def usable(r):  # optimal, or a point within its constraints whose value is estimated less accurate
+        return r.ok or r.estimated
     for mu in mus:
         stance = push_stance(robot, mu, feet=feet, extra=extra)
         loose = push_stance(robot, max(RELAXED_MU, 2 * mu), feet=feet, extra=extra)
         for which in sets:
             res = _max_push(stance, which, cone, facets)
-            if not res.ok:
+            if not usable(res):
                 out.append(Push(mu, which, res.cone, None, res.status, res))
                 continue
             tip = _max_push(loose, which, cone, facets)
-            binding = "slipping" if not tip.ok or res.value < (1 - rtol) * tip.value else "tipping"
-            out.append(Push(mu, which, res.cone, res.value, binding, res, tip.value if tip.ok else None))
+            binding = "slipping" if not usable(tip) or res.value < (1 - rtol) * tip.value else "tipping"
+            out.append(Push(mu, which, res.cone, res.value, binding, res, tip.value if usable(tip) else None,
+                            res.accuracy if res.estimated else None))
     return out
 
 

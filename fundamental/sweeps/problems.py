@@ -168,7 +168,10 @@ def _push(instances, metrics, evaluator=None) -> list:
                  extra=tuple(extra))[0]
         if r.force is None:
             raise ParameterError(f"no push: {r.binding}")
-        return {"push": r.force, "tipping": 1.0 if r.binding == "tipping" else 0.0}
+        row = {"push": r.force, "tipping": 1.0 if r.binding == "tipping" else 0.0}
+        if r.accuracy is not None:  # the push kept, said inaccurate (as the generated C's code 5)
+            row.update(status="inaccurate", error=f"push estimated accurate to {r.accuracy:.2e} N only")
+        return row
     return _rows(instances, metrics, one)
 
 

@@ -29,6 +29,65 @@ def flat(mu=0.5, f_min=0.0, f_max=None, half=(0.1, 0.2)):
     return st, forces.rigid_set(st)
 
 
+def pushing(mu):
+    """Two feet (four corners each, friction mu) and two hands at the soles' height pushing an
+    object forward with F each (the hands' forces F x exactly): no moment, nothing tips, and the
+    feet's friction carries both pushes: the largest F is mu W / 2 (the normal forces sum to W)."""
+    feet = [np.array([sx * 0.1, s * 0.1 + sy * 0.05, 0.0]) for s in (1, -1) for sx, sy in ((1, 1), (1, -1), (-1, -1), (-1, 1))]
+    pts = feet + [np.array([0.4, 0.2, 0.0]), np.array([0.4, -0.2, 0.0])]
+    G = np.vstack([np.hstack([np.eye(3)] * len(pts)),
+                   np.hstack([np.array([[0, -p[2], p[1]], [p[2], 0, -p[0]], [-p[1], p[0], 0]]) for p in pts])])
+    contacts = [Contact("foot", mu=mu, name=f"c{i}") for i in range(8)] + \
+               [Contact("hand", mu=0.5, normal=(-1.0, 0.0, 0.0), name=f"h{i}") for i in range(2)]
+    st = SimpleNamespace(n_c=30, G_b=G, w_g=np.array([0, 0, -W, 0, 0, 0.0]), w_e0=np.zeros(6), contacts=contacts)
+    base = forces.rigid_set(st)
+    S = np.zeros((6, 30))
+    S[:3, 24:27], S[3:, 27:] = np.eye(3), np.eye(3)
+    fs = forces.with_columns(base, np.zeros((30, 1)), np.hstack([S @ base.B, -np.tile([1.0, 0, 0], 2)[:, None]]),
+                             -S @ base.a)
+    c = np.zeros(fs.n_z)
+    c[-1] = 1.0
+    return contacts, fs, c
+
+
+@pytest.mark.parametrize("mu", [1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.1, 0.5, 1.0])
+def test_the_largest_push_is_mu_w_over_2_at_any_friction_or_says_how_inaccurate(mu):
+    """At mu = 1e-9 the push was 1.3 to 3 times mu W / 2, 'optimal': the solver's absolute
+    tolerances are 1e-8 of the load, ten times the friction force. Each cone is now solved in
+    units of mu: the push is mu W / 2 to 1e-6, or (where double precision runs out) inaccurate
+    with an AccuracyWarning and an accuracy that bounds its actual error."""
+    import warnings
+
+    contacts, fs, c = pushing(mu)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = forces.optimize(fs, contacts, cone="exact", linear=c)
+    flagged = [w for w in caught if issubclass(w.category, F.AccuracyWarning)]
+    closed = mu * W / 2
+    assert res.accuracy is not None and abs(res.value - closed) <= res.accuracy  # the estimate holds
+    lam = -res.f[:24].reshape(8, 3)  # the ground's forces on the feet: inside the cones of mu, to 1e-6 of mu W
+    assert np.all(np.linalg.norm(lam[:, :2], axis=1) <= mu * lam[:, 2] + 1e-6 * mu * W)
+    if res.ok:
+        assert abs(res.value - closed) <= 1e-6 * closed and res.accuracy <= 1e-6 * (closed + mu * W) and not flagged
+    else:
+        assert mu <= 1e-9 and res.status == "inaccurate" and res.estimated and flagged
+        assert "estimated accurate to" in res.detail and abs(res.value - closed) <= 1e-4 * closed
+
+
+def test_a_point_outside_a_tiny_cone_by_its_whole_capacity_is_not_verified():
+    """The point that pushes at mu = 1e-6 put against the cones of mu = 1e-9: its friction forces
+    are a thousand times the capacity, 1e-4 N, below 1e-6 of the load; judged in units of mu."""
+    from fundamental.analysis.forces.constraints import constraints
+    from fundamental.analysis.forces.result import ForceResult, verify
+
+    contacts, fs, c = pushing(1e-6)
+    wide = forces.optimize(fs, contacts, cone="exact", linear=c)
+    tiny, _, _ = pushing(1e-9)
+    res = verify(ForceResult("optimal", fs.name, "exact", "linear", "clarabel", z=wide.z, value=wide.value), fs,
+                 constraints(tiny, fs.a.size, "exact"))
+    assert wide.ok and res.status == "inaccurate" and "short by" in res.detail
+
+
 @lru_cache(maxsize=None)
 def talos_stance():
     h = Humanoid("talos")

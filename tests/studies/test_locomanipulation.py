@@ -36,6 +36,20 @@ def test_push_limits_against_statics():
     assert np.isclose(high.force, W * (st.com[0] - x_rear) / (2 * z_hand), rtol=2e-3)
 
 
+def test_a_push_at_a_friction_of_1e_9_says_how_accurate_it_is():
+    """6-D soles at mu = 1e-9: the push is mu m g / 2 (slipping; it was 3.2 times that, 'optimal'),
+    within the accuracy the result states; the estimate is above 1e-6 of it, so it is said."""
+    h = talos()
+    with pytest.warns(F.AccuracyWarning, match="estimated accurate to"):
+        r, = lm.push(h, mus=(1e-9,), sets=("rigid",), feet="surface")
+    closed = 1e-9 * h.mass * lm.G0 / 2
+    assert r.binding == "slipping" and r.result.status == "inaccurate" and r.accuracy is not None
+    assert abs(r.force - closed) <= max(r.accuracy, 1e-4 * closed)
+    from fundamental.studies.humanoid_report import push_table
+
+    assert "inaccurate" in push_table([r])
+
+
 def test_compliance_aware_push_is_lower():
     for r in lm.push(talos(), mus=(0.2, 0.5), cone="inner"):
         if r.set == "compliant":

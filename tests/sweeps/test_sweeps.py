@@ -105,6 +105,21 @@ def test_a_failing_instance_is_a_row_and_the_sweep_goes_on():
     assert list(t["status"]) == ["error", "ok"] and "crouch 0.1" in t["error"][0] and np.isnan(t["push"][0])
 
 
+def test_a_push_at_a_friction_of_1e_9_is_an_inaccurate_row_that_keeps_it():
+    """6-D soles at mu = 1e-9: the row keeps the push (mu m g / 2, within the estimate it
+    states) and says inaccurate; at mu = 0.3 the row is ok."""
+    from fundamental.robots.humanoid import Humanoid
+    from fundamental.studies.locomanipulation import G0
+
+    d = Design("talos-push", grid={"mu": (1e-9, 0.3)}, fixed={"contacts": "soles"})
+    with pytest.warns(F.AccuracyWarning):
+        t = sweep(d, scheduler="serial", progress=False)
+    assert list(t["status"]) == ["inaccurate", "ok"] and "push estimated accurate to" in t["error"][0]
+    accuracy = float(t["error"][0].split("accurate to ")[1].split(" N")[0])
+    closed = 1e-9 * Humanoid("talos").mass * G0 / 2
+    assert abs(t["push"][0] - closed) <= max(accuracy, 1e-4 * closed)
+
+
 def test_a_contact_set_axis_gives_the_push_of_that_contact_set():
     d = Design("talos-push", grid={"contacts": ("feet", "soles+torso")}, fixed={"mu": 0.3})
     t = sweep(d, scheduler="serial", progress=False)

@@ -49,11 +49,24 @@ def tangents(n) -> np.ndarray:
 
 @dataclass
 class Constraints:
-    """Margins in f: linear rows ``G f + h >= t`` and cones ``c0 . f + h0 - t >= ||T f||``."""
+    """Margins in f: linear rows ``G f + h >= t`` and cones ``c0 . f + h0 - t >= ||T f||``.
+
+    ``units``, one per margin (linear rows, then cones): what the margin is measured in, as a
+    fraction of the forces: the friction coefficient (at most 1) of a friction facet or cone, 1
+    for every other margin. A friction margin is mu lambda_n - |lambda_t|: at mu = 1e-9 it is a
+    billionth of the forces, and a violation is judged (``result.verify``) and solved for (the
+    solvers divide each row by its unit) against that, not against the whole load."""
     G: np.ndarray
     h: np.ndarray
     socs: list = field(default_factory=list)   # (c0, h0, T) per exact friction cone
     labels: list = field(default_factory=list)  # one per linear row, then one per cone
+    units: np.ndarray | None = None             # one per margin; None: all 1
+
+    @property
+    def unit(self) -> np.ndarray:
+        """``units``, or ones."""
+        n = self.G.shape[0] + len(self.socs)
+        return np.ones(n) if self.units is None else self.units
 
     def margins(self, f) -> np.ndarray:
         """Every margin at f: the linear rows, then one per cone."""
@@ -108,14 +121,18 @@ def _constraints(contacts, n_f, cone, facets) -> Constraints:
     if cone != "exact" and (isinstance(facets, bool) or not isinstance(facets, (int, np.integer))
                             or not 3 <= facets <= MAX_FACETS):
         raise ParameterError(f"facets must be an integer from 3 to {MAX_FACETS} for a pyramid, got {facets!r}")
-    rows, h, socs, labels = [], [], [], []
+    rows, h, socs, labels, units, cone_units = [], [], [], [], [], []
 
-    def row(coef_on_lambda, sl, const, label):
+    def row(coef_on_lambda, sl, const, label, unit=1.0):
         r = np.zeros(n_f)
         r[sl] = -np.asarray(coef_on_lambda)  # lambda = -f
         rows.append(r)
         h.append(const)
         labels.append(label)
+        units.append(unit)
+
+    def friction_unit(mu):  # a friction margin in units of mu (at most 1; a frictionless one in 1)
+        return min(1.0, mu) if mu > 0 else 1.0
 
     k = 0
     for c in contacts:
@@ -133,10 +150,11 @@ def _constraints(contacts, n_f, cone, facets) -> Constraints:
             Tf = np.zeros((2, n_f))
             Tf[:, force] = -T
             socs.append((c0, 0.0, Tf))
+            cone_units.append(friction_unit(c.mu))
         else:
             mu_k = c.mu * (np.cos(np.pi / facets) if cone == "inner" else 1.0)
             for j, d in enumerate(_facets(facets)):
-                row(mu_k * n - d @ T, force, 0.0, f"{name}: friction facet {j}")
+                row(mu_k * n - d @ T, force, 0.0, f"{name}: friction facet {j}", friction_unit(mu_k))
         if c.model.moments == "normal":  # |moment about n| <= torsion * lambda_n
             for sign in (1.0, -1.0):
                 r = np.zeros(n_f)
@@ -145,6 +163,7 @@ def _constraints(contacts, n_f, cone, facets) -> Constraints:
                 rows.append(r)
                 h.append(0.0)
                 labels.append(f"{name}: torsion {'+' if sign > 0 else '-'}")
+                units.append(1.0)
         if c.model.moments == "full":
             m_rows = []
             if c.torsion is not None:
@@ -161,8 +180,9 @@ def _constraints(contacts, n_f, cone, facets) -> Constraints:
                 rows.append(r)
                 h.append(0.0)
                 labels.append(f"{name}: {what}")
+                units.append(1.0)
         k += c.dim
     if k != n_f:
         raise ModelError(f"the contacts have {k} force components but f has {n_f}")
     labels += [f"{c.label}: friction cone" for c in contacts] if cone == "exact" else []
-    return Constraints(np.array(rows).reshape(-1, n_f), np.array(h), socs, labels)
+    return Constraints(np.array(rows).reshape(-1, n_f), np.array(h), socs, labels, np.array(units + cone_units))

@@ -8,12 +8,14 @@ its constraints before it is returned (``result.verify``).
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ... import checks
 from ...checks import arguments
-from ...core.tolerance import FEASIBILITY_RTOL
-from ...errors import ModelError, ParameterError
+from ...core.tolerance import ACCURACY_RTOL, FEASIBILITY_RTOL
+from ...errors import AccuracyWarning, ModelError, ParameterError
 from .barrier import BARRIER_EPS, barrier
 from .constraints import Constraints, constraints
 from .result import ForceResult, verify
@@ -24,6 +26,10 @@ OBJECTIVES = ("margin", "min_norm", "barrier")
 
 
 SOLVERS = ("clarabel", "ipopt", "daqp", "qpoases", "highs")
+#: Clarabel's tolerances for a second solve when the first point's value is estimated less
+#: accurate than ACCURACY_RTOL (its default 1e-8 are absolute: at a friction of 1e-9 the push is
+#: 5e-10 of the force scale); 1e-12 stalls (AlmostSolved) where 1e-10 still converges
+REFINED_TOL = 1e-10
 CONIC = ("clarabel", "ipopt")
 
 
@@ -58,7 +64,7 @@ def _scaled(fs, cons, s: float):
     """The same problem in units of ``s`` newtons: margins, forces and z divide by s, so that the
     solvers' absolute tolerances mean the same at 10 N as at 50 kN."""
     return (ForceSet(fs.name, fs.a / s, fs.B, fs.C, fs.d / s, fs.E, fs.R_f),
-            Constraints(cons.G, cons.h / s, [(c0, h0 / s, T) for c0, h0, T in cons.socs], cons.labels))
+            Constraints(cons.G, cons.h / s, [(c0, h0 / s, T) for c0, h0, T in cons.socs], cons.labels, cons.units))
 
 
 @arguments()
@@ -130,7 +136,35 @@ def _optimize(fs, contacts, objective, cone, facets, solver, linear) -> ForceRes
         P_z, q_z, t_mode = np.zeros((nz, nz)), np.concatenate([np.zeros(nz), [-1.0]]), "free"
     else:  # min ||a + B z||^2
         P_z, q_z, t_mode = sfs.B.T @ sfs.B, np.concatenate([sfs.B.T @ sfs.a, [0.0]]), "zero"
-    out = _solve(sfs, scons, P_z, q_z, t_mode, solver, name)
+    # the smallest force the constraints resolve: the force scale in the smallest margin's unit
+    # (mu, for a friction cone of mu < 1): a value is accurate to ACCURACY_RTOL of itself plus that
+    resolution = scale * float(cons.unit.min(initial=1.0))
+    floor = {"margin": resolution, "min_norm": resolution**2}.get(name, resolution * float(np.abs(c).sum())
+                                                                   if linear is not None else resolution)
+    res = _result(fs, cons, sfs, scons, P_z, q_z, t_mode, solver, name, label, scale, c if linear is not None else None)
+    if res.ok and res.accuracy is not None and res.accuracy > ACCURACY_RTOL * (abs(res.value) + floor) \
+            and solver == "clarabel":  # again to tighter tolerances: Clarabel's 1e-8 are absolute
+        again = _result(fs, cons, sfs, scons, P_z, q_z, t_mode, solver, name, label, scale,
+                        c if linear is not None else None, tol=REFINED_TOL)
+        if again.ok and again.accuracy is not None and again.accuracy < res.accuracy:
+            res = again
+    if res.ok and res.accuracy is not None and res.accuracy > ACCURACY_RTOL * (abs(res.value) + floor):
+        res.status = "inaccurate"
+        res.detail = (f"the value {res.value:.6g} is estimated accurate to {res.accuracy:.2e} only, more than "
+                      f"{ACCURACY_RTOL:g} of it (its smallest margins are {resolution / scale:.3g} of the {scale:.3g} N "
+                      "force scale, near double precision); the point satisfies its constraints and is kept")
+        warnings.warn(f"force optimization ({fs.name} set, {label} cones, {name}): {res.detail}", AccuracyWarning,
+                      stacklevel=4)
+    if name == "margin" and res.ok and res.value < -FEASIBILITY_RTOL * resolution:
+        res.status = "infeasible"
+        res.detail = (f"the largest smallest margin is {res.value:.6g} N < 0: no force satisfies every "
+                      f"constraint (the best point is kept in z, f)")
+    return res
+
+
+def _result(fs, cons, sfs, scons, P_z, q_z, t_mode, solver, name, label, scale, c, tol=None) -> ForceResult:
+    """One solve of the scaled problem, its point in newtons, its value and accuracy, verified."""
+    out = _solve(sfs, scons, P_z, q_z, t_mode, solver, name, tol)
     res = ForceResult(out.status, fs.name, label, name, solver, solve_time=out.time)
     if out.duals is not None:
         res.duals = dict(zip(cons.labels, out.duals, strict=True))  # of the problem in units of scale
@@ -139,22 +173,19 @@ def _optimize(fs, contacts, objective, cone, facets, solver, linear) -> ForceRes
     res.z = out.z * scale
     if name == "margin":
         res.value = float(out.t * scale)
-    elif linear is not None:
+    elif c is not None:
         res.value = float(c @ res.z)
     else:
         res.value = float(np.sum(fs.f(res.z) ** 2))
-    res = verify(res, fs, cons, need_margin=res.value if name == "margin" else 0.0)
-    if name == "margin" and res.ok and res.value < -FEASIBILITY_RTOL * scale:
-        res.status = "infeasible"
-        res.detail = (f"the largest smallest margin is {res.value:.6g} N < 0: no force satisfies every "
-                      f"constraint (the best point is kept in z, f)")
-    return res
+    if out.error is not None:  # the scaled objective's error, in the value's units
+        res.accuracy = float(out.error * (2 * scale**2 if name == "min_norm" else scale))
+    return verify(res, fs, cons, need_margin=res.value if name == "margin" else 0.0)
 
 
-def _solve(fs, cons, P_z, q_z, t_mode, solver, name):
-    """Dispatch to the solver, refusing a problem it cannot take."""
+def _solve(fs, cons, P_z, q_z, t_mode, solver, name, tol=None):
+    """Dispatch to the solver, refusing a problem it cannot take (``tol``: Clarabel's)."""
     if solver == "clarabel":
-        return socp(fs, cons, P_z, q_z, t_mode)
+        return socp(fs, cons, P_z, q_z, t_mode, tol)
     if solver == "ipopt":
         return ipopt(fs, cons, P_z, q_z, t_mode)
     if cons.socs:

@@ -15,7 +15,7 @@ from ...core.tolerance import FEASIBILITY_RTOL
 class ForceResult:
     """The outcome of one optimization: status, the optimum (z, f), its value and smallest
     margin, and for a compliance-aware set the joint references q_r that realize it."""
-    status: str                 # optimal, infeasible, unbounded, inaccurate, failed
+    status: str                 # optimal, infeasible, unbounded, inaccurate, failed (see ``ok``, ``estimated``)
     set: str
     cone: str
     objective: str
@@ -28,10 +28,19 @@ class ForceResult:
     detail: str = ""
     duals: dict | None = None   # |multiplier| per constraint label: which limits bind
     solve_time: float | None = None  # the solver's own wall time (s), from its statistics
+    accuracy: float | None = None    # an estimate of the value's error (its units), where the solver gives one
+    verified: bool = False           # the point satisfies its constraints (``verify``)
+
+    @property
+    def estimated(self) -> bool:
+        """True when the point satisfies its constraints but the value's estimated error
+        (``accuracy``) is above ``ACCURACY_RTOL`` of it: status ``inaccurate``, the value kept."""
+        return self.status == "inaccurate" and self.verified and self.accuracy is not None
 
     @property
     def ok(self) -> bool:
-        """True when the status is optimal (and the point passed the check)."""
+        """True when the status is optimal: the point passed the check, and the value's estimated
+        error (where the solver gives one) is within ``ACCURACY_RTOL`` of it."""
         return self.status == "optimal"
 
     def __str__(self):
@@ -42,15 +51,22 @@ class ForceResult:
 
 
 def verify(res: ForceResult, fs, cons, need_margin=0.0) -> ForceResult:
-    """Check the solver's point against the constraints it was given."""
+    """Check the solver's point against the constraints it was given: the equalities to
+    ``FEASIBILITY_RTOL`` of the force scale, every margin to that fraction of the force scale in
+    its own unit (``Constraints.units``: a friction margin in units of mu, so that a point whose
+    tangential forces exceed a cone of mu = 1e-9 by ten times its capacity is not passed)."""
     f = fs.f(res.z)
     scale = max(1.0, np.abs(f).max(), np.abs(fs.d).max() if fs.d.size else 0.0)
     eq = np.abs(fs.C @ res.z - fs.d).max() if fs.d.size else 0.0
-    margin = cons.margins(f).min() if cons.G.size or cons.socs else np.inf
+    margins = cons.margins(f) if cons.G.size or cons.socs else np.zeros(0)
+    margin = margins.min() if margins.size else np.inf
+    short = ((need_margin - margins) / cons.unit).max() if margins.size else -np.inf  # below need, in units
     res.f, res.margin = f, float(margin)
-    if res.ok and (eq > FEASIBILITY_RTOL * scale or margin < need_margin - FEASIBILITY_RTOL * scale):
+    res.verified = bool(eq <= FEASIBILITY_RTOL * scale and short <= FEASIBILITY_RTOL * scale)
+    if res.ok and not res.verified:
         res.status = "inaccurate"
-        res.detail = f"equality residual {eq:.2e}, smallest margin {margin:.2e}"
+        res.detail = (f"equality residual {eq:.2e}, smallest margin {margin:.2e}"
+                      + (f" (a margin short by {short:.2e} of its unit)" if short > FEASIBILITY_RTOL * scale else ""))
     if res.ok and fs.E is not None:
         res.q_r = np.linalg.lstsq(fs.R_f, f - fs.a, rcond=None)[0]
     return res

@@ -21,14 +21,40 @@ class Solved(NamedTuple):
     t: float | None = None
     duals: np.ndarray | None = None  # |multiplier| per linear row, then per cone
     time: float | None = None        # the solver's own wall time (s), from its statistics
+    error: float | None = None       # an estimate of the objective's error (``objective_error``), where known
 
 
-def _clarabel(P, q, A, b, cones):
+def objective_error(P, q, A, b, blocks, x, y) -> float:
+    """An estimate of how far the objective at ``x`` is from the optimum of min 1/2 x'Px + q'x
+    subject to b - A x in the cones ``blocks`` ((kind, rows): 'zero', 'nonnegative', 'soc'), from
+    the primal-dual pair itself: the duality gap, each constraint's violation at x weighed by its
+    multiplier (to first order, what the violation is worth in objective), and the dual
+    residual's worth over x. Computed here, not taken from the solver's report: its tolerances
+    are absolute, this is the error of this point."""
+    gap = abs(float(x @ P @ x + q @ x + b @ y))
+    s = b - A @ x
+    worth, at = 0.0, 0
+    for kind, n in blocks:
+        sb, yb = s[at:at + n], y[at:at + n]
+        if kind == "zero":
+            worth += float(np.abs(yb) @ np.abs(sb))
+        elif kind == "nonnegative":
+            worth += float(np.abs(yb) @ np.maximum(0.0, -sb))
+        else:  # a second-order cone: (s_0, s_1..) with s_0 >= ||s_1..||
+            worth += float(np.linalg.norm(yb)) * max(0.0, float(np.linalg.norm(sb[1:]) - sb[0]))
+        at += n
+    dual_residual = P @ x + q + A.T @ y
+    return gap + worth + float(np.abs(dual_residual) @ np.abs(x))
+
+
+def _clarabel(P, q, A, b, cones, tol=None):
     import clarabel
     import scipy.sparse as sps
 
     settings = clarabel.DefaultSettings()
     settings.verbose = False
+    if tol is not None:
+        settings.tol_feas = settings.tol_gap_abs = settings.tol_gap_rel = tol
     solver = clarabel.DefaultSolver(sps.csc_matrix(P), q, sps.csc_matrix(A), b, cones, settings)
     sol = solver.solve()
     status = str(sol.status)
@@ -41,46 +67,60 @@ def _clarabel(P, q, A, b, cones):
     return f"failed ({status})", None, None, sol.solve_time
 
 
-def socp(fs, cons, P_z, q_z, t_mode):
-    """Clarabel: x = [z, t]; t_mode: 'free' (maximized via q), 'zero'."""
+def socp(fs, cons, P_z, q_z, t_mode, tol=None):
+    """Clarabel: x = [z, t]; t_mode: 'free' (maximized via q), 'zero'; ``tol``: its feasibility
+    and gap tolerances (default Clarabel's, 1e-8).
+
+    Each margin is written in units of its own capacity (``Constraints.units``): a friction
+    facet's row and a friction cone's rows divided by mu, so that the solver's absolute
+    tolerances resolve the tangential forces to the same fraction of mu lambda_n at any mu (at
+    mu = 1e-9 they were resolved to 1e-8 of the whole load, ten times the friction force itself)."""
     import clarabel
 
     nz = fs.n_z
     nx = nz + 1
     P = np.zeros((nx, nx))
     P[:nz, :nz] = P_z
-    A, b, cones = [], [], []
+    A, b, cones, blocks = [], [], [], []
     if fs.d.size:
         A.append(np.hstack([fs.C, np.zeros((fs.C.shape[0], 1))]))
         b.append(fs.d)
         cones.append(clarabel.ZeroConeT(fs.C.shape[0]))
+        blocks.append(("zero", fs.C.shape[0]))
     if t_mode == "zero":
         A.append(np.eye(1, nx, nz))
         b.append(np.zeros(1))
         cones.append(clarabel.ZeroConeT(1))
+        blocks.append(("zero", 1))
+    nG = cons.G.shape[0]
+    unit = cons.unit
     if cons.G.size:
-        # G (a + B z) + h - t >= 0  ->  [-G B, 1] x + s = G a + h, s >= 0
-        A.append(np.hstack([-cons.G @ fs.B, np.ones((cons.G.shape[0], 1))]))
-        b.append(cons.G @ fs.a + cons.h)
-        cones.append(clarabel.NonnegativeConeT(cons.G.shape[0]))
-    for c0, h0, T in cons.socs:
-        # (c0 . f + h0 - t, T f) in SOC
+        # G (a + B z) + h - t >= 0  ->  [-G B, 1] x + s = G a + h, s >= 0 (each row over its unit)
+        A.append(np.hstack([-cons.G @ fs.B, np.ones((nG, 1))]) / unit[:nG, None])
+        b.append((cons.G @ fs.a + cons.h) / unit[:nG])
+        cones.append(clarabel.NonnegativeConeT(nG))
+        blocks.append(("nonnegative", nG))
+    for (c0, h0, T), u in zip(cons.socs, unit[nG:], strict=True):
+        # (c0 . f + h0 - t, T f) in SOC, over the cone's unit (the same cone)
         A.append(np.vstack([np.concatenate([-c0 @ fs.B, [1.0]]),
-                            np.hstack([-T @ fs.B, np.zeros((T.shape[0], 1))])]))
-        b.append(np.concatenate([[c0 @ fs.a + h0], T @ fs.a]))
+                            np.hstack([-T @ fs.B, np.zeros((T.shape[0], 1))])]) / u)
+        b.append(np.concatenate([[c0 @ fs.a + h0], T @ fs.a]) / u)
         cones.append(clarabel.SecondOrderConeT(1 + T.shape[0]))
-    status, x, y, time = _clarabel(P, q_z, np.vstack(A), np.concatenate(b), cones)
+        blocks.append(("soc", 1 + T.shape[0]))
+    A, b = np.vstack(A), np.concatenate(b)
+    status, x, y, time = _clarabel(P, q_z, A, b, cones, tol)
     if x is None:
         return Solved(status, time=time)
-    # multipliers: one per linear row, the norm of the block per cone
+    error = objective_error(P, q_z, A, b, blocks, x, y)
+    # multipliers of the margins as given (a row over its unit has its multiplier times the unit):
+    # one per linear row, the norm of the block per cone
     at = fs.d.size + (t_mode == "zero")
-    nG = cons.G.shape[0]
-    duals = list(np.abs(y[at:at + nG]))
+    duals = list(np.abs(y[at:at + nG]) / unit[:nG])
     at += nG
-    for _, _, T in cons.socs:
-        duals.append(np.linalg.norm(y[at:at + 1 + T.shape[0]]))
+    for (_, _, T), u in zip(cons.socs, unit[nG:], strict=True):
+        duals.append(np.linalg.norm(y[at:at + 1 + T.shape[0]]) / u)
         at += 1 + T.shape[0]
-    return Solved(status, x[:nz], x[nz], np.array(duals), time)
+    return Solved(status, x[:nz], x[nz], np.array(duals), time, error)
 
 
 _CONICS = {}
@@ -136,8 +176,10 @@ def casadi_qp(fs, cons, P_z, q_z, t_mode, solver):
     H[:nz, :nz] = P_z
     g = q_z[:nx]
     t_col = np.ones((cons.G.shape[0], 1)) if with_t else np.zeros((cons.G.shape[0], 0))
-    A = np.vstack([np.hstack([fs.C, np.zeros((fs.C.shape[0], nx - nz))]), np.hstack([cons.G @ fs.B, -t_col])])
-    lba = np.concatenate([fs.d, -(cons.G @ fs.a + cons.h)])
+    unit = cons.unit[:cons.G.shape[0]]  # each margin's row over its unit (socp's docstring)
+    A = np.vstack([np.hstack([fs.C, np.zeros((fs.C.shape[0], nx - nz))]),
+                   np.hstack([cons.G @ fs.B, -t_col]) / unit[:, None]])
+    lba = np.concatenate([fs.d, -(cons.G @ fs.a + cons.h) / unit])
     uba = np.concatenate([fs.d, np.full(cons.G.shape[0], np.inf)])
     S = _conic(solver, ca.DM(H).sparsity(), ca.DM(A).sparsity())
     with _quiet(solver == "qpoases"):
@@ -146,7 +188,7 @@ def casadi_qp(fs, cons, P_z, q_z, t_mode, solver):
     time = stats.get("t_wall_solver")
     x = np.array(r["x"]).ravel()
     if stats.get("success"):
-        duals = np.abs(np.array(r["lam_a"]).ravel()[fs.C.shape[0]:])
+        duals = np.abs(np.array(r["lam_a"]).ravel()[fs.C.shape[0]:]) / unit
         return Solved("optimal", x[:nz], (x[nz] if with_t else 0.0), duals, time)
     text = str(stats.get("return_status", ""))
     if solver == "daqp":  # DAQP's exit flags: -1 infeasible, -3 unbounded
