@@ -85,6 +85,15 @@ def test_slope_reaches_atan_mu_with_exact_cones(mu):
     assert abs(lm.steepest_slope(feet_stance(), mu) - np.degrees(np.arctan(mu))) < 2e-3
 
 
+def test_a_slope_bisection_next_to_its_limit_gets_a_verdict_at_every_step():
+    """Feet of mu 0.5 and 0.8: one bisection step lands 1e-3 degree from the limit, where
+    Clarabel made no progress on the cones written in units of mu (the form as given still
+    decides). The slope lies between the two feet's atan(mu), and is the same either way round."""
+    st = feet_stance()
+    one, other = lm.steepest_slope(st, 0.5, 0.8), lm.steepest_slope(st, 0.8, 0.5)
+    assert np.degrees(np.arctan(0.5)) < one < np.degrees(np.arctan(0.8)) and abs(one - other) < 2e-3
+
+
 def test_slope_with_an_inner_pyramid_and_without_recentring():
     st = feet_stance()
     assert abs(lm.steepest_slope(st, 0.5, cone="inner") - np.degrees(np.arctan(0.5 * np.cos(np.pi / 4)))) < 2e-3

@@ -53,9 +53,9 @@ class Constraints:
 
     ``units``, one per margin (linear rows, then cones): what the margin is measured in, as a
     fraction of the forces: the friction coefficient (at most 1) of a friction facet or cone, 1
-    for every other margin. A friction margin is mu lambda_n - |lambda_t|: at mu = 1e-9 it is a
-    billionth of the forces, and a violation is judged (``result.verify``) and solved for (the
-    solvers divide each row by its unit) against that, not against the whole load."""
+    for every other margin. A friction margin is mu lambda_n less the norm of lambda_t: at
+    mu = 1e-9 it is a billionth of the forces, and a violation is judged (``result.verify``)
+    and solved for (the solvers divide each row by its unit) against that, not the whole load."""
     G: np.ndarray
     h: np.ndarray
     socs: list = field(default_factory=list)   # (c0, h0, T) per exact friction cone

@@ -74,7 +74,19 @@ def socp(fs, cons, P_z, q_z, t_mode, tol=None):
     Each margin is written in units of its own capacity (``Constraints.units``): a friction
     facet's row and a friction cone's rows divided by mu, so that the solver's absolute
     tolerances resolve the tangential forces to the same fraction of mu lambda_n at any mu (at
-    mu = 1e-9 they were resolved to 1e-8 of the whole load, ten times the friction force itself)."""
+    mu = 1e-9 they were resolved to 1e-8 of the whole load, ten times the friction force itself).
+    Where Clarabel makes no progress on that form (it can, next to a feasibility limit, where
+    the other form still gives a verdict) the same problem is solved with the rows as given;
+    either point is verified in units afterwards (``result.verify``)."""
+    ones = np.ones(cons.G.shape[0] + len(cons.socs))
+    out = _socp(fs, cons, P_z, q_z, t_mode, tol, cons.unit)
+    if out.z is None and out.status.startswith("failed") and not np.array_equal(cons.unit, ones):
+        return _socp(fs, cons, P_z, q_z, t_mode, tol, ones)
+    return out
+
+
+def _socp(fs, cons, P_z, q_z, t_mode, tol, unit):
+    """``socp`` with each margin's rows divided by ``unit`` (one per linear row, then per cone)."""
     import clarabel
 
     nz = fs.n_z
@@ -93,7 +105,6 @@ def socp(fs, cons, P_z, q_z, t_mode, tol=None):
         cones.append(clarabel.ZeroConeT(1))
         blocks.append(("zero", 1))
     nG = cons.G.shape[0]
-    unit = cons.unit
     if cons.G.size:
         # G (a + B z) + h - t >= 0  ->  [-G B, 1] x + s = G a + h, s >= 0 (each row over its unit)
         A.append(np.hstack([-cons.G @ fs.B, np.ones((nG, 1))]) / unit[:nG, None])
