@@ -7,15 +7,18 @@ Nothing is lost and nothing is mixed in:
 * every chunk's rows are written, as soon as the chunk is done, to
   ``OUT/chunks/part-NNNNNNNNN.parquet`` (atomically, by ``fundamental.files``), and the file's
   Parquet key-value metadata (key ``fundamental.sweep``) records the design's digest, the
-  chunk's instance range ``[start, stop)``, its row count and its columns;
+  chunk's instance range ``[start, stop)``, its row count, its columns and the SHA-256 of its
+  contents (every column's values);
 * ``resume=True`` goes on with the sweep ``OUT/sweep.json`` records (the same design, chunk
   size and metrics): every chunk already there is verified (readable, this design's digest,
   its range, one row per instance, the index column equal to the range, the design's
-  parameter values) and a chunk that fails is refused by name, before any work (remove it to
+  parameter values, and its contents, metrics and statuses included, unchanged since written:
+  their SHA-256 the one recorded) and a chunk that fails is refused by name, before any work (remove it to
   have it computed again); nothing foreign is ever read as rows;
 * ``force=True`` into a folder that holds a sweep starts afresh: the sweep's own files
   (``sweep.json``, the results, the figure, and the chunks whose metadata says a sweep wrote
-  them) are removed first, other files are left alone and never read;
+  them) are removed first, other files are left alone and never read; a link, a device or a
+  FIFO in the folder or in its ``chunks`` is refused before any work or any write;
 * the results files are removed when a run starts and written only at its end, after the
   table is checked to hold every instance index exactly once: a folder whose run was
   interrupted holds ``sweep.json`` and finished chunks (it resumes), never results claiming
@@ -227,7 +230,7 @@ def _check_out(out, design: Design, metrics: list, resume: bool, force: bool, ch
         if not os.access(out, os.W_OK | os.X_OK):
             raise ParameterError(f"out {out}: the folder is not writable; its sweep cannot go on there")
     else:
-        out = files.out_folder(out, "out", force)
+        out = files.out_folder(out, "out", force, subfolders=("chunks",))  # its chunks are removed or written
     for name in ("chunks", RECORD, *RESULTS):
         kind = checks.kind_of(out / name)
         if kind not in (None, "a folder" if name == "chunks" else "a file"):
@@ -273,8 +276,9 @@ def _part(out: Path, start: int) -> Path:
     return out / "chunks" / f"part-{start:09d}.parquet"
 
 
-def _chunk_meta(path: Path) -> dict | None:
-    """The sweep record of a chunk file, or None (not Parquet, unreadable, or no record)."""
+def _chunk_meta(path) -> dict | None:
+    """The sweep record of a chunk file (a path or a buffer of its bytes), or None (not Parquet,
+    unreadable, or no record)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -286,28 +290,59 @@ def _chunk_meta(path: Path) -> dict | None:
     return record if isinstance(record, dict) else None
 
 
+def _contents_digest(t) -> str:
+    """The SHA-256 of a chunk's contents: every column's name, Arrow type and values (not the
+    file's bytes, which its own record is part of; not its metadata). The same table read back
+    from its Parquet file gives the same digest; any edited cell changes it."""
+    import hashlib
+
+    import numpy as np
+    import pyarrow as pa
+
+    h = hashlib.sha256()
+    for name, col in zip(t.column_names, t.columns, strict=True):
+        arr = col.combine_chunks()
+        h.update(json.dumps([name, str(arr.type), len(arr), arr.null_count]).encode())
+        if arr.null_count == 0 and (pa.types.is_integer(arr.type) or pa.types.is_floating(arr.type)):
+            values = arr.to_numpy()
+            h.update(np.ascontiguousarray(values, dtype=values.dtype.newbyteorder("<")).tobytes())
+        else:  # text, booleans, nulls: their values, exactly (floats by repr, NaN by name)
+            h.update(json.dumps(arr.to_pylist(), default=repr).encode())
+    return h.hexdigest()
+
+
 def _write_chunk(path: Path, table, design: Design, start: int, stop: int) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     t = pa.Table.from_pandas(table, preserve_index=False)
     record = {"digest": design.digest(), "start": start, "stop": stop, "rows": len(table),
-              "columns": list(table.columns)}
+              "columns": list(table.columns), "sha256": _contents_digest(t)}
     t = t.replace_schema_metadata({**(t.schema.metadata or {}), META: json.dumps(record).encode()})
     files.write(path, lambda tmp: pq.write_table(t, tmp), "a chunk of rows")
 
 
 def _chunk_fault(path: Path, design: Design, start: int, stop: int, cols: list):
-    """``(None, rows)`` if ``path`` is this design's chunk ``[start, stop)``, else ``(why, None)``."""
+    """``(None, rows)`` if ``path`` is this design's chunk ``[start, stop)``, as written, else ``(why, None)``."""
+    import io
+
     import numpy as np
     import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
     kind = checks.kind_of(path)
     if kind != "a file":
         return f"is {kind}, not a chunk file", None
     if path.stat().st_size > _MAX_CHUNK_BYTES:
         return "is larger than any chunk", None
-    record = _chunk_meta(path)
+    try:  # read once: the record, the table and the rows are of the same bytes
+        data = path.read_bytes()
+    except OSError as e:
+        return f"cannot be read ({e.strerror or e})", None
+    if len(data) > _MAX_CHUNK_BYTES:
+        return "is larger than any chunk", None
+    record = _chunk_meta(pa.BufferReader(data))
     if record is None:
         return "is not a chunk a sweep wrote (unreadable, or no fundamental.sweep record)", None
     if record.get("digest") != design.digest():
@@ -316,7 +351,8 @@ def _chunk_fault(path: Path, design: Design, start: int, stop: int, cols: list):
         return (f"holds instances {record.get('start')} to {record.get('stop')}, not {start} to {stop} "
                 "(another chunk size)"), None
     try:
-        rows = pd.read_parquet(path)
+        table = pq.read_table(pa.BufferReader(data))
+        rows = pd.read_parquet(io.BytesIO(data))
     except Exception as e:  # noqa: BLE001 - pyarrow raises several kinds for a damaged file
         return f"cannot be read ({type(e).__name__})", None
     if list(rows.columns) != cols:
@@ -327,6 +363,10 @@ def _chunk_fault(path: Path, design: Design, start: int, stop: int, cols: list):
     for name in expected.columns:
         if not np.array_equal(rows[name].to_numpy(), expected[name].to_numpy()):
             return f"its {name} values are not the design's", None
+    if not isinstance(record.get("sha256"), str):
+        return "records no SHA-256 of its contents (written by an older version): its rows cannot be verified", None
+    if _contents_digest(table) != record["sha256"]:
+        return "its contents changed since it was written (their SHA-256 is not the one its record holds)", None
     return None, rows
 
 
@@ -468,6 +508,10 @@ def _run(design, metrics, todo, target, client, ev, progress, done) -> None:
                 finish(s, e, run_chunk(*args, s, e, metrics, *ev))
         else:
             _on_dask(client, todo, args, metrics, ev, finish)
+    except KeyboardInterrupt:
+        if bar is not None:  # erased from a terminal: the interrupt is reported in one line, by the caller
+            bar.leave = False
+        raise
     finally:
         if bar is not None:
             bar.close()
@@ -488,30 +532,87 @@ def _finish(design, prob, metrics, target, parts):
     return table
 
 
+#: the loggers of Dask and of what it runs on: silenced while a sweep stopped by an interrupt
+#: closes its cluster (its cancelled tasks and closed connections are not errors then)
+_DASK_LOGGERS = ("distributed", "tornado", "asyncio")
+
+
+def _silence_dask_logs() -> dict:
+    """Raise every Dask logger above CRITICAL; returns their levels before, to restore."""
+    import logging
+
+    names = [n for n in list(logging.root.manager.loggerDict) if n.split(".")[0] in _DASK_LOGGERS]
+    loggers = [logging.getLogger(n) for n in {*_DASK_LOGGERS, *names}]
+    before = {lg: lg.level for lg in loggers}
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    return before
+
+
+def dask_setup(worker) -> None:
+    """Dask's preload hook, run as each worker of a sweep's local cluster starts (``preload``):
+    the worker ignores SIGINT. A Ctrl-C in a terminal reaches every process of the foreground
+    group; this one's is handled here (the cluster closed, one line said), the workers'
+    would each print a traceback of their own."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _quiet_worker() -> None:
+    """Run on each worker of a local cluster being closed after an interrupt: its logs go to this
+    process's standard error, and its cancelled tasks and lost scheduler are no errors then."""
+    _silence_dask_logs()
+
+
 @contextlib.contextmanager
 def _client(scheduler: str, workers, needed: bool):
     """A Dask client (None for ``serial`` or when nothing is to run), connected before anything
-    is written: a scheduler that is not there is refused with the folder untouched."""
+    is written: a scheduler that is not there is refused with the folder untouched.
+
+    Interrupted (KeyboardInterrupt), the cluster is closed with Dask's loggers silenced, here
+    and on the local workers, and restored afterwards: the interrupt is reported once, by the
+    caller, not as the cancelled tasks, closed connections and killed workers Dask would log.
+    A normal run, and any other error, keeps Dask's logs as they are."""
     if scheduler == "serial" or not needed:
         yield None
         return
     from distributed import Client, LocalCluster
 
-    if scheduler == "local":
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                               processes=True, dashboard_address=None)
-        client = Client(cluster)
-    else:
-        try:
-            client, cluster = Client(scheduler, timeout="10s"), None
-        except (OSError, ValueError, TimeoutError) as e:
-            raise ParameterError(f"scheduler {scheduler}: no Dask scheduler there ({e})") from None
+    client = cluster = None
+    interrupted = False
     try:
+        if scheduler == "local":
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                   processes=True, dashboard_address=None, preload=[__name__],  # dask_setup
+                                   # its HTTP server (health checks) on a free port, not Dask's 8787: another
+                                   # cluster there would have it warn on standard error
+                                   scheduler_kwargs={"dashboard_address": ":0"})
+            client = Client(cluster)
+        else:
+            try:
+                client = Client(scheduler, timeout="10s")
+            except (OSError, ValueError, TimeoutError) as e:
+                raise ParameterError(f"scheduler {scheduler}: no Dask scheduler there ({e})") from None
         yield client
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
     finally:
-        client.close()
+        before = _silence_dask_logs() if interrupted else None
+        if interrupted and client is not None and cluster is not None:
+            with contextlib.suppress(Exception):  # a worker the interrupt stopped too has nothing to say
+                client.run(_quiet_worker)
+        # a second interrupt while closing leaves them silent: the process is ending
+        if client is not None:
+            client.close()
         if cluster is not None:
             cluster.close()
+        if before is not None:
+            for lg, level in before.items():
+                lg.setLevel(level)
 
 
 def _on_dask(client, todo, args, metrics, ev, finish):

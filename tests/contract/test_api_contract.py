@@ -335,8 +335,6 @@ EXTRA = {
 
 #: (callable, parameter, value) a parameter admits, with the reason
 ADMITTED = {
-    ("fundamental.sweeps.linspace", "start", "3"): "the command line's text: linspace parses it",
-    ("fundamental.sweeps.linspace", "stop", "3"): "the command line's text: linspace parses it",
     ("fundamental.sweeps.linspace", "start", 1e308): "a finite end; the range's width is checked",
     ("fundamental.sweeps.linspace", "stop", 1e308): "a finite end; the range's width is checked",
     ("fundamental.checks.seed", "value", 10**12): "a seed goes up to 2^63 - 1, numpy's range",

@@ -36,6 +36,20 @@ def test_push_limits_against_statics():
     assert np.isclose(high.force, W * (st.com[0] - x_rear) / (2 * z_hand), rtol=2e-3)
 
 
+def test_a_push_at_a_friction_of_1e_9_says_how_accurate_it_is():
+    """6-D soles at mu = 1e-9: the push is mu m g / 2 (slipping; it was 3.2 times that, 'optimal'),
+    within the accuracy the result states; the estimate is above 1e-6 of it, so it is said."""
+    h = talos()
+    with pytest.warns(F.AccuracyWarning, match="estimated accurate to"):
+        r, = lm.push(h, mus=(1e-9,), sets=("rigid",), feet="surface")
+    closed = 1e-9 * h.mass * lm.G0 / 2
+    assert r.binding == "slipping" and r.result.status == "inaccurate" and r.accuracy is not None
+    assert abs(r.force - closed) <= max(r.accuracy, 1e-4 * closed)
+    from fundamental.studies.humanoid_report import push_table
+
+    assert "inaccurate" in push_table([r])
+
+
 def test_compliance_aware_push_is_lower():
     for r in lm.push(talos(), mus=(0.2, 0.5), cone="inner"):
         if r.set == "compliant":
@@ -69,6 +83,15 @@ def test_a_torso_braced_on_a_wall_behind_pushes_harder_within_every_cone():
 @pytest.mark.parametrize("mu", [0.3, 0.5, 0.8])
 def test_slope_reaches_atan_mu_with_exact_cones(mu):
     assert abs(lm.steepest_slope(feet_stance(), mu) - np.degrees(np.arctan(mu))) < 2e-3
+
+
+def test_a_slope_bisection_next_to_its_limit_gets_a_verdict_at_every_step():
+    """Feet of mu 0.5 and 0.8: one bisection step lands 1e-3 degree from the limit, where
+    Clarabel made no progress on the cones written in units of mu (the form as given still
+    decides). The slope lies between the two feet's atan(mu), and is the same either way round."""
+    st = feet_stance()
+    one, other = lm.steepest_slope(st, 0.5, 0.8), lm.steepest_slope(st, 0.8, 0.5)
+    assert np.degrees(np.arctan(0.5)) < one < np.degrees(np.arctan(0.8)) and abs(one - other) < 2e-3
 
 
 def test_slope_with_an_inner_pyramid_and_without_recentring():

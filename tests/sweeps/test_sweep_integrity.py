@@ -95,6 +95,40 @@ def test_force_into_another_sweeps_folder_never_reads_its_chunks(done_a, tmp_pat
     assert_table(run(B, out, resume=True), B)  # and the new folder resumes as B
 
 
+def _linked_chunk(out, tmp_path):  # chunk 0 a link to a file elsewhere: a forced run would write through it
+    elsewhere = tmp_path / "elsewhere.parquet"
+    (out / "chunks" / "part-000000000.parquet").rename(elsewhere)
+    (out / "chunks" / "part-000000000.parquet").symlink_to(elsewhere)
+    return "a symbolic link 'chunks/part-000000000.parquet'"
+
+
+def _fifo_in_chunks(out, tmp_path):
+    os.mkfifo(out / "chunks" / "part-000000006.parquet")
+    return "a FIFO 'chunks/part-000000006.parquet'"
+
+
+@pytest.mark.parametrize("spoil", [_linked_chunk, _fifo_in_chunks])
+def test_force_refuses_a_link_or_fifo_among_the_chunks_before_any_work(done_a, tmp_path, monkeypatch, capsys, spoil):
+    out = copy(done_a, tmp_path)
+    why = spoil(out, tmp_path)
+    before = {p: (os.lstat(p).st_mtime_ns, p.is_symlink()) for p in sorted(out.rglob("*"))}
+    linked = {p: p.read_bytes() for p in tmp_path.glob("elsewhere*")}
+
+    def no_work(*a, **k):
+        raise AssertionError("work started")
+    monkeypatch.setattr(runner, "run_chunk", no_work)
+    monkeypatch.setattr(runner, "_client", no_work)
+    with pytest.raises(F.FundamentalError, match="^out ") as e:
+        run(B, out, force=True)
+    assert why in str(e.value)
+    assert main(["sweep", "precision-tasks", "--random", "n_s=0.6:3.4", "--samples", "4", "--seed", "9",
+                 "--scheduler", "serial", "--chunk", "2", "--out", str(out), "--force"]) == 2
+    err = capsys.readouterr().err
+    assert why in err and len(err.strip().splitlines()) == 1
+    after = {p: (os.lstat(p).st_mtime_ns, p.is_symlink()) for p in sorted(out.rglob("*"))}
+    assert after == before and {p: p.read_bytes() for p in linked} == linked  # nothing written, nothing removed
+
+
 def test_cli_force_into_another_sweeps_folder(done_a, tmp_path, capsys):
     out = copy(done_a, tmp_path)
     assert main(["sweep", "precision-tasks", "--random", "n_s=0.6:3.4", "--samples", "4", "--seed", "9",
@@ -142,6 +176,25 @@ def _other_values(out, tmp_path):
     _forged_rows(out, tmp_path, lambda rows: rows.__setitem__("n_s", rows["n_s"] + 0.1))
 
 
+def _edited_metric(out, tmp_path):  # a metric value edited, the record and the design's values kept
+    metric = next(iter(F.sweeps.problem(A.problem).metrics))
+    _forged_rows(out, tmp_path, lambda rows: rows.__setitem__(metric, rows[metric] + 1.0))
+
+
+def _edited_status(out, tmp_path):
+    _forged_rows(out, tmp_path, lambda rows: rows.__setitem__("status", ["error", "ok"]))
+
+
+def _no_contents_digest(out, tmp_path):  # a chunk whose record predates the digest of its contents
+    import pyarrow.parquet as pq
+
+    p = out / "chunks" / "part-000000002.parquet"
+    t = pq.read_table(p)
+    record = json.loads(t.schema.metadata[runner.META])
+    del record["sha256"]
+    pq.write_table(t.replace_schema_metadata({**t.schema.metadata, runner.META: json.dumps(record).encode()}), p)
+
+
 def _folder(out, tmp_path):
     p = out / "chunks" / "part-000000002.parquet"
     p.unlink()
@@ -155,6 +208,9 @@ def _folder(out, tmp_path):
     (_other_range, "holds instances 2 to 5, not 2 to 4"),
     (_duplicated, "whose index is not 2 to 3"),
     (_other_values, "n_s values are not the design's"),
+    (_edited_metric, "its contents changed since it was written"),
+    (_edited_status, "its contents changed since it was written"),
+    (_no_contents_digest, "records no SHA-256 of its contents"),
     (_folder, "is a folder"),
 ])
 def test_resume_refuses_a_foreign_or_damaged_chunk_by_name(done_a, tmp_path, spoil, why):
@@ -380,6 +436,17 @@ def test_resume_or_force_without_an_output_folder_is_refused():
     (lambda: Design("talos-push", grid={"mu": (1 + 2j,)}), "grid parameter mu"),
     (lambda: Design("talos-push", grid={"mu": (10**400,)}), "grid parameter mu"),
     (lambda: Design("talos-push", grid={"mu": ("1e400",)}), "grid parameter mu"),
+    (lambda: Design("talos-push", grid={"mu": ("0.5",)}), "grid parameter mu"),  # text is not converted
+    (lambda: Design("talos-push", grid={"mu": (0.5, float("nan"))}), "grid parameter mu"),
+    (lambda: Design("talos-push", random={"mu": ("0.1", "0.9")}), "random parameter mu"),
+    (lambda: Design("talos-push", fixed={"mu": "0.5"}), "fixed parameter mu"),
+    (lambda: Design("talos-push", fixed={"crouch": False}), "fixed parameter crouch"),
+    (lambda: linspace("mu", "0.1", 0.9, 3), "mu start"),
+    (lambda: TINY.point(-1), "k"),  # would wrap around to the last instance
+    (lambda: TINY.point(2), "k"),  # would wrap around to the first
+    (lambda: TINY.point(1.0), "k"),
+    (lambda: TINY.point(True), "k"),
+    (lambda: TINY.point("1"), "k"),
     (lambda: Design("talos-push", random={"mu": (0.1, float("inf"))}), "random parameter mu"),
     (lambda: Design("talos-push", fixed={"contacts": 3}), "fixed parameter contacts"),
     (lambda: Design("talos-push", random={"mu": (-1e308, 1e308)}), "random parameter 'mu'"),
@@ -393,6 +460,23 @@ def test_design_bounds_are_refused_naming_the_parameter(make, name):
     with pytest.raises(F.ParameterError) as e:
         make()
     assert str(e.value).startswith(name), str(e.value)
+
+
+def test_point_k_is_the_kth_element_of_the_product_of_the_axes():
+    axes = {"mu": (0.2, 0.5, 0.8), "crouch": (0.9, 1.1), "contacts": ("feet", "soles")}
+    d = Design("talos-push", grid=axes)
+    expected = list(itertools.product(*axes.values()))
+    assert [tuple(d.point(k).values()) for k in range(d.size)] == expected
+    with pytest.raises(F.ParameterError, match=r"^k: expected an integer from 0 to 11, got 12"):
+        d.point(12)
+
+
+def test_cli_reads_its_numbers_from_the_text_and_the_design_holds_floats(tmp_path):
+    out = tmp_path / "s"
+    assert main(["sweep", "talos-push", "--grid", "mu=0.3,6e-1", "--set", "crouch=1", "--set", "contacts=feet",
+                 "--scheduler", "serial", "--out", str(out)]) == 0
+    held = json.loads((out / "sweep.json").read_text())["design"]
+    assert held["grid"] == {"mu": [0.3, 0.6]} and held["fixed"] == {"crouch": 1.0, "contacts": "feet"}
 
 
 def test_the_memory_estimate_grows_with_the_table():
