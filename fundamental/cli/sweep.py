@@ -18,6 +18,7 @@ def _sweep_parameters() -> str:
         lines.append(f"  {name}:")
         for par, spec in prob.parameters.items():
             choices = f"; one of {', '.join(spec.choices)}" if spec.choices else ""
+            choices += f"; {spec.span()}" if spec.span() else ""
             lines.append(textwrap.fill(f"{par} ({spec.default}): {spec.meaning}{choices}", 100,
                                        initial_indent="    ", subsequent_indent="      "))
     return "\n".join(lines)

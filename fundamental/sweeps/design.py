@@ -138,7 +138,8 @@ class Design:
                                      "sweep it as a grid")
             if not isinstance(rng, (tuple, list)) or len(rng) != 2:
                 raise ParameterError(f"random parameter {name!r}: expected (low, high), got {checks._shown(rng)}")
-            lo, hi = (_number(f"random parameter {name}", v) for v in rng)
+            lo, hi = (spec.parameters[name].check(f"random parameter {name}", _number(f"random parameter {name}", v))
+                      for v in rng)
             if not lo < hi:
                 raise ParameterError(f"random parameter {name!r}: an empty range ({lo:g} to {hi:g})")
             if not math.isfinite(hi - lo):  # numpy's uniform draw would overflow
@@ -147,7 +148,7 @@ class Design:
         def value(kind, name, v):  # a number, or one of a choice parameter's names (the CLI gives text)
             choices = spec.parameters[name].choices
             if not choices:
-                return _number(f"{kind} parameter {name}", v)
+                return spec.parameters[name].check(f"{kind} parameter {name}", _number(f"{kind} parameter {name}", v))
             if not isinstance(v, str) or v not in choices:
                 raise ParameterError(f"{kind} parameter {name}: {checks._shown(v)} is not one of {list(choices)}")
             return v

@@ -18,6 +18,7 @@ inaccurate (its code 5) keeps its metrics with the status ``inaccurate`` and the
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from dataclasses import dataclass
 from functools import lru_cache
@@ -30,10 +31,27 @@ from ..errors import ParameterError
 @dataclass(frozen=True)
 class Parameter:
     """A swept parameter: its default and what it is (unit included); a parameter with
-    ``choices`` takes one of those names instead of a number (a grid or fixed, never random)."""
+    ``choices`` takes one of those names instead of a number (a grid or fixed, never random).
+    A number lies in ``low .. high`` (both included), above ``low`` if ``positive``: a design
+    whose values leave the range is refused before any instance runs (every instance would
+    be an error row)."""
     default: float | str
     meaning: str
     choices: tuple = ()
+    low: float = -math.inf
+    high: float = math.inf
+    positive: bool = False
+
+    def span(self) -> str:
+        """The range in words ("" for any number)."""
+        where = [f"above {self.low:g}" if self.positive else f"at least {self.low:g}"] if self.low > -math.inf else []
+        return " and ".join(where + ([f"at most {self.high:g}"] if self.high < math.inf else []))
+
+    def check(self, name: str, x: float) -> float:
+        """``x`` if it is in this parameter's range, else ParameterError naming ``name``."""
+        if self.positive and not x > self.low or not self.low <= x <= self.high:
+            raise ParameterError(f"{name}: {x:g} is outside its range (a value {self.span()})")
+        return x
 
 
 @dataclass(frozen=True)
@@ -203,7 +221,8 @@ PROBLEMS = {
     "allegro-compliance": Problem(
         "allegro-compliance",
         {"flexion": Parameter(0.5, "flexion of the index, middle and ring joints 1-3 (rad)"),
-         "k_c": Parameter(1000.0, "contact stiffness (N/m)"), "k_q": Parameter(1.0, "joint stiffness (N m/rad)"),
+         "k_c": Parameter(1000.0, "contact stiffness (N/m)", low=0.0, positive=True),
+         "k_q": Parameter(1.0, "joint stiffness (N m/rad)", low=0.0, positive=True),
          "squeeze": Parameter(1.0, "preload squeeze on each fingertip normal (N)")},
         {"compliance_min_eig": "smallest eigenvalue of C_g (m/N or rad/(N m))",
          "compliance_max_eig": "largest eigenvalue of C_g", "compliance_trace": "trace of C_g",
@@ -212,8 +231,9 @@ PROBLEMS = {
         "compliance_max_eig", _allegro, generated=True),
     "talos-push": Problem(
         "talos-push",
-        {"crouch": Parameter(1.0, "half-sitting leg flexion scaled by this (1: half sitting; 0.3 .. 1.6)"),
-         "mu": Parameter(0.5, "foot friction coefficient"),
+        {"crouch": Parameter(1.0, "half-sitting leg flexion scaled by this (1: half sitting; 0.3 .. 1.6)",
+                             low=0.3, high=1.6),
+         "mu": Parameter(0.5, "foot friction coefficient", low=0.0, positive=True),
          "contacts": Parameter("feet", "the contacts beside the hands: sole corners (feet) or 6-D soles (soles), "
                                "+knees against a support in front, +torso against a wall behind", PUSH_CONTACTS)},
         {"push": "largest forward push per hand (N), rigid-body set, exact cones",
@@ -221,7 +241,8 @@ PROBLEMS = {
         "push", _push),
     "precision-tasks": Problem(
         "precision-tasks",
-        {"n_s": Parameter(2.0, "columns of the random synergy matrix (1 to 4; a random value is rounded)")},
+        {"n_s": Parameter(2.0, "columns of the random synergy matrix (1 to 4; a random value is rounded)",
+                          low=0.5, high=4.5, positive=True)},  # what rounds to 1 .. 4
         None, "dim_internal", _tasks),
 }
 

@@ -99,10 +99,20 @@ def test_a_worker_killed_mid_sweep_loses_nothing():
     pd.testing.assert_frame_equal(serial, table)
 
 
-def test_a_failing_instance_is_a_row_and_the_sweep_goes_on():
-    d = Design("talos-push", grid={"crouch": (0.1, 1.0)})
-    t = sweep(d, scheduler="serial", progress=False)
-    assert list(t["status"]) == ["error", "ok"] and "crouch 0.1" in t["error"][0] and np.isnan(t["push"][0])
+def test_a_failing_instance_is_a_row_and_the_sweep_goes_on(monkeypatch):
+    """An instance that fails where it runs (the design's ranges pass it) is an error row."""
+    from fundamental.sweeps import problems
+
+    real = problems._talos
+
+    def talos(crouch):
+        if crouch == 0.8:
+            raise F.ModelError("crouch 0.8: no posture (a failure met in the instance)")
+        return real(crouch)
+
+    monkeypatch.setattr(problems, "_talos", talos)
+    t = sweep(Design("talos-push", grid={"crouch": (0.8, 1.0)}), scheduler="serial", progress=False)
+    assert list(t["status"]) == ["error", "ok"] and "crouch 0.8" in t["error"][0] and np.isnan(t["push"][0])
 
 
 def test_a_push_at_a_friction_of_1e_9_is_an_inaccurate_row_that_keeps_it():
@@ -143,6 +153,12 @@ def test_a_contact_set_axis_gives_the_push_of_that_contact_set():
     (lambda: _Design("talos-push", grid={"contacts": ("feet", "wings")}), "'wings' is not one of"),
     (lambda: _Design("talos-push", random={"contacts": (0, 1)}), "sweep it as a grid"),
     (lambda: _Design("talos-push", fixed={"mu": "feet"}), "expected a number"),
+    # outside a parameter's documented range: refused before any instance (each would be an error row)
+    (lambda: _Design("talos-push", fixed={"mu": 0.0}), r"fixed parameter mu: 0 is outside its range \(a value above 0\)"),
+    (lambda: _Design("talos-push", grid={"crouch": (0.2, 1.0)}), r"crouch: 0.2 is outside its range \(a value at least 0.3 and at most 1.6\)"),
+    (lambda: _Design("talos-push", random={"mu": (-0.1, 0.5)}), "random parameter mu: -0.1 is outside its range"),
+    (lambda: _Design("precision-tasks", fixed={"n_s": 9}), "n_s: 9 is outside its range"),
+    (lambda: _Design("allegro-compliance", grid={"k_c": (100.0, -1.0)}), "k_c: -1 is outside its range"),
     (lambda: sweep(TASKS, metrics=["volume"], scheduler="serial"), "'volume'"),
     (lambda: sweep(TASKS, scheduler="serial", chunk=0), "chunk"),
     (lambda: sweep(TASKS, scheduler="serial", simd=True), "give an evaluator"),
