@@ -12,7 +12,6 @@ the build writes nothing but DIR.
 
 from __future__ import annotations
 
-import argparse
 import shutil
 import sys
 import tempfile
@@ -23,7 +22,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def main(argv=None) -> int:
     """Assemble the sources and run Sphinx with warnings as errors; the exit status is Sphinx's."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    from fundamental.cli.common import Parser  # a bad flag is one line, exit 2, as for the toolkit's CLI
+
+    ap = Parser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "docs" / "_build" / "html"),
                     help="the HTML folder (a new or empty one, or a site this script built; others need --force)")
     ap.add_argument("--force", action="store_true", help="build into a non-empty folder that holds no site of ours")

@@ -362,3 +362,43 @@ def test_bad_command_lines_exit_2_with_one_line(label, argv, flag, capsys):
 
 def test_the_table_is_large():
     assert len(PARAM_ROWS) + len(SPD_ROWS) + len(ROWS) + len(CLI) >= 150
+
+
+# -- a second hostile campaign's findings: accepted where they should have been refused ------------
+def _two_fingers_closed():
+    from fundamental.robots.closing import close
+    from fundamental.robots.hands import Chain, ChainSet, revolute
+    from fundamental.robots.objects import Sphere
+
+    hand = ChainSet([Chain(n, [revolute((x, 0.0))], points=((x, 0.0, 0.0), (x, 2.0, 0.0)))
+                     for n, x in (("left", -1.0), ("right", 1.0))], planar=True)
+    return close(hand, Sphere(pose=[0.0, 1.0, 0.0], radius=0.5), [-1.0, 1.0])
+
+
+@pytest.mark.parametrize("call, message", [
+    # a planar cone about a normal out of the plane lost its friction (two equal edges)
+    (lambda: F.analysis.quality.cone_edges([0.0, 0.0, 1.0], 0.5, 8, planar=True), r"^normal: a planar contact"),
+    (lambda: F.printing.documents.document(F.canonical_form(F.models.grasp("rigid")), "html"), r"^fmt: "),
+    (lambda: F.printing.documents.tex_text(5), r"^text: expected text"),
+    (lambda: F.printing.documents.wrap("a b c d", 0, ""), r"^limit: "),
+    (lambda: F.printing.documents.wrap("a b c d", -5, ""), r"^limit: "),
+    (lambda: F.analysis.synergies.same_span(np.zeros((0, 2)), np.zeros((0, 2))), r"^A, B: matrices with rows"),
+    (lambda: _two_fingers_closed().grasp(k_sigma=0.0), r"^k_sigma: a stiffness must be positive definite"),
+])
+def test_second_campaign_inputs_are_refused_by_name(call, message):
+    with pytest.raises(F.ParameterError, match=message):
+        call()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["codegen", "grasp", "--sizes", "n_c=6,n_q=5,n_s=2", "--contacts", "a,b", "--out", "gen"], "--contacts: "),
+    (["manifold", "precision-grasp", "regulation", "--directions", "1,0,0", "--values", "-1"],
+     "regulation target: compliances along directions"),
+    (["manifold", "precision-grasp", "regulation", "--eigenvalues", "-1"], "regulation target: compliances"),
+])
+def test_second_campaign_flags_are_refused_by_name(argv, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "gen").exists()

@@ -189,6 +189,9 @@ def cone_edges(normal, mu: float, k: int, planar: bool) -> np.ndarray:
         raise ParameterError("normal: a contact normal of zero length")
     n = n / np.linalg.norm(n)
     if planar:
+        if abs(n[2]) > 1e-9:  # its tangent in the plane would be shorter than n: friction lost
+            raise ParameterError(f"normal: a planar contact's normal lies in the x-y plane, got {n.tolist()} "
+                                 "(normalized)")
         t = np.array([n[1], -n[0], 0.0])
         return np.array([n + mu * t, n - mu * t]) if mu > 0 else n[None]
     t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])

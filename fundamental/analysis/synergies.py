@@ -68,6 +68,8 @@ def same_span(A, B, rtol=RANK_RTOL) -> bool:
     """Whether the columns of A and B span the same subspace (numerically)."""
     A, rtol = _matrix(A, "A"), _rtol(rtol)
     B = _matrix(B, "B (as many rows as A)", A.shape[0])
+    if A.size == 0 or B.size == 0:  # no rows or no columns: there is no subspace to compare
+        raise ParameterError(f"A, B: matrices with rows and columns, got shapes {A.shape} and {B.shape}")
     r = numeric_rank(np.hstack([A, B]), rtol)
     return r == numeric_rank(A, rtol) == numeric_rank(B, rtol)
 

@@ -35,6 +35,8 @@ def cmd_codegen(args) -> int:
         raise FundamentalError("--sizes: required, unless --robot or --example gives them")
     if args.blocks and not posture:
         raise FundamentalError("--blocks: outputs of the posture kinematics; give --robot or --example too")
+    if args.contacts and not posture:
+        raise FundamentalError("--contacts: the contacts of a robot's posture evaluator; give --robot too")
     sizes, structure = parse_sizes(args.sizes) if args.sizes else None, parse_structure(args.structure)
     blocks = tuple(names(args.blocks, "--blocks") or ())
     check_out_dir(args.out, args.force)  # before the derivation: a bad folder costs nothing

@@ -116,6 +116,9 @@ class _Objective:
             self.target = t
         if not np.all(np.isfinite(self.target)):
             raise ParameterError("regulation target: values must be finite")
+        if kind != "matrix" and not np.all(self.target > 0):  # a stable grasp's sym(C_g) is positive definite
+            raise ParameterError(f"regulation target: compliances along directions and eigenvalues of sym(C_g) are "
+                                 f"positive, got {self.target.tolist()}")
         self.scale = max(float(np.abs(self.target).max()), 1e-300)
 
     def values(self, C) -> np.ndarray:

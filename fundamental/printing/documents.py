@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import re
 
+from .. import checks
 from ..checks import arguments
 from ..forms import TEXT, render
 from .styles import LATEX, LATEX_BREAKABLE
@@ -57,6 +58,10 @@ def wrap(line: str, limit: int, indent: str) -> str:
     """A long source or text line folded at sums' signs (else at spaces outside braces), each
     continuation indented: whitespace in math mode and in plain text, so nothing changes but
     the line lengths."""
+    for name, value in (("line", line), ("indent", indent)):
+        if not isinstance(value, str):
+            raise checks.ParameterError(f"{name}: expected text, got {type(value).__name__} {checks._shown(value)}")
+    limit = checks.count(limit, "limit", least=len(indent) + 1)  # a continuation must hold more than its indent
     if len(line) <= limit:
         return line
     pieces = []
@@ -164,6 +169,7 @@ def _align(lines) -> str:
 @arguments()
 def document(cf, fmt: str) -> str:
     """The whole canonical form as one document in ``fmt``: text, latex or markdown."""
+    fmt = checks.choice(fmt, "fmt", ("text", "latex", "markdown"))
     head = f"{cf.system.title}; inputs ({', '.join(cf.inputs)})"
     style = "text" if fmt == "text" else "latex"
     defs, maps = definition_lines(cf, style), map_lines(cf, style)
@@ -198,9 +204,11 @@ def notebook_latex(cf) -> str:
 
 def tex_text(text: str) -> str:
     """Text safe in LaTeX's text mode: its special characters escaped."""
+    if not isinstance(text, str):  # a number would be printed as text without a word
+        raise checks.ParameterError(f"text: expected text, got {type(text).__name__} {checks._shown(text)}")
     special = {"\\": r"\textbackslash{}", "_": r"\_", "%": r"\%", "&": r"\&", "#": r"\#", "$": r"\$",
                "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
-    return "".join(special.get(ch, ch) for ch in str(text))
+    return "".join(special.get(ch, ch) for ch in text)
 
 
 @arguments()
