@@ -129,10 +129,9 @@ def grasp_arguments(hand, planar, k_c=1000.0, k_q=1.0, synergies=None, k_sigma=1
         synergies = checks.real_array(synergies, "synergies", shape=(hand.n_q, None))
         if synergies.shape[1] < 1:
             raise ParameterError(f"synergies: expected shape ({hand.n_q}, n_s) with n_s >= 1, got {synergies.shape}")
-        k_sigma = stiffness_matrix(k_sigma, synergies.shape[1], "k_sigma")
-    elif not (isinstance(k_sigma, (int, float)) and not isinstance(k_sigma, bool) and k_sigma == 1.0):
-        # unused without synergies, yet a value given must be one (an SPD stiffness of any size)
-        k_sigma = stiffness_matrix(k_sigma, np.shape(k_sigma)[0] if np.ndim(k_sigma) else 1, "k_sigma")
+    # checked on every path: unused without synergies, yet a value given must be a stiffness (of any size)
+    n_s = synergies.shape[1] if synergies is not None else (np.shape(k_sigma)[0] if np.ndim(k_sigma) else 1)
+    k_sigma = stiffness_matrix(k_sigma, n_s, "k_sigma")
     squeeze = checks.real_scalar(squeeze, "squeeze", low=-MAX_SQUEEZE, high=MAX_SQUEEZE)
     return k_c, k_q, synergies, k_sigma, squeeze, checks.text(name, "name")
 
