@@ -29,11 +29,9 @@ def _number(text: str, what: str) -> float:
     ASCII only (float() would read '٣' as 3)."""
     import math
 
-    from ..checks import number_text
-
     try:
-        x = number_text(text.strip(), what)
-    except FundamentalError:
+        x = number(float, text)
+    except ValueError:
         raise FundamentalError(f"{what}: expected a number, got {text!r}") from None
     if not math.isfinite(x):
         raise FundamentalError(f"{what}: {text!r} is not a finite number")
