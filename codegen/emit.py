@@ -23,7 +23,7 @@ from fundamental.errors import ParameterError
 from fundamental.templating import render
 from fundamental.version import __version__
 
-from . import graph, posture
+from . import estimate, graph, posture
 from .folder import MANIFEST_VERSION, check_out_dir, write_atomically
 from .toolchain import OPT
 
@@ -233,7 +233,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     command = command or (f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
                           f"outputs={outputs!r}, name={name!r}, shape={shape!r})")
     spd = _spd(cf)
-    estimate = estimate_scratch(spec)
+    scratch_size = estimate_scratch(spec)
     work = work_size(spec, fn.sz_w())
     starts = packed_offsets(spec.inputs)
     packed = starts[-1]
@@ -242,7 +242,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         spec=spec, name=name, NAME=name.upper(), version=__version__, command=command,
         core=core, top=top, sz_w=fn.sz_w(), sz_iw=fn.sz_iw(), sz_arg=fn.sz_arg(), sz_res=fn.sz_res(),
         pivot_rtol=C_PIVOT_RTOL, residual_rtol=RESIDUAL_RTOL, max_magnitude=f"{MAX_MAGNITUDE:g}", structure=resolved, work_size=work,
-        estimate_scratch=estimate, accuracy_rtol=ACCURACY_RTOL, accuracy_growth=accuracy_growth(spec),
+        estimate_scratch=scratch_size, accuracy_rtol=ACCURACY_RTOL, accuracy_growth=accuracy_growth(spec),
         test_inputs={i.name: c_array(pack(i, params[i.name])) for i in spec.inputs},
         test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},
         n_instructions=fn.n_instructions(),
@@ -251,6 +251,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         packed_offsets=dict(zip([i.name for i in spec.inputs], starts[:-1], strict=True)),
         symmetry_rtol=SYMMETRY_RTOL, structure_rtol=STRUCTURE_RTOL, raw_work_size=work + packed + scratch,
         optimize=OPT.get(spec.shape, "-O2"),
+        unroll_max=estimate.UNROLL_MAX,
+        unrolled_estimate=lambda index, factor: estimate.function(name, index, factor, f"{name.upper()}_ESTIMATE_STEPS"),
         in_params=", ".join(f"const double *{i.name}" for i in spec.inputs),
         out_params=", ".join(f"double *{o.name}" for o in spec.outputs),
     )

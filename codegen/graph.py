@@ -27,6 +27,8 @@ from fundamental.core.sizes import size_values
 from fundamental.errors import ModelError, ParameterError
 from fundamental.forms import Prod, Sum
 
+from . import estimate
+
 STRUCTURES = ("dense", "diagonal", "symmetric", "zero")
 # The core's outputs after the maps: the kernels' pivots, the linear solvers' residuals, and every
 # factorization's data for its condition estimate (ESTIMATORS)
@@ -96,6 +98,11 @@ class FactorSpec:
     data: int = 0  # where its data for the estimate starts in the conditioning output
 
     @property
+    def unrolled(self) -> bool:
+        """Whether the C's estimate for it is written out for its order (estimate.unrolled)."""
+        return estimate.unrolled(self)
+
+    @property
     def data_size(self) -> int:
         """Doubles of the conditioning output this factorization fills (ESTIMATORS)."""
         n = self.n
@@ -132,9 +139,15 @@ class Spec:
         return max((f.n for f in self.solved_factors), default=0)
 
     @property
-    def has_cholesky(self) -> bool:
-        """Whether a factorization's estimate solves with a Cholesky factor (the C's fast path)."""
-        return any(f.estimator == "cholesky" for f in self.factors)
+    def looped_factors(self) -> list:
+        """The solved factorizations the C estimates with its loops (those not written out,
+        estimate.unrolled): the generic helpers are emitted for them alone."""
+        return [f for f in self.solved_factors if not estimate.unrolled(f)]
+
+    @property
+    def looped_cholesky(self) -> bool:
+        """Whether a looped factorization solves with a Cholesky factor (two vectors at once)."""
+        return any(f.estimator == "cholesky" for f in self.looped_factors)
 
     @property
     def lu_factor(self) -> int:

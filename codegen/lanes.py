@@ -170,7 +170,7 @@ def lane_source(out: Path, meta: dict) -> str | None:
     if body is None:
         return None
     prelude = PRELUDE.format(LANES=LANES)
-    helpers = "\n".join(filter(None, (_function(source, f"{name}_{f}") for f in HELPERS)))
+    helpers = "\n".join(filter(None, (_function(source, f) for f in _helpers(source, name))))
     upper, outputs = name.upper(), meta["outputs"]
     n_in, n_out, n_piv, n_res = len(meta["inputs"]), len(outputs), meta["n_pivots"], int(residuals.group(1))
     n_cond, n_factors = int(residuals.group(2)), len(meta["factors"])
@@ -253,6 +253,15 @@ long {name}_eval_batch_lanes(long first, long count, const double *const *raw, d
   return failed;
 }}
 """
+
+
+def _helpers(source: str, name: str) -> list:
+    """The names of the helpers to copy, in their order: HELPERS, with the estimates written out
+    for small factorizations (NAME_inverse_norm1_K, codegen.estimate) before the accuracy that calls them."""
+    written_out = re.findall(rf"^static double ({name}_inverse_norm1_\d+)\(", source, flags=re.M)
+    names = [f"{name}_{f}" for f in HELPERS]
+    at = names.index(f"{name}_accuracy")
+    return names[:at] + written_out + names[at:]
 
 
 def _function(source: str, name: str) -> str:

@@ -82,3 +82,35 @@ def test_code_5_is_reported_by_every_call(built):
     with pytest.warns(F.AccuracyWarning, match="code 5"):
         listed = ev({k: v.tolist() for k, v in p.items()})
     assert listed.accuracy.error_estimate == one.accuracy.error_estimate
+
+
+@pytest.mark.parametrize("preload", [False, True], ids=["cholesky", "qr"])
+def test_written_out_estimates_agree_with_the_loops(preload, tmp_path, monkeypatch):
+    """Each small factorization's estimate is written out for its order (codegen.estimate); the
+    generic loops, forced for every factor, give the same kappas to rounding, on factors of order
+    1 to 6 and ill-conditioned ones, and both stay below numpy's exact kappa of each block."""
+    from codegen import estimate
+
+    system = F.models.grasp("soft_synergy_elastic", preload=preload)
+    cf = F.canonical_form(system)
+    sizes = {"n_c": 6, "n_q": 5, "n_s": 1}  # a QR of order 1 (C_sigma) beside orders 5 and 6
+    built = {}
+    for label, limit in (("written", estimate.UNROLL_MAX), ("looped", 0)):
+        monkeypatch.setattr(estimate, "UNROLL_MAX", limit)
+        out = codegen.generate(cf, sizes, outputs="named", name="acc", out_dir=tmp_path / label)
+        source = (out / "acc.c").read_text()
+        assert ("acc_inverse_norm1_0(" in source) == (label == "written")
+        assert ("static double acc_inverse_norm1(" in source) == (label == "looped")
+        built[label] = codegen.load(out)
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        p = F.random_params(system, sizes, rng)
+        q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
+        p["K_c"] = (q * np.logspace(0, rng.uniform(0, 9), 6)) @ q.T
+        p["K_c"] = (p["K_c"] + p["K_c"].T) / 2
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", F.AccuracyWarning)
+            written, looped = (built[k](p).accuracy.conditions for k in ("written", "looped"))
+        assert written.keys() == looped.keys()
+        for name in written:
+            assert written[name] == pytest.approx(looped[name], rel=1e-9), name

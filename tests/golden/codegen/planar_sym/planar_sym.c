@@ -3390,188 +3390,737 @@ static int planar_sym_residuals_ok(const double *residuals) {
    Cholesky; it is 1 for the column scaling) and ||B^-1||_1 is estimated from below by Hager's
    method as Higham refined it: a few solves with the factors, O(n^2) each. */
 #if PLANAR_SYM_ESTIMATE_ACCURACY
-/* A triangular solve is one chain of dependent steps: the pivot of step k + 1 waits on step k.
-   These keep the next pivot in a register (not stored and loaded back) and multiply by the
-   diagonal's reciprocal off the chain, 1.5x faster at -O1 than the plain loops (measured, see
-   benchmarks/accuracy_cost.py). T(i, k) = a[i * rs + k * cs]: the strides read a factor or its
-   transpose in place; inv: the reciprocals of T's diagonal, or NULL for a unit diagonal. */
 
-/* x := T^-1 x for a lower triangular T, x zero before entry first (its solve starts there). */
-static void planar_sym_lower(int n, const double *a, int rs, int cs, const double *inv, double *x, int first) {
-  int i, k;
-  double pivot, next = x[first];
-  for (k = first; k < n; ++k) {
-    const double *c = a + k * cs;
-    double r = inv ? inv[k] : 1.0;
-    pivot = next;
-    x[k] = pivot * r;
-    if (k + 1 < n) next = x[k + 1] - c[(k + 1) * rs] * r * pivot;
-    for (i = k + 2; i < n; ++i) x[i] -= c[i * rs] * r * pivot;
-  }
-}
-
-/* x := T^-1 x for an upper triangular T. */
-static void planar_sym_upper(int n, const double *a, int rs, int cs, const double *inv, double *x) {
-  int i, k;
-  double pivot, next = x[n - 1];
-  for (i = n - 1; i >= 0; --i) {
-    const double *c = a + i * cs;
-    double r = inv ? inv[i] : 1.0;
-    pivot = next;
-    x[i] = pivot * r;
-    if (i > 0) next = x[i - 1] - c[(i - 1) * rs] * r * pivot;
-    for (k = 0; k + 1 < i; ++k) x[k] -= c[k * rs] * r * pivot;
-  }
-}
-
-/* x := B^-1 x and y := B^-1 y at once for a Cholesky's data f (see apply): the steps of lower and
-   upper with the two chains interleaved, the processor running one while the other waits. */
-static void planar_sym_cholesky2(int n, const double *f, const double *inv, const double *s, double *x, double *y) {
-  int i, k;
-  double px, py, nx, ny;
-  for (i = 0; i < n; ++i) { x[i] *= s[i]; y[i] *= s[i]; }
-  nx = x[0]; ny = y[0];
-  for (k = 0; k < n; ++k) { /* L w = x */
-    const double *c = f + k * n;
-    double r = inv[k];
-    px = nx; py = ny;
-    x[k] = px * r; y[k] = py * r;
-    if (k + 1 < n) { nx = x[k + 1] - c[k + 1] * r * px; ny = y[k + 1] - c[k + 1] * r * py; }
-    for (i = k + 2; i < n; ++i) { x[i] -= c[i] * r * px; y[i] -= c[i] * r * py; }
-  }
-  nx = x[n - 1]; ny = y[n - 1];
-  for (i = n - 1; i >= 0; --i) { /* L^T z = w */
-    double r = inv[i];
-    px = nx; py = ny;
-    x[i] = px * r; y[i] = py * r;
-    if (i > 0) { nx = x[i - 1] - f[(i - 1) * n + i] * r * px; ny = y[i - 1] - f[(i - 1) * n + i] * r * py; }
-    for (k = 0; k + 1 < i; ++k) { x[k] -= f[k * n + i] * r * px; y[k] -= f[k * n + i] * r * py; }
-  }
-  for (i = 0; i < n; ++i) { x[i] *= s[i]; y[i] *= s[i]; }
-}
-
-/* x := B^-1 x (B^-T x if transpose) for the factorization data f of an n x n block, x zero before
-   entry first; inv holds the reciprocals of the triangular factor's diagonal and s the scaling
-   (see accuracy), made once per block so that a solve multiplies where it would divide. */
-static void planar_sym_apply(int kind, int n, const double *f, const double *inv, const double *s, double *x,
-                             int transpose, int first) {
-  int i, k;
-  double t;
-  if (kind == 0) { /* Cholesky, X = L L^T: B^-1 = S L^-T L^-1 S, symmetric */
-    for (i = first; i < n; ++i) x[i] *= s[i];
-    planar_sym_lower(n, f, 1, n, inv, x, first);
-    planar_sym_upper(n, f, n, 1, inv, x);
-    for (i = 0; i < n; ++i) x[i] *= s[i];
-  } else if (kind == 1) { /* QR, X = Q R, Q the reflectors I - beta_k v_k v_k^T: B^-1 = C R^-1 Q^T */
-    const double *v = f, *r = f + n * n, *beta = f + 2 * n * n;
-    (void)first;
-    if (!transpose) {
-      for (k = 0; k < n; ++k) {
-        double t0 = 0.0, t1 = 0.0;
-        for (i = k; i + 1 < n; i += 2) {
-          t0 += v[k * n + i] * x[i];
-          t1 += v[k * n + i + 1] * x[i + 1];
-        }
-        if (i < n) t0 += v[k * n + i] * x[i];
-        t = beta[k] * (t0 + t1);
-        for (i = k; i < n; ++i) x[i] -= t * v[k * n + i];
-      }
-      planar_sym_upper(n, r, 1, n, inv, x); /* R x = y */
-      for (i = 0; i < n; ++i) x[i] *= s[i];
-    } else { /* B^-T = Q R^-T C */
-      for (i = 0; i < n; ++i) x[i] *= s[i];
-      planar_sym_lower(n, r, n, 1, inv, x, 0); /* R^T y = x */
-      for (k = n - 1; k >= 0; --k) {
-        double t0 = 0.0, t1 = 0.0;
-        for (i = k; i + 1 < n; i += 2) {
-          t0 += v[k * n + i] * x[i];
-          t1 += v[k * n + i + 1] * x[i + 1];
-        }
-        if (i < n) t0 += v[k * n + i] * x[i];
-        t = beta[k] * (t0 + t1);
-        for (i = k; i < n; ++i) x[i] -= t * v[k * n + i];
-      }
-    }
-  } else { /* LU of B with partial pivoting, P B = L U (f: L and U in place, then the row swaps) */
-    const double *swap = f + n * n;
-    (void)s; (void)first;
-    if (!transpose) {
-      for (k = 0; k < n; ++k) {
-        i = (int)swap[k];
-        t = x[k]; x[k] = x[i]; x[i] = t;
-      }
-      planar_sym_lower(n, f, 1, n, 0, x, 0); /* L y = P x, L unit lower */
-      planar_sym_upper(n, f, 1, n, inv, x); /* U z = y */
-    } else { /* B^-T = P^T L^-T U^-T */
-      planar_sym_lower(n, f, n, 1, inv, x, 0); /* U^T y = x */
-      planar_sym_upper(n, f, n, 1, 0, x); /* L^T z = y */
-      for (k = n - 1; k >= 0; --k) {
-        i = (int)swap[k];
-        t = x[k]; x[k] = x[i]; x[i] = t;
-      }
-    }
-  }
-}
-
-static double planar_sym_norm1(const double *x, int n) {
-  double s = 0.0;
-  int i;
-  for (i = 0; i < n; ++i) s += fabs(x[i]);
-  return s;
-}
-
-/* The index of the entry of largest magnitude (the first of equals). */
-static int planar_sym_largest(const double *x, int n) {
-  int i, j = 0;
-  for (i = 1; i < n; ++i)
-    if (fabs(x[i]) > fabs(x[j])) j = i;
-  return j;
-}
-
-/* A lower bound of ||B^-1||_1, usually within a factor 3 of it: Hager's method (a convex
-   function, ||B^-1 x||_1 over ||x||_1 = 1, climbed along the gradients sign(B^-1 x) through
-   B^-T) with Higham's refinements (stop when the signs repeat or the bound stops growing, at most
-   PLANAR_SYM_ESTIMATE_STEPS steps), and one more trial vector of alternating signs and growing
-   entries, which catches what the gradients miss (solved with the first). x: n doubles, sign n + 1. */
-static double planar_sym_inverse_norm1(int kind, int n, const double *f, const double *inv, const double *s,
-                                      double *x, double *sign) {
-  int i, j, step, same;
-  double est, alt;
-  for (i = 0; i < n; ++i) x[i] = 1.0 / n;
-  if (n == 1) { /* exact */
-    planar_sym_apply(kind, n, f, inv, s, x, 0, 0);
-    return planar_sym_norm1(x, n);
-  }
-  /* the first vector and the last trial one (alternating signs, growing entries), solved together */
-  for (i = 0; i < n; ++i) sign[i] = (i % 2 ? -1.0 : 1.0) * (1.0 + (double)i / (n - 1));
-  if (kind == 0)
-    planar_sym_cholesky2(n, f, inv, s, x, sign);
-  else
-  {
-    planar_sym_apply(kind, n, f, inv, s, x, 0, 0);
-    planar_sym_apply(kind, n, f, inv, s, sign, 0, 0);
-  }
-  alt = 2.0 * planar_sym_norm1(sign, n) / (3.0 * n);
-  est = planar_sym_norm1(x, n);
-  for (i = 0; i < n; ++i) sign[i] = x[i] >= 0.0 ? 1.0 : -1.0;
+/* ||B^-1||_1 from below for C_q (qr, order 4): the steps of planar_sym_inverse_norm1 written out. */
+static double planar_sym_inverse_norm1_0(const double *f, const double *inv, const double *s) {
+  double x0, x1, x2, x3;
+  double y0, y1, y2, y3;
+  double sign[4], w[4], est, alt, previous;
+  int i, j, step, same, last = 0;
+  const double *q = f, *r = f + 16, *beta = f + 32;
+  double tx, ty;
+  (void)r; (void)ty; /* (unread at order 1) */
+  (void)f; /* (an order-1 Cholesky reads only inv and s) */
+  x0 = 1.0 / 4; y0 = 1.0 * (1.0 + (double)0 / 3);
+  x1 = 1.0 / 4; y1 = -1.0 * (1.0 + (double)1 / 3);
+  x2 = 1.0 / 4; y2 = 1.0 * (1.0 + (double)2 / 3);
+  x3 = 1.0 / 4; y3 = -1.0 * (1.0 + (double)3 / 3);
+  tx = beta[0] * ((q[0] * x0 + q[2] * x2) + (q[1] * x1 + q[3] * x3));
+  ty = beta[0] * ((q[0] * y0 + q[2] * y2) + (q[1] * y1 + q[3] * y3));
+  x0 -= tx * q[0];
+  y0 -= ty * q[0];
+  x1 -= tx * q[1];
+  y1 -= ty * q[1];
+  x2 -= tx * q[2];
+  y2 -= ty * q[2];
+  x3 -= tx * q[3];
+  y3 -= ty * q[3];
+  tx = beta[1] * ((q[5] * x1 + q[7] * x3) + (q[6] * x2));
+  ty = beta[1] * ((q[5] * y1 + q[7] * y3) + (q[6] * y2));
+  x1 -= tx * q[5];
+  y1 -= ty * q[5];
+  x2 -= tx * q[6];
+  y2 -= ty * q[6];
+  x3 -= tx * q[7];
+  y3 -= ty * q[7];
+  tx = beta[2] * ((q[10] * x2) + (q[11] * x3));
+  ty = beta[2] * ((q[10] * y2) + (q[11] * y3));
+  x2 -= tx * q[10];
+  y2 -= ty * q[10];
+  x3 -= tx * q[11];
+  y3 -= ty * q[11];
+  tx = beta[3] * ((q[15] * x3) + (0.0));
+  ty = beta[3] * ((q[15] * y3) + (0.0));
+  x3 -= tx * q[15];
+  y3 -= ty * q[15];
+  x3 *= inv[3];
+  y3 *= inv[3];
+  x0 -= r[12] * x3;
+  y0 -= r[12] * y3;
+  x1 -= r[13] * x3;
+  y1 -= r[13] * y3;
+  x2 -= r[14] * x3;
+  y2 -= r[14] * y3;
+  x2 *= inv[2];
+  y2 *= inv[2];
+  x0 -= r[8] * x2;
+  y0 -= r[8] * y2;
+  x1 -= r[9] * x2;
+  y1 -= r[9] * y2;
+  x1 *= inv[1];
+  y1 *= inv[1];
+  x0 -= r[4] * x1;
+  y0 -= r[4] * y1;
+  x0 *= inv[0];
+  y0 *= inv[0];
+  x0 *= s[0];
+  y0 *= s[0];
+  x1 *= s[1];
+  y1 *= s[1];
+  x2 *= s[2];
+  y2 *= s[2];
+  x3 *= s[3];
+  y3 *= s[3];
+  alt = 2.0 * (0.0 + fabs(y0) + fabs(y1) + fabs(y2) + fabs(y3)) / (3.0 * 4);
+  est = 0.0 + fabs(x0) + fabs(x1) + fabs(x2) + fabs(x3);
+  sign[0] = x0 >= 0.0 ? 1.0 : -1.0;
+  sign[1] = x1 >= 0.0 ? 1.0 : -1.0;
+  sign[2] = x2 >= 0.0 ? 1.0 : -1.0;
+  sign[3] = x3 >= 0.0 ? 1.0 : -1.0;
   for (step = 1; step < PLANAR_SYM_ESTIMATE_STEPS; ++step) {
-    double previous = est;
-    for (i = 0; i < n; ++i) x[i] = sign[i];
-    planar_sym_apply(kind, n, f, inv, s, x, 1, 0);
-    j = planar_sym_largest(x, n);
-    if (step > 1 && !(fabs(x[j]) > fabs(x[(int)sign[n]]))) break; /* no steeper direction */
-    sign[n] = j; /* (the last column tried, kept after the signs) */
-    for (i = 0; i < n; ++i) x[i] = 0.0;
-    x[j] = 1.0;
-    planar_sym_apply(kind, n, f, inv, s, x, 0, kind == 0 ? j : 0); /* a Cholesky starts its solve at j */
-    est = planar_sym_norm1(x, n);
+    previous = est;
+    x0 = sign[0];
+    x1 = sign[1];
+    x2 = sign[2];
+    x3 = sign[3];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    x0 *= inv[0];
+    x1 -= r[4] * x0;
+    x2 -= r[8] * x0;
+    x3 -= r[12] * x0;
+    x1 *= inv[1];
+    x2 -= r[9] * x1;
+    x3 -= r[13] * x1;
+    x2 *= inv[2];
+    x3 -= r[14] * x2;
+    x3 *= inv[3];
+    tx = beta[3] * ((q[15] * x3) + (0.0));
+    x3 -= tx * q[15];
+    tx = beta[2] * ((q[10] * x2) + (q[11] * x3));
+    x2 -= tx * q[10];
+    x3 -= tx * q[11];
+    tx = beta[1] * ((q[5] * x1 + q[7] * x3) + (q[6] * x2));
+    x1 -= tx * q[5];
+    x2 -= tx * q[6];
+    x3 -= tx * q[7];
+    tx = beta[0] * ((q[0] * x0 + q[2] * x2) + (q[1] * x1 + q[3] * x3));
+    x0 -= tx * q[0];
+    x1 -= tx * q[1];
+    x2 -= tx * q[2];
+    x3 -= tx * q[3];
+    w[0] = x0; w[1] = x1; w[2] = x2; w[3] = x3;
+    j = 0;
+    for (i = 1; i < 4; ++i) if (fabs(w[i]) > fabs(w[j])) j = i;
+    if (step > 1 && !(fabs(w[j]) > fabs(w[last]))) break; /* no steeper direction */
+    last = j;
+    x0 = j == 0 ? 1.0 : 0.0;
+    x1 = j == 1 ? 1.0 : 0.0;
+    x2 = j == 2 ? 1.0 : 0.0;
+    x3 = j == 3 ? 1.0 : 0.0;
+    tx = beta[0] * ((q[0] * x0 + q[2] * x2) + (q[1] * x1 + q[3] * x3));
+    x0 -= tx * q[0];
+    x1 -= tx * q[1];
+    x2 -= tx * q[2];
+    x3 -= tx * q[3];
+    tx = beta[1] * ((q[5] * x1 + q[7] * x3) + (q[6] * x2));
+    x1 -= tx * q[5];
+    x2 -= tx * q[6];
+    x3 -= tx * q[7];
+    tx = beta[2] * ((q[10] * x2) + (q[11] * x3));
+    x2 -= tx * q[10];
+    x3 -= tx * q[11];
+    tx = beta[3] * ((q[15] * x3) + (0.0));
+    x3 -= tx * q[15];
+    x3 *= inv[3];
+    x0 -= r[12] * x3;
+    x1 -= r[13] * x3;
+    x2 -= r[14] * x3;
+    x2 *= inv[2];
+    x0 -= r[8] * x2;
+    x1 -= r[9] * x2;
+    x1 *= inv[1];
+    x0 -= r[4] * x1;
+    x0 *= inv[0];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    est = 0.0 + fabs(x0) + fabs(x1) + fabs(x2) + fabs(x3);
     if (!(est > previous)) { est = previous; break; }
+    w[0] = x0; w[1] = x1; w[2] = x2; w[3] = x3;
     same = 1;
-    for (i = 0; i < n; ++i) {
-      double s = x[i] >= 0.0 ? 1.0 : -1.0;
-      if (s != sign[i]) same = 0;
-      sign[i] = s;
-    }
+    for (i = 0; i < 4; ++i) { double g = w[i] >= 0.0 ? 1.0 : -1.0; if (g != sign[i]) same = 0; sign[i] = g; }
+    if (same) break;
+  }
+  return alt > est ? alt : est;
+}
+
+/* ||B^-1||_1 from below for K_c (cholesky, order 4): the steps of planar_sym_inverse_norm1 written out. */
+static double planar_sym_inverse_norm1_1(const double *f, const double *inv, const double *s) {
+  double x0, x1, x2, x3;
+  double y0, y1, y2, y3;
+  double sign[4], w[4], est, alt, previous;
+  int i, j, step, same, last = 0;
+  (void)f; /* (an order-1 Cholesky reads only inv and s) */
+  x0 = 1.0 / 4; y0 = 1.0 * (1.0 + (double)0 / 3);
+  x1 = 1.0 / 4; y1 = -1.0 * (1.0 + (double)1 / 3);
+  x2 = 1.0 / 4; y2 = 1.0 * (1.0 + (double)2 / 3);
+  x3 = 1.0 / 4; y3 = -1.0 * (1.0 + (double)3 / 3);
+  x0 *= s[0];
+  y0 *= s[0];
+  x1 *= s[1];
+  y1 *= s[1];
+  x2 *= s[2];
+  y2 *= s[2];
+  x3 *= s[3];
+  y3 *= s[3];
+  x0 *= inv[0];
+  y0 *= inv[0];
+  x1 -= f[1] * x0;
+  y1 -= f[1] * y0;
+  x2 -= f[2] * x0;
+  y2 -= f[2] * y0;
+  x3 -= f[3] * x0;
+  y3 -= f[3] * y0;
+  x1 *= inv[1];
+  y1 *= inv[1];
+  x2 -= f[6] * x1;
+  y2 -= f[6] * y1;
+  x3 -= f[7] * x1;
+  y3 -= f[7] * y1;
+  x2 *= inv[2];
+  y2 *= inv[2];
+  x3 -= f[11] * x2;
+  y3 -= f[11] * y2;
+  x3 *= inv[3];
+  y3 *= inv[3];
+  x3 *= inv[3];
+  y3 *= inv[3];
+  x0 -= f[3] * x3;
+  y0 -= f[3] * y3;
+  x1 -= f[7] * x3;
+  y1 -= f[7] * y3;
+  x2 -= f[11] * x3;
+  y2 -= f[11] * y3;
+  x2 *= inv[2];
+  y2 *= inv[2];
+  x0 -= f[2] * x2;
+  y0 -= f[2] * y2;
+  x1 -= f[6] * x2;
+  y1 -= f[6] * y2;
+  x1 *= inv[1];
+  y1 *= inv[1];
+  x0 -= f[1] * x1;
+  y0 -= f[1] * y1;
+  x0 *= inv[0];
+  y0 *= inv[0];
+  x0 *= s[0];
+  y0 *= s[0];
+  x1 *= s[1];
+  y1 *= s[1];
+  x2 *= s[2];
+  y2 *= s[2];
+  x3 *= s[3];
+  y3 *= s[3];
+  alt = 2.0 * (0.0 + fabs(y0) + fabs(y1) + fabs(y2) + fabs(y3)) / (3.0 * 4);
+  est = 0.0 + fabs(x0) + fabs(x1) + fabs(x2) + fabs(x3);
+  sign[0] = x0 >= 0.0 ? 1.0 : -1.0;
+  sign[1] = x1 >= 0.0 ? 1.0 : -1.0;
+  sign[2] = x2 >= 0.0 ? 1.0 : -1.0;
+  sign[3] = x3 >= 0.0 ? 1.0 : -1.0;
+  for (step = 1; step < PLANAR_SYM_ESTIMATE_STEPS; ++step) {
+    previous = est;
+    x0 = sign[0];
+    x1 = sign[1];
+    x2 = sign[2];
+    x3 = sign[3];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    x0 *= inv[0];
+    x1 -= f[1] * x0;
+    x2 -= f[2] * x0;
+    x3 -= f[3] * x0;
+    x1 *= inv[1];
+    x2 -= f[6] * x1;
+    x3 -= f[7] * x1;
+    x2 *= inv[2];
+    x3 -= f[11] * x2;
+    x3 *= inv[3];
+    x3 *= inv[3];
+    x0 -= f[3] * x3;
+    x1 -= f[7] * x3;
+    x2 -= f[11] * x3;
+    x2 *= inv[2];
+    x0 -= f[2] * x2;
+    x1 -= f[6] * x2;
+    x1 *= inv[1];
+    x0 -= f[1] * x1;
+    x0 *= inv[0];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    w[0] = x0; w[1] = x1; w[2] = x2; w[3] = x3;
+    j = 0;
+    for (i = 1; i < 4; ++i) if (fabs(w[i]) > fabs(w[j])) j = i;
+    if (step > 1 && !(fabs(w[j]) > fabs(w[last]))) break; /* no steeper direction */
+    last = j;
+    x0 = j == 0 ? 1.0 : 0.0;
+    x1 = j == 1 ? 1.0 : 0.0;
+    x2 = j == 2 ? 1.0 : 0.0;
+    x3 = j == 3 ? 1.0 : 0.0;
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    x0 *= inv[0];
+    x1 -= f[1] * x0;
+    x2 -= f[2] * x0;
+    x3 -= f[3] * x0;
+    x1 *= inv[1];
+    x2 -= f[6] * x1;
+    x3 -= f[7] * x1;
+    x2 *= inv[2];
+    x3 -= f[11] * x2;
+    x3 *= inv[3];
+    x3 *= inv[3];
+    x0 -= f[3] * x3;
+    x1 -= f[7] * x3;
+    x2 -= f[11] * x3;
+    x2 *= inv[2];
+    x0 -= f[2] * x2;
+    x1 -= f[6] * x2;
+    x1 *= inv[1];
+    x0 -= f[1] * x1;
+    x0 *= inv[0];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    est = 0.0 + fabs(x0) + fabs(x1) + fabs(x2) + fabs(x3);
+    if (!(est > previous)) { est = previous; break; }
+    w[0] = x0; w[1] = x1; w[2] = x2; w[3] = x3;
+    same = 1;
+    for (i = 0; i < 4; ++i) { double g = w[i] >= 0.0 ? 1.0 : -1.0; if (g != sign[i]) same = 0; sign[i] = g; }
+    if (same) break;
+  }
+  return alt > est ? alt : est;
+}
+
+/* ||B^-1||_1 from below for K (qr, order 4): the steps of planar_sym_inverse_norm1 written out. */
+static double planar_sym_inverse_norm1_2(const double *f, const double *inv, const double *s) {
+  double x0, x1, x2, x3;
+  double y0, y1, y2, y3;
+  double sign[4], w[4], est, alt, previous;
+  int i, j, step, same, last = 0;
+  const double *q = f, *r = f + 16, *beta = f + 32;
+  double tx, ty;
+  (void)r; (void)ty; /* (unread at order 1) */
+  (void)f; /* (an order-1 Cholesky reads only inv and s) */
+  x0 = 1.0 / 4; y0 = 1.0 * (1.0 + (double)0 / 3);
+  x1 = 1.0 / 4; y1 = -1.0 * (1.0 + (double)1 / 3);
+  x2 = 1.0 / 4; y2 = 1.0 * (1.0 + (double)2 / 3);
+  x3 = 1.0 / 4; y3 = -1.0 * (1.0 + (double)3 / 3);
+  tx = beta[0] * ((q[0] * x0 + q[2] * x2) + (q[1] * x1 + q[3] * x3));
+  ty = beta[0] * ((q[0] * y0 + q[2] * y2) + (q[1] * y1 + q[3] * y3));
+  x0 -= tx * q[0];
+  y0 -= ty * q[0];
+  x1 -= tx * q[1];
+  y1 -= ty * q[1];
+  x2 -= tx * q[2];
+  y2 -= ty * q[2];
+  x3 -= tx * q[3];
+  y3 -= ty * q[3];
+  tx = beta[1] * ((q[5] * x1 + q[7] * x3) + (q[6] * x2));
+  ty = beta[1] * ((q[5] * y1 + q[7] * y3) + (q[6] * y2));
+  x1 -= tx * q[5];
+  y1 -= ty * q[5];
+  x2 -= tx * q[6];
+  y2 -= ty * q[6];
+  x3 -= tx * q[7];
+  y3 -= ty * q[7];
+  tx = beta[2] * ((q[10] * x2) + (q[11] * x3));
+  ty = beta[2] * ((q[10] * y2) + (q[11] * y3));
+  x2 -= tx * q[10];
+  y2 -= ty * q[10];
+  x3 -= tx * q[11];
+  y3 -= ty * q[11];
+  tx = beta[3] * ((q[15] * x3) + (0.0));
+  ty = beta[3] * ((q[15] * y3) + (0.0));
+  x3 -= tx * q[15];
+  y3 -= ty * q[15];
+  x3 *= inv[3];
+  y3 *= inv[3];
+  x0 -= r[12] * x3;
+  y0 -= r[12] * y3;
+  x1 -= r[13] * x3;
+  y1 -= r[13] * y3;
+  x2 -= r[14] * x3;
+  y2 -= r[14] * y3;
+  x2 *= inv[2];
+  y2 *= inv[2];
+  x0 -= r[8] * x2;
+  y0 -= r[8] * y2;
+  x1 -= r[9] * x2;
+  y1 -= r[9] * y2;
+  x1 *= inv[1];
+  y1 *= inv[1];
+  x0 -= r[4] * x1;
+  y0 -= r[4] * y1;
+  x0 *= inv[0];
+  y0 *= inv[0];
+  x0 *= s[0];
+  y0 *= s[0];
+  x1 *= s[1];
+  y1 *= s[1];
+  x2 *= s[2];
+  y2 *= s[2];
+  x3 *= s[3];
+  y3 *= s[3];
+  alt = 2.0 * (0.0 + fabs(y0) + fabs(y1) + fabs(y2) + fabs(y3)) / (3.0 * 4);
+  est = 0.0 + fabs(x0) + fabs(x1) + fabs(x2) + fabs(x3);
+  sign[0] = x0 >= 0.0 ? 1.0 : -1.0;
+  sign[1] = x1 >= 0.0 ? 1.0 : -1.0;
+  sign[2] = x2 >= 0.0 ? 1.0 : -1.0;
+  sign[3] = x3 >= 0.0 ? 1.0 : -1.0;
+  for (step = 1; step < PLANAR_SYM_ESTIMATE_STEPS; ++step) {
+    previous = est;
+    x0 = sign[0];
+    x1 = sign[1];
+    x2 = sign[2];
+    x3 = sign[3];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    x0 *= inv[0];
+    x1 -= r[4] * x0;
+    x2 -= r[8] * x0;
+    x3 -= r[12] * x0;
+    x1 *= inv[1];
+    x2 -= r[9] * x1;
+    x3 -= r[13] * x1;
+    x2 *= inv[2];
+    x3 -= r[14] * x2;
+    x3 *= inv[3];
+    tx = beta[3] * ((q[15] * x3) + (0.0));
+    x3 -= tx * q[15];
+    tx = beta[2] * ((q[10] * x2) + (q[11] * x3));
+    x2 -= tx * q[10];
+    x3 -= tx * q[11];
+    tx = beta[1] * ((q[5] * x1 + q[7] * x3) + (q[6] * x2));
+    x1 -= tx * q[5];
+    x2 -= tx * q[6];
+    x3 -= tx * q[7];
+    tx = beta[0] * ((q[0] * x0 + q[2] * x2) + (q[1] * x1 + q[3] * x3));
+    x0 -= tx * q[0];
+    x1 -= tx * q[1];
+    x2 -= tx * q[2];
+    x3 -= tx * q[3];
+    w[0] = x0; w[1] = x1; w[2] = x2; w[3] = x3;
+    j = 0;
+    for (i = 1; i < 4; ++i) if (fabs(w[i]) > fabs(w[j])) j = i;
+    if (step > 1 && !(fabs(w[j]) > fabs(w[last]))) break; /* no steeper direction */
+    last = j;
+    x0 = j == 0 ? 1.0 : 0.0;
+    x1 = j == 1 ? 1.0 : 0.0;
+    x2 = j == 2 ? 1.0 : 0.0;
+    x3 = j == 3 ? 1.0 : 0.0;
+    tx = beta[0] * ((q[0] * x0 + q[2] * x2) + (q[1] * x1 + q[3] * x3));
+    x0 -= tx * q[0];
+    x1 -= tx * q[1];
+    x2 -= tx * q[2];
+    x3 -= tx * q[3];
+    tx = beta[1] * ((q[5] * x1 + q[7] * x3) + (q[6] * x2));
+    x1 -= tx * q[5];
+    x2 -= tx * q[6];
+    x3 -= tx * q[7];
+    tx = beta[2] * ((q[10] * x2) + (q[11] * x3));
+    x2 -= tx * q[10];
+    x3 -= tx * q[11];
+    tx = beta[3] * ((q[15] * x3) + (0.0));
+    x3 -= tx * q[15];
+    x3 *= inv[3];
+    x0 -= r[12] * x3;
+    x1 -= r[13] * x3;
+    x2 -= r[14] * x3;
+    x2 *= inv[2];
+    x0 -= r[8] * x2;
+    x1 -= r[9] * x2;
+    x1 *= inv[1];
+    x0 -= r[4] * x1;
+    x0 *= inv[0];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    est = 0.0 + fabs(x0) + fabs(x1) + fabs(x2) + fabs(x3);
+    if (!(est > previous)) { est = previous; break; }
+    w[0] = x0; w[1] = x1; w[2] = x2; w[3] = x3;
+    same = 1;
+    for (i = 0; i < 4; ++i) { double g = w[i] >= 0.0 ? 1.0 : -1.0; if (g != sign[i]) same = 0; sign[i] = g; }
+    if (same) break;
+  }
+  return alt > est ? alt : est;
+}
+
+/* ||B^-1||_1 from below for C_u (qr, order 3): the steps of planar_sym_inverse_norm1 written out. */
+static double planar_sym_inverse_norm1_3(const double *f, const double *inv, const double *s) {
+  double x0, x1, x2;
+  double y0, y1, y2;
+  double sign[3], w[3], est, alt, previous;
+  int i, j, step, same, last = 0;
+  const double *q = f, *r = f + 9, *beta = f + 18;
+  double tx, ty;
+  (void)r; (void)ty; /* (unread at order 1) */
+  (void)f; /* (an order-1 Cholesky reads only inv and s) */
+  x0 = 1.0 / 3; y0 = 1.0 * (1.0 + (double)0 / 2);
+  x1 = 1.0 / 3; y1 = -1.0 * (1.0 + (double)1 / 2);
+  x2 = 1.0 / 3; y2 = 1.0 * (1.0 + (double)2 / 2);
+  tx = beta[0] * ((q[0] * x0 + q[2] * x2) + (q[1] * x1));
+  ty = beta[0] * ((q[0] * y0 + q[2] * y2) + (q[1] * y1));
+  x0 -= tx * q[0];
+  y0 -= ty * q[0];
+  x1 -= tx * q[1];
+  y1 -= ty * q[1];
+  x2 -= tx * q[2];
+  y2 -= ty * q[2];
+  tx = beta[1] * ((q[4] * x1) + (q[5] * x2));
+  ty = beta[1] * ((q[4] * y1) + (q[5] * y2));
+  x1 -= tx * q[4];
+  y1 -= ty * q[4];
+  x2 -= tx * q[5];
+  y2 -= ty * q[5];
+  tx = beta[2] * ((q[8] * x2) + (0.0));
+  ty = beta[2] * ((q[8] * y2) + (0.0));
+  x2 -= tx * q[8];
+  y2 -= ty * q[8];
+  x2 *= inv[2];
+  y2 *= inv[2];
+  x0 -= r[6] * x2;
+  y0 -= r[6] * y2;
+  x1 -= r[7] * x2;
+  y1 -= r[7] * y2;
+  x1 *= inv[1];
+  y1 *= inv[1];
+  x0 -= r[3] * x1;
+  y0 -= r[3] * y1;
+  x0 *= inv[0];
+  y0 *= inv[0];
+  x0 *= s[0];
+  y0 *= s[0];
+  x1 *= s[1];
+  y1 *= s[1];
+  x2 *= s[2];
+  y2 *= s[2];
+  alt = 2.0 * (0.0 + fabs(y0) + fabs(y1) + fabs(y2)) / (3.0 * 3);
+  est = 0.0 + fabs(x0) + fabs(x1) + fabs(x2);
+  sign[0] = x0 >= 0.0 ? 1.0 : -1.0;
+  sign[1] = x1 >= 0.0 ? 1.0 : -1.0;
+  sign[2] = x2 >= 0.0 ? 1.0 : -1.0;
+  for (step = 1; step < PLANAR_SYM_ESTIMATE_STEPS; ++step) {
+    previous = est;
+    x0 = sign[0];
+    x1 = sign[1];
+    x2 = sign[2];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x0 *= inv[0];
+    x1 -= r[3] * x0;
+    x2 -= r[6] * x0;
+    x1 *= inv[1];
+    x2 -= r[7] * x1;
+    x2 *= inv[2];
+    tx = beta[2] * ((q[8] * x2) + (0.0));
+    x2 -= tx * q[8];
+    tx = beta[1] * ((q[4] * x1) + (q[5] * x2));
+    x1 -= tx * q[4];
+    x2 -= tx * q[5];
+    tx = beta[0] * ((q[0] * x0 + q[2] * x2) + (q[1] * x1));
+    x0 -= tx * q[0];
+    x1 -= tx * q[1];
+    x2 -= tx * q[2];
+    w[0] = x0; w[1] = x1; w[2] = x2;
+    j = 0;
+    for (i = 1; i < 3; ++i) if (fabs(w[i]) > fabs(w[j])) j = i;
+    if (step > 1 && !(fabs(w[j]) > fabs(w[last]))) break; /* no steeper direction */
+    last = j;
+    x0 = j == 0 ? 1.0 : 0.0;
+    x1 = j == 1 ? 1.0 : 0.0;
+    x2 = j == 2 ? 1.0 : 0.0;
+    tx = beta[0] * ((q[0] * x0 + q[2] * x2) + (q[1] * x1));
+    x0 -= tx * q[0];
+    x1 -= tx * q[1];
+    x2 -= tx * q[2];
+    tx = beta[1] * ((q[4] * x1) + (q[5] * x2));
+    x1 -= tx * q[4];
+    x2 -= tx * q[5];
+    tx = beta[2] * ((q[8] * x2) + (0.0));
+    x2 -= tx * q[8];
+    x2 *= inv[2];
+    x0 -= r[6] * x2;
+    x1 -= r[7] * x2;
+    x1 *= inv[1];
+    x0 -= r[3] * x1;
+    x0 *= inv[0];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    est = 0.0 + fabs(x0) + fabs(x1) + fabs(x2);
+    if (!(est > previous)) { est = previous; break; }
+    w[0] = x0; w[1] = x1; w[2] = x2;
+    same = 1;
+    for (i = 0; i < 3; ++i) { double g = w[i] >= 0.0 ? 1.0 : -1.0; if (g != sign[i]) same = 0; sign[i] = g; }
+    if (same) break;
+  }
+  return alt > est ? alt : est;
+}
+
+/* ||B^-1||_1 from below for K_q (cholesky, order 4): the steps of planar_sym_inverse_norm1 written out. */
+static double planar_sym_inverse_norm1_4(const double *f, const double *inv, const double *s) {
+  double x0, x1, x2, x3;
+  double y0, y1, y2, y3;
+  double sign[4], w[4], est, alt, previous;
+  int i, j, step, same, last = 0;
+  (void)f; /* (an order-1 Cholesky reads only inv and s) */
+  x0 = 1.0 / 4; y0 = 1.0 * (1.0 + (double)0 / 3);
+  x1 = 1.0 / 4; y1 = -1.0 * (1.0 + (double)1 / 3);
+  x2 = 1.0 / 4; y2 = 1.0 * (1.0 + (double)2 / 3);
+  x3 = 1.0 / 4; y3 = -1.0 * (1.0 + (double)3 / 3);
+  x0 *= s[0];
+  y0 *= s[0];
+  x1 *= s[1];
+  y1 *= s[1];
+  x2 *= s[2];
+  y2 *= s[2];
+  x3 *= s[3];
+  y3 *= s[3];
+  x0 *= inv[0];
+  y0 *= inv[0];
+  x1 -= f[1] * x0;
+  y1 -= f[1] * y0;
+  x2 -= f[2] * x0;
+  y2 -= f[2] * y0;
+  x3 -= f[3] * x0;
+  y3 -= f[3] * y0;
+  x1 *= inv[1];
+  y1 *= inv[1];
+  x2 -= f[6] * x1;
+  y2 -= f[6] * y1;
+  x3 -= f[7] * x1;
+  y3 -= f[7] * y1;
+  x2 *= inv[2];
+  y2 *= inv[2];
+  x3 -= f[11] * x2;
+  y3 -= f[11] * y2;
+  x3 *= inv[3];
+  y3 *= inv[3];
+  x3 *= inv[3];
+  y3 *= inv[3];
+  x0 -= f[3] * x3;
+  y0 -= f[3] * y3;
+  x1 -= f[7] * x3;
+  y1 -= f[7] * y3;
+  x2 -= f[11] * x3;
+  y2 -= f[11] * y3;
+  x2 *= inv[2];
+  y2 *= inv[2];
+  x0 -= f[2] * x2;
+  y0 -= f[2] * y2;
+  x1 -= f[6] * x2;
+  y1 -= f[6] * y2;
+  x1 *= inv[1];
+  y1 *= inv[1];
+  x0 -= f[1] * x1;
+  y0 -= f[1] * y1;
+  x0 *= inv[0];
+  y0 *= inv[0];
+  x0 *= s[0];
+  y0 *= s[0];
+  x1 *= s[1];
+  y1 *= s[1];
+  x2 *= s[2];
+  y2 *= s[2];
+  x3 *= s[3];
+  y3 *= s[3];
+  alt = 2.0 * (0.0 + fabs(y0) + fabs(y1) + fabs(y2) + fabs(y3)) / (3.0 * 4);
+  est = 0.0 + fabs(x0) + fabs(x1) + fabs(x2) + fabs(x3);
+  sign[0] = x0 >= 0.0 ? 1.0 : -1.0;
+  sign[1] = x1 >= 0.0 ? 1.0 : -1.0;
+  sign[2] = x2 >= 0.0 ? 1.0 : -1.0;
+  sign[3] = x3 >= 0.0 ? 1.0 : -1.0;
+  for (step = 1; step < PLANAR_SYM_ESTIMATE_STEPS; ++step) {
+    previous = est;
+    x0 = sign[0];
+    x1 = sign[1];
+    x2 = sign[2];
+    x3 = sign[3];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    x0 *= inv[0];
+    x1 -= f[1] * x0;
+    x2 -= f[2] * x0;
+    x3 -= f[3] * x0;
+    x1 *= inv[1];
+    x2 -= f[6] * x1;
+    x3 -= f[7] * x1;
+    x2 *= inv[2];
+    x3 -= f[11] * x2;
+    x3 *= inv[3];
+    x3 *= inv[3];
+    x0 -= f[3] * x3;
+    x1 -= f[7] * x3;
+    x2 -= f[11] * x3;
+    x2 *= inv[2];
+    x0 -= f[2] * x2;
+    x1 -= f[6] * x2;
+    x1 *= inv[1];
+    x0 -= f[1] * x1;
+    x0 *= inv[0];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    w[0] = x0; w[1] = x1; w[2] = x2; w[3] = x3;
+    j = 0;
+    for (i = 1; i < 4; ++i) if (fabs(w[i]) > fabs(w[j])) j = i;
+    if (step > 1 && !(fabs(w[j]) > fabs(w[last]))) break; /* no steeper direction */
+    last = j;
+    x0 = j == 0 ? 1.0 : 0.0;
+    x1 = j == 1 ? 1.0 : 0.0;
+    x2 = j == 2 ? 1.0 : 0.0;
+    x3 = j == 3 ? 1.0 : 0.0;
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    x0 *= inv[0];
+    x1 -= f[1] * x0;
+    x2 -= f[2] * x0;
+    x3 -= f[3] * x0;
+    x1 *= inv[1];
+    x2 -= f[6] * x1;
+    x3 -= f[7] * x1;
+    x2 *= inv[2];
+    x3 -= f[11] * x2;
+    x3 *= inv[3];
+    x3 *= inv[3];
+    x0 -= f[3] * x3;
+    x1 -= f[7] * x3;
+    x2 -= f[11] * x3;
+    x2 *= inv[2];
+    x0 -= f[2] * x2;
+    x1 -= f[6] * x2;
+    x1 *= inv[1];
+    x0 -= f[1] * x1;
+    x0 *= inv[0];
+    x0 *= s[0];
+    x1 *= s[1];
+    x2 *= s[2];
+    x3 *= s[3];
+    est = 0.0 + fabs(x0) + fabs(x1) + fabs(x2) + fabs(x3);
+    if (!(est > previous)) { est = previous; break; }
+    w[0] = x0; w[1] = x1; w[2] = x2; w[3] = x3;
+    same = 1;
+    for (i = 0; i < 4; ++i) { double g = w[i] >= 0.0 ? 1.0 : -1.0; if (g != sign[i]) same = 0; sign[i] = g; }
     if (same) break;
   }
   return alt > est ? alt : est;
@@ -3605,7 +4154,14 @@ static double planar_sym_accuracy(const double *conditioning, double *kappa, dou
         inv[i] = 1.0 / diagonal[i * n + i];
         s[i] = kind[k] == 0 ? sqrt(f[n * n + i]) : kind[k] == 1 ? f[2 * n * n + n + i] : 1.0;
       }
-      inverse = planar_sym_inverse_norm1(kind[k], n, f, inv, s, scratch, scratch + 5);
+      switch (k) { /* a small factorization's estimate is written out for its order */
+      case 0: inverse = planar_sym_inverse_norm1_0(f, inv, s); break;
+      case 1: inverse = planar_sym_inverse_norm1_1(f, inv, s); break;
+      case 2: inverse = planar_sym_inverse_norm1_2(f, inv, s); break;
+      case 3: inverse = planar_sym_inverse_norm1_3(f, inv, s); break;
+      case 4: inverse = planar_sym_inverse_norm1_4(f, inv, s); break;
+      default: inverse = INFINITY; /* (every factorization has its case) */
+      }
     }
     kappa[k] = norm * inverse;
     if (!(kappa[k] < INFINITY)) kappa[k] = INFINITY; /* NaN: a zero pivot met on the way */

@@ -50,9 +50,9 @@ extern "C" {
    inverse's norm estimated from below by Hager's method with Higham's refinements (as LAPACK's
    xPOCON / xGECON do, with fewer steps: PLANAR_SYM_ESTIMATE_STEPS - 1 gradient steps after the first
    solve, two solves with the factors each, O(n^2), and one more trial vector solved with the first;
-   Hager's method usually converges in two or three solves, and 2 keeps the estimate near 10% of an
-   Allegro call, benchmarks/accuracy_cost.py),
-   is written to work[k + 1]. The estimate
+   Hager's method usually converges in two or three solves, and 2 keeps the estimate at 5 to 8% of
+   an Allegro call, benchmarks/accuracy_cost.py; factors up to order 16 have these steps
+   written out for their order, larger ones share loops), is written to work[k + 1]. The estimate
    of the relative error of the outputs taken together (||dM||_F / ||M||_F over every output,
    stacked), written to work[0], is
        PLANAR_SYM_ACCURACY_GROWTH * DBL_EPSILON * (kappa_1 + ... + kappa_5)
