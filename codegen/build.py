@@ -33,6 +33,7 @@ from fundamental.errors import AccuracyWarning, NonFiniteResult, ParameterError,
 
 from .emit import pack_stack
 from .folder import LIBRARY, read_manifest, verify
+from .force_call import ForceStep
 from .graph import InputSpec
 from .lanes import compile_lanes
 from .toolchain import build_once, cflags, compiler
@@ -73,11 +74,13 @@ def compile_library(out_dir, flags=None, meta=None) -> Path:
     out = Path(out_dir)
     meta = meta or read_manifest(out)
     src = out / f"{meta['name']}.c"
+    sources = [src] + ([out / f"{meta['name']}_forces.c", *(out / f for f in meta["forces"]["sources"])]
+                       if "forces" in meta else [])
     flags = flags or cflags(meta.get("shape", "mx"))
-    digest = hashlib.sha256(src.read_bytes() + " ".join(flags).encode()).hexdigest()[:12]
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources) + " ".join(flags).encode()).hexdigest()[:12]
     lib = out / f"lib{meta['name']}-{digest}.so"
     fresh = not lib.exists()
-    error = build_once(lib, lambda tmp: [compiler(), *flags, "-fPIC", "-shared", "-o", tmp, str(src), "-lm"])
+    error = build_once(lib, lambda tmp: [compiler(), *flags, "-fPIC", "-shared", "-o", tmp, *map(str, sources), "-lm"])
     if error:
         raise RuntimeError(f"compiling {src} failed:\n{error}")
     if fresh:
@@ -130,6 +133,7 @@ class Outputs:
         self._arrays = arrays
         self.status, self.problems = None, {}
         self._accuracy = None  # a value, or a callable making it when asked for (a prepared call)
+        self.forces = None  # a prepared call's force stage answer (force_call.Forces), if it has one
 
     @property
     def accuracy(self):
@@ -583,7 +587,9 @@ class Bound:
 
 
 class Prepared:
-    """An evaluator bound to buffers for a loop (``CompiledEvaluator.prepare``)."""
+    """An evaluator bound to buffers for a loop (``CompiledEvaluator.prepare``). With a force
+    stage (``codegen.generate(..., forces=...)``) each call also sets ``outputs.forces`` (a
+    ``force_call.Forces``: status, f, z, margin), warm-started from the previous call."""
 
     def __init__(self, ev: CompiledEvaluator, params: dict):
         ev(params)  # every check once, with the Python messages for what is wrong
@@ -594,6 +600,12 @@ class Prepared:
         self.update(**{name: params[name] for name in self.inputs})
         self.outputs = Outputs(ev.meta, ev._views(self._bound.out, None))
         self.outputs.accuracy = lambda: ev._accuracy(self._bound.work)  # the last call's, when asked for
+        self._forces = None
+        if "forces" in ev.meta:  # the force stage, warm-started from call to call (its state is this call's)
+            stage, base = ev.meta["forces"], self._bound.out.ctypes.data
+            self._forces = ForceStep(ev.lib, ev.name, stage)
+            self._force_args = (self.inputs["f_0"].ctypes.data, base + 8 * ev._slots[stage["R_f"]][0],
+                                base + 8 * ev._slots["block_G_b"][0])
 
     def update(self, **values):
         """Copy new values into the input buffers (names and shapes checked; values at the call)."""
@@ -617,6 +629,10 @@ class Prepared:
         if rc == INACCURATE:
             warnings.warn(f"evaluator {ev.name}: the outputs may be inaccurate on these numbers (code 5): "
                           f"{self.outputs.accuracy}, above {ev.meta['accuracy_rtol']:g}", AccuracyWarning, stacklevel=2)
+        if self._forces is not None:
+            self.outputs.forces = self._forces(*self._force_args)
+            if rc == INACCURATE and self.outputs.forces.ok:  # forces from blocks that may be inaccurate
+                self.outputs.forces.status, self.outputs.forces.code = "inaccurate", 5
         return self.outputs
 
 

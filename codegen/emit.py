@@ -24,6 +24,7 @@ from fundamental.templating import render
 from fundamental.version import __version__
 
 from . import estimate, graph, posture
+from . import forces as force_stage
 from .folder import MANIFEST_VERSION, check_out_dir, write_atomically
 from .toolchain import OPT
 
@@ -177,7 +178,7 @@ def c_array(values) -> str:
 @arguments()
 def generate(cf, sizes: dict | None = None, structure: dict | None = None, outputs="named", name: str = "evaluator",
              out_dir=None, shape: str = "auto", seed: int = 0, force: bool = False, command: str | None = None,
-             kinematics=None, blocks=()) -> Path:
+             kinematics=None, blocks=(), forces: str | None = None, cone: str = "inner", facets: int = 4) -> Path:
     """Write a C evaluator of ``cf`` at the given sizes into ``out_dir`` and return its path.
 
     Args:
@@ -198,6 +199,14 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             object or base pose, f_0) and computes the blocks it produces itself; ``sizes``
             default to the robot's.
         blocks: produced blocks to output beside the maps (``("G", "J")``), with kinematics.
+        forces: the force stage's objective (``min_norm``), with a humanoid's kinematics: the folder
+            then holds ``<name>_forces.h`` / ``.c`` (posture blocks to contact forces: the basis of
+            range R_f in ker G_b and the quadratic program, solved by the vendored DAQP), their
+            test program, and DAQP's sources with its licence. The map f:q_r and the block G_b,
+            which the stage reads, are added to the outputs if they are not asked for.
+        cone: the friction cones of the force stage: ``inner`` (or ``pyramid``) or ``outer``
+            pyramids.
+        facets: the pyramids' facets (3 to 64).
 
     Returns:
         The folder, holding ``<name>.h``, ``<name>.c``, ``test_<name>.c``, ``CMakeLists.txt``,
@@ -209,6 +218,9 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             could not be generated and built), before any work.
     """
     name = check_name(name)
+    chosen = force_stage.options(forces, cone, facets, kinematics)
+    if chosen is not None:
+        outputs, blocks = force_stage.needs(outputs, blocks)
     if kinematics is not None:
         sizes = posture.sizes_of(cf, kinematics, sizes)
     elif blocks:
@@ -221,7 +233,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         graph.check_elements(cf.system, sizes, "sizes", cf, resolved, outputs)
     blocks = tuple(blocks)
     produced = posture.check(cf, kinematics, resolved, blocks) if kinematics is not None else []
-    out = check_out_dir(out_dir, force, written_files(name))
+    out = check_out_dir(out_dir, force, written_files(name, chosen is not None))
     if kinematics is not None:
         fn, spec = posture.build(cf, sizes, resolved, outputs, shape, name, kinematics, produced, blocks)
         params, expected = posture.test_values(cf, spec, kinematics, seed)
@@ -256,6 +268,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         in_params=", ".join(f"const double *{i.name}" for i in spec.inputs),
         out_params=", ".join(f"double *{o.name}" for o in spec.outputs),
     )
+    stage = force_stage.stage(spec, kinematics, chosen) if chosen is not None else None
+    ctx.update(forces=stage.context() if stage else None, force_sources=force_stage.sources() if stage else [])
     rendered = {
         f"{name}.h": render("evaluator.h.j2", **ctx),
         f"{name}.c": render("evaluator.c.j2", **ctx),
@@ -264,8 +278,12 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         "Makefile": render("Makefile.j2", **ctx),
         "README.md": render("README.md.j2", **ctx),
     }
+    if stage is not None:
+        named = {o.name: expected[o.name] for o in spec.outputs}
+        tracked = force_stage.reference(stage, np.ravel(params["f_0"]), named[stage.R_f], named["block_G_b"])
+        rendered.update(force_stage.files(name, stage, ctx, tracked))
     return write_atomically(out, rendered, manifest(cf, spec, list(rendered), resolved, work, command,
-                                                    work + packed + scratch))
+                                                    work + packed + scratch, stage))
 
 
 def estimate_scratch(spec) -> int:
@@ -288,9 +306,12 @@ def accuracy_growth(spec) -> int:
     return max(ACCURACY_GROWTH_LEAST, ACCURACY_GROWTH_PER_ORDER * spec.largest_factor)
 
 
-def written_files(name: str) -> list:
-    """The files ``generate`` writes for an evaluator called ``name`` (the manifest aside)."""
-    return [f"{name}.h", f"{name}.c", f"test_{name}.c", "CMakeLists.txt", "Makefile", "README.md"]
+def written_files(name: str, forces: bool = False) -> list:
+    """The files ``generate`` writes for an evaluator called ``name`` (the manifest aside), with
+    the force stage's if ``forces``."""
+    made = [f"{name}.h", f"{name}.c", f"test_{name}.c", "CMakeLists.txt", "Makefile", "README.md"]
+    return made + ([f"{name}_forces.h", f"{name}_forces.c", f"test_{name}_forces.c", *force_stage.vendored()]
+                   if forces else [])
 
 
 def _spd(cf) -> set:
@@ -307,7 +328,7 @@ def packed_offsets(inputs) -> list:
     return starts
 
 
-def manifest(cf, spec, files, structure, work_size: int, command: str, raw_work_size: int) -> dict:
+def manifest(cf, spec, files, structure, work_size: int, command: str, raw_work_size: int, stage=None) -> dict:
     """What ``build.load`` needs to call the evaluator from Python, and to trust the folder."""
     spd = _spd(cf)
     zero = {n: list(graph.shape_at(cf.system.parameters[n], spec.sizes)) for n, k in structure.items() if k == "zero"}
@@ -322,4 +343,5 @@ def manifest(cf, spec, files, structure, work_size: int, command: str, raw_work_
                     for o in spec.outputs],
         "n_pivots": spec.n_pivots, "n_conditioning": spec.n_conditioning, "accuracy_rtol": ACCURACY_RTOL,
         "factors": [f.name for f in spec.factors],
+        **({"forces": stage.manifest()} if stage is not None else {}),
     }

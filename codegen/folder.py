@@ -160,6 +160,15 @@ def _check_manifest(meta, path):
     for f in _field(meta, "factors", list, path):
         if not isinstance(f, str):
             raise ParameterError(f"{path}: factor name {f!r} is not text; regenerate the evaluator")
+    if "forces" in meta:  # a force stage: its sources are recorded files, its sizes positive
+        stage = _field(meta, "forces", dict, path)
+        for f in _field(stage, "sources", list, path):
+            if f not in meta["files"] or not f.endswith(".c"):
+                raise ParameterError(f"{path}: force-stage source {f!r} is not a recorded C file; regenerate")
+        for key in ("n_f", "n_q", "n_w", "rows"):
+            if _field(stage, key, int, path) <= 0:
+                raise ParameterError(f"{path}: forces {key} must be positive; regenerate the evaluator")
+        _field(stage, "R_f", str, path)
     for key in ("inputs", "outputs"):
         for item in _field(meta, key, list, path):
             n = _field(item, "name", str, path)

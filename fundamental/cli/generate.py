@@ -8,6 +8,7 @@ import sys
 from ..canonical import canonical_form
 from ..errors import FundamentalError
 from .common import (
+    FACETS,
     SEED,
     humanoid_flags,
     input_names,
@@ -35,6 +36,10 @@ def cmd_codegen(args) -> int:
         raise FundamentalError("--sizes: required, unless --robot or --example gives them")
     if args.blocks and not posture:
         raise FundamentalError("--blocks: outputs of the posture kinematics; give --robot or --example too")
+    if args.forces and not (args.robot and args.model == "humanoid"):
+        raise FundamentalError("--forces: the force stage of a humanoid's posture evaluator; give humanoid --robot")
+    if not args.forces and (args.cone is not None or args.facets is not None):
+        raise FundamentalError("--cone, --facets: options of the force stage; give --forces too")
     if args.contacts and not posture:
         raise FundamentalError("--contacts: the contacts of a robot's posture evaluator; give --robot too")
     sizes, structure = parse_sizes(args.sizes) if args.sizes else None, parse_structure(args.structure)
@@ -54,9 +59,11 @@ def cmd_codegen(args) -> int:
     command = "fundamental " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["codegen"] else None
     out = codegen.generate(cf, sizes=sizes, structure=structure,
                            outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
-                           seed=args.seed, force=args.force, command=command, kinematics=kinematics, blocks=blocks)
+                           seed=args.seed, force=args.force, command=command, kinematics=kinematics, blocks=blocks,
+                           forces=args.forces, cone=args.cone or "pyramid", facets=args.facets or 4)
     meta = codegen.read_manifest(out)
-    print(f"wrote {args.name}.h, {args.name}.c, test_{args.name}.c, CMakeLists.txt, Makefile, README.md to {out}")
+    print(f"wrote {args.name}.h, {args.name}.c, test_{args.name}.c, CMakeLists.txt, Makefile, README.md"
+          f"{f', {args.name}_forces.h, {args.name}_forces.c and DAQP' if args.forces else ''} to {out}")
     print(f"inputs {', '.join(i['name'] for i in meta['inputs'])}")
     print(f"shape {meta['shape']}; outputs " + ", ".join(f"{o['name']} = M[{o['out']}, {o['inp']}]" if o["inp"]
                                                          else f"{o['name']} (the block {o['out']})"
@@ -122,4 +129,10 @@ def add(sub):
                    help="sx: flattened scalar code; mx: compact kernel calls; auto: sx unless too large")
     g.add_argument("--seed", type=SEED, default=0, help="seed of the test program's reference instance")
     g.add_argument("--force", action="store_true", help="write into a directory holding other files")
+    g.add_argument("--forces", choices=["min_norm"], help="with --robot (humanoid): add the force stage, posture to contact "
+                   "forces (the smallest forces the joints can produce within the cones; DAQP vendored)")
+    g.add_argument("--cone", choices=["pyramid", "inner", "outer"],
+                   help="with --forces: the friction cones, pyramids inside (pyramid, inner: the default) or around "
+                        "(outer) them")
+    g.add_argument("--facets", type=FACETS, help="with --forces: the pyramids' facets (3 to 64, default 4)")
     g.set_defaults(func=cmd_codegen)

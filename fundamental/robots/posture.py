@@ -65,6 +65,7 @@ class PostureBlocks:
     reference: dict
     parameters: dict
     numeric_path: object = dataclasses.field(repr=False, default=None)
+    source: object = dataclasses.field(repr=False, default=None)  # the Grasp or Stance it was made from
     _functions: dict = dataclasses.field(repr=False, default_factory=dict)
 
     @property
@@ -222,7 +223,7 @@ def grasp_blocks(grasp: Grasp) -> PostureBlocks:
                 "W": "world-fixed load term d(w_0)/du, w_0 = -G f_0", "P_q": "stiffness inputs' joint torques",
                 "P_sigma": "stiffness inputs' synergy forces"}
     return PostureBlocks("grasp", inputs, [q, obj, f0], blocks, {b: meanings[b] for b in blocks}, reference, rest,
-                         lambda v: grasp_at(grasp, links, v))
+                         lambda v: grasp_at(grasp, links, v), source=grasp)
 
 
 def _load_term(w0, planar: bool):
@@ -319,7 +320,7 @@ def humanoid_blocks(stance) -> PostureBlocks:
     reference = {"base": robot.q[:7].copy(), "q": robot.q[7:].copy(), "f_0": stance.f0.copy()}
     rest = {k: v for k, v in stance.params("elastic", True, True).items() if k not in blocks}  # K_c, K_q
     return PostureBlocks("humanoid", inputs, [base, q, f0], blocks, meanings, reference, rest,
-                         lambda v: stance_at(stance, v))
+                         lambda v: stance_at(stance, v), source=stance)
 
 
 def stance_at(stance, v: dict):

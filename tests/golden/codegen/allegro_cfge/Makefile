@@ -5,16 +5,19 @@ LDLIBS = -lm
 
 all: liballegro_cfge.so test_allegro_cfge
 
-liballegro_cfge.so: allegro_cfge.c allegro_cfge.h
-	$(CC) $(CFLAGS) -fPIC -shared -o $@ allegro_cfge.c $(LDLIBS)
+allegro_cfge.o: allegro_cfge.c allegro_cfge.h
+	$(CC) $(CFLAGS) -fPIC -c -o $@ allegro_cfge.c
 
-test_allegro_cfge: test_allegro_cfge.c allegro_cfge.c allegro_cfge.h
-	$(CC) $(CFLAGS) -o $@ test_allegro_cfge.c allegro_cfge.c $(LDLIBS)
+liballegro_cfge.so: allegro_cfge.o
+	$(CC) $(CFLAGS) -fPIC -shared -o $@ $^ $(LDLIBS)
+
+test_allegro_cfge: test_allegro_cfge.c allegro_cfge.o
+	$(CC) $(CFLAGS) -o $@ test_allegro_cfge.c allegro_cfge.o $(LDLIBS)
 
 check: test_allegro_cfge
 	./test_allegro_cfge
 
 clean:
-	rm -f liballegro_cfge.so test_allegro_cfge
+	rm -f allegro_cfge.o liballegro_cfge.so test_allegro_cfge
 
 .PHONY: all check clean

@@ -5,16 +5,19 @@ LDLIBS = -lm
 
 all: libflme.so test_flme
 
-libflme.so: flme.c flme.h
-	$(CC) $(CFLAGS) -fPIC -shared -o $@ flme.c $(LDLIBS)
+flme.o: flme.c flme.h
+	$(CC) $(CFLAGS) -fPIC -c -o $@ flme.c
 
-test_flme: test_flme.c flme.c flme.h
-	$(CC) $(CFLAGS) -o $@ test_flme.c flme.c $(LDLIBS)
+libflme.so: flme.o
+	$(CC) $(CFLAGS) -fPIC -shared -o $@ $^ $(LDLIBS)
+
+test_flme: test_flme.c flme.o
+	$(CC) $(CFLAGS) -o $@ test_flme.c flme.o $(LDLIBS)
 
 check: test_flme
 	./test_flme
 
 clean:
-	rm -f libflme.so test_flme
+	rm -f flme.o libflme.so test_flme
 
 .PHONY: all check clean

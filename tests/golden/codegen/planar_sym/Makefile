@@ -5,16 +5,19 @@ LDLIBS = -lm
 
 all: libplanar_sym.so test_planar_sym
 
-libplanar_sym.so: planar_sym.c planar_sym.h
-	$(CC) $(CFLAGS) -fPIC -shared -o $@ planar_sym.c $(LDLIBS)
+planar_sym.o: planar_sym.c planar_sym.h
+	$(CC) $(CFLAGS) -fPIC -c -o $@ planar_sym.c
 
-test_planar_sym: test_planar_sym.c planar_sym.c planar_sym.h
-	$(CC) $(CFLAGS) -o $@ test_planar_sym.c planar_sym.c $(LDLIBS)
+libplanar_sym.so: planar_sym.o
+	$(CC) $(CFLAGS) -fPIC -shared -o $@ $^ $(LDLIBS)
+
+test_planar_sym: test_planar_sym.c planar_sym.o
+	$(CC) $(CFLAGS) -o $@ test_planar_sym.c planar_sym.o $(LDLIBS)
 
 check: test_planar_sym
 	./test_planar_sym
 
 clean:
-	rm -f libplanar_sym.so test_planar_sym
+	rm -f planar_sym.o libplanar_sym.so test_planar_sym
 
 .PHONY: all check clean

@@ -5,16 +5,19 @@ LDLIBS = -lm
 
 all: libpreload_mx.so test_preload_mx
 
-libpreload_mx.so: preload_mx.c preload_mx.h
-	$(CC) $(CFLAGS) -fPIC -shared -o $@ preload_mx.c $(LDLIBS)
+preload_mx.o: preload_mx.c preload_mx.h
+	$(CC) $(CFLAGS) -fPIC -c -o $@ preload_mx.c
 
-test_preload_mx: test_preload_mx.c preload_mx.c preload_mx.h
-	$(CC) $(CFLAGS) -o $@ test_preload_mx.c preload_mx.c $(LDLIBS)
+libpreload_mx.so: preload_mx.o
+	$(CC) $(CFLAGS) -fPIC -shared -o $@ $^ $(LDLIBS)
+
+test_preload_mx: test_preload_mx.c preload_mx.o
+	$(CC) $(CFLAGS) -o $@ test_preload_mx.c preload_mx.o $(LDLIBS)
 
 check: test_preload_mx
 	./test_preload_mx
 
 clean:
-	rm -f libpreload_mx.so test_preload_mx
+	rm -f preload_mx.o libpreload_mx.so test_preload_mx
 
 .PHONY: all check clean

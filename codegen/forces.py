@@ -1,0 +1,137 @@
+"""The force stage of a posture evaluator: the contact forces in the generated C.
+
+``ForceStage`` holds what the C needs beside the blocks: the contacts' margins G f + h >= 0 (the
+rows of ``forces.constraints``, fixed at generation), the sizes, and the objective. The C
+(templates/forces.c.j2) finds the basis E of range R_f within ker G_b by QR with column pivoting
+and solves the quadratic program with DAQP, vendored in codegen/vendor/daqp with its licence
+and provenance (DAQP_SOURCE.md: the files prefixed daqp_) and copied into the folder.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fundamental import checks
+from fundamental.analysis.forces.constraints import MAX_FACETS
+from fundamental.core.tolerance import FEASIBILITY_RTOL, RANK_RTOL
+from fundamental.errors import ParameterError
+from fundamental.templating import render
+
+VENDOR = Path(__file__).with_name("vendor") / "daqp"
+OBJECTIVES = ("min_norm",)  # generated so far; margin and exact cones are to come (issue 23)
+CONES = ("inner", "outer")
+ALIASES = {"pyramid": "inner"}  # the command line's word: the inner pyramid, safe (inside the cone)
+
+
+@dataclass(frozen=True)
+class ForceStage:
+    """The force problem of a generated posture evaluator (see the module)."""
+    objective: str
+    cone: str
+    facets: int
+    n_f: int
+    n_q: int
+    n_w: int
+    G: np.ndarray
+    h: np.ndarray
+    labels: tuple
+    R_f: str = "R_f"  # the evaluator's output that holds M[f, q_r]
+    contacts: tuple = ()
+
+    @property
+    def m(self) -> int:
+        """Rows of G: the margins."""
+        return self.G.shape[0]
+
+    def manifest(self) -> dict:
+        """What the loader needs of the force stage (the manifest's ``forces``)."""
+        return {"objective": self.objective, "cone": self.cone, "facets": self.facets, "n_f": self.n_f,
+                "n_q": self.n_q, "n_w": self.n_w, "rows": self.m, "R_f": self.R_f, "margins": list(self.labels),
+                "sources": sources()}
+
+    def context(self) -> dict:
+        """What the templates read (``forces``)."""
+        from .emit import c_array  # (emit renders this stage: imported here, not at the top)
+
+        kinds = dict.fromkeys(re.sub(r"\s*\d+$", " k", label.split(": ", 1)[-1]) for label in self.labels)
+        return dict(R_f=self.R_f, n_f=self.n_f, n_q=self.n_q, n_w=self.n_w, m=self.m, n_cols=max(self.n_q, self.n_w),
+                    G=c_array(self.G.ravel()), h=c_array(self.h), h_max=repr(float(np.abs(self.h).max(initial=0.0))),
+                    rows_text=f"{self.cone} pyramids of {self.facets} facets; per contact {', '.join(kinds)}")
+
+
+def options(forces, cone: str, facets: int, kinematics) -> dict | None:
+    """The force stage's options, checked before any work (None without ``forces``; ``cone`` and
+    ``facets`` are checked either way, as every argument is)."""
+    if cone == "exact" or forces in ("margin", "barrier"):
+        raise ParameterError(f"{'cone' if cone == 'exact' else 'forces'}: {cone if cone == 'exact' else forces!r} is not "
+                             f"generated in C yet; the force stage offers {OBJECTIVES} over {(*CONES, *ALIASES)} pyramids")
+    cone = ALIASES.get(checks.choice(cone, "cone", (*CONES, *ALIASES)), cone)
+    facets = checks.count(facets, "facets", least=3, most=MAX_FACETS)
+    if forces is None:
+        return None
+    objective = checks.choice(forces, "forces", OBJECTIVES)
+    if kinematics is None or getattr(kinematics, "kind", None) != "humanoid":
+        raise ParameterError("forces: the force stage is generated for a humanoid's posture evaluator (kinematics of a "
+                             "Stance) so far; a grasp's is to come")
+    return {"objective": objective, "cone": cone, "facets": facets}
+
+
+def needs(outputs, blocks) -> tuple:
+    """The outputs and blocks with what the force stage reads added: the map R_f = M[f, q_r] and
+    the block G_b (documented in ``codegen.generate``)."""
+    blocks = tuple(blocks) if "G_b" in blocks else (*blocks, "G_b")
+    if outputs in (None, "named", "all"):
+        return outputs, blocks  # both hold f:q_r when the model has it (checked on the spec)
+    items = [o.strip() for o in outputs.split(",")] if isinstance(outputs, str) else list(outputs)
+    pairs = {(i.partition(":")[0], i.partition(":")[2]) if isinstance(i, str) else tuple(i) for i in items}
+    return (items if ("f", "q_r") in pairs else [*items, "f:q_r"]), blocks
+
+
+def stage(spec, kinematics, chosen: dict) -> ForceStage:
+    """The force stage of a posture evaluator's spec, for the contacts of its Stance."""
+    from fundamental.analysis.forces import constraints
+
+    R_f = next((o for o in spec.outputs if (o.out, o.inp) == ("f", "q_r")), None)
+    if R_f is None:
+        raise ParameterError(f"forces: the force stage reads R_f = M[f, q_r], which {spec.title} does not have")
+    n_f = R_f.rows
+    contacts = list(kinematics.source.contacts)
+    cons = constraints(contacts, n_f, chosen["cone"], chosen["facets"])
+    return ForceStage(chosen["objective"], chosen["cone"], chosen["facets"], n_f, R_f.cols, 6, cons.G.copy(),
+                      cons.h.copy(), tuple(cons.labels), R_f.name, contacts)
+
+
+def reference(stage: ForceStage, f_0, R_f, G_b):
+    """The Python path's optimum at the test posture (``forces.ForceTracker``): the test program's
+    expected forces."""
+    from fundamental.analysis.forces import ForceTracker
+
+    tracked = ForceTracker(list(stage.contacts), stage.objective, stage.cone, stage.facets).solve(f_0, R_f, G_b)
+    if not tracked.ok:
+        raise ParameterError(f"forces: the reference posture's force problem is {tracked.status} ({tracked.detail}); "
+                             f"the test program needs a solved one")
+    return tracked
+
+
+def files(name: str, stage: ForceStage, ctx: dict, tracked) -> dict:
+    """The force stage's files: its header, source and test program, and the vendored solver."""
+    from .emit import c_array
+
+    ctx = dict(ctx, forces=stage.context(), rank_rtol=f"{RANK_RTOL:g}", feasibility_rtol=f"{FEASIBILITY_RTOL:g}",
+               want_f=c_array(tracked.f), want_margin=repr(float(tracked.margin)))
+    return {f"{name}_forces.h": render("forces.h.j2", **ctx), f"{name}_forces.c": render("forces.c.j2", **ctx),
+            f"test_{name}_forces.c": render("test_forces.c.j2", **ctx), **vendored()}
+
+
+def vendored() -> dict:
+    """The vendored solver's files (sources, licence, provenance): name in the folder -> text."""
+    return {p.name: p.read_text() for p in sorted(VENDOR.iterdir()) if p.is_file()}
+
+
+def sources() -> list:
+    """The vendored C sources a build compiles beside the evaluator's."""
+    return sorted(n for n in vendored() if n.endswith(".c"))

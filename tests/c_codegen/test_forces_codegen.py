@@ -1,0 +1,142 @@
+"""The generated force stage (codegen.generate(..., forces=...)): posture to contact forces in C,
+checked against the Python path (forces.ForceTracker on the same blocks) on TALOS with feet and
+hands, and its statuses (infeasible, rank changed) against what the Python path says."""
+
+import subprocess
+
+import numpy as np
+import pytest
+
+import codegen
+import fundamental as F
+from fundamental import forces
+from fundamental.cli import main
+from fundamental.errors import ParameterError
+from fundamental.robots.humanoid import Humanoid
+
+DIAGONAL = {"K_c": "diagonal", "K_q": "diagonal"}
+
+
+@pytest.fixture(scope="module")
+def talos(tmp_path_factory):
+    robot = Humanoid("talos")
+    contacts = robot.feet() + robot.hands()
+    stance = robot.stance(contacts)
+    pb = F.posture_blocks(stance)
+    cf = F.canonical_form(F.models.humanoid("elastic", geometric=True, com=False))
+    out = codegen.generate(cf, kinematics=pb, outputs="f:q_r", structure=DIAGONAL, name="talos", shape="sx",
+                           out_dir=tmp_path_factory.mktemp("forces") / "talos", forces="min_norm", cone="pyramid")
+    ev = codegen.load(out)
+    call = ev.prepare(pb.evaluator_params([i.name for i in ev.inputs]))
+    return robot, contacts, stance, pb, cf, out, call
+
+
+def test_forces_match_the_python_tracker_on_200_random_postures(talos):
+    robot, contacts, stance, _, _, _, call = talos
+    tracker = forces.ForceTracker(contacts, "min_norm", "inner")
+    rng = np.random.default_rng(3)
+    worst, statuses = 0.0, []
+    for _ in range(200):
+        call.inputs["q"][:, 0] = robot.q[7:] + 0.05 * rng.standard_normal(robot.n_q)
+        out = call()
+        ref = tracker.solve(stance.f0, out.map("f", "q_r"), out.block("G_b"))
+        got = out.forces
+        statuses.append((got.status if got.code != 6 else "optimal", ref.status))
+        if got.ok and ref.ok:
+            worst = max(worst, np.abs(got.f - ref.f).max() / np.abs(ref.f).max())
+            # the C's own claims, checked here: f = f_0 + E z, E orthonormal, G_b E = 0, the margin
+            assert np.allclose(got.E.T @ got.E, np.eye(got.E.shape[1]), atol=1e-12)
+            assert np.abs(out.block("G_b") @ got.E).max() < 1e-9 * np.abs(out.block("G_b")).max()
+            assert np.allclose(got.f, stance.f0 + got.E @ got.z, rtol=0, atol=1e-9 * np.abs(got.f).max())
+            margins = tracker.cons.margins(got.f)
+            assert got.margin == pytest.approx(margins.min(), abs=1e-9 * got.scale)
+    assert all(g == r for g, r in statuses), [s for s in statuses if s[0] != s[1]][:5]
+    assert sum(r == "optimal" for _, r in statuses) >= 190  # the comparison is of solved problems
+    assert worst < 1e-6, worst
+
+
+def test_an_infeasible_load_is_reported_infeasible(talos):
+    robot, contacts, stance, _, _, _, call = talos
+    call.inputs["q"][:, 0] = robot.q[7:]
+    call.inputs["f_0"][:, 0] = -stance.f0  # the robot pulling on the floor: no pushing force holds it
+    try:
+        out = call()
+        ref = forces.ForceTracker(contacts, "min_norm", "inner").solve(-stance.f0, out.map("f", "q_r"),
+                                                                       out.block("G_b"))
+        assert ref.status == "infeasible"
+        assert out.forces.status == "infeasible" and out.forces.f is None and np.isnan(out.forces.margin)
+    finally:
+        call.inputs["f_0"][:, 0] = stance.f0
+
+
+def test_a_rank_change_is_flagged_and_still_solved(talos, monkeypatch):
+    """The force stage's input R_f with half its columns zeroed has a smaller range: the basis
+    loses columns, the call says so (code 6), and its forces are the tracker's on those blocks."""
+    from codegen.force_call import ForceStep
+
+    robot, contacts, stance, _, _, out_dir, call = talos
+    call.inputs["q"][:, 0] = robot.q[7:]
+    out = call()
+    R_f, G_b = np.asfortranarray(out.map("f", "q_r")), np.asfortranarray(out.block("G_b"))
+    step = ForceStep(call.ev.lib, "talos", call.ev.meta["forces"])
+    f_0 = np.ascontiguousarray(stance.f0)
+    first = step(f_0.ctypes.data, R_f.ctypes.data, G_b.ctypes.data)
+    cut = R_f.copy(order="F")
+    cut[:, ::2] = 0.0
+    second = step(f_0.ctypes.data, cut.ctypes.data, G_b.ctypes.data)
+    ref = forces.ForceTracker(contacts, "min_norm", "inner").solve(stance.f0, cut, G_b)
+    assert first.code == 0 and second.status == "rank changed" and second.ok
+    assert second.E.shape[1] < first.E.shape[1]
+    assert second.E.shape[1] == ref.z.shape[0]
+    assert np.abs(second.f - ref.f).max() < 1e-6 * np.abs(ref.f).max()
+    third = step(f_0.ctypes.data, cut.ctypes.data, G_b.ctypes.data)  # the same rank again: optimal
+    assert third.code == 0 and np.array_equal(third.f, second.f)
+
+
+def test_the_folder_carries_daqp_with_its_licence_and_regenerates_byte_identical(talos, tmp_path):
+    _, _, _, pb, cf, out, _ = talos
+    meta = codegen.read_manifest(out)
+    assert {"DAQP_LICENSE", "DAQP_SOURCE.md", "daqp_api.c", "talos_forces.c", "test_talos_forces.c"} <= set(meta["hashes"])
+    assert "MIT License" in (out / "DAQP_LICENSE").read_text()
+    assert meta["forces"]["rows"] == len(meta["forces"]["margins"]) == 50
+    again = codegen.generate(cf, kinematics=pb, outputs="f:q_r", structure=DIAGONAL, name="talos", shape="sx",
+                             out_dir=tmp_path / "again", forces="min_norm", cone="pyramid")
+    for name in meta["files"]:
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
+    edited = tmp_path / "edited"
+    subprocess.run(["cp", "-r", str(out), str(edited)], check=True)
+    with open(edited / "daqp_api.c", "a") as fh:
+        fh.write("/* edited */\n")
+    with pytest.raises(ParameterError, match="daqp_api.c differs"):
+        codegen.load(edited)
+
+
+def test_force_options_are_refused_by_name_before_any_work(talos, tmp_path, capsys):
+    _, _, _, pb, cf, _, _ = talos
+    g = F.examples.allegro_sphere()
+    cases = [(dict(kinematics=pb, forces="margin"), "forces: 'margin' is not generated"),
+             (dict(kinematics=pb, forces="min_norm", cone="exact"), "cone: 'exact' is not generated"),
+             (dict(kinematics=pb, forces="min_norm", facets=2), "facets"),
+             (dict(kinematics=pb, forces="min_norm", cone="round"), "cone: unknown 'round'"),
+             (dict(sizes={"n_c": 6, "n_q": 5}, forces="min_norm"), "forces: the force stage is generated for a humanoid"),
+             (dict(kinematics=F.posture_blocks(g), forces="min_norm"), "forces: the force stage is generated for a humanoid")]
+    for kwargs, match in cases:
+        system_cf = cf if "sizes" in kwargs or kwargs["kinematics"] is pb else F.canonical_form(g.system())
+        with pytest.raises(ParameterError, match=match):
+            codegen.generate(system_cf, out_dir=tmp_path / "x", **kwargs)
+    assert not (tmp_path / "x").exists()
+    for argv, match in ((["--forces", "min_norm", "--sizes", "n_c=6,n_q=5"], "--forces"),
+                        (["--robot", "talos", "--cone", "outer"], "--cone, --facets")):
+        assert main(["codegen", "humanoid", *argv, "--out", str(tmp_path / "y")]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"error: {match}") and err.count("\n") == 1, err
+
+
+@pytest.mark.slow
+def test_the_issue_command_builds_and_passes_make_check(tmp_path):
+    out = tmp_path / "c"
+    assert main(["codegen", "humanoid", "--robot", "talos", "--contacts", "feet,hands", "--forces", "min_norm",
+                 "--cone", "pyramid", "--out", str(out)]) == 0
+    done = subprocess.run(["make", "-C", str(out), "check"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    assert "test_evaluator_forces" in done.stdout and "PASS: 0 failure(s)" in done.stdout.split("test_evaluator_forces")[-1]
