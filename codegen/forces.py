@@ -58,8 +58,11 @@ class ForceStage:
         from .emit import c_array  # (emit renders this stage: imported here, not at the top)
 
         kinds = dict.fromkeys(re.sub(r"\s*\d+$", " k", label.split(": ", 1)[-1]) for label in self.labels)
+        rows, cols = np.nonzero(self.G)  # by rows: np.nonzero walks the matrix in C order
+        start = np.searchsorted(rows, np.arange(self.m + 1))
         return dict(R_f=self.R_f, n_f=self.n_f, n_q=self.n_q, n_w=self.n_w, m=self.m, n_cols=max(self.n_q, self.n_w),
-                    G=c_array(self.G.ravel()), h=c_array(self.h), h_max=repr(float(np.abs(self.h).max(initial=0.0))),
+                    G_start=", ".join(map(str, start)), G_col=", ".join(map(str, cols)) or "0",
+                    G_val=c_array(self.G[rows, cols]), h=c_array(self.h), h_max=repr(float(np.abs(self.h).max(initial=0.0))),
                     rows_text=f"{self.cone} pyramids of {self.facets} facets; per contact {', '.join(kinds)}")
 
 
