@@ -23,7 +23,7 @@ from fundamental.errors import ParameterError
 from fundamental.templating import render
 from fundamental.version import __version__
 
-from . import estimate, graph, posture
+from . import estimate, graph, layout, posture
 from . import forces as force_stage
 from .folder import MANIFEST_VERSION, check_out_dir, write_atomically
 from .toolchain import OPT
@@ -176,7 +176,7 @@ def c_array(values) -> str:
 
 
 @arguments()
-def generate(cf, sizes: dict | None = None, structure: dict | None = None, outputs="named", name: str = "evaluator",
+def generate(cf, sizes: dict | None = None, structure: dict | None = None, outputs="named", name: str | None = None,
              out_dir=None, shape: str = "auto", seed: int = 0, force: bool = False, command: str | None = None,
              kinematics=None, blocks=(), forces: str | None = None, cone: str = "inner", facets: int = 4) -> Path:
     """Write a C evaluator of ``cf`` at the given sizes into ``out_dir`` and return its path.
@@ -186,7 +186,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         sizes: an integer for every size symbol (``{"n_c": 12, "n_q": 16, "n_s": 2}``).
         structure: parameter -> ``dense``, ``diagonal``, ``symmetric`` or ``zero`` (default dense).
         outputs: ``named`` (the named blocks), ``all``, or ``out:inp`` pairs.
-        name: the C identifier prefix of the evaluator.
+        name: the C identifier prefix of the evaluator; default from the model (``default_name``),
+            so that two folders can be linked into one firmware.
         out_dir: the folder to write (required; refused if it holds files the generator did not
             write, unless ``force``).
         shape: ``sx`` (flattened scalar code), ``mx`` (kernel calls), ``auto`` (sx unless too large;
@@ -217,7 +218,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             which the evaluator would hold more than ``graph.MAX_ELEMENTS`` elements (its C
             could not be generated and built), before any work.
     """
-    name = check_name(name)
+    name = check_name(default_name(cf, kinematics) if name is None else name)
     chosen = force_stage.options(forces, cone, facets, kinematics)
     if chosen is not None:
         outputs, blocks = force_stage.needs(outputs, blocks)
@@ -233,7 +234,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         graph.check_elements(cf.system, sizes, "sizes", cf, resolved, outputs)
     blocks = tuple(blocks)
     produced = posture.check(cf, kinematics, resolved, blocks) if kinematics is not None else []
-    out = check_out_dir(out_dir, force, written_files(name, chosen is not None))
+    out = check_out_dir(out_dir, force, written_files(name, chosen is not None, kinematics is not None))
     if kinematics is not None:
         fn, spec = posture.build(cf, sizes, resolved, outputs, shape, name, kinematics, produced, blocks)
         params, expected = posture.test_values(cf, spec, kinematics, seed)
@@ -269,15 +270,19 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         out_params=", ".join(f"double *{o.name}" for o in spec.outputs),
     )
     stage = force_stage.stage(spec, kinematics, chosen) if chosen is not None else None
-    ctx.update(forces=stage.context() if stage else None, force_sources=force_stage.sources() if stage else [])
+    ctx.update(forces=stage.context() if stage else None, force_sources=force_stage.sources() if stage else [],
+               layout=layout.layout(spec, kinematics, stage) if kinematics is not None else None)
     rendered = {
         f"{name}.h": render("evaluator.h.j2", **ctx),
         f"{name}.c": render("evaluator.c.j2", **ctx),
         f"test_{name}.c": render("test_evaluator.c.j2", **ctx),
+        f"bench_{name}.c": render("bench_evaluator.c.j2", **ctx),
         "CMakeLists.txt": render("CMakeLists.txt.j2", **ctx),
         "Makefile": render("Makefile.j2", **ctx),
         "README.md": render("README.md.j2", **ctx),
     }
+    if kinematics is not None:
+        rendered["layout.json"] = layout.text(spec, kinematics, stage)
     if stage is not None:
         named = {o.name: expected[o.name] for o in spec.outputs}
         tracked = force_stage.reference(stage, np.ravel(params["f_0"]), named[stage.R_f], named["block_G_b"])
@@ -306,10 +311,26 @@ def accuracy_growth(spec) -> int:
     return max(ACCURACY_GROWTH_LEAST, ACCURACY_GROWTH_PER_ORDER * spec.largest_factor)
 
 
-def written_files(name: str, forces: bool = False) -> list:
+def default_name(cf, kinematics=None) -> str:
+    """The evaluator's name when none is given: the robot's (``talos``), the grasp's
+    (``allegro_sphere``), or the model's (``soft_synergy_elastic``), as a C identifier."""
+    source = getattr(kinematics, "source", None)
+    if source is not None and hasattr(source, "robot"):
+        base = source.robot.name
+    elif source is not None and getattr(source, "name", None):
+        base = source.name
+    else:
+        tag = re.search(r"\[(\w+)\]", getattr(cf.system, "title", "") or "")
+        base = tag.group(1) if tag else "evaluator"
+    base = re.sub(r"\W+", "_", str(base)).strip("_").lower() or "evaluator"
+    return (base if base[0].isalpha() else f"m_{base}")[:MAX_IDENTIFIER]
+
+
+def written_files(name: str, forces: bool = False, posture: bool = False) -> list:
     """The files ``generate`` writes for an evaluator called ``name`` (the manifest aside), with
-    the force stage's if ``forces``."""
-    made = [f"{name}.h", f"{name}.c", f"test_{name}.c", "CMakeLists.txt", "Makefile", "README.md"]
+    the force stage's if ``forces`` and the layout of a posture evaluator if ``posture``."""
+    made = [f"{name}.h", f"{name}.c", f"test_{name}.c", f"bench_{name}.c", "CMakeLists.txt", "Makefile", "README.md"]
+    made += ["layout.json"] if posture else []
     return made + ([f"{name}_forces.h", f"{name}_forces.c", f"test_{name}_forces.c", *force_stage.vendored()]
                    if forces else [])
 

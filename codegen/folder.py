@@ -62,7 +62,9 @@ def check_out_dir(out_dir, force: bool, writes=()) -> Path:
                                  f"another directory")
     if out.exists() and not force:
         ours = set(recorded_files(out)) | {MANIFEST}
-        foreign = sorted(p.name for p in out.iterdir() if p.name not in ours and not _is_build_product(p))
+        # the programs make builds from recorded sources (test_NAME, bench_NAME) are build products too
+        foreign = sorted(p.name for p in out.iterdir() if p.name not in ours and not _is_build_product(p)
+                         and f"{p.name}.c" not in ours)
         if foreign:
             raise ParameterError(f"output directory {out} holds files the generator did not write: "
                                  f"{foreign[:5]}{' ...' if len(foreign) > 5 else ''}; choose an empty directory "

@@ -28,7 +28,8 @@ def cmd_codegen(args) -> int:
     from codegen.folder import check_out_dir
     from codegen.graph import check_elements
 
-    check_name(args.name)
+    if args.name is not None:
+        check_name(args.name)
     if not args.outputs.strip():
         raise FundamentalError("--outputs: empty; give named, all, or out:inp pairs")
     posture = bool(args.robot or args.example)
@@ -62,8 +63,9 @@ def cmd_codegen(args) -> int:
                            seed=args.seed, force=args.force, command=command, kinematics=kinematics, blocks=blocks,
                            forces=args.forces, cone=args.cone or "pyramid", facets=args.facets or 4)
     meta = codegen.read_manifest(out)
-    print(f"wrote {args.name}.h, {args.name}.c, test_{args.name}.c, CMakeLists.txt, Makefile, README.md"
-          f"{f', {args.name}_forces.h, {args.name}_forces.c and DAQP' if args.forces else ''} to {out}")
+    name = meta["name"]
+    print(f"wrote {name}.h, {name}.c, test_{name}.c, CMakeLists.txt, Makefile, README.md"
+          f"{f', {name}_forces.h, {name}_forces.c and DAQP' if args.forces else ''} to {out}")
     print(f"inputs {', '.join(i['name'] for i in meta['inputs'])}")
     print(f"shape {meta['shape']}; outputs " + ", ".join(f"{o['name']} = M[{o['out']}, {o['inp']}]" if o["inp"]
                                                          else f"{o['name']} (the block {o['out']})"
@@ -123,7 +125,8 @@ def add(sub):
     g.add_argument("--blocks", help="with --robot / --example: blocks to output too, e.g. G,J,Q,U or G_b,J,J_g")
     g.add_argument("--structure", help="e.g. K_c=diagonal,K_q=symmetric,Q=zero (default dense)")
     g.add_argument("--outputs", default="named", help="named, all, or out:inp pairs such as f:sigma_r,u:w_e")
-    g.add_argument("--name", default="evaluator", help="C identifier prefix of the evaluator")
+    g.add_argument("--name", help="C identifier prefix of the evaluator (default from the model: the robot's, the "
+                   "example's or the model's name)")
     g.add_argument("--out", required=True, metavar="DIR", help="directory to write to")
     g.add_argument("--shape", choices=["sx", "mx", "auto"], default="auto",
                    help="sx: flattened scalar code; mx: compact kernel calls; auto: sx unless too large")

@@ -28,6 +28,7 @@ import dataclasses
 import functools
 import numbers
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -219,6 +220,7 @@ class Humanoid(FrameLookup):
             urdf = _readable(urdf, "urdf")
             srdf = None if srdf is None else _readable(srdf, "srdf")
         self.urdf_path = urdf
+        self.name = robot if self.info else Path(str(urdf)).stem  # the robot's name (a generated evaluator's)
         try:
             self.model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
             if srdf is not None:

@@ -132,7 +132,7 @@ def test_generation_is_deterministic(tmp_path):
         codegen.generate(cf, sizes={"n_c": 7, "n_q": 5, "n_s": 2}, outputs="all", name="det", out_dir=tmp_path / d)
     a = {p.name: p.read_bytes() for p in (tmp_path / "a").iterdir()}
     b = {p.name: p.read_bytes() for p in (tmp_path / "b").iterdir()}
-    assert a == b and len(a) == 7
+    assert a == b and len(a) == 8  # the 7 written files (bench_NAME.c among them) and the manifest
 
 
 def test_generation_is_deterministic_across_processes(tmp_path):
@@ -298,7 +298,7 @@ def test_cli_codegen_and_compare_with_c_backend(tmp_path, capsys):
                  "--outputs", "named", "--name", "allegro_cfge", "--out", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir()) == sorted(
         [".fundamental-codegen.json", "CMakeLists.txt", "Makefile", "README.md", "allegro_cfge.c",
-         "allegro_cfge.h", "test_allegro_cfge.c"])
+         "allegro_cfge.h", "test_allegro_cfge.c", "bench_allegro_cfge.c"])
     assert main(["compare", "grasp", "--random", "3", "--backend", "c", "--sizes", "n_c=8,n_q=6"]) == 0
     text = capsys.readouterr().out
     assert re.search(r"symbolic\s+replay\s+c", text) and "PASS" in text

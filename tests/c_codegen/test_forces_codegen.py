@@ -132,11 +132,54 @@ def test_force_options_are_refused_by_name_before_any_work(talos, tmp_path, caps
         assert err.startswith(f"error: {match}") and err.count("\n") == 1, err
 
 
+def test_the_layout_names_joints_and_contacts_as_pinocchio_and_the_stance_order_them(talos):
+    robot, contacts, stance, _, _, out, _ = talos
+    import json
+
+    layout = json.loads((out / "layout.json").read_text())
+    model = robot.model
+    q = next(i for i in layout["inputs"] if i["name"] == "q")
+    assert len(q["joints"]) == q["rows"] == robot.n_q
+    for k, joint in enumerate(q["joints"]):  # q's entry k is pinocchio's configuration entry 7 + k
+        assert model.joints[model.getJointId(joint)].idx_q == 7 + k, joint
+    rows = [c["rows"] for c in layout["contacts"]]
+    assert rows[0][0] == 0 and rows[-1][1] == stance.n_c and all(a[1] == b[0] for a, b in zip(rows[:-1], rows[1:], strict=True))
+    for c, item in zip(contacts, layout["contacts"], strict=True):
+        assert item["label"] == c.label and model.existFrame(item["frame"]) and len(item["components"]) == c.dim
+    assert layout["forces"]["margins"] == list(forces.constraints(contacts, stance.n_c, "inner", 4).labels)
+    assert "quaternion x y z w" in layout["conventions"]["pose"] and layout["units"]["force"] == "N"
+    header = (out / "talos.h").read_text()
+    assert all(j in header for j in q["joints"]) and "f[27..29] gripper_right_base_link" in header
+
+
+def test_the_default_name_comes_from_the_model(tmp_path):
+    from codegen.emit import default_name
+
+    g = F.examples.allegro_sphere()
+    assert default_name(F.canonical_form(g.system()), F.posture_blocks(g)) == "allegro_sphere"
+    cf = F.canonical_form(F.models.grasp("soft_synergy_elastic", preload=False))
+    out = codegen.generate(cf, {"n_c": 6, "n_q": 5, "n_s": 2}, out_dir=tmp_path / "c")
+    assert codegen.read_manifest(out)["name"] == "soft_synergy_elastic" and (out / "soft_synergy_elastic.h").exists()
+    assert default_name(cf, F.posture_blocks(Humanoid("talos").stance(Humanoid("talos").feet()))) == "talos"
+
+
 @pytest.mark.slow
 def test_the_issue_command_builds_and_passes_make_check(tmp_path):
     out = tmp_path / "c"
     assert main(["codegen", "humanoid", "--robot", "talos", "--contacts", "feet,hands", "--forces", "min_norm",
                  "--cone", "pyramid", "--out", str(out)]) == 0
-    done = subprocess.run(["make", "-C", str(out), "check"], capture_output=True, text=True)
+    done = subprocess.run(["make", "-C", str(out), "check", "bench"], capture_output=True, text=True)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    assert "test_evaluator_forces" in done.stdout and "PASS: 0 failure(s)" in done.stdout.split("test_evaluator_forces")[-1]
+    assert "talos_step (posture to forces):" in done.stdout and "us per call" in done.stdout
+    assert "test_talos_forces" in done.stdout and "PASS: 0 failure(s)" in done.stdout.split("test_talos_forces")[-1]
+
+
+def test_make_bench_prints_the_time_per_call(tmp_path):
+    import re
+
+    cf = F.canonical_form(F.models.grasp("soft_synergy_elastic", preload=False))
+    out = codegen.generate(cf, {"n_c": 6, "n_q": 5, "n_s": 2}, name="small", out_dir=tmp_path / "c")
+    done = subprocess.run(["make", "-C", str(out), "bench"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    found = re.search(r"small_eval: ([0-9.]+) us per call \(median of 7 rounds of 1000; code 0\)", done.stdout)
+    assert found and 0.0 < float(found.group(1)) < 1e4, done.stdout

@@ -17,7 +17,14 @@ test_allegro_cfge: test_allegro_cfge.c allegro_cfge.o
 check: test_allegro_cfge
 	./test_allegro_cfge
 
-clean:
-	rm -f allegro_cfge.o liballegro_cfge.so test_allegro_cfge
+bench_allegro_cfge: bench_allegro_cfge.c allegro_cfge.o
+	$(CC) $(CFLAGS) -o $@ bench_allegro_cfge.c allegro_cfge.o $(LDLIBS)
 
-.PHONY: all check clean
+bench: bench_allegro_cfge
+	./bench_allegro_cfge
+
+clean:
+	rm -f allegro_cfge.o liballegro_cfge.so test_allegro_cfge bench_allegro_cfge
+
+
+.PHONY: all check bench clean

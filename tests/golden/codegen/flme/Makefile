@@ -17,7 +17,14 @@ test_flme: test_flme.c flme.o
 check: test_flme
 	./test_flme
 
-clean:
-	rm -f flme.o libflme.so test_flme
+bench_flme: bench_flme.c flme.o
+	$(CC) $(CFLAGS) -o $@ bench_flme.c flme.o $(LDLIBS)
 
-.PHONY: all check clean
+bench: bench_flme
+	./bench_flme
+
+clean:
+	rm -f flme.o libflme.so test_flme bench_flme
+
+
+.PHONY: all check bench clean

@@ -17,7 +17,14 @@ test_planar_sym: test_planar_sym.c planar_sym.o
 check: test_planar_sym
 	./test_planar_sym
 
-clean:
-	rm -f planar_sym.o libplanar_sym.so test_planar_sym
+bench_planar_sym: bench_planar_sym.c planar_sym.o
+	$(CC) $(CFLAGS) -o $@ bench_planar_sym.c planar_sym.o $(LDLIBS)
 
-.PHONY: all check clean
+bench: bench_planar_sym
+	./bench_planar_sym
+
+clean:
+	rm -f planar_sym.o libplanar_sym.so test_planar_sym bench_planar_sym
+
+
+.PHONY: all check bench clean

@@ -17,7 +17,14 @@ test_preload_mx: test_preload_mx.c preload_mx.o
 check: test_preload_mx
 	./test_preload_mx
 
-clean:
-	rm -f preload_mx.o libpreload_mx.so test_preload_mx
+bench_preload_mx: bench_preload_mx.c preload_mx.o
+	$(CC) $(CFLAGS) -o $@ bench_preload_mx.c preload_mx.o $(LDLIBS)
 
-.PHONY: all check clean
+bench: bench_preload_mx
+	./bench_preload_mx
+
+clean:
+	rm -f preload_mx.o libpreload_mx.so test_preload_mx bench_preload_mx
+
+
+.PHONY: all check bench clean
