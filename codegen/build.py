@@ -31,7 +31,7 @@ from fundamental.core.params import check_count, check_spd, check_values, real_a
 from fundamental.core.tolerance import STRUCTURE_RTOL, SYMMETRY_RTOL, TINY
 from fundamental.errors import AccuracyWarning, NonFiniteResult, ParameterError, SingularPivot
 
-from .emit import pack_stack
+from .emit import C_MIN_MAGNITUDE, pack_stack
 from .folder import LIBRARY, read_manifest, verify
 from .force_call import ForceStep
 from .graph import InputSpec
@@ -178,7 +178,7 @@ class Outputs:
 
 
 ERR_INPUT = 4  # an instance whose values fail the validation (the C's BAD_* codes map here)
-BAD = {10: "non-finite values", 11: "values off its declared structure", 12: "a stiffness that is not symmetric",
+BAD = {10: "non-finite values or values out of range (MIN/MAX_MAGNITUDE)", 11: "values off its declared structure", 12: "a stiffness that is not symmetric",
        13: "a stiffness that is not positive definite"}  # the host entry points' input codes
 F64 = np.dtype(np.float64)
 CHUNK = 512  # instances per thread task of a batch: large enough that a task outweighs its dispatch
@@ -238,15 +238,32 @@ class CompiledEvaluator:
                            tuple(s for _, s in self._layout) + (tuple(self._out_offsets[:-1]),))
 
     def _check_header(self, out: Path):
-        """The header's sizes are the manifest's (both hashed already: this catches a generator bug)."""
-        defines = dict(re.findall(rf"^#define {self.name.upper()}_(\w+) (\d+)", (out / f"{self.name}.h").read_text(),
-                                  flags=re.M))
-        want = {"WORK_SIZE": self.meta["work_size"],
+        """The manifest against the header (both hashed already; the header is what the C was
+        compiled with): every size the loader allocates by (work, raw work, inputs, outputs,
+        factors) and every output's map and physical name. A manifest edited to disagree would
+        have a call write past its buffers, or hand one block out under another's name."""
+        text = (out / f"{self.name}.h").read_text()
+        defines = dict(re.findall(rf"^#define {self.name.upper()}_(\w+) (\d+)", text, flags=re.M))
+        sizes = {i["name"]: InputSpec(i["name"], i["rows"], i["cols"], i["structure"], "").nnz for i in self.meta["inputs"]}
+        want = {"WORK_SIZE": self.meta["work_size"], "RAW_WORK_SIZE": self.meta["raw_work_size"],
+                "FACTORS": len(self.meta["factors"]), **{f"{n.upper()}_SIZE": v for n, v in sizes.items()},
                 **{f"{o['name'].upper()}_SIZE": o["rows"] * o["cols"] for o in self.meta["outputs"]}}
         for key, value in want.items():
+            if key == "FACTORS" and key not in defines and not value:
+                continue
             if int(defines.get(key, -1)) != value:
                 raise ParameterError(f"{out / (self.name + '.h')}: {key} is {defines.get(key)} but the manifest says "
                                      f"{value}; regenerate the evaluator")
+        documented = re.findall(r"^     (\w+) +(\d+) x (\d+): (?:M\[(\w+), (\w+)\] = d \w+ / d \w+(?:, (.+))?|the block (\w+) )",
+                                text, flags=re.M)
+        said = [(name, int(r), int(c), out_ or block, inp, physical.replace(" ", "_"))
+                for name, r, c, out_, inp, physical, block in documented]
+        have = [(o["name"], o["rows"], o["cols"], o["out"], o["inp"], o["physical"] if o["inp"] else "")
+                for o in self.meta["outputs"]]
+        if said[:len(have)] != have:
+            raise ParameterError(f"{out / (self.name + '.h')}: its outputs are {[s[0] for s in said]} "
+                                 f"{[s[5] for s in said]}, the manifest's {[h[0] for h in have]} {[h[5] for h in have]}; "
+                                 f"regenerate the evaluator")
 
     def _zero_inputs(self) -> dict:
         """Parameters declared zero (name -> shape): accepted, as cf.evaluate takes them, if zero."""
@@ -277,6 +294,7 @@ class CompiledEvaluator:
                 raise ParameterError(f"{i.name}: expected shape {want}, got {a.shape}")
             if batch is None:
                 check_values(i.name, a, False)  # finite first: a NaN is named as such
+                check_c_range(i.name, a)
                 _check_structure(i, a[None])
                 diagonal = i.structure == "diagonal"  # then SPD is a positive diagonal: no factorization
                 if i.name in self.spd and not diagonal:
@@ -518,6 +536,16 @@ class CompiledEvaluator:
         return out
 
 
+def check_c_range(name: str, a: np.ndarray):
+    """Nonzero values at least ``C_MIN_MAGNITUDE`` in magnitude: below it the C's products
+    underflow (the Python paths scale their units; the C does not)."""
+    tiny = (a != 0) & (np.abs(a) < C_MIN_MAGNITUDE)
+    if np.any(tiny):
+        bad = tuple(int(j) for j in np.argwhere(tiny)[0])
+        raise ParameterError(f"{name}: value {a[bad]:g} at index {bad} is below {C_MIN_MAGNITUDE:g} in magnitude: the "
+                             f"generated C's products would underflow; scale the units (cf.evaluate takes it)")
+
+
 def _instance_problems(i: InputSpec, a: np.ndarray, spd: bool) -> dict:
     """Instance index -> what is wrong with input ``i`` there (a: a stack), vectorized."""
     out = {}
@@ -528,6 +556,10 @@ def _instance_problems(i: InputSpec, a: np.ndarray, spd: bool) -> dict:
     for k in np.flatnonzero(huge):
         out[int(k)] = f"instance {k}: {i.name} has values beyond {MAX_MAGNITUDE:g} in magnitude"
     finite = finite & ~huge
+    tiny = finite & np.any((a != 0) & (np.abs(np.where(np.isfinite(a), a, 1.0)) < C_MIN_MAGNITUDE), axis=(1, 2))
+    for k in np.flatnonzero(tiny):
+        out[int(k)] = f"instance {k}: {i.name} has nonzero values below {C_MIN_MAGNITUDE:g} in magnitude"
+    finite = finite & ~tiny
     ok = np.flatnonzero(finite)
     b = a[ok]
     if i.structure == "diagonal":

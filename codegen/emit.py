@@ -37,16 +37,29 @@ AUTO_ESTIMATE_MARGIN = 8
 # of the largest factorization, at least ACCURACY_GROWTH_LEAST (calibrated: tests/test_three_way.py)
 ACCURACY_GROWTH_PER_ORDER = 10
 ACCURACY_GROWTH_LEAST = 10
+# The smallest nonzero input magnitude the C takes: below it products underflow (all stiffnesses
+# times 1e-110 gave C_g 99% off with status 0; times 1e-100 it is right to 1e-14: benchmarks and
+# tests/c_codegen/test_units_range.py). The Python paths scale their units and take it.
+C_MIN_MAGNITUDE = 1e-100
 C_KEYWORDS = set("""auto break case char const continue default do double else enum extern float for goto if
 inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void
 volatile while _Bool _Complex _Imaginary""".split())
 
 
 
+# Target names CMake reserves (its policy CMP0037), lower-cased: a library named so does not configure
+CMAKE_RESERVED = {"all", "clean", "help", "install", "test", "package", "package_source", "edit_cache",
+                  "rebuild_cache", "list_install_components", "install_local", "install_strip", "all_build",
+                  "zero_check", "run_tests"}
+
+
 def check_name(name: str) -> str:
     """A valid, non-reserved C identifier, refused (with a suggestion) otherwise."""
     if not isinstance(name, str) or len(name) > MAX_IDENTIFIER:
         identifier(name, "name")  # refused with the bound (a file system limit otherwise, as a raw OSError)
+    if name.lower() in CMAKE_RESERVED:
+        raise ParameterError(f"name {name!r} is a target name CMake reserves (the folder's CMakeLists.txt would not "
+                             f"configure); try {name + '_ev'!r}")
     ok = IDENTIFIER.match(name) and name not in C_KEYWORDS
     if not ok or name.startswith("casadi") or keyword.iskeyword(name):
         suggestion = re.sub(r"[^A-Za-z0-9_]", "_", name or "evaluator").lstrip("_0123456789") or "evaluator"
@@ -254,7 +267,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     ctx = dict(
         spec=spec, name=name, NAME=name.upper(), version=__version__, command=command,
         core=core, top=top, sz_w=fn.sz_w(), sz_iw=fn.sz_iw(), sz_arg=fn.sz_arg(), sz_res=fn.sz_res(),
-        pivot_rtol=C_PIVOT_RTOL, residual_rtol=RESIDUAL_RTOL, max_magnitude=f"{MAX_MAGNITUDE:g}", structure=resolved, work_size=work,
+        pivot_rtol=C_PIVOT_RTOL, residual_rtol=RESIDUAL_RTOL, max_magnitude=f"{MAX_MAGNITUDE:g}",
+        min_magnitude=f"{C_MIN_MAGNITUDE:g}", structure=resolved, work_size=work,
         estimate_scratch=scratch_size, accuracy_rtol=ACCURACY_RTOL, accuracy_growth=accuracy_growth(spec),
         test_inputs={i.name: c_array(pack(i, params[i.name])) for i in spec.inputs},
         test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},

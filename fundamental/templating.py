@@ -6,6 +6,7 @@ instead of rendering an empty string into a paper or a C file.
 
 from __future__ import annotations
 
+import re
 from functools import lru_cache
 from importlib.resources import files
 from pathlib import Path
@@ -23,12 +24,14 @@ def template_dir() -> Path:
 
 
 def comment(text) -> str:
-    """Text made safe inside a C, shell or TeX comment: one line, and no ``*/`` or ``/*`` that
-    would end (or nest) a C comment, so that user text (a path, a command) never becomes code."""
+    r"""Text made safe inside a C, shell or TeX comment: one line, and no ``*/`` or ``/*`` that
+    would end (or nest) a C comment, so that user text (a path, a command) never becomes code.
+    A trigraph (``??/`` is a backslash in ISO C, splicing the next line into the comment) is
+    written ``?\?/``: the C compiles under -Werror (-Wtrigraphs) whatever the text."""
     s = "".join(ch if ch.isprintable() else " " for ch in str(text))
     while "*/" in s or "/*" in s:
         s = s.replace("*/", "* /").replace("/*", "/ *")
-    return s
+    return re.sub(r"\?\?(?=[=/'()!<>-])", "?\\\\?", s)
 
 
 @lru_cache(maxsize=1)

@@ -14,7 +14,9 @@ Named constants (each used wherever its decision is made):
 * ``STRUCTURE_RTOL``: a value declared symmetric for generated C may differ from its transpose by
   this fraction of its largest entry.
 * ``C_PIVOT_RTOL``: the generated C reports a singular factorization when a pivot falls below this
-  fraction of the largest pivot.
+  fraction of the largest pivot. Above it an ill-conditioned pivot block is solved and its
+  condition estimate decides (code 5, inaccurate, with the outputs): at 1e-12 a block of
+  condition 1e12 was called singular although the outputs were right to 1e-2 and flagged.
 * ``RESIDUAL_RTOL``: a linear-solver solve in generated C whose relative residual exceeds this is
   reported as failed.
 * ``COMPARE_RTOL``: the default tolerance of a symbolic-against-numeric comparison.
@@ -37,7 +39,7 @@ from .. import checks
 RANK_RTOL = 1e-9
 SYMMETRY_RTOL = 1e-10
 STRUCTURE_RTOL = 1e-12
-C_PIVOT_RTOL = 1e-12
+C_PIVOT_RTOL = 1e-15
 RESIDUAL_RTOL = 1e-8
 COMPARE_RTOL = 1e-8
 SMALL_BLOCK = 1e-6

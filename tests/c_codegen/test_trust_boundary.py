@@ -69,6 +69,13 @@ def test_the_pristine_folder_loads(ev_dir):
     (lambda d: (d / folder.MANIFEST).write_text("{not json"), "not a readable manifest"),
     (lambda d: (d / "ev.c").unlink(), "missing or not a regular file"),
     (lambda d: _manifest(d, inputs=[dict(i, name="x; rm -rf") for i in _read(d)["inputs"]]), "not a C identifier"),
+    # the manifest against the header: a raw work buffer too small crashed the process (SIGSEGV)
+    (lambda d: _manifest(d, raw_work_size=1), "RAW_WORK_SIZE is"),
+    (lambda d: _manifest(d, inputs=[dict(i, rows=i["rows"] + 1) for i in _read(d)["inputs"]]), "_SIZE is"),
+    (lambda d: _manifest(d, factors=_read(d)["factors"][:-1]), "FACTORS is"),
+    # two outputs' physical names swapped: named() handed out one block as the other
+    (lambda d: _manifest(d, outputs=[dict(o, physical=p) for o, p in zip(
+        _read(d)["outputs"], [o["physical"] for o in _read(d)["outputs"]][::-1], strict=True)]), "its outputs are"),
 ])
 def test_a_tampered_folder_is_refused_by_name(ev_dir, edit, message):
     edit(ev_dir)
@@ -123,6 +130,22 @@ def test_user_text_cannot_close_a_comment(tmp_path):
     symbols = subprocess.run(["nm", "-D", "--defined-only", str(lib)], capture_output=True, text=True).stdout
     assert "injected_symbol" not in symbols and "inj_eval" in symbols
     assert "\n evil:" not in (d / "Makefile").read_text() + (d / "README.md").read_text()
+
+
+def test_a_trigraph_in_user_text_stays_text(tmp_path):
+    """??/ is a backslash in ISO C (a line splice, an error under -Werror): written ?\\?/ in comments."""
+    d = tmp_path / "tri"
+    codegen.generate(cf(), SIZES, name="tri", out_dir=d, command="regenerate me ??/")
+    assert "??/" not in (d / "tri.c").read_text() and "?\\?/" in (d / "tri.c").read_text()
+    done = subprocess.run(["make", "-C", str(d), "check"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
+@pytest.mark.parametrize("name", ["test", "all", "clean", "help", "install", "Package"])
+def test_a_name_cmake_reserves_is_refused(name, tmp_path):
+    with pytest.raises(F.ParameterError, match="CMake reserves"):
+        codegen.generate(cf(), SIZES, name=name, out_dir=tmp_path / "c")
+    assert not (tmp_path / "c").exists()
 
 
 def test_a_failed_compile_leaves_the_previous_library(ev_dir):

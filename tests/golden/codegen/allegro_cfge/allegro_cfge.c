@@ -15188,12 +15188,11 @@ static int allegro_cfge_finite(const double *x, int n) {
   return 1;
 }
 
-/* Every |x[i]| at most ALLEGRO_CFGE_MAX_MAGNITUDE (NaN and inf fail too): an input past it overflows
-   the products of the core, and would be reported as a singular block. */
+/* Every x[i] in range (ALLEGRO_CFGE_IN_RANGE, in allegro_cfge.h). */
 static int allegro_cfge_bounded(const double *x, int n) {
   int i;
   for (i = 0; i < n; ++i)
-    if (!(fabs(x[i]) <= ALLEGRO_CFGE_MAX_MAGNITUDE)) return 0;
+    if (!ALLEGRO_CFGE_IN_RANGE(x[i])) return 0;
   return 1;
 }
 
@@ -15276,7 +15275,7 @@ static int allegro_cfge_take(const double *a, int rows, int cols, int kind, int 
     for (i = 0; i < rows; ++i)
       for (j = 0; j < cols; ++j) {
         double x = a[i * cols + j];
-        if (!(fabs(x) <= ALLEGRO_CFGE_MAX_MAGNITUDE)) return ALLEGRO_CFGE_BAD_NONFINITE;
+        if (!ALLEGRO_CFGE_IN_RANGE(x)) return ALLEGRO_CFGE_BAD_NONFINITE;
         if (i != j && x != 0.0) return ALLEGRO_CFGE_BAD_STRUCTURE;
       }
     for (i = 0; i < rows; ++i) {
@@ -15290,8 +15289,7 @@ static int allegro_cfge_take(const double *a, int rows, int cols, int kind, int 
     for (i = 0; i < rows; ++i)
       for (j = 0; j <= i; ++j) {
         double x = a[i * cols + j], y = a[j * cols + i], d = x - y;
-        if (!(fabs(x) <= ALLEGRO_CFGE_MAX_MAGNITUDE) || !(fabs(y) <= ALLEGRO_CFGE_MAX_MAGNITUDE))
-          return ALLEGRO_CFGE_BAD_NONFINITE;
+        if (!ALLEGRO_CFGE_IN_RANGE(x) || !ALLEGRO_CFGE_IN_RANGE(y)) return ALLEGRO_CFGE_BAD_NONFINITE;
         if (fabs(x) > largest) largest = fabs(x);
         if (fabs(y) > largest) largest = fabs(y);
         norm += (i == j) ? x * x : x * x + y * y;
@@ -15304,7 +15302,7 @@ static int allegro_cfge_take(const double *a, int rows, int cols, int kind, int 
       return ALLEGRO_CFGE_BAD_ASYMMETRIC;
   } else {
     for (k = 0; k < rows * cols; ++k)
-      if (!(fabs(a[k]) <= ALLEGRO_CFGE_MAX_MAGNITUDE)) return ALLEGRO_CFGE_BAD_NONFINITE;
+      if (!ALLEGRO_CFGE_IN_RANGE(a[k])) return ALLEGRO_CFGE_BAD_NONFINITE;
   }
   if (spd) { /* Cholesky of the lower triangle, as LAPACK's potrf reads it */
     for (j = 0; j < rows; ++j) {

@@ -97,6 +97,11 @@ int main(void) {
     rc = allegro_cfge_eval(nan_G, in_J, in_K_c, in_K_q, in_S, in_K_sigma, got_C_g, got_T_f, got_R_f, got_R_u, work);
     printf("too large instance: return code %d (expected %d)\n", rc, ALLEGRO_CFGE_ERR_NONFINITE);
     if (rc != ALLEGRO_CFGE_ERR_NONFINITE) ++failures;
+    /* a nonzero value below the smallest magnitude taken: the same code, not an underflow met later */
+    nan_G[0] = ALLEGRO_CFGE_MIN_MAGNITUDE / 10;
+    rc = allegro_cfge_eval(nan_G, in_J, in_K_c, in_K_q, in_S, in_K_sigma, got_C_g, got_T_f, got_R_f, got_R_u, work);
+    printf("too small instance: return code %d (expected %d)\n", rc, ALLEGRO_CFGE_ERR_NONFINITE);
+    if (rc != ALLEGRO_CFGE_ERR_NONFINITE) ++failures;
   }
   memcpy(batch_G, in_G, sizeof in_G);
   memcpy(batch_G + ALLEGRO_CFGE_G_SIZE, in_G, sizeof in_G);

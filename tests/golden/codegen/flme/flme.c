@@ -47574,12 +47574,11 @@ static int flme_finite(const double *x, int n) {
   return 1;
 }
 
-/* Every |x[i]| at most FLME_MAX_MAGNITUDE (NaN and inf fail too): an input past it overflows
-   the products of the core, and would be reported as a singular block. */
+/* Every x[i] in range (FLME_IN_RANGE, in flme.h). */
 static int flme_bounded(const double *x, int n) {
   int i;
   for (i = 0; i < n; ++i)
-    if (!(fabs(x[i]) <= FLME_MAX_MAGNITUDE)) return 0;
+    if (!FLME_IN_RANGE(x[i])) return 0;
   return 1;
 }
 
@@ -47677,7 +47676,7 @@ static int flme_take(const double *a, int rows, int cols, int kind, int spd, dou
     for (i = 0; i < rows; ++i)
       for (j = 0; j < cols; ++j) {
         double x = a[i * cols + j];
-        if (!(fabs(x) <= FLME_MAX_MAGNITUDE)) return FLME_BAD_NONFINITE;
+        if (!FLME_IN_RANGE(x)) return FLME_BAD_NONFINITE;
         if (i != j && x != 0.0) return FLME_BAD_STRUCTURE;
       }
     for (i = 0; i < rows; ++i) {
@@ -47691,8 +47690,7 @@ static int flme_take(const double *a, int rows, int cols, int kind, int spd, dou
     for (i = 0; i < rows; ++i)
       for (j = 0; j <= i; ++j) {
         double x = a[i * cols + j], y = a[j * cols + i], d = x - y;
-        if (!(fabs(x) <= FLME_MAX_MAGNITUDE) || !(fabs(y) <= FLME_MAX_MAGNITUDE))
-          return FLME_BAD_NONFINITE;
+        if (!FLME_IN_RANGE(x) || !FLME_IN_RANGE(y)) return FLME_BAD_NONFINITE;
         if (fabs(x) > largest) largest = fabs(x);
         if (fabs(y) > largest) largest = fabs(y);
         norm += (i == j) ? x * x : x * x + y * y;
@@ -47705,7 +47703,7 @@ static int flme_take(const double *a, int rows, int cols, int kind, int spd, dou
       return FLME_BAD_ASYMMETRIC;
   } else {
     for (k = 0; k < rows * cols; ++k)
-      if (!(fabs(a[k]) <= FLME_MAX_MAGNITUDE)) return FLME_BAD_NONFINITE;
+      if (!FLME_IN_RANGE(a[k])) return FLME_BAD_NONFINITE;
   }
   if (spd) { /* Cholesky of the lower triangle, as LAPACK's potrf reads it */
     for (j = 0; j < rows; ++j) {

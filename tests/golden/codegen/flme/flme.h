@@ -32,13 +32,19 @@ extern "C" {
 #define FLME_OK 0
 #define FLME_ERR_SINGULAR 1  /* a pivot block is singular: a pivot <= FLME_PIVOT_RTOL times the largest
                                       (or a linear-solver residual above FLME_RESIDUAL_RTOL) */
-#define FLME_ERR_NONFINITE 2 /* an input is not finite or past FLME_MAX_MAGNITUDE, or an output is
+#define FLME_ERR_NONFINITE 2 /* an input is not finite or out of range (see MIN/MAX_MAGNITUDE), or an output is
                                      not finite (overflow) */
 #define FLME_ERR_INTERNAL 3  /* the numerical core reported a failure */
 #define FLME_INACCURATE 5    /* the outputs are written and finite, but their estimated relative error
                                       (work[0]) exceeds FLME_ACCURACY_RTOL: fewer digits may be right */
-#define FLME_PIVOT_RTOL 1e-12
+#define FLME_PIVOT_RTOL 1e-15
 #define FLME_MAX_MAGNITUDE 1e+100 /* the largest input magnitude taken (the Python API's cap) */
+#define FLME_MIN_MAGNITUDE 1e-100 /* the smallest nonzero one (below, products underflow; Python's
+                                     cf.evaluate scales its units and takes it) */
+/* x in range: 0, or |x| from MIN_MAGNITUDE to MAX_MAGNITUDE (NaN and inf fail). Past the top the
+   core's products overflow, below the bottom they underflow (a product of three 1e-110s is
+   subnormal): either way the outputs could be wrong with nothing to say so. */
+#define FLME_IN_RANGE(x) (fabs(x) <= FLME_MAX_MAGNITUDE && ((x) == 0.0 || fabs(x) >= FLME_MIN_MAGNITUDE))
 #define FLME_RESIDUAL_RTOL 1e-08
 
 /* Accuracy. Every factorization F_k above stands for a block B_k: S^-1 X S^-1 for a Cholesky of a
@@ -146,7 +152,7 @@ long flme_eval_batch(long count, const double *G_b, const double *J, const doubl
 #define FLME_RAW_WORK_SIZE 2201  /* WORK_SIZE, PACKED_SIZE and a Cholesky's scratch */
 #define FLME_SYMMETRY_RTOL 1e-10
 #define FLME_STRUCTURE_RTOL 1e-12
-#define FLME_BAD_NONFINITE 10   /* an input holds NaN, inf or a value past FLME_MAX_MAGNITUDE */
+#define FLME_BAD_NONFINITE 10   /* an input holds NaN, inf or a value out of range (MIN/MAX_MAGNITUDE) */
 #define FLME_BAD_STRUCTURE 11   /* off the declared pattern (diagonal, symmetric) */
 #define FLME_BAD_ASYMMETRIC 12  /* a stiffness that is not symmetric */
 #define FLME_BAD_INDEFINITE 13  /* a stiffness that is not positive definite */

@@ -113,6 +113,11 @@ int main(void) {
     rc = flme_eval(nan_G_b, in_J, in_K_c, in_U, in_Q, in_Q_b, in_U_b, in_J_g, in_J_gb, in_K_q, got_R_f, got_R_u, got_C_b, got_T_f, got_R_g, work);
     printf("too large instance: return code %d (expected %d)\n", rc, FLME_ERR_NONFINITE);
     if (rc != FLME_ERR_NONFINITE) ++failures;
+    /* a nonzero value below the smallest magnitude taken: the same code, not an underflow met later */
+    nan_G_b[0] = FLME_MIN_MAGNITUDE / 10;
+    rc = flme_eval(nan_G_b, in_J, in_K_c, in_U, in_Q, in_Q_b, in_U_b, in_J_g, in_J_gb, in_K_q, got_R_f, got_R_u, got_C_b, got_T_f, got_R_g, work);
+    printf("too small instance: return code %d (expected %d)\n", rc, FLME_ERR_NONFINITE);
+    if (rc != FLME_ERR_NONFINITE) ++failures;
   }
   memcpy(batch_G_b, in_G_b, sizeof in_G_b);
   memcpy(batch_G_b + FLME_G_B_SIZE, in_G_b, sizeof in_G_b);

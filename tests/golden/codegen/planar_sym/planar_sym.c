@@ -4178,12 +4178,11 @@ static int planar_sym_finite(const double *x, int n) {
   return 1;
 }
 
-/* Every |x[i]| at most PLANAR_SYM_MAX_MAGNITUDE (NaN and inf fail too): an input past it overflows
-   the products of the core, and would be reported as a singular block. */
+/* Every x[i] in range (PLANAR_SYM_IN_RANGE, in planar_sym.h). */
 static int planar_sym_bounded(const double *x, int n) {
   int i;
   for (i = 0; i < n; ++i)
-    if (!(fabs(x[i]) <= PLANAR_SYM_MAX_MAGNITUDE)) return 0;
+    if (!PLANAR_SYM_IN_RANGE(x[i])) return 0;
   return 1;
 }
 
@@ -4257,7 +4256,7 @@ static int planar_sym_take(const double *a, int rows, int cols, int kind, int sp
     for (i = 0; i < rows; ++i)
       for (j = 0; j < cols; ++j) {
         double x = a[i * cols + j];
-        if (!(fabs(x) <= PLANAR_SYM_MAX_MAGNITUDE)) return PLANAR_SYM_BAD_NONFINITE;
+        if (!PLANAR_SYM_IN_RANGE(x)) return PLANAR_SYM_BAD_NONFINITE;
         if (i != j && x != 0.0) return PLANAR_SYM_BAD_STRUCTURE;
       }
     for (i = 0; i < rows; ++i) {
@@ -4271,8 +4270,7 @@ static int planar_sym_take(const double *a, int rows, int cols, int kind, int sp
     for (i = 0; i < rows; ++i)
       for (j = 0; j <= i; ++j) {
         double x = a[i * cols + j], y = a[j * cols + i], d = x - y;
-        if (!(fabs(x) <= PLANAR_SYM_MAX_MAGNITUDE) || !(fabs(y) <= PLANAR_SYM_MAX_MAGNITUDE))
-          return PLANAR_SYM_BAD_NONFINITE;
+        if (!PLANAR_SYM_IN_RANGE(x) || !PLANAR_SYM_IN_RANGE(y)) return PLANAR_SYM_BAD_NONFINITE;
         if (fabs(x) > largest) largest = fabs(x);
         if (fabs(y) > largest) largest = fabs(y);
         norm += (i == j) ? x * x : x * x + y * y;
@@ -4285,7 +4283,7 @@ static int planar_sym_take(const double *a, int rows, int cols, int kind, int sp
       return PLANAR_SYM_BAD_ASYMMETRIC;
   } else {
     for (k = 0; k < rows * cols; ++k)
-      if (!(fabs(a[k]) <= PLANAR_SYM_MAX_MAGNITUDE)) return PLANAR_SYM_BAD_NONFINITE;
+      if (!PLANAR_SYM_IN_RANGE(a[k])) return PLANAR_SYM_BAD_NONFINITE;
   }
   if (spd) { /* Cholesky of the lower triangle, as LAPACK's potrf reads it */
     for (j = 0; j < rows; ++j) {

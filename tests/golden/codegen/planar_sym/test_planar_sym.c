@@ -83,6 +83,11 @@ int main(void) {
     rc = planar_sym_eval(nan_G, in_J, in_K_c, in_Q, in_K_q, got_R_f, got_C_g, work);
     printf("too large instance: return code %d (expected %d)\n", rc, PLANAR_SYM_ERR_NONFINITE);
     if (rc != PLANAR_SYM_ERR_NONFINITE) ++failures;
+    /* a nonzero value below the smallest magnitude taken: the same code, not an underflow met later */
+    nan_G[0] = PLANAR_SYM_MIN_MAGNITUDE / 10;
+    rc = planar_sym_eval(nan_G, in_J, in_K_c, in_Q, in_K_q, got_R_f, got_C_g, work);
+    printf("too small instance: return code %d (expected %d)\n", rc, PLANAR_SYM_ERR_NONFINITE);
+    if (rc != PLANAR_SYM_ERR_NONFINITE) ++failures;
   }
   memcpy(batch_G, in_G, sizeof in_G);
   memcpy(batch_G + PLANAR_SYM_G_SIZE, in_G, sizeof in_G);

@@ -9831,12 +9831,11 @@ static int preload_mx_finite(const double *x, int n) {
   return 1;
 }
 
-/* Every |x[i]| at most PRELOAD_MX_MAX_MAGNITUDE (NaN and inf fail too): an input past it overflows
-   the products of the core, and would be reported as a singular block. */
+/* Every x[i] in range (PRELOAD_MX_IN_RANGE, in preload_mx.h). */
 static int preload_mx_bounded(const double *x, int n) {
   int i;
   for (i = 0; i < n; ++i)
-    if (!(fabs(x[i]) <= PRELOAD_MX_MAX_MAGNITUDE)) return 0;
+    if (!PRELOAD_MX_IN_RANGE(x[i])) return 0;
   return 1;
 }
 
@@ -9970,7 +9969,7 @@ static int preload_mx_take(const double *a, int rows, int cols, int kind, int sp
     for (i = 0; i < rows; ++i)
       for (j = 0; j < cols; ++j) {
         double x = a[i * cols + j];
-        if (!(fabs(x) <= PRELOAD_MX_MAX_MAGNITUDE)) return PRELOAD_MX_BAD_NONFINITE;
+        if (!PRELOAD_MX_IN_RANGE(x)) return PRELOAD_MX_BAD_NONFINITE;
         if (i != j && x != 0.0) return PRELOAD_MX_BAD_STRUCTURE;
       }
     for (i = 0; i < rows; ++i) {
@@ -9984,8 +9983,7 @@ static int preload_mx_take(const double *a, int rows, int cols, int kind, int sp
     for (i = 0; i < rows; ++i)
       for (j = 0; j <= i; ++j) {
         double x = a[i * cols + j], y = a[j * cols + i], d = x - y;
-        if (!(fabs(x) <= PRELOAD_MX_MAX_MAGNITUDE) || !(fabs(y) <= PRELOAD_MX_MAX_MAGNITUDE))
-          return PRELOAD_MX_BAD_NONFINITE;
+        if (!PRELOAD_MX_IN_RANGE(x) || !PRELOAD_MX_IN_RANGE(y)) return PRELOAD_MX_BAD_NONFINITE;
         if (fabs(x) > largest) largest = fabs(x);
         if (fabs(y) > largest) largest = fabs(y);
         norm += (i == j) ? x * x : x * x + y * y;
@@ -9998,7 +9996,7 @@ static int preload_mx_take(const double *a, int rows, int cols, int kind, int sp
       return PRELOAD_MX_BAD_ASYMMETRIC;
   } else {
     for (k = 0; k < rows * cols; ++k)
-      if (!(fabs(a[k]) <= PRELOAD_MX_MAX_MAGNITUDE)) return PRELOAD_MX_BAD_NONFINITE;
+      if (!PRELOAD_MX_IN_RANGE(a[k])) return PRELOAD_MX_BAD_NONFINITE;
   }
   if (spd) { /* Cholesky of the lower triangle, as LAPACK's potrf reads it */
     for (j = 0; j < rows; ++j) {

@@ -187,6 +187,11 @@ int main(void) {
     rc = preload_mx_eval(nan_G, in_J, in_K_c, in_Q, in_U, in_K_q, in_S, in_Sigma, in_K_sigma, got_T_f, got_R_f, got_M_tau_w_e, got_M_tau_sigma_r, got_M_eta_w_e, got_M_eta_sigma_r, got_C_g, got_R_u, got_M_c_h_w_e, got_M_c_h_sigma_r, got_M_c_o_w_e, got_M_c_o_sigma_r, got_M_q_w_e, got_M_q_sigma_r, got_M_q_r_w_e, got_M_q_r_sigma_r, got_M_sigma_w_e, got_M_sigma_sigma_r, work);
     printf("too large instance: return code %d (expected %d)\n", rc, PRELOAD_MX_ERR_NONFINITE);
     if (rc != PRELOAD_MX_ERR_NONFINITE) ++failures;
+    /* a nonzero value below the smallest magnitude taken: the same code, not an underflow met later */
+    nan_G[0] = PRELOAD_MX_MIN_MAGNITUDE / 10;
+    rc = preload_mx_eval(nan_G, in_J, in_K_c, in_Q, in_U, in_K_q, in_S, in_Sigma, in_K_sigma, got_T_f, got_R_f, got_M_tau_w_e, got_M_tau_sigma_r, got_M_eta_w_e, got_M_eta_sigma_r, got_C_g, got_R_u, got_M_c_h_w_e, got_M_c_h_sigma_r, got_M_c_o_w_e, got_M_c_o_sigma_r, got_M_q_w_e, got_M_q_sigma_r, got_M_q_r_w_e, got_M_q_r_sigma_r, got_M_sigma_w_e, got_M_sigma_sigma_r, work);
+    printf("too small instance: return code %d (expected %d)\n", rc, PRELOAD_MX_ERR_NONFINITE);
+    if (rc != PRELOAD_MX_ERR_NONFINITE) ++failures;
   }
   memcpy(batch_G, in_G, sizeof in_G);
   memcpy(batch_G + PRELOAD_MX_G_SIZE, in_G, sizeof in_G);
