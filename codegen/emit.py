@@ -299,8 +299,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         rendered["layout.json"] = layout.text(spec, kinematics, stage)
     if stage is not None:
         named = {o.name: expected[o.name] for o in spec.outputs}
-        tracked = force_stage.reference(stage, np.ravel(params["f_0"]), named[stage.R_f], named["block_G_b"])
-        rendered.update(force_stage.files(name, stage, ctx, tracked))
+        expected_forces = force_stage.reference(stage, np.ravel(params["f_0"]), named[stage.R_f], named["block_G_b"])
+        rendered.update(force_stage.files(name, stage, ctx, expected_forces))
     return write_atomically(out, rendered, manifest(cf, spec, list(rendered), resolved, work, command,
                                                     work + packed + scratch, stage))
 

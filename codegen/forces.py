@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 
 from fundamental import checks
-from fundamental.analysis.forces.constraints import MAX_FACETS
 from fundamental.core.tolerance import FEASIBILITY_RTOL, RANK_RTOL
 from fundamental.errors import ParameterError
 from fundamental.templating import render
@@ -25,6 +24,7 @@ VENDOR = Path(__file__).with_name("vendor") / "daqp"
 OBJECTIVES = ("min_norm",)  # generated so far; margin and exact cones are to come (issue 23)
 CONES = ("inner", "outer")
 ALIASES = {"pyramid": "inner"}  # the command line's word: the inner pyramid, safe (inside the cone)
+MAX_FACETS = 64  # forces.constraints.MAX_FACETS (codegen does not import the analysis: a test keeps them equal)
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,7 @@ class ForceStage:
     h: np.ndarray
     labels: tuple
     R_f: str = "R_f"  # the evaluator's output that holds M[f, q_r]
-    contacts: tuple = ()
+    problem: object = None  # the kinematics' force problem (its reference solve)
 
     @property
     def m(self) -> int:
@@ -95,37 +95,33 @@ def needs(outputs, blocks) -> tuple:
 
 
 def stage(spec, kinematics, chosen: dict) -> ForceStage:
-    """The force stage of a posture evaluator's spec, for the contacts of its Stance."""
-    from fundamental.analysis.forces import constraints
-
+    """The force stage of a posture evaluator's spec: the margins of its contacts, from the
+    kinematics (``PostureBlocks.force_problem``: codegen does not read the robot itself)."""
     R_f = next((o for o in spec.outputs if (o.out, o.inp) == ("f", "q_r")), None)
     if R_f is None:
         raise ParameterError(f"forces: the force stage reads R_f = M[f, q_r], which {spec.title} does not have")
-    n_f = R_f.rows
-    contacts = list(kinematics.source.contacts)
-    cons = constraints(contacts, n_f, chosen["cone"], chosen["facets"])
-    return ForceStage(chosen["objective"], chosen["cone"], chosen["facets"], n_f, R_f.cols, 6, cons.G.copy(),
-                      cons.h.copy(), tuple(cons.labels), R_f.name, contacts)
+    problem = kinematics.force_problem(R_f.rows, chosen["objective"], chosen["cone"], chosen["facets"])
+    return ForceStage(chosen["objective"], chosen["cone"], chosen["facets"], R_f.rows, R_f.cols, 6,
+                      problem.G, problem.h, tuple(problem.labels), R_f.name, problem)
 
 
-def reference(stage: ForceStage, f_0, R_f, G_b):
-    """The Python path's optimum at the test posture (``forces.ForceTracker``): the test program's
-    expected forces."""
-    from fundamental.analysis.forces import ForceTracker
-
-    tracked = ForceTracker(list(stage.contacts), stage.objective, stage.cone, stage.facets).solve(f_0, R_f, G_b)
-    if not tracked.ok:
-        raise ParameterError(f"forces: the reference posture's force problem is {tracked.status} ({tracked.detail}); "
+def reference(stage: ForceStage, f_0, R_f, G_b) -> tuple:
+    """The Python path's optimum at the test posture (the problem's ``reference``, i.e.
+    ``forces.ForceTracker``): the test program's expected forces and smallest margin."""
+    f, margin, status, detail = stage.problem.reference(f_0, R_f, G_b)
+    if status != "optimal":
+        raise ParameterError(f"forces: the reference posture's force problem is {status} ({detail}); "
                              f"the test program needs a solved one")
-    return tracked
+    return f, margin
 
 
-def files(name: str, stage: ForceStage, ctx: dict, tracked) -> dict:
-    """The force stage's files: its header, source and test program, and the vendored solver."""
+def files(name: str, stage: ForceStage, ctx: dict, expected: tuple) -> dict:
+    """The force stage's files: its header, source and test program, and the vendored solver;
+    ``expected``: the reference (f, margin) at the test posture."""
     from .emit import c_array
 
     ctx = dict(ctx, forces=stage.context(), rank_rtol=f"{RANK_RTOL:g}", feasibility_rtol=f"{FEASIBILITY_RTOL:g}",
-               want_f=c_array(tracked.f), want_margin=repr(float(tracked.margin)))
+               want_f=c_array(expected[0]), want_margin=repr(float(expected[1])))
     return {f"{name}_forces.h": render("forces.h.j2", **ctx), f"{name}_forces.c": render("forces.c.j2", **ctx),
             f"test_{name}_forces.c": render("test_forces.c.j2", **ctx), **vendored()}
 

@@ -32,6 +32,7 @@ import numpy as np
 from .. import checks
 from ..checks import arguments
 from ..errors import ModelError, ParameterError
+from . import embedded
 from . import kinematics as K
 from . import symbolic as S
 from .hands import ChainSet, Grasp, rot_z
@@ -72,6 +73,19 @@ class PostureBlocks:
     def names(self) -> list:
         """The input names, in order."""
         return [i.name for i in self.inputs]
+
+    # -- what a generated folder needs of the robot (codegen reads these, not the robot) ----------
+    def joint_names(self) -> list:
+        """The names of q's entries, in order (``embedded.joint_names``)."""
+        return embedded.joint_names(self.source) if self.source is not None else []
+
+    def contact_layout(self) -> list:
+        """The contacts in the order of f (``embedded.contact_layout``)."""
+        return embedded.contact_layout(self.source) if self.source is not None else []
+
+    def force_problem(self, n_f: int, objective: str, cone: str, facets: int):
+        """The force stage's problem for the contacts (``embedded.force_problem``)."""
+        return embedded.force_problem(self.source, n_f, objective, cone, facets)
 
     def function(self, blocks=None) -> ca.Function:
         """The CasADi function of the posture inputs to the chosen blocks (default all), made once

@@ -174,6 +174,14 @@ def test_the_issue_command_builds_and_passes_make_check(tmp_path):
     assert "test_talos_forces" in done.stdout and "PASS: 0 failure(s)" in done.stdout.split("test_talos_forces")[-1]
 
 
+def test_codegen_keeps_the_constraints_facet_limit():
+    """codegen does not import the analysis (the import contract): its copy of the limit is checked here."""
+    from codegen import forces as stage
+    from fundamental.analysis.forces.constraints import MAX_FACETS
+
+    assert stage.MAX_FACETS == MAX_FACETS
+
+
 def test_make_bench_prints_the_time_per_call(tmp_path):
     import re
 
