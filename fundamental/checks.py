@@ -549,3 +549,23 @@ def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | Non
         return wrap(obj)
 
     return wrap_any
+
+
+def figure_format(value, name: str) -> str:
+    """The format matplotlib writes a figure to ``value`` in, from the file's suffix (no suffix:
+    png), before any drawing: 'x.txt' or 'x.docx' is refused here, not by ``savefig`` after the
+    work. The suffix is read in any case ('x.PDF' is a PDF).
+
+    Raises:
+        ParameterError: naming ``name``: not a path, or a suffix matplotlib cannot write (the
+            message lists those it can).
+    """
+    p = path_text(value, name)
+    fmt = p.suffix.lstrip(".").lower() or "png"
+    from matplotlib.backend_bases import FigureCanvasBase  # not pyplot: no backend is chosen here
+
+    known = FigureCanvasBase.get_supported_filetypes()
+    if fmt not in known:
+        raise ParameterError(f"{name} {p}: matplotlib cannot write a figure in the format {fmt!r} (the suffix "
+                             f"chooses it); give a file ending in one of {', '.join('.' + k for k in sorted(known))}")
+    return fmt

@@ -8,7 +8,6 @@ Figure functions take the results they draw (duck-typed) and a path; ``save`` wr
 from __future__ import annotations
 
 import itertools
-from pathlib import Path
 
 import numpy as np
 
@@ -36,12 +35,32 @@ def pyplot():
 MAX_DPI = 2400
 
 
+def _draws_to(param: str):
+    """Check a figure function's file (its parameter ``param``) with ``checks.figure_format``
+    before it draws: a suffix matplotlib cannot write is refused before the work, not by
+    ``savefig`` after it."""
+    import functools
+    import inspect
+
+    def wrap(fn):
+        sig = inspect.signature(fn)
+
+        @functools.wraps(fn)
+        def checked(*args, **kwargs):
+            checks.figure_format(sig.bind(*args, **kwargs).arguments[param], param)
+            return fn(*args, **kwargs)
+        return checked
+    return wrap
+
+
 @arguments(paths=("path",), has={"fig": ("savefig", "tight_layout")}, counts={"dpi": (1, MAX_DPI)})
 def save(fig, path, dpi: int = 120):
-    """Lay out ``fig``, write it to ``path`` and free it."""
-    fig.tight_layout()
-    fmt = Path(path).suffix.lstrip(".") or "png"
+    """Lay out ``fig``, write it to ``path`` and free it. The suffix of ``path`` chooses the
+    format (none: PNG); one matplotlib cannot write is refused (``checks.figure_format``) and
+    the figure is freed all the same."""
     try:
+        fmt = checks.figure_format(path, "path")
+        fig.tight_layout()
         files.write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt), "figure")
     finally:
         pyplot().close(fig)
@@ -76,6 +95,7 @@ def _squeeze_sign(grasp, basis, centre) -> np.ndarray:
 
 
 @arguments(paths=("path",), has={"analysis": ("grasp", "numeric", "label")})
+@_draws_to("path")
 def grasp_figure(analysis, path):
     """Planar grasps: links, object, contact frames, a basis of controllable internal forces."""
     plt = pyplot()
@@ -132,6 +152,7 @@ def _equal_3d(ax, points):
 
 
 @arguments(paths=("path",), has={"analysis": ("grasp", "numeric", "label")})
+@_draws_to("path")
 def grasp_figure_3d(analysis, path):
     """Spatial grasps: the fingers' joints up to each contact, the object, the contact
     normals and a basis of controllable internal forces (the first three directions)."""
@@ -177,6 +198,7 @@ def grasp_figure_3d(analysis, path):
 
 # -- the taxonomy -------------------------------------------------------------------------------
 @arguments(paths=("path",), has={"tax": ("levels", "feasible")})
+@_draws_to("path")
 def labyrinth(tax, path):
     """The labyrinth: one row of nodes per level (each level's own pattern), edges between
     patterns that extend one another."""
@@ -244,6 +266,7 @@ def _ellipsoids_3d(ellipsoids_by_design: dict, path):
 
 
 @arguments(paths=("path",))
+@_draws_to("path")
 def ellipsoids(ellipsoids_by_design: dict, path, planar: bool):
     """Side-by-side ellipses, one colour per design: planar grasps as 2-D ellipses (the
     (u_x, u_y) and (u_x, alpha) projections), spatial ones as 3-D ellipsoid projections."""
@@ -284,6 +307,7 @@ def _rows(rows, name: str, fields: tuple):
 
 
 @arguments(paths=("path",))
+@_draws_to("path")
 def push(rows, cones, path):
     """The largest push per hand over foot friction, per set and cone model."""
     _rows(rows, "rows (studies.locomanipulation.push)", ("mu", "set", "cone", "force", "binding"))
@@ -305,6 +329,7 @@ def push(rows, cones, path):
 
 
 @arguments(paths=("path",))
+@_draws_to("path")
 def slope(mus, curves, table, path):
     """The steepest slope over friction, and over left/right friction when ``table`` is given."""
     mus = checks.real_array(mus, "mus", ndim=1)
@@ -333,6 +358,7 @@ def slope(mus, curves, table, path):
 
 
 @arguments(paths=("path",))
+@_draws_to("path")
 def controllability(rows, path):
     """Per contact set: the internal forces (n_c - 6), the steerable ones (R_f's part in ker G_b)
     and every direction the joints move the forces in (rank R_f, geometric terms included)."""
@@ -352,6 +378,7 @@ def controllability(rows, path):
 
 # -- sweeps ------------------------------------------------------------------------------------
 @arguments(paths=("path",), has={"table": ("columns",)})
+@_draws_to("path")
 def sweep(table, design, metric: str, path):
     """The main metric of a sweep: a heat map over two grid axes, a curve over one, else a histogram."""
     checks.choice(metric, "metric", [c for c in table.columns if c != "status"])
@@ -391,6 +418,7 @@ def _event_lines(ax, events):
 
 
 @arguments(paths=("out",), has={"path": ("t", "equilibria", "events", "status")})  # path: the continuation's record
+@_draws_to("out")
 def manifold_path(eqs, path, friction, out):
     """A continuation path: object displacement, normal forces (and friction margins), the FGM's
     condition, against the path parameter; events as dashed lines (red pull, orange slip); no
@@ -423,6 +451,7 @@ def manifold_path(eqs, path, friction, out):
 
 
 @arguments(paths=("out",), has={"run": ("errors", "displacements", "equilibria", "status")})
+@_draws_to("out")
 def manifold_regulation(eqs, run, out):
     """A compliance regulation run: relative error and the largest du per step, the stiffness inputs."""
     plt = pyplot()
@@ -444,6 +473,7 @@ def manifold_regulation(eqs, run, out):
 
 
 @arguments(paths=("out",), has={"planned": ("equilibria", "margins", "status")})
+@_draws_to("out")
 def manifold_plan(eqs, planned, out):
     """A planned motion: the hand and object at a few states (planar grasps), the object pose and
     the smallest margin along the path."""
@@ -535,6 +565,7 @@ def _finger_points(grasp) -> list:
 
 
 @arguments(paths=("path",))
+@_draws_to("path")
 def hand_figure(grasp, path, obj=None, forces=None, title=None):
     """A spatial grasp in 3-D, equal aspect: the fingers' links, the object (a primitive of
     ``robots.objects`` or the grasp's sphere), the contact points and the contact forces (``forces``,

@@ -402,3 +402,49 @@ def test_second_campaign_flags_are_refused_by_name(argv, message, capsys, tmp_pa
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "gen").exists()
+
+
+# -- a third campaign's findings: a figure's format is checked before the work -------------------
+def _not_called(*args, **kwargs):
+    raise AssertionError("the work ran before the figure's format was checked")
+
+
+@pytest.mark.parametrize("argv, where", [
+    (["design", "--plot", "out.txt"], "fundamental.studies.designs.compare_designs"),
+    (["taxonomy", "precision-grasp", "--plot", "out.docx"], "fundamental.analysis.taxonomy.taxonomy"),
+])
+def test_a_plot_matplotlib_cannot_write_is_refused_before_the_work(argv, where, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(where, _not_called)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"error: --plot {argv[-1]}: matplotlib cannot write") and len(err.splitlines()) == 1, err
+    assert ".png" in err and "Traceback" not in err
+    assert not list(tmp_path.iterdir())
+
+
+def test_figures_refuse_a_format_before_drawing(tmp_path, monkeypatch):
+    from fundamental import figures
+    from fundamental.studies import designs
+
+    fig = figures.pyplot().figure()
+    with pytest.raises(F.ParameterError, match=r"^path .*x\.txt: matplotlib cannot write a figure in the format 'txt'"):
+        figures.save(fig, tmp_path / "x.txt")
+    assert not figures.pyplot().fignum_exists(fig.number)  # freed all the same
+    monkeypatch.setattr(figures, "pyplot", _not_called)
+    tax = F.analysis.taxonomy.Taxonomy({"object": ["w_e", "u"]}, {"object": [{"w_e": False, "u": True}]})
+    with pytest.raises(F.ParameterError, match=r"^path .*: matplotlib cannot write .* 'docx'"):
+        figures.labyrinth(tax, tmp_path / "x.docx")
+    monkeypatch.setattr(designs, "designs", _not_called)
+    with pytest.raises(F.ParameterError, match=r"^plot_path .*: matplotlib cannot write .* 'txt'"):
+        designs.compare_designs(tmp_path / "y.txt")
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_figure_suffix_is_read_in_any_case(tmp_path):
+    from fundamental import figures
+
+    figures.save(figures.pyplot().figure(), tmp_path / "x.PDF")
+    figures.save(figures.pyplot().figure(), tmp_path / "plain")
+    assert (tmp_path / "x.PDF").read_bytes()[:4] == b"%PDF"
+    assert (tmp_path / "plain").read_bytes()[:4] == b"\x89PNG"

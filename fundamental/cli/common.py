@@ -209,11 +209,13 @@ def out_dir(path: str | None, flag: str = "--out", force: bool = False) -> Path 
 
 
 def plot_target(args) -> Path | None:
-    """The checked --plot file (a PNG: standard output is not offered)."""
+    """The checked --plot file (standard output is not offered): its suffix one matplotlib
+    writes (``checks.figure_format``; none: PNG), then ``files.target``, before any work."""
     if not args.plot:
         return None
     if args.plot == "-":
         raise FundamentalError("--plot: a figure is written to a file, not to standard output")
+    checks.figure_format(args.plot, "--plot")
     return file_target(args.plot, "--plot", args.force)
 
 

@@ -104,11 +104,11 @@ def add(sub):
 
     x = sub.add_parser("taxonomy", help="the complete taxonomy of zero / non-zero patterns of an example")
     x.add_argument("name", choices=sorted(EXAMPLES))
-    x.add_argument("--plot", metavar="FILE", help="draw the taxonomic labyrinth (PNG)")
+    x.add_argument("--plot", metavar="FILE", help="draw the taxonomic labyrinth (the suffix chooses the format: .png, .pdf, .svg, ...; none: PNG)")
     x.add_argument("--force", action="store_true", help="replace an existing --plot file")
     x.set_defaults(func=cmd_taxonomy)
 
     d = sub.add_parser("design", help="compare gripper designs (active surfaces, synergies) by their ellipsoids")
-    d.add_argument("--plot", metavar="FILE", help="draw the ellipses side by side (PNG)")
+    d.add_argument("--plot", metavar="FILE", help="draw the ellipses side by side (the suffix chooses the format: .png, .pdf, .svg, ...; none: PNG)")
     d.add_argument("--force", action="store_true", help="replace an existing --plot file")
     d.set_defaults(func=cmd_design)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import figures, files
+from .. import checks, figures, files
 from ..analysis.manipulability import ellipsoids
 from . import examples
 
@@ -24,8 +24,10 @@ def designs() -> dict:
 def compare_designs(plot_path=None) -> tuple[str, dict]:
     """A table of ellipsoid dimensions, semi-axes and volumes, with gains over the plain
     gripper (volumes compare only between ellipsoids of the same dimension). ``plot_path``, if
-    given, is checked as a file to write (not a link, a folder or a device) before the work."""
+    given, is checked as a file to write (not a link, a folder or a device) in a format
+    matplotlib writes (its suffix, ``checks.figure_format``) before the work."""
     if plot_path is not None:
+        checks.figure_format(plot_path, "plot_path")
         plot_path = files.target(plot_path, "plot_path", force=True)
     results = {name: ellipsoids(g.system(), g.parameters()) for name, g in designs().items()}
     base = results["plain (4 joints)"]

@@ -239,6 +239,8 @@ OVERRIDES = {
     "fundamental.checks.number_text:value": lambda: "1.5",
     "fundamental.checks.reading_file:value": lambda: __file__,
     "fundamental.checks.reading_folder:value": lambda: os.path.dirname(__file__),
+    "fundamental.checks.figure_format:value": lambda: "figure.png",
+    "fundamental.checks.figure_format:name": lambda: "value",
     **{f"fundamental.checks.{f}:name": lambda: "value" for f in ("real_array", "real_scalar", "positive", "count",
                                                                   "flag", "text", "choice", "identifier", "file_name",
                                                                   "path_text", "reading_file", "reading_folder",
