@@ -219,18 +219,19 @@ def plot_target(args) -> Path | None:
     return file_target(args.plot, "--plot", args.force)
 
 
-def emit(target: Path | None, text: str, what: str):
-    """Write ``text`` to the checked target (stdout for None), atomically."""
+def emit(target: Path | None, text: str, what: str, say=None):
+    """Write ``text`` to the checked target (stdout for None), atomically; the line saying so
+    goes to ``say`` (default stdout; stderr when another output goes to stdout)."""
     if target is None:
         sys.stdout.write(text if text.endswith("\n") else text + "\n")
         return
     files.write(target, text, what)
-    print(f"wrote {what} to {target}")
+    print(f"wrote {what} to {target}", file=say or sys.stdout)
 
 
-def run_compare(cf, n, seed, sizes, tol, backend="python") -> int:
+def run_compare(cf, n, seed, sizes, tol, backend="python", say=None) -> int:
     """Compare a canonical form against the dense solve (and the generated C) on random instances;
-    the exit code: 0 within ``tol``, 1 above it."""
+    the table goes to ``say`` (default stdout); the exit code: 0 within ``tol``, 1 above it."""
     if backend == "c":
         import tempfile
 
@@ -242,7 +243,7 @@ def run_compare(cf, n, seed, sizes, tol, backend="python") -> int:
             report = compare(cf, n, seed, sizes, tol, extra={"c": codegen.load(out)})
     else:
         report = compare(cf, n, seed, sizes, tol)
-    print(report.table(cf.system.named_blocks))
+    print(report.table(cf.system.named_blocks), file=say or sys.stdout)
     return 0 if report.ok else 1
 
 

@@ -14,22 +14,27 @@ def cmd_derive(args) -> int:
     """``fundamental derive``: print (and optionally write and check) a canonical form."""
     latex = file_target(args.latex, "--latex", args.force) if args.latex else False
     markdown = file_target(args.markdown, "--markdown", args.force) if args.markdown else False
+    if latex is None and markdown is None:
+        raise FundamentalError("--latex -, --markdown -: both to standard output would run two documents together; "
+                               "give one of them a file")
     if latex and markdown and latex.resolve() == markdown.resolve():
         raise FundamentalError(f"--latex, --markdown: the same file {latex}; the second would replace the first")
     sizes = parse_sizes(args.sizes) if args.sizes else None
+    # a document on standard output ('-') is all that goes there: the text for people goes to stderr
+    say = sys.stderr if latex is None or markdown is None else sys.stdout
     system, cf = build_form(args)
-    print(cf.text())
+    print(cf.text(), file=say)
     if args.trace:
-        print()
-        print(cf.trace())
+        print(file=say)
+        print(cf.trace(), file=say)
     if latex is not False:
         from ..printing import latex_document
-        emit(latex, latex_document(cf, "fundamental " + " ".join(sys.argv[1:])), "LaTeX")
+        emit(latex, latex_document(cf, "fundamental " + " ".join(sys.argv[1:])), "LaTeX", say)
     if markdown is not False:
-        emit(markdown, cf.markdown(), "Markdown")
+        emit(markdown, cf.markdown(), "Markdown", say)
     if args.check:
-        print()
-        return run_compare(cf, args.check, args.seed, sizes, args.tol)
+        print(file=say)
+        return run_compare(cf, args.check, args.seed, sizes, args.tol, say=say)
     return 0
 
 
@@ -44,8 +49,9 @@ def add(sub):
     """Register the derive, compare subcommands."""
     d = sub.add_parser("derive", help="derive a canonical form with GEROME-B and print its maps")
     model_args(d)
-    d.add_argument("--latex", metavar="FILE", help="write a standalone LaTeX document of the formulas (- for stdout)")
-    d.add_argument("--markdown", metavar="FILE", help="write the formulas as Markdown (- for stdout)")
+    d.add_argument("--latex", metavar="FILE", help="write a standalone LaTeX document of the formulas (- for stdout: then the text "
+                        "report goes to stderr)")
+    d.add_argument("--markdown", metavar="FILE", help="write the formulas as Markdown (- for stdout: then the text report goes to stderr)")
     d.add_argument("--force", action="store_true", help="replace an existing --latex / --markdown file")
     d.add_argument("--trace", action="store_true", help="print the pivot plan (step, column, row, pivot)")
     d.add_argument("--check", type=COUNT, default=0, metavar="N",

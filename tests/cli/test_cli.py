@@ -28,6 +28,31 @@ def test_derive_writes_files_only_where_asked(tmp_path, capsys, monkeypatch):
     assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()) == ["fge.md", "fge.tex"]
 
 
+@pytest.mark.parametrize("flag, first, last", [("--latex", "\\documentclass", "\\end{document}"),
+                                               ("--markdown", "# Canonical form", "$$")])
+def test_a_document_on_stdout_is_all_that_goes_there(flag, first, last, capsys):
+    assert main(["derive", "grasp", "--levels", "rigid", flag, "-", "--trace", "--check", "2"]) == 0
+    out, err = capsys.readouterr()
+    body = "\n".join(line for line in out.splitlines() if not line.startswith("%")).strip()  # the banner's comments
+    assert body.startswith(first) and body.endswith(last), out[:300]
+    assert "M[c_o, w_e] =" in err and "policy" in err and "PASS" in err  # the text, the trace, the check
+    assert "M[c_o, w_e] =" not in out and "PASS" not in out
+
+
+def test_a_document_on_stdout_leaves_the_wrote_line_to_stderr(tmp_path, capsys):
+    tex = tmp_path / "cf.tex"
+    assert main(["derive", "grasp", "--levels", "rigid", "--markdown", "-", "--latex", str(tex)]) == 0
+    out, err = capsys.readouterr()
+    assert out.startswith("# Canonical form") and out.strip().endswith("$$") and f"wrote LaTeX to {tex}" in err
+    assert "\\documentclass" in tex.read_text()
+
+
+def test_two_documents_on_stdout_are_refused(capsys):
+    assert main(["derive", "grasp", "--levels", "rigid", "--latex", "-", "--markdown", "-"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --latex -, --markdown -: both to standard output") and len(err.splitlines()) == 1
+
+
 def test_derive_with_check_is_the_main_job(capsys):
     assert main(["derive", "grasp", "--check", "3", "--seed", "1"]) == 0
     out = capsys.readouterr().out
