@@ -209,26 +209,29 @@ def out_dir(path: str | None, flag: str = "--out", force: bool = False) -> Path 
 
 
 def plot_target(args) -> Path | None:
-    """The checked --plot file (a PNG: standard output is not offered)."""
+    """The checked --plot file (standard output is not offered): its suffix one matplotlib
+    writes (``checks.figure_format``; none: PNG), then ``files.target``, before any work."""
     if not args.plot:
         return None
     if args.plot == "-":
         raise FundamentalError("--plot: a figure is written to a file, not to standard output")
+    checks.figure_format(args.plot, "--plot")
     return file_target(args.plot, "--plot", args.force)
 
 
-def emit(target: Path | None, text: str, what: str):
-    """Write ``text`` to the checked target (stdout for None), atomically."""
+def emit(target: Path | None, text: str, what: str, say=None):
+    """Write ``text`` to the checked target (stdout for None), atomically; the line saying so
+    goes to ``say`` (default stdout; stderr when another output goes to stdout)."""
     if target is None:
         sys.stdout.write(text if text.endswith("\n") else text + "\n")
         return
     files.write(target, text, what)
-    print(f"wrote {what} to {target}")
+    print(f"wrote {what} to {target}", file=say or sys.stdout)
 
 
-def run_compare(cf, n, seed, sizes, tol, backend="python") -> int:
+def run_compare(cf, n, seed, sizes, tol, backend="python", say=None) -> int:
     """Compare a canonical form against the dense solve (and the generated C) on random instances;
-    the exit code: 0 within ``tol``, 1 above it."""
+    the table goes to ``say`` (default stdout); the exit code: 0 within ``tol``, 1 above it."""
     if backend == "c":
         import tempfile
 
@@ -240,7 +243,7 @@ def run_compare(cf, n, seed, sizes, tol, backend="python") -> int:
             report = compare(cf, n, seed, sizes, tol, extra={"c": codegen.load(out)})
     else:
         report = compare(cf, n, seed, sizes, tol)
-    print(report.table(cf.system.named_blocks))
+    print(report.table(cf.system.named_blocks), file=say or sys.stdout)
     return 0 if report.ok else 1
 
 
