@@ -44,11 +44,12 @@ def row(label, seconds, base=None):
 
 
 class Counted:
-    """Wraps ``eqs.evaluate`` to count its calls and the time spent in them."""
+    """Wraps ``eqs._evaluate`` (what ``evaluate`` and the solvers' loops call) to count its calls
+    and the time spent in them."""
 
     def __init__(self, eqs):
-        self.eqs, self.inner, self.calls, self.seconds = eqs, eqs.evaluate, 0, 0.0
-        eqs.evaluate = self
+        self.eqs, self.inner, self.calls, self.seconds = eqs, eqs._evaluate, 0, 0.0
+        eqs._evaluate = self
 
     def __call__(self, *args, **kwargs):
         """``evaluate``, timed."""

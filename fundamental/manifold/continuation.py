@@ -165,7 +165,7 @@ def _advance(eqs, eq, x_new, dx, tol):
     or moves farther than the prediction did (the step is too long for the linear model)."""
     M = eqs.tangent(eq)
     dz = M @ dx
-    guess = eqs.step(eq, dz).with_inputs(**eqs.input_dict(x_new))
+    guess = eqs._step(eq, dz).with_inputs(**eqs.input_dict(x_new))  # a NaN step fails in the corrector
     try:
         new = solve(eqs, start=guess, tol=tol, max_iterations=CORRECTOR_ITERATIONS)
     except ConvergenceError:

@@ -35,7 +35,7 @@ import numpy as np
 
 from .. import checks
 from ..checks import arguments
-from ..core.params import real_array
+from ..core.params import check_values, real_array
 from ..errors import ModelError, ParameterError
 from ..robots import kinematics as K
 from ..robots import symbolic as S
@@ -114,6 +114,7 @@ class EquilibriumEquations:
                     ([("synergy", self.n_s)] if self.elastic_synergy else [])
         self.q_ref, self.pose_ref = grasp.q_ref.copy(), grasp.object_pose()
         self.f_ref = grasp.preload_forces()
+        self.n_f = self.f_ref.size
         self.w_ref = grasp.reference_load(self.params["G"])
         self._function = None  # built on first use: checking inputs costs nothing
         self._names = {n for n, _ in self.inputs}
@@ -128,37 +129,68 @@ class EquilibriumEquations:
         """The reference inputs: every variation zero."""
         return {n: np.zeros(k) for n, k in self.inputs}
 
-    def check_inputs(self, inputs: dict | None, ranged: bool = True) -> dict:
+    def check_inputs(self, inputs: dict | None, ranged: bool = True, name: str = "inputs") -> dict:
         """The inputs completed with zeros, each checked for name, length and finiteness, and the
         stiffness inputs for their range (``ranged``: a planner's projection may step outside,
-        where the validity check, not the equations, refuses the state)."""
+        where the validity check, not the equations, refuses the state). ``name`` is what the
+        messages call the dict (a state's ``start.inputs``).
+
+        Raises:
+            ParameterError: not a dict, an unknown name, a mis-sized, non-finite or too large
+                value, or (``ranged``) stiffness inputs outside their range.
+        """
+        if inputs is not None and not isinstance(inputs, dict):
+            raise ParameterError(f"{name}: expected a dict from input names to values, got {type(inputs).__name__} "
+                                 f"{inputs!r:.60}")
+        who = self.grasp.name if name == "inputs" else f"{name}: {self.grasp.name}"
         out = self.zero_inputs()
         names = [n for n, _ in self.inputs]
-        for name, value in (inputs or {}).items():
-            if name not in out:
-                raise ParameterError(f"{self.grasp.name}: unknown input {name!r}; this grasp's inputs are {names}")
-            v = real_array(value, f"input {name}")
+        for key, value in (inputs or {}).items():
+            if key not in out:
+                raise ParameterError(f"{who}: unknown input {key!r}; this grasp's inputs are {names}")
+            v = real_array(value, f"input {key}")
             if v.ndim != 1:  # a (1, 3) array is not a vector of 3: nothing is flattened silently
-                raise ParameterError(f"{self.grasp.name}: input {name} needs a vector of {out[name].size} values, got "
+                raise ParameterError(f"{who}: input {key} needs a vector of {out[key].size} values, got "
                                      f"shape {v.shape}")
             if np.any(np.abs(v[np.isfinite(v)]) > checks.MAX_MAGNITUDE):
-                raise ParameterError(f"{self.grasp.name}: input {name} has values beyond {checks.MAX_MAGNITUDE:g} in "
+                raise ParameterError(f"{who}: input {key} has values beyond {checks.MAX_MAGNITUDE:g} in "
                                      f"magnitude: no equilibrium is computed in such units")
-            if v.shape != out[name].shape or not np.all(np.isfinite(v)):
-                raise ParameterError(f"{self.grasp.name}: input {name} needs {out[name].size} finite values, got shape "
-                                     f"{np.shape(value)}{'' if v.shape != out[name].shape else ' with a non-finite value'}")
-            out[name] = v
+            if v.shape != out[key].shape or not np.all(np.isfinite(v)):
+                raise ParameterError(f"{who}: input {key} needs {out[key].size} finite values, got shape "
+                                     f"{np.shape(value)}{'' if v.shape != out[key].shape else ' with a non-finite value'}")
+            out[key] = v
         if self.vsa is not None and ranged:
             p = self.vsa.p_ref + out["p"]
             if np.any(p < self.vsa.lower - 1e-12) or np.any(p > self.vsa.upper + 1e-12):
-                raise ParameterError(f"{self.grasp.name}: stiffness inputs p_ref + p = {p.tolist()} leave their range "
+                raise ParameterError(f"{who}: stiffness inputs p_ref + p = {p.tolist()} leave their range "
                                      f"[{self.vsa.lower.tolist()}, {self.vsa.upper.tolist()}]")
         return out
+
+    def check_state(self, eq, name: str = "state") -> "Equilibrium":
+        """``eq`` if it is a state of this grasp: an ``Equilibrium`` whose pose is a finite rigid
+        transform, whose q (n_q), sigma (n_s) and, when computed, forces (n_f) and torques (n_q)
+        are finite vectors of those lengths, and whose inputs are this grasp's (``check_inputs``,
+        unranged). The one check of a state every method and solver makes before using it.
+
+        Raises:
+            ParameterError: naming ``name`` and the field, with the shapes (``start.q: expected
+                shape (4,), got (2,)``).
+        """
+        if not isinstance(eq, Equilibrium):
+            raise ParameterError(f"{name}: expected an Equilibrium (solve(...), EquilibriumEquations.reference()), "
+                                 f"got {type(eq).__name__}")
+        checks.rigid_transform(eq.pose, f"{name}.pose")
+        for field, n in (("q", self.n_q), ("sigma", self.n_s), ("forces", self.n_f), ("torques", self.n_q)):
+            value = getattr(eq, field)
+            if value is not None or field in ("q", "sigma"):  # forces and torques: None until computed
+                check_values(f"{name}.{field}", checks.real_array(value, f"{name}.{field}", shape=(n,)), False)
+        self.check_inputs(eq.inputs, ranged=False, name=f"{name}.inputs")
+        return eq
 
     def reference(self) -> "Equilibrium":
         """The grasp's reference equilibrium (zero inputs), evaluated."""
         eq = Equilibrium(self.pose_ref.copy(), self.q_ref.copy(), np.zeros(self.n_s), self.zero_inputs())
-        return self.evaluated(eq)
+        return self._evaluated(eq)
 
     # -- the equations in CasADi ---------------------------------------------------------------
     def _build(self):
@@ -268,10 +300,15 @@ class EquilibriumEquations:
     # -- evaluation ---------------------------------------------------------------------------
     def evaluate(self, eq: Equilibrium, inputs: dict | None = None) -> dict:
         """Residual r, FGM A (unknowns), input columns B, forces f, torques tau and the forces'
-        Jacobian F (unknowns) at a state."""
-        # a state's own inputs were checked where they were set (solve, with_inputs from a vector)
-        x = self.check_inputs(inputs, ranged=False) if inputs is not None or not self._checked(eq.inputs) \
-            else eq.inputs
+        Jacobian F (unknowns) at a state (``check_state``), at its inputs or at ``inputs``."""
+        self.check_state(eq, "eq")
+        return self._evaluate(eq, None if inputs is None else self.check_inputs(inputs, ranged=False))
+
+    def _evaluate(self, eq: Equilibrium, x: dict | None = None) -> dict:
+        """``evaluate`` without the state's check: the solvers' loops call it on states they
+        built from a checked start (a full check costs half an evaluation)."""
+        if x is None:  # inputs a caller set with with_inputs (lists, say) are checked here
+            x = eq.inputs if self._checked(eq.inputs) else self.check_inputs(eq.inputs, ranged=False)
         res = self.function(eq.pose, eq.q, eq.sigma, *(x[n] for n, _ in self.inputs))
         out = {}
         for k, v, (shape, rows, cols) in zip(OUTPUTS, res, self._patterns, strict=True):
@@ -286,16 +323,27 @@ class EquilibriumEquations:
 
     def evaluated(self, eq: Equilibrium) -> Equilibrium:
         """The state with its forces, torques, residual and the FGM's condition filled in."""
-        v = self.evaluate(eq)
+        self.check_state(eq, "eq")
+        return self._evaluated(eq)
+
+    def _evaluated(self, eq: Equilibrium) -> Equilibrium:
+        v = self._evaluate(eq)
         from .newton import condition
 
         return dataclasses.replace(eq, forces=v["f"], torques=v["tau"], residual=float(np.abs(v["r"]).max()),
                                    condition=float(condition(v["A"])[1]))
 
     def step(self, eq: Equilibrium, dz: np.ndarray) -> Equilibrium:
-        """The state moved by dz in the unknowns: the object by the body twist, on the group.
-        Nothing is evaluated there: forces and torques None, residual and condition NaN (not
-        computed; ``evaluated`` computes them)."""
+        """The state moved by dz in the unknowns (``n_unknowns`` values: u, then q, then sigma):
+        the object by the body twist, on the group. Nothing is evaluated there: forces and
+        torques None, residual and condition NaN (not computed; ``evaluated`` computes them)."""
+        self.check_state(eq, "eq")
+        dz = checks.real_array(dz, "dz", shape=(self.n_unknowns,))
+        check_values("dz", dz, False)
+        return self._step(eq, dz)
+
+    def _step(self, eq: Equilibrium, dz: np.ndarray) -> Equilibrium:
+        """``step`` without the checks, for the solvers' loops (a Newton step of a checked state)."""
         import pinocchio as pin
 
         du, at = dz[:self.n_w], self.n_w
@@ -311,7 +359,10 @@ class EquilibriumEquations:
 
     def twist(self, g_from, g_to) -> np.ndarray:
         """The object's body twist from pose g_from to pose g_to (log of g_from^-1 g_to; its
-        (x, y, angle) part in the plane)."""
+        (x, y, angle) part in the plane); both rigid transforms (``checks.rigid_transform``)."""
+        return self._twist(checks.rigid_transform(g_from, "g_from"), checks.rigid_transform(g_to, "g_to"))
+
+    def _twist(self, g_from, g_to) -> np.ndarray:
         import pinocchio as pin
 
         rel = K.inverse(g_from) @ g_to
@@ -320,7 +371,7 @@ class EquilibriumEquations:
 
     def displacement(self, eq: Equilibrium) -> np.ndarray:
         """u: the object's body twist from the reference pose."""
-        return self.twist(self.pose_ref, eq.pose)
+        return self._twist(self.pose_ref, self.check_state(eq, "eq").pose)
 
     def coordinates(self, eq: Equilibrium) -> np.ndarray:
         """The unknowns of a state as one vector: u (from the reference), q - q_ref, sigma."""
@@ -337,11 +388,13 @@ class EquilibriumEquations:
         return np.concatenate([x[n] for n, _ in self.inputs])
 
     def input_dict(self, vector) -> dict:
-        """The inputs of a stacked vector."""
+        """The inputs of a stacked vector (``input_vector``'s inverse): exactly the stacked
+        length, each input checked as ``check_inputs`` does (unranged)."""
+        v = checks.real_array(vector, "vector", shape=(sum(k for _, k in self.inputs),))
         out, at = {}, 0
         for n, k in self.inputs:
-            out[n], at = np.asarray(vector[at:at + k], dtype=float), at + k
-        return out
+            out[n], at = v[at:at + k], at + k
+        return self.check_inputs(out, ranged=False)
 
     def tangent(self, eq: Equilibrium) -> np.ndarray:
         """The canonical form's maps of the unknowns on the inputs at this equilibrium:
@@ -366,13 +419,18 @@ class EquilibriumEquations:
         return out
 
     def normal_forces(self, forces) -> np.ndarray:
-        """Per contact: the force along the inward normal (negative: the hand would pull)."""
-        f = np.asarray(forces)
+        """Per contact: the force along the inward normal (negative: the hand would pull), of
+        the contact forces f (n_f values)."""
+        f = checks.real_array(forces, "forces", shape=(self.n_f,))
         return np.array([f[rows] @ n for rows, n in self.normals()])
 
     def friction_margins(self, forces, friction) -> np.ndarray:
-        """Per contact: mu f_n - norm(f_t) (positive inside the friction cone; f_n for a frictionless one)."""
-        f, out = np.asarray(forces), []
+        """Per contact: mu f_n - norm(f_t) (positive inside the friction cone; f_n for a
+        frictionless one), of the contact forces f (n_f values) with the friction coefficient
+        mu = ``friction`` (positive)."""
+        f = checks.real_array(forces, "forces", shape=(self.n_f,))
+        friction = checks.positive(friction, "friction", high=checks.MAX_MAGNITUDE)
+        out = []
         for rows, n in self.normals():
             fc = f[rows]
             fn = fc @ n

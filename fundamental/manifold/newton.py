@@ -71,18 +71,6 @@ def check_pose(eqs: EquilibriumEquations, pose, name: str = "pose") -> np.ndarra
     return g
 
 
-def _check_start(start, name="start") -> Equilibrium:
-    if not isinstance(start, Equilibrium):
-        raise ParameterError(f"{name}: expected an Equilibrium (solve(...), EquilibriumEquations.reference()), got "
-                             f"{type(start).__name__}")
-    checks.rigid_transform(start.pose, f"{name}.pose", RIGID_TOL)
-    for field in ("q", "sigma", "forces"):
-        value = getattr(start, field, None)
-        if value is not None:
-            checks.real_array(value, f"{name}.{field}")
-    return start
-
-
 def _largest(*parts) -> float:
     """The largest magnitude of the parts, NaN if any entry is NaN (Python's max would drop it)."""
     return float(np.max(np.abs(np.concatenate([np.ravel(p) for p in parts]))))
@@ -134,11 +122,11 @@ def solve(eqs: EquilibriumEquations, inputs: dict | None = None, start: Equilibr
     if tol is not None:
         tol = checks.positive(tol, "tol")
     if start is not None:
-        _check_start(start)
+        eqs.check_state(start, "start")
     x = eqs.check_inputs(inputs if inputs is not None else (start.inputs if start else None))
     eq = (start or eqs.reference()).with_inputs(**x)
     history = []
-    v = eqs.evaluate(eq)
+    v = eqs._evaluate(eq)
     for _ in range(max_iterations + 1):
         res = _largest(v["r"])
         history.append(res)
@@ -151,8 +139,8 @@ def solve(eqs: EquilibriumEquations, inputs: dict | None = None, start: Equilibr
             break
         dz = _newton_step(eqs, v["A"], v["r"], history)
         for _ in range(9):  # backtracking: the full step first
-            trial = eqs.step(eq, dz)
-            vt = eqs.evaluate(trial)
+            trial = eqs._step(eq, dz)
+            vt = eqs._evaluate(trial)
             rt = _largest(vt["r"])
             if rt < res or rt <= tolerance(eqs, tol, vt, x):
                 break
@@ -164,14 +152,14 @@ def solve(eqs: EquilibriumEquations, inputs: dict | None = None, start: Equilibr
 def _finish(eqs, eq, history, tol, target=None) -> Equilibrium:
     """The converged state, verified: the residual recomputed there is finite and within the
     tolerance at that state and, for ``hold``, the object is at the ``target`` pose."""
-    v = eqs.evaluate(eq)
+    v = eqs._evaluate(eq)
     res = _largest(v["r"])
     limit = tolerance(eqs, tol, v, eq.inputs)
     if not res <= limit:
         _refuse(eqs, history + [res], f"the residual recomputed at the final state is {res:.2e}, above the "
                                       f"tolerance {limit:.1e}")
     if target is not None:
-        err = _largest(eqs.twist(target, eq.pose)) * _scale(eqs)
+        err = _largest(eqs._twist(target, eq.pose)) * _scale(eqs)
         if not err <= limit:
             _refuse(eqs, history + [err], f"the object is not at the pose asked for (pose error {err:.2e} in force "
                                           f"units, tolerance {limit:.1e})")
@@ -185,9 +173,10 @@ def _finish(eqs, eq, history, tol, target=None) -> Equilibrium:
 
 
 def check_equilibrium(eqs: EquilibriumEquations, eq: Equilibrium, tol: float | None = None, what="start"):
-    """Refuse a state that is not an equilibrium at its inputs (ParameterError with the residual)."""
-    _check_start(eq, what)
-    v = eqs.evaluate(eq)
+    """Refuse a state that is not an equilibrium at its inputs (ParameterError with the residual),
+    or not a state of the grasp (``EquilibriumEquations.check_state``)."""
+    eqs.check_state(eq, what)
+    v = eqs._evaluate(eq)
     limit = 1e3 * tolerance(eqs, tol, v, eq.inputs)
     res = _largest(v["r"])
     if not res <= limit:
@@ -216,7 +205,7 @@ def hold(eqs: EquilibriumEquations, pose: np.ndarray, start: Equilibrium, contro
     import pinocchio as pin
 
     pose = check_pose(eqs, pose)
-    _check_start(start)
+    eqs.check_state(start, "start")
     keep_forces = checks.flag(keep_forces, "keep_forces")
     max_iterations = checks.count(max_iterations, "max_iterations", most=MOST_ITERATIONS)
     if tol is not None:
@@ -250,8 +239,8 @@ def _hold(eqs, pose, start, controls, tol, max_iterations, forces=None) -> Equil
     eq, history = start, []
     n_z = eqs.n_unknowns
     for _ in range(max_iterations + 1):
-        v = eqs.evaluate(eq)
-        err = eqs.twist(target, eq.pose)  # from the target to the current pose: first order is enough
+        v = eqs._evaluate(eq)
+        err = eqs._twist(target, eq.pose)  # from the target to the current pose: first order is enough
         res = max(_largest(v["r"]), _largest(err) * _scale(eqs)) if np.all(np.isfinite(err)) else float("nan")
         history.append(res)
         if not np.isfinite(res):
@@ -267,7 +256,7 @@ def _hold(eqs, pose, start, controls, tol, max_iterations, forces=None) -> Equil
         step = _constrained_step(np.vstack([top, bottom]), np.concatenate([v["r"], err]), soft)
         x = eqs.input_vector(eq.inputs)
         x[cols] += step[n_z:]
-        eq = eqs.step(eq, step[:n_z]).with_inputs(**eqs.input_dict(x))
+        eq = eqs._step(eq, step[:n_z]).with_inputs(**eqs.input_dict(x))
     _refuse(eqs, history, f"the controls {controls} do not hold the object at that pose")
 
 

@@ -222,7 +222,7 @@ class _Run:
         if not self._in_range(x):
             return None
         dz = eqs.tangent(self.eq) @ dx
-        guess = eqs.step(self.eq, dz).with_inputs(**eqs.input_dict(x))
+        guess = eqs._step(self.eq, dz).with_inputs(**eqs.input_dict(x))
         try:
             return hold(eqs, self.pose, guess, self.controls)
         except ConvergenceError:

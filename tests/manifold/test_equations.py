@@ -10,7 +10,7 @@ import pytest
 
 import fundamental as F
 from fundamental.errors import ConvergenceError, ParameterError
-from fundamental.manifold import EquilibriumEquations, solve
+from fundamental.manifold import EquilibriumEquations, hold, regulate, solve, trace
 from fundamental.robots import kinematics as K
 from fundamental.robots.hands import Chain, Grasp, GraspContact, revolute
 from fundamental.studies.examples import with_variable_stiffness
@@ -163,6 +163,66 @@ def test_bad_inputs_are_refused_by_name(planar):
         solve(planar, {"q_r": [0.1, np.nan, 0, 0]})
     with pytest.raises(ParameterError, match="leave their range"):
         solve(planar, {"p": [5.0, 0, 0, 0]})
+
+
+@pytest.fixture(scope="module")
+def plain():
+    return EquilibriumEquations(precision())
+
+
+@pytest.mark.parametrize("field, value, shapes", [
+    ("q", np.zeros(2), r"\(4,\), got \(2,\)"),
+    ("q", np.zeros((4, 1)), r"\(4,\), got \(4, 1\)"),
+    ("sigma", np.zeros(3), r"\(0,\), got \(3,\)"),
+    ("forces", np.zeros(1), r"\(4,\), got \(1,\)"),
+    ("torques", np.zeros(5), r"\(4,\), got \(5,\)"),
+    ("q", np.full(4, np.nan), "non-finite"),
+    ("pose", 2 * np.eye(4), "rigid"),
+])
+def test_a_start_that_does_not_fit_the_grasp_is_refused_by_field(plain, field, value, shapes):
+    """Mis-sized q or sigma reached CasADi (a raw RuntimeError, or a ValueError at (4, 1)): every
+    solver now checks its start's fields, by name and shape, before any work."""
+    import dataclasses
+
+    ref = plain.reference()
+    bad = dataclasses.replace(ref, **{field: value})
+    q_r = {"q_r": [0.1, 0.0, 0.0, 0.0]}
+    for call in (lambda: solve(plain, q_r, start=bad), lambda: hold(plain, ref.pose, bad),
+                 lambda: trace(plain, q_r, start=bad), lambda: regulate(plain, 0.9 * plain.compliance(ref), start=bad)):
+        with pytest.raises(ParameterError, match=rf"^start\.{field}: .*{shapes}"):
+            call()
+    with pytest.raises(ParameterError, match=rf"^eq\.{field}: .*{shapes}"):
+        plain.tangent(bad)  # a NaN pose gave a NaN map
+
+
+def test_the_equations_methods_refuse_bad_arguments_by_name(plain):
+    """These truncated, broadcast or took NaN silently, or raised numpy's own errors."""
+    ref = plain.reference()
+    for vector, why in (([1.0, 2.0], r"expected shape \(7,\), got \(2,\)"), (np.arange(20.0), r"got \(20,\)"),
+                        (np.full(7, np.nan), "non-finite")):
+        with pytest.raises(ParameterError, match=f"^vector: .*{why}"):
+            plain.input_dict(vector)
+    with pytest.raises(ParameterError, match="beyond 1e"):
+        plain.input_dict(np.full(7, 1e200))
+    for dz, why in ((np.zeros(3), r"expected shape \(7,\)"), (np.zeros(30), r"got \(30,\)"),
+                    (np.full(7, np.nan), "non-finite"), (np.full(7, 1e200), "beyond 1e")):
+        with pytest.raises(ParameterError, match=f"^dz: .*{why}"):
+            plain.step(ref, dz)
+    for mu in (np.nan, -1.0, 0.0):
+        with pytest.raises(ParameterError, match="^friction: "):
+            plain.friction_margins(ref.forces, mu)
+    with pytest.raises(ParameterError, match=r"^forces: expected shape \(4,\), got \(2,\)"):
+        plain.friction_margins(ref.forces[:2], 0.5)
+    with pytest.raises(ParameterError, match=r"^forces: expected shape \(4,\), got \(1,\)"):
+        plain.normal_forces(ref.forces[:1])
+    with pytest.raises(ParameterError, match="^g_to: a rigid transformation ends with the row"):
+        plain.twist(np.eye(4), 2 * np.eye(4))
+    with pytest.raises(ParameterError, match="^inputs: expected a dict from input names to values, got list"):
+        plain.check_inputs([("q_r", [0.0, 0, 0, 0])])
+    with pytest.raises(ParameterError, match="^start.inputs: precision-grasp: unknown input 'zz'"):
+        solve(plain, start=ref.with_inputs(zz=np.zeros(2)))
+    x = np.arange(7.0)  # the good ones still round-trip
+    assert np.array_equal(plain.input_vector(plain.input_dict(x)), x)
 
 
 def test_a_singular_grasp_is_refused_clearly():

@@ -71,16 +71,16 @@ def test_a_large_load_on_a_stiff_grasp_is_converged_not_refused():
 def test_an_unconverged_final_state_is_never_reported(unit, monkeypatch):
     """_finish recomputes the residual at the state it returns: if that state is off the manifold
     (here, moved after the loop), it is refused, not reported converged."""
-    real = unit.evaluate
+    real = unit._evaluate  # what the solvers' loops call (the state checked once, at the start)
     calls = []
 
-    def stale(eq, inputs=None):  # the loop sees a converged residual, the final check the truth
-        out = real(eq, inputs)
+    def stale(eq, x=None):  # the loop sees a converged residual, the final check the truth
+        out = real(eq, x)
         calls.append(1)
         return {**out, "r": out["r"] * 0.0} if len(calls) == 1 else out
 
     start = unit.reference()
-    monkeypatch.setattr(unit, "evaluate", stale)
+    monkeypatch.setattr(unit, "_evaluate", stale)
     with pytest.raises(ConvergenceError, match="recomputed at the final state"):
         solve(unit, {"w_e": LOAD}, start=start)
 
