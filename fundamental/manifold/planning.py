@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import checks
 from ..checks import arguments
+from ..core.params import check_values
 from ..errors import ConvergenceError, ParameterError
 from ..robots import kinematics as K
 from ..robots.hands import rot_z
@@ -116,7 +117,7 @@ class _Chart:
         Jacobian at the same point one after the other."""
         x = np.array(x, dtype=float)
         if self._last is None or not np.array_equal(self._last[0], x):
-            self._last = (x, self.eqs.evaluate(self.decode(x)))
+            self._last = (x, self.eqs._evaluate(self.decode(x)))  # a state OMPL made from the chart
         return self._last[1]
 
     def function(self, x):
@@ -139,7 +140,7 @@ class _Validity:
 
     def margin(self, eq: Equilibrium, forces=None) -> float:
         """The smallest margin (negative: invalid), in the forces' units for the cones."""
-        f = self.eqs.evaluate(eq)["f"] if forces is None else forces
+        f = self.eqs._evaluate(eq)["f"] if forces is None else forces
         parts = [self.eqs.normal_forces(f).min()]
         if self.friction is not None:
             parts.append(self.eqs.friction_margins(f, self.friction).min())
@@ -184,11 +185,11 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
     if manifold_space not in ("atlas", "projected"):
         raise ParameterError(f"manifold_space: 'atlas' or 'projected', got {manifold_space!r}")
     seed = checks.count(seed, "seed", least=1, most=2**32 - 1)  # OMPL's seeds
+    limits = _joint_limits(eqs, joint_limits)
     tol = tolerance(eqs, tol) * 100  # OMPL projects to this; ours converges well below it
     start = start or eqs.reference()
     check_equilibrium(eqs, start)
     controls = controls or [eqs.command]  # the stiffness inputs stay: they shape forces, not the motion
-    limits = _joint_limits(eqs, joint_limits)
     chart = _Chart(eqs, controls, start.inputs)
     valid = _Validity(eqs, chart, friction, limits)
     if valid.margin(start) < 0:
@@ -292,10 +293,16 @@ def _joint_limits(eqs, joint_limits):
         if model is None:
             return None
         return np.asarray(model.lowerPositionLimit, dtype=float), np.asarray(model.upperPositionLimit, dtype=float)
-    lo, hi = (np.asarray(v, dtype=float).ravel() for v in joint_limits)
-    if lo.shape != (eqs.n_q,) or hi.shape != (eqs.n_q,) or np.any(lo >= hi):
-        raise ParameterError(f"joint limits: (lower, upper) with {eqs.n_q} values each and lower < upper, got "
-                             f"shapes {lo.shape}, {hi.shape}")
+    pair = isinstance(joint_limits, (list, tuple)) or (isinstance(joint_limits, np.ndarray) and joint_limits.ndim == 2)
+    if not pair or len(joint_limits) != 2:
+        raise ParameterError(f"joint_limits: expected (lower, upper) with {eqs.n_q} values each, got "
+                             f"{type(joint_limits).__name__} {joint_limits!r:.60}")
+    lo, hi = (checks.real_array(v, f"joint_limits {side}", shape=(eqs.n_q,))
+              for v, side in zip(joint_limits, ("lower", "upper"), strict=True))
+    for a, side in ((lo, "lower"), (hi, "upper")):
+        check_values(f"joint_limits {side}", a, False)  # OMPL's box bounds: past the cap, no sample is finite
+    if np.any(lo >= hi):
+        raise ParameterError(f"joint_limits: lower < upper for every joint, got {lo.tolist()}, {hi.tolist()}")
     return lo, hi
 
 

@@ -61,6 +61,16 @@ def test_bad_goals_are_refused_before_planning(eqs):
         plan(eqs, goal(eqs), seed=0)
 
 
+def test_joint_limits_are_checked_by_name_and_shape_before_planning(eqs):
+    """(lower, upper) were flattened (a 2 x 2 taken as 4 values) and NaN limits accepted."""
+    for limits, why in (((np.full((2, 2), -3.0), np.full((2, 2), 3.0)), r"joint_limits lower: expected shape \(4,\)"),
+                        ((np.full(4, np.nan), np.full(4, 3.0)), "joint_limits lower: non-finite"),
+                        ((np.full(4, -3.0), np.full(4, 1e200)), "joint_limits upper: value 1e\\+200 at index"),
+                        (np.zeros(4), r"joint_limits: expected \(lower, upper\)")):
+        with pytest.raises(ParameterError, match=f"^{why}"):
+            plan(eqs, goal(eqs), joint_limits=limits)
+
+
 def test_the_allegro_hand_turns_its_sphere():
     """The Allegro hand (URDF kinematics in CasADi) turns the sphere by 0.05 rad about z through
     equilibria inside friction cones of 1.0 and the URDF's joint limits."""
