@@ -25,6 +25,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .. import checks
 from ..errors import ParameterError
 
 
@@ -32,9 +33,10 @@ from ..errors import ParameterError
 class Parameter:
     """A swept parameter: its default and what it is (unit included); a parameter with
     ``choices`` takes one of those names instead of a number (a grid or fixed, never random).
-    A number lies in ``low .. high`` (both included), above ``low`` if ``positive``: a design
-    whose values leave the range is refused before any instance runs (every instance would
-    be an error row)."""
+    A number lies in ``low .. high`` (both included), above ``low`` if ``positive``, and within
+    ``checks.MAX_MAGNITUDE`` in magnitude (the cap on every number of the API); a positive one
+    (a stiffness, a friction coefficient) has a finite reciprocal. A design whose values leave
+    the range is refused before any instance runs (every instance would be an error row)."""
     default: float | str
     meaning: str
     choices: tuple = ()
@@ -51,6 +53,9 @@ class Parameter:
         """``x`` if it is in this parameter's range, else ParameterError naming ``name``."""
         if self.positive and not x > self.low or not self.low <= x <= self.high:
             raise ParameterError(f"{name}: {x:g} is outside its range (a value {self.span()})")
+        x = checks.real_scalar(x, name, -checks.MAX_MAGNITUDE, checks.MAX_MAGNITUDE)
+        if self.positive and not math.isfinite(1 / x):  # a subnormal: its compliance (1 / k) is inf
+            raise ParameterError(f"{name}: {x:g} is too small: its reciprocal overflows double precision")
         return x
 
 

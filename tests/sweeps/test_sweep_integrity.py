@@ -449,7 +449,8 @@ def test_resume_or_force_without_an_output_folder_is_refused():
     (lambda: TINY.point("1"), "k"),
     (lambda: Design("talos-push", random={"mu": (0.1, float("inf"))}), "random parameter mu"),
     (lambda: Design("talos-push", fixed={"contacts": 3}), "fixed parameter contacts"),
-    (lambda: Design("allegro-compliance", random={"flexion": (-1e308, 1e308)}), "random parameter 'flexion'"),
+    (lambda: Design("allegro-compliance", random={"flexion": (-1e308, 1e308)}),
+     "random parameter flexion: expected a number in [-1e+100, 1e+100]"),  # the cap, before the range's width
     (lambda: Design("talos-push", random={"mu": (-1e308, 1e308)}), "random parameter mu: -1e"),  # its range
     (lambda: linspace("mu", -1e308, 1e308, 3), "mu: the range"),
     (lambda: linspace("mu", 0.1, 0.9, 10**9), "mu: the number of values"),

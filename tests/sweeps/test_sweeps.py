@@ -159,6 +159,12 @@ def test_a_contact_set_axis_gives_the_push_of_that_contact_set():
     (lambda: _Design("talos-push", random={"mu": (-0.1, 0.5)}), "random parameter mu: -0.1 is outside its range"),
     (lambda: _Design("precision-tasks", fixed={"n_s": 9}), "n_s: 9 is outside its range"),
     (lambda: _Design("allegro-compliance", grid={"k_c": (100.0, -1.0)}), "k_c: -1 is outside its range"),
+    # past the 1e100 cap (no range documented) or a subnormal stiffness: refused up front, not error rows
+    (lambda: _Design("allegro-compliance", fixed={"squeeze": 1e200}), r"fixed parameter squeeze: .*\[-1e\+100, 1e\+100\]"),
+    (lambda: _Design("allegro-compliance", grid={"flexion": (0.5, 1e150)}), r"grid parameter flexion: .*got 1e\+150"),
+    (lambda: _Design("allegro-compliance", random={"squeeze": (-1e200, 1e200)}), "random parameter squeeze: "),
+    (lambda: _Design("talos-push", fixed={"mu": 1e200}), "fixed parameter mu: .*1e\\+100"),
+    (lambda: _Design("allegro-compliance", fixed={"k_q": 1e-320}), "fixed parameter k_q: .* reciprocal overflows"),
     (lambda: sweep(TASKS, metrics=["volume"], scheduler="serial"), "'volume'"),
     (lambda: sweep(TASKS, scheduler="serial", chunk=0), "chunk"),
     (lambda: sweep(TASKS, scheduler="serial", simd=True), "give an evaluator"),
@@ -190,6 +196,23 @@ def test_cli_bad_sweeps_exit_2_naming_the_field(argv, message, capsys, tmp_path)
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert not out.exists()  # refused before anything is written (a scheduler is reached first)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--set", "squeeze=1e200"], "fixed parameter squeeze"),
+    (["--set", "k_c=1e200"], "fixed parameter k_c"),
+    (["--grid", "flexion=0.5,1e150"], "grid parameter flexion"),
+    (["--random", "squeeze=-1e200:1e200"], "random parameter squeeze"),
+    (["--grid", "k_c=1e-300:1e300:3"], "grid parameter k_c"),
+    (["--set", "k_q=1e-320"], "fixed parameter k_q"),
+])
+def test_cli_values_past_the_cap_exit_2_before_any_instance(argv, message, capsys, tmp_path):
+    """These exited 0 with error rows ("1 failed"): every instance was refused on its own."""
+    out = tmp_path / "out"
+    assert main(["sweep", "allegro-compliance", *argv, "--scheduler", "serial", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not out.exists()
 
 
 def test_cli_writes_the_table_and_the_figure(tmp_path, capsys):
