@@ -16,7 +16,7 @@ import numpy as np
 from .. import checks
 from ..checks import arguments
 from ..core.params import stiffness_matrix
-from ..core.tolerance import RANK_RTOL, TINY, numeric_rank
+from ..core.tolerance import RANK_RTOL, frobenius, numeric_rank
 from ..errors import ParameterError
 
 
@@ -50,6 +50,9 @@ def adaptive_maps(R, E) -> tuple[np.ndarray, np.ndarray]:
 def soft_compliance(K_q, S=None, K_sigma=None) -> np.ndarray:
     """C_s = K_q^-1 + S K_sigma^-1 S^T (K_q^-1 alone without synergy stiffness).
 
+    The synergy term needs both S and K_sigma; either given alone is still checked (a bad
+    argument is refused, never dropped unread).
+
     Raises:
         ParameterError: K_q not an SPD matrix, K_sigma not an SPD stiffness (a number, n_s values
             or a matrix), S not an (n_q, n_s) real matrix.
@@ -57,9 +60,14 @@ def soft_compliance(K_q, S=None, K_sigma=None) -> np.ndarray:
     K_q = checks.real_array(K_q, "K_q", ndim=2)
     K_q = stiffness_matrix(K_q, K_q.shape[0], "K_q")
     C = np.linalg.inv(K_q)
-    if S is not None and K_sigma is not None:
+    if S is not None:
         S = _matrix(S, "S", K_q.shape[0])
-        C = C + S @ np.linalg.inv(stiffness_matrix(K_sigma, S.shape[1], "K_sigma")) @ S.T
+    if K_sigma is not None:
+        k = checks.real_array(K_sigma, "K_sigma")
+        n_s = S.shape[1] if S is not None else (k.shape[0] if k.ndim else 1)  # without S, as K_sigma says
+        K_sigma = stiffness_matrix(k, n_s, "K_sigma")
+    if S is not None and K_sigma is not None:
+        C = C + S @ np.linalg.inv(K_sigma) @ S.T
     return C
 
 
@@ -76,16 +84,19 @@ def same_span(A, B, rtol=RANK_RTOL) -> bool:
 
 @arguments()
 def equivalence(J, S, C_s, S_a, C_a, rtol=RANK_RTOL) -> dict:
-    """The conditions of docs/theory/design.md, and whether both hold."""
+    """The conditions of docs/theory/design.md, and whether both hold: J S and J S_a span the
+    same subspace (``same_span`` at ``rtol``), and the contact compliances agree to ``rtol``
+    relative, ||J C_s J^T - J C_a J^T||_F <= rtol max(||J C_s J^T||_F, ||J C_a J^T||_F)."""
     J = _matrix(J, "J")
     n_q = J.shape[1]
     rows = " (n_q rows, n_q the columns of J)"
     S, S_a = _matrix(S, "S" + rows, n_q), _matrix(S_a, "S_a" + rows, n_q)
     C_s = checks.real_array(C_s, "C_s (n_q x n_q, n_q the columns of J)", shape=(n_q, n_q))
     C_a = checks.real_array(C_a, "C_a (n_q x n_q, n_q the columns of J)", shape=(n_q, n_q))
+    rtol = _rtol(rtol)
     spans = same_span(J @ S, J @ S_a, rtol)
     a, b = J @ C_s @ J.T, J @ C_a @ J.T
-    compliances = np.linalg.norm(a - b) <= rtol * max(np.linalg.norm(b), np.linalg.norm(a), TINY) * 1e3
+    compliances = frobenius(a - b) <= rtol * max(frobenius(a), frobenius(b))  # scale-free: no absolute floor
     return {"spans agree": spans, "contact compliances agree": bool(compliances),
             "equivalent": spans and bool(compliances)}
 

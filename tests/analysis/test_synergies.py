@@ -85,3 +85,29 @@ def test_adaptive_and_soft_maps_refuse_hostile_matrices_by_name():
         args = {"A": np.ones((3, 1)), "B": np.ones((3, 1))} | kw
         with pytest.raises(F.ParameterError, match=rf"^{name}\b"):
             SY.same_span(**args)
+
+
+def test_equivalence_compares_the_contact_compliances_to_rtol_relative():
+    """The comparison tolerated rtol * 1e3: compliances 100 times apart were equivalent at
+    rtol = 0.5, and 1.9 times apart at rtol = 1e-3."""
+    from fundamental.analysis import synergies as SY
+
+    rng = np.random.default_rng(0)
+    J, S, C = rng.standard_normal((4, 4)), rng.standard_normal((4, 2)), 0.1 * np.eye(4)
+    for factor, rtol in ((100.0, 0.5), (1.9, 1e-3), (1 + 1e-3, 1e-9), (1 + 1e-4, 1e-5)):
+        assert not SY.equivalence(J, S, C, S, factor * C, rtol=rtol)["contact compliances agree"], (factor, rtol)
+    for factor, rtol in ((1 + 1e-12, 1e-9), (1 + 1e-4, 1e-3)):
+        assert SY.equivalence(J, S, C, S, factor * C, rtol=rtol)["equivalent"], (factor, rtol)
+    for scale in (1e-200, 1e80):  # relative: the same answer in any units
+        assert SY.equivalence(J, S, scale * C, S, scale * C)["equivalent"]
+        assert not SY.equivalence(J, S, scale * C, S, 1.01 * scale * C, rtol=1e-3)["equivalent"]
+
+
+def test_soft_compliance_checks_k_sigma_without_s():
+    """K_sigma = -I without S was accepted unread; the docstring refuses a non-SPD K_sigma."""
+    from fundamental.analysis import synergies as SY
+
+    for K_sigma in (-np.eye(1), -1.0, np.zeros((2, 2)), [[np.nan]], "K"):
+        with pytest.raises(F.ParameterError, match=r"^K_sigma\b"):
+            SY.soft_compliance(np.eye(3), None, K_sigma)
+    assert np.allclose(SY.soft_compliance(np.eye(3), None, 2.0), np.eye(3))  # no S: no synergy term
