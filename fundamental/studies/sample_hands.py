@@ -20,7 +20,7 @@ import numpy as np
 
 from .. import checks
 from ..checks import arguments
-from ..core.params import stiffness_matrix
+from ..core.params import check_values, stiffness_matrix
 from ..errors import ParameterError
 from ..robots import kinematics as K
 from ..robots.closing import MAX_SQUEEZE
@@ -55,8 +55,9 @@ def load_synergies(path=None) -> tuple[np.ndarray, np.ndarray]:
     Raises:
         ParameterError: starting with ``synergies_file`` and the path: not a readable file of at
             most ``MAX_SYNERGY_FILE_BYTES``, not JSON, or without the fields: S (20 rows of
-            finite reals: booleans, text and nulls refused, not converted) and qm (20 finite
-            reals, a row or a column).
+            finite reals at most ``checks.MAX_MAGNITUDE`` in magnitude: booleans, text and
+            nulls refused, not converted) and qm (20 angles in rad within one turn, |q| <= 2 pi,
+            a row or a column).
     """
     p = SYNERGY_FILE if path is None else checks.reading_file(path, "synergies_file",
                                                               max_bytes=MAX_SYNERGY_FILE_BYTES)
@@ -68,10 +69,13 @@ def load_synergies(path=None) -> tuple[np.ndarray, np.ndarray]:
     if not isinstance(data, dict):
         raise ParameterError(f"{what}: expected an object with fields S and qm, got {type(data).__name__}")
     S = checks.real_array(data.get("S", data.get("S_santello_20x15")), f"{what}: S", shape=(20, None))
+    check_values(f"{what}: S", S, False)
     qm = checks.real_array(data.get("qm"), f"{what}: qm", ndim=(1, 2))
     if qm.shape not in ((20,), (20, 1)):  # SynGrasp writes the mean posture as a column
         raise ParameterError(f"{what}: qm: expected shape (20,) or (20, 1), got {qm.shape}")
     qm = qm.ravel()
+    for i, angle in enumerate(qm):  # a posture turns a joint less than a turn: more is degrees, or no posture
+        checks.real_scalar(angle, f"{what}: qm[{i}] (rad)", low=-2 * np.pi, high=2 * np.pi)
     checks.count(S.shape[1], f"{what}: S, its number of synergies", least=1, most=20)
     return S, qm
 

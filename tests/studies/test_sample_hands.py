@@ -60,6 +60,24 @@ def test_a_synergies_file_with_booleans_text_or_nulls_is_refused(tmp_path, field
         SH.load_synergies(path)
 
 
+@pytest.mark.parametrize("field, value, pattern", [
+    ("S", 1e200, r"S: value 1e\+200 at index \(3, 1\) is beyond 1e\+100"),
+    ("qm", 1e200, r"qm\[5\] \(rad\): expected a number in \[-6.28319, 6.28319\], got 1e\+200"),
+    ("qm", 1e30, r"qm\[5\] \(rad\)"),  # the fingertips' kinematics gave NaN ("n: non-finite value nan")
+    ("qm", 45.0, r"qm\[5\] \(rad\)"),  # a mean posture in degrees
+])
+def test_a_synergies_file_past_its_bounds_is_refused_naming_the_file_and_field(tmp_path, field, value, pattern):
+    """S past the 1e100 cap was accepted; qm = 1e200 rad was refused by the fingertips'
+    kinematics, naming neither the file nor the field."""
+    S, qm = SH.load_synergies()
+    data = {"S": _entries(S, value) if field == "S" else S.tolist(),
+            "qm": qm.tolist()[:5] + [value] + qm.tolist()[6:] if field == "qm" else qm.tolist()}
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(ParameterError, match=r"^synergies_file .*bad.json: " + pattern):
+        F.examples.load("paradigmatic-hand", synergies_file=path)
+
+
 @pytest.mark.parametrize("data, pattern", [
     ([1, 2], "expected an object"), ({"qm": [0.0] * 20}, r"S: expected real numbers, got None"),
     ({"S": [[0.0]] * 20}, r"qm: expected real numbers, got None"),
