@@ -169,8 +169,8 @@ class EquilibriumEquations:
     def check_state(self, eq, name: str = "state") -> "Equilibrium":
         """``eq`` if it is a state of this grasp: an ``Equilibrium`` whose pose is a finite rigid
         transform, whose q (n_q), sigma (n_s) and, when computed, forces (n_f) and torques (n_q)
-        are finite vectors of those lengths, and whose inputs are this grasp's (``check_inputs``,
-        unranged). The one check of a state every method and solver makes before using it.
+        are finite vectors of those lengths within ``checks.MAX_MAGNITUDE``, and whose inputs are
+        this grasp's (``check_inputs``, unranged). The one check of a state every method and solver makes before using it.
 
         Raises:
             ParameterError: naming ``name`` and the field, with the shapes (``start.q: expected
