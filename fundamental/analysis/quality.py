@@ -15,6 +15,9 @@ the better, but for the uniformity (best at 1):
 
 with G^+ = G^T (G G^T)^-1, so H_O = (G G^T)^-1 G J maps joint velocities to the object
 velocities that rigid contacts would impose (the definitions SynGrasp's quality functions use).
+The singular values of G and H_O are their n_w values, sqrt(eig(A A^T)) as SynGrasp takes them:
+a map with fewer columns than n_w rows misses some wrench or velocity direction, so its least
+ones are 0 (sigma_min 0, the volume 0, the uniformity infinite), not the least of min(n_w, n).
 """
 
 from __future__ import annotations
@@ -57,35 +60,42 @@ def hand_object_jacobian(G, J) -> np.ndarray:
     return np.linalg.solve(G @ G.T, G @ J)
 
 
+def _singular_values(A) -> np.ndarray:
+    """The n_w singular values of an n_w x n map A, descending: sqrt(eig(A A^T)), so zeros past
+    n when n < n_w (the directions its range misses)."""
+    s = np.linalg.svd(A, compute_uv=False)
+    return np.pad(s, (0, A.shape[0] - s.size))
+
+
 @arguments()
 def min_singular_value_G(G, J=None) -> float:
-    """sigma_min(G): the smallest wrench a unit contact force produces in the worst direction."""
-    return float(np.linalg.svd(_matrices(G)[0], compute_uv=False)[-1])
+    """sigma_min(G): the smallest wrench a unit contact force produces in the worst direction (0
+    when G has fewer columns than rows: some wrench direction is out of the contacts' reach)."""
+    return float(_singular_values(_matrices(G)[0])[-1])
 
 
 @arguments()
 def isotropy(G, J=None) -> float:
-    """sigma_min(G) / sigma_max(G), 1 for an isotropic grasp, 0 at a singular one."""
-    s = np.linalg.svd(_matrices(G)[0], compute_uv=False)
-    return float(s[-1] / s[0])
+    """sigma_min(G) / sigma_max(G), 1 for an isotropic grasp, 0 at a singular one (G = 0 too)."""
+    s = _singular_values(_matrices(G)[0])
+    return float(s[-1] / s[0]) if s[0] > 0 else 0.0
 
 
 def _singular_values_H(G, J) -> np.ndarray:
-    s = np.linalg.svd(hand_object_jacobian(G, J), compute_uv=False)
-    return s
+    return _singular_values(hand_object_jacobian(G, J))
 
 
 @arguments()
 def manipulability_volume(G, J) -> float:
-    """sqrt(det(H_O H_O^T)): the product of H_O's singular values (the volume of the object
-    velocities a unit joint velocity produces, up to the unit ball's volume)."""
+    """sqrt(det(H_O H_O^T)): the product of H_O's n_w singular values (the volume of the object
+    velocities a unit joint velocity produces, up to the unit ball's volume; 0 when n_q < n_w)."""
     return float(np.prod(_singular_values_H(G, J)))
 
 
 @arguments()
 def singularity_distance(G, J) -> float:
     """sigma_min(H_O): how far the hand is from a configuration that cannot move the object in
-    some direction."""
+    some direction (0 when n_q < n_w: fewer joints than object velocity components)."""
     return float(_singular_values_H(G, J)[-1])
 
 

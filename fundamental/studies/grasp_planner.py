@@ -119,6 +119,9 @@ def _try(i, hand, obj, direction, index, mu, facets, grasp_options, close_option
                            f"{numeric_rank(G)} < {G.shape[0]})")
             return cand
         cand.quality = float(Q.indices(cand.grasp, mu=mu, k=facets, which=[index])[index])
+        if not np.isfinite(cand.quality):  # uniformity at a singular H_O: ranked last, and said why
+            cand.reason = (f"{index} is {cand.quality:g}: the joints cannot move the object in every direction "
+                           f"(H_O loses rank)")
     except FundamentalError as e:  # this pose gives no grasp: say why, go on
         cand.reason = " ".join(str(e).split())
     return cand

@@ -287,3 +287,27 @@ def test_numeric_rank_checks_its_matrix_and_tolerance(a, kw, name):
         numeric_rank(a, **kw)
     assert str(e.value).startswith(name)
     assert Q.numeric_rank(np.diag([2.0, 1e-12])) == 1 and Q.numeric_rank(np.diag([2.0, 1e-12]), rtol=1e-13) == 2
+
+
+def test_indices_of_maps_with_fewer_columns_than_rows_take_all_n_w_singular_values():
+    """As SynGrasp's sqrt(eig(A A^T)): a 3 x 2 or 6 x 3 G misses a wrench direction and a 6 x 4 H_O
+    an object velocity, so det(A A^T) = 0 and sigma_min = 0, not the least of min(m, n) values
+    (before: 0.489, 0.901, a volume 0.54, a distance 0.257, a uniformity 11.5)."""
+    rng = np.random.default_rng(3)
+    G32, G63, G69, J94 = (rng.standard_normal(s) for s in ((3, 2), (6, 3), (6, 9), (9, 4)))
+    for G in (G32, G63):
+        assert abs(np.linalg.det(G @ G.T)) < 1e-12  # by the Gram determinant: singular
+        assert Q.min_singular_value_G(G) == 0.0 and Q.isotropy(G) == 0.0
+    assert Q.isotropy(np.zeros((3, 4))) == 0.0  # not 0 / 0
+    H = Q.hand_object_jacobian(G69, J94)
+    assert abs(np.linalg.det(H @ H.T)) < 1e-12
+    assert Q.manipulability_volume(G69, J94) == 0.0 and Q.singularity_distance(G69, J94) == 0.0
+    assert Q.uniformity(G69, J94) == np.inf
+    # where A A^T is regular, the values are its eigenvalues' square roots
+    J96 = rng.standard_normal((9, 6))
+    H = Q.hand_object_jacobian(G69, J96)
+    e = np.sqrt(np.linalg.eigvalsh(H @ H.T))
+    assert abs(Q.singularity_distance(G69, J96) - e[0]) < 1e-12 and abs(Q.uniformity(G69, J96) - e[-1] / e[0]) < 1e-9
+    assert abs(Q.manipulability_volume(G69, J96) - np.prod(e)) < 1e-10 * np.prod(e)
+    e = np.sqrt(np.linalg.eigvalsh(G69 @ G69.T))
+    assert abs(Q.min_singular_value_G(G69) - e[0]) < 1e-12 and abs(Q.isotropy(G69) - e[0] / e[-1]) < 1e-12

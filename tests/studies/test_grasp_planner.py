@@ -100,3 +100,24 @@ def test_the_planner_refuses_hostile_arguments_before_any_sample(name, values):
             plan_grasps(**args)
     with pytest.raises(ParameterError, match=r"^close option: unknown 'step'"):
         plan_grasps(hand, ball, d, samples=2, progress=False, step=3)
+
+
+def test_a_two_joint_planar_hand_has_no_manipulability_volume():
+    """Two one-joint fingers on a disc: H_O is 3 x 2, so det(H_O H_O^T) = 0 for every sample and
+    the volume is 0, the uniformity infinite (ranked last, with the reason); before, positive
+    volumes (the product of H_O's two singular values) ranked the samples."""
+    from fundamental.robots.hands import Chain, ChainSet, revolute
+
+    hand = ChainSet([Chain("left", [revolute((-1.5, 0.0))], points=((-1.5, 0.0, 0.0), (-1.5, 3.0, 0.0))),
+                     Chain("right", [revolute((1.5, 0.0))], points=((1.5, 0.0, 0.0), (1.5, 3.0, 0.0)))], planar=True)
+    kw = dict(samples=3, seed=1, progress=False, spread=0.2, turn=0.4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        volume = plan_grasps(hand, Sphere(pose=[0.0, 2.0, 0.0], radius=1.0), [-1.0, 1.0], index="manipulability_volume",
+                             **kw)
+        uniform = plan_grasps(hand, Sphere(pose=[0.0, 2.0, 0.0], radius=1.0), [-1.0, 1.0], index="uniformity", **kw)
+    assert len(volume) == 3 and all(c.grasp is not None and c.quality == 0.0 and not c.reason for c in volume)
+    for c in volume:
+        H = Q.hand_object_jacobian(c.grasp.grasp_matrix(), c.grasp.jacobian())
+        assert H.shape == (3, 2) and abs(np.linalg.det(H @ H.T)) < 1e-12
+    assert all(c.quality == np.inf and "H_O loses rank" in c.reason for c in uniform)
