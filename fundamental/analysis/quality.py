@@ -177,7 +177,7 @@ MAX_FRICTION = 1e6
 #: the most facets of a spatial friction pyramid: the hull of 4 contacts' 4 x 64 edges in 6-D has
 #: about 2e5 facets and takes seconds; at 200 facets it has 4.5e6 and takes minutes
 MAX_FACETS = 64
-#: the most points of an Linf wrench space (the Minkowski sum of the contacts' edges) before pruning
+#: the most points of an Linf wrench space (the Minkowski sum of the contacts' edges and 0) before pruning
 MAX_SUM_POINTS = 10**6
 
 
@@ -236,7 +236,9 @@ def wrench_space(grasp, mu: float, k: int = 8, norm: str = "L1", torque_scale: f
     (``Grasp.inward_normals``), friction cones of ``mu`` as k-facet inner pyramids, moments divided by
     ``torque_scale`` (default: the largest distance of a contact from the object frame's
     origin). ``norm`` L1: the convex hull of the primitive wrenches (total normal force at most
-    1); Linf: their Minkowski sum (each normal force at most 1). Qhull (SciPy) builds the hull.
+    1); Linf: each normal force at most 1, the Minkowski sum over the contacts of the hull of 0
+    and the contact's primitive wrenches (a contact may push with any force from none to 1).
+    Qhull (SciPy) builds the hull.
 
     A convex hull's facets do not change under an affine map, so the hull is built in the
     wrenches' principal coordinates (``_principal``: centred, turned onto the singular vectors
@@ -266,11 +268,12 @@ def wrench_space(grasp, mu: float, k: int = 8, norm: str = "L1", torque_scale: f
     if torque_scale is not None:
         torque_scale = checks.positive(torque_scale, "torque_scale")
     W, scale = _primitive_wrenches(grasp, mu, k, torque_scale)
-    if norm == "Linf":
+    if norm == "Linf":  # each contact's force set: conv({0} U its edges), 0 its force off
+        W = [np.vstack([np.zeros((1, w.shape[1])), w]) for w in W]
         total = int(np.prod([float(len(w)) for w in W]))
         if total > MAX_SUM_POINTS:
             raise ParameterError(f"k (pyramid facets): the Linf wrench space of {len(W)} contacts with "
-                                 f"{[len(w) for w in W]} edges sums {total} points, more than {MAX_SUM_POINTS}; "
+                                 f"{[len(w) - 1 for w in W]} edges and 0 sums {total} points, more than {MAX_SUM_POINTS}; "
                                  f"use fewer facets or the L1 norm")
     points = np.vstack(W) if norm == "L1" else _minkowski(W)
     points = np.unique(points, axis=0)  # a repeated point adds nothing and can trip Qhull

@@ -311,3 +311,42 @@ def test_indices_of_maps_with_fewer_columns_than_rows_take_all_n_w_singular_valu
     assert abs(Q.manipulability_volume(G69, J96) - np.prod(e)) < 1e-10 * np.prod(e)
     e = np.sqrt(np.linalg.eigvalsh(G69 @ G69.T))
     assert abs(Q.min_singular_value_G(G69) - e[0]) < 1e-12 and abs(Q.isotropy(G69) - e[0] / e[-1]) < 1e-12
+
+
+@pytest.mark.parametrize("mu", [0.1, 0.5, 1.5])
+def test_the_linf_wrench_space_of_the_precision_grasp_by_hand(mu):
+    """Each fingertip pushes with a normal force from 0 to 1: the Linf space is
+    conv{0, a+, a-} + conv{0, b+, b-} with a+- = (1, +-mu, -+mu), b+- = (-1, +-mu, +-mu), whose
+    support function along a unit u = (x, y, z) is h = max(0, x + mu |y - z|) + max(0, -x + mu |y + z|).
+    On y = -z, h = max(0, x + mu p) - x (x <= 0, p = |y - z| = sqrt(2 (1 - x^2))) is least where
+    -x = mu p: epsilon = sqrt(2) mu / sqrt(1 + 2 mu^2) (1/sqrt(3) at mu = 0.5, above L1's 1/3).
+    Before, the sum took one edge per contact (each force exactly 1) and epsilon was 0."""
+    g = F.examples.load("precision-grasp")
+    ws = Q.wrench_space(g, mu, norm="Linf")
+    exact = np.sqrt(2) * mu / np.sqrt(1 + 2 * mu * mu)
+    assert ws.force_closure and abs(ws.epsilon - exact) < 1e-12
+    u = np.random.default_rng(0).standard_normal((20000, 3))
+    x, y, z = (u / np.linalg.norm(u, axis=1)[:, None]).T
+    h = np.maximum(0, x + mu * abs(y - z)) + np.maximum(0, -x + mu * abs(y + z))
+    assert exact - 1e-12 <= h.min() < 1.05 * exact  # by sampling: no smaller support
+
+
+def test_the_linf_epsilon_of_the_allegro_grasp_is_its_support_function_minimum():
+    """Spatially, by the Minkowski sum's support function h(u) = sum_i max(0, max_j u . w_ij) over
+    the contacts' primitive wrenches w_ij (never forming the sum): epsilon is h along the nearest
+    facet's normal and no sampled direction has a smaller h; and Linf contains L1."""
+    from scipy.spatial import ConvexHull
+
+    g = F.examples.load("allegro-sphere")
+    ws, l1 = Q.wrench_space(g, 0.5, k=4, norm="Linf"), Q.wrench_space(g, 0.5, k=4)
+    W = Q._primitive_wrenches(g, 0.5, 4, None)[0]
+
+    def h(u):
+        return sum(np.maximum(0.0, (w @ u.T).max(axis=0)) for w in W)
+
+    hull = ConvexHull(ws.points)
+    nearest = hull.equations[np.argmax(hull.equations[:, -1]), :-1]
+    assert abs(h(nearest[None])[0] - ws.epsilon) < 1e-9
+    u = np.random.default_rng(1).standard_normal((20000, 6))
+    assert h(u / np.linalg.norm(u, axis=1)[:, None]).min() >= ws.epsilon - 1e-9
+    assert ws.epsilon > l1.epsilon > 0
