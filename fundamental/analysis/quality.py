@@ -195,8 +195,9 @@ def cone_edges(normal, mu: float, k: int, planar: bool) -> np.ndarray:
     planar = checks.flag(planar, "planar")
     k = checks.count(k, "k (pyramid facets)", least=3, most=MAX_FACETS)  # unused in the plane, checked alike
     n = checks.real_array(normal, "normal", shape=(3,))
-    if not np.linalg.norm(n) > 0:
+    if not np.abs(n).max() > 0:
         raise ParameterError("normal: a contact normal of zero length")
+    n = n / np.abs(n).max()  # first to a largest component of 1: |n|^2 neither overflows (1e200) nor underflows
     n = n / np.linalg.norm(n)
     if planar:
         if abs(n[2]) > 1e-9:  # its tangent in the plane would be shorter than n: friction lost

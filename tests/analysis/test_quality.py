@@ -350,3 +350,16 @@ def test_the_linf_epsilon_of_the_allegro_grasp_is_its_support_function_minimum()
     u = np.random.default_rng(1).standard_normal((20000, 6))
     assert h(u / np.linalg.norm(u, axis=1)[:, None]).min() >= ws.epsilon - 1e-9
     assert ws.epsilon > l1.epsilon > 0
+
+
+@pytest.mark.parametrize("scale", [1e200, 1e-200, 1e-300, 4e307])
+def test_cone_edges_of_a_normal_of_any_finite_length(scale):
+    """A normal is a direction: 1e200 (x, y, z) gives the edges of (x, y, z) / |(x, y, z)|, each with
+    a unit normal part and a tangential part of length mu (before, |n|^2 overflowed to inf and the
+    edges were NaN; at 1e-200 it underflowed to a 'zero length')."""
+    d = np.array([1.0, -2.0, 2.0])
+    for planar, v in ((False, d), (True, np.array([3.0, -4.0, 0.0]))):
+        e, unit = Q.cone_edges(scale * v, 0.3, 5, planar), v / np.linalg.norm(v)
+        assert np.allclose(e @ unit, 1.0, atol=1e-14)
+        assert np.allclose(np.linalg.norm(e - unit, axis=1), 0.3, atol=1e-14)
+        assert np.allclose(e, Q.cone_edges(v, 0.3, 5, planar), atol=1e-15)
