@@ -11,6 +11,7 @@ changed object, checked again.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,9 +63,11 @@ class Primitive:
 
     def normal(self, p) -> np.ndarray:
         """The outward unit normal of the surface nearest to p (palm frame), by central differences
-        of the distance (exact for the sphere and the cylinder's side, the face normal on a box)."""
-        h = 1e-7 * max(1.0, float(np.abs(self.size).max()))
+        of the distance (exact for the sphere and the cylinder's side, the face normal on a box), with
+        a step relative to the object's size and the point's distance from its frame (an absolute
+        one spans a 10 nm box: another unit changes no normal)."""
         x = self._local(checks.point(p, "point"))
+        h = 1e-7 * max(float(np.abs(self.size).max()), float(np.abs(x).max()))
         grad = np.array([(self.local_distance(x + h * e) - self.local_distance(x - h * e)) / (2 * h) for e in np.eye(3)])
         n = self.pose[:3, :3] @ grad
         length = np.linalg.norm(n)
@@ -114,7 +117,7 @@ class Sphere(Primitive):
 
     def local_distance(self, x) -> float:
         """The signed distance in the object frame."""
-        return float(np.linalg.norm(x) - self.radius)
+        return math.hypot(*x) - self.radius  # hypot: no square underflows (a 1e-300 sphere) or overflows
 
     def capsule_distance(self, a, b, radius: float) -> tuple[float, float]:
         """In closed form: the centre's distance to the segment, less both radii."""
@@ -144,7 +147,7 @@ class Cylinder(Primitive):
     def local_distance(self, x) -> float:
         """The signed distance in the object frame (the exact one of a capped cylinder)."""
         d = np.array([np.hypot(x[0], x[1]) - self.radius, abs(x[2]) - self.height / 2])
-        return float(min(max(d[0], d[1]), 0.0) + np.linalg.norm(np.maximum(d, 0.0)))
+        return float(min(max(d[0], d[1]), 0.0) + math.hypot(*np.maximum(d, 0.0)))
 
 
 @arguments()
@@ -163,4 +166,4 @@ class Box(Primitive):
     def local_distance(self, x) -> float:
         """The signed distance in the object frame (exact, also inside)."""
         d = np.abs(x) - self.size / 2
-        return float(min(d.max(), 0.0) + np.linalg.norm(np.maximum(d, 0.0)))
+        return float(min(d.max(), 0.0) + math.hypot(*np.maximum(d, 0.0)))

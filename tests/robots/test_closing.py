@@ -65,6 +65,35 @@ def test_objects_distances():
     assert abs(d + 0.6) < 1e-9 and abs(t - 0.5) < 1e-6  # the capsule passes through the axis
 
 
+def box_normal(size, x):
+    """By hand, a box's outward normal at x: outside, sign(x) max(|x| - size/2, 0) normalized (the
+    nearest face, edge or corner); inside, the nearest face's axis."""
+    d = np.abs(x) - np.asarray(size) / 2
+    n = np.sign(x) * np.maximum(d, 0.0) if d.max() > 0 else np.sign(x) * (d == d.max())
+    return n / np.linalg.norm(n)
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e-8, 1.0, 1e8, 1e90])
+def test_object_normals_do_not_depend_on_the_unit(scale):
+    """The same objects and points in metres and in another unit (x scale) have the same normals:
+    the box's by hand, the sphere's (p - c) / |p - c|, the cylinder's radial or axial one. Before,
+    the difference step was 1e-7 absolute: a 10 nm box gave (0.995, 0.099, 0) for (1, 0, 0) and a
+    1e-300 box called a point outside a face 'equidistant in every direction' (its distance's
+    squares underflowed to 0)."""
+    size = np.array([2.0, 4.0, 6.0])
+    b = Box(size=tuple(scale * size))
+    for x in ([2.0, 0.4, 0.0], [2.0, 3.0, 0.0], [2.0, 3.0, 4.0], [0.5, 0.2, -2.9], [1.0, 0.0, 0.0], [50.0, 1.0, 0.0]):
+        assert np.allclose(b.normal(scale * np.array(x)), box_normal(size, np.array(x)), atol=1e-6), x
+        assert abs(b.distance(scale * np.array(x)) / scale - Box(size=tuple(size)).distance(x)) < 1e-12, x
+    s = Sphere(pose=list(scale * np.array([1.0, 2.0, 3.0])), radius=scale * 2.0)
+    p = np.array([3.0, -4.0, 7.0])
+    assert np.allclose(s.normal(scale * p), (p - [1, 2, 3]) / np.linalg.norm(p - [1, 2, 3]), atol=1e-6)
+    assert abs(s.distance(scale * p) / scale - (np.linalg.norm(p - [1, 2, 3]) - 2)) < 1e-12  # no square underflows
+    c = Cylinder(radius=scale * 0.5, height=scale * 2.0)
+    assert np.allclose(c.normal(scale * np.array([0.3, 0.4, 0.2])), [0.6, 0.8, 0.0], atol=1e-6)
+    assert np.allclose(c.normal(scale * np.array([0.1, 0.1, 1.5])), [0.0, 0.0, 1.0], atol=1e-6)
+
+
 def test_the_paradigmatic_hand_closes_on_a_sphere_along_its_first_synergy():
     g = F.examples.load("paradigmatic-hand")
     S1 = g.synergies[:, 0]
