@@ -549,3 +549,17 @@ def arguments(counts: dict | None = None, reals=(), arrays=(), types: dict | Non
         return wrap(obj)
 
     return wrap_any
+
+
+def bounded_array(value, name: str, shape=None, ndim=None, bound: float = MAX_MAGNITUDE) -> np.ndarray:
+    """``real_array`` with every entry at most ``bound`` in magnitude (``MAX_MAGNITUDE`` by
+    default: a posture, a vector of numbers the API takes, whose squares must stay finite).
+
+    Raises:
+        ParameterError: what ``real_array`` refuses, or an entry past ``bound`` (naming its index).
+    """
+    a = real_array(value, name, shape=shape, ndim=ndim)
+    if a.size and np.abs(a).max() > bound:
+        bad = tuple(int(i) for i in np.argwhere(np.abs(a) > bound)[0])
+        raise ParameterError(f"{name}: values of at most {bound:g} in magnitude, got {a[bad]:g} at index {bad}")
+    return a

@@ -85,13 +85,14 @@ class UrdfHand(FrameLookup):
             ModelError: none or several sources, an unknown robot (with the known ones), a path
                 that is not a readable file, a URDF that does not load or has joints other than
                 revolute and prismatic.
-            ParameterError: xml that is not text, a q_ref that is not n_q finite reals.
+            ParameterError: xml that is not text, a q_ref that is not n_q finite reals of at most
+                ``checks.MAX_MAGNITUDE``.
         """
         import pinocchio as pin
 
         self.pin = pin
         if q_ref is not None:  # checked before the URDF is read: its length is checked once it is
-            checks.real_array(q_ref, "q_ref", ndim=1)
+            checks.bounded_array(q_ref, "q_ref", ndim=1)
         given = [k for k, v in (("urdf", urdf), ("xml", xml), ("robot", robot)) if v is not None]
         if len(given) != 1:
             raise ModelError(f"urdf, xml, robot: give exactly one source of the hand, got {given or 'none'}")
@@ -124,15 +125,17 @@ class UrdfHand(FrameLookup):
         """Every joint moves something: urdfdom takes an axis of (0, 0, 0), and pinocchio builds a
         joint whose Jacobian column is zero at every posture (a hand with a dead joint)."""
         pin = self.pin
-        J = pin.computeJointJacobians(self.model, self.data, pin.neutral(self.model))
+        # 6 x n_v; pinocchio hands a one-joint robot's single column back as a 1-D array
+        J = np.reshape(pin.computeJointJacobians(self.model, self.data, pin.neutral(self.model)), (6, -1))
         for j in range(1, self.model.njoints):
             v = self.model.joints[j].idx_v
             if not np.linalg.norm(J[:, v]) > 1e-12:
                 raise ModelError(f"joint {self.model.names[j]!r} has a zero axis in this URDF (it moves nothing)")
 
     def _q(self, q, what: str) -> np.ndarray:
-        """A posture of this hand: n_q finite reals (booleans, text and other shapes refused)."""
-        return checks.real_array(q, what, shape=(self.n_q,))
+        """A posture of this hand: n_q finite reals of at most ``MAX_MAGNITUDE`` (booleans, text and
+        other shapes refused)."""
+        return checks.bounded_array(q, what, shape=(self.n_q,))
 
     def _set_reference(self, q_ref):
         q = self._q(q_ref, "q_ref")
@@ -173,7 +176,8 @@ class UrdfHand(FrameLookup):
         joint = model.frames[fid].parentJoint
         joints = [j for j in model.supports[joint] if j > 0]  # from the root out
         idx = np.array([model.joints[j].idx_v for j in joints], dtype=int)
-        J = pin.computeFrameJacobian(model, self.data, self._q(q, "q"), fid, pin.ReferenceFrame.WORLD)
+        J = np.reshape(pin.computeFrameJacobian(model, self.data, self._q(q, "q"), fid, pin.ReferenceFrame.WORLD),
+                       (6, -1))
         return idx, J[:, idx]
 
     def position(self, ct):

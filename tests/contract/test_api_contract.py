@@ -219,6 +219,7 @@ OVERRIDES = {
     "fundamental.robots.hand_motion.move_along_synergies:grasp": lambda: __import__("fundamental").examples.load(
         "precision-grasp", synergies=np.eye(4)[:, :2]),
     "fundamental.checks.real_array:value": lambda: [1.0],
+    "fundamental.checks.bounded_array:value": lambda: [1.0],
     "fundamental.checks.real_scalar:value": lambda: 1.0,
     "fundamental.checks.positive:value": lambda: 1.0,
     "fundamental.checks.count:value": lambda: 1,
@@ -242,7 +243,7 @@ OVERRIDES = {
     **{f"fundamental.checks.{f}:name": lambda: "value" for f in ("real_array", "real_scalar", "positive", "count",
                                                                   "flag", "text", "choice", "identifier", "file_name",
                                                                   "path_text", "reading_file", "reading_folder",
-                                                                  "number_text")},
+                                                                  "number_text", "bounded_array")},
     **{f"fundamental.files.{f}:name": lambda: "path" for f in ("target", "out_folder", "folder")},
     # the constructors of models and hands, from the precision grasp, a spatial one and the TALOS stance
     **{f"fundamental.BlockSystem:{f}": (lambda f=f: getattr(_precision().system(), f))
@@ -340,6 +341,7 @@ ADMITTED = {
     ("fundamental.checks.seed", "value", 10**12): "a seed goes up to 2^63 - 1, numpy's range",
     ("fundamental.analysis.manipulability.ellipsoid_of", "a", "shape"): "any matrix has one (a zero one's is empty)",
     ("fundamental.checks.real_array", "value", 3.5): "a number is an array of no dimensions unless told a shape",
+    ("fundamental.checks.bounded_array", "value", 3.5): "a number is an array of no dimensions unless told a shape",
     ("fundamental.figures.manifold_path", "friction", None): "None: the path is drawn without friction margins",
     **{(f"fundamental.models.{c}", n, 123): "a size is a symbol's name or a positive integer"
        for c, n in (("Chains", "n_q"), ("Chains", "n_s"), ("Chains", "n_p"), ("Contacts", "n_c"))},

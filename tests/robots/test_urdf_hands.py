@@ -108,11 +108,11 @@ def test_urdf_hands_refuse_unknown_robots_and_sources_by_name(kw, error, pattern
 
 
 HOSTILE_Q = [np.full(16, np.nan), np.full(16, np.inf), True, 1 + 2j, "3", [], np.zeros(15), np.zeros((16, 1)),
-             [True] + [0.0] * 15, [1 + 2j] + [0.0] * 15, ["0"] * 16]
+             [True] + [0.0] * 15, [1 + 2j] + [0.0] * 15, ["0"] * 16, [1e200] + [0.0] * 15, [0.0] * 15 + [-1e101]]
 
 
 def test_urdf_postures_and_frames_are_refused_by_name():
-    """Postures (q_ref, q) are 16 finite reals; an unknown link or frame name, or one that is not
+    """Postures (q_ref, q) are 16 finite reals of at most MAX_MAGNITUDE; an unknown link or frame name, or one that is not
     text, is a ModelError listing the known frames, never pinocchio's own error."""
     hand = UrdfHand(robot="allegro_right_hand")
     for value in HOSTILE_Q:
@@ -131,3 +131,27 @@ def test_urdf_postures_and_frames_are_refused_by_name():
             (F.ParameterError, "^contact chain: (empty|expected text)")  # refused when the contact is made
         with pytest.raises(error, match=pattern):
             Grasp(None, [Contact(name)], hand=hand)
+
+
+def one_joint_urdf(kind, a=0.3, b=-0.2, tip=0.5) -> str:
+    """A gripper of one joint about z (revolute or prismatic) at (a, b, 0.1), its tip frame ``tip`` along x."""
+    return (f'<robot name="r"><link name="palm"/><link name="l1"/><link name="tip"/>'
+            f'<joint name="j0" type="{kind}"><parent link="palm"/><child link="l1"/><origin xyz="{a} {b} 0.1"/>'
+            f'<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+            f'<joint name="t" type="fixed"><parent link="l1"/><child link="tip"/><origin xyz="{tip} 0 0"/></joint>'
+            f'</robot>')
+
+
+@pytest.mark.parametrize("kind", ["revolute", "prismatic"])
+def test_a_one_joint_urdf_hand(kind):
+    """A one-joint gripper is a hand (n_q = 1): pinocchio hands its 6 x 1 Jacobian back as a 1-D array,
+    which raised IndexError. By hand, at q = 0.4: the revolute joint's WORLD twist at the palm origin is
+    (-w x r, w) = (b, -a, 0, 0, 0, 1) with r its origin, the tip at r + Rz(q) (0.5, 0, 0); the
+    prismatic one's (0, 0, 1, 0, 0, 0), the tip at r + (0.5, 0, q)."""
+    hand, q, (a, b) = UrdfHand(xml=one_joint_urdf(kind)), np.array([0.4]), (0.3, -0.2)
+    assert hand.n_q == 1 and hand.joint_names == ["j0"]
+    idx, J = hand.support(q, Contact("tip"))
+    twist, tip = ((b, -a, 0, 0, 0, 1), (a + 0.5 * np.cos(0.4), b + 0.5 * np.sin(0.4), 0.1)) if kind == "revolute" \
+        else ((0, 0, 1, 0, 0, 0), (a + 0.5, b, 0.5))
+    assert idx.tolist() == [0] and np.allclose(J[:, 0], twist, atol=1e-15)
+    assert np.allclose(hand.link_pose(Contact("tip"), q)[:3, 3], tip, atol=1e-15)
