@@ -29,9 +29,15 @@ _EXACT_FAILURES = (ZeroDivisionError, DMError, PolificationFailed, CoercionFaile
 
 def _check_exact_spd(name: str, m: sp.Matrix):
     """A stiffness given exactly: square and symmetric; positive definite by Sylvester's
-    criterion when its entries are numbers (with symbols, left to the model's assumptions)."""
+    criterion when its entries are numbers; with symbols, no diagonal entry the symbols'
+    assumptions make negative or zero (-k with k positive: a positive definite matrix has a
+    positive diagonal), the rest left to those assumptions."""
     if m.rows != m.cols or (m - m.T).applyfunc(sp.simplify) != sp.zeros(m.rows, m.cols):
         raise ParameterError(f"{name}: a stiffness must be symmetric (SPD), got a non-symmetric {m.shape} matrix")
+    for i in range(m.rows):
+        if m[i, i].is_positive is False:
+            raise ParameterError(f"{name}: a stiffness must be positive definite (SPD); its diagonal entry [{i}, {i}] "
+                                 f"= {m[i, i]} is not positive")
     if not m.free_symbols and not all(m[:k, :k].det() > 0 for k in range(1, m.rows + 1)):
         raise ParameterError(f"{name}: a stiffness must be positive definite (SPD); a leading minor is not positive")
 
@@ -123,7 +129,9 @@ class Derivation(Maps):
 
         Raises:
             ParameterError: a parameter is missing, unknown, not exact (text is refused, never
-                evaluated), or of a shape that does not fit the model.
+                evaluated; a boolean such as ``sympy.true`` is not a number), or of a shape that
+                does not fit the model; a stiffness that is not symmetric or is provably not
+                positive definite (``_check_exact_spd``).
         """
         if not isinstance(matrices, dict):
             raise ParameterError(f"explicit parameters must be a dict from names to matrices, got {type(matrices).__name__}")

@@ -26,6 +26,9 @@ def exact_entry(x, what: str):
         x = sp.sympify(x, strict=True)
     if not isinstance(x, sp.Basic):
         raise ParameterError(f"{what}: entries must be numbers or SymPy expressions, got {type(x).__name__}")
+    if not isinstance(x, sp.Expr):  # sympy.true, a relation (k > 0), a set: no arithmetic takes them
+        got = f"the boolean {x}" if isinstance(x, sp.logic.boolalg.Boolean) else f"{x} ({type(x).__name__})"
+        raise ParameterError(f"{what}: entries must be numbers or SymPy expressions, got {got}")
     if x.has(sp.nan, sp.oo, -sp.oo, sp.zoo):
         raise ParameterError(f"{what}: entries must be finite real numbers or expressions, got {x}")
     if x.has(sp.I) or x.is_real is False:
