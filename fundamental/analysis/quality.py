@@ -15,6 +15,9 @@ the better, but for the uniformity (best at 1):
 
 with G^+ = G^T (G G^T)^-1, so H_O = (G G^T)^-1 G J maps joint velocities to the object
 velocities that rigid contacts would impose (the definitions SynGrasp's quality functions use).
+The singular values of G and H_O are their n_w values, sqrt(eig(A A^T)) as SynGrasp takes them:
+a map with fewer columns than n_w rows misses some wrench or velocity direction, so its least
+ones are 0 (sigma_min 0, the volume 0, the uniformity infinite), not the least of min(n_w, n).
 """
 
 from __future__ import annotations
@@ -57,35 +60,42 @@ def hand_object_jacobian(G, J) -> np.ndarray:
     return np.linalg.solve(G @ G.T, G @ J)
 
 
+def _singular_values(A) -> np.ndarray:
+    """The n_w singular values of an n_w x n map A, descending: sqrt(eig(A A^T)), so zeros past
+    n when n < n_w (the directions its range misses)."""
+    s = np.linalg.svd(A, compute_uv=False)
+    return np.pad(s, (0, A.shape[0] - s.size))
+
+
 @arguments()
 def min_singular_value_G(G, J=None) -> float:
-    """sigma_min(G): the smallest wrench a unit contact force produces in the worst direction."""
-    return float(np.linalg.svd(_matrices(G)[0], compute_uv=False)[-1])
+    """sigma_min(G): the smallest wrench a unit contact force produces in the worst direction (0
+    when G has fewer columns than rows: some wrench direction is out of the contacts' reach)."""
+    return float(_singular_values(_matrices(G)[0])[-1])
 
 
 @arguments()
 def isotropy(G, J=None) -> float:
-    """sigma_min(G) / sigma_max(G), 1 for an isotropic grasp, 0 at a singular one."""
-    s = np.linalg.svd(_matrices(G)[0], compute_uv=False)
-    return float(s[-1] / s[0])
+    """sigma_min(G) / sigma_max(G), 1 for an isotropic grasp, 0 at a singular one (G = 0 too)."""
+    s = _singular_values(_matrices(G)[0])
+    return float(s[-1] / s[0]) if s[0] > 0 else 0.0
 
 
 def _singular_values_H(G, J) -> np.ndarray:
-    s = np.linalg.svd(hand_object_jacobian(G, J), compute_uv=False)
-    return s
+    return _singular_values(hand_object_jacobian(G, J))
 
 
 @arguments()
 def manipulability_volume(G, J) -> float:
-    """sqrt(det(H_O H_O^T)): the product of H_O's singular values (the volume of the object
-    velocities a unit joint velocity produces, up to the unit ball's volume)."""
+    """sqrt(det(H_O H_O^T)): the product of H_O's n_w singular values (the volume of the object
+    velocities a unit joint velocity produces, up to the unit ball's volume; 0 when n_q < n_w)."""
     return float(np.prod(_singular_values_H(G, J)))
 
 
 @arguments()
 def singularity_distance(G, J) -> float:
     """sigma_min(H_O): how far the hand is from a configuration that cannot move the object in
-    some direction."""
+    some direction (0 when n_q < n_w: fewer joints than object velocity components)."""
     return float(_singular_values_H(G, J)[-1])
 
 
@@ -167,7 +177,7 @@ MAX_FRICTION = 1e6
 #: the most facets of a spatial friction pyramid: the hull of 4 contacts' 4 x 64 edges in 6-D has
 #: about 2e5 facets and takes seconds; at 200 facets it has 4.5e6 and takes minutes
 MAX_FACETS = 64
-#: the most points of an Linf wrench space (the Minkowski sum of the contacts' edges) before pruning
+#: the most points of an Linf wrench space (the Minkowski sum of the contacts' edges and 0) before pruning
 MAX_SUM_POINTS = 10**6
 
 
@@ -185,8 +195,9 @@ def cone_edges(normal, mu: float, k: int, planar: bool) -> np.ndarray:
     planar = checks.flag(planar, "planar")
     k = checks.count(k, "k (pyramid facets)", least=3, most=MAX_FACETS)  # unused in the plane, checked alike
     n = checks.real_array(normal, "normal", shape=(3,))
-    if not np.linalg.norm(n) > 0:
+    if not np.abs(n).max() > 0:
         raise ParameterError("normal: a contact normal of zero length")
+    n = n / np.abs(n).max()  # first to a largest component of 1: |n|^2 neither overflows (1e200) nor underflows
     n = n / np.linalg.norm(n)
     if planar:
         if abs(n[2]) > 1e-9:  # its tangent in the plane would be shorter than n: friction lost
@@ -226,7 +237,9 @@ def wrench_space(grasp, mu: float, k: int = 8, norm: str = "L1", torque_scale: f
     (``Grasp.inward_normals``), friction cones of ``mu`` as k-facet inner pyramids, moments divided by
     ``torque_scale`` (default: the largest distance of a contact from the object frame's
     origin). ``norm`` L1: the convex hull of the primitive wrenches (total normal force at most
-    1); Linf: their Minkowski sum (each normal force at most 1). Qhull (SciPy) builds the hull.
+    1); Linf: each normal force at most 1, the Minkowski sum over the contacts of the hull of 0
+    and the contact's primitive wrenches (a contact may push with any force from none to 1).
+    Qhull (SciPy) builds the hull.
 
     A convex hull's facets do not change under an affine map, so the hull is built in the
     wrenches' principal coordinates (``_principal``: centred, turned onto the singular vectors
@@ -256,11 +269,12 @@ def wrench_space(grasp, mu: float, k: int = 8, norm: str = "L1", torque_scale: f
     if torque_scale is not None:
         torque_scale = checks.positive(torque_scale, "torque_scale")
     W, scale = _primitive_wrenches(grasp, mu, k, torque_scale)
-    if norm == "Linf":
+    if norm == "Linf":  # each contact's force set: conv({0} U its edges), 0 its force off
+        W = [np.vstack([np.zeros((1, w.shape[1])), w]) for w in W]
         total = int(np.prod([float(len(w)) for w in W]))
         if total > MAX_SUM_POINTS:
             raise ParameterError(f"k (pyramid facets): the Linf wrench space of {len(W)} contacts with "
-                                 f"{[len(w) for w in W]} edges sums {total} points, more than {MAX_SUM_POINTS}; "
+                                 f"{[len(w) - 1 for w in W]} edges and 0 sums {total} points, more than {MAX_SUM_POINTS}; "
                                  f"use fewer facets or the L1 norm")
     points = np.vstack(W) if norm == "L1" else _minkowski(W)
     points = np.unique(points, axis=0)  # a repeated point adds nothing and can trip Qhull

@@ -287,3 +287,79 @@ def test_numeric_rank_checks_its_matrix_and_tolerance(a, kw, name):
         numeric_rank(a, **kw)
     assert str(e.value).startswith(name)
     assert Q.numeric_rank(np.diag([2.0, 1e-12])) == 1 and Q.numeric_rank(np.diag([2.0, 1e-12]), rtol=1e-13) == 2
+
+
+def test_indices_of_maps_with_fewer_columns_than_rows_take_all_n_w_singular_values():
+    """As SynGrasp's sqrt(eig(A A^T)): a 3 x 2 or 6 x 3 G misses a wrench direction and a 6 x 4 H_O
+    an object velocity, so det(A A^T) = 0 and sigma_min = 0, not the least of min(m, n) values
+    (before: 0.489, 0.901, a volume 0.54, a distance 0.257, a uniformity 11.5)."""
+    rng = np.random.default_rng(3)
+    G32, G63, G69, J94 = (rng.standard_normal(s) for s in ((3, 2), (6, 3), (6, 9), (9, 4)))
+    for G in (G32, G63):
+        assert abs(np.linalg.det(G @ G.T)) < 1e-12  # by the Gram determinant: singular
+        assert Q.min_singular_value_G(G) == 0.0 and Q.isotropy(G) == 0.0
+    assert Q.isotropy(np.zeros((3, 4))) == 0.0  # not 0 / 0
+    H = Q.hand_object_jacobian(G69, J94)
+    assert abs(np.linalg.det(H @ H.T)) < 1e-12
+    assert Q.manipulability_volume(G69, J94) == 0.0 and Q.singularity_distance(G69, J94) == 0.0
+    assert Q.uniformity(G69, J94) == np.inf
+    # where A A^T is regular, the values are its eigenvalues' square roots
+    J96 = rng.standard_normal((9, 6))
+    H = Q.hand_object_jacobian(G69, J96)
+    e = np.sqrt(np.linalg.eigvalsh(H @ H.T))
+    assert abs(Q.singularity_distance(G69, J96) - e[0]) < 1e-12 and abs(Q.uniformity(G69, J96) - e[-1] / e[0]) < 1e-9
+    assert abs(Q.manipulability_volume(G69, J96) - np.prod(e)) < 1e-10 * np.prod(e)
+    e = np.sqrt(np.linalg.eigvalsh(G69 @ G69.T))
+    assert abs(Q.min_singular_value_G(G69) - e[0]) < 1e-12 and abs(Q.isotropy(G69) - e[0] / e[-1]) < 1e-12
+
+
+@pytest.mark.parametrize("mu", [0.1, 0.5, 1.5])
+def test_the_linf_wrench_space_of_the_precision_grasp_by_hand(mu):
+    """Each fingertip pushes with a normal force from 0 to 1: the Linf space is
+    conv{0, a+, a-} + conv{0, b+, b-} with a+- = (1, +-mu, -+mu), b+- = (-1, +-mu, +-mu), whose
+    support function along a unit u = (x, y, z) is h = max(0, x + mu |y - z|) + max(0, -x + mu |y + z|).
+    On y = -z, h = max(0, x + mu p) - x (x <= 0, p = |y - z| = sqrt(2 (1 - x^2))) is least where
+    -x = mu p: epsilon = sqrt(2) mu / sqrt(1 + 2 mu^2) (1/sqrt(3) at mu = 0.5, above L1's 1/3).
+    Before, the sum took one edge per contact (each force exactly 1) and epsilon was 0."""
+    g = F.examples.load("precision-grasp")
+    ws = Q.wrench_space(g, mu, norm="Linf")
+    exact = np.sqrt(2) * mu / np.sqrt(1 + 2 * mu * mu)
+    assert ws.force_closure and abs(ws.epsilon - exact) < 1e-12
+    u = np.random.default_rng(0).standard_normal((20000, 3))
+    x, y, z = (u / np.linalg.norm(u, axis=1)[:, None]).T
+    h = np.maximum(0, x + mu * abs(y - z)) + np.maximum(0, -x + mu * abs(y + z))
+    assert exact - 1e-12 <= h.min() < 1.05 * exact  # by sampling: no smaller support
+
+
+def test_the_linf_epsilon_of_the_allegro_grasp_is_its_support_function_minimum():
+    """Spatially, by the Minkowski sum's support function h(u) = sum_i max(0, max_j u . w_ij) over
+    the contacts' primitive wrenches w_ij (never forming the sum): epsilon is h along the nearest
+    facet's normal and no sampled direction has a smaller h; and Linf contains L1."""
+    from scipy.spatial import ConvexHull
+
+    g = F.examples.load("allegro-sphere")
+    ws, l1 = Q.wrench_space(g, 0.5, k=4, norm="Linf"), Q.wrench_space(g, 0.5, k=4)
+    W = Q._primitive_wrenches(g, 0.5, 4, None)[0]
+
+    def h(u):
+        return sum(np.maximum(0.0, (w @ u.T).max(axis=0)) for w in W)
+
+    hull = ConvexHull(ws.points)
+    nearest = hull.equations[np.argmax(hull.equations[:, -1]), :-1]
+    assert abs(h(nearest[None])[0] - ws.epsilon) < 1e-9
+    u = np.random.default_rng(1).standard_normal((20000, 6))
+    assert h(u / np.linalg.norm(u, axis=1)[:, None]).min() >= ws.epsilon - 1e-9
+    assert ws.epsilon > l1.epsilon > 0
+
+
+@pytest.mark.parametrize("scale", [1e200, 1e-200, 1e-300, 4e307])
+def test_cone_edges_of_a_normal_of_any_finite_length(scale):
+    """A normal is a direction: 1e200 (x, y, z) gives the edges of (x, y, z) / |(x, y, z)|, each with
+    a unit normal part and a tangential part of length mu (before, |n|^2 overflowed to inf and the
+    edges were NaN; at 1e-200 it underflowed to a 'zero length')."""
+    d = np.array([1.0, -2.0, 2.0])
+    for planar, v in ((False, d), (True, np.array([3.0, -4.0, 0.0]))):
+        e, unit = Q.cone_edges(scale * v, 0.3, 5, planar), v / np.linalg.norm(v)
+        assert np.allclose(e @ unit, 1.0, atol=1e-14)
+        assert np.allclose(np.linalg.norm(e - unit, axis=1), 0.3, atol=1e-14)
+        assert np.allclose(e, Q.cone_edges(v, 0.3, 5, planar), atol=1e-15)
