@@ -380,7 +380,9 @@ class CompiledEvaluator:
             self._packed(params, None)  # raises the precise ParameterError
             raise ParameterError(f"{self.inputs[which].name}: {BAD[rc]} (refused by the evaluator's checks)")
         if rc == 1:
-            raise SingularPivot(f"evaluator {self.name}: {CODES[1]} (code 1)")
+            raise SingularPivot(f"evaluator {self.name}: {CODES[1]} (code 1); the whole FGE may still be well posed "
+                                f"(the blocks' elimination passes through that pivot): "
+                                f"fundamental.numeric_canonical_form solves it densely")
         raise NonFiniteResult(f"evaluator {self.name}: {CODES.get(rc, 'error')} (code {rc})")
 
     def __call__(self, params: dict) -> Outputs:

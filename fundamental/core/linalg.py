@@ -67,7 +67,9 @@ class Factorization:
             rank = numeric_rank(scaled)
             raise SingularPivot(f"{label} is singular on these numbers: numeric rank {rank} of {n} (condition number "
                                 f"{1 / max(self.rcond, TINY):.1e} after row and column scaling, beyond double "
-                                f"precision)", block=block, rank=rank, size=n)
+                                f"precision); the whole FGE may still be well posed (block elimination passes "
+                                f"through this pivot): fundamental.numeric_canonical_form solves it densely",
+                                block=block, rank=rank, size=n)
 
     @property
     def condition(self) -> float:
