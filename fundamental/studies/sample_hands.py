@@ -56,7 +56,7 @@ def load_synergies(path=None) -> tuple[np.ndarray, np.ndarray]:
         ParameterError: starting with ``synergies_file`` and the path: not a readable file of at
             most ``MAX_SYNERGY_FILE_BYTES``, not JSON, or without the fields: S (20 rows of
             finite reals at most ``checks.MAX_MAGNITUDE`` in magnitude: booleans, text and
-            nulls refused, not converted) and qm (20 angles in rad within one turn, |q| <= 2 pi,
+            nulls refused, not converted) and qm (20 angles in rad within one turn, at most 2 pi in magnitude,
             a row or a column).
     """
     p = SYNERGY_FILE if path is None else checks.reading_file(path, "synergies_file",

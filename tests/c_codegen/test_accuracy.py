@@ -21,6 +21,13 @@ def built(tmp_path_factory):
     return system, codegen.load(out)
 
 
+def rotated(rng, decades: float) -> np.ndarray:
+    """A 6 x 6 SPD stiffness of eigenvalues 1 .. 10^U(0, decades) in random axes."""
+    q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
+    k = (q * np.logspace(0, rng.uniform(0, decades), 6)) @ q.T
+    return (k + k.T) / 2
+
+
 def scaled(x):
     """S^-1 X S^-1 with S = diag(X)^(1/2), the block a Cholesky's estimate is of."""
     s = np.sqrt(np.diag(x))
@@ -32,10 +39,7 @@ def test_kappas_are_lower_bounds_within_a_factor_ten_of_numpy(built):
     rng = np.random.default_rng(11)
     shortfall = []
     for _ in range(10):
-        p = F.random_params(system, SIZES, rng)
-        q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
-        p["K_c"] = (q * np.logspace(0, rng.uniform(0, 6), 6)) @ q.T
-        p["K_c"] = (p["K_c"] + p["K_c"].T) / 2
+        p = dict(F.random_params(system, SIZES, rng), K_c=rotated(rng, 6))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", F.AccuracyWarning)
             acc = ev(p).accuracy
@@ -104,10 +108,7 @@ def test_written_out_estimates_agree_with_the_loops(preload, tmp_path, monkeypat
         built[label] = codegen.load(out)
     rng = np.random.default_rng(5)
     for _ in range(6):
-        p = F.random_params(system, sizes, rng)
-        q, _ = np.linalg.qr(rng.standard_normal((6, 6)))
-        p["K_c"] = (q * np.logspace(0, rng.uniform(0, 9), 6)) @ q.T
-        p["K_c"] = (p["K_c"] + p["K_c"].T) / 2
+        p = dict(F.random_params(system, sizes, rng), K_c=rotated(rng, 9))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", F.AccuracyWarning)
             written, looped = (built[k](p).accuracy.conditions for k in ("written", "looped"))
