@@ -29,7 +29,10 @@ def cmd_codegen(args) -> int:
     from codegen.graph import check_elements
 
     if args.name is not None:
-        check_name(args.name)
+        try:
+            check_name(args.name)
+        except FundamentalError as e:  # the flag named, as every flag's refusal names it
+            raise FundamentalError(f"--name: {e}") from None
     if not args.outputs.strip():
         raise FundamentalError("--outputs: empty; give named, all, or out:inp pairs")
     posture = bool(args.robot or args.example)
