@@ -254,6 +254,8 @@ class CompiledEvaluator:
             if int(defines.get(key, -1)) != value:
                 raise ParameterError(f"{out / (self.name + '.h')}: {key} is {defines.get(key)} but the manifest says "
                                      f"{value}; regenerate the evaluator")
+        if "forces" in self.meta:
+            check_force_header(out, self.name, self.meta["forces"])
         documented = re.findall(r"^     (\w+) +(\d+) x (\d+): (?:M\[(\w+), (\w+)\] = d \w+ / d \w+(?:, (.+))?|the block (\w+) )",
                                 text, flags=re.M)
         said = [(name, int(r), int(c), out_ or block, inp, physical.replace(" ", "_"))
@@ -536,6 +538,25 @@ class CompiledEvaluator:
         for g in flagged.tolist():
             out.setdefault(int(g), f"instance {g}: refused by the evaluator's input checks")
         return out
+
+
+def check_force_header(out: Path, name: str, stage: dict):
+    """The manifest's force stage against NAME_forces.h (the sizes the loader allocates the
+    forces by, the cone and the output read): a manifest edited to disagree is refused."""
+    path = out / f"{name}_forces.h"
+    text = path.read_text()
+    defines = dict(re.findall(rf"^#define {name.upper()}_FORCES_(\w+) (\d+)", text, flags=re.M))
+    said = re.search(r"^/\* stage: objective (\w+), cone (\w+), reads the output (\w+) \*/$", text, flags=re.M)
+    want = {"N_F": stage.get("n_f"), "N_Q": stage.get("n_q"), "N_W": stage.get("n_w"), "ROWS": stage.get("rows"),
+            "FACETS": stage.get("facets")}
+    bad = [k for k, v in want.items() if defines.get(k) is None or int(defines[k]) != v]
+    if said is None or said.groups() != (stage.get("objective"), stage.get("cone"), stage.get("R_f")):
+        bad.append("objective, cone, R_f")
+    if len(stage.get("margins", [])) != stage.get("rows"):
+        bad.append("margins")
+    if bad:
+        raise ParameterError(f"{path}: the manifest's force stage disagrees with the header on {bad}; regenerate the "
+                             f"evaluator")
 
 
 def check_c_range(name: str, a: np.ndarray):

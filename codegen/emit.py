@@ -234,6 +234,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     name = check_name(default_name(cf, kinematics) if name is None else name)
     chosen = force_stage.options(forces, cone, facets, kinematics)
     if chosen is not None:
+        force_stage.check_name(name)
+    if chosen is not None:
         outputs, blocks = force_stage.needs(outputs, blocks)
     if kinematics is not None:
         sizes = posture.sizes_of(cf, kinematics, sizes)

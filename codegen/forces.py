@@ -48,7 +48,8 @@ class ForceStage:
         return self.G.shape[0]
 
     def manifest(self) -> dict:
-        """What the loader needs of the force stage (the manifest's ``forces``)."""
+        """What the loader needs of the force stage (the manifest's ``forces``; the loader checks
+        it against the header, ``build.check_force_header``)."""
         return {"objective": self.objective, "cone": self.cone, "facets": self.facets, "n_f": self.n_f,
                 "n_q": self.n_q, "n_w": self.n_w, "rows": self.m, "R_f": self.R_f, "margins": list(self.labels),
                 "sources": sources()}
@@ -60,7 +61,7 @@ class ForceStage:
         kinds = dict.fromkeys(re.sub(r"\s*\d+$", " k", label.split(": ", 1)[-1]) for label in self.labels)
         rows, cols = np.nonzero(self.G)  # by rows: np.nonzero walks the matrix in C order
         start = np.searchsorted(rows, np.arange(self.m + 1))
-        return dict(R_f=self.R_f, n_f=self.n_f, n_q=self.n_q, n_w=self.n_w, m=self.m, n_cols=max(self.n_q, self.n_w),
+        return dict(R_f=self.R_f, objective=self.objective, cone=self.cone, facets=self.facets, n_f=self.n_f, n_q=self.n_q, n_w=self.n_w, m=self.m, n_cols=max(self.n_q, self.n_w),
                     G_start=", ".join(map(str, start)), G_col=", ".join(map(str, cols)) or "0",
                     G_val=c_array(self.G[rows, cols]), h=c_array(self.h), h_max=repr(float(np.abs(self.h).max(initial=0.0))),
                     rows_text=f"{self.cone} pyramids of {self.facets} facets; per contact {', '.join(kinds)}")
@@ -81,6 +82,15 @@ def options(forces, cone: str, facets: int, kinematics) -> dict | None:
         raise ParameterError("forces: the force stage is generated for a humanoid's posture evaluator (kinematics of a "
                              "Stance) so far; a grasp's is to come")
     return {"objective": objective, "cone": cone, "facets": facets}
+
+
+def check_name(name: str):
+    """An evaluator name whose files would not be DAQP's (the folder carries daqp*.c and .h)."""
+    taken = {n.rsplit(".", 1)[0] for n in vendored()}
+    mine = {name, f"{name}_forces", f"test_{name}", f"test_{name}_forces", f"bench_{name}"}
+    if taken & mine:
+        raise ParameterError(f"name {name!r}: the force stage's folder carries DAQP's {sorted(taken & mine)} files; "
+                             f"choose a name whose files differ (not daqp, daqp_api, ...)")
 
 
 def needs(outputs, blocks) -> tuple:

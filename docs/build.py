@@ -166,10 +166,10 @@ def main(argv=None) -> int:
 
     out = Path(args.out)
     try:
-        recorded = _check_out(out, args.force)
-        if args.executed:
+        if args.executed:  # before --out, whose check may create DIR: a refusal leaves nothing behind
             from fundamental.checks import reading_folder
             reading_folder(args.executed, "--executed")
+        recorded = _check_out(out, args.force)
     except FundamentalError as e:
         print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2

@@ -185,3 +185,10 @@ def test_a_manifest_names_nothing_outside_the_folder(tmp_path, monkeypatch):
     _sphinx(monkeypatch, {"index.html": "index"})
     assert BUILD.main(["--out", str(out), "--no-execute"]) == 0  # ours: the manifest alone is there
     assert victim.read_text() == "victim"
+
+
+def test_a_missing_executed_folder_leaves_no_out_folder(tmp_path, capsys):
+    """--executed was checked after --out's check had created DIR: a refusal left it behind."""
+    out = tmp_path / "new"
+    assert BUILD.main(["--executed", str(tmp_path / "nonexistent"), "--out", str(out)]) == 2
+    assert capsys.readouterr().err.startswith("error: --executed") and not out.exists()

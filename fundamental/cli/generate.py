@@ -31,6 +31,10 @@ def cmd_codegen(args) -> int:
     if args.name is not None:
         try:
             check_name(args.name)
+            if args.forces:
+                from codegen.forces import check_name as check_force_name
+
+                check_force_name(args.name)
         except FundamentalError as e:  # the flag named, as every flag's refusal names it
             raise FundamentalError(f"--name: {e}") from None
     if not args.outputs.strip():

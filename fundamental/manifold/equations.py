@@ -184,6 +184,8 @@ class EquilibriumEquations:
             value = getattr(eq, field)
             if value is not None or field in ("q", "sigma"):  # forces and torques: None until computed
                 check_values(f"{name}.{field}", checks.real_array(value, f"{name}.{field}", shape=(n,)), False)
+        if not isinstance(eq.inputs, dict):  # check_inputs reads None as "the zero inputs": a state has its own
+            raise ParameterError(f"{name}.inputs: expected a dict of input name -> values, got {type(eq.inputs).__name__}")
         self.check_inputs(eq.inputs, ranged=False, name=f"{name}.inputs")
         return eq
 

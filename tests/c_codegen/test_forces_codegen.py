@@ -191,3 +191,25 @@ def test_make_bench_prints_the_time_per_call(tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     found = re.search(r"small_eval: ([0-9.]+) us per call \(median of 7 rounds of 1000; code 0\)", done.stdout)
     assert found and 0.0 < float(found.group(1)) < 1e4, done.stdout
+
+
+def test_a_name_of_daqps_files_is_refused_and_a_tampered_force_manifest_too(talos, tmp_path, capsys):
+    import json
+    import shutil
+
+    _, _, _, pb, cf, out, _ = talos
+    for name in ("daqp", "daqp_api", "daqp_utils"):
+        with pytest.raises(ParameterError, match="carries DAQP's"):
+            codegen.generate(cf, kinematics=pb, outputs="f:q_r", forces="min_norm", name=name, out_dir=tmp_path / name)
+        assert not (tmp_path / name).exists()
+    assert main(["codegen", "humanoid", "--robot", "talos", "--forces", "min_norm", "--name", "daqp",
+                 "--out", str(tmp_path / "cli")]) == 2
+    assert capsys.readouterr().err.startswith("error: --name: name 'daqp'")
+    for key, value in (("n_f", 10), ("rows", 10), ("n_q", 3), ("facets", 8), ("cone", "outer"), ("R_f", "R_u")):
+        copy = tmp_path / f"tampered_{key}"
+        shutil.copytree(out, copy, ignore=shutil.ignore_patterns("*.so", "*.o"))
+        meta = json.loads((copy / ".fundamental-codegen.json").read_text())
+        meta["forces"][key] = value  # a force step sized by n_f = 10 wrote past its buffers: a crash
+        (copy / ".fundamental-codegen.json").write_text(json.dumps(meta))
+        with pytest.raises(ParameterError, match="force stage disagrees with the header"):
+            codegen.load(copy)

@@ -178,6 +178,7 @@ def plain():
     ("torques", np.zeros(5), r"\(4,\), got \(5,\)"),
     ("q", np.full(4, np.nan), "non-finite"),
     ("pose", 2 * np.eye(4), "rigid"),
+    ("inputs", None, "expected a dict of input name -> values, got NoneType"),  # a raw TypeError / AttributeError
 ])
 def test_a_start_that_does_not_fit_the_grasp_is_refused_by_field(plain, field, value, shapes):
     """Mis-sized q or sigma reached CasADi (a raw RuntimeError, or a ValueError at (4, 1)): every
