@@ -36,6 +36,7 @@ from .folder import LIBRARY, read_manifest, verify
 from .force_call import ForceStep
 from .graph import InputSpec
 from .lanes import compile_lanes
+from .posture import QUATERNION_MIN
 from .toolchain import build_once, cflags, compiler
 
 CODES = {1: "a pivot block is singular", 2: "an output is not finite", 3: "the numerical core failed",
@@ -178,7 +179,7 @@ class Outputs:
 
 
 ERR_INPUT = 4  # an instance whose values fail the validation (the C's BAD_* codes map here)
-BAD = {10: "non-finite values or values out of range (MIN/MAX_MAGNITUDE)", 11: "values off its declared structure", 12: "a stiffness that is not symmetric",
+BAD = {14: "a pose's quaternion that is (near) zero", 10: "non-finite values or values out of range (MIN/MAX_MAGNITUDE)", 11: "values off its declared structure", 12: "a stiffness that is not symmetric",
        13: "a stiffness that is not positive definite"}  # the host entry points' input codes
 F64 = np.dtype(np.float64)
 CHUNK = 512  # instances per thread task of a batch: large enough that a task outweighs its dispatch
@@ -206,7 +207,8 @@ class CompiledEvaluator:
         except OSError as e:  # a library that is not one (truncated, foreign): named, not raw
             raise ParameterError(f"out_dir {out_dir}: its library {Path(library).name} does not load ({e}); "
                                  f"regenerate the evaluator") from None
-        self.inputs = [InputSpec(d["name"], d["rows"], d["cols"], d["structure"], "") for d in self.meta["inputs"]]
+        self.inputs = [InputSpec(d["name"], d["rows"], d["cols"], d["structure"], "",
+                                 tuple(d["quaternion"]) if d.get("quaternion") else None) for d in self.meta["inputs"]]
         self.spd = {d["name"] for d in self.meta["inputs"] if d.get("spd")}
         n_args = len(self.inputs) + len(self.meta["outputs"])
         self._eval = getattr(self.lib, f"{self.name}_eval")
@@ -297,6 +299,7 @@ class CompiledEvaluator:
             if batch is None:
                 check_values(i.name, a, False)  # finite first: a NaN is named as such
                 check_c_range(i.name, a)
+                check_quaternion(i, a)
                 _check_structure(i, a[None])
                 diagonal = i.structure == "diagonal"  # then SPD is a positive diagonal: no factorization
                 if i.name in self.spd and not diagonal:
@@ -559,6 +562,13 @@ def check_force_header(out: Path, name: str, stage: dict):
                              f"evaluator")
 
 
+def check_quaternion(i: InputSpec, a: np.ndarray):
+    """A pose input's quaternion longer than ``posture.QUATERNION_MIN`` (the C normalizes it)."""
+    if i.quaternion and not np.linalg.norm(a.ravel()[slice(*i.quaternion)]) > QUATERNION_MIN:
+        raise ParameterError(f"{i.name}: the quaternion {a.ravel()[slice(*i.quaternion)].tolist()} (entries "
+                             f"{i.quaternion[0]} to {i.quaternion[1] - 1}) is (near) zero: no rotation")
+
+
 def check_c_range(name: str, a: np.ndarray):
     """Nonzero values at least ``C_MIN_MAGNITUDE`` in magnitude: below it the C's products
     underflow (the Python paths scale their units; the C does not)."""
@@ -583,6 +593,12 @@ def _instance_problems(i: InputSpec, a: np.ndarray, spd: bool) -> dict:
     for k in np.flatnonzero(tiny):
         out[int(k)] = f"instance {k}: {i.name} has nonzero values below {C_MIN_MAGNITUDE:g} in magnitude"
     finite = finite & ~tiny
+    if i.quaternion:
+        flat = a.reshape(a.shape[0], -1)[:, slice(*i.quaternion)]
+        short = finite & ~(np.linalg.norm(np.where(np.isfinite(flat), flat, 1.0), axis=1) > QUATERNION_MIN)
+        for k in np.flatnonzero(short):
+            out[int(k)] = f"instance {k}: {i.name} has a (near) zero quaternion"
+        finite = finite & ~short
     ok = np.flatnonzero(finite)
     b = a[ok]
     if i.structure == "diagonal":

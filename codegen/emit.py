@@ -270,7 +270,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         spec=spec, name=name, NAME=name.upper(), version=__version__, command=command,
         core=core, top=top, sz_w=fn.sz_w(), sz_iw=fn.sz_iw(), sz_arg=fn.sz_arg(), sz_res=fn.sz_res(),
         pivot_rtol=C_PIVOT_RTOL, residual_rtol=RESIDUAL_RTOL, max_magnitude=f"{MAX_MAGNITUDE:g}",
-        min_magnitude=f"{C_MIN_MAGNITUDE:g}", structure=resolved, work_size=work,
+        min_magnitude=f"{C_MIN_MAGNITUDE:g}", quaternion_min=f"{posture.QUATERNION_MIN:g}", structure=resolved,
+        work_size=work,
         estimate_scratch=scratch_size, accuracy_rtol=ACCURACY_RTOL, accuracy_growth=accuracy_growth(spec),
         test_inputs={i.name: c_array(pack(i, params[i.name])) for i in spec.inputs},
         test_outputs={o.name: c_array(expected[o.name].flatten(order="F")) for o in spec.outputs},
@@ -374,8 +375,8 @@ def manifest(cf, spec, files, structure, work_size: int, command: str, raw_work_
         "zero": sorted(zero), "zero_shapes": zero,
         "name": spec.name, "shape": spec.shape, "title": spec.title, "files": files,
         "inputs_of_map": list(spec.inputs_of_map), "sizes": spec.sizes,
-        "inputs": [dict(name=i.name, rows=i.rows, cols=i.cols, structure=i.structure, spd=i.name in spd)
-                   for i in spec.inputs],
+        "inputs": [dict(name=i.name, rows=i.rows, cols=i.cols, structure=i.structure, spd=i.name in spd,
+                        **({"quaternion": list(i.quaternion)} if i.quaternion else {})) for i in spec.inputs],
         "outputs": [dict(name=o.name, out=o.out, inp=o.inp, rows=o.rows, cols=o.cols, physical=o.physical)
                     for o in spec.outputs],
         "n_pivots": spec.n_pivots, "n_conditioning": spec.n_conditioning, "accuracy_rtol": ACCURACY_RTOL,

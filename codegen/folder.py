@@ -179,6 +179,10 @@ def _check_manifest(meta, path):
             for dim in ("rows", "cols"):
                 if _field(item, dim, int, path) <= 0:
                     raise ParameterError(f"{path}: {key[:-1]} {n}: {dim} must be positive; regenerate")
+            q = item.get("quaternion")
+            if q is not None and not (isinstance(q, list) and len(q) == 2 and all(type(v) is int for v in q)
+                                      and 0 <= q[0] < q[1] <= item["rows"]):
+                raise ParameterError(f"{path}: {key[:-1]} {n}: quaternion {q!r} is not a range of its rows; regenerate")
 
 
 def verify(out_dir, meta: dict):

@@ -44,12 +44,14 @@ SHAPES = ("sx", "mx", "auto")
 
 @dataclass(frozen=True)
 class InputSpec:
-    """An input of the generated evaluator: its shape, declared structure and meaning."""
+    """An input of the generated evaluator: its shape, declared structure and meaning; a pose's
+    ``quaternion`` (start, stop): the entries that must not vanish (normalized where used)."""
     name: str
     rows: int
     cols: int
     structure: str
     meaning: str
+    quaternion: tuple | None = None
 
     @property
     def sparsity(self) -> ca.Sparsity:

@@ -30,7 +30,7 @@ LANES = 4  # instances per group: one AVX2 register per value (wider vectors are
 #           comparisons and selects scalarized, by the compiler on AVX2: 7x slower, measured)
 PART = 500  # statements per part function: gcc compiles the Allegro preload core in 16 s (2000: 60 s)
 # the evaluator's own checks and accuracy estimate, copied (those it has: no factorization, no estimator)
-HELPERS = ("pivots_ok", "residuals_ok", "lower", "upper", "cholesky2", "apply", "lu", "norm1", "largest", "inverse_norm1",
+HELPERS = ("pivots_ok", "residuals_ok", "turns", "lower", "upper", "cholesky2", "apply", "lu", "norm1", "largest", "inverse_norm1",
            "accuracy", "finite", "take", "take_all")
 FLAGS = ["-std=gnu99", "-O2", "-march=native", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared"]
 

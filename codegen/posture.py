@@ -22,6 +22,7 @@ from fundamental.errors import ParameterError
 from . import graph
 from .graph import InputSpec, OutputSpec
 
+QUATERNION_MIN = 1e-6  # robots.posture.QUATERNION_MIN (codegen does not import the robots: a test keeps them equal)
 PERTURBATION = 0.02  # rad (and m of the object or base pose): the test posture's distance from the reference
 
 
@@ -73,7 +74,8 @@ def compose(fn: ca.Function, spec, kinematics, produced: list, blocks) -> tuple:
     core = fn.call([made[i.name] if i.name in produced else rest_syms[i.name] for i in spec.inputs])
     n_maps = len(spec.outputs)
     outs = core[:n_maps] + [ca.densify(made[b]) for b in blocks] + core[n_maps:]
-    inputs = [InputSpec(i.name, i.rows, 1, "dense", i.meaning) for i in kinematics.inputs] + rest
+    inputs = [InputSpec(i.name, i.rows, 1, "dense", i.meaning, getattr(i, "quaternion", None))
+              for i in kinematics.inputs] + rest
     names = [o.name for o in spec.outputs]
     c_names = [i.name for i in inputs] + names + [block_name(b) for b in blocks]
     clash = sorted({n for n in c_names if [m.upper() for m in c_names].count(n.upper()) > 1})

@@ -89,7 +89,14 @@ def _singular_values_H(G, J) -> np.ndarray:
 def manipulability_volume(G, J) -> float:
     """sqrt(det(H_O H_O^T)): the product of H_O's n_w singular values (the volume of the object
     velocities a unit joint velocity produces, up to the unit ball's volume; 0 when n_q < n_w)."""
-    return float(np.prod(_singular_values_H(G, J)))
+    s = _singular_values_H(G, J)
+    volume = float(np.prod(s))
+    if np.all(s > 0) and not 0.0 < volume < np.inf:  # the product is past double precision, not singular
+        log10 = float(np.sum(np.log10(s)))
+        warnings.warn(f"manipulability_volume: the volume, 1e{log10:.0f}, is beyond double precision; reported "
+                      f"{volume:g} (its singular values are all positive: the hand is not singular)",
+                      AccuracyWarning, stacklevel=3)
+    return volume
 
 
 @arguments()

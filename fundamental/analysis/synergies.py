@@ -68,6 +68,10 @@ def soft_compliance(K_q, S=None, K_sigma=None) -> np.ndarray:
         K_sigma = stiffness_matrix(k, n_s, "K_sigma")
     if S is not None and K_sigma is not None:
         C = C + S @ np.linalg.inv(K_sigma) @ S.T
+    if not np.all(np.isfinite(C)):  # a stiffness so small (1e-320) that its compliance overflows
+        raise ParameterError(f"K_q, K_sigma: the compliance is not finite in double precision (stiffnesses down to "
+                             f"{min(np.abs(np.diag(K_q)).min(), np.inf if K_sigma is None else np.abs(np.diag(K_sigma)).min()):g}); "
+                             f"scale the units")
     return C
 
 

@@ -363,3 +363,18 @@ def test_cone_edges_of_a_normal_of_any_finite_length(scale):
         assert np.allclose(e @ unit, 1.0, atol=1e-14)
         assert np.allclose(np.linalg.norm(e - unit, axis=1), 0.3, atol=1e-14)
         assert np.allclose(e, Q.cone_edges(v, 0.3, 5, planar), atol=1e-15)
+
+
+def test_a_volume_past_double_precision_warns_instead_of_reading_as_singular():
+    """1e-60 J: the volume, 1e-360, underflowed to 0 with no word, as if the hand were singular."""
+    import warnings
+
+    from fundamental.analysis.quality import manipulability_volume
+
+    rng = np.random.default_rng(0)
+    G, J = rng.standard_normal((6, 9)), rng.standard_normal((9, 7))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert manipulability_volume(G, J) > 0  # in range: no warning
+    with pytest.warns(F.AccuracyWarning, match=r"beyond double precision; reported 0 .*not singular"):
+        assert manipulability_volume(G, 1e-60 * J) == 0.0

@@ -111,3 +111,11 @@ def test_soft_compliance_checks_k_sigma_without_s():
         with pytest.raises(F.ParameterError, match=r"^K_sigma\b"):
             SY.soft_compliance(np.eye(3), None, K_sigma)
     assert np.allclose(SY.soft_compliance(np.eye(3), None, 2.0), np.eye(3))  # no S: no synergy term
+
+
+def test_a_compliance_past_double_precision_is_refused_by_name():
+    """K_sigma = 1e-320 I (positive, subnormal) gave an all-NaN compliance with no word."""
+    from fundamental.analysis.synergies import soft_compliance
+
+    with pytest.raises(F.ParameterError, match="K_q, K_sigma: the compliance is not finite"):
+        soft_compliance(np.eye(5), np.ones((5, 2)), 1e-320 * np.eye(2))

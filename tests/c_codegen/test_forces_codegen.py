@@ -182,6 +182,25 @@ def test_codegen_keeps_the_constraints_facet_limit():
     assert stage.MAX_FACETS == MAX_FACETS
 
 
+def test_a_zero_base_quaternion_is_refused_by_name(talos):
+    """The C normalizes the base quaternion: a zero one was met as a singular pivot (and a hint to
+    the dense solve); the prepared call now names the input, as the Python path does."""
+    from codegen import posture
+    from fundamental.robots.posture import QUATERNION_MIN
+
+    assert posture.QUATERNION_MIN == QUATERNION_MIN  # codegen's copy of the robots' bound
+    robot, _, _, _, _, _, call = talos
+    call.inputs["q"][:, 0] = robot.q[7:]
+    kept = call.inputs["base"][:, 0].copy()
+    call.inputs["base"][3:, 0] = 0.0
+    try:
+        with pytest.raises(ParameterError, match=r"base: the quaternion \[0.0, 0.0, 0.0, 0.0\] .* is \(near\) zero"):
+            call()
+    finally:
+        call.inputs["base"][:, 0] = kept
+    assert call().forces.ok
+
+
 def test_make_bench_prints_the_time_per_call(tmp_path):
     import re
 

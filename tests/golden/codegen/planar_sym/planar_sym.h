@@ -33,13 +33,15 @@ extern "C" {
 #define PLANAR_SYM_OK 0
 #define PLANAR_SYM_ERR_SINGULAR 1  /* a pivot block is singular: a pivot <= PLANAR_SYM_PIVOT_RTOL times the largest
                                       (or a linear-solver residual above PLANAR_SYM_RESIDUAL_RTOL) */
-#define PLANAR_SYM_ERR_NONFINITE 2 /* an input is not finite or out of range (see MIN/MAX_MAGNITUDE), or an output is
+#define PLANAR_SYM_ERR_NONFINITE 2 /* an input is not finite or out of range (see MIN/MAX_MAGNITUDE) or a pose's
+                                   quaternion is (near) zero (QUATERNION_MIN), or an output is
                                      not finite (overflow) */
 #define PLANAR_SYM_ERR_INTERNAL 3  /* the numerical core reported a failure */
 #define PLANAR_SYM_INACCURATE 5    /* the outputs are written and finite, but their estimated relative error
                                       (work[0]) exceeds PLANAR_SYM_ACCURACY_RTOL: fewer digits may be right */
 #define PLANAR_SYM_PIVOT_RTOL 1e-15
 #define PLANAR_SYM_MAX_MAGNITUDE 1e+100 /* the largest input magnitude taken (the Python API's cap) */
+#define PLANAR_SYM_QUATERNION_MIN 1e-06 /* a pose input's quaternion must be longer (normalized where used) */
 #define PLANAR_SYM_MIN_MAGNITUDE 1e-100 /* the smallest nonzero one (below, products underflow; Python's
                                      cf.evaluate scales its units and takes it) */
 /* x in range: 0, or |x| from MIN_MAGNITUDE to MAX_MAGNITUDE (NaN and inf fail). Past the top the
@@ -140,6 +142,7 @@ long planar_sym_eval_batch(long count, const double *G, const double *J, const d
 #define PLANAR_SYM_BAD_STRUCTURE 11   /* off the declared pattern (diagonal, symmetric) */
 #define PLANAR_SYM_BAD_ASYMMETRIC 12  /* a stiffness that is not symmetric */
 #define PLANAR_SYM_BAD_INDEFINITE 13  /* a stiffness that is not positive definite */
+#define PLANAR_SYM_BAD_QUATERNION 14  /* a pose's quaternion of norm at most PLANAR_SYM_QUATERNION_MIN: no rotation */
 int planar_sym_eval_raw(const double *const *raw, double *const *out, double *work, int *which);
 
 /* Instances first .. first + count - 1 of raw stacks (input k of instance n at

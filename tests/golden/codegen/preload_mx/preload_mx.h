@@ -34,13 +34,15 @@ extern "C" {
 #define PRELOAD_MX_OK 0
 #define PRELOAD_MX_ERR_SINGULAR 1  /* a pivot block is singular: a pivot <= PRELOAD_MX_PIVOT_RTOL times the largest
                                       (or a linear-solver residual above PRELOAD_MX_RESIDUAL_RTOL) */
-#define PRELOAD_MX_ERR_NONFINITE 2 /* an input is not finite or out of range (see MIN/MAX_MAGNITUDE), or an output is
+#define PRELOAD_MX_ERR_NONFINITE 2 /* an input is not finite or out of range (see MIN/MAX_MAGNITUDE) or a pose's
+                                   quaternion is (near) zero (QUATERNION_MIN), or an output is
                                      not finite (overflow) */
 #define PRELOAD_MX_ERR_INTERNAL 3  /* the numerical core reported a failure */
 #define PRELOAD_MX_INACCURATE 5    /* the outputs are written and finite, but their estimated relative error
                                       (work[0]) exceeds PRELOAD_MX_ACCURACY_RTOL: fewer digits may be right */
 #define PRELOAD_MX_PIVOT_RTOL 1e-15
 #define PRELOAD_MX_MAX_MAGNITUDE 1e+100 /* the largest input magnitude taken (the Python API's cap) */
+#define PRELOAD_MX_QUATERNION_MIN 1e-06 /* a pose input's quaternion must be longer (normalized where used) */
 #define PRELOAD_MX_MIN_MAGNITUDE 1e-100 /* the smallest nonzero one (below, products underflow; Python's
                                      cf.evaluate scales its units and takes it) */
 /* x in range: 0, or |x| from MIN_MAGNITUDE to MAX_MAGNITUDE (NaN and inf fail). Past the top the
@@ -197,6 +199,7 @@ long preload_mx_eval_batch(long count, const double *G, const double *J, const d
 #define PRELOAD_MX_BAD_STRUCTURE 11   /* off the declared pattern (diagonal, symmetric) */
 #define PRELOAD_MX_BAD_ASYMMETRIC 12  /* a stiffness that is not symmetric */
 #define PRELOAD_MX_BAD_INDEFINITE 13  /* a stiffness that is not positive definite */
+#define PRELOAD_MX_BAD_QUATERNION 14  /* a pose's quaternion of norm at most PRELOAD_MX_QUATERNION_MIN: no rotation */
 int preload_mx_eval_raw(const double *const *raw, double *const *out, double *work, int *which);
 
 /* Instances first .. first + count - 1 of raw stacks (input k of instance n at
