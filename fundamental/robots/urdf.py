@@ -116,10 +116,22 @@ class UrdfHand(FrameLookup):
         if self.model.nq != self.model.nv:
             raise ModelError("only revolute and prismatic joints are supported (nq != nv in this URDF)")
         self.data = self.model.createData()
+        self._check_lengths()
         self._check_axes()
         self.n_q = self.model.nv
         self.path = None if xml is not None else Path(str(urdf))
         self._set_reference(np.zeros(self.n_q) if q_ref is None else q_ref)
+
+    def _check_lengths(self):
+        """Every joint and frame placement finite and within ``checks.MAX_LENGTH`` (a joint origin
+        of 1e200 m loaded, and its squares overflow in every kinematic product)."""
+        placements = [(self.model.names[j], self.model.jointPlacements[j]) for j in range(1, self.model.njoints)]
+        placements += [(f.name, f.placement) for f in self.model.frames]
+        for name, m in placements:
+            t = np.asarray(m.translation)
+            if not (np.all(np.isfinite(t)) and np.abs(t).max(initial=0.0) <= checks.MAX_LENGTH):
+                raise ModelError(f"{name!r}: its origin {t.tolist()} in this URDF is not finite or beyond "
+                                 f"{checks.MAX_LENGTH:g} m")
 
     def _check_axes(self):
         """Every joint moves something: urdfdom takes an axis of (0, 0, 0), and pinocchio builds a

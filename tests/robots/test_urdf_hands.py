@@ -155,3 +155,16 @@ def test_a_one_joint_urdf_hand(kind):
         else ((0, 0, 1, 0, 0, 0), (a + 0.5, b, 0.5))
     assert idx.tolist() == [0] and np.allclose(J[:, 0], twist, atol=1e-15)
     assert np.allclose(hand.link_pose(Contact("tip"), q)[:3, 3], tip, atol=1e-15)
+
+
+def test_a_joint_origin_past_the_length_cap_is_refused_by_name():
+    """A joint origin of 1e200 m loaded; every kinematic product then squares it past double precision."""
+    from fundamental.errors import ModelError
+    from fundamental.robots.urdf import UrdfHand
+
+    xml = ('<robot name="r"><link name="base"/><link name="l1"/><joint name="j1" type="revolute"><parent link="base"/>'
+           '<child link="l1"/><origin xyz="1e200 0 0"/><axis xyz="0 0 1"/>'
+           '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>')
+    with pytest.raises(ModelError, match=r"'j1': its origin \[1e\+200, 0.0, 0.0\] .* beyond 1e\+100 m"):
+        UrdfHand(xml=xml)
+    assert UrdfHand(xml=xml.replace("1e200", "0.05")).n_q == 1
