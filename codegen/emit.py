@@ -348,7 +348,7 @@ def written_files(name: str, forces: bool = False, posture: bool = False) -> lis
     the force stage's if ``forces`` and the layout of a posture evaluator if ``posture``."""
     made = [f"{name}.h", f"{name}.c", f"test_{name}.c", f"bench_{name}.c", "CMakeLists.txt", "Makefile", "README.md"]
     made += ["layout.json"] if posture else []
-    return made + ([f"{name}_forces.h", f"{name}_forces.c", f"test_{name}_forces.c", *force_stage.vendored()]
+    return made + ([f"{name}_forces.h", f"{name}_forces.c", f"test_{name}_forces.c", *force_stage.vendored_names()]
                    if forces else [])
 
 

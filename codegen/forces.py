@@ -29,18 +29,21 @@ MAX_FACETS = 64  # forces.constraints.MAX_FACETS (codegen does not import the an
 
 @dataclass(frozen=True)
 class ForceStage:
-    """The force problem of a generated posture evaluator (see the module)."""
-    objective: str
-    cone: str
-    facets: int
+    """The force problem of a generated posture evaluator (see the module): the kinematics'
+    ``problem`` (objective, cone, facets, the margins G f + h >= 0 and their labels, its
+    reference solve), the sizes, and the evaluator's output that holds R_f."""
+    problem: object
     n_f: int
     n_q: int
     n_w: int
-    G: np.ndarray
-    h: np.ndarray
-    labels: tuple
     R_f: str = "R_f"  # the evaluator's output that holds M[f, q_r]
-    problem: object = None  # the kinematics' force problem (its reference solve)
+
+    objective = property(lambda self: self.problem.objective)
+    cone = property(lambda self: self.problem.cone)
+    facets = property(lambda self: self.problem.facets)
+    G = property(lambda self: self.problem.G)
+    h = property(lambda self: self.problem.h)
+    labels = property(lambda self: tuple(self.problem.labels))
 
     @property
     def m(self) -> int:
@@ -61,9 +64,10 @@ class ForceStage:
         kinds = dict.fromkeys(re.sub(r"\s*\d+$", " k", label.split(": ", 1)[-1]) for label in self.labels)
         rows, cols = np.nonzero(self.G)  # by rows: np.nonzero walks the matrix in C order
         start = np.searchsorted(rows, np.arange(self.m + 1))
-        return dict(R_f=self.R_f, objective=self.objective, cone=self.cone, facets=self.facets, n_f=self.n_f, n_q=self.n_q, n_w=self.n_w, m=self.m, n_cols=max(self.n_q, self.n_w),
-                    G_start=", ".join(map(str, start)), G_col=", ".join(map(str, cols)) or "0",
-                    G_val=c_array(self.G[rows, cols]), h=c_array(self.h), h_max=repr(float(np.abs(self.h).max(initial=0.0))),
+        return dict(R_f=self.R_f, objective=self.objective, cone=self.cone, facets=self.facets, n_f=self.n_f,
+                    n_q=self.n_q, n_w=self.n_w, m=self.m, n_cols=max(self.n_q, self.n_w), G_start=", ".join(map(str, start)), G_col=", ".join(map(str, cols)) or "0",
+                    G_val=c_array(self.G[rows, cols]), h=c_array(self.h),
+                    h_max=repr(float(np.abs(self.h).max(initial=0.0))),
                     rows_text=f"{self.cone} pyramids of {self.facets} facets; per contact {', '.join(kinds)}")
 
 
@@ -86,7 +90,7 @@ def options(forces, cone: str, facets: int, kinematics) -> dict | None:
 
 def check_name(name: str):
     """An evaluator name whose files would not be DAQP's (the folder carries daqp*.c and .h)."""
-    taken = {n.rsplit(".", 1)[0] for n in vendored()}
+    taken = {n.rsplit(".", 1)[0] for n in vendored_names()}
     mine = {name, f"{name}_forces", f"test_{name}", f"test_{name}_forces", f"bench_{name}"}
     if taken & mine:
         raise ParameterError(f"name {name!r}: the force stage's folder carries DAQP's {sorted(taken & mine)} files; "
@@ -111,8 +115,7 @@ def stage(spec, kinematics, chosen: dict) -> ForceStage:
     if R_f is None:
         raise ParameterError(f"forces: the force stage reads R_f = M[f, q_r], which {spec.title} does not have")
     problem = kinematics.force_problem(R_f.rows, chosen["objective"], chosen["cone"], chosen["facets"])
-    return ForceStage(chosen["objective"], chosen["cone"], chosen["facets"], R_f.rows, R_f.cols, 6,
-                      problem.G, problem.h, tuple(problem.labels), R_f.name, problem)
+    return ForceStage(problem, R_f.rows, R_f.cols, 6, R_f.name)
 
 
 def reference(stage: ForceStage, f_0, R_f, G_b) -> tuple:
@@ -141,6 +144,11 @@ def vendored() -> dict:
     return {p.name: p.read_text() for p in sorted(VENDOR.iterdir()) if p.is_file()}
 
 
+def vendored_names() -> list:
+    """The names of the vendored files (without reading them)."""
+    return sorted(p.name for p in VENDOR.iterdir() if p.is_file())
+
+
 def sources() -> list:
     """The vendored C sources a build compiles beside the evaluator's."""
-    return sorted(n for n in vendored() if n.endswith(".c"))
+    return [n for n in vendored_names() if n.endswith(".c")]
