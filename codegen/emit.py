@@ -287,7 +287,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         out_params=", ".join(f"double *{o.name}" for o in spec.outputs),
     )
     stage = force_stage.stage(spec, kinematics, chosen) if chosen is not None else None
-    ctx.update(forces=stage.context() if stage else None, force_sources=force_stage.sources() if stage else [],
+    ctx.update(forces=stage.context() if stage else None, force_sources=stage.manifest()["sources"] if stage else [],
                layout=layout.layout(spec, kinematics, stage) if kinematics is not None else None)
     rendered = {
         f"{name}.h": render("evaluator.h.j2", **ctx),

@@ -1,10 +1,13 @@
 """The force stage of a posture evaluator: the contact forces in the generated C.
 
-``ForceStage`` holds what the C needs beside the blocks: the contacts' margins G f + h >= 0 (the
-rows of ``forces.constraints``, fixed at generation), the sizes, and the objective. The C
-(templates/forces.c.j2) finds the basis E of range R_f within ker G_b by QR with column pivoting
-and solves the quadratic program with DAQP, vendored in codegen/vendor/daqp with its licence
-and provenance (DAQP_SOURCE.md: the files prefixed daqp_) and copied into the folder.
+``ForceStage`` holds what the C needs beside the blocks: the contacts' margins (the rows of
+``forces.constraints``, fixed at generation: linear rows G f + h >= 0 and, for exact cones, one
+second-order cone per contact), the sizes, and the objective. The C (templates/forces.c.j2)
+finds the basis E of range R_f within ker G_b by QR with column pivoting, then solves
+``min_norm`` over pyramids (a quadratic program) with DAQP, vendored in codegen/vendor/daqp with
+its licence and provenance (DAQP_SOURCE.md: the files prefixed daqp_) and copied into the
+folder, and every other pair (exact cones; ``margin``, a linear program over pyramids) with the
+dense interior point of templates/_cones.c.j2, which the folder carries as its own code.
 """
 
 from __future__ import annotations
@@ -21,8 +24,8 @@ from fundamental.errors import ParameterError
 from fundamental.templating import render
 
 VENDOR = Path(__file__).with_name("vendor") / "daqp"
-OBJECTIVES = ("min_norm",)  # generated so far; margin and exact cones are to come (issue 23)
-CONES = ("inner", "outer")
+OBJECTIVES = ("min_norm", "margin")
+CONES = ("exact", "inner", "outer")
 ALIASES = {"pyramid": "inner"}  # the command line's word: the inner pyramid, safe (inside the cone)
 MAX_FACETS = 64  # forces.constraints.MAX_FACETS (codegen does not import the analysis: a test keeps them equal)
 
@@ -44,39 +47,60 @@ class ForceStage:
     G = property(lambda self: self.problem.G)
     h = property(lambda self: self.problem.h)
     labels = property(lambda self: tuple(self.problem.labels))
+    cones = property(lambda self: tuple(self.problem.cones))
 
     @property
     def m(self) -> int:
-        """Rows of G: the margins."""
+        """Rows of G: the linear margins."""
         return self.G.shape[0]
+
+    @property
+    def solver(self) -> str:
+        """``daqp`` (a quadratic program over pyramids) or ``ipm`` (the interior point: exact
+        cones, or the margin's linear program)."""
+        return "daqp" if self.cone != "exact" and self.objective == "min_norm" else "ipm"
+
+    def rows(self) -> tuple:
+        """Every row the C reads, (C, h, cone_start): the linear margins, then per cone its head
+        c0 (offset h0) and its tail T (offset 0); cone k's rows cone_start[k] .. cone_start[k+1]-1."""
+        C, h, start = [self.G], [self.h], [self.m]
+        for c0, h0, T in self.cones:
+            C += [c0[None], T]
+            h += [[h0], np.zeros(T.shape[0])]
+            start.append(start[-1] + 1 + T.shape[0])
+        return np.vstack(C), np.concatenate(h), start
 
     def manifest(self) -> dict:
         """What the loader needs of the force stage (the manifest's ``forces``; the loader checks
         it against the header, ``build.check_force_header``)."""
         return {"objective": self.objective, "cone": self.cone, "facets": self.facets, "n_f": self.n_f,
-                "n_q": self.n_q, "n_w": self.n_w, "rows": self.m, "R_f": self.R_f, "margins": list(self.labels),
-                "sources": sources()}
+                "n_q": self.n_q, "n_w": self.n_w, "rows": len(self.labels), "R_f": self.R_f,
+                "margins": list(self.labels), "solver": self.solver,
+                "sources": sources() if self.solver == "daqp" else []}
 
     def context(self) -> dict:
         """What the templates read (``forces``)."""
         from .emit import c_array  # (emit renders this stage: imported here, not at the top)
 
         kinds = dict.fromkeys(re.sub(r"\s*\d+$", " k", label.split(": ", 1)[-1]) for label in self.labels)
-        rows, cols = np.nonzero(self.G)  # by rows: np.nonzero walks the matrix in C order
-        start = np.searchsorted(rows, np.arange(self.m + 1))
+        C, h, cone_start = self.rows()
+        rows, cols = np.nonzero(C)  # by rows: np.nonzero walks the matrix in C order
+        start = np.searchsorted(rows, np.arange(C.shape[0] + 1))
+        cones = "exact friction cones" if self.cone == "exact" else f"{self.cone} pyramids of {self.facets} facets"
         return dict(R_f=self.R_f, objective=self.objective, cone=self.cone, facets=self.facets, n_f=self.n_f,
-                    n_q=self.n_q, n_w=self.n_w, m=self.m, n_cols=max(self.n_q, self.n_w), G_start=", ".join(map(str, start)), G_col=", ".join(map(str, cols)) or "0",
-                    G_val=c_array(self.G[rows, cols]), h=c_array(self.h),
-                    h_max=repr(float(np.abs(self.h).max(initial=0.0))),
-                    rows_text=f"{self.cone} pyramids of {self.facets} facets; per contact {', '.join(kinds)}")
+                    n_q=self.n_q, n_w=self.n_w, m=self.m, m_all=C.shape[0], n_cones=len(self.cones),
+                    n_margins=len(self.labels), n_x=self.n_f + 1, solver=self.solver,
+                    cone_start=", ".join(map(str, cone_start)), n_cols=max(self.n_q, self.n_w),
+                    G_start=", ".join(map(str, start)), G_col=", ".join(map(str, cols)) or "0",
+                    G_val=c_array(C[rows, cols]), h=c_array(h), h_max=repr(float(np.abs(h).max(initial=0.0))),
+                    rows_text=f"{cones}; per contact {', '.join(kinds)}")
 
 
 def options(forces, cone: str, facets: int, kinematics) -> dict | None:
     """The force stage's options, checked before any work (None without ``forces``; ``cone`` and
     ``facets`` are checked either way, as every argument is)."""
-    if cone == "exact" or forces in ("margin", "barrier"):
-        raise ParameterError(f"{'cone' if cone == 'exact' else 'forces'}: {cone if cone == 'exact' else forces!r} is not "
-                             f"generated in C yet; the force stage offers {OBJECTIVES} over {(*CONES, *ALIASES)} pyramids")
+    if forces == "barrier":
+        raise ParameterError(f"forces: 'barrier' is not generated in C; the force stage offers {OBJECTIVES}")
     cone = ALIASES.get(checks.choice(cone, "cone", (*CONES, *ALIASES)), cone)
     facets = checks.count(facets, "facets", least=3, most=MAX_FACETS)
     if forces is None:
@@ -136,7 +160,7 @@ def files(name: str, stage: ForceStage, ctx: dict, expected: tuple) -> dict:
     ctx = dict(ctx, forces=stage.context(), rank_rtol=f"{RANK_RTOL:g}", feasibility_rtol=f"{FEASIBILITY_RTOL:g}",
                want_f=c_array(expected[0]), want_margin=repr(float(expected[1])))
     return {f"{name}_forces.h": render("forces.h.j2", **ctx), f"{name}_forces.c": render("forces.c.j2", **ctx),
-            f"test_{name}_forces.c": render("test_forces.c.j2", **ctx), **vendored()}
+            f"test_{name}_forces.c": render("test_forces.c.j2", **ctx), **(vendored() if stage.solver == "daqp" else {})}
 
 
 def vendored() -> dict:

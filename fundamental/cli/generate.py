@@ -72,7 +72,8 @@ def cmd_codegen(args) -> int:
     meta = codegen.read_manifest(out)
     name = meta["name"]
     print(f"wrote {name}.h, {name}.c, test_{name}.c, CMakeLists.txt, Makefile, README.md"
-          f"{f', {name}_forces.h, {name}_forces.c and DAQP' if args.forces else ''} to {out}")
+          f"{f', {name}_forces.h, {name}_forces.c' if args.forces else ''}"
+          f"{' and DAQP' if meta.get('forces', {}).get('sources') else ''} to {out}")
     print(f"inputs {', '.join(i['name'] for i in meta['inputs'])}")
     print(f"shape {meta['shape']}; outputs " + ", ".join(f"{o['name']} = M[{o['out']}, {o['inp']}]" if o["inp"]
                                                          else f"{o['name']} (the block {o['out']})"
@@ -139,10 +140,11 @@ def add(sub):
                    help="sx: flattened scalar code; mx: compact kernel calls; auto: sx unless too large")
     g.add_argument("--seed", type=SEED, default=0, help="seed of the test program's reference instance")
     g.add_argument("--force", action="store_true", help="write into a directory holding other files")
-    g.add_argument("--forces", choices=["min_norm"], help="with --robot (humanoid): add the force stage, posture to contact "
-                   "forces (the smallest forces the joints can produce within the cones; DAQP vendored)")
-    g.add_argument("--cone", choices=["pyramid", "inner", "outer"],
+    g.add_argument("--forces", choices=["min_norm", "margin"], help="with --robot (humanoid): add the force stage, "
+                   "posture to contact forces: min_norm, the smallest forces the joints can produce within the cones "
+                   "(DAQP vendored, over pyramids), or margin, the largest smallest margin (an interior point)")
+    g.add_argument("--cone", choices=["pyramid", "inner", "outer", "exact"],
                    help="with --forces: the friction cones, pyramids inside (pyramid, inner: the default) or around "
-                        "(outer) them")
+                        "(outer) them, or the exact second-order cones")
     g.add_argument("--facets", type=FACETS, help="with --forces: the pyramids' facets (3 to 64, default 4)")
     g.set_defaults(func=cmd_codegen)

@@ -19,8 +19,10 @@ COMPONENTS = ("fx", "fy", "fz", "mx", "my", "mz")  # a contact's wrench componen
 
 @dataclass(frozen=True)
 class ForceProblem:
-    """The margins G f + h >= 0 of a stance's contacts (one label per row) and how to solve them
-    in Python: ``reference(f_0, R_f, G_b)`` is ``forces.ForceTracker``'s optimum (f, margin)."""
+    """The margins of a stance's contacts: linear rows G f + h >= 0, then (exact cones) one cone
+    c0 . f + h0 >= ||T f|| per contact in ``cones`` as (c0, h0, T); one label per row, then per
+    cone. How to solve them in Python: ``reference(f_0, R_f, G_b)`` is ``forces.ForceTracker``'s
+    optimum (f, margin, status, detail)."""
     objective: str
     cone: str
     facets: int
@@ -28,6 +30,7 @@ class ForceProblem:
     h: np.ndarray
     labels: tuple
     contacts: tuple
+    cones: tuple = ()
 
     def reference(self, f_0, R_f, G_b) -> tuple:
         """The Python path's optimum: (f, smallest margin, status, detail)."""
@@ -72,4 +75,4 @@ def force_problem(source, n_f: int, objective: str, cone: str, facets: int) -> F
                          "Stance) so far; a grasp's is to come")
     cons = constraints(list(source.contacts), n_f, cone, facets)
     return ForceProblem(objective, cone, facets, cons.G.copy(), cons.h.copy(), tuple(cons.labels),
-                        tuple(source.contacts))
+                        tuple(source.contacts), tuple((c0.copy(), float(h0), T.copy()) for c0, h0, T in cons.socs))

@@ -25,7 +25,8 @@ def trajectory():
     return contacts, out
 
 
-@pytest.mark.parametrize("cone, objective", [("inner", "min_norm"), ("exact", "min_norm"), ("exact", "margin")])
+@pytest.mark.parametrize("cone, objective", [("inner", "min_norm"), ("exact", "min_norm"), ("exact", "margin"),
+                                             ("inner", "margin"), ("outer", "margin")])
 def test_tracker_follows_fresh_optimizations(trajectory, cone, objective):
     contacts, path = trajectory
     tracker = ForceTracker(contacts, objective, cone)
@@ -57,8 +58,8 @@ def test_tracker_sets_up_again_when_the_rank_changes(trajectory):
 def test_tracker_refuses_bad_input(trajectory):
     contacts, path = trajectory
     st, R_f = path[0]
-    with pytest.raises(ParameterError, match="cone 'inner' with objective 'margin' is not offered"):
-        ForceTracker(contacts, "margin", "inner")
+    with pytest.raises(ParameterError, match="cone 'inner' with objective 'barrier' is not offered"):
+        ForceTracker(contacts, "barrier", "inner")
     tracker = ForceTracker(contacts, "min_norm", "inner")
     with pytest.raises(ParameterError, match=r"G_b has shape \(6, 29\), expected \(6, 30\)"):
         tracker.solve(st.f0, R_f, st.G_b[:, :29])
@@ -80,7 +81,7 @@ def test_the_barrier_bounds_its_iterations(trajectory):
             forces.barrier(fs, cons, "exact", iters=value)
 
 
-@pytest.mark.parametrize("cone, objective", [("inner", "min_norm"), ("exact", "margin")])
+@pytest.mark.parametrize("cone, objective", [("inner", "min_norm"), ("exact", "margin"), ("inner", "margin")])
 def test_tracker_says_infeasible_as_optimize_does(trajectory, cone, objective):
     """Friction 0.01 and 400 N minimum normal force at every contact: no force balances TALOS."""
     contacts, path = trajectory

@@ -114,8 +114,7 @@ def test_the_folder_carries_daqp_with_its_licence_and_regenerates_byte_identical
 def test_force_options_are_refused_by_name_before_any_work(talos, tmp_path, capsys):
     _, _, _, pb, cf, _, _ = talos
     g = F.examples.allegro_sphere()
-    cases = [(dict(kinematics=pb, forces="margin"), "forces: 'margin' is not generated"),
-             (dict(kinematics=pb, forces="min_norm", cone="exact"), "cone: 'exact' is not generated"),
+    cases = [(dict(kinematics=pb, forces="barrier"), "forces: 'barrier' is not generated"),
              (dict(kinematics=pb, forces="min_norm", facets=2), "facets"),
              (dict(kinematics=pb, forces="min_norm", cone="round"), "cone: unknown 'round'"),
              (dict(sizes={"n_c": 6, "n_q": 5}, forces="min_norm"), "forces: the force stage is generated for a humanoid"),

@@ -10,8 +10,9 @@ contacts' margins) and, with E orthonormal, a constant Hessian. So the solver is
 * pyramids (``cone="inner"`` or ``"outer"``), ``min_norm``: DAQP's workspace (``daqp.Model``),
   updated with the new constraint matrix and bounds and warm-started from the previous
   active set;
-* exact cones, ``margin`` or ``min_norm``: Clarabel with its data updates (the matrix values
-  in the fixed pattern, the right-hand side and the linear cost), its presolve off.
+* exact cones, ``margin`` or ``min_norm``, and pyramids' ``margin`` (a linear program):
+  Clarabel with its data updates (the matrix values in the fixed pattern, the right-hand side
+  and the linear cost), its presolve off, its tolerances ``CONIC_TOL``.
 
 When the rank of E changes the solver is set up again, and the result says so (``rebuilt``).
 Every answer is checked against its constraints, as ``optimize``'s are.
@@ -29,8 +30,11 @@ from ...core.tolerance import FEASIBILITY_RTOL, null_basis, singular_rank
 from ...errors import ParameterError
 from .constraints import constraints
 
-PAIRS = {("inner", "min_norm"): "daqp", ("outer", "min_norm"): "daqp",
-         ("exact", "margin"): "clarabel", ("exact", "min_norm"): "clarabel"}
+PAIRS = {("inner", "min_norm"): "daqp", ("outer", "min_norm"): "daqp", ("inner", "margin"): "clarabel",
+         ("outer", "margin"): "clarabel", ("exact", "margin"): "clarabel", ("exact", "min_norm"): "clarabel"}
+#: Clarabel's gap and feasibility tolerances: at its defaults (1e-8) the min_norm forces of TALOS's
+#: exact cones were 8e-6 of the force scale from a solve at 1e-11; at these 6e-7
+CONIC_TOL = 1e-10
 
 
 @dataclass
@@ -60,9 +64,9 @@ class ForceTracker:
 
     Args:
         contacts: the stance's contacts (``HumanoidContact``), in the order of f.
-        objective: ``min_norm`` (the smallest ||f||^2) or, with exact cones, ``margin`` (the
-            largest smallest margin).
-        cone: ``exact`` (Clarabel), or ``inner`` / ``outer`` pyramids of ``facets`` facets (DAQP).
+        objective: ``min_norm`` (the smallest ||f||^2) or ``margin`` (the largest smallest margin).
+        cone: ``exact`` (Clarabel), or ``inner`` / ``outer`` pyramids of ``facets`` facets (DAQP
+            for ``min_norm``, Clarabel for ``margin``).
         scale: the force scale (N) the problem is solved in; default the largest reference force
             or bound at the first posture.
     """
@@ -171,8 +175,8 @@ class ForceTracker:
             cons, at = self.cons, int(self.objective == "min_norm")
             n_lin, k = cons.G.shape[0], len(cons.socs)
             dims = [T.shape[0] for _, _, T in cons.socs]
-            heads = at + n_lin + np.concatenate([[0], np.cumsum([1 + d for d in dims[:-1]])]).astype(int)
-            tails = np.concatenate([h + 1 + np.arange(d) for h, d in zip(heads, dims, strict=True)]).astype(int)
+            heads = (at + n_lin + np.concatenate([[0], np.cumsum([1 + d for d in dims[:-1]])]).astype(int))[:k]
+            tails = np.concatenate([[], *(h + 1 + np.arange(d) for h, d in zip(heads, dims, strict=True))]).astype(int)
             C0 = np.array([c0 for c0, _, _ in cons.socs]).reshape(k, self.n_f)
             H0 = np.array([h0 for _, h0, _ in cons.socs])
             T = np.vstack([T for _, _, T in cons.socs]) if k else np.zeros((0, self.n_f))
@@ -216,4 +220,5 @@ class ForceTracker:
             P = sps.triu(P).tocsc()
         settings = clarabel.DefaultSettings()
         settings.verbose, settings.presolve_enable, settings.input_sparse_dropzeros = False, False, False
+        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = CONIC_TOL
         return clarabel.DefaultSolver(P, q, pattern, b, cones, settings)
