@@ -23,7 +23,7 @@ from fundamental.errors import ParameterError
 from fundamental.templating import render
 from fundamental.version import __version__
 
-from . import estimate, graph, layout, posture
+from . import estimate, graph, kernels, layout, posture
 from . import forces as force_stage
 from .folder import MANIFEST_VERSION, check_out_dir, write_atomically
 from .toolchain import OPT
@@ -75,7 +75,7 @@ def choose_shape(cf, sizes, structure, outputs, shape, name):
     """Build the graph in the requested shape; ``auto`` keeps SX unless it is too large."""
     if shape not in graph.SHAPES:
         raise ParameterError(f"shape must be one of {graph.SHAPES}, got {shape!r}")
-    if shape in ("sx", "mx"):
+    if shape in ("sx", "mx", "kernel"):
         return graph.build(cf, sizes, structure, outputs, shape, name)
     # The flop estimate is within a factor 0.15-1.2 of the SX instruction count (measured on the
     # grasp and humanoid stacks): far from the limit it decides alone, near it the graph is built
@@ -89,8 +89,9 @@ def choose_shape(cf, sizes, structure, outputs, shape, name):
     return fn, spec
 
 
-def core_source(fn: ca.Function, prefix: str) -> tuple[str, int]:
-    """CasADi's C for ``fn``, tidied into static functions; returns (code, top function index)."""
+def core_source(fn: ca.Function, prefix: str, shape: str = "sx") -> tuple[str, int]:
+    """CasADi's C for ``fn``, tidied into static functions (with the ``kernel`` shape's kernels,
+    kernels.rewrite); returns (code, top function index)."""
     cg = ca.CodeGenerator(f"{prefix}core.c", {"with_header": False, "with_export": False, "verbose": False,
                                               "casadi_int": "int", "casadi_real": "double", "main": False,
                                               "mex": False, "cpp": False, "indent": 2})
@@ -105,6 +106,8 @@ def core_source(fn: ca.Function, prefix: str) -> tuple[str, int]:
     src = re.sub(r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
                  r"casadi_real\* w, int mem\) \{\n)", r"\1  (void)arg; (void)res; (void)iw; (void)w; (void)mem;\n",
                  src)
+    if shape == "kernel":
+        src = kernels.rewrite(src, prefix)
     keep = f"casadi_f{top}"  # called by the template's entry point, not in the core itself
     return _drop_unused_constants(_drop_unused_functions(_drop_unused_constants(src), keep)).rstrip() + "\n", top
 
@@ -203,7 +206,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             so that two folders can be linked into one firmware.
         out_dir: the folder to write (required; refused if it holds files the generator did not
             write, unless ``force``).
-        shape: ``sx`` (flattened scalar code), ``mx`` (kernel calls), ``auto`` (sx unless too large;
+        shape: ``sx`` (flattened scalar code), ``mx`` (kernel calls), ``kernel`` (loop kernels of
+            fixed sizes that a compiler vectorizes: codegen.kernels), ``auto`` (sx unless too large;
             with kinematics, judged on the composed code: ``posture.POSTURE_SX_LIMIT``).
         seed: the seed of the test program's reference instance.
         force: write into a folder holding other files.
@@ -257,7 +261,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         fn, spec = choose_shape(cf, sizes, resolved, outputs, shape, name)
         params = test_instance(cf, spec, resolved, seed)
         expected = graph.reference_values(cf, spec, params)
-    core, top = core_source(fn, f"{name}_")
+    core, top = core_source(fn, f"{name}_", spec.shape)
     command = command or (f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
                           f"outputs={outputs!r}, name={name!r}, shape={shape!r})")
     spd = _spd(cf)

@@ -27,7 +27,7 @@ from fundamental.core.sizes import size_values
 from fundamental.errors import ModelError, ParameterError
 from fundamental.forms import Prod, Sum
 
-from . import estimate
+from . import estimate, kernels
 
 STRUCTURES = ("dense", "diagonal", "symmetric", "zero")
 # The core's outputs after the maps: the kernels' pivots, the linear solvers' residuals, and every
@@ -36,10 +36,11 @@ HEALTH = ("pivots", "residuals", "conditioning")
 # How the C estimates kappa_1 of each factorization's scaled block, from what the core writes:
 # cholesky: L (n x n, column-major), diag(X), ||S^-1 X S^-1||_1 (S = diag(X)^(1/2));
 # qr: the reflectors and R (n x 2n), beta (n), the column 1-norms of X (n);
-# lu: X itself (n x n) for a linear-solver factor, whose factors stay inside CasADi's solver.
+# lu: X itself (n x n) for a linear-solver factor, whose factors stay inside CasADi's solver;
+# plu: the LU with partial pivoting of X C^-1 (n x n) and its row swaps (n), from a kernel (kernels.py).
 # ratio: a diagonal stiffness's max(d) / min(d), its condition number (no factorization).
-ESTIMATORS = ("cholesky", "qr", "lu", "ratio")
-SHAPES = ("sx", "mx", "auto")
+ESTIMATORS = ("cholesky", "qr", "lu", "plu", "ratio")
+SHAPES = ("sx", "mx", "kernel", "auto")
 
 
 @dataclass(frozen=True)
@@ -108,7 +109,8 @@ class FactorSpec:
     def data_size(self) -> int:
         """Doubles of the conditioning output this factorization fills (ESTIMATORS)."""
         n = self.n
-        return {"cholesky": n * n + n + 1, "qr": 2 * n * n + 2 * n, "lu": n * n, "ratio": 1}[self.estimator]
+        return {"cholesky": n * n + n + 1, "qr": 2 * n * n + 2 * n, "lu": n * n, "plu": n * n + n,
+                "ratio": 1}[self.estimator]
 
 
 @dataclass
@@ -347,6 +349,11 @@ class Factor:
             self.VR, self.beta, self.pivots, aux = lowering.kernel(("qr", self.n), lambda: _householder(self.n))(X)
             self.conditioning = ca.vertcat(ca.vec(self.VR), self.beta, aux)
 
+    @property
+    def estimator(self) -> str:
+        """How the C estimates its condition number (ESTIMATORS)."""
+        return "lu" if self.linsol else self.method
+
     def solve(self, B, transpose: bool = False):
         """X^{-1} B (or X^{-T} B) with this factorization."""
         n, m = self.n, B.shape[1]
@@ -364,7 +371,7 @@ class Ratio:
     """A diagonal stiffness in the accuracy estimate: no factorization, its condition number
     max(d) / min(d) computed in the core (the estimator ``ratio``)."""
 
-    method, linsol, estimate_only, pivots, residuals = "ratio", False, True, None, []
+    method, estimator, linsol, estimate_only, pivots, residuals = "ratio", "ratio", False, True, None, []
 
     def __init__(self, K):
         d = ca.diag(K)
@@ -491,7 +498,7 @@ class Lowering(_Shapes):
     def __init__(self, cf, sizes: dict, structure: dict, shape: str):
         self.cf, self.sizes, self.structure = cf, sizes, structure
         self.X = ca.SX if shape == "sx" else ca.MX
-        self.inline = shape == "sx"
+        self.inline, self.shape = shape == "sx", shape
         self.kernels, self.memo, self.pending = {}, {}, []
         self.dim = BlockEvaluator({}, sizes).dim  # sizes as integers, cached
         self.symbols, self.values, self.factors = {}, {}, {}
@@ -508,6 +515,13 @@ class Lowering(_Shapes):
 
 
 
+    def factorize(self, X, method: str, scaled: bool = True):
+        """A factorization of X: loop kernels in the ``kernel`` shape (kernels.KernelFactor), else
+        flattened SX kernels or a linear solver (Factor)."""
+        if self.shape == "kernel":
+            return kernels.KernelFactor(self, X, method, scaled)
+        return Factor(self, X, method, scaled)
+
     def kernel(self, key, make):
         """A callable of the SX function built once per ``key`` (inlined in sx, a call in mx)."""
         if key not in self.kernels:
@@ -522,7 +536,7 @@ class Lowering(_Shapes):
         """Lower a named intermediate C := X^{-1}: one factorization of X."""
         X = self.value_of(forms.tree(d.block), self.dim(d.block.rows))
         method = "cholesky" if d.sym.spd else "qr"
-        self.factors[d.sym.name] = Factor(self, X, method)
+        self.factors[d.sym.name] = self.factorize(X, method)
 
     def value_of(self, node, n: int):
         """The matrix of a tree (Sum or Prod) with ``n`` rows."""
@@ -585,7 +599,7 @@ class Lowering(_Shapes):
             if self.structure[name] == "diagonal":
                 self.factors[key] = Ratio(self.values[name])
             else:
-                self.factors[key] = Factor(self, ca.densify(self.values[name]), "cholesky", scaled=False)
+                self.factors[key] = self.factorize(ca.densify(self.values[name]), "cholesky", scaled=False)
                 self.factors[key].estimate_only = True
 
     def parameter_solve(self, name: str, right):
@@ -595,7 +609,7 @@ class Lowering(_Shapes):
             return ca.mtimes(ca.diag(1 / ca.diag(v)), right)
         key = ("parameter", name)
         if key not in self.factors:
-            self.factors[key] = Factor(self, ca.densify(v), "cholesky", scaled=False)
+            self.factors[key] = self.factorize(ca.densify(v), "cholesky", scaled=False)
         return self.factors[key].solve(right)
 
 
@@ -624,8 +638,8 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
     sizes = size_values(system, sizes)
     structure = resolve_structure(system, structure)
     pairs = resolve_outputs(cf, outputs)
-    if shape not in ("sx", "mx"):
-        raise ParameterError(f"shape must be sx or mx here, got {shape!r}")
+    if shape not in ("sx", "mx", "kernel"):
+        raise ParameterError(f"shape must be sx, mx or kernel here, got {shape!r}")
     low = Lowering(cf, sizes, structure, shape)
     for d in cf.definitions:
         low.define(d)
@@ -659,9 +673,11 @@ def build(cf, sizes: dict, structure=None, outputs=None, shape="sx", name="evalu
         method = f"{'ldl' if f.method == 'cholesky' else 'qr'} linear solver" if f.linsol else f.method
         if f.method == "ratio":
             method = "diagonal: its condition max(d) / min(d), for the accuracy estimate"
+        elif f.method == "lu":
+            method = "lu with partial pivoting of the column-scaled block"
         elif f.estimate_only:
             method += " (for the accuracy estimate: the maps multiply by it)"
-        estimator = "lu" if f.linsol else f.method
+        estimator = f.estimator
         has_pivots = f.pivots is not None and not f.estimate_only
         spec.factors.append(FactorSpec(label, f.n, method, formula, offset if has_pivots else -1, estimator, data))
         data += spec.factors[-1].data_size

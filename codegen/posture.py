@@ -102,7 +102,7 @@ def build(cf, sizes: dict, structure: dict, outputs, shape: str, name: str, kine
     composed code exceeds ``POSTURE_SX_LIMIT`` instructions."""
     if shape not in graph.SHAPES:
         raise ParameterError(f"shape must be one of {graph.SHAPES}, got {shape!r}")
-    first = "mx" if shape == "mx" else "sx"
+    first = shape if shape in ("mx", "kernel") else "sx"
     fn, spec = compose(*graph.build(cf, sizes, structure, outputs, first, name), kinematics, produced, blocks)
     if shape == "auto" and fn.n_instructions() > POSTURE_SX_LIMIT:
         fn, spec = compose(*graph.build(cf, sizes, structure, outputs, "mx", name), kinematics, produced, blocks)

@@ -17,8 +17,10 @@ from fundamental.errors import ParameterError
 CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 # Flattened scalar code (shape sx) is straight-line: gcc -O1 runs it as fast as -O2 and compiles
 # it three times faster (Allegro posture evaluator 18.7 / 18.1 us, 6.4 / 18.3 s; TALOS 127 /
-# 127 us, 50 / 72 s). Kernel calls (shape mx) loop, and need -O2 (TALOS 609 / 335 us).
-OPT = {"sx": "-O1", "mx": "-O2"}
+# 127 us, 50 / 72 s). Kernel calls (shape mx) loop, and need -O2 (TALOS 609 / 335 us). The
+# loop kernels of fixed sizes (shape kernel) are vectorized at -O3 (gcc's -O2 vectorizes only
+# loops without a remainder): benchmarks/evaluate.py.
+OPT = {"sx": "-O1", "mx": "-O2", "kernel": "-O3"}
 
 
 def cflags(shape: str) -> list:
