@@ -46,11 +46,14 @@ def factor_size(method: str, n: int) -> int:
     return 2 * n * n + 2 * n + 1 if method == "cholesky" else n * n + 3 * n
 
 
-def _placeholder(name: str, inputs: list, rows: int, cols: int) -> ca.Function:
+def _placeholder(name: str, inputs: list, rows: int, cols: int, scratch: int = 0) -> ca.Function:
     """A CasADi function of the given input shapes named ``name``, whose C body ``rewrite``
     replaces; evaluated by CasADi it returns NaN (never taken for a result)."""
     args = [ca.MX.sym(f"i{k}", r, c) for k, (r, c) in enumerate(inputs)]
-    return ca.Function(name, args, [ca.MX.nan(rows, cols)])
+    f = ca.Function(name, args, [ca.MX.nan(rows, cols)])
+    # CasADi hands a function sz_w doubles of work: the kernel's scratch (solve_scratch) lives there
+    assert f.sz_w() >= scratch, (name, f.sz_w(), scratch)
+    return f
 
 
 class KernelFactor:
@@ -83,7 +86,8 @@ class KernelFactor:
         tag = f"{self.method}_solve_{n}_{m}{'_t' if transpose else ''}"
         size = factor_size(self.method, n)
         make = self.lowering.kernel(("kernel", tag),
-                                    lambda: _placeholder(f"{PREFIX}{tag}", [(size, 1), (n, m)], n, m))
+                                    lambda: _placeholder(f"{PREFIX}{tag}", [(size, 1), (n, m)], n, m,
+                                                         0 if transpose else solve_scratch(n, m)))
         return make(self.F, ca.densify(B))
 
 
@@ -191,7 +195,16 @@ static void {p}lu_{n}(const double *restrict x, double *restrict f) {{
     pivot[k] = fabs(ak[k]);
     r = 1.0 / ak[k];
     for (i = k + 1; i < {n}; ++i) ak[i] *= r;
-    for (j = k + 1; j < {n}; ++j) {{
+    for (j = k + 1; j + 4 <= {n}; j += 4) {{ /* four columns at a time: each ak[i] loaded once */
+      double *restrict a0 = a + j * {n}, *restrict a1 = a0 + {n}, *restrict a2 = a1 + {n}, *restrict a3 = a2 + {n};
+      const double t0 = a0[k], t1 = a1[k], t2 = a2[k], t3 = a3[k];
+      {p.upper()}IVDEP
+      for (i = k + 1; i < {n}; ++i) {{
+        const double v = ak[i];
+        a0[i] -= v * t0; a1[i] -= v * t1; a2[i] -= v * t2; a3[i] -= v * t3;
+      }}
+    }}
+    for (; j < {n}; ++j) {{
       double *restrict aj = a + j * {n};
       const double t = aj[k];
       {p.upper()}IVDEP
@@ -202,39 +215,121 @@ static void {p}lu_{n}(const double *restrict x, double *restrict f) {{
 """
 
 
-def _lu_solve(p: str, n: int, m: int, transpose: bool) -> str:
+def _sweep_columns(p: str, n: int, width: int, mat: str, lower: bool, unit: bool) -> str:
+    """y_c := T^-1 y_c for ``width`` columns y_0.. at once, T = ``mat`` (n x n by columns) lower or
+    upper triangular: down T's columns, each T value loaded once for all the columns."""
+    cs = range(width)
+    if lower:
+        k_loop, i_loop = f"for (k = 0; k < {n}; ++k)", f"for (i = k + 1; i < {n}; ++i)"
+    else:
+        k_loop, i_loop = f"for (k = {n - 1}; k >= 0; --k)", "for (i = 0; i < k; ++i)"
+    pivot = "; ".join(f"const double t{c} = y{c}[k]" if unit else f"const double t{c} = y{c}[k] / m[k]" for c in cs)
+    store = "" if unit else " ".join(f"y{c}[k] = t{c};" for c in cs)
+    update = " ".join(f"y{c}[i] -= v * t{c};" for c in cs)
+    return f"""    {k_loop} {{
+      const double *restrict m = {mat} + k * {n};
+      {pivot};
+      {store}
+      {p.upper()}IVDEP
+      {i_loop} {{ const double v = m[i]; {update} }}
+    }}
+"""
+
+
+def _sweep_rows(p: str, n: int, m: int, mat: str, lower: bool, unit: bool) -> str:
+    """The same on t, the right-hand sides by rows (t[j + i m]: row i of all m of them): each
+    step a row operation of m values, the vector dimension when the block is small."""
+    if lower:
+        k_loop, i_loop = f"for (k = 0; k < {n}; ++k)", f"for (i = k + 1; i < {n}; ++i)"
+    else:
+        k_loop, i_loop = f"for (k = {n - 1}; k >= 0; --k)", "for (i = 0; i < k; ++i)"
+    scale = "" if unit else f"      for (j = 0; j < {m}; ++j) tk[j] /= {mat}[k + k * {n}];\n"
+    return f"""  {k_loop} {{
+    double *restrict tk = t + k * {m};
+{scale}    {i_loop} {{
+      double *restrict ti = t + i * {m};
+      const double v = {mat}[i + k * {n}];
+      {p.upper()}IVDEP
+      for (j = 0; j < {m}; ++j) ti[j] -= v * tk[j];
+    }}
+  }}
+"""
+
+
+def by_rows(n: int, m: int) -> bool:
+    """Whether a solve of order n with m right-hand sides runs by rows (``_sweep_rows``): when the
+    right-hand sides are at least as many as the order (the columns would be short loops)."""
+    return m >= n
+
+
+def solve_scratch(n: int, m: int) -> int:
+    """Doubles of CasADi's work vector a solve kernel uses (the right-hand sides by rows)."""
+    return n * m if by_rows(n, m) else 0
+
+
+def _solve(p: str, kind: str, n: int, m: int) -> str:
+    """x := X^-1 b from X's factor f, its m right-hand sides at once: LU (X = P^T L U C: y = P b,
+    L w = y, U v = w, x = C^-1 v) or Cholesky (L w = b, L^T x = w)."""
     nn = n * n
-    head = f"""
-/* x := X^-{'T' if transpose else '1'} b for the {n} columns of b ({m} of them), from X's factor f ({p}lu_{n}). */
-static void {p}lu_solve_{n}_{m}{'_t' if transpose else ''}(const double *restrict f, const double *restrict b, double *restrict x) {{
+    lu = kind == "lu"
+    steps = [("a", True, True), ("a", False, False)] if lu else [("l", True, False), ("lt", False, False)]
+    head = (f"  const double *restrict a = f, *restrict swap = f + {nn}, *restrict c = f + {nn + 2 * n};\n" if lu else
+            f"  const double *restrict l = f, *restrict lt = f + {nn};\n")
+    if by_rows(n, m):
+        swaps = f"""  for (k = 0; k < {n}; ++k) {{ /* the row swaps, on whole rows */
+    int q = (int)swap[k];
+    if (q != k)
+      for (j = 0; j < {m}; ++j) {{
+        double s = t[j + k * {m}];
+        t[j + k * {m}] = t[j + q * {m}];
+        t[j + q * {m}] = s;
+      }}
+  }}
+""" if lu else ""
+        out = f"x[i + j * {n}] = t[j + i * {m}] / c[i]" if lu else f"x[i + j * {n}] = t[j + i * {m}]"
+        body = (f"""  for (j = 0; j < {m}; ++j)
+    for (i = 0; i < {n}; ++i) t[j + i * {m}] = b[i + j * {n}];
+{swaps}""" + "".join(_sweep_rows(p, n, m, *step) for step in steps) + f"""  for (j = 0; j < {m}; ++j)
+    for (i = 0; i < {n}; ++i) {out};
+""")
+        args, where = "double *restrict t", f"; t: {n * m} doubles of scratch"
+    else:
+        def block(width: int, j: str) -> str:
+            lines = [f"    double *restrict y{c} = x + ({j} + {c}) * {n};" for c in range(width)]
+            lines.append(f"    for (i = 0; i < {n}; ++i) {{ " + " ".join(
+                f"y{c}[i] = b[i + ({j} + {c}) * {n}];" for c in range(width)) + " }")
+            if lu:
+                lines.append(f"    for (k = 0; k < {n}; ++k) {{ /* the row swaps */\n      int q = (int)swap[k];\n      double s;\n"
+                             + "".join(f"      s = y{c}[k]; y{c}[k] = y{c}[q]; y{c}[q] = s;\n" for c in range(width)) + "    }")
+            body = "\n".join(lines) + "\n" + "".join(_sweep_columns(p, n, width, *step) for step in steps)
+            if lu:
+                body += f"    for (i = 0; i < {n}; ++i) {{ " + " ".join(f"y{c}[i] /= c[i];" for c in range(width)) + " }\n"
+            return body
+        full, rest = m - m % 4, m % 4
+        body = f"  for (j = 0; j < {full}; j += 4) {{\n{block(4, 'j')}  }}\n" if full else "  (void)j;\n"
+        body += f"  {{\n{block(rest, str(full))}  }}\n" if rest else ""
+        args, where = "", ""
+    name = f"{p}{kind}_solve_{n}_{m}"
+    return f"""
+/* x := X^-1 b for the {m} columns of b, from X's factor f ({p}{kind}_{n}){where}. */
+static void {name}(const double *restrict f, const double *restrict b, double *restrict x{', ' + args if args else ''}) {{
+{head}  int i, j, k;
+{body}}}
+"""
+
+
+def _lu_solve_t(p: str, n: int, m: int) -> str:
+    """x := X^-T b (X^T = C U^T L^T P: U^T w = C^-1 b, L^T v = w, x = P^T v), one column at a
+    time by dot products down U's and L's columns."""
+    nn = n * n
+    return f"""
+/* x := X^-T b for the {m} columns of b, from X's factor f ({p}lu_{n}). */
+static void {p}lu_solve_{n}_{m}_t(const double *restrict f, const double *restrict b, double *restrict x) {{
   const double *restrict a = f, *restrict swap = f + {nn}, *restrict c = f + {nn + 2 * n};
   int i, j, k;
   for (j = 0; j < {m}; ++j) {{
     double *restrict y = x + j * {n};
-"""
-    if not transpose:  # X = P^T L U C: y = P b, L w = y, U v = w, x = C^-1 v
-        body = f"""    for (i = 0; i < {n}; ++i) y[i] = b[i + j * {n}];
-    for (k = 0; k < {n}; ++k) {{
-      int q = (int)swap[k];
-      double t = y[k];
-      y[k] = y[q];
-      y[q] = t;
-    }}
-    for (k = 0; k < {n}; ++k) {{
-      const double t = y[k];
-      const double *restrict l = a + k * {n};
-      for (i = k + 1; i < {n}; ++i) y[i] -= l[i] * t;
-    }}
-    for (k = {n - 1}; k >= 0; --k) {{
-      const double *restrict u = a + k * {n};
-      const double t = y[k] / u[k];
-      y[k] = t;
-      for (i = 0; i < k; ++i) y[i] -= u[i] * t;
-    }}
-    for (i = 0; i < {n}; ++i) y[i] /= c[i];
-"""
-    else:  # X^T = C U^T L^T P: U^T w = C^-1 b, L^T v = w, x = P^T v (dot products down U's and L's columns)
-        body = f"""    for (i = 0; i < {n}; ++i) y[i] = b[i + j * {n}] / c[i];
+    for (i = 0; i < {n}; ++i) y[i] = b[i + j * {n}] / c[i];
     for (k = 0; k < {n}; ++k) {{
       const double *restrict u = a + k * {n};
       double t = y[k];
@@ -253,8 +348,9 @@ static void {p}lu_solve_{n}_{m}{'_t' if transpose else ''}(const double *restric
       y[k] = y[q];
       y[q] = t;
     }}
+  }}
+}}
 """
-    return head + body + "  }\n}\n"
 
 
 def _cholesky(p: str, n: int, scaled: bool) -> str:
@@ -310,34 +406,6 @@ static void {name}(const double *restrict x, double *restrict f) {{
 """
 
 
-def _cholesky_solve(p: str, n: int, m: int) -> str:
-    nn = n * n
-    return f"""
-/* x := X^-1 b for the {m} columns of b, from X's factor f ({p}cholesky_{n}): L w = b, L^T x = w, both
-   down columns (of L, then of L^T). */
-static void {p}cholesky_solve_{n}_{m}(const double *restrict f, const double *restrict b, double *restrict x) {{
-  const double *restrict l = f, *restrict lt = f + {nn};
-  int i, j, k;
-  for (j = 0; j < {m}; ++j) {{
-    double *restrict y = x + j * {n};
-    for (i = 0; i < {n}; ++i) y[i] = b[i + j * {n}];
-    for (k = 0; k < {n}; ++k) {{
-      const double *restrict lk = l + k * {n};
-      const double t = y[k] / lk[k];
-      y[k] = t;
-      for (i = k + 1; i < {n}; ++i) y[i] -= lk[i] * t;
-    }}
-    for (k = {n - 1}; k >= 0; --k) {{
-      const double *restrict uk = lt + k * {n};
-      const double t = y[k] / uk[k];
-      y[k] = t;
-      for (i = 0; i < k; ++i) y[i] -= uk[i] * t;
-    }}
-  }}
-}}
-"""
-
-
 def _definition(p: str, tag: str) -> tuple[str, str]:
     """The C of the kernel a placeholder stands for, and the statement that calls it (the
     placeholder's body: arguments arg[0], arg[1], result res[0])."""
@@ -345,8 +413,9 @@ def _definition(p: str, tag: str) -> tuple[str, str]:
     kind = parts[0]
     if "solve" in parts:
         n, m, transpose = int(parts[2]), int(parts[3]), parts[-1] == "t"
-        code = _cholesky_solve(p, n, m) if kind == "cholesky" else _lu_solve(p, n, m, transpose)
-        return code, _call(p, tag, "arg[0], arg[1], res[0]", "arg[1]", n * m)
+        code = _lu_solve_t(p, n, m) if transpose else _solve(p, kind, n, m)
+        args = "arg[0], arg[1], res[0]" + (", w" if solve_scratch(n, m) and not transpose else "")
+        return code, _call(p, tag, args, "arg[1]", n * m)
     n = int(parts[1])
     code = _cholesky(p, n, parts[-1] != "unscaled") if kind == "cholesky" else _lu(p, n)
     return code, _call(p, tag, "arg[0], res[0]", "arg[0]", factor_size(kind, n))
