@@ -1,9 +1,12 @@
-"""One evaluation of the four named blocks, six ways, side by side in one run (medians).
+"""One evaluation of the four named blocks, seven ways, side by side in one run (medians).
 
 At Allegro-hand sizes (n_c = 12, n_q = 16, n_s = 2, n_w = 6; diagonal K_c, K_q, K_sigma),
 with and without preload, and at two and three times those sizes:
 
-* generated C called in a C loop (a small C harness around the generated evaluator);
+* generated C called in a C loop (a small C harness around the generated evaluator), in each
+  code shape (sx, mx, kernel) with the loader's flags, and the kernel shape also with the host's
+  own (-march=native -ffp-contract=fast: the vector units and FMA of this CPU, as numpy's BLAS
+  picks them at run time);
 * generated C called from Python (ctypes, one call per evaluation, packing included);
 * CasADi's virtual machine (the same casadi.Function called from Python);
 * numpy on the closed forms of docs/theory/canonical-forms.md;
@@ -11,15 +14,20 @@ with and without preload, and at two and three times those sizes:
 * the flop count of the generated algorithm and its lower bound at one double-precision FMA
   per cycle, from the CPU clock in /proc/cpuinfo;
 
-plus the code size and compile time of each code shape (a compile past --cap is given up).
-This machine is noisy: medians.
+plus the code size and compile time of each code shape (a compile past --cap is given up), and
+the CPU's vector flags. This machine is noisy (shared cores): medians, of the CPU time of the
+timing thread by default (--clock cpu: the C loop's CLOCK_THREAD_CPUTIME_ID, Python's
+time.thread_time; OpenBLAS held to one thread so that its work is the thread's), or of wall time.
 
-    python benchmarks/evaluate.py [--scales 1,2,3] [--repeat 7] [--cap 120]
+    python benchmarks/evaluate.py [--scales 1,2,3] [--repeat 7] [--cap 120] [--shapes sx,mx,kernel]
+                                  [--clock cpu|wall]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import statistics
 import subprocess
 import sys
@@ -27,14 +35,17 @@ import tempfile
 import time
 from pathlib import Path
 
-import casadi as ca
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: its work then runs in the timed thread
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import codegen
-import fundamental as F
-from codegen import emit, graph
-from codegen.build import compiler
-from codegen.toolchain import cflags
+import casadi as ca  # noqa: E402
+import numpy as np  # noqa: E402
+
+import codegen  # noqa: E402
+import fundamental as F  # noqa: E402
+from codegen import emit, graph  # noqa: E402
+from codegen.build import compiler  # noqa: E402
+from codegen.toolchain import cflags  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from oracles import closed_forms_full_preload, closed_forms_no_preload  # noqa: E402
@@ -53,7 +64,7 @@ HARNESS = r"""
 INPUT_DECLS
 OUTPUT_DECLS
 static double work[UNAME_WORK_SIZE];
-static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
+static double now(void) { struct timespec t; clock_gettime(CLOCK, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
 int main(void) {
   int r, k, inner = INNER;
   double best[REPEAT];
@@ -72,8 +83,15 @@ def flops(fn_sx: ca.Function) -> int:
     return sum(1 for k in range(fn_sx.n_instructions()) if fn_sx.instruction_id(k) in ARITH)
 
 
-def c_harness(out: Path, name: str, params: dict, repeat: int):
-    """A C loop over the evaluator, compiled once: a callable returning ``repeat`` times (s)."""
+# The host's own flags for the kernel shape: this CPU's vector units, and FMA (ISO C modes do not
+# contract a * b + c by default)
+NATIVE = ["-march=native", "-ffp-contract=fast"]
+C_CLOCKS = {"cpu": "CLOCK_THREAD_CPUTIME_ID", "wall": "CLOCK_MONOTONIC"}
+
+
+def c_harness(out: Path, name: str, params: dict, repeat: int, flags=None, clock: str = "cpu"):
+    """A C loop over the evaluator, compiled once (with ``flags``, default the loader's): a
+    callable returning ``repeat`` times (s)."""
     meta = codegen.build.read_manifest(out)
     inputs = [graph.InputSpec(i["name"], i["rows"], i["cols"], i["structure"], "") for i in meta["inputs"]]
     decls = "\n".join(f"static const double in_{i.name}[] = {{ {emit.c_array(emit.pack(i, params[i.name]))} }};"
@@ -82,17 +100,17 @@ def c_harness(out: Path, name: str, params: dict, repeat: int):
     args = ", ".join([f"in_{i.name}" for i in inputs] + [f"out_{o['name']}" for o in meta["outputs"]])
     src = (HARNESS.replace("UNAME", name.upper()).replace("NAME", name).replace("INPUT_DECLS", decls)
            .replace("OUTPUT_DECLS", outs).replace("ARGS", args).replace("REPEAT", str(repeat))
-           .replace("INNER", "2000"))
+           .replace("INNER", "2000").replace("CLOCK", C_CLOCKS[clock]))
     (out / "bench_main.c").write_text(src)
-    exe = out / "bench"
-    subprocess.run([compiler(), *cflags(meta["shape"]), "-o", str(exe), str(out / "bench_main.c"), str(out / f"{name}.c"),
-                    "-lm"], check=True)
+    exe = out / f"bench{'_native' if flags else ''}"
+    subprocess.run([compiler(), *(flags or cflags(meta["shape"])), "-o", str(exe), str(out / "bench_main.c"),
+                    str(out / f"{name}.c"), "-lm"], check=True)
     return lambda: [float(x) for x in subprocess.run([str(exe)], capture_output=True, text=True,
                                                      check=True).stdout.split()]
 
 
-def c_loop_time(out: Path, name: str, params: dict, repeat: int) -> float:
-    return statistics.median(c_harness(out, name, params, repeat)())
+def c_loop_time(out: Path, name: str, params: dict, repeat: int, flags=None, clock: str = "cpu") -> float:
+    return statistics.median(c_harness(out, name, params, repeat, flags, clock)())
 
 
 def dense_solve(system, inputs, sizes):
@@ -136,10 +154,11 @@ def dense_solve(system, inputs, sizes):
     return run
 
 
-def compile_time(out: Path, name: str, cap: float):
+def compile_time(out: Path, name: str, cap: float, extra=()):
     """Seconds to compile the evaluator with the loader's flags (codegen.toolchain.cflags: -O1
-    for flattened code, -O2 for kernel calls), or None past the cap."""
-    flags = cflags(codegen.build.read_manifest(out)["shape"])
+    for flattened code, -O2 for kernel calls, -O3 for loop kernels) and ``extra``, or None past
+    the cap."""
+    flags = [*cflags(codegen.build.read_manifest(out)["shape"]), *extra]
     t = time.perf_counter()
     try:
         subprocess.run([compiler(), *flags, "-c", "-o", str(out / "x.o"), str(out / f"{name}.c")], check=True,
@@ -154,7 +173,17 @@ def row(label, value, base=None):
     return f"  {label:44s} {value * 1e6:10.2f} us {ratio}"
 
 
-def bench(scale: int, preload: bool, repeat: int, mhz: float, cap: float):
+def vector_flags() -> str:
+    """The CPU's vector extensions (what -march=native may use)."""
+    flags = set()
+    for line in open("/proc/cpuinfo"):
+        if line.startswith("flags"):
+            flags |= set(re.findall(r"\b(avx\S*|fma|sse4_2)\b", line))
+    return " ".join(sorted(flags)) or "none of avx*, fma, sse4_2"
+
+
+def bench(scale: int, preload: bool, repeat: int, mhz: float, cap: float, shapes=("sx", "mx", "kernel"),
+          clock: str = "cpu"):
     sizes = {k: v * scale for k, v in ALLEGRO.items()}
     system = F.models.grasp("soft_synergy_elastic", preload=preload)
     cf = F.canonical_form(system)
@@ -167,36 +196,44 @@ def bench(scale: int, preload: bool, repeat: int, mhz: float, cap: float):
     bound = n_flops / 2 / (mhz * 1e6)  # one FMA (2 flops) per cycle
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for shape in ("sx", "mx"):
+        for shape in shapes:
             out = Path(tmp) / shape
             codegen.generate(cf, sizes=sizes, structure=STRUCTURE, outputs="named", name=f"b{shape}",
                              out_dir=out, shape=shape)
             lines = (out / f"b{shape}.c").read_text().count("\n")
             ct = compile_time(out, f"b{shape}", cap)
-            loop = c_loop_time(out, f"b{shape}", p, repeat) if ct is not None else None
+            loop = c_loop_time(out, f"b{shape}", p, repeat, clock=clock) if ct is not None else None
             results[shape] = dict(lines=lines, compile=ct, loop=loop, ev=codegen.load(out) if ct is not None else None)
-        ev = results["sx"]["ev"] or results["mx"]["ev"]
+            if shape == "kernel":  # the same source with the host's flags
+                ct = compile_time(out, f"b{shape}", cap, NATIVE)
+                loop = c_loop_time(out, f"b{shape}", p, repeat, NATIVE, clock) if ct is not None else None
+                results["kernel native"] = dict(lines=lines, compile=ct, loop=loop, ev=None)
+        ev = next(r["ev"] for r in results.values() if r["ev"] is not None)
         fn_vm = graph.build(cf, sizes, STRUCTURE, "named", "mx", "vm")[0]
         vm_args = [ca.DM(i.sparsity, emit.pack(i, p[i.name])) for i in spec.inputs]
         closed = (lambda: closed_forms_full_preload(p)) if preload else (
             lambda: closed_forms_no_preload("soft_synergy_elastic", p))
         dense = dense_solve(system, cf.inputs, sizes)
-        t_dense = median_time(lambda: dense(p), repeat, 20)
+        t_dense = median_time(lambda: dense(p), repeat, 20, clock)
+        t_closed = median_time(closed, repeat, 50, clock)
         print(row("numpy dense solve of the whole FGM (SoftGrasp)", t_dense))
-        print(row("numpy on the closed forms (docs/theory/canonical-forms.md)", median_time(closed, repeat, 50), t_dense))
-        print(row("CasADi virtual machine (MX, from Python)", median_time(lambda: fn_vm(*vm_args), repeat, 200), t_dense))
-        print(row("generated C from Python (ctypes)", median_time(lambda: ev(p), repeat, 200), t_dense))
-        for shape in ("sx", "mx"):
-            loop = results[shape]["loop"]
+        print(row("numpy on the closed forms (docs/theory/canonical-forms.md)", t_closed, t_dense))
+        print(row("CasADi virtual machine (MX, from Python)", median_time(lambda: fn_vm(*vm_args), repeat, 200, clock),
+                  t_dense))
+        print(row("generated C from Python (ctypes)", median_time(lambda: ev(p), repeat, 200, clock), t_dense))
+        for shape, r in results.items():
+            loop = r["loop"]
             print(row(f"generated C in a C loop ({shape})", loop, t_dense) if loop else
                   f"  {'generated C in a C loop (' + shape + ')':44s}   not built (compile > {cap:.0f} s)")
         print(row(f"flop bound: {n_flops} flops at 1 FMA/cycle, {mhz:.0f} MHz", bound, t_dense))
-        best = min(results[s]["loop"] for s in results if results[s]["loop"])
-        print(f"  best generated C / flop bound: {best / bound:.1f}x; numpy dense solve / best C: {t_dense / best:.0f}x")
-        for shape in ("sx", "mx"):
-            r = results[shape]
+        best_shape = min((s for s in results if results[s]["loop"]), key=lambda s: results[s]["loop"])
+        best = results[best_shape]["loop"]
+        print(f"  best generated C ({best_shape}) / flop bound: {best / bound:.1f}x; numpy dense solve / best C: "
+              f"{t_dense / best:.0f}x; numpy closed forms / best C: {t_closed / best:.1f}x")
+        for shape, r in results.items():
             ct = f"{r['compile']:6.2f} s" if r["compile"] is not None else f"> {cap:.0f} s"
-            print(f"  shape {shape}: {r['lines']:8d} lines of C, compile {ct} (gcc, the loader's flags)")
+            how = "the loader's flags" + (" + " + " ".join(NATIVE) if shape.endswith("native") else "")
+            print(f"  shape {shape}: {r['lines']:8d} lines of C, compile {ct} (gcc, {how})")
         chosen = emit.choose_shape(cf, sizes, graph.resolve_structure(system, STRUCTURE), "named", "auto", "a")[1]
         print(f"  auto picks {chosen.shape}")
 
@@ -206,11 +243,16 @@ def main():
     ap.add_argument("--scales", default="1,2,3")
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--cap", type=float, default=120.0, help="seconds before a compile is given up")
+    ap.add_argument("--shapes", default="sx,mx,kernel", help="the code shapes to build and time")
+    ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu", help="time the thread's CPU time, or wall time")
+    ap.add_argument("--preload", choices=("both", "with", "without"), default="both")
     args = ap.parse_args()
     mhz = float(next(line.split(":")[1] for line in open("/proc/cpuinfo") if line.startswith("cpu MHz")))
+    print(f"CPU vector flags: {vector_flags()}; {mhz:.0f} MHz; clock: {args.clock} time")
+    preloads = {"both": (False, True), "with": (True,), "without": (False,)}[args.preload]
     for scale in (int(s) for s in args.scales.split(",")):
-        for preload in (False, True):
-            bench(scale, preload, args.repeat, mhz, args.cap)
+        for preload in preloads:
+            bench(scale, preload, args.repeat, mhz, args.cap, tuple(args.shapes.split(",")), args.clock)
 
 
 if __name__ == "__main__":
