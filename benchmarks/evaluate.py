@@ -89,8 +89,8 @@ NATIVE = ["-march=native", "-ffp-contract=fast"]
 C_CLOCKS = {"cpu": "CLOCK_THREAD_CPUTIME_ID", "wall": "CLOCK_MONOTONIC"}
 
 
-def c_harness(out: Path, name: str, params: dict, repeat: int, flags=None, clock: str = "cpu"):
-    """A C loop over the evaluator, compiled once (with ``flags``, default the loader's): a
+def c_harness(out: Path, name: str, params: dict, repeat: int, extra=(), clock: str = "cpu"):
+    """A C loop over the evaluator, compiled once (with the loader's flags and ``extra``): a
     callable returning ``repeat`` times (s)."""
     meta = codegen.build.read_manifest(out)
     inputs = [graph.InputSpec(i["name"], i["rows"], i["cols"], i["structure"], "") for i in meta["inputs"]]
@@ -102,15 +102,15 @@ def c_harness(out: Path, name: str, params: dict, repeat: int, flags=None, clock
            .replace("OUTPUT_DECLS", outs).replace("ARGS", args).replace("REPEAT", str(repeat))
            .replace("INNER", "2000").replace("CLOCK", C_CLOCKS[clock]))
     (out / "bench_main.c").write_text(src)
-    exe = out / f"bench{'_native' if flags else ''}"
-    subprocess.run([compiler(), *(flags or cflags(meta["shape"])), "-o", str(exe), str(out / "bench_main.c"),
+    exe = out / f"bench{'_native' if extra else ''}"
+    subprocess.run([compiler(), *cflags(meta["shape"]), *extra, "-o", str(exe), str(out / "bench_main.c"),
                     str(out / f"{name}.c"), "-lm"], check=True)
     return lambda: [float(x) for x in subprocess.run([str(exe)], capture_output=True, text=True,
                                                      check=True).stdout.split()]
 
 
-def c_loop_time(out: Path, name: str, params: dict, repeat: int, flags=None, clock: str = "cpu") -> float:
-    return statistics.median(c_harness(out, name, params, repeat, flags, clock)())
+def c_loop_time(out: Path, name: str, params: dict, repeat: int, extra=(), clock: str = "cpu") -> float:
+    return statistics.median(c_harness(out, name, params, repeat, extra, clock)())
 
 
 def dense_solve(system, inputs, sizes):

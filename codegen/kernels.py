@@ -102,6 +102,17 @@ HEADER = """/* -- Kernels (codegen/kernels.py) ---------------------------------
 #else
 #define {P}IVDEP
 #endif
+/* CasADi hands a called function a scalar's address through the caller's argument array; gcc 12
+   at -O3 (inlining the call) warns that it outlives the scalar, though nothing reads it after. */
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 12
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdangling-pointer"
+#define {P}DIAGNOSTIC_POP
+#endif
+"""
+FOOTER = """#ifdef {P}DIAGNOSTIC_POP
+#pragma GCC diagnostic pop
+#endif
 """
 
 
@@ -506,6 +517,8 @@ def rewrite(src: str, prefix: str) -> str:
     src = _DENSE_SPARSE.sub(lambda m: diagonal(m, False), src)
     if not definitions:
         return src
+    # CasADi's NaN macro served the placeholders' bodies alone
+    src = re.sub(r"#ifndef casadi_nan\n  #define casadi_nan NAN\n#endif\n", "", src) if src.count("casadi_nan") == 2 else src
     first = re.search(r"^(?:/\*.*\*/\n)?static int casadi_f\d+\(", src, flags=re.M)
     code = HEADER.replace("{P}", prefix.upper()) + "".join(definitions.values())
-    return src[:first.start()] + code + "\n" + src[first.start():]
+    return src[:first.start()] + code + "\n" + src[first.start():].rstrip() + "\n" + FOOTER.replace("{P}", prefix.upper())
