@@ -116,8 +116,16 @@ FOOTER = """#ifdef {P}DIAGNOSTIC_POP
 """
 
 
+def _by_fours(count: int, var: str, indent: str, make) -> list:
+    """C loops over ``count`` items four at a time (``make(4, var)``, ``var`` stepping by 4), then
+    the remainder as one block (``make(count % 4, first)``): the trip counts fixed at generation."""
+    full, rest = count - count % 4, count % 4
+    parts = [f"{indent}for ({var} = 0; {var} < {full}; {var} += 4) {{\n{make(4, var)}\n{indent}}}"] if full else []
+    return parts + ([f"{indent}{{\n{make(rest, str(full))}\n{indent}}}"] if rest else [])
+
+
 def _gemm(p: str, m: int, k: int, n: int) -> str:
-    """z += x y, x m x k, y k x n, z m x n (CasADi's casadi_mtimes_dense, tr = 0): down z's
+    """The product z += x y, x m x k, y k x n, z m x n (CasADi's casadi_mtimes_dense, tr = 0): down z's
     columns, four columns of z and four of x at a time (each x and z value loaded once for 16
     products), each z entry accumulated in the order of CasADi's helper (the same bits)."""
 
@@ -133,21 +141,10 @@ def _gemm(p: str, m: int, k: int, n: int) -> str:
 
     def columns(width: int, j: str) -> str:
         head = [f"    double *restrict z{c} = z + ({j} + {c}) * {m};" for c in range(width)]
-        full, rest = k - k % 4, k % 4
-        body = []
-        if full:
-            body.append(f"    for (l = 0; l < {full}; l += 4) {{\n{block(width, 4, j, 'l')}\n    }}")
-        if rest:
-            body.append(f"    {{\n{block(width, rest, j, str(full))}\n    }}")
-        return "\n".join(head + body)
+        return "\n".join(head + _by_fours(k, "l", "    ", lambda depth, l: block(width, depth, j, l)))
 
-    full, rest = n - n % 4, n % 4
-    parts = []
-    if full:
-        parts.append(f"  for (j = 0; j < {full}; j += 4) {{\n{columns(4, 'j')}\n  }}")
-    if rest:
-        parts.append(f"  {{\n{columns(rest, str(full))}\n  }}")
-    used = "  (void)j;\n" if not full else ""
+    parts = _by_fours(n, "j", "  ", columns)
+    used = "  (void)j;\n" if n < 4 else ""
     used += "  (void)l;\n" if k < 4 else ""
     return f"""
 /* z += x y for x {m} x {k}, y {k} x {n}. */
@@ -159,7 +156,7 @@ static void {p}gemm_{m}_{k}_{n}(const double *restrict x, const double *restrict
 
 
 def _diagonal(p: str, n: int, m: int, left: bool) -> str:
-    """z += D y (left: D n x n diagonal, its n values d; y, z n x m) or z += y D (D m x m): CasADi's
+    """The diagonal product z += D y (left: D n x n diagonal, its n values d; y, z n x m) or z += y D (D m x m): CasADi's
     sparse product of a diagonal block, one product per entry as CasADi adds it."""
     if left:
         what, loop = f"D y for D {n} x {n} diagonal (its values d), y {n} x {m}", "d[i] * y[i + j * {n}]"
@@ -279,7 +276,7 @@ def solve_scratch(n: int, m: int) -> int:
 
 
 def _solve(p: str, kind: str, n: int, m: int) -> str:
-    """x := X^-1 b from X's factor f, its m right-hand sides at once: LU (X = P^T L U C: y = P b,
+    """The solve x := X^-1 b from X's factor f, its m right-hand sides at once: LU (X = P^T L U C: y = P b,
     L w = y, U v = w, x = C^-1 v) or Cholesky (L w = b, L^T x = w)."""
     nn = n * n
     lu = kind == "lu"
@@ -316,9 +313,8 @@ def _solve(p: str, kind: str, n: int, m: int) -> str:
             if lu:
                 body += f"    for (i = 0; i < {n}; ++i) {{ " + " ".join(f"y{c}[i] /= c[i];" for c in range(width)) + " }\n"
             return body
-        full, rest = m - m % 4, m % 4
-        body = f"  for (j = 0; j < {full}; j += 4) {{\n{block(4, 'j')}  }}\n" if full else "  (void)j;\n"
-        body += f"  {{\n{block(rest, str(full))}  }}\n" if rest else ""
+        body = "" if m >= 4 else "  (void)j;\n"
+        body += "\n".join(_by_fours(m, "j", "  ", lambda width, j: block(width, j).rstrip("\n"))) + "\n"
         args, where = "", ""
     name = f"{p}{kind}_solve_{n}_{m}"
     return f"""
@@ -330,7 +326,7 @@ static void {name}(const double *restrict f, const double *restrict b, double *r
 
 
 def _lu_solve_t(p: str, n: int, m: int) -> str:
-    """x := X^-T b (X^T = C U^T L^T P: U^T w = C^-1 b, L^T v = w, x = P^T v), one column at a
+    """The transposed solve x := X^-T b (X^T = C U^T L^T P: U^T w = C^-1 b, L^T v = w, x = P^T v), one column at a
     time by dot products down U's and L's columns."""
     nn = n * n
     return f"""

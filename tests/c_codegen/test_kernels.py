@@ -132,7 +132,7 @@ def _compiled(tmp_path, fn):
     return call
 
 
-@pytest.mark.parametrize("n, m", [(5, 3), (5, 9), (7, 7), (9, 1)])  # by columns (with a remainder), by rows
+@pytest.mark.parametrize("n, m", [(5, 3), (9, 6), (5, 9), (7, 7), (9, 1)])  # by columns (with a remainder), by rows
 def test_each_kernel_matches_numpy(tmp_path, n, m):
     rng = np.random.default_rng(n * 10 + m)
     low = _Kernels()
