@@ -9,8 +9,9 @@ compile-time trip counts, unit-stride inner loops over a column (column-major, a
 out every matrix). Plain C99: gcc and clang vectorize it at -O3 on a host, a microcontroller's
 compiler runs the same loops one lane wide. No library is carried in the folder: BLASFEO (the
 small-matrix library that would do this by hand-written assembly) is on neither PyPI nor
-Debian, and loops the compiler vectorizes kept the folder one portable C file (measured in
-benchmarks/evaluate.py: the numbers are quoted in docs/codegen.md).
+Debian, and loops the compiler vectorizes kept the folder one portable C file (measured by
+benchmarks/evaluate.py: at Allegro's sizes times 4 the kernel shape ran 94 us with the loader's
+flags and 65 us with -march=native, against 505 us for mx and 321 us for numpy on the closed forms).
 
 How: the lowering (``graph.Lowering`` with shape ``kernel``) factors a block by calling a CasADi
 function named ``kernel_<what>_<sizes>`` that stands for the kernel: its CasADi body is a
