@@ -48,6 +48,8 @@ def cmd_codegen(args) -> int:
         raise FundamentalError("--forces: the force stage of a humanoid's posture evaluator; give humanoid --robot")
     if not args.forces and (args.cone is not None or args.facets is not None):
         raise FundamentalError("--cone, --facets: options of the force stage; give --forces too")
+    if args.cone == "exact" and args.facets is not None:
+        raise FundamentalError("--facets: the facets of a friction pyramid; --cone exact has none")
     if args.contacts and not posture:
         raise FundamentalError("--contacts: the contacts of a robot's posture evaluator; give --robot too")
     sizes, structure = parse_sizes(args.sizes) if args.sizes else None, parse_structure(args.structure)

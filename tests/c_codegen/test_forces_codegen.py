@@ -125,7 +125,9 @@ def test_force_options_are_refused_by_name_before_any_work(talos, tmp_path, caps
             codegen.generate(system_cf, out_dir=tmp_path / "x", **kwargs)
     assert not (tmp_path / "x").exists()
     for argv, match in ((["--forces", "min_norm", "--sizes", "n_c=6,n_q=5"], "--forces"),
-                        (["--robot", "talos", "--cone", "outer"], "--cone, --facets")):
+                        (["--robot", "talos", "--cone", "outer"], "--cone, --facets"),
+                        (["--robot", "talos", "--forces", "margin", "--cone", "exact", "--facets", "8"], "--facets"),
+                        (["--robot", "talos", "--forces", "barrier"], "argument --forces")):
         assert main(["codegen", "humanoid", *argv, "--out", str(tmp_path / "y")]) == 2
         err = capsys.readouterr().err
         assert err.startswith(f"error: {match}") and err.count("\n") == 1, err
