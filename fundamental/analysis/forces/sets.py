@@ -62,7 +62,8 @@ def compliant_set(stance, R_f=None, joints="elastic", geometric=True) -> ForceSe
     if R_f is None:
         R_f = stance.canonical(joints, geometric, com=False).map("f", "q_r" if joints == "elastic" else "q")
     E = range_basis(R_f)
-    E = E @ null_basis(stance.G_b @ E)
+    # judged against G_b's largest row: G_b E of round-off (range R_f in ker G_b) is no constraint
+    E = E @ null_basis(stance.G_b @ E, scale=float(np.linalg.norm(stance.G_b, axis=1).max(initial=0.0)))
     if E.shape[1]:
         E = range_basis(E)
     return ForceSet("compliant", stance.f0.copy(), E, np.zeros((0, E.shape[1])), np.zeros(0), E=E, R_f=R_f)

@@ -92,7 +92,10 @@ class ForceTracker:
         rebuilt = E.shape[1] != self._n_z
         if rebuilt:
             self._n_z = E.shape[1]
-        status, z, t, time = (self._daqp if self.solver == "daqp" else self._clarabel)(f_0 / self.scale, E, rebuilt)
+        if E.shape[1] == 0:  # nothing to choose (a rigid grasp, R_f = 0): f = f_0, feasible or not
+            status, z, t, time = self._fixed(f_0)
+        else:
+            status, z, t, time = (self._daqp if self.solver == "daqp" else self._clarabel)(f_0 / self.scale, E, rebuilt)
         if z is None:
             return Tracked(status, solve_time=time, rebuilt=rebuilt)
         z = z * self.scale
@@ -121,12 +124,23 @@ class ForceTracker:
                 raise ParameterError(f"ForceTracker.solve: {name} has non-finite values")
         return arrays
 
+    def _fixed(self, f_0):
+        """The answer when E has no columns: f_0 itself, if it satisfies every margin."""
+        least = float(self.cons.margins(f_0).min(initial=np.inf))
+        if least >= -FEASIBILITY_RTOL * self.scale:
+            return "optimal", np.zeros(0), least / self.scale, None
+        return "infeasible", None, None, None
+
     @staticmethod
     def _basis(R_f, G_b):
-        """E (orthonormal, range R_f within ker G_b) and the map z -> q_r with R_f q_r = E z."""
+        """E (orthonormal, range R_f within ker G_b) and the map z -> q_r with R_f q_r = E z.
+
+        The rank of G_b U_r is judged against G_b's largest row (not against G_b U_r itself): where
+        range R_f lies in ker G_b already (a grasp's G, a stance without geometric terms), G_b U_r
+        is round-off, and judged against itself it read as full rank (E empty)."""
         U, s, Vt = np.linalg.svd(R_f, full_matrices=False)
         r = singular_rank(s)
-        N = null_basis(G_b @ U[:, :r])
+        N = null_basis(G_b @ U[:, :r], scale=float(np.linalg.norm(G_b, axis=1).max(initial=0.0)))
         return U[:, :r] @ N, (Vt[:r].T / s[:r]) @ N
 
     # -- DAQP (pyramids) ----------------------------------------------------------------------
