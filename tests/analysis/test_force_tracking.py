@@ -91,3 +91,26 @@ def test_tracker_says_infeasible_as_optimize_does(trajectory, cone, objective):
     assert got.status == want.status == "infeasible"
     if objective == "margin":  # the best smallest margin is kept, and is the same
         assert got.value < 0 and abs(got.value - want.value) <= 1e-6 * abs(want.value)
+
+
+def test_a_range_already_in_ker_g_b_is_kept_and_no_columns_keep_f_0():
+    """Two point contacts squeezing along x: G_b's kernel holds the squeeze. An R_f whose range
+    is the squeeze (G_b R_f of round-off) gives E one column (judged against G_b U_r itself, the
+    round-off read as full rank and E was empty); an R_f of zeros leaves f_0, kept if it pushes and
+    infeasible if it pulls, posture after posture (DAQP's update failed on the second)."""
+    contacts = [HumanoidContact("a", normal=(1.0, 0.0, 0.0), f_min=0.1), HumanoidContact("b", normal=(-1.0, 0.0, 0.0),
+                                                                                       f_min=0.1)]
+    G_b = np.zeros((6, 6))
+    G_b[:3, :3] = G_b[:3, 3:] = np.eye(3)
+    G_b[3:, :3], G_b[3:, 3:] = [[0, 0, 0], [0, 0, 1], [0, -1, 0]], [[0, 0, 0], [0, 0, -1], [0, 1, 0]]  # at x = -1, +1
+    squeeze = np.array([-2.0, 0, 0, 2.0, 0, 0])  # the robot pushing on both: lambda = -f along the normals
+    R_f = np.outer(squeeze, [1.0, 0.5]) * (1 + 1e-17)
+    assert np.abs(G_b @ R_f).max() < 1e-15
+    tracker = ForceTracker(contacts, "min_norm", "inner")
+    res = tracker.solve(squeeze, R_f, G_b)
+    assert res.ok and res.z.shape == (1,) and np.allclose(res.f, 0.1 / 2 * squeeze)  # squeezed down to f_min
+    zero = np.zeros((6, 2))
+    for f_0, status in ((squeeze, "optimal"), (squeeze, "optimal"), (-squeeze, "infeasible"), (squeeze, "optimal")):
+        res = tracker.solve(f_0, zero, G_b)
+        assert res.status == status and (res.f is None if status == "infeasible" else np.array_equal(res.f, f_0))
+    assert tracker.solve(squeeze, R_f, G_b).rebuilt
