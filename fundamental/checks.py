@@ -583,3 +583,19 @@ def bounded_array(value, name: str, shape=None, ndim=None, bound: float = MAX_MA
         bad = tuple(int(i) for i in np.argwhere(np.abs(a) > bound)[0])
         raise ParameterError(f"{name}: values of at most {bound:g} in magnitude, got {a[bad]:g} at index {bad}")
     return a
+
+
+#: the largest friction coefficient a contact's cone takes (rubber on rubber is about 1; past 10
+#: a friction cone is a half-space to half a percent, and a pyramid's facets are nearly parallel)
+MAX_CONTACT_FRICTION = 10.0
+
+
+def friction(value, name: str) -> float:
+    """A contact's friction coefficient mu: a finite real number in (0, ``MAX_CONTACT_FRICTION``]
+    (no friction is a contact model, ``frictionless``, not a coefficient of 0).
+
+    Raises:
+        ParameterError: naming ``name``: a bool, text, NaN, an infinity, a value <= 0 or past
+            ``MAX_CONTACT_FRICTION``.
+    """
+    return real_scalar(value, name, low=0.0, high=MAX_CONTACT_FRICTION, low_open=True)
