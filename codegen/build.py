@@ -550,11 +550,14 @@ def check_force_header(out: Path, name: str, stage: dict):
     text = path.read_text()
     defines = dict(re.findall(rf"^#define {name.upper()}_FORCES_(\w+) (\d+)", text, flags=re.M))
     said = re.search(r"^/\* stage: objective (\w+), cone (\w+), reads the output (\w+) \*/$", text, flags=re.M)
+    block = re.search(r"^/\* equilibrium: the output (\w+), N_W x N_F \*/$", text, flags=re.M)
     want = {"N_F": stage.get("n_f"), "N_Q": stage.get("n_q"), "N_W": stage.get("n_w"), "ROWS": stage.get("rows"),
             "FACETS": stage.get("facets")}
     bad = [k for k, v in want.items() if defines.get(k) is None or int(defines[k]) != v]
     if said is None or said.groups() != (stage.get("objective"), stage.get("cone"), stage.get("R_f")):
         bad.append("objective, cone, R_f")
+    if block is None or block.group(1) != stage.get("G_b"):
+        bad.append("G_b")
     if len(stage.get("margins", [])) != stage.get("rows"):
         bad.append("margins")
     if bad:
@@ -676,7 +679,7 @@ class Prepared:
             stage, base = ev.meta["forces"], self._bound.out.ctypes.data
             self._forces = ForceStep(ev.lib, ev.name, stage)
             self._force_args = (self.inputs["f_0"].ctypes.data, base + 8 * ev._slots[stage["R_f"]][0],
-                                base + 8 * ev._slots["block_G_b"][0])
+                                base + 8 * ev._slots[stage["G_b"]][0])
 
     def update(self, **values):
         """Copy new values into the input buffers (names and shapes checked; values at the call)."""

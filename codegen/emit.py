@@ -191,7 +191,8 @@ def c_array(values) -> str:
 @arguments()
 def generate(cf, sizes: dict | None = None, structure: dict | None = None, outputs="named", name: str | None = None,
              out_dir=None, shape: str = "auto", seed: int = 0, force: bool = False, command: str | None = None,
-             kinematics=None, blocks=(), forces: str | None = None, cone: str = "inner", facets: int = 4) -> Path:
+             kinematics=None, blocks=(), forces: str | None = None, cone: str = "inner", facets: int = 4,
+             mu: float | None = None, f_min: float | None = None, torsion: float | None = None) -> Path:
     """Write a C evaluator of ``cf`` at the given sizes into ``out_dir`` and return its path.
 
     Args:
@@ -213,14 +214,23 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             object or base pose, f_0) and computes the blocks it produces itself; ``sizes``
             default to the robot's.
         blocks: produced blocks to output beside the maps (``("G", "J")``), with kinematics.
-        forces: the force stage's objective (``min_norm``), with a humanoid's kinematics: the folder
-            then holds ``<name>_forces.h`` / ``.c`` (posture blocks to contact forces: the basis of
-            range R_f in ker G_b and the quadratic program, solved by the vendored DAQP), their
-            test program, and DAQP's sources with its licence. The map f:q_r and the block G_b,
-            which the stage reads, are added to the outputs if they are not asked for.
+        forces: the force stage's objective (``min_norm``), with a humanoid's or a spatial grasp's
+            kinematics: the folder then holds ``<name>_forces.h`` / ``.c`` (posture blocks to
+            contact forces: the basis of range R_f in ker G_b and the quadratic program, solved by
+            the vendored DAQP), their test program, and DAQP's sources with its licence. The map
+            R_f (f:q_r; a grasp with synergies f:sigma_r) and the equilibrium block (a stance's
+            G_b, a grasp's G), which the stage reads, are added to the outputs if they are not
+            asked for. A grasp's forces are the hand's on the object in the contact frames, each
+            contact pushing along its inward normal (``Grasp.inward_normals``).
         cone: the friction cones of the force stage: ``inner`` (or ``pyramid``) or ``outer``
             pyramids.
         facets: the pyramids' facets (3 to 64).
+        mu: a grasp's friction coefficient (0 < mu <= 10; default 0.5, ``embedded.GRASP_MU``); a
+            humanoid's contacts carry their own, so it is refused there.
+        f_min: a grasp contact's smallest normal force in N (default 0.1, ``embedded.GRASP_F_MIN``:
+            at 0 the smallest forces let go of an object they need not hold); refused for a humanoid.
+        torsion: a grasp's soft-finger torsion coefficient in m (required with soft fingers,
+            refused without).
 
     Returns:
         The folder, holding ``<name>.h``, ``<name>.c``, ``test_<name>.c``, ``CMakeLists.txt``,
@@ -232,11 +242,12 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             could not be generated and built), before any work.
     """
     name = check_name(default_name(cf, kinematics) if name is None else name)
-    chosen = force_stage.options(forces, cone, facets, kinematics)
+    chosen = force_stage.options(forces, cone, facets, kinematics, tuple(cf.inputs), mu=mu, f_min=f_min,
+                                 torsion=torsion)
     if chosen is not None:
         force_stage.check_name(name)
     if chosen is not None:
-        outputs, blocks = force_stage.needs(outputs, blocks)
+        outputs, blocks = force_stage.needs(outputs, blocks, chosen["equilibrium"], chosen["command"])
     if kinematics is not None:
         sizes = posture.sizes_of(cf, kinematics, sizes)
     elif blocks:
@@ -302,7 +313,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         rendered["layout.json"] = layout.text(spec, kinematics, stage)
     if stage is not None:
         named = {o.name: expected[o.name] for o in spec.outputs}
-        expected_forces = force_stage.reference(stage, np.ravel(params["f_0"]), named[stage.R_f], named["block_G_b"])
+        expected_forces = force_stage.reference(stage, np.ravel(params["f_0"]), named[stage.R_f], named[stage.G_b])
         rendered.update(force_stage.files(name, stage, ctx, expected_forces))
     return write_atomically(out, rendered, manifest(cf, spec, list(rendered), resolved, work, command,
                                                     work + packed + scratch, stage))

@@ -171,6 +171,7 @@ def _check_manifest(meta, path):
             if _field(stage, key, int, path) <= 0:
                 raise ParameterError(f"{path}: forces {key} must be positive; regenerate the evaluator")
         _field(stage, "R_f", str, path)
+        _field(stage, "G_b", str, path)
     for key in ("inputs", "outputs"):
         for item in _field(meta, key, list, path):
             n = _field(item, "name", str, path)

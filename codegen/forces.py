@@ -2,7 +2,8 @@
 
 ``ForceStage`` holds what the C needs beside the blocks: the contacts' margins G f + h >= 0 (the
 rows of ``forces.constraints``, fixed at generation), the sizes, and the objective. The C
-(templates/forces.c.j2) finds the basis E of range R_f within ker G_b by QR with column pivoting
+(templates/forces.c.j2) finds the basis E of range R_f within ker G_b (a stance's base grasp
+matrix; a grasp's G, the stage's ``G_b`` naming the output) by QR with column pivoting
 and solves the quadratic program with DAQP, vendored in codegen/vendor/daqp with its licence
 and provenance (DAQP_SOURCE.md: the files prefixed daqp_) and copied into the folder.
 """
@@ -31,12 +32,14 @@ MAX_FACETS = 64  # forces.constraints.MAX_FACETS (codegen does not import the an
 class ForceStage:
     """The force problem of a generated posture evaluator (see the module): the kinematics'
     ``problem`` (objective, cone, facets, the margins G f + h >= 0 and their labels, its
-    reference solve), the sizes, and the evaluator's output that holds R_f."""
+    reference solve), the sizes, and the evaluator's outputs that hold R_f and the equilibrium
+    block (n_w x n_f: a stance's G_b, a grasp's G)."""
     problem: object
     n_f: int
     n_q: int
     n_w: int
-    R_f: str = "R_f"  # the evaluator's output that holds M[f, q_r]
+    R_f: str = "R_f"  # the evaluator's output that holds M[f, q_r] (or M[f, sigma_r])
+    G_b: str = "block_G_b"  # the evaluator's output that holds the equilibrium block
 
     objective = property(lambda self: self.problem.objective)
     cone = property(lambda self: self.problem.cone)
@@ -54,7 +57,8 @@ class ForceStage:
         """What the loader needs of the force stage (the manifest's ``forces``; the loader checks
         it against the header, ``build.check_force_header``)."""
         return {"objective": self.objective, "cone": self.cone, "facets": self.facets, "n_f": self.n_f,
-                "n_q": self.n_q, "n_w": self.n_w, "rows": self.m, "R_f": self.R_f, "margins": list(self.labels),
+                "n_q": self.n_q, "n_w": self.n_w, "rows": self.m, "R_f": self.R_f, "G_b": self.G_b,
+                "margins": list(self.labels),
                 "sources": sources()}
 
     def context(self) -> dict:
@@ -64,28 +68,35 @@ class ForceStage:
         kinds = dict.fromkeys(re.sub(r"\s*\d+$", " k", label.split(": ", 1)[-1]) for label in self.labels)
         rows, cols = np.nonzero(self.G)  # by rows: np.nonzero walks the matrix in C order
         start = np.searchsorted(rows, np.arange(self.m + 1))
-        return dict(R_f=self.R_f, objective=self.objective, cone=self.cone, facets=self.facets, n_f=self.n_f,
+        return dict(R_f=self.R_f, G_b=self.G_b, objective=self.objective, cone=self.cone, facets=self.facets, n_f=self.n_f,
                     n_q=self.n_q, n_w=self.n_w, m=self.m, n_cols=max(self.n_q, self.n_w), G_start=", ".join(map(str, start)), G_col=", ".join(map(str, cols)) or "0",
                     G_val=c_array(self.G[rows, cols]), h=c_array(self.h),
                     h_max=repr(float(np.abs(self.h).max(initial=0.0))),
+                    contacts=self.problem.contact_bounds(),
                     rows_text=f"{self.cone} pyramids of {self.facets} facets; per contact {', '.join(kinds)}")
 
 
-def options(forces, cone: str, facets: int, kinematics) -> dict | None:
+def options(forces, cone: str, facets: int, kinematics, inputs=(), **friction) -> dict | None:
     """The force stage's options, checked before any work (None without ``forces``; ``cone`` and
-    ``facets`` are checked either way, as every argument is)."""
+    ``facets`` are checked either way, as every argument is), with what the kinematics say of it
+    (``PostureBlocks.force_options``: the equilibrium block, the reference of R_f from the
+    canonical form's ``inputs``, a grasp's ``friction``: mu, f_min, torsion)."""
     if cone == "exact" or forces in ("margin", "barrier"):
         raise ParameterError(f"{'cone' if cone == 'exact' else 'forces'}: {cone if cone == 'exact' else forces!r} is not "
                              f"generated in C yet; the force stage offers {OBJECTIVES} over {(*CONES, *ALIASES)} pyramids")
     cone = ALIASES.get(checks.choice(cone, "cone", (*CONES, *ALIASES)), cone)
     facets = checks.count(facets, "facets", least=3, most=MAX_FACETS)
+    given = [k for k, v in friction.items() if v is not None]
     if forces is None:
+        if given:
+            raise ParameterError(f"{', '.join(given)}: options of the force stage; give forces= too")
         return None
     objective = checks.choice(forces, "forces", OBJECTIVES)
-    if kinematics is None or getattr(kinematics, "kind", None) != "humanoid":
-        raise ParameterError("forces: the force stage is generated for a humanoid's posture evaluator (kinematics of a "
-                             "Stance) so far; a grasp's is to come")
-    return {"objective": objective, "cone": cone, "facets": facets}
+    if kinematics is None or getattr(kinematics, "kind", None) not in ("humanoid", "grasp"):
+        raise ParameterError("forces: the force stage is generated for a posture evaluator (kinematics of a Stance "
+                             "or a Grasp)")
+    return {"objective": objective, "cone": cone, "facets": facets,
+            **kinematics.force_options(inputs, **friction)}
 
 
 def check_name(name: str):
@@ -97,25 +108,28 @@ def check_name(name: str):
                              f"choose a name whose files differ (not daqp, daqp_api, ...)")
 
 
-def needs(outputs, blocks) -> tuple:
-    """The outputs and blocks with what the force stage reads added: the map R_f = M[f, q_r] and
-    the block G_b (documented in ``codegen.generate``)."""
-    blocks = tuple(blocks) if "G_b" in blocks else (*blocks, "G_b")
+def needs(outputs, blocks, equilibrium: str = "G_b", command: str = "q_r") -> tuple:
+    """The outputs and blocks with what the force stage reads added: the map R_f = M[f, command]
+    and the equilibrium block (G_b; a grasp's G) (documented in ``codegen.generate``)."""
+    blocks = tuple(blocks) if equilibrium in blocks else (*blocks, equilibrium)
     if outputs in (None, "named", "all"):
         return outputs, blocks  # both hold f:q_r when the model has it (checked on the spec)
     items = [o.strip() for o in outputs.split(",")] if isinstance(outputs, str) else list(outputs)
     pairs = {(i.partition(":")[0], i.partition(":")[2]) if isinstance(i, str) else tuple(i) for i in items}
-    return (items if ("f", "q_r") in pairs else [*items, "f:q_r"]), blocks
+    return (items if ("f", command) in pairs else [*items, f"f:{command}"]), blocks
 
 
 def stage(spec, kinematics, chosen: dict) -> ForceStage:
     """The force stage of a posture evaluator's spec: the margins of its contacts, from the
     kinematics (``PostureBlocks.force_problem``: codegen does not read the robot itself)."""
-    R_f = next((o for o in spec.outputs if (o.out, o.inp) == ("f", "q_r")), None)
+    command, equilibrium = chosen.get("command", "q_r"), chosen.get("equilibrium", "G_b")
+    R_f = next((o for o in spec.outputs if (o.out, o.inp) == ("f", command)), None)
     if R_f is None:
-        raise ParameterError(f"forces: the force stage reads R_f = M[f, q_r], which {spec.title} does not have")
-    problem = kinematics.force_problem(R_f.rows, chosen["objective"], chosen["cone"], chosen["facets"])
-    return ForceStage(problem, R_f.rows, R_f.cols, 6, R_f.name)
+        raise ParameterError(f"forces: the force stage reads R_f = M[f, {command}], which {spec.title} does not have")
+    G_b = next(o for o in spec.outputs if (o.out, o.inp) == (equilibrium, ""))
+    problem = kinematics.force_problem(R_f.rows, chosen["objective"], chosen["cone"], chosen["facets"],
+                                       **chosen.get("friction", {}))
+    return ForceStage(problem, R_f.rows, R_f.cols, G_b.rows, R_f.name, G_b.name)
 
 
 def reference(stage: ForceStage, f_0, R_f, G_b) -> tuple:

@@ -4,7 +4,8 @@ The robot's part (joint names, contacts) comes from the kinematics (``PostureBlo
 The inputs in order with their sizes and meanings (the joint names of q, in the evaluator's
 order), the outputs with their shapes and storage, the contacts in the order of f (each one's
 frame, kind, the components it transmits and where they sit in f), the force stage's margins,
-the conventions (base or object pose, force sign and axes) and the units.
+the conventions (base or object pose, force sign and axes) and the units; with a force stage,
+what each contact's margins read (normal, mu, f_min, f_max, torsion).
 """
 
 from __future__ import annotations
@@ -13,6 +14,11 @@ import json
 
 UNITS = {"length": "m", "angle": "rad", "force": "N", "moment": "N m", "stiffness": "N/m, N m/rad",
          "time": "s"}
+
+
+NORMALS = ("each margin reads lambda = -f (the environment's or the object's force on the robot or the hand) "
+           "against the contact's normal, which points into the robot or the hand: a grasp contact's is the "
+           "opposite of its inward_normal, in its contact frame; lambda . normal >= f_min is pushing")
 
 
 def layout(spec, kinematics, stage=None) -> dict:
@@ -37,7 +43,9 @@ def layout(spec, kinematics, stage=None) -> dict:
                                        "dense row-major".replace("NAME", spec.name)}}
     if stage is not None:
         out["forces"] = {"objective": stage.objective, "cone": stage.cone, "facets": stage.facets,
-                         "margins": list(stage.labels), "header": f"{spec.name}_forces.h"}
+                         "margins": list(stage.labels), "header": f"{spec.name}_forces.h",
+                         "R_f": stage.R_f, "equilibrium": stage.G_b, "contacts": stage.problem.contact_bounds(),
+                         "normals": NORMALS}
     return out
 
 
