@@ -134,6 +134,7 @@ SEED = count_type(0, 2**32 - 1)  # numpy's seed range
 FRACTION = real_type(0.0, 1.0, low_open=True, high_open=True)
 FACETS = count_type(3, 64)  # the facets of a friction pyramid
 FRICTION = real_type(0.0, 10.0)  # a friction coefficient (0: frictionless)
+CONTACT_FRICTION = typed(float, checks.friction, "a number")  # a contact's mu: in (0, 10]
 
 
 def model_args(p: argparse.ArgumentParser):

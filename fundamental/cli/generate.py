@@ -7,7 +7,9 @@ import sys
 
 from ..canonical import canonical_form
 from ..errors import FundamentalError
+from ..robots.embedded import GRASP_F_MIN, GRASP_MU
 from .common import (
+    CONTACT_FRICTION,
     FACETS,
     SEED,
     humanoid_flags,
@@ -44,10 +46,14 @@ def cmd_codegen(args) -> int:
         raise FundamentalError("--sizes: required, unless --robot or --example gives them")
     if args.blocks and not posture:
         raise FundamentalError("--blocks: outputs of the posture kinematics; give --robot or --example too")
-    if args.forces and not (args.robot and args.model == "humanoid"):
-        raise FundamentalError("--forces: the force stage of a humanoid's posture evaluator; give humanoid --robot")
-    if not args.forces and (args.cone is not None or args.facets is not None):
-        raise FundamentalError("--cone, --facets: options of the force stage; give --forces too")
+    if args.forces and not posture:
+        raise FundamentalError("--forces: the force stage of a posture evaluator; give --robot (a humanoid or a "
+                               "hand) or --example")
+    stage_flags = [f for f, v in (("--cone", args.cone), ("--facets", args.facets), ("--mu", args.mu)) if v is not None]
+    if not args.forces and stage_flags:
+        raise FundamentalError(f"{', '.join(stage_flags)}: options of the force stage; give --forces too")
+    if args.mu is not None and args.model == "humanoid":
+        raise FundamentalError("--mu: a grasp's friction coefficient; a humanoid's contacts carry their own")
     if args.contacts and not posture:
         raise FundamentalError("--contacts: the contacts of a robot's posture evaluator; give --robot too")
     sizes, structure = parse_sizes(args.sizes) if args.sizes else None, parse_structure(args.structure)
@@ -68,7 +74,9 @@ def cmd_codegen(args) -> int:
     out = codegen.generate(cf, sizes=sizes, structure=structure,
                            outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
                            seed=args.seed, force=args.force, command=command, kinematics=kinematics, blocks=blocks,
-                           forces=args.forces, cone=args.cone or "pyramid", facets=args.facets or 4)
+                           forces=args.forces, cone=args.cone or "pyramid", facets=args.facets or 4,
+                           mu=(args.mu if args.mu is not None else GRASP_MU) if args.forces and args.model == "grasp"
+                           else None)
     meta = codegen.read_manifest(out)
     name = meta["name"]
     print(f"wrote {name}.h, {name}.c, test_{name}.c, CMakeLists.txt, Makefile, README.md"
@@ -139,10 +147,14 @@ def add(sub):
                    help="sx: flattened scalar code; mx: compact kernel calls; auto: sx unless too large")
     g.add_argument("--seed", type=SEED, default=0, help="seed of the test program's reference instance")
     g.add_argument("--force", action="store_true", help="write into a directory holding other files")
-    g.add_argument("--forces", choices=["min_norm"], help="with --robot (humanoid): add the force stage, posture to contact "
-                   "forces (the smallest forces the joints can produce within the cones; DAQP vendored)")
+    g.add_argument("--forces", choices=["min_norm"], help="with --robot or --example: add the force stage, posture to "
+                   "contact forces (the smallest forces the joints can produce within the cones; DAQP vendored); a "
+                   "grasp's are the hand's on the object in the contact frames, each contact pushing along its inward "
+                   f"normal with at least {GRASP_F_MIN:g} N")
     g.add_argument("--cone", choices=["pyramid", "inner", "outer"],
                    help="with --forces: the friction cones, pyramids inside (pyramid, inner: the default) or around "
                         "(outer) them")
     g.add_argument("--facets", type=FACETS, help="with --forces: the pyramids' facets (3 to 64, default 4)")
+    g.add_argument("--mu", type=CONTACT_FRICTION, help=f"with --forces, a grasp: the contacts' friction coefficient "
+                   f"(0 < mu <= 10, default {GRASP_MU:g}); a humanoid's contacts carry their own")
     g.set_defaults(func=cmd_codegen)

@@ -11,7 +11,7 @@ import codegen
 import fundamental as F
 from fundamental import forces
 from fundamental.cli import main
-from fundamental.errors import ParameterError
+from fundamental.errors import FundamentalError, ParameterError
 from fundamental.robots.humanoid import Humanoid
 
 DIAGONAL = {"K_c": "diagonal", "K_q": "diagonal"}
@@ -113,20 +113,22 @@ def test_the_folder_carries_daqp_with_its_licence_and_regenerates_byte_identical
 
 def test_force_options_are_refused_by_name_before_any_work(talos, tmp_path, capsys):
     _, _, _, pb, cf, _, _ = talos
-    g = F.examples.allegro_sphere()
+    g = F.examples.load("precision-grasp")  # planar: its G is 3 x n_f
     cases = [(dict(kinematics=pb, forces="margin"), "forces: 'margin' is not generated"),
              (dict(kinematics=pb, forces="min_norm", cone="exact"), "cone: 'exact' is not generated"),
              (dict(kinematics=pb, forces="min_norm", facets=2), "facets"),
              (dict(kinematics=pb, forces="min_norm", cone="round"), "cone: unknown 'round'"),
-             (dict(sizes={"n_c": 6, "n_q": 5}, forces="min_norm"), "forces: the force stage is generated for a humanoid"),
-             (dict(kinematics=F.posture_blocks(g), forces="min_norm"), "forces: the force stage is generated for a humanoid")]
+             (dict(kinematics=pb, forces="min_norm", mu=0.5), "mu: a humanoid's contacts carry their own"),
+             (dict(kinematics=pb, mu=0.5), "mu: options of the force stage; give forces= too"),
+             (dict(sizes={"n_c": 6, "n_q": 5}, forces="min_norm"), "forces: the force stage is generated for a posture"),
+             (dict(kinematics=F.posture_blocks(g), forces="min_norm"), "forces: precision-grasp is planar")]
     for kwargs, match in cases:
         system_cf = cf if "sizes" in kwargs or kwargs["kinematics"] is pb else F.canonical_form(g.system())
-        with pytest.raises(ParameterError, match=match):
+        with pytest.raises(FundamentalError, match=match):
             codegen.generate(system_cf, out_dir=tmp_path / "x", **kwargs)
     assert not (tmp_path / "x").exists()
     for argv, match in ((["--forces", "min_norm", "--sizes", "n_c=6,n_q=5"], "--forces"),
-                        (["--robot", "talos", "--cone", "outer"], "--cone, --facets")):
+                        (["--robot", "talos", "--cone", "outer"], "--cone: options of the force stage")):
         assert main(["codegen", "humanoid", *argv, "--out", str(tmp_path / "y")]) == 2
         err = capsys.readouterr().err
         assert err.startswith(f"error: {match}") and err.count("\n") == 1, err
