@@ -222,6 +222,7 @@ OVERRIDES = {
     "fundamental.checks.bounded_array:value": lambda: [1.0],
     "fundamental.checks.real_scalar:value": lambda: 1.0,
     "fundamental.checks.positive:value": lambda: 1.0,
+    "fundamental.checks.friction:value": lambda: 0.5,
     "fundamental.checks.count:value": lambda: 1,
     "fundamental.checks.flag:value": lambda: True,
     "fundamental.checks.text:value": lambda: "x",
