@@ -59,7 +59,8 @@ class ForceTracker:
     """Follow the compliance-aware optimum over postures: ``tracker.solve(f_0, R_f, G_b)``.
 
     Args:
-        contacts: the stance's contacts (``HumanoidContact``), in the order of f.
+        contacts: the stance's contacts (``HumanoidContact``), in the order of f; or a grasp's
+            (``robots.embedded.grasp_force_contacts``), whose G takes G_b's place in ``solve``.
         objective: ``min_norm`` (the smallest ||f||^2) or, with exact cones, ``margin`` (the
             largest smallest margin).
         cone: ``exact`` (Clarabel), or ``inner`` / ``outer`` pyramids of ``facets`` facets (DAQP).
