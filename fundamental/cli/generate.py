@@ -74,9 +74,7 @@ def cmd_codegen(args) -> int:
     out = codegen.generate(cf, sizes=sizes, structure=structure,
                            outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
                            seed=args.seed, force=args.force, command=command, kinematics=kinematics, blocks=blocks,
-                           forces=args.forces, cone=args.cone or "pyramid", facets=args.facets or 4,
-                           mu=(args.mu if args.mu is not None else GRASP_MU) if args.forces and args.model == "grasp"
-                           else None)
+                           forces=args.forces, cone=args.cone or "pyramid", facets=args.facets or 4, mu=args.mu)
     meta = codegen.read_manifest(out)
     name = meta["name"]
     print(f"wrote {name}.h, {name}.c, test_{name}.c, CMakeLists.txt, Makefile, README.md"

@@ -344,3 +344,21 @@ def test_the_issue_command_builds_and_passes_make_check(tmp_path):
         g.preload_forces(), res.map("f", "q_r"), res.block("G"))
     assert res.forces.ok and ref.ok and np.abs(res.forces.f - ref.f).max() < 1e-6 * np.abs(ref.f).max()
     assert all(c["mu"] == 0.6 for c in json.loads((out / "layout.json").read_text())["forces"]["contacts"])
+
+
+@pytest.mark.slow
+def test_a_synergy_grasp_generates_and_matches_the_tracker(tmp_path):
+    """The Allegro hand with two synergies: R_f = M[f, sigma_r] (two columns), E of two columns."""
+    g = F.examples.allegro_sphere(synergies="two")
+    pb, cf = F.posture_blocks(g), F.canonical_form(g.system())
+    out = codegen.generate(cf, kinematics=pb, structure={**DIAGONAL, "K_sigma": "diagonal"}, name="synergies",
+                           out_dir=tmp_path / "s", forces="min_norm")
+    assert codegen.read_manifest(out)["forces"]["n_q"] == 2
+    call = codegen.load(out).prepare(pb.evaluator_params([i.name for i in codegen.load(out).inputs]))
+    res = call()
+    ref = forces.ForceTracker(list(grasp_force_contacts(g)), "min_norm", "inner").solve(
+        g.preload_forces(), res.map("f", "sigma_r"), res.block("G"))
+    assert res.forces.ok and ref.ok and res.forces.E.shape == (12, 2)
+    assert np.abs(res.forces.f - ref.f).max() < 1e-6 * np.abs(ref.f).max()
+    done = subprocess.run(["make", "-C", str(out), "check"], capture_output=True, text=True)
+    assert done.returncode == 0 and "PASS: 0 failure(s)" in done.stdout.split("test_synergies_forces")[-1]
