@@ -195,7 +195,8 @@ def c_array(values) -> str:
 def generate(cf, sizes: dict | None = None, structure: dict | None = None, outputs="named", name: str | None = None,
              out_dir=None, shape: str = "auto", seed: int = 0, force: bool = False, command: str | None = None,
              kinematics=None, blocks=(), forces: str | None = None, cone: str = "inner", facets: int = 4,
-             mu: float | None = None, f_min: float | None = None, torsion: float | None = None) -> Path:
+             mu: float | None = None, f_min: float | None = None, torsion: float | None = None,
+             f_max: float | None = None) -> Path:
     """Write a C evaluator of ``cf`` at the given sizes into ``out_dir`` and return its path.
 
     Args:
@@ -218,16 +219,18 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             object or base pose, f_0) and computes the blocks it produces itself; ``sizes``
             default to the robot's.
         blocks: produced blocks to output beside the maps (``("G", "J")``), with kinematics.
-        forces: the force stage's objective (``min_norm``), with a humanoid's or a spatial grasp's
-            kinematics: the folder then holds ``<name>_forces.h`` / ``.c`` (posture blocks to
-            contact forces: the basis of range R_f in ker G_b and the quadratic program, solved by
-            the vendored DAQP), their test program, and DAQP's sources with its licence. The map
+        forces: the force stage's objective, ``min_norm`` (the smallest forces) or ``margin`` (the
+            largest smallest margin), with a humanoid's or a spatial grasp's kinematics: the folder
+            then holds ``<name>_forces.h`` / ``.c`` (posture blocks to contact forces: the basis of
+            range R_f in ker G_b and the optimum, ``min_norm`` over pyramids by the vendored DAQP,
+            whose sources and licence the folder carries, every other pair by the folder's own
+            interior point: docs/theory/forces.md) and their test program. The map
             R_f (f:q_r; a grasp with synergies f:sigma_r) and the equilibrium block (a stance's
             G_b, a grasp's G), which the stage reads, are added to the outputs if they are not
             asked for. A grasp's forces are the hand's on the object in the contact frames, each
             contact pushing along its inward normal (``Grasp.inward_normals``).
         cone: the friction cones of the force stage: ``inner`` (or ``pyramid``) or ``outer``
-            pyramids.
+            pyramids, or ``exact`` second-order cones.
         facets: the pyramids' facets (3 to 64).
         mu: a grasp's friction coefficient (0 < mu <= 10; default 0.5, ``embedded.GRASP_MU``); a
             humanoid's contacts carry their own, so it is refused there.
@@ -235,6 +238,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             at 0 the smallest forces let go of an object they need not hold); refused for a humanoid.
         torsion: a grasp's soft-finger torsion coefficient in m (required with soft fingers,
             refused without).
+        f_max: a grasp contact's largest normal force in N (default none; required with
+            ``margin``, whose optimum it bounds); refused for a humanoid.
 
     Returns:
         The folder, holding ``<name>.h``, ``<name>.c``, ``test_<name>.c``, ``CMakeLists.txt``,
@@ -247,7 +252,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     """
     name = check_name(default_name(cf, kinematics) if name is None else name)
     chosen = force_stage.options(forces, cone, facets, kinematics, tuple(cf.inputs), mu=mu, f_min=f_min,
-                                 torsion=torsion)
+                                 torsion=torsion, f_max=f_max)
     if chosen is not None:
         force_stage.check_name(name)
     if chosen is not None:

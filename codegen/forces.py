@@ -103,7 +103,7 @@ def options(forces, cone: str, facets: int, kinematics, inputs=(), **friction) -
     """The force stage's options, checked before any work (None without ``forces``; ``cone`` and
     ``facets`` are checked either way, as every argument is), with what the kinematics say of it
     (``PostureBlocks.force_options``: the equilibrium block, the reference of R_f from the
-    canonical form's ``inputs``, a grasp's ``friction``: mu, f_min, torsion)."""
+    canonical form's ``inputs``, a grasp's ``friction``: mu, f_min, torsion, f_max)."""
     if forces == "barrier":
         raise ParameterError(f"forces: 'barrier' is not generated in C; the force stage offers {OBJECTIVES}")
     cone = ALIASES.get(checks.choice(cone, "cone", (*CONES, *ALIASES)), cone)
@@ -118,7 +118,7 @@ def options(forces, cone: str, facets: int, kinematics, inputs=(), **friction) -
         raise ParameterError("forces: the force stage is generated for a posture evaluator (kinematics of a Stance "
                              "or a Grasp)")
     return {"objective": objective, "cone": cone, "facets": facets,
-            **kinematics.force_options(inputs, **friction)}
+            **kinematics.force_options(inputs, objective=objective, **friction)}
 
 
 def check_name(name: str):

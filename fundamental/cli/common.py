@@ -135,6 +135,7 @@ FRACTION = real_type(0.0, 1.0, low_open=True, high_open=True)
 FACETS = count_type(3, 64)  # the facets of a friction pyramid
 FRICTION = real_type(0.0, 10.0)  # a friction coefficient (0: frictionless)
 CONTACT_FRICTION = typed(float, checks.friction, "a number")  # a contact's mu: in (0, 10]
+FORCE_BOUND = real_type(0.0, checks.MAX_MAGNITUDE, low_open=True)  # a contact's largest normal force (N)
 
 
 def model_args(p: argparse.ArgumentParser):

@@ -11,6 +11,7 @@ from ..robots.embedded import GRASP_F_MIN, GRASP_MU
 from .common import (
     CONTACT_FRICTION,
     FACETS,
+    FORCE_BOUND,
     SEED,
     humanoid_flags,
     input_names,
@@ -49,11 +50,17 @@ def cmd_codegen(args) -> int:
     if args.forces and not posture:
         raise FundamentalError("--forces: the force stage of a posture evaluator; give --robot (a humanoid or a "
                                "hand) or --example")
-    stage_flags = [f for f, v in (("--cone", args.cone), ("--facets", args.facets), ("--mu", args.mu)) if v is not None]
+    stage_flags = [f for f, v in (("--cone", args.cone), ("--facets", args.facets), ("--mu", args.mu),
+                                  ("--f-max", args.f_max)) if v is not None]
     if not args.forces and stage_flags:
         raise FundamentalError(f"{', '.join(stage_flags)}: options of the force stage; give --forces too")
     if args.mu is not None and args.model == "humanoid":
         raise FundamentalError("--mu: a grasp's friction coefficient; a humanoid's contacts carry their own")
+    if args.f_max is not None and args.model == "humanoid":
+        raise FundamentalError("--f-max: a grasp contact's largest normal force; a humanoid's contacts carry their own")
+    if args.forces == "margin" and args.model == "grasp" and args.f_max is None:
+        raise FundamentalError("--f-max: the margin of a grasp's contacts grows without bound as the hand squeezes "
+                               "harder; give the largest normal force per contact (N), e.g. --f-max 10")
     if args.cone == "exact" and args.facets is not None:
         raise FundamentalError("--facets: the facets of a friction pyramid; --cone exact has none")
     if args.contacts and not posture:
@@ -76,7 +83,8 @@ def cmd_codegen(args) -> int:
     out = codegen.generate(cf, sizes=sizes, structure=structure,
                            outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
                            seed=args.seed, force=args.force, command=command, kinematics=kinematics, blocks=blocks,
-                           forces=args.forces, cone=args.cone or "pyramid", facets=args.facets or 4, mu=args.mu)
+                           forces=args.forces, cone=args.cone or "pyramid", facets=args.facets or 4, mu=args.mu,
+                           f_max=args.f_max)
     meta = codegen.read_manifest(out)
     name = meta["name"]
     print(f"wrote {name}.h, {name}.c, test_{name}.c, CMakeLists.txt, Makefile, README.md"
@@ -157,6 +165,8 @@ def add(sub):
                    help="with --forces: the friction cones, pyramids inside (pyramid, inner: the default) or around "
                         "(outer) them, or the exact second-order cones")
     g.add_argument("--facets", type=FACETS, help="with --forces: the pyramids' facets (3 to 64, default 4)")
+    g.add_argument("--f-max", type=FORCE_BOUND, help="with --forces, a grasp: the largest normal force per contact "
+                   "(N; default none, required with --forces margin, whose optimum it bounds)")
     g.add_argument("--mu", type=CONTACT_FRICTION, help=f"with --forces, a grasp: the contacts' friction coefficient "
                    f"(0 < mu <= 10, default {GRASP_MU:g}); a humanoid's contacts carry their own")
     g.set_defaults(func=cmd_codegen)

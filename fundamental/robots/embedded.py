@@ -78,24 +78,27 @@ def _label(ct) -> str:
     return ct.chain if ct.link is None else f"{ct.chain}[{ct.link}]"
 
 
-def grasp_force_contacts(grasp, mu=None, f_min=None, torsion=None) -> tuple:
+def grasp_force_contacts(grasp, mu=None, f_min=None, torsion=None, f_max=None) -> tuple:
     """The grasp's contacts as the force stage's margins read them (``GraspForceContact``), in the
     order of f: each one's outward normal in its contact frame (the grasp's inward normal
     reversed), friction ``mu`` (default ``GRASP_MU``), smallest normal force ``f_min`` (N,
-    default ``GRASP_F_MIN``), no largest, and for soft fingers the torsion coefficient
-    ``torsion`` (m: the moment about the normal at most torsion times the normal force).
+    default ``GRASP_F_MIN``), largest ``f_max`` (N, default none), and for soft fingers the
+    torsion coefficient ``torsion`` (m: the moment about the normal at most torsion times the
+    normal force).
 
     Raises:
         ModelError: a planar grasp (its G is 3 x n_f, its friction cones are not spatial), a
             contact model other than ``GRASP_MODELS`` (frictionless, complete: named), a soft
             finger whose inward normal is not its frame's z axis.
-        ParameterError: a bad ``mu`` (``checks.friction``), ``f_min`` or ``torsion``; a torsion
-            without soft fingers, or soft fingers without one.
+        ParameterError: a bad ``mu`` (``checks.friction``), ``f_min``, ``f_max`` (not above
+            f_min) or ``torsion``; a torsion without soft fingers, or soft fingers without one.
     """
     mu = GRASP_MU if mu is None else checks.friction(mu, "mu")
     f_min = GRASP_F_MIN if f_min is None else checks.real_scalar(f_min, "f_min", low=0.0, high=checks.MAX_MAGNITUDE)
     if torsion is not None:
         torsion = checks.positive(torsion, "torsion", high=checks.MAX_LENGTH)
+    if f_max is not None:
+        f_max = checks.real_scalar(f_max, "f_max", low=f_min, high=checks.MAX_MAGNITUDE, low_open=True)
     if grasp.planar:
         raise ModelError(f"forces: {grasp.name} is planar (G is 3 x n_f): the force stage is generated for spatial "
                          f"grasps (6 x n_f, spatial friction cones)")
@@ -115,7 +118,7 @@ def grasp_force_contacts(grasp, mu=None, f_min=None, torsion=None) -> tuple:
         if model == "soft_finger" and abs(abs(n[2]) - 1.0) > SOFT_NORMAL_TOL:
             raise ModelError(f"forces: the soft finger {_label(ct)} transmits m_z, the moment about its frame's z "
                              f"axis, but its inward normal is {np.round(n, 6).tolist()} in that frame")
-        out.append(GraspForceContact(_label(ct), ct.chain, model, tuple(float(v) for v in -n), mu, f_min, None,
+        out.append(GraspForceContact(_label(ct), ct.chain, model, tuple(float(v) for v in -n), mu, f_min, f_max,
                                      torsion if model == "soft_finger" else None))
     for c in out:
         c.check()
@@ -183,39 +186,44 @@ def contact_layout(source) -> list:
     return out
 
 
-def force_options(source, inputs, mu=None, f_min=None, torsion=None) -> dict:
+def force_options(source, inputs, mu=None, f_min=None, torsion=None, f_max=None, objective=None) -> dict:
     """What the force stage reads of a Stance's or a Grasp's evaluator, checked before any work:
     the equilibrium block (a stance's G_b, a grasp's G), the reference R_f maps (``COMMANDS`` in
     the canonical form's ``inputs``) and, for a grasp, its contacts' friction (``friction``: the
     keywords of ``force_problem``).
 
     Raises:
-        ParameterError: ``mu``, ``f_min`` or ``torsion`` for a humanoid (its contacts carry their
-            own), a canonical form without q_r or sigma_r among its inputs; what
-            ``grasp_force_contacts`` refuses.
+        ParameterError: ``mu``, ``f_min``, ``f_max`` or ``torsion`` for a humanoid (its contacts
+            carry their own), a canonical form without q_r or sigma_r among its inputs; the
+            ``margin`` objective for a grasp without ``f_max`` (squeezing harder raises every
+            margin: the optimum is unbounded); what ``grasp_force_contacts`` refuses.
     """
     command = next((c for c in COMMANDS if c in inputs), None)
     if command is None:
         raise ParameterError(f"forces: the force stage reads R_f = M[f, q_r] (M[f, sigma_r] with synergies); the "
                              f"canonical form's inputs are {list(inputs)}")
     if hasattr(source, "robot"):
-        given = [n for n, v in (("mu", mu), ("f_min", f_min), ("torsion", torsion)) if v is not None]
+        given = [n for n, v in (("mu", mu), ("f_min", f_min), ("f_max", f_max), ("torsion", torsion)) if v is not None]
         if given:
             raise ParameterError(f"{', '.join(given)}: a humanoid's contacts carry their own (HumanoidContact "
                                  f"{', '.join(given)}); set them on the contacts")
         return {"equilibrium": "G_b", "command": command, "friction": {}}
-    grasp_force_contacts(source, mu, f_min, torsion)  # refused now, by name, not after the derivation
-    return {"equilibrium": "G", "command": command, "friction": {"mu": mu, "f_min": f_min, "torsion": torsion}}
+    grasp_force_contacts(source, mu, f_min, torsion, f_max)  # refused now, by name, not after the derivation
+    if objective == "margin" and f_max is None:
+        raise ParameterError("f_max: the margin of a grasp's contacts grows without bound as the hand squeezes harder "
+                             "(no external load bounds it); give the largest normal force per contact, f_max (N)")
+    return {"equilibrium": "G", "command": command,
+            "friction": {"mu": mu, "f_min": f_min, "torsion": torsion, "f_max": f_max}}
 
 
 def force_problem(source, n_f: int, objective: str, cone: str, facets: int, mu=None, f_min=None,
-                  torsion=None) -> ForceProblem:
+                  torsion=None, f_max=None) -> ForceProblem:
     """The force stage's problem for a Stance's contacts, or a Grasp's (``grasp_force_contacts``
-    with ``mu``, ``f_min``, ``torsion``)."""
+    with ``mu``, ``f_min``, ``torsion``, ``f_max``)."""
     if hasattr(source, "robot"):
         contacts = tuple(source.contacts)
     else:
-        contacts = grasp_force_contacts(source, mu, f_min, torsion)
+        contacts = grasp_force_contacts(source, mu, f_min, torsion, f_max)
     cons = constraints(list(contacts), n_f, cone, facets)
     return ForceProblem(objective, cone, facets, cons.G.copy(), cons.h.copy(), tuple(cons.labels), contacts,
                         tuple((c0.copy(), float(h0), T.copy()) for c0, h0, T in cons.socs))

@@ -83,17 +83,17 @@ class PostureBlocks:
         """The contacts in the order of f (``embedded.contact_layout``)."""
         return embedded.contact_layout(self.source) if self.source is not None else []
 
-    def force_options(self, inputs, mu=None, f_min=None, torsion=None) -> dict:
+    def force_options(self, inputs, mu=None, f_min=None, torsion=None, f_max=None, objective=None) -> dict:
         """What the force stage reads of these kinematics, checked before any work: the
         equilibrium block, the reference R_f maps from the canonical form's ``inputs``, a grasp's
         friction (``embedded.force_options``)."""
         if self.source is None:
             raise ModelError("forces: these kinematics carry no Grasp or Stance (their contacts are unknown)")
-        return embedded.force_options(self.source, tuple(inputs), mu, f_min, torsion)
+        return embedded.force_options(self.source, tuple(inputs), mu, f_min, torsion, f_max, objective)
 
     def force_problem(self, n_f: int, objective: str, cone: str, facets: int, **friction):
         """The force stage's problem for the contacts (``embedded.force_problem``; ``friction``:
-        a grasp's mu, f_min, torsion from ``force_options``)."""
+        a grasp's mu, f_min, torsion, f_max from ``force_options``)."""
         return embedded.force_problem(self.source, n_f, objective, cone, facets, **friction)
 
     def function(self, blocks=None) -> ca.Function:

@@ -25,8 +25,8 @@ DIAGONAL = {"K_c": "diagonal", "K_q": "diagonal"}
 def _generate(grasp, out, name, **kwargs):
     pb = F.posture_blocks(grasp)
     cf = F.canonical_form(grasp.system())
-    path = codegen.generate(cf, kinematics=pb, outputs="f:q_r", structure=DIAGONAL, name=name, shape="sx",
-                            out_dir=out, forces="min_norm", cone="pyramid", **kwargs)
+    kwargs = {"forces": "min_norm", "cone": "pyramid", "shape": "sx"} | kwargs
+    path = codegen.generate(cf, kinematics=pb, outputs="f:q_r", structure=DIAGONAL, name=name, out_dir=out, **kwargs)
     ev = codegen.load(path)
     call = ev.prepare(pb.evaluator_params([i.name for i in ev.inputs]))
     return pb, cf, path, call
@@ -80,6 +80,80 @@ def test_forces_match_the_python_tracker_on_200_random_postures(allegro):
     assert all(g_ == r for g_, r in statuses), [s for s in statuses if s[0] != s[1]][:5]
     assert sum(r == "optimal" for _, r in statuses) >= 190  # the comparison is of solved problems
     assert worst < 1e-6, worst
+
+
+CONIC = [("min_norm", "exact"), ("margin", "exact"), ("margin", "inner")]
+F_MAX = 10.0  # N: the margin's optimum needs a bound (squeezing harder raises every margin)
+
+
+@pytest.fixture(scope="module")
+def conic(tmp_path_factory):
+    """The interior point's folders (exact cones, and the margin over pyramids), kernel calls:
+    the force stage is what is tested here, and they compile faster."""
+    g = F.examples.allegro_sphere()
+    root = tmp_path_factory.mktemp("grasp_cones")
+    return g, {(o, c): _generate(g, root / f"{o}_{c}", "allegro", forces=o, cone=c, shape="mx",
+                                 **({"f_max": F_MAX} if o == "margin" else {})) for o, c in CONIC}
+
+
+@pytest.mark.parametrize("objective, cone", CONIC)
+def test_the_interior_point_matches_the_python_tracker_on_200_random_postures(conic, objective, cone):
+    """As the humanoid's (test_cone_forces_codegen): min_norm's forces compared (to 1e-6, or the C's
+    point no worse than the reference's), and the margin's value (its forces are not unique with
+    exact cones), with the C's forces checked to reach it."""
+    g, folders = conic
+    pb, _, _, call = folders[objective, cone]
+    contacts = list(grasp_force_contacts(g, f_max=F_MAX if objective == "margin" else None))
+    tracker = forces.ForceTracker(contacts, objective, cone)
+    rng, f_0 = np.random.default_rng(5), g.preload_forces()
+    worst_f = worst_margin = 0.0
+    statuses = []
+    try:
+        for _ in range(200):
+            _jitter(call, g, pb, rng)
+            out = call()
+            got, ref = out.forces, tracker.solve(f_0, out.map("f", "q_r"), out.block("G"))
+            statuses.append((got.status if got.code != 6 else "optimal", ref.status))
+            if got.ok and ref.ok:
+                size = np.abs(ref.f).max()
+                apart = np.abs(got.f - ref.f).max() / size
+                if objective == "min_norm" and apart >= 1e-6:
+                    # Clarabel's own points at tolerances 1e-10 and 1e-12 differ by up to 1.2e-5 here:
+                    # the C's answer stands if it is as good (feasible, no larger ||f||^2 but by 1e-9 s^2,
+                    # what the reference's own margins below 0, to 3e-11 s, may gain), hence as near the
+                    # optimum (||f - f*||^2 <= ||f||^2 - ||f*||^2 on the feasible set)
+                    assert got.f @ got.f <= ref.f @ ref.f + 1e-9 * got.scale**2 and got.margin >= -1e-9 * got.scale
+                    apart = 0.0
+                worst_f = max(worst_f, apart)
+                worst_margin = max(worst_margin, abs(got.margin - ref.margin) / size)
+                assert np.allclose(got.f, f_0 + got.E @ got.z, rtol=0, atol=1e-9 * size)
+                assert got.margin == pytest.approx(tracker.cons.margins(got.f).min(), abs=1e-9 * got.scale)
+    finally:
+        _reset(call, pb)
+    assert all(a == b for a, b in statuses), [s for s in statuses if s[0] != s[1]][:5]
+    assert sum(r == "optimal" for _, r in statuses) >= 190
+    assert worst_margin < 1e-6, worst_margin
+    if (objective, cone) != ("margin", "exact"):
+        assert worst_f < 1e-6, worst_f
+
+
+def test_the_margin_of_a_grasp_needs_a_force_bound(allegro, tmp_path, capsys):
+    g, pb, cf, _, _ = allegro
+    with pytest.raises(ParameterError, match="^f_max: the margin of a grasp's contacts grows without bound"):
+        codegen.generate(cf, kinematics=pb, out_dir=tmp_path / "x", forces="margin", cone="exact")
+    for value, match in (("0", "argument --f-max"), ("-1", "argument --f-max"), ("nan", "argument --f-max"),
+                         ("x", "argument --f-max")):
+        assert main(["codegen", "grasp", "--robot", "allegro_right_hand", "--forces", "margin", "--f-max", value,
+                     "--out", str(tmp_path / "y")]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"error: {match}") and err.count("\n") == 1, err
+    assert main(["codegen", "grasp", "--robot", "allegro_right_hand", "--forces", "margin", "--out",
+                 str(tmp_path / "y")]) == 2
+    assert "--f-max: the margin of a grasp's contacts grows without bound" in capsys.readouterr().err
+    assert main(["codegen", "humanoid", "--robot", "talos", "--forces", "margin", "--f-max", "10", "--out",
+                 str(tmp_path / "y")]) == 2
+    assert capsys.readouterr().err.startswith("error: --f-max: a grasp contact's largest normal force")
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
 
 
 def test_a_squeeze_is_feasible_and_a_pull_is_not(allegro):
@@ -331,7 +405,7 @@ def test_a_synergy_grasp_reads_r_f_of_the_synergy_references():
 def test_the_issue_command_builds_and_passes_make_check(tmp_path):
     out = tmp_path / "c"
     assert main(["codegen", "grasp", "--robot", "allegro_right_hand", "--contacts", ",".join(ALLEGRO_TIPS),
-                 "--forces", "min_norm", "--cone", "pyramid", "--mu", "0.6", "--out", str(out)]) == 0
+                 "--forces", "margin", "--cone", "exact", "--mu", "0.6", "--f-max", "10", "--out", str(out)]) == 0
     done = subprocess.run(["make", "-C", str(out), "check", "bench"], capture_output=True, text=True)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     assert "allegro_sphere_step (posture to forces):" in done.stdout and "us per call" in done.stdout
@@ -340,9 +414,9 @@ def test_the_issue_command_builds_and_passes_make_check(tmp_path):
     pb = F.posture_blocks(g)
     ev = codegen.load(out)
     res = ev.prepare(pb.evaluator_params([i.name for i in ev.inputs]))()
-    ref = forces.ForceTracker(list(grasp_force_contacts(g, mu=0.6)), "min_norm", "inner").solve(
+    ref = forces.ForceTracker(list(grasp_force_contacts(g, mu=0.6, f_max=10.0)), "margin", "exact").solve(
         g.preload_forces(), res.map("f", "q_r"), res.block("G"))
-    assert res.forces.ok and ref.ok and np.abs(res.forces.f - ref.f).max() < 1e-6 * np.abs(ref.f).max()
+    assert res.forces.ok and ref.ok and abs(res.forces.margin - ref.margin) < 1e-6 * np.abs(ref.f).max()
     assert all(c["mu"] == 0.6 for c in json.loads((out / "layout.json").read_text())["forces"]["contacts"])
 
 
