@@ -208,6 +208,8 @@ def generate(variant: str, solver: str, n_z: int, tracker, work: Path) -> Code:
                 cpg.generate_code(prob, code_dir=name, solver=solver, prefix=name, wrapper=True)
         finally:
             os.chdir(here)
+        if not list(folder.glob("cpg_module*.so")):  # CVXPYgen says nothing when pip's build of it fails
+            raise RuntimeError(f"CVXPYgen's Python wrapper did not build (see {work / (name + '.log')})")
         mark.write_text(stamp)
     return Code(name, solver, variant, folder, params, n_z, time.perf_counter() - t0)
 

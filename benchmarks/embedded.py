@@ -14,7 +14,8 @@ side in one run on the same postures (medians per posture; this machine is noisy
    (``benchmarks/cvxpygen_forces.py``): the pyramid QP (A = -G E, b = G a + h / s, q = E^T a)
    and the exact cones (one second-order cone per contact), per solver: ``cpg_solve`` in a C
    loop with every parameter updated at every posture (the parameters from each posture's
-   blocks, read from a file: no Python in the loop), and CVXPYgen's Python wrapper.
+   blocks, read from a file: no Python in the loop), and CVXPYgen's Python wrapper; every solver
+   at its defaults (quiet), OSQP also at eps_abs = eps_rel = 1e-7.
 
 The forces of every row are compared with the tracker's (the worst relative difference over the
 postures; the exact cones' with the exact-cone tracker). Each C loop times, after a round untimed,
@@ -372,12 +373,12 @@ def main():
         codes, notes, wrapper_rows = cvxpygen_codes(args, work, tracker, exact, n_z, ranks, stance.f0, blocks, ref,
                                                     ref_exact)
         c_runs = {"as built": [], "-O3": []}
-        cpg_runs = {c.name: [] for c, _, _ in codes}
+        cpg_runs = {(code.variant, label): [] for label, code, _, _ in codes}
         for _ in range(args.runs):
             for k, exe in exes.items():
                 c_runs[k].append(run_step(exe, drivers, args.rounds))
-            for code, exe, values in codes:
-                cpg_runs[code.name].append(cvx.c_loop(exe, code, values, args.rounds))
+            for label, code, exe, values in codes:
+                cpg_runs[code.variant, label].append(cvx.c_loop(exe, code, values, args.rounds))
         f_c = np.fromfile(drivers / "f.bin").reshape(n, -1)
         z_daqp = np.fromfile(drivers / "z.bin").reshape(n, -1)
         tight = tight_error(exact, stance.f0, blocks, ref_exact, n_z)
@@ -402,12 +403,12 @@ def main():
     table += py_rows
     for variant in ("pyramid", "exact"):
         trk, refs = (tracker, ref) if variant == "pyramid" else (exact, ref_exact)
-        for code, _, _ in codes:
+        for label, code, _, _ in codes:
             if code.variant != variant:
                 continue
-            r = cpg_runs[code.name]
+            r = cpg_runs[variant, label]
             err = worst(cvx.forces_of(trk, stance.f0, blocks, r[-1]["z"]), refs)
-            table.append((variant, f"  {code.solver:8s} cpg_solve, C loop ({r[-1]['iterations']:.1f} iterations)",
+            table.append((variant, f"  {label:9s} cpg_solve, C loop ({r[-1]['iterations']:.1f} iterations)",
                           statistics.median(x["wall"] for x in r), statistics.median(x["cpu"] for x in r), err))
         table += [row for row in wrapper_rows if row[0] == variant]
     heads = {"python": "from Python",
@@ -437,7 +438,7 @@ def main():
 def tight_error(exact, f_0, blocks, refs, n_z) -> str:
     """How far the exact-cone tracker's own forces are from a tight Clarabel solve (CVXPY)."""
     if cvx.available():
-        return "not checked (no cvxpy)"
+        return "not checked (no cvxpy and cvxpygen)"
     import warnings
 
     prob, z, par = cvx.problem("exact", n_z, exact)
@@ -453,17 +454,17 @@ def tight_error(exact, f_0, blocks, refs, n_z) -> str:
 
 
 def cvxpygen_codes(args, work, tracker, exact, n_z, ranks, f_0, blocks, ref, ref_exact):
-    """CVXPYgen's generated codes and drivers [(code, exe, parameter values)], the notes for the
-    table and the Python wrapper's rows."""
-    if args.cvxpygen is None:
-        return [], [f"CVXPYgen: not run (--cvxpygen; {cvx.INSTALL})"], []
-    why = cvx.available()
-    if why:
+    """CVXPYgen's generated codes and drivers [(label, code, exe, parameter values)], the notes for
+    the table and the Python wrapper's rows. Every solver at its defaults (quiet), as CVXPYgen's
+    wrapper sets them; OSQP also at eps_abs = eps_rel = 1e-7 (its default 1e-3 stops ~1e-3 off)."""
+    if cvx.available():
         return [], [f"CVXPYgen: not installed ({cvx.INSTALL})"], []
+    if args.cvxpygen is None:
+        return [], ["CVXPYgen: not run (--cvxpygen runs it)"], []
     if len(ranks) != 1:
         return [], [f"CVXPYgen: not run: the rank of E changes along the postures ({ranks})"], []
     wanted = None if args.cvxpygen == "all" else {s.strip().upper() for s in args.cvxpygen.split(",")}
-    codes, notes, rows = [], [], []
+    codes, notes, rows, made = [], [], [], []
     for variant in [v.strip() for v in args.variants.split(",")]:
         trk, refs = (tracker, ref) if variant == "pyramid" else (exact, ref_exact)
         values = cvx.parameters(variant, trk, f_0, blocks)
@@ -484,11 +485,16 @@ def cvxpygen_codes(args, work, tracker, exact, n_z, ranks, f_0, blocks, ref, ref
                 continue
             zs = [solve(v) for v in values]
             wall, cpu = timed(lambda solve=solve, values=values: [solve(v) for v in values], args.repeat)
-            rows.append((variant, f"  {solver:8s} Python wrapper (parameters set, problem.solve(method='CPG'))",
+            rows.append((variant, f"  {solver:9s} Python wrapper (parameters set, problem.solve(method='CPG'))",
                          wall / len(values), cpu / len(values), worst(cvx.forces_of(trk, f_0, blocks, zs), refs)))
-            codes.append((code, exe, values))
+            codes.append((solver, code, exe, values))
+            if solver == "OSQP":
+                codes.append(("OSQP 1e-7", code, cvx.build_driver(code, {"eps_abs": 1e-7, "eps_rel": 1e-7}, "_tight"),
+                              values))
             if code.seconds > 1:
-                notes.append(f"CVXPYgen {variant} {solver}: generated and compiled in {code.seconds:.0f} s")
+                made.append(f"{variant} {solver} {code.seconds:.0f} s")
+    if made:
+        notes.append(f"CVXPYgen generated and compiled (its Python wrapper too) in this run: {', '.join(made)}")
     notes.append("CVXPYgen cannot express: OSQP with the exact cones (a QP solver: 'cannot solve this problem'); "
                  "the explicit solver (PDAQP) at all ('Matrices must be constant': A = -G E changes per posture); "
                  "a rank change of E (its sizes are fixed: pad E to n_f columns to allow one)")
