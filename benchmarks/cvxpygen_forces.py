@@ -346,13 +346,15 @@ def c_loop(exe: Path, code: Code, values: list[dict], rounds: int, runs: int = 1
 
 def python_wrapper(code: Code, tracker):
     """CVXPYgen's Python wrapper: solve(values) -> z, with the problem's parameters set from
-    ``values`` and ``problem.solve(method='CPG')``."""
+    ``values`` and ``problem.solve(method=...)``, the method named after the folder (CVXPY
+    registers a solve method for every Problem: one name for all would solve every problem with the
+    last registered wrapper)."""
     work = str(code.folder.parent)
     if work not in sys.path:
         sys.path.insert(0, work)
     module = importlib.import_module(f"{code.name}.cpg_solver")
     prob, z, par = problem(code.variant, code.n_z, tracker)
-    prob.register_solve("CPG", module.cpg_solve)
+    prob.register_solve(code.name, module.cpg_solve)
     # quiet, as the C driver (the wrapper sets the solver's defaults before each solve: SCS's and
     # QOCO's print every solve)
     quiet = {"verbose": False} if hasattr(module.cpg_module, "set_solver_verbose") else {}
@@ -360,7 +362,7 @@ def python_wrapper(code: Code, tracker):
     def solve(values):
         for k, p in par.items():
             p.value = values[k]
-        prob.solve(method="CPG", **quiet)
+        prob.solve(method=code.name, **quiet)
         return z.value
 
     return solve

@@ -20,8 +20,8 @@ side in one run on the same postures (medians per posture; this machine is noisy
 The forces of every row are compared with the tracker's (the worst relative difference over the
 postures; the exact cones' with the exact-cone tracker). Each C loop times, after a round untimed,
 rounds over all postures with both the wall clock and the thread's CPU time (the machine is
-shared: waiting for the CPU shows in the wall clock only); the C drivers run ``--runs`` times in
-turn and the median of their medians is printed. The ratio is the CPU time over the generated
+shared: waiting for the CPU shows in the wall clock only); the C drivers and the Python rows run
+``--runs`` times in turn and the median of their medians is printed. The ratio is the CPU time over the generated
 step's.
 
     python benchmarks/embedded.py [--postures 40] [--repeat 11] [--rounds 21] [--runs 3]
@@ -285,9 +285,9 @@ def worst(fs, refs) -> float:
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--postures", type=int, default=40)
-    ap.add_argument("--repeat", type=int, default=11, help="rounds of the Python rows")
+    ap.add_argument("--repeat", type=int, default=11, help="rounds of each Python row per run")
     ap.add_argument("--rounds", type=int, default=21, help="rounds of each C loop")
-    ap.add_argument("--runs", type=int, default=3, help="runs of each C driver, in turn")
+    ap.add_argument("--runs", type=int, default=3, help="runs of each C driver and Python row, in turn")
     ap.add_argument("--cvxpygen", nargs="?", const="all", default=None,
                     help="CVXPYgen's solvers to time: all, or a list (QOCOGEN,OSQP)")
     ap.add_argument("--variants", default="pyramid,exact", help="CVXPYgen's problems: pyramid, exact")
@@ -346,16 +346,9 @@ def main():
         same = sum((x.status if x.code != 6 else "optimal") == y.status for x, y in zip(a, ref, strict=True))
         ranks = sorted({tracker._basis(R_f, G_b)[0].shape[1] for R_f, G_b in blocks})
         n_z = ranks[0]
-        py_rows = []  # (section, label, wall, cpu, error) per posture
-        t = timed(generated, args.repeat)
-        py_rows.append(("python", "generated step from Python (prepared call)", t[0] / n, t[1] / n,
-                        worst([x.f for x in a], ref)))
-        t = timed(today(tracker), args.repeat)
-        py_rows.append(("python", "today: generated blocks + forces.ForceTracker (Python, DAQP)", t[0] / n, t[1] / n,
-                        "ref"))
-        t = timed(today(exact), args.repeat)
-        py_rows.append(("python", "today, exact cones: generated blocks + ForceTracker (Clarabel)", t[0] / n, t[1] / n,
-                        "ref"))
+        jobs = [("python", "generated step from Python (prepared call)", generated, n, worst([x.f for x in a], ref)),
+                ("python", "today: generated blocks + forces.ForceTracker (Python, DAQP)", today(tracker), n, "ref"),
+                ("python", "today, exact cones: generated blocks + ForceTracker (Clarabel)", today(exact), n, "ref")]
 
         # the C loops: the step's drivers, then CVXPYgen's, run in turn
         drivers = work / "drivers"
@@ -370,8 +363,10 @@ def main():
         m_qp = tracker.cons.G.shape[0] * (n_z + 1) + n_z
         write_rows(drivers / "qp.bin", [np.zeros(m_qp)] * n if qp is None else  # the driver reads zeros: z = 0
                    [np.concatenate([p["A"].ravel(order="F"), p["b"], p["q"]]) for p in qp])
-        codes, notes, wrapper_rows = cvxpygen_codes(args, work, tracker, exact, n_z, ranks, stance.f0, blocks, ref,
+        codes, notes, wrapper_jobs = cvxpygen_codes(args, work, tracker, exact, n_z, ranks, stance.f0, blocks, ref,
                                                     ref_exact)
+        jobs += wrapper_jobs  # (section, label, function, postures, error)
+        py_times = [[] for _ in jobs]
         c_runs = {"as built": [], "-O3": []}
         cpg_runs = {(code.variant, label): [] for label, code, _, _ in codes}
         for _ in range(args.runs):
@@ -379,6 +374,11 @@ def main():
                 c_runs[k].append(run_step(exe, drivers, args.rounds))
             for label, code, exe, values in codes:
                 cpg_runs[code.variant, label].append(cvx.c_loop(exe, code, values, args.rounds))
+            for times, job in zip(py_times, jobs, strict=True):  # in the same runs: the same drifts
+                times.append(timed(job[2], args.repeat))
+        py_rows = [(sec, label, statistics.median(t[0] for t in times) / count,
+                    statistics.median(t[1] for t in times) / count, err)
+                   for (sec, label, _, count, err), times in zip(jobs, py_times, strict=True)]
         f_c = np.fromfile(drivers / "f.bin").reshape(n, -1)
         z_daqp = np.fromfile(drivers / "z.bin").reshape(n, -1)
         tight = tight_error(exact, stance.f0, blocks, ref_exact, n_z)
@@ -400,7 +400,7 @@ def main():
     table += [("generated", "make bench NAME_step (its test instance; loops one after the other)", bench["step"],
                None, None),
               ("generated", "make bench NAME_eval", bench["eval"], None, None)]
-    table += py_rows
+    table += [row for row in py_rows if row[0] == "python"]
     for variant in ("pyramid", "exact"):
         trk, refs = (tracker, ref) if variant == "pyramid" else (exact, ref_exact)
         for label, code, _, _ in codes:
@@ -410,7 +410,7 @@ def main():
             err = worst(cvx.forces_of(trk, stance.f0, blocks, r[-1]["z"]), refs)
             table.append((variant, f"  {label:9s} cpg_solve, C loop ({r[-1]['iterations']:.1f} iterations)",
                           statistics.median(x["wall"] for x in r), statistics.median(x["cpu"] for x in r), err))
-        table += [row for row in wrapper_rows if row[0] == variant]
+        table += [row for row in py_rows if row[0] == variant]
     heads = {"python": "from Python",
              "pyramid": "CVXPYgen 1.0.2, pyramid QP (50 rows, -O3), every parameter updated per posture; err vs the "
                         "tracker",
@@ -455,7 +455,7 @@ def tight_error(exact, f_0, blocks, refs, n_z) -> str:
 
 def cvxpygen_codes(args, work, tracker, exact, n_z, ranks, f_0, blocks, ref, ref_exact):
     """CVXPYgen's generated codes and drivers [(label, code, exe, parameter values)], the notes for
-    the table and the Python wrapper's rows. Every solver at its defaults (quiet), as CVXPYgen's
+    the table and the Python wrapper's jobs [(section, label, function, postures, error)]. Every solver at its defaults (quiet), as CVXPYgen's
     wrapper sets them; OSQP also at eps_abs = eps_rel = 1e-7 (its default 1e-3 stops ~1e-3 off)."""
     if cvx.available():
         return [], [f"CVXPYgen: not installed ({cvx.INSTALL})"], []
@@ -484,9 +484,9 @@ def cvxpygen_codes(args, work, tracker, exact, n_z, ranks, f_0, blocks, ref, ref
                              f"{work / 'cvxpygen'})")
                 continue
             zs = [solve(v) for v in values]
-            wall, cpu = timed(lambda solve=solve, values=values: [solve(v) for v in values], args.repeat)
-            rows.append((variant, f"  {solver:9s} Python wrapper (parameters set, problem.solve(method='CPG'))",
-                         wall / len(values), cpu / len(values), worst(cvx.forces_of(trk, f_0, blocks, zs), refs)))
+            rows.append((variant, f"  {solver:9s} Python wrapper (parameters set, problem.solve(method=...))",
+                         lambda solve=solve, values=values: [solve(v) for v in values], len(values),
+                         worst(cvx.forces_of(trk, f_0, blocks, zs), refs)))
             codes.append((solver, code, exe, values))
             if solver == "OSQP":
                 codes.append(("OSQP 1e-7", code, cvx.build_driver(code, {"eps_abs": 1e-7, "eps_rel": 1e-7}, "_tight"),
