@@ -194,7 +194,7 @@ def c_array(values) -> str:
 @arguments()
 def generate(cf, sizes: dict | None = None, structure: dict | None = None, outputs="named", name: str | None = None,
              out_dir=None, shape: str = "auto", seed: int = 0, force: bool = False, command: str | None = None,
-             kinematics=None, blocks=(), forces: str | None = None, cone: str = "inner", facets: int = 4,
+             kinematics=None, blocks=(), forces: str | None = None, cone: str | None = None, facets: int | None = None,
              mu: float | None = None, f_min: float | None = None, torsion: float | None = None,
              f_max: float | None = None) -> Path:
     """Write a C evaluator of ``cf`` at the given sizes into ``out_dir`` and return its path.
@@ -229,9 +229,9 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             G_b, a grasp's G), which the stage reads, are added to the outputs if they are not
             asked for. A grasp's forces are the hand's on the object in the contact frames, each
             contact pushing along its inward normal (``Grasp.inward_normals``).
-        cone: the friction cones of the force stage: ``inner`` (or ``pyramid``) or ``outer``
-            pyramids, or ``exact`` second-order cones.
-        facets: the pyramids' facets (3 to 64).
+        cone: the friction cones of the force stage: ``inner`` (or ``pyramid``: the default) or
+            ``outer`` pyramids, or ``exact`` second-order cones.
+        facets: the pyramids' facets (3 to 64; default 4); refused with exact cones.
         mu: a grasp's friction coefficient (0 < mu <= 10; default 0.5, ``embedded.GRASP_MU``); a
             humanoid's contacts carry their own, so it is refused there.
         f_min: a grasp contact's smallest normal force in N (default 0.1, ``embedded.GRASP_F_MIN``:

@@ -25,6 +25,8 @@ from pathlib import Path
 from fundamental.checks import IDENTIFIER, arguments, path_text, reading_file
 from fundamental.errors import ParameterError
 
+from .forces import vendored_names
+
 MANIFEST = ".fundamental-codegen.json"
 MANIFEST_VERSION = 4  # 3: the host entry points (raw inputs checked in C) and raw_work_size; 4: the
 #                       accuracy estimate (code 5, the batch's accuracy argument, the factors' names)
@@ -89,7 +91,9 @@ def write_atomically(out: Path, rendered: dict, manifest: dict) -> Path:
     ``out``: all into a temporary sibling first, then each moved into place, the manifest last.
 
     A failure while writing leaves ``out`` as it was. A file in ``out`` that would be replaced
-    must not be a symbolic link.
+    must not be a symbolic link. Files the folder's previous manifest recorded and this one does
+    not (DAQP's sources, when a pyramid stage is regenerated with exact cones) are removed after
+    the manifest is in place: left, they would be files the generator did not write.
     """
     out.parent.mkdir(parents=True, exist_ok=True)
     for name in (*rendered, MANIFEST):  # every target checked before anything moves
@@ -100,6 +104,7 @@ def write_atomically(out: Path, rendered: dict, manifest: dict) -> Path:
             raise ParameterError(f"{target} exists and is not a regular file; remove it or choose another folder")
     if out.exists() and not os.access(out, os.W_OK | os.X_OK):
         raise ParameterError(f"output directory {out} is not writable")
+    stale = sorted(set(recorded_files(out)) - set(rendered) - {MANIFEST}) if out.exists() else []
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
         for name, text in rendered.items():
@@ -111,6 +116,9 @@ def write_atomically(out: Path, rendered: dict, manifest: dict) -> Path:
             os.replace(tmp / name, out / name)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+    for name in stale:  # a link is removed itself, never followed
+        if (out / name).is_symlink() or (out / name).is_file():
+            (out / name).unlink()
     return out
 
 
@@ -162,11 +170,14 @@ def _check_manifest(meta, path):
     for f in _field(meta, "factors", list, path):
         if not isinstance(f, str):
             raise ParameterError(f"{path}: factor name {f!r} is not text; regenerate the evaluator")
-    if "forces" in meta:  # a force stage: its sources are recorded files, its sizes positive
+    if "forces" not in meta and f"{meta.get('name')}_forces.h" in meta["files"]:
+        raise ParameterError(f"{path}: records {meta.get('name')}_forces.h but no force stage; regenerate the evaluator")
+    if "forces" in meta:  # a force stage: its sources are recorded vendored files, its sizes positive
         stage = _field(meta, "forces", dict, path)
         for f in _field(stage, "sources", list, path):
-            if f not in meta["files"] or not f.endswith(".c"):
-                raise ParameterError(f"{path}: force-stage source {f!r} is not a recorded C file; regenerate")
+            if f not in meta["files"] or not f.endswith(".c") or f not in vendored_names():
+                raise ParameterError(f"{path}: force-stage source {f!r} is not a recorded vendored C file; "
+                                     f"regenerate")
         for key in ("n_f", "n_q", "n_w", "rows"):
             if _field(stage, key, int, path) <= 0:
                 raise ParameterError(f"{path}: forces {key} must be positive; regenerate the evaluator")

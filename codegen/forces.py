@@ -28,6 +28,7 @@ VENDOR = Path(__file__).with_name("vendor") / "daqp"
 OBJECTIVES = ("min_norm", "margin")
 CONES = ("exact", "inner", "outer")
 ALIASES = {"pyramid": "inner"}  # the command line's word: the inner pyramid, safe (inside the cone)
+FACETS = 4  # a pyramid's facets unless given
 MAX_FACETS = 64  # forces.constraints.MAX_FACETS (codegen does not import the analysis: a test keeps them equal)
 
 
@@ -99,20 +100,27 @@ class ForceStage:
                     contacts=self.problem.contact_bounds(), rows_text=f"{cones}; per contact {', '.join(kinds)}")
 
 
-def options(forces, cone: str, facets: int, kinematics, inputs=(), **friction) -> dict | None:
+def options(forces, cone: str | None, facets: int | None, kinematics, inputs=(), **friction) -> dict | None:
     """The force stage's options, checked before any work (None without ``forces``; ``cone`` and
-    ``facets`` are checked either way, as every argument is), with what the kinematics say of it
-    (``PostureBlocks.force_options``: the equilibrium block, the reference of R_f from the
-    canonical form's ``inputs``, a grasp's ``friction``: mu, f_min, torsion, f_max)."""
+    ``facets`` are checked either way, as every argument is; None: the defaults, inner pyramids of
+    ``FACETS`` facets), with what the kinematics say of it (``PostureBlocks.force_options``: the
+    equilibrium block, the reference of R_f from the canonical form's ``inputs``, a grasp's
+    ``friction``: mu, f_min, torsion, f_max). Nothing given is ignored: cone, facets or friction
+    without ``forces``, facets with exact cones are refused."""
     if forces == "barrier":
         raise ParameterError(f"forces: 'barrier' is not generated in C; the force stage offers {OBJECTIVES}")
-    cone = ALIASES.get(checks.choice(cone, "cone", (*CONES, *ALIASES)), cone)
-    facets = checks.count(facets, "facets", least=3, most=MAX_FACETS)
-    given = [k for k, v in friction.items() if v is not None]
+    if cone is not None:
+        cone = ALIASES.get(checks.choice(cone, "cone", (*CONES, *ALIASES)), cone)
+    if facets is not None:
+        facets = checks.count(facets, "facets", least=3, most=MAX_FACETS)
+    given = [k for k, v in (("cone", cone), ("facets", facets), *friction.items()) if v is not None]
     if forces is None:
         if given:
             raise ParameterError(f"{', '.join(given)}: options of the force stage; give forces= too")
         return None
+    if cone == "exact" and facets is not None:
+        raise ParameterError(f"facets: the facets of a friction pyramid ({facets} given); cone='exact' has none")
+    cone, facets = cone or "inner", facets or FACETS
     objective = checks.choice(forces, "forces", OBJECTIVES)
     if kinematics is None or getattr(kinematics, "kind", None) not in ("humanoid", "grasp"):
         raise ParameterError("forces: the force stage is generated for a posture evaluator (kinematics of a Stance "

@@ -26,6 +26,7 @@ Exit codes: 0 success, 1 a comparison above its tolerance, 2 bad input.
 from __future__ import annotations
 
 import sys
+import warnings
 
 from ..errors import FundamentalError
 from ..version import __version__
@@ -51,6 +52,17 @@ def _one_line(e: BaseException) -> str:
     return " ".join(str(e).split()) or type(e).__name__
 
 
+def _tell(said: list):
+    """The warnings a command raised, one line each on stderr (``warning: Category: message``),
+    each message once: Python's own format adds the file, line and source text of the caller."""
+    seen = set()
+    for w in said:
+        line = f"warning: {w.category.__name__}: {_one_line(w.message)}"
+        if line not in seen:
+            seen.add(line)
+            print(line, file=sys.stderr)
+
+
 def main(argv=None) -> int:
     """Run the command line; returns the exit code: 0 success, 1 a comparison above its
     tolerance, 2 bad input (one line on stderr, no traceback), 130 interrupted."""
@@ -59,8 +71,11 @@ def main(argv=None) -> int:
     except SystemExit as e:  # a bad argument (exit 2, one line), --help or --version (exit 0)
         return e.code
     try:
-        return args.func(args)
-    except FundamentalError as e:
+        with warnings.catch_warnings(record=True) as said:  # told after the command, one line each
+            code = args.func(args)
+        _tell(said)
+        return code
+    except FundamentalError as e:  # the refusal alone: what led to it is in the one line
         print(f"error: {_one_line(e)}", file=sys.stderr)
         return 2
     except OSError as e:  # a file system refusal the checks could not foresee (a full disk, a read-only mount)

@@ -58,6 +58,8 @@ def cmd_codegen(args) -> int:
         raise FundamentalError("--mu: a grasp's friction coefficient; a humanoid's contacts carry their own")
     if args.f_max is not None and args.model == "humanoid":
         raise FundamentalError("--f-max: a grasp contact's largest normal force; a humanoid's contacts carry their own")
+    if args.f_max is not None and not args.f_max > GRASP_F_MIN:
+        raise FundamentalError(f"--f-max: {args.f_max:g} N is not above the smallest normal force, {GRASP_F_MIN:g} N")
     if args.forces == "margin" and args.model == "grasp" and args.f_max is None:
         raise FundamentalError("--f-max: the margin of a grasp's contacts grows without bound as the hand squeezes "
                                "harder; give the largest normal force per contact (N), e.g. --f-max 10")
@@ -83,7 +85,7 @@ def cmd_codegen(args) -> int:
     out = codegen.generate(cf, sizes=sizes, structure=structure,
                            outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
                            seed=args.seed, force=args.force, command=command, kinematics=kinematics, blocks=blocks,
-                           forces=args.forces, cone=args.cone or "pyramid", facets=args.facets or 4, mu=args.mu,
+                           forces=args.forces, cone=args.cone, facets=args.facets, mu=args.mu,
                            f_max=args.f_max)
     meta = codegen.read_manifest(out)
     name = meta["name"]

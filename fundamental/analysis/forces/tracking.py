@@ -102,7 +102,7 @@ class ForceTracker:
         else:
             status, z, t, time = (self._daqp if self.solver == "daqp" else self._clarabel)(f_0 / self.scale, E, rebuilt)
         if z is None:
-            return Tracked(status, solve_time=time, rebuilt=rebuilt)
+            return Tracked(status, solve_time=time, rebuilt=rebuilt, detail=self._why(status, f_0, E.shape[1]))
         z = z * self.scale
         f = f_0 + E @ z
         margin = float(self.cons.margins(f).min())
@@ -128,6 +128,17 @@ class ForceTracker:
             if not np.all(np.isfinite(a)):
                 raise ParameterError(f"ForceTracker.solve: {name} has non-finite values")
         return arrays
+
+    def _why(self, status: str, f_0, n_z: int) -> str:
+        """What an answer without a point means, in words."""
+        if status == "infeasible":
+            least = float(self.cons.margins(f_0).min(initial=np.inf))
+            return (f"no force of f_0 + E z ({n_z} internal-force coordinates) satisfies every margin; at f_0 the "
+                    f"smallest is {least:.6g} N ({self.cons.labels[int(np.argmin(self.cons.margins(f_0)))]}): the "
+                    f"friction, the normal bounds or the load rule it out")
+        if status == "unbounded":
+            return "the margins grow without bound along an internal force: no normal-force bound limits them"
+        return ""
 
     def _fixed(self, f_0):
         """The answer when E has no columns: f_0 itself, if it satisfies every margin."""
