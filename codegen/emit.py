@@ -23,7 +23,7 @@ from fundamental.errors import ParameterError
 from fundamental.templating import render
 from fundamental.version import __version__
 
-from . import estimate, graph, layout, posture
+from . import estimate, graph, layout, posture, split
 from . import forces as force_stage
 from .folder import MANIFEST_VERSION, check_out_dir, write_atomically
 from .toolchain import OPT
@@ -106,7 +106,8 @@ def core_source(fn: ca.Function, prefix: str) -> tuple[str, int]:
                  r"casadi_real\* w, int mem\) \{\n)", r"\1  (void)arg; (void)res; (void)iw; (void)w; (void)mem;\n",
                  src)
     keep = f"casadi_f{top}"  # called by the template's entry point, not in the core itself
-    return _drop_unused_constants(_drop_unused_functions(_drop_unused_constants(src), keep)).rstrip() + "\n", top
+    src = _drop_unused_constants(_drop_unused_functions(_drop_unused_constants(src), keep))
+    return split.split_core(src, prefix).rstrip() + "\n", top
 
 
 def _drop_unused_functions(src: str, keep: str) -> str:

@@ -22,6 +22,7 @@ import platform
 import re
 from pathlib import Path
 
+from . import split
 from .emit import packed_offsets
 from .graph import InputSpec
 from .toolchain import build_once, compiler
@@ -107,12 +108,11 @@ def lane_core(source: str, top: int) -> str | None:
     from one part into a later one goes through ``v`` (liveness on the straight-line code)."""
     if len(re.findall(r"^static int casadi_f\d+\(", source, flags=re.M)) != 1:
         return None  # the MX shape: kernel calls with work arrays
-    m = re.search(rf"^static int casadi_f{top}\(.*?\{{\n(.*?)^\}}\n", source, flags=re.M | re.S)
-    if not m:
+    body = split.statements(source, top)  # the core's statements, its parts (codegen.split) joined
+    if body is None:
         return None
     statements = []
-    for raw in m.group(1).splitlines():
-        line = raw.strip()
+    for line in body:
         if line.startswith(("(void)", "casadi_real ")) or line == "return 0;":
             continue  # the scalar signature's unused parameters, declarations (made per part), the end
         statement = _lane_statement(line)
