@@ -23,7 +23,7 @@ from fundamental.errors import ParameterError
 from fundamental.templating import render
 from fundamental.version import __version__
 
-from . import estimate, graph, layout, posture, split
+from . import estimate, footprint, graph, layout, posture, split
 from . import forces as force_stage
 from .folder import MANIFEST_VERSION, check_out_dir, write_atomically
 from .toolchain import OPT
@@ -281,7 +281,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         spd_inputs=spd, packed_size=packed,
         packed_offsets=dict(zip([i.name for i in spec.inputs], starts[:-1], strict=True)),
         symmetry_rtol=SYMMETRY_RTOL, structure_rtol=STRUCTURE_RTOL, raw_work_size=work + packed + scratch,
-        optimize=OPT.get(spec.shape, "-O2"),
+        optimize=OPT.get(spec.shape, "-O2"), part=split.PART,
         unroll_max=estimate.UNROLL_MAX,
         unrolled_estimate=lambda index, factor: estimate.function(name, index, factor, f"{name.upper()}_ESTIMATE_STEPS"),
         in_params=", ".join(f"const double *{i.name}" for i in spec.inputs),
@@ -297,7 +297,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         f"bench_{name}.c": render("bench_evaluator.c.j2", **ctx),
         "CMakeLists.txt": render("CMakeLists.txt.j2", **ctx),
         "Makefile": render("Makefile.j2", **ctx),
-        "README.md": render("README.md.j2", **ctx),
+        "stack.awk": render("stack.awk.j2", **ctx),
+        "README.md": "",  # below: it states the force stage's sizes, from its header
     }
     if kinematics is not None:
         rendered["layout.json"] = layout.text(spec, kinematics, stage)
@@ -305,6 +306,10 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         named = {o.name: expected[o.name] for o in spec.outputs}
         expected_forces = force_stage.reference(stage, np.ravel(params["f_0"]), named[stage.R_f], named["block_G_b"])
         rendered.update(force_stage.files(name, stage, ctx, expected_forces))
+    memory = footprint.evaluator(spec, work, work + packed + scratch)
+    if stage is not None:
+        memory += footprint.forces(rendered[f"{name}_forces.h"], rendered["daqp_types.h"], stage.n_f, stage.m, name)
+    rendered["README.md"] = render("README.md.j2", **ctx, memory=memory)
     return write_atomically(out, rendered, manifest(cf, spec, list(rendered), resolved, work, command,
                                                     work + packed + scratch, stage))
 
@@ -347,7 +352,8 @@ def default_name(cf, kinematics=None) -> str:
 def written_files(name: str, forces: bool = False, posture: bool = False) -> list:
     """The files ``generate`` writes for an evaluator called ``name`` (the manifest aside), with
     the force stage's if ``forces`` and the layout of a posture evaluator if ``posture``."""
-    made = [f"{name}.h", f"{name}.c", f"test_{name}.c", f"bench_{name}.c", "CMakeLists.txt", "Makefile", "README.md"]
+    made = [f"{name}.h", f"{name}.c", f"test_{name}.c", f"bench_{name}.c", "CMakeLists.txt", "Makefile", "stack.awk",
+            "README.md"]
     made += ["layout.json"] if posture else []
     return made + ([f"{name}_forces.h", f"{name}_forces.c", f"test_{name}_forces.c", *force_stage.vendored_names()]
                    if forces else [])

@@ -38,7 +38,7 @@ def sha256(path: Path) -> str:
 
 
 def _is_build_product(p: Path) -> bool:
-    return p.suffix in (".so", ".o") or p.name in ("build", "test_runner") or p.name.startswith(".lib")
+    return p.suffix in (".so", ".o") or p.name in ("build", "test_runner", "mcu") or p.name.startswith(".lib")
 
 
 def check_out_dir(out_dir, force: bool, writes=()) -> Path:

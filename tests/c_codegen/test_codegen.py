@@ -298,7 +298,7 @@ def test_cli_codegen_and_compare_with_c_backend(tmp_path, capsys):
                  "--outputs", "named", "--name", "allegro_cfge", "--out", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir()) == sorted(
         [".fundamental-codegen.json", "CMakeLists.txt", "Makefile", "README.md", "allegro_cfge.c",
-         "allegro_cfge.h", "test_allegro_cfge.c", "bench_allegro_cfge.c"])
+         "allegro_cfge.h", "test_allegro_cfge.c", "bench_allegro_cfge.c", "stack.awk"])
     assert main(["compare", "grasp", "--random", "3", "--backend", "c", "--sizes", "n_c=8,n_q=6"]) == 0
     text = capsys.readouterr().out
     assert re.search(r"symbolic\s+replay\s+c", text) and "PASS" in text

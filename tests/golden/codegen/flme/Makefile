@@ -14,8 +14,11 @@ libflme.so: flme.o
 test_flme: test_flme.c flme.o
 	$(CC) $(CFLAGS) -o $@ test_flme.c flme.o $(LDLIBS)
 
+# RUN: what runs the test programs, e.g. make check RUN="valgrind --error-exitcode=1 --leak-check=full"
+RUN ?=
+
 check: test_flme
-	./test_flme
+	$(RUN) ./test_flme
 
 bench_flme: bench_flme.c flme.o
 	$(CC) $(CFLAGS) -o $@ bench_flme.c flme.o $(LDLIBS)
@@ -23,8 +26,29 @@ bench_flme: bench_flme.c flme.o
 bench: bench_flme
 	./bench_flme
 
+# `make size`: the sources cross-compiled for a microcontroller (Cortex-M7 with its double-precision
+# FPU by default: set CROSS and MCU for another) into mcu/, then the code size of each object
+# (text, data, bss: $(CROSS)size), the largest stack frames (-fstack-usage) and the deepest call
+# chain of each entry point (-fcallgraph-info=su, summed by stack.awk). No linking: the sizes are
+# those of the objects, before the linker drops what a firmware does not call.
+CROSS ?= arm-none-eabi-
+MCU ?= -mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-d16
+MCU_OBJECTS = mcu/flme.o
+
+mcu/%.o: %.c flme.h
+	@mkdir -p mcu
+	$(CROSS)gcc $(CFLAGS) $(MCU) -fstack-usage -fcallgraph-info=su -c -o $@ $<
+
+size: $(MCU_OBJECTS)
+	@echo "code and data of the objects ($(CROSS)gcc $(CFLAGS) $(MCU)), bytes:"
+	@$(CROSS)size -t $(MCU_OBJECTS)
+	@echo "largest stack frames (-fstack-usage), bytes:"
+	@cat mcu/*.su | sort -t '	' -k 2 -n -r | head -n 3
+	@echo "stack of a call: the deepest chain of frames (-fcallgraph-info=su):"
+	@awk -v roots="flme_eval" -f stack.awk mcu/*.ci
+
 clean:
 	rm -f flme.o libflme.so test_flme bench_flme
+	rm -rf mcu
 
-
-.PHONY: all check bench clean
+.PHONY: all check bench size clean

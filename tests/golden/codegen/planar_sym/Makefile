@@ -14,8 +14,11 @@ libplanar_sym.so: planar_sym.o
 test_planar_sym: test_planar_sym.c planar_sym.o
 	$(CC) $(CFLAGS) -o $@ test_planar_sym.c planar_sym.o $(LDLIBS)
 
+# RUN: what runs the test programs, e.g. make check RUN="valgrind --error-exitcode=1 --leak-check=full"
+RUN ?=
+
 check: test_planar_sym
-	./test_planar_sym
+	$(RUN) ./test_planar_sym
 
 bench_planar_sym: bench_planar_sym.c planar_sym.o
 	$(CC) $(CFLAGS) -o $@ bench_planar_sym.c planar_sym.o $(LDLIBS)
@@ -23,8 +26,29 @@ bench_planar_sym: bench_planar_sym.c planar_sym.o
 bench: bench_planar_sym
 	./bench_planar_sym
 
+# `make size`: the sources cross-compiled for a microcontroller (Cortex-M7 with its double-precision
+# FPU by default: set CROSS and MCU for another) into mcu/, then the code size of each object
+# (text, data, bss: $(CROSS)size), the largest stack frames (-fstack-usage) and the deepest call
+# chain of each entry point (-fcallgraph-info=su, summed by stack.awk). No linking: the sizes are
+# those of the objects, before the linker drops what a firmware does not call.
+CROSS ?= arm-none-eabi-
+MCU ?= -mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-d16
+MCU_OBJECTS = mcu/planar_sym.o
+
+mcu/%.o: %.c planar_sym.h
+	@mkdir -p mcu
+	$(CROSS)gcc $(CFLAGS) $(MCU) -fstack-usage -fcallgraph-info=su -c -o $@ $<
+
+size: $(MCU_OBJECTS)
+	@echo "code and data of the objects ($(CROSS)gcc $(CFLAGS) $(MCU)), bytes:"
+	@$(CROSS)size -t $(MCU_OBJECTS)
+	@echo "largest stack frames (-fstack-usage), bytes:"
+	@cat mcu/*.su | sort -t '	' -k 2 -n -r | head -n 3
+	@echo "stack of a call: the deepest chain of frames (-fcallgraph-info=su):"
+	@awk -v roots="planar_sym_eval" -f stack.awk mcu/*.ci
+
 clean:
 	rm -f planar_sym.o libplanar_sym.so test_planar_sym bench_planar_sym
+	rm -rf mcu
 
-
-.PHONY: all check bench clean
+.PHONY: all check bench size clean

@@ -14,8 +14,11 @@ libpreload_mx.so: preload_mx.o
 test_preload_mx: test_preload_mx.c preload_mx.o
 	$(CC) $(CFLAGS) -o $@ test_preload_mx.c preload_mx.o $(LDLIBS)
 
+# RUN: what runs the test programs, e.g. make check RUN="valgrind --error-exitcode=1 --leak-check=full"
+RUN ?=
+
 check: test_preload_mx
-	./test_preload_mx
+	$(RUN) ./test_preload_mx
 
 bench_preload_mx: bench_preload_mx.c preload_mx.o
 	$(CC) $(CFLAGS) -o $@ bench_preload_mx.c preload_mx.o $(LDLIBS)
@@ -23,8 +26,29 @@ bench_preload_mx: bench_preload_mx.c preload_mx.o
 bench: bench_preload_mx
 	./bench_preload_mx
 
+# `make size`: the sources cross-compiled for a microcontroller (Cortex-M7 with its double-precision
+# FPU by default: set CROSS and MCU for another) into mcu/, then the code size of each object
+# (text, data, bss: $(CROSS)size), the largest stack frames (-fstack-usage) and the deepest call
+# chain of each entry point (-fcallgraph-info=su, summed by stack.awk). No linking: the sizes are
+# those of the objects, before the linker drops what a firmware does not call.
+CROSS ?= arm-none-eabi-
+MCU ?= -mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-d16
+MCU_OBJECTS = mcu/preload_mx.o
+
+mcu/%.o: %.c preload_mx.h
+	@mkdir -p mcu
+	$(CROSS)gcc $(CFLAGS) $(MCU) -fstack-usage -fcallgraph-info=su -c -o $@ $<
+
+size: $(MCU_OBJECTS)
+	@echo "code and data of the objects ($(CROSS)gcc $(CFLAGS) $(MCU)), bytes:"
+	@$(CROSS)size -t $(MCU_OBJECTS)
+	@echo "largest stack frames (-fstack-usage), bytes:"
+	@cat mcu/*.su | sort -t '	' -k 2 -n -r | head -n 3
+	@echo "stack of a call: the deepest chain of frames (-fcallgraph-info=su):"
+	@awk -v roots="preload_mx_eval" -f stack.awk mcu/*.ci
+
 clean:
 	rm -f preload_mx.o libpreload_mx.so test_preload_mx bench_preload_mx
+	rm -rf mcu
 
-
-.PHONY: all check bench clean
+.PHONY: all check bench size clean
