@@ -90,10 +90,14 @@ def compose(fn: ca.Function, spec, kinematics, produced: list, blocks) -> tuple:
 
 
 # Composed with the kinematics, the flattened code is far smaller than the canonical form's alone
-# (the blocks' zeros are known: TALOS feet and hands 510k instructions before, 191k after) and
-# faster than kernel calls (127 against 350 us in a C loop), for the same compile time (50 s at
-# -O1 against 48 s at -O2): ``auto`` keeps it flattened up to this size.
-POSTURE_SX_LIMIT = 250_000
+# (the blocks' zeros are known: TALOS feet and hands 510k instructions before, 191k after), but a
+# microcontroller is what it is for, and there flattened code is the larger: the Allegro posture
+# evaluator (114k instructions) is 1.39 MB of Cortex-M7 text flattened (in parts, codegen.split)
+# against 0.69 MB as kernel calls, with the same stack (10 kB) and, on the host, the same time per
+# call (61 against 48 us here; 49 unsplit) and a shorter compile (15 against 22 s host, 21 against
+# 27 s cross). ``auto`` flattens up to this size (about 600 kB of text), as for a canonical form
+# (emit.AUTO_SX_LIMIT); larger ones are kernel calls, and ``shape="sx"`` still flattens them.
+POSTURE_SX_LIMIT = 50_000
 
 
 def build(cf, sizes: dict, structure: dict, outputs, shape: str, name: str, kinematics, produced: list,
