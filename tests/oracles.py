@@ -114,3 +114,18 @@ def generated_evaluator(case, out_dir, **options):
     codegen.generate(canonical(stack, preload), sizes=sizes, structure=structure, outputs="named", name="ev",
                      out_dir=out_dir, **options)
     return codegen.load(out_dir), sys, sizes, structure
+
+
+def host_sizeof(folder, header: str, type_name: str, scratch) -> int:
+    """sizeof(type_name) on this host, for a type of a generated folder's header (a probe
+    program compiled in ``scratch``)."""
+    import subprocess
+    from pathlib import Path
+
+    from codegen.toolchain import compiler
+
+    probe = Path(scratch) / "sizeof_probe.c"
+    probe.write_text(f'#include <stdio.h>\n#include "{header}"\n'
+                     f'int main(void) {{ printf("%lu", (unsigned long)sizeof({type_name})); return 0; }}\n')
+    subprocess.run([compiler(), f"-I{folder}", "-o", str(probe.with_suffix("")), str(probe)], check=True)
+    return int(subprocess.run([str(probe.with_suffix(""))], capture_output=True, text=True, check=True).stdout)

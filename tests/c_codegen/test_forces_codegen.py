@@ -232,3 +232,24 @@ def test_a_name_of_daqps_files_is_refused_and_a_tampered_force_manifest_too(talo
         (copy / ".fundamental-codegen.json").write_text(json.dumps(meta))
         with pytest.raises(ParameterError, match="force stage disagrees with the header"):
             codegen.load(copy)
+
+
+def test_the_readme_states_the_force_stages_memory(talos, tmp_path):
+    """The README's state row is the state's own fields (the host's sizeof adds DAQP's two structs,
+    a few hundred bytes), its heap row DAQP's setup for N_F variables and ROWS margins
+    (codegen.footprint; checked against valgrind's count in tests/c_codegen/test_mcu.py)."""
+    import re
+
+    from oracles import host_sizeof
+
+    from codegen import footprint
+
+    out = talos[5]
+    readme = (out / "README.md").read_text()
+    rows = dict(re.findall(r"^\| (`talos_forces_state`|heap DAQP)[^|]*\| ([\d,]+) \|$", readme, flags=re.M))
+    state, heap = (int(rows[k].replace(",", "")) for k in ("`talos_forces_state`", "heap DAQP"))
+    host = host_sizeof(out, "talos_forces.h", "talos_forces_state", tmp_path)
+    assert state < host < state + 1024
+    meta = codegen.read_manifest(out)["forces"]
+    assert heap == footprint.daqp_heap(meta["n_f"], meta["rows"],
+                                       footprint.daqp_settings((out / "daqp_types.h").read_text()))

@@ -8,9 +8,9 @@ import shutil
 import subprocess
 
 import pytest
+from oracles import host_sizeof
 
 from codegen import footprint
-from codegen.toolchain import compiler
 from fundamental.cli import main
 
 CROSS = shutil.which("arm-none-eabi-gcc")
@@ -130,11 +130,7 @@ def test_a_force_folder_runs_clean_under_valgrind_and_allocates_what_the_readme_
         assert "PASS: 0 failure(s)" in run.stdout, (program, run.stdout[-2000:])
         assert not re.search(r"Invalid (read|write)|uninitialised|Conditional jump", run.stderr), run.stderr[-3000:]
     assert "All heap blocks were freed -- no leaks are possible" in runs["test_tf"].stderr
-    probe = out / "probe.c"
-    probe.write_text('#include <stdio.h>\n#include "tf_forces.h"\n'
-                     'int main(void) { printf("%lu", (unsigned long)sizeof(tf_forces_state)); return 0; }\n')
-    subprocess.run([compiler(), "-o", str(out / "probe"), str(probe)], cwd=out, check=True)
-    state = int(subprocess.run([str(out / "probe")], capture_output=True, text=True, check=True).stdout)
+    state = host_sizeof(out, "tf_forces.h", "tf_forces_state", out.parent)
     daqp = readme_bytes(out, "heap DAQP allocates once")
     assert daqp == footprint.daqp_heap(24, 40, footprint.daqp_settings((out / "daqp_types.h").read_text()))
     heap = heap_bytes(runs["test_tf_forces"].stderr)
