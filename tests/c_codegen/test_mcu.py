@@ -70,6 +70,8 @@ def test_make_size_cross_compiles_and_prints_code_and_stack(precision):
     nm = subprocess.run(["arm-none-eabi-nm", "-S", "--size-sort", "mcu/pg.o"], cwd=precision, capture_output=True,
                         text=True, check=True).stdout.split()
     assert int(nm[-3], 16) < 256 * 1024
+    codegen("grasp", "--example", "precision-grasp", "--blocks", "G,J,Q,U", "--name", "pg", "--structure",
+            "K_c=diagonal,K_q=diagonal", "--out", str(precision))  # mcu/ is a build product: regenerated over
     subprocess.run(["make", "-s", "clean"], cwd=precision, check=True)
     assert not (precision / "mcu").exists()
 
