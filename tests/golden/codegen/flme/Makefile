@@ -35,8 +35,12 @@ CROSS ?= arm-none-eabi-
 MCU ?= -mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-d16
 MCU_OBJECTS = mcu/flme.o
 
-mcu/%.o: %.c flme.h
+# the flags the objects were built with: other flags rebuild them
+mcu/flags: FORCE
 	@mkdir -p mcu
+	@echo '$(CROSS)gcc $(CFLAGS) $(MCU)' | cmp -s - $@ || echo '$(CROSS)gcc $(CFLAGS) $(MCU)' > $@
+
+mcu/%.o: %.c flme.h mcu/flags
 	$(CROSS)gcc $(CFLAGS) $(MCU) -fstack-usage -fcallgraph-info=su -c -o $@ $<
 
 size: $(MCU_OBJECTS)
@@ -51,4 +55,4 @@ clean:
 	rm -f flme.o libflme.so test_flme bench_flme
 	rm -rf mcu
 
-.PHONY: all check bench size clean
+.PHONY: all check bench size clean FORCE
