@@ -90,13 +90,13 @@ def compose(fn: ca.Function, spec, kinematics, produced: list, blocks) -> tuple:
 
 
 # Composed with the kinematics, the flattened code is far smaller than the canonical form's alone
-# (the blocks' zeros are known: TALOS feet and hands 510k instructions before, 191k after), but a
-# microcontroller is what it is for, and there flattened code is the larger: the Allegro posture
-# evaluator (114k instructions) is 1.39 MB of Cortex-M7 text flattened (in parts, codegen.split)
-# against 0.69 MB as kernel calls, with the same stack (10 kB) and, on the host, the same time per
-# call (61 against 48 us here; 49 unsplit) and a shorter compile (15 against 22 s host, 21 against
-# 27 s cross). ``auto`` flattens up to this size (about 600 kB of text), as for a canonical form
-# (emit.AUTO_SX_LIMIT); larger ones are kernel calls, and ``shape="sx"`` still flattens them.
+# (the blocks' zeros are known: TALOS feet and hands 510k instructions before, 191k after), but on
+# a microcontroller, which the folder is for, flattened code is the larger: the Allegro posture
+# evaluator (114k instructions) is 1.01 MB of Cortex-M7 text flattened (in parts, codegen.split)
+# against 0.61 MB as kernel calls, for about the same stack (5.5 and 6.7 kB), the same host time
+# per call (45 us) and compile times (15 and 18 s host, 20 and 23 s cross). ``auto`` flattens up
+# to this size (some 450 kB of text), as for a canonical form (emit.AUTO_SX_LIMIT); larger ones
+# are kernel calls, and ``shape="sx"`` still flattens them.
 POSTURE_SX_LIMIT = 50_000
 
 

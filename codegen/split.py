@@ -5,13 +5,15 @@ CasADi writes an SX function as one C function of straight-line statements over 
 ``a0..a<n-1>`` (``casadi_real a0, a1, ...;``): for the TALOS posture evaluator with its force
 stage, 571,000 statements, 13.5 MB of C. One function that large is past what Thumb-2 branches
 reach: ``arm-none-eabi-gcc -mcpu=cortex-m7`` refuses it ("conditional branch out of range", a
-conditional branch reaches 1 MB), and a compiler's register allocation over it is slow. Here
+conditional branch reaches 1 MB; so it did the Allegro posture core's, 114,000 statements), and
+a compiler's register allocation over it is slow. Here
 each such function becomes a dispatcher calling part functions of at most ``PART`` statements
 in order. The statements are CasADi's, unchanged and in their order, so the results are the
 same to the bit: a value that lives from one part into a later one is stored in the function's
 work vector ``w`` at its local's index (``a17`` in ``w[17]``: CasADi sizes ``w`` of an SX
-function, ``sz_w``, to its locals and leaves it unused) and read back where it is next used
-(liveness on the straight-line code). The work buffer does not grow.
+function, ``sz_w``, to its locals and leaves it unused) after its last write in its part, and
+read back before its first use in a later part (liveness on the straight-line code). The work
+buffer does not grow.
 
 A function holding anything other than those statements (a call, a loop, a use of ``w``) is
 left as it is, as is one of at most ``PART`` statements. ``statements`` gives back a function's
@@ -22,10 +24,12 @@ from __future__ import annotations
 
 import re
 
-# Statements per part function. For Cortex-M7 (arm-none-eabi-gcc -O1) a statement is ~12 bytes of
-# code and a value passed between parts a load or a store: the TALOS posture core with its force
-# stage (571,000 statements, 289 parts) is 6.9 MB of text, its largest part 57 kB, far inside
-# Thumb-2's 1 MB conditional and 16 MB unconditional branch ranges.
+# Statements per part function. The Allegro posture core (114,000 statements, 57 parts) is, for a
+# Cortex-M7 at -O1, 1.01 MB of text, its largest part 30 kB (far inside Thumb-2's 1 MB conditional
+# branch range), a call's stack 5.5 kB; on the host it runs as fast as the unsplit function (45 us
+# a call) and compiles faster (15 against 21 s at -O1). With every load at a part's start and every
+# store at its end it was 1.39 MB, 10 kB of stack and a quarter slower; larger parts (4000, 8000
+# statements, placed so) gave larger frames (13.7, 14.9 kB).
 PART = 2000
 
 HEAD = re.compile(r"^static int casadi_f(\d+)\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
@@ -111,10 +115,8 @@ def _split(head: str, index: int, declared: set, statements: list, prefix: str) 
         out.append("  (void)arg; (void)res; (void)w;")
         out += [f"  casadi_real {', '.join(f'a{v}' for v in used[i:i + PER_LINE])};"
                 for i in range(0, len(used), PER_LINE)]
-        out += [f"  a{v}=w[{int(v)}];" for v in read_first]
-        out += [f"  {line}" for line in part]
         # stored: what a later part reads, and what nothing reads (no set-but-unused local)
-        out += [f"  w[{int(v)}]=a{v};" for v in written if v in after or v not in read]
+        out += _placed(part, read_first, [v for v in written if v in after or v not in read])
         out.append("}\n")
     out.append(f"/* {len(statements)} statements in {len(parts)} parts of at most {PART} (codegen.split): a value "
                f"one part passes to a later one is kept in w at its local's index */")
@@ -124,6 +126,29 @@ def _split(head: str, index: int, declared: set, statements: list, prefix: str) 
     out.append("  return 0;")
     out.append("}\n")
     return "\n".join(out)
+
+
+def _placed(part: list, loads: list, stores: list) -> list:
+    """The part's statements with each load just before the first statement reading the value and
+    each store just after the last one writing it: a value is live in a register over its uses
+    only (loaded all at the start and stored all at the end, the Allegro core spent a quarter more
+    time, its values spilled to the stack between the loads and their uses)."""
+    first_read, last_write = {}, {}
+    for k, line in enumerate(part):
+        target = ASSIGN.fullmatch(line)
+        for v in LOCAL.findall(target.group(2) if target else STORE.fullmatch(line).group(1)):
+            first_read.setdefault(v, k)
+        if target:
+            last_write[target.group(1)[1:]] = k
+    before, after = {}, {}
+    for v in loads:
+        before.setdefault(first_read[v], []).append(f"  a{v}=w[{int(v)}];")
+    for v in stores:
+        after.setdefault(last_write[v], []).append(f"  w[{int(v)}]=a{v};")
+    out = []
+    for k, line in enumerate(part):
+        out += before.get(k, []) + [f"  {line}"] + after.get(k, [])
+    return out
 
 
 def statements(src: str, index: int) -> list | None:
