@@ -132,7 +132,7 @@ def test_generation_is_deterministic(tmp_path):
         codegen.generate(cf, sizes={"n_c": 7, "n_q": 5, "n_s": 2}, outputs="all", name="det", out_dir=tmp_path / d)
     a = {p.name: p.read_bytes() for p in (tmp_path / "a").iterdir()}
     b = {p.name: p.read_bytes() for p in (tmp_path / "b").iterdir()}
-    assert a == b and len(a) == 8  # the 7 written files (bench_NAME.c among them) and the manifest
+    assert a == b and len(a) == 9  # the 8 written files (bench_NAME.c, stack.awk among them) and the manifest
 
 
 def test_generation_is_deterministic_across_processes(tmp_path):
