@@ -27,9 +27,11 @@ import re
 # Statements per part function. The Allegro posture core (114,000 statements, 57 parts) is, for a
 # Cortex-M7 at -O1, 1.01 MB of text, its largest part 30 kB (far inside Thumb-2's 1 MB conditional
 # branch range), a call's stack 5.5 kB; on the host it runs as fast as the unsplit function (45 us
-# a call) and compiles faster (15 against 21 s at -O1). With every load at a part's start and every
-# store at its end it was 1.39 MB, 10 kB of stack and a quarter slower; larger parts (4000, 8000
-# statements, placed so) gave larger frames (13.7, 14.9 kB).
+# a call) and compiles faster (15 against 21 s at -O1). Parts of 500 statements: 1.05 MB, 19 s; of
+# 8000: 1.03 MB, frames of 7 kB, 28 s. (With every load at a part's start and every store at its
+# end: 1.39 MB, 10 kB of stack, a quarter slower.) The TALOS posture core with its force stage
+# (571,000 statements, 289 parts): 4.8 MB of text, largest part 40 kB, stack 5 kB, host compile
+# 106 s (unsplit: 299 s, and it does not assemble for Thumb-2).
 PART = 2000
 
 HEAD = re.compile(r"^static int casadi_f(\d+)\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
