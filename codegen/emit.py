@@ -23,7 +23,7 @@ from fundamental.errors import ParameterError
 from fundamental.templating import render
 from fundamental.version import __version__
 
-from . import estimate, footprint, graph, layout, posture, split
+from . import estimate, footprint, graph, kernels, layout, posture, split
 from . import forces as force_stage
 from .folder import MANIFEST_VERSION, check_out_dir, write_atomically
 from .toolchain import OPT
@@ -75,7 +75,7 @@ def choose_shape(cf, sizes, structure, outputs, shape, name):
     """Build the graph in the requested shape; ``auto`` keeps SX unless it is too large."""
     if shape not in graph.SHAPES:
         raise ParameterError(f"shape must be one of {graph.SHAPES}, got {shape!r}")
-    if shape in ("sx", "mx"):
+    if shape in ("sx", "mx", "kernel"):
         return graph.build(cf, sizes, structure, outputs, shape, name)
     # The flop estimate is within a factor 0.15-1.2 of the SX instruction count (measured on the
     # grasp and humanoid stacks): far from the limit it decides alone, near it the graph is built
@@ -89,8 +89,9 @@ def choose_shape(cf, sizes, structure, outputs, shape, name):
     return fn, spec
 
 
-def core_source(fn: ca.Function, prefix: str) -> tuple[str, int]:
-    """CasADi's C for ``fn``, tidied into static functions; returns (code, top function index)."""
+def core_source(fn: ca.Function, prefix: str, shape: str = "sx") -> tuple[str, int]:
+    """CasADi's C for ``fn``, tidied into static functions (with the ``kernel`` shape's kernels,
+    kernels.rewrite); returns (code, top function index)."""
     cg = ca.CodeGenerator(f"{prefix}core.c", {"with_header": False, "with_export": False, "verbose": False,
                                               "casadi_int": "int", "casadi_real": "double", "main": False,
                                               "mex": False, "cpp": False, "indent": 2})
@@ -105,6 +106,8 @@ def core_source(fn: ca.Function, prefix: str) -> tuple[str, int]:
     src = re.sub(r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, "
                  r"casadi_real\* w, int mem\) \{\n)", r"\1  (void)arg; (void)res; (void)iw; (void)w; (void)mem;\n",
                  src)
+    if shape == "kernel":
+        src = kernels.rewrite(src, prefix)
     keep = f"casadi_f{top}"  # called by the template's entry point, not in the core itself
     src = _drop_unused_constants(_drop_unused_functions(_drop_unused_constants(src), keep))
     return split.split_core(src, prefix).rstrip() + "\n", top
@@ -192,7 +195,9 @@ def c_array(values) -> str:
 @arguments()
 def generate(cf, sizes: dict | None = None, structure: dict | None = None, outputs="named", name: str | None = None,
              out_dir=None, shape: str = "auto", seed: int = 0, force: bool = False, command: str | None = None,
-             kinematics=None, blocks=(), forces: str | None = None, cone: str = "inner", facets: int = 4) -> Path:
+             kinematics=None, blocks=(), forces: str | None = None, cone: str = "inner", facets: int = 4,
+             mu: float | None = None, f_min: float | None = None, torsion: float | None = None,
+             f_max: float | None = None) -> Path:
     """Write a C evaluator of ``cf`` at the given sizes into ``out_dir`` and return its path.
 
     Args:
@@ -204,7 +209,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             so that two folders can be linked into one firmware.
         out_dir: the folder to write (required; refused if it holds files the generator did not
             write, unless ``force``).
-        shape: ``sx`` (flattened scalar code), ``mx`` (kernel calls), ``auto`` (sx unless too large;
+        shape: ``sx`` (flattened scalar code), ``mx`` (kernel calls), ``kernel`` (loop kernels of
+            fixed sizes that a compiler vectorizes: codegen.kernels), ``auto`` (sx unless too large;
             with kinematics, judged on the composed code: ``posture.POSTURE_SX_LIMIT``).
         seed: the seed of the test program's reference instance.
         force: write into a folder holding other files.
@@ -214,14 +220,27 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             object or base pose, f_0) and computes the blocks it produces itself; ``sizes``
             default to the robot's.
         blocks: produced blocks to output beside the maps (``("G", "J")``), with kinematics.
-        forces: the force stage's objective (``min_norm``), with a humanoid's kinematics: the folder
+        forces: the force stage's objective, ``min_norm`` (the smallest forces) or ``margin`` (the
+            largest smallest margin), with a humanoid's or a spatial grasp's kinematics: the folder
             then holds ``<name>_forces.h`` / ``.c`` (posture blocks to contact forces: the basis of
-            range R_f in ker G_b and the quadratic program, solved by the vendored DAQP), their
-            test program, and DAQP's sources with its licence. The map f:q_r and the block G_b,
-            which the stage reads, are added to the outputs if they are not asked for.
+            range R_f in ker G_b and the optimum, ``min_norm`` over pyramids by the vendored DAQP,
+            whose sources and licence the folder carries, every other pair by the folder's own
+            interior point: docs/theory/forces.md) and their test program. The map
+            R_f (f:q_r; a grasp with synergies f:sigma_r) and the equilibrium block (a stance's
+            G_b, a grasp's G), which the stage reads, are added to the outputs if they are not
+            asked for. A grasp's forces are the hand's on the object in the contact frames, each
+            contact pushing along its inward normal (``Grasp.inward_normals``).
         cone: the friction cones of the force stage: ``inner`` (or ``pyramid``) or ``outer``
-            pyramids.
+            pyramids, or ``exact`` second-order cones.
         facets: the pyramids' facets (3 to 64).
+        mu: a grasp's friction coefficient (0 < mu <= 10; default 0.5, ``embedded.GRASP_MU``); a
+            humanoid's contacts carry their own, so it is refused there.
+        f_min: a grasp contact's smallest normal force in N (default 0.1, ``embedded.GRASP_F_MIN``:
+            at 0 the smallest forces let go of an object they need not hold); refused for a humanoid.
+        torsion: a grasp's soft-finger torsion coefficient in m (required with soft fingers,
+            refused without).
+        f_max: a grasp contact's largest normal force in N (default none; required with
+            ``margin``, whose optimum it bounds); refused for a humanoid.
 
     Returns:
         The folder, holding ``<name>.h``, ``<name>.c``, ``test_<name>.c``, ``CMakeLists.txt``,
@@ -233,11 +252,12 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             could not be generated and built), before any work.
     """
     name = check_name(default_name(cf, kinematics) if name is None else name)
-    chosen = force_stage.options(forces, cone, facets, kinematics)
+    chosen = force_stage.options(forces, cone, facets, kinematics, tuple(cf.inputs), mu=mu, f_min=f_min,
+                                 torsion=torsion, f_max=f_max)
     if chosen is not None:
         force_stage.check_name(name)
     if chosen is not None:
-        outputs, blocks = force_stage.needs(outputs, blocks)
+        outputs, blocks = force_stage.needs(outputs, blocks, chosen["equilibrium"], chosen["command"])
     if kinematics is not None:
         sizes = posture.sizes_of(cf, kinematics, sizes)
     elif blocks:
@@ -258,7 +278,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         fn, spec = choose_shape(cf, sizes, resolved, outputs, shape, name)
         params = test_instance(cf, spec, resolved, seed)
         expected = graph.reference_values(cf, spec, params)
-    core, top = core_source(fn, f"{name}_")
+    core, top = core_source(fn, f"{name}_", spec.shape)
     command = command or (f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
                           f"outputs={outputs!r}, name={name!r}, shape={shape!r})")
     spd = _spd(cf)
@@ -288,7 +308,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         out_params=", ".join(f"double *{o.name}" for o in spec.outputs),
     )
     stage = force_stage.stage(spec, kinematics, chosen) if chosen is not None else None
-    ctx.update(forces=stage.context() if stage else None, force_sources=force_stage.sources() if stage else [],
+    ctx.update(forces=stage.context() if stage else None, force_sources=stage.manifest()["sources"] if stage else [],
                layout=layout.layout(spec, kinematics, stage) if kinematics is not None else None)
     rendered = {
         f"{name}.h": render("evaluator.h.j2", **ctx),
@@ -304,11 +324,11 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         rendered["layout.json"] = layout.text(spec, kinematics, stage)
     if stage is not None:
         named = {o.name: expected[o.name] for o in spec.outputs}
-        expected_forces = force_stage.reference(stage, np.ravel(params["f_0"]), named[stage.R_f], named["block_G_b"])
+        expected_forces = force_stage.reference(stage, np.ravel(params["f_0"]), named[stage.R_f], named[stage.G_b])
         rendered.update(force_stage.files(name, stage, ctx, expected_forces))
     memory = footprint.evaluator(spec, work, work + packed + scratch)
     if stage is not None:
-        memory += footprint.forces(rendered[f"{name}_forces.h"], rendered["daqp_types.h"], stage.n_f, stage.m, name)
+        memory += footprint.forces(rendered[f"{name}_forces.h"], rendered.get("daqp_types.h"), stage.n_f, stage.m, name)
     rendered["README.md"] = render("README.md.j2", **ctx, memory=memory)
     return write_atomically(out, rendered, manifest(cf, spec, list(rendered), resolved, work, command,
                                                     work + packed + scratch, stage))

@@ -1,6 +1,7 @@
 """The memory a generated folder's C needs, in bytes, as far as it is known at generation: the
 caller-owned buffers (inputs, outputs, the work buffers of the entry points), the force stage's
-state, and the heap DAQP's setup allocates once. The folder's README states them
+state, and the heap DAQP's setup allocates once (a force stage over pyramids; the interior point
+of the exact cones keeps every buffer in its state). The folder's README states them
 (templates/README.md.j2). What depends on the compiler and the target (code size, stack frames,
 the padding of DAQP's structs) is measured by ``make size`` there, with the cross-compiler
 (templates/Makefile.j2, stack.awk.j2), not guessed here.
@@ -72,8 +73,12 @@ def daqp_heap(n: int, m: int, settings: int) -> int:
     return settings + workspace + ldp
 
 
-def forces(header: str, types_header: str, n_f: int, m: int, name: str) -> list:
-    """(what, bytes) rows of the force stage: its state's own fields and DAQP's heap."""
+def forces(header: str, types_header: str | None, n_f: int, m: int, name: str) -> list:
+    """(what, bytes) rows of the force stage: its state's own fields and, with DAQP (its
+    ``daqp_types.h`` given), DAQP's heap; the interior point keeps everything in the state."""
+    if types_header is None:
+        return [(f"`{name}_forces_state`: every buffer of the force stage (its fields; `make size` prints the "
+                 f"`sizeof` on the target, padding included)", state_arrays(header, name))]
     return [(f"`{name}_forces_state`: its own fields (plus DAQP's `DAQPWorkspace` and `DAQPProblem`, a few hundred "
              f"bytes of pointers and counters: `make size` prints the whole `sizeof` on the target)",
              state_arrays(header, name)),
