@@ -146,3 +146,18 @@ def test_the_exact_cone_command_builds_and_passes_make_check(tmp_path):
     done = subprocess.run(["make", "-C", str(out), "check", "bench"], capture_output=True, text=True)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     assert "talos_step (posture to forces):" in done.stdout
+
+
+def test_the_interior_point_folders_readme_states_its_state_and_no_heap(folders, tmp_path):
+    """The interior point keeps every buffer in its state: the README's row is the state's fields
+    (the host's sizeof adds at most padding), and there is no heap row."""
+    import re
+
+    from oracles import host_sizeof
+
+    out = folders["margin", "exact"]
+    readme = (out / "README.md").read_text()
+    state = int(re.search(r"^\| `talos_forces_state`: every buffer[^|]*\| ([\d,]+) \|$", readme, flags=re.M)
+                .group(1).replace(",", ""))
+    assert "heap" not in readme.split("## Memory and code size")[1] and "allocates nothing." in readme
+    assert state <= host_sizeof(out, "talos_forces.h", "talos_forces_state", tmp_path) < state + 64
