@@ -94,9 +94,11 @@ def compose(fn: ca.Function, spec, kinematics, produced: list, blocks) -> tuple:
 # a microcontroller, which the folder is for, flattened code is the larger: the Allegro posture
 # evaluator (114k instructions) is 1.01 MB of Cortex-M7 text flattened (in parts, codegen.split)
 # against 0.61 MB as kernel calls, for about the same stack (5.5 and 6.7 kB), the same host time
-# per call (45 us) and compile times (15 and 18 s host, 20 and 23 s cross). ``auto`` flattens up
-# to this size (some 450 kB of text), as for a canonical form (emit.AUTO_SX_LIMIT); larger ones
-# are kernel calls, and ``shape="sx"`` still flattens them.
+# per call (45 us) and compile times (15 and 18 s host, 20 and 23 s cross); the kernel calls need
+# a larger work buffer (92 against 25 kB of RAM), a smaller cost than 400 kB of flash on parts that
+# have two to four times more flash than RAM. ``auto`` flattens up to this size (some 450 kB of
+# text), as for a canonical form (emit.AUTO_SX_LIMIT); larger ones are kernel calls, and
+# ``shape="sx"`` still flattens them.
 POSTURE_SX_LIMIT = 50_000
 
 
