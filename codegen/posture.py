@@ -90,10 +90,16 @@ def compose(fn: ca.Function, spec, kinematics, produced: list, blocks) -> tuple:
 
 
 # Composed with the kinematics, the flattened code is far smaller than the canonical form's alone
-# (the blocks' zeros are known: TALOS feet and hands 510k instructions before, 191k after) and
-# faster than kernel calls (127 against 350 us in a C loop), for the same compile time (50 s at
-# -O1 against 48 s at -O2): ``auto`` keeps it flattened up to this size.
-POSTURE_SX_LIMIT = 250_000
+# (the blocks' zeros are known: TALOS feet and hands 510k instructions before, 191k after), but on
+# a microcontroller, which the folder is for, flattened code is the larger: the Allegro posture
+# evaluator (114k instructions) is 1.01 MB of Cortex-M7 text flattened (in parts, codegen.split)
+# against 0.61 MB as kernel calls, for about the same stack (5.5 and 6.7 kB), the same host time
+# per call (45 us) and compile times (15 and 18 s host, 20 and 23 s cross); the kernel calls need
+# a larger work buffer (92 against 25 kB of RAM), a smaller cost than 400 kB of flash on parts that
+# have two to four times more flash than RAM. ``auto`` flattens up to this size (some 450 kB of
+# text), as for a canonical form (emit.AUTO_SX_LIMIT); larger ones are kernel calls, and
+# ``shape="sx"`` still flattens them.
+POSTURE_SX_LIMIT = 50_000
 
 
 def build(cf, sizes: dict, structure: dict, outputs, shape: str, name: str, kinematics, produced: list,
