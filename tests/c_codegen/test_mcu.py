@@ -147,9 +147,9 @@ def test_a_force_folder_runs_clean_under_valgrind_and_allocates_what_the_readme_
 
 @pytest.mark.slow
 @no_valgrind
-@pytest.mark.xfail(strict=True, reason="NAME_forces_free frees DAQP's workspace but not its problem data: "
-                                       "templates/forces.c.j2 must call free_daqp_ldp too (11,712 bytes lost here)")
 def test_the_force_stage_frees_all_it_allocates(feet):
+    """NAME_forces_free releases DAQP's LDP arrays and its workspace (11,712 bytes were lost here
+    when it freed the workspace alone)."""
     _, runs = feet
     assert runs["test_tf_forces"].returncode == 0, runs["test_tf_forces"].stderr[-3000:]
     assert "All heap blocks were freed -- no leaks are possible" in runs["test_tf_forces"].stderr
