@@ -72,7 +72,9 @@ def check_name(name: str) -> str:
 
 
 def choose_shape(cf, sizes, structure, outputs, shape, name):
-    """Build the graph in the requested shape; ``auto`` keeps SX unless it is too large."""
+    """Build the graph in the requested shape; ``auto`` keeps SX unless it is too large (then the
+    loop kernels, ``posture.LARGE``: at Allegro's and 4 times its sizes 5 to 8 times faster than
+    kernel calls, benchmarks/evaluate.py)."""
     if shape not in graph.SHAPES:
         raise ParameterError(f"shape must be one of {graph.SHAPES}, got {shape!r}")
     if shape in ("sx", "mx", "kernel"):
@@ -82,10 +84,10 @@ def choose_shape(cf, sizes, structure, outputs, shape, name):
     # and counted. A large system is never flattened just to learn that it is too large.
     estimate = graph.estimated_flops(cf, sizes, structure, outputs)
     if estimate > AUTO_ESTIMATE_MARGIN * AUTO_SX_LIMIT:
-        return graph.build(cf, sizes, structure, outputs, "mx", name)
+        return graph.build(cf, sizes, structure, outputs, posture.LARGE, name)
     fn, spec = graph.build(cf, sizes, structure, outputs, "sx", name)
     if estimate >= AUTO_SX_LIMIT / AUTO_ESTIMATE_MARGIN and fn.n_instructions() > AUTO_SX_LIMIT:
-        return graph.build(cf, sizes, structure, outputs, "mx", name)
+        return graph.build(cf, sizes, structure, outputs, posture.LARGE, name)
     return fn, spec
 
 

@@ -96,10 +96,14 @@ def compose(fn: ca.Function, spec, kinematics, produced: list, blocks) -> tuple:
 # against 0.61 MB as kernel calls, for about the same stack (5.5 and 6.7 kB), the same host time
 # per call (45 us) and compile times (15 and 18 s host, 20 and 23 s cross); the kernel calls need
 # a larger work buffer (92 against 25 kB of RAM), a smaller cost than 400 kB of flash on parts that
-# have two to four times more flash than RAM. ``auto`` flattens up to this size (some 450 kB of
-# text), as for a canonical form (emit.AUTO_SX_LIMIT); larger ones are kernel calls, and
-# ``shape="sx"`` still flattens them.
+# have two to four times more flash than RAM. The loop kernels (``kernel``, codegen.kernels) beat
+# both there: 0.17 MB of Cortex-M7 text, 65 kB of work, 21 us a call (CPU time; flattened and
+# kernel calls 62 and 66 us, measured side by side), a 6 s host build (26 and 16 s) and a 7 s cross
+# build (34 and 30 s). ``auto`` flattens up to this size (some 450 kB of text), as for a canonical
+# form (emit.AUTO_SX_LIMIT); larger ones are loop kernels, and ``shape="sx"`` or ``"mx"`` still
+# give the others.
 POSTURE_SX_LIMIT = 50_000
+LARGE = "kernel"  # auto's shape past the limit
 
 
 def build(cf, sizes: dict, structure: dict, outputs, shape: str, name: str, kinematics, produced: list,
@@ -111,7 +115,7 @@ def build(cf, sizes: dict, structure: dict, outputs, shape: str, name: str, kine
     first = shape if shape in ("mx", "kernel") else "sx"
     fn, spec = compose(*graph.build(cf, sizes, structure, outputs, first, name), kinematics, produced, blocks)
     if shape == "auto" and fn.n_instructions() > POSTURE_SX_LIMIT:
-        fn, spec = compose(*graph.build(cf, sizes, structure, outputs, "mx", name), kinematics, produced, blocks)
+        fn, spec = compose(*graph.build(cf, sizes, structure, outputs, LARGE, name), kinematics, produced, blocks)
     return fn, spec
 
 

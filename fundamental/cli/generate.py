@@ -154,8 +154,9 @@ def add(sub):
     g.add_argument("--name", help="C identifier prefix of the evaluator (default from the model: the robot's, the "
                    "example's or the model's name)")
     g.add_argument("--out", required=True, metavar="DIR", help="directory to write to")
-    g.add_argument("--shape", choices=["sx", "mx", "auto"], default="auto",
-                   help="sx: flattened scalar code; mx: compact kernel calls; auto: sx unless too large")
+    g.add_argument("--shape", choices=["sx", "mx", "kernel", "auto"], default="auto",
+                   help="sx: flattened scalar code; mx: CasADi's kernel calls; kernel: fixed-size loop kernels the "
+                        "compiler vectorizes; auto: sx unless too large, then kernel")
     g.add_argument("--seed", type=SEED, default=0, help="seed of the test program's reference instance")
     g.add_argument("--force", action="store_true", help="write into a directory holding other files")
     g.add_argument("--forces", choices=["min_norm", "margin"], help="with --robot or --example: add the force stage, "

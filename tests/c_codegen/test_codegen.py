@@ -164,7 +164,7 @@ def test_auto_shape_switches_to_kernels_above_the_limit(tmp_path, monkeypatch):
     assert json.loads((tmp_path / "s" / folder.MANIFEST).read_text())["shape"] == "sx"
     monkeypatch.setattr(emit, "AUTO_SX_LIMIT", 10)
     codegen.generate(cf, sizes={"n_c": 6, "n_q": 4}, name="small", out_dir=tmp_path / "m")
-    assert json.loads((tmp_path / "m" / folder.MANIFEST).read_text())["shape"] == "mx"
+    assert json.loads((tmp_path / "m" / folder.MANIFEST).read_text())["shape"] == "kernel"
 
 
 def test_diagonal_structure_shrinks_the_code(tmp_path):

@@ -138,11 +138,11 @@ def test_talos_posture_evaluator(tmp_path):
         {"q": pb.reference["q"] + 0.05 * rng.standard_normal(robot.n_q)} for _ in range(2)])
 
 
-def test_auto_shape_falls_back_to_kernel_calls_past_the_limit(precision, tmp_path, monkeypatch):
+def test_auto_shape_falls_back_to_loop_kernels_past_the_limit(precision, tmp_path, monkeypatch):
     from codegen import posture
 
     _, pb, cf = precision
     monkeypatch.setattr(posture, "POSTURE_SX_LIMIT", 10)
     out = codegen.generate(cf, kinematics=pb, name="pgm", out_dir=tmp_path / "c")
-    assert codegen.read_manifest(out)["shape"] == "mx"
+    assert codegen.read_manifest(out)["shape"] == "kernel"
     make_check(out)

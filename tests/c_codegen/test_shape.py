@@ -36,4 +36,4 @@ def test_a_large_system_is_not_flattened_to_learn_it_is_large(tmp_path, monkeypa
     monkeypatch.setattr(graph, "build", spy)
     cf = F.canonical_form(F.models.grasp("soft_synergy_elastic", preload=True))
     out = codegen.generate(cf, {"n_c": 200, "n_q": 16, "n_s": 2}, name="big", out_dir=tmp_path / "big")
-    assert built == ["mx"] and codegen.read_manifest(out)["shape"] == "mx"
+    assert built == ["kernel"] and codegen.read_manifest(out)["shape"] == "kernel"
