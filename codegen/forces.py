@@ -93,7 +93,55 @@ class ForceStage:
                     cone_start=", ".join(map(str, cone_start)), n_cols=max(self.n_q, self.n_w),
                     G_start=", ".join(map(str, start)), G_col=", ".join(map(str, cols)) or "0",
                     G_val=c_array(C[rows, cols]), h=c_array(h), h_max=repr(float(np.abs(h).max(initial=0.0))),
-                    rows_text=f"{cones}; per contact {', '.join(kinds)}")
+                    rows_text=f"{cones}; per contact {', '.join(kinds)}", groups=groups(C, cone_start))
+
+
+def groups(C, cone_start) -> dict:
+    """The rows' blocks by contact, for the interior point's normal matrix in f (templates/_cones.c.j2):
+    the components joined by a row or a cone (a contact's), each group's components (``start``,
+    ``comp``: group g's are comp[start[g] .. start[g + 1] - 1], ascending, groups by their first),
+    ``size`` (the largest group), per row its group and its coefficients on the group's components
+    (``local``: ``size`` a row, zeros past the group's own), ``cone_rows`` (the most rows of a cone);
+    ``uniform``: every group ``size`` components, group g's from g * size; ``cones_uniform``: every
+    cone ``cone_rows`` rows (the C's loops then run to sizes known at compile time)."""
+    from .emit import c_array
+
+    n_rows, n_f = C.shape
+    parent = list(range(n_f))
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    blocks = [[i] for i in range(cone_start[0])] + [list(range(a, b)) for a, b in zip(cone_start, cone_start[1:])]
+    for block in blocks:
+        cols = np.nonzero(C[block].any(axis=0))[0]
+        for c in cols[1:]:
+            parent[root(c)] = root(cols[0])
+    members = {}
+    for c in range(n_f):
+        members.setdefault(root(c), []).append(c)
+    order = sorted(members.values())
+    of = {c: g for g, comps in enumerate(order) for c in comps}
+    size = max(len(comps) for comps in order)
+    local = np.zeros((n_rows, size))
+    row_group = []
+    for i in range(n_rows):
+        cols = np.nonzero(C[i])[0]
+        g = of[cols[0]] if len(cols) else 0
+        row_group.append(g)
+        for c in cols:
+            local[i, order[g].index(c)] = C[i, c]
+    start = np.cumsum([0] + [len(comps) for comps in order])
+    contiguous = all(comps == list(range(comps[0], comps[0] + len(comps))) for comps in order)
+    cone_rows = [b - a for a, b in zip(cone_start, cone_start[1:])]
+    return dict(n=len(order), size=size, start=", ".join(map(str, start)),
+                comp=", ".join(str(c) for comps in order for c in comps), row_group=", ".join(map(str, row_group)),
+                local=c_array(local), contiguous=contiguous,
+                uniform=contiguous and all(len(comps) == size for comps in order),
+                cone_rows=max(cone_rows, default=1), cones_uniform=len(set(cone_rows)) <= 1)
 
 
 def options(forces, cone: str, facets: int, kinematics) -> dict | None:
