@@ -103,7 +103,8 @@ def groups(C, cone_start) -> dict:
     ``size`` (the largest group), per row its group and its coefficients on the group's components
     (``local``: ``size`` a row, zeros past the group's own), ``cone_rows`` (the most rows of a cone);
     ``uniform``: every group ``size`` components, group g's from g * size; ``cones_uniform``: every
-    cone ``cone_rows`` rows (the C's loops then run to sizes known at compile time)."""
+    cone ``cone_rows`` rows (the C's loops then run to sizes known at compile time); the rows' nonzeros
+    padded to ``nnz`` a row (``pad_col``, ``pad_val``: zeros after a row's own)."""
     from .emit import c_array
 
     n_rows, n_f = C.shape
@@ -134,6 +135,11 @@ def groups(C, cone_start) -> dict:
         row_group.append(g)
         for c in cols:
             local[i, order[g].index(c)] = C[i, c]
+    nnz = max(1, max(np.count_nonzero(row) for row in C) if n_rows else 1)
+    pad_col, pad_val = np.zeros((n_rows, nnz), dtype=int), np.zeros((n_rows, nnz))
+    for i in range(n_rows):
+        cols = np.nonzero(C[i])[0]
+        pad_col[i, : len(cols)], pad_val[i, : len(cols)] = cols, C[i, cols]
     start = np.cumsum([0] + [len(comps) for comps in order])
     contiguous = all(comps == list(range(comps[0], comps[0] + len(comps))) for comps in order)
     cone_rows = [b - a for a, b in zip(cone_start, cone_start[1:])]
@@ -141,7 +147,8 @@ def groups(C, cone_start) -> dict:
                 comp=", ".join(str(c) for comps in order for c in comps), row_group=", ".join(map(str, row_group)),
                 local=c_array(local), contiguous=contiguous,
                 uniform=contiguous and all(len(comps) == size for comps in order),
-                cone_rows=max(cone_rows, default=1), cones_uniform=len(set(cone_rows)) <= 1)
+                cone_rows=max(cone_rows, default=1), cones_uniform=len(set(cone_rows)) <= 1, nnz=nnz,
+                pad_col=", ".join(map(str, pad_col.ravel())) or "0", pad_val=c_array(pad_val))
 
 
 def options(forces, cone: str, facets: int, kinematics) -> dict | None:
