@@ -214,6 +214,20 @@ def generate(variant: str, solver: str, n_z: int, tracker, work: Path) -> Code:
     return Code(name, solver, variant, folder, params, n_z, time.perf_counter() - t0)
 
 
+# The C drivers' clock (wall or this thread's CPU time, in s) and the comparison their qsort of
+# the rounds' times uses: shared by this benchmark's drivers and embedded.py's.
+C_CLOCKS = r"""static double clock_of(clockid_t id) {
+  struct timespec t;
+  clock_gettime(id, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+static int ascending(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+"""
+
 DRIVER = r"""/* The timed loop of %(name)s (CVXPYgen, %(solver)s): every posture's parameters from a
    binary file (int64 postures, int64 values per posture, then the values, each parameter
    column-major), all updated, then cpg_solve; after a round untimed, per round the time per
@@ -226,17 +240,7 @@ DRIVER = r"""/* The timed loop of %(name)s (CVXPYgen, %(solver)s): every posture
 #include "cpg_workspace.h"
 #include "cpg_solve.h"
 
-static double clock_of(clockid_t id) {
-  struct timespec t;
-  clock_gettime(id, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-
-static int ascending(const void *a, const void *b) {
-  double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
-}
-
+%(clocks)s
 int main(int argc, char **argv) {
   long long n, m;
   long k, r, i, rounds = argc > 3 ? atol(argv[3]) : 7, iters = 0;
@@ -307,7 +311,7 @@ def build_driver(code: Code, settings: dict | None = None, tag: str = "") -> Pat
                 **(settings or {})}
     lines = [f"  {code.prefix}cpg_set_solver_{k}({'' if v is None else repr(v)});" for k, v in settings.items()]
     src = code.folder / f"driver{tag}.c"
-    src.write_text(DRIVER % {"name": code.name, "solver": code.solver, "m": off, "n_z": code.n_z,
+    src.write_text(DRIVER % {"clocks": C_CLOCKS, "name": code.name, "solver": code.solver, "m": off, "n_z": code.n_z,
                              "prefix": code.prefix, "updates": "\n".join(updates), "settings": "\n".join(lines)})
     exe = code.folder / f"driver{tag}"
     includes = sorted({str(p.parent) for p in c.rglob("*.h") if "target" not in p.parts}

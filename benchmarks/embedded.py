@@ -93,6 +93,7 @@ from fundamental.studies.examples import ALLEGRO_TIPS
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import cvxpygen_forces as cvx  # noqa: E402
+from cvxpygen_forces import C_CLOCKS  # noqa: E402
 from posture import talos_trajectory  # noqa: E402
 
 DIAGONAL = {"K_c": "diagonal", "K_q": "diagonal"}
@@ -134,17 +135,7 @@ STEP_DRIVER = r"""/* %(name)s (%(cones)s) over the benchmark's postures: inputs.
 #define NZ %(n_z)d
 #define MODES (3 + WITH_DAQP)
 
-static double clock_of(clockid_t id) {
-  struct timespec t;
-  clock_gettime(id, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-
-static int ascending(const void *a, const void *b) {
-  double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
-}
-
+%(clocks)s
 static double *read_file(const char *path, long long *n, long long m) {
   long long k;
   double *p;
@@ -390,7 +381,7 @@ def step_drivers(folder: Path, core: Path, ev, sizes: list, where: Path, n_z: in
     args = ", ".join([f"p + {s}" for s in starts[:-1]] + [outs[o["name"]] for o in ev.meta["outputs"]])
     f_0 = int(starts[[i.name for i in ev.inputs].index("f_0")])
     src = where / f"step_driver_{cones}.c"
-    src.write_text(STEP_DRIVER % {"name": name, "NAME": name.upper(), "cones": cones, "n_z": n_z,
+    src.write_text(STEP_DRIVER % {"clocks": C_CLOCKS, "name": name, "NAME": name.upper(), "cones": cones, "n_z": n_z,
                                   "m_in": int(starts[-1]), "eval_args": args, "f_0": f_0,
                                   "daqp": int(stage["solver"] == "daqp"), "R_F": stage["R_f"].upper(),
                                   "G_B": stage["G_b"].upper()})

@@ -73,3 +73,18 @@ def selection(name: str, planar: bool) -> np.ndarray:
     the identity on twist/wrench coordinates)."""
     m = contact_model(name, checks.flag(planar, "planar"))
     return np.eye(6)[:, list(m.planar if planar else m.spatial)]
+
+
+class ModelFields:
+    """What a contact with a model name in ``kind`` derives from it (HumanoidContact,
+    embedded.GraspForceContact): its row of the table and how many components it transmits."""
+
+    @property
+    def model(self):
+        """The row of the contact-model table (``robots.contact_models``)."""
+        return contact_model(self.kind)
+
+    @property
+    def dim(self) -> int:
+        """Force components transmitted."""
+        return len(self.model.spatial)

@@ -19,7 +19,7 @@ import numpy as np
 from .. import checks
 from ..analysis.forces import ForceTracker, constraints
 from ..errors import ModelError, ParameterError
-from .contact_models import contact_model
+from .contact_models import ModelFields, contact_model
 
 COMPONENTS = ("fx", "fy", "fz", "mx", "my", "mz")  # a contact's wrench components
 GRASP_MU = 0.5  # a grasp's friction coefficient unless given (fingertip rubber on most objects)
@@ -30,7 +30,7 @@ SOFT_NORMAL_TOL = 1e-9  # a soft finger's inward normal is its frame's z axis to
 
 
 @dataclass(frozen=True)
-class GraspForceContact:
+class GraspForceContact(ModelFields):
     """A grasp contact as ``forces.constraints`` reads one (the fields of ``HumanoidContact`` it
     uses). f is the hand's force on the object, in the contact frame (the components of
     ``kind``: hard_finger f_x, f_y, f_z; soft_finger also m_z, the moment about the normal), and
@@ -47,16 +47,6 @@ class GraspForceContact:
     f_max: float | None = None
     torsion: float | None = None
     half_size: tuple | None = None  # (a surface contact's; a grasp contact has none)
-
-    @property
-    def model(self):
-        """The row of the contact-model table (``robots.contact_models``)."""
-        return contact_model(self.kind)
-
-    @property
-    def dim(self) -> int:
-        """Force components transmitted."""
-        return len(self.model.spatial)
 
     def check(self):
         """The fields ``constraints`` relies on (``grasp_force_contacts`` made them so)."""

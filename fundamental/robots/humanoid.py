@@ -40,7 +40,7 @@ from ..core.params import stiffness_matrix
 from ..core.tolerance import TINY
 from ..errors import ModelError, ParameterError
 from ..models import humanoid
-from .contact_models import contact_model
+from .contact_models import ModelFields
 from .kinematics import hat3
 from .urdf import FrameLookup, example_robot_path
 
@@ -61,7 +61,7 @@ HUMANOIDS = {
 
 
 @dataclass(frozen=True)
-class HumanoidContact:
+class HumanoidContact(ModelFields):
     """A contact of the robot with the fixed environment.
 
     ``kind``: a contact model of ``robots.contact_models`` that transmits the whole force:
@@ -82,16 +82,6 @@ class HumanoidContact:
     half_size: tuple | None = None
     torsion: float | None = None
     name: str = ""
-
-    @property
-    def model(self):
-        """The row of the contact-model table (``robots.contact_models``)."""
-        return contact_model(self.kind)
-
-    @property
-    def dim(self) -> int:
-        """Force components transmitted."""
-        return len(self.model.spatial)
 
     @functools.cached_property
     def selection(self) -> np.ndarray:
