@@ -35,7 +35,9 @@ waiting for the CPU shows in the wall clock only); the C drivers and the Python 
 over the generated pyramid step's. The goal column holds issue 23's goals, judged on the CPU
 time: TALOS posture to forces in a C loop <= 150 us over pyramids and <= 300 us over exact cones,
 its force stage alone <= 47 us over pyramids and <= 71 us over exact cones; the Allegro hand with
-3 or 4 fingertips, posture to forces (pyramids) in a C loop <= 25 us.
+3 or 4 fingertips, posture to forces (pyramids) in a C loop <= 25 us. The force stage's goals are
+the peers' times (OSQP's, QOCOGEN's) on the day the issue was filed; with ``--cvxpygen`` the goal
+column also gives the ratio to that peer's ``cpg_solve`` in the same run.
 
     python benchmarks/embedded.py [--robot talos|allegro] [--tips 3|4] [--postures 40]
                                   [--repeat 11] [--rounds 21] [--runs 3] [--shape kernel|sx|mx]
@@ -430,11 +432,17 @@ def same_status(got, refs) -> int:
     return sum((x.status if x.code != 6 else "optimal") == y.status for x, y in zip(got, refs, strict=True))
 
 
-def goal_text(case: Case, cones: str, mode: str, cpu: float) -> str:
+def goal_text(case: Case, cones: str, mode: str, cpu: float, peer: tuple[str, float] | None = None) -> str:
+    """The goal met or not on this run's CPU time; where the goal is a peer's time (the force stage
+    alone: OSQP's over pyramids, QOCOGEN's over exact cones) and the peer ran beside it, also the
+    ratio to the peer in this very run (the machine's load moves both alike)."""
     goal = GOALS.get((case.robot, cones, mode))
     if goal is None:
         return ""
-    return f"<= {goal} us: {'met' if 1e6 * cpu <= goal else 'NOT met'}"
+    text = f"<= {goal} us: {'met' if 1e6 * cpu <= goal else 'NOT met'}"
+    if peer is not None:
+        text += f"; {cpu / peer[1]:.2f}x {peer[0]}'s cpg_solve in this run"
+    return text
 
 
 def main():
@@ -567,13 +575,16 @@ def main():
         return tuple(statistics.median(r[mode][i] for r in runs) for i in (0, 1))
 
     step = med("pyramid", "as built", "step")
+    # the peers whose times the force stage's goals are (issue 23: OSQP's, QOCOGEN's), where they ran
+    peers = {cones: (label, statistics.median(x["cpu"] for x in cpg_runs[cones, label]))
+             for cones, label in (("pyramid", "OSQP"), ("exact", "QOCOGEN")) if (cones, label) in cpg_runs}
     pyr_o3 = ("pyramid", "-O3") in c_runs
     table = [("pyramid", "generated step, C loop over the postures (NAME_step)", *step, worst(f_c["pyramid"], ref),
               goal_text(case, "pyramid", "step", step[1])),
              ("pyramid", "  its blocks alone (NAME_eval)", *med("pyramid", "as built", "eval"), None, ""),
              ("pyramid", f"  its force stage alone (NAME_forces: basis + DAQP; the Makefile's {opt['pyramid']})",
               *med("pyramid", "as built", "forces"), None,
-              goal_text(case, "pyramid", "forces", med("pyramid", "as built", "forces")[1]))]
+              goal_text(case, "pyramid", "forces", med("pyramid", "as built", "forces")[1], peers.get("pyramid")))]
     if pyr_o3:
         table += [("pyramid", "  the same at -O3", *med("pyramid", "-O3", "forces"), None, ""),
                   ("pyramid", "  the step with its force stage at -O3", *med("pyramid", "-O3", "step"), None, "")]
@@ -591,7 +602,7 @@ def main():
                goal_text(case, "exact", "step", x_step[1])),
               ("exact", "  its blocks alone (NAME_eval)", *med("exact", "as built", "eval"), None, ""),
               ("exact", f"  its force stage alone (NAME_forces: basis + interior point; the Makefile's "
-                        f"{opt['exact']})", *x_forces, None, goal_text(case, "exact", "forces", x_forces[1]))]
+                        f"{opt['exact']})", *x_forces, None, goal_text(case, "exact", "forces", x_forces[1], peers.get("exact")))]
     if ("exact", "-O3") in c_runs:
         table += [("exact", "  the same at -O3", *med("exact", "-O3", "forces"), None, ""),
                   ("exact", "  the step with its force stage at -O3", *med("exact", "-O3", "step"), None, "")]
