@@ -115,7 +115,7 @@ class CanonicalForm(Derivation):
 
 
 @arguments()
-def canonical_form(system, inputs=None, generic_sizes=None, policies=None) -> CanonicalForm:
+def canonical_form(system, inputs=None, generic_sizes=None, policies=None, progress=None) -> CanonicalForm:
     """GEROME-B on ``system`` with the given inputs.
 
     Of the pivot orders tried, the one whose definitions and named blocks print shortest wins
@@ -127,6 +127,8 @@ def canonical_form(system, inputs=None, generic_sizes=None, policies=None) -> Ca
         generic_sizes: size name -> integer where generic invertibility of composite pivots is
             checked on random numbers (default: the model's generic sizes).
         policies: the pivot policies to try (default: all; see ``core.gerome.METHODS``).
+        progress: None (silent), or a callable of one line of text told each pivot order's
+            elimination and measure as it begins (``checks.progress``: ``print``, say).
 
     Returns:
         The CanonicalForm.
@@ -134,7 +136,8 @@ def canonical_form(system, inputs=None, generic_sizes=None, policies=None) -> Ca
     Raises:
         ParameterError: ``system`` is not a BlockSystem; ``policies`` is not a non-empty list
             of distinct policies; ``generic_sizes`` names an unknown size or a value that is not
-            an integer from 1 to ``core.gerome.MAX_GENERIC_SIZE``.
+            an integer from 1 to ``core.gerome.MAX_GENERIC_SIZE``; ``progress`` is neither None
+            nor a callable.
         ModelError: an unknown policy or variable name.
         InadmissibleInputs: the inputs are not a list of names, or are repeated, of the wrong
             total size, or leave Phi_D singular (the message names the block columns where no
@@ -146,7 +149,8 @@ def canonical_form(system, inputs=None, generic_sizes=None, policies=None) -> Ca
         >>> cf.inputs
         ('w_e', 'sigma_r')
     """
-    result, algebra = gerome.plan(system, inputs, generic_sizes, policies, measure=forms.printed_length)
+    result, algebra = gerome.plan(system, inputs, generic_sizes, policies, measure=forms.printed_length,
+                                  progress=progress)
     return CanonicalForm(system, result, algebra)
 
 

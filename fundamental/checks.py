@@ -599,3 +599,36 @@ def friction(value, name: str) -> float:
             ``MAX_CONTACT_FRICTION``.
     """
     return real_scalar(value, name, low=0.0, high=MAX_CONTACT_FRICTION, low_open=True)
+
+
+def _silent(line: str) -> None:
+    """The progress of a caller that did not ask for it."""
+
+
+def progress(value, name: str = "progress"):
+    """The one way the toolkit tells the named stages of a long computation: a function that can
+    run for seconds takes ``progress=None`` or a callable of one line of text (``print``; the
+    command line's prints each line on standard error), and calls it as each stage begins, once
+    its arguments are checked, so that a refusal comes before any stage. Returns the callable to
+    call: ``value`` itself, or for None one that does nothing (the library prints nothing unless
+    asked).
+
+    Raises:
+        ParameterError: naming ``name``: anything but None or a callable (True, a number, text).
+
+    Example:
+        >>> say = progress(print)
+        >>> say("pivot order 1 of 4")
+        pivot order 1 of 4
+        >>> progress(None)("nothing is printed")
+        >>> progress(float("nan"))
+        Traceback (most recent call last):
+        ...
+        fundamental.errors.ParameterError: progress: expected None or a callable taking one line of text (print), got float nan
+    """
+    if value is None:
+        return _silent
+    if not callable(value):
+        raise ParameterError(f"{name}: expected None or a callable taking one line of text (print), got "
+                             f"{type(value).__name__} {_shown(value)}")
+    return value

@@ -222,7 +222,8 @@ def twin_values(system, sizes=None, seed=0) -> BlockEvaluator:
     return BlockEvaluator(arrays, {s: v for s, v in sizes.items()})
 
 
-def plan(system, inputs=None, generic_sizes=None, policies=None, measure=None) -> tuple[Result, SymbolicAlgebra]:
+def plan(system, inputs=None, generic_sizes=None, policies=None, measure=None,
+         progress=None) -> tuple[Result, SymbolicAlgebra]:
     """Run GEROME-B symbolically with each pivot policy; keep the most compact result.
 
     Args:
@@ -232,6 +233,8 @@ def plan(system, inputs=None, generic_sizes=None, policies=None, measure=None) -
         policies: the pivot policies to try (default: all of ``METHODS``).
         measure: the size of a block, ``Poly -> number``, that "compact" is judged by (default:
             ``Poly.size``, the normal form's own count of factors and terms).
+        progress: None, or a callable told each pivot order's elimination and measure as it
+            begins (``checks.progress``).
 
     Returns:
         (result, algebra): the winning elimination and its symbolic algebra (definitions).
@@ -244,9 +247,13 @@ def plan(system, inputs=None, generic_sizes=None, policies=None, measure=None) -
     measure = measure or Poly.size
     inputs = check_inputs(system, inputs)
     policies = check_policies(policies)
+    say = checks.progress(progress)
     ev = twin_values(system, check_generic_sizes(system, generic_sizes))
     best, stuck, budget = None, None, None
-    for policy in policies:
+    columns = len(system.variables) - len(inputs)
+    for k, policy in enumerate(policies, 1):
+        order = f"pivot order {k} of {len(policies)} ({policy})"
+        say(f"{order}: eliminating {columns} block columns")
         sym = SymbolicAlgebra(system, max_terms=budget)
         rows = _table(system, lambda p: (p, ev(p)))
         try:
@@ -254,8 +261,12 @@ def plan(system, inputs=None, generic_sizes=None, policies=None, measure=None) -
         except Stuck as e:
             stuck = stuck or e
             continue
-        except OverBudget:
+        except OverBudget:  # said: the order ends early, and its measure is not taken
+            say(f"{order}: abandoned, a block grew past {budget} terms (it would not print shorter)")
             continue
+        n_defs = len(sym.definitions)
+        say(f"{order}: factoring its {len(res.maps)} maps and {n_defs} definition{'s' * (n_defs != 1)} to measure "
+            "their printed length")
         res.policy = policy
         res.maps = {key: v[0] for key, v in res.maps.items()}
         # The most compact printed form wins, first on what readers look for (definitions and
