@@ -109,7 +109,7 @@ class Report:
 
 @arguments()
 def compare(cf, n: int, seed: int = 0, sizes: dict | None = None, tol: float = DEFAULT_TOL,
-            extra: dict | None = None) -> Report:
+            extra: dict | None = None, progress=None) -> Report:
     """Evaluate ``cf`` on ``n`` random admissible instances against the dense solve.
 
     Args:
@@ -119,6 +119,8 @@ def compare(cf, n: int, seed: int = 0, sizes: dict | None = None, tol: float = D
         sizes: sizes overriding ``default_sizes``.
         tol: the tolerance the report's verdict uses.
         extra: method name -> callable ``params -> NumericForm`` (e.g. a compiled evaluator).
+        progress: None, or a callable of one line of text told the instances as they begin, the
+            first and each further quarter of them (``checks.progress``).
 
     Returns:
         The Report: worst error per block and method.
@@ -126,7 +128,8 @@ def compare(cf, n: int, seed: int = 0, sizes: dict | None = None, tol: float = D
     Raises:
         ParameterError: n not an integer from 1 to ``MAX_INSTANCES``, a seed that is not an
             integer in [0, 2^63), a tolerance that is not positive, sizes that are not a dict,
-            extra methods that are not callables by name.
+            extra methods that are not callables by name, a progress that is neither None nor
+            a callable.
     """
     n = checks.count(n, "n: the number of random instances (at least 1)", least=1, most=MAX_INSTANCES)
     seed = checks.seed(seed, "seed")
@@ -139,13 +142,17 @@ def compare(cf, n: int, seed: int = 0, sizes: dict | None = None, tol: float = D
     if extra is not None and (not isinstance(extra, dict)
                               or not all(isinstance(k, str) and callable(f) for k, f in extra.items())):
         raise ParameterError("extra: expected a dict from method names to callables params -> NumericForm")
+    say = checks.progress(progress)
     system = cf.system
     sizes = {**default_sizes(system), **(sizes or {})}  # given sizes override the defaults
     rng = np.random.default_rng(seed)
     report = Report(system.title, n, seed, sizes, tol)
     methods = {"symbolic": cf.evaluate, "replay": lambda p: replayed(cf, p)}
     methods.update(extra or {})
-    for _ in range(n):
+    against = ", ".join(methods)
+    for k in range(1, n + 1):
+        if k == 1 or 4 * k // n > 4 * (k - 1) // n:  # the first, then a line a quarter: five at most
+            say(f"instance {k} of {n}: {against} against the dense solve")
         params = random_params(system, sizes, rng)
         ref = numeric_canonical_form(system, params, cf.inputs)
         for name, method in methods.items():
