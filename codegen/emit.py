@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 
 from fundamental.checks import IDENTIFIER, MAX_IDENTIFIER, MAX_MAGNITUDE, arguments, identifier
+from fundamental.checks import progress as check_progress
 from fundamental.core.params import random_params
 from fundamental.core.sizes import size_values
 from fundamental.core.tolerance import ACCURACY_RTOL, C_PIVOT_RTOL, RESIDUAL_RTOL, STRUCTURE_RTOL, SYMMETRY_RTOL
@@ -71,23 +72,30 @@ def check_name(name: str) -> str:
     return name
 
 
-def choose_shape(cf, sizes, structure, outputs, shape, name):
+def choose_shape(cf, sizes, structure, outputs, shape, name, say=None):
     """Build the graph in the requested shape; ``auto`` keeps SX unless it is too large (then the
     loop kernels, ``posture.LARGE``: at Allegro's and 4 times its sizes 5 to 8 times faster than
-    kernel calls, benchmarks/evaluate.py)."""
+    kernel calls, benchmarks/evaluate.py). ``say`` is told each lowering as it begins."""
     if shape not in graph.SHAPES:
         raise ParameterError(f"shape must be one of {graph.SHAPES}, got {shape!r}")
+    say = check_progress(say)
+
+    def lowered(to):
+        say(f"lowering the canonical form to CasADi ({graph.SHAPE_WORDS[to]})")
+        return graph.build(cf, sizes, structure, outputs, to, name)
+
     if shape in ("sx", "mx", "kernel"):
-        return graph.build(cf, sizes, structure, outputs, shape, name)
+        return lowered(shape)
     # The flop estimate is within a factor 0.15-1.2 of the SX instruction count (measured on the
     # grasp and humanoid stacks): far from the limit it decides alone, near it the graph is built
     # and counted. A large system is never flattened just to learn that it is too large.
     estimate = graph.estimated_flops(cf, sizes, structure, outputs)
     if estimate > AUTO_ESTIMATE_MARGIN * AUTO_SX_LIMIT:
-        return graph.build(cf, sizes, structure, outputs, posture.LARGE, name)
-    fn, spec = graph.build(cf, sizes, structure, outputs, "sx", name)
+        return lowered(posture.LARGE)
+    fn, spec = lowered("sx")
     if estimate >= AUTO_SX_LIMIT / AUTO_ESTIMATE_MARGIN and fn.n_instructions() > AUTO_SX_LIMIT:
-        return graph.build(cf, sizes, structure, outputs, posture.LARGE, name)
+        say(f"flattened it is {fn.n_instructions()} instructions, over {AUTO_SX_LIMIT}")
+        return lowered(posture.LARGE)
     return fn, spec
 
 
@@ -199,7 +207,7 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
              out_dir=None, shape: str = "auto", seed: int = 0, force: bool = False, command: str | None = None,
              kinematics=None, blocks=(), forces: str | None = None, cone: str | None = None, facets: int | None = None,
              mu: float | None = None, f_min: float | None = None, torsion: float | None = None,
-             f_max: float | None = None) -> Path:
+             f_max: float | None = None, progress=None) -> Path:
     """Write a C evaluator of ``cf`` at the given sizes into ``out_dir`` and return its path.
 
     Args:
@@ -243,6 +251,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             refused without).
         f_max: a grasp contact's largest normal force in N (default none; required with
             ``margin``, whose optimum it bounds); refused for a humanoid.
+        progress: None (silent), or a callable of one line of text told each stage of the
+            generation as it begins, once the arguments are checked (``fundamental.checks.progress``).
 
     Returns:
         The folder, holding ``<name>.h``, ``<name>.c``, ``test_<name>.c``, ``CMakeLists.txt``,
@@ -251,8 +261,10 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     Raises:
         ParameterError: a bad name, size, structure, output, shape or output folder; sizes at
             which the evaluator would hold more than ``graph.MAX_ELEMENTS`` elements (its C
-            could not be generated and built), before any work.
+            could not be generated and built), a progress that is neither None nor a callable,
+            before any work.
     """
+    say = check_progress(progress)
     name = check_name(default_name(cf, kinematics) if name is None else name)
     chosen = force_stage.options(forces, cone, facets, kinematics, tuple(cf.inputs), mu=mu, f_min=f_min,
                                  torsion=torsion, f_max=f_max)
@@ -274,12 +286,15 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     produced = posture.check(cf, kinematics, resolved, blocks) if kinematics is not None else []
     out = check_out_dir(out_dir, force, written_files(name, chosen is not None, kinematics is not None))
     if kinematics is not None:
-        fn, spec = posture.build(cf, sizes, resolved, outputs, shape, name, kinematics, produced, blocks)
+        fn, spec = posture.build(cf, sizes, resolved, outputs, shape, name, kinematics, produced, blocks, say)
+        say(f"the test program's reference instance (seed {seed})")
         params, expected = posture.test_values(cf, spec, kinematics, seed)
     else:
-        fn, spec = choose_shape(cf, sizes, resolved, outputs, shape, name)
+        fn, spec = choose_shape(cf, sizes, resolved, outputs, shape, name, say)
+        say(f"the test program's reference instance (seed {seed})")
         params = test_instance(cf, spec, resolved, seed)
         expected = graph.reference_values(cf, spec, params)
+    say(f"CasADi writing the C of {fn.n_instructions()} instructions ({graph.SHAPE_WORDS[spec.shape]})")
     core, top = core_source(fn, f"{name}_", spec.shape)
     command = command or (f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
                           f"outputs={outputs!r}, name={name!r}, shape={shape!r})")
@@ -309,9 +324,12 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         in_params=", ".join(f"const double *{i.name}" for i in spec.inputs),
         out_params=", ".join(f"double *{o.name}" for o in spec.outputs),
     )
+    if chosen is not None:
+        say(f"the force stage ({chosen['objective']}, {chosen['cone']} cones)")
     stage = force_stage.stage(spec, kinematics, chosen) if chosen is not None else None
     ctx.update(forces=stage.context() if stage else None, force_sources=stage.manifest()["sources"] if stage else [],
                layout=layout.layout(spec, kinematics, stage) if kinematics is not None else None)
+    say(f"the sources from the templates, written to {out}")
     rendered = {
         f"{name}.h": render("evaluator.h.j2", **ctx),
         f"{name}.c": render("evaluator.c.j2", **ctx),

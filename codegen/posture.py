@@ -17,6 +17,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
+from fundamental.checks import progress
 from fundamental.errors import ParameterError
 
 from . import graph
@@ -107,15 +108,22 @@ LARGE = "kernel"  # auto's shape past the limit
 
 
 def build(cf, sizes: dict, structure: dict, outputs, shape: str, name: str, kinematics, produced: list,
-          blocks) -> tuple:
+          blocks, say=None) -> tuple:
     """The composed function and Spec in the requested shape; ``auto`` flattens unless the
-    composed code exceeds ``POSTURE_SX_LIMIT`` instructions."""
+    composed code exceeds ``POSTURE_SX_LIMIT`` instructions. ``say`` is told each lowering."""
     if shape not in graph.SHAPES:
         raise ParameterError(f"shape must be one of {graph.SHAPES}, got {shape!r}")
-    first = shape if shape in ("mx", "kernel") else "sx"
-    fn, spec = compose(*graph.build(cf, sizes, structure, outputs, first, name), kinematics, produced, blocks)
+    say = progress(say)
+
+    def composed(to):
+        say(f"lowering the canonical form to CasADi ({graph.SHAPE_WORDS[to]}), composed with the {kinematics.kind} "
+            "kinematics")
+        return compose(*graph.build(cf, sizes, structure, outputs, to, name), kinematics, produced, blocks)
+
+    fn, spec = composed(shape if shape in ("mx", "kernel") else "sx")
     if shape == "auto" and fn.n_instructions() > POSTURE_SX_LIMIT:
-        fn, spec = compose(*graph.build(cf, sizes, structure, outputs, LARGE, name), kinematics, produced, blocks)
+        say(f"flattened it is {fn.n_instructions()} instructions, over {POSTURE_SX_LIMIT}")
+        fn, spec = composed(LARGE)
     return fn, spec
 
 
