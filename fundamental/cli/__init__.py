@@ -31,7 +31,7 @@ import warnings
 from ..errors import FundamentalError
 from ..version import __version__
 from . import derive, examples, generate, humanoid, manifold, quality, sweep
-from .common import Parser, check_every_flag
+from .common import Parser, check_every_flag, tell
 
 COMMANDS = (derive, generate, examples, humanoid, quality, manifold, sweep)  # in the order of --help
 
@@ -60,7 +60,7 @@ def _tell(said: list):
         line = f"warning: {w.category.__name__}: {_one_line(w.message)}"
         if line not in seen:
             seen.add(line)
-            print(line, file=sys.stderr)
+            tell(line)
 
 
 def main(argv=None) -> int:
@@ -76,16 +76,16 @@ def main(argv=None) -> int:
         _tell(said)
         return code
     except FundamentalError as e:  # the refusal alone: what led to it is in the one line
-        print(f"error: {_one_line(e)}", file=sys.stderr)
+        tell(f"error: {_one_line(e)}")
         return 2
     except OSError as e:  # a file system refusal the checks could not foresee (a full disk, a read-only mount)
-        print(f"error: {_one_line(e)}", file=sys.stderr)
+        tell(f"error: {_one_line(e)}")
         return 2
     except MemoryError:
-        print("error: out of memory; choose smaller sizes or fewer instances", file=sys.stderr)
+        tell("error: out of memory; choose smaller sizes or fewer instances")
         return 2
     except KeyboardInterrupt:
-        print("error: interrupted; files are written whole or not at all", file=sys.stderr)
+        tell("error: interrupted; files are written whole or not at all")
         return 130
 
 

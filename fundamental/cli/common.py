@@ -12,6 +12,7 @@ from pathlib import Path
 from .. import checks, files, models
 from ..analysis.verification import compare, default_sizes
 from ..canonical import canonical_form
+from ..core.sizes import size_values
 from ..errors import FundamentalError, ParameterError
 
 
@@ -170,10 +171,22 @@ def input_names(args):
     return None if args.inputs is None else tuple(names(args.inputs, "--inputs"))
 
 
-def build_form(args):
-    """The model's block system and its canonical form on the --inputs."""
+def build_form(args, sizes=None, backend="python"):
+    """The model's block system and its canonical form on the --inputs, the derivation's stages on
+    standard error (``stage``). ``sizes`` (given to a comparison on ``backend``) are checked against
+    the model first, so that a refusal comes before the derivation and its stages."""
     system = model_system(args)
-    return system, canonical_form(system, input_names(args))
+    if sizes is not None:
+        at = {**default_sizes(system), **sizes}
+        try:
+            size_values(system, at)
+        except ParameterError as e:
+            raise ParameterError(f"--sizes: {e}") from None
+        if backend == "c":
+            from codegen.graph import check_elements
+
+            check_elements(system, at, "--sizes")  # a C evaluator that could not be built
+    return system, canonical_form(system, input_names(args), progress=stage)
 
 
 def model_system(args):
@@ -221,6 +234,27 @@ def plot_target(args) -> Path | None:
     return file_target(args.plot, "--plot", args.force)
 
 
+def tell(line: str) -> None:
+    """One line on standard error, flushed. Standard error closed, or a pipe whose reader has left,
+    silences it: what is told (a stage, a warning, the refusal) is never why a run fails or
+    changes its exit code."""
+    err = sys.stderr
+    if err is None:  # started without standard error: print(file=None) would write to stdout
+        return
+    try:
+        err.write(line + "\n")
+        err.flush()
+    except (OSError, ValueError):  # a broken pipe, a full disk, a closed file: the work goes on
+        pass
+
+
+def stage(line: str) -> None:
+    """The command line's progress (``checks.progress``): each named stage on a line of its own on
+    standard error, ``progress: ...``, as the stage begins, whether standard error is a terminal,
+    a file or a pipe (standard output, the result, never holds one); silent where ``tell`` is."""
+    tell(f"progress: {line}")
+
+
 def emit(target: Path | None, text: str, what: str, say=None):
     """Write ``text`` to the checked target (stdout for None), atomically; the line saying so
     goes to ``say`` (default stdout; stderr when another output goes to stdout)."""
@@ -233,7 +267,8 @@ def emit(target: Path | None, text: str, what: str, say=None):
 
 def run_compare(cf, n, seed, sizes, tol, backend="python", say=None) -> int:
     """Compare a canonical form against the dense solve (and the generated C) on random instances;
-    the table goes to ``say`` (default stdout); the exit code: 0 within ``tol``, 1 above it."""
+    the table goes to ``say`` (default stdout); the exit code: 0 within ``tol``, 1 above it. The
+    stages (generating and compiling the C, the instances) go to standard error (``stage``)."""
     if backend == "c":
         import tempfile
 
@@ -241,10 +276,11 @@ def run_compare(cf, n, seed, sizes, tol, backend="python", say=None) -> int:
 
         with tempfile.TemporaryDirectory(prefix="fundamental-compare-") as tmp:
             at = {**default_sizes(cf.system), **(sizes or {})}
-            out = codegen.generate(cf, sizes=at, outputs="all", name="compare_eval", out_dir=tmp)
-            report = compare(cf, n, seed, sizes, tol, extra={"c": codegen.load(out)})
+            out = codegen.generate(cf, sizes=at, outputs="all", name="compare_eval", out_dir=tmp, progress=stage)
+            stage("compiling the C evaluator")
+            report = compare(cf, n, seed, sizes, tol, extra={"c": codegen.load(out)}, progress=stage)
     else:
-        report = compare(cf, n, seed, sizes, tol)
+        report = compare(cf, n, seed, sizes, tol, progress=stage)
     print(report.table(cf.system.named_blocks), file=say or sys.stdout)
     return 0 if report.ok else 1
 

@@ -7,7 +7,18 @@ import sys
 
 from ..analysis.verification import DEFAULT_TOL
 from ..errors import FundamentalError
-from .common import COUNT, FRACTION, SEED, build_form, emit, file_target, model_args, parse_sizes, run_compare
+from .common import (
+    COUNT,
+    FRACTION,
+    SEED,
+    build_form,
+    emit,
+    file_target,
+    model_args,
+    parse_sizes,
+    run_compare,
+    stage,
+)
 
 
 def cmd_derive(args) -> int:
@@ -22,15 +33,18 @@ def cmd_derive(args) -> int:
     sizes = parse_sizes(args.sizes) if args.sizes else None
     # a document on standard output ('-') is all that goes there: the text for people goes to stderr
     say = sys.stderr if latex is None or markdown is None else sys.stdout
-    system, cf = build_form(args)
+    system, cf = build_form(args, sizes if args.check else None)
+    stage("printing the maps")
     print(cf.text(), file=say)
     if args.trace:
         print(file=say)
         print(cf.trace(), file=say)
     if latex is not False:
         from ..printing import latex_document
+        stage("writing the LaTeX document")
         emit(latex, latex_document(cf, "fundamental " + " ".join(sys.argv[1:])), "LaTeX", say)
     if markdown is not False:
+        stage("writing the Markdown document")
         emit(markdown, cf.markdown(), "Markdown", say)
     if args.check:
         print(file=say)
@@ -40,9 +54,9 @@ def cmd_derive(args) -> int:
 
 def cmd_compare(args) -> int:
     """``fundamental compare``: symbolic maps against the dense solve on random instances."""
-    _, cf = build_form(args)
-    return run_compare(cf, args.random, args.seed, parse_sizes(args.sizes) if args.sizes else None, args.tol,
-                        args.backend)
+    sizes = parse_sizes(args.sizes) if args.sizes else None
+    _, cf = build_form(args, sizes or {}, args.backend)
+    return run_compare(cf, args.random, args.seed, sizes, args.tol, args.backend)
 
 
 def add(sub):

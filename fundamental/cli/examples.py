@@ -6,7 +6,7 @@ import sys
 import textwrap
 
 from ..core.tolerance import RANK_RTOL
-from .common import FRACTION, out_dir, plot_target
+from .common import FRACTION, out_dir, plot_target, stage
 
 
 def cmd_example(args) -> int:
@@ -15,7 +15,7 @@ def cmd_example(args) -> int:
 
     out = out_dir(args.out, force=args.force)
     if args.symbolic:
-        form = symbolic_example(args.name, progress=lambda line: print(line, file=sys.stderr, flush=True))
+        form = symbolic_example(args.name, progress=stage)
         if out is None:
             sys.stdout.write(form.text())
             return 0

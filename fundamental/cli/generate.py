@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 
+from .. import files
 from ..canonical import canonical_form
 from ..errors import FundamentalError
 from ..robots.embedded import GRASP_F_MIN, GRASP_MU
@@ -21,6 +22,7 @@ from .common import (
     names,
     parse_sizes,
     parse_structure,
+    stage,
 )
 
 
@@ -29,7 +31,7 @@ def cmd_codegen(args) -> int:
     import codegen
     from codegen.emit import check_name
     from codegen.folder import check_out_dir
-    from codegen.graph import check_elements
+    from codegen.graph import check_elements, check_outputs
 
     if args.name is not None:
         try:
@@ -70,23 +72,26 @@ def cmd_codegen(args) -> int:
     sizes, structure = parse_sizes(args.sizes) if args.sizes else None, parse_structure(args.structure)
     blocks = tuple(names(args.blocks, "--blocks") or ())
     check_out_dir(args.out, args.force)  # before the derivation: a bad folder costs nothing
+    if posture:
+        system, model = _posture_model(args)
+    else:
+        system = model_system(args)
+        check_elements(system, sizes, "--sizes", structure=structure)  # C that could not be built: before the derivation
+    check_outputs(system, input_names(args), args.outputs)
+    files.folder(args.out, "--out")  # made now: a folder that cannot be made is refused before the work
     kinematics = None
     if posture:
         from ..robots.posture import posture_blocks
 
-        system, model = _posture_model(args)
+        stage(f"the posture kinematics of {args.robot or args.example}")
         kinematics = posture_blocks(model)
-        cf = canonical_form(system, input_names(args))
-    else:
-        system = model_system(args)
-        check_elements(system, sizes, "--sizes", structure=structure)  # C that could not be built: before the derivation
-        cf = canonical_form(system, input_names(args))
+    cf = canonical_form(system, input_names(args), progress=stage)
     command = "fundamental " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["codegen"] else None
     out = codegen.generate(cf, sizes=sizes, structure=structure,
                            outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
                            seed=args.seed, force=args.force, command=command, kinematics=kinematics, blocks=blocks,
                            forces=args.forces, cone=args.cone, facets=args.facets, mu=args.mu,
-                           f_max=args.f_max)
+                           f_max=args.f_max, progress=stage)
     meta = codegen.read_manifest(out)
     name = meta["name"]
     print(f"wrote {name}.h, {name}.c, test_{name}.c, CMakeLists.txt, Makefile, README.md"

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..errors import FundamentalError
-from .common import FACETS, floats, names, out_dir
+from .common import FACETS, floats, names, out_dir, stage
 
 
 def cmd_humanoid(args) -> int:
@@ -21,18 +21,24 @@ def cmd_humanoid(args) -> int:
     robot = Humanoid(args.robot, posture=args.posture)
     cones = (args.cone,) if args.cone else ("exact", "inner")
     print(f"{args.robot}: {robot.n_q} joints, {robot.mass:.2f} kg, posture {args.posture or robot.info['posture']}")
+    over = f"mu {', '.join(f'{m:g}' for m in mus)}; {', '.join(cones)} cones"
     if args.example in ("stance", "forces"):
         stance = robot.stance(robot.contact_set(names(args.contacts, "--contacts")))
         if args.example == "stance":
+            stage(f"the stance on {args.contacts}: equilibrium, finite differences, ranks")
             print(hr.stance_report(stance))
         else:
             objectives = (args.objective,) if args.objective else ("margin", "min_norm", "barrier")
+            stage(f"the force optima on {args.contacts} ({', '.join(objectives)}; {', '.join(cones)} cones)")
             print(hr.forces_report(stance, objectives, cones, args.facets))
     elif args.example == "push":
+        stage(f"the largest push per foot friction ({over})")
         print(hr.push_report(robot, mus, cones, args.facets, args.out))
     elif args.example == "slope":
+        stage(f"the steepest slope per foot friction ({over})")
         print(hr.slope_report(robot, mus, cones, args.facets, args.out, grid=not args.no_grid))
     else:
+        stage("the rank of R_f per contact set")
         print(hr.controllability_report(robot, args.out))
     return 0
 

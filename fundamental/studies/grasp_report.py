@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import figures, files
+from .. import checks, figures, files
 from ..analysis.verification import errors
 from ..canonical import canonical_form, numeric_canonical_form
 from ..core.tolerance import numeric_rank as rank  # scale-aware: singular values above 1e-9 of the largest
@@ -121,16 +121,15 @@ def run_example(name: str, out_dir=None) -> str:
 def symbolic_example(name: str, progress=None):
     """The entry-level symbolic model of an example in closed form: an ``ExplicitForm`` whose
     ``text``, ``latex``, ``latex_document`` and ``markdown`` print its parameters and named
-    blocks in the example's own symbols. ``progress`` (a callable taking a line) hears each step.
+    blocks in the example's own symbols. ``progress`` (None, or a callable taking a line:
+    ``checks.progress``) hears each step, the derivation's too.
     """
-    if progress is not None and not callable(progress):
-        raise ParameterError(f"progress: expected a callable taking a line, got {type(progress).__name__}")
-    say = progress or (lambda line: None)
+    say = checks.progress(progress)
     if not isinstance(name, str) or name not in examples.SYMBOLIC:
         raise ModelError(f"example {name!r} has no symbolic model; those with one: {sorted(examples.SYMBOLIC)}")
     system, params, _ = examples.SYMBOLIC[name]()
     say(f"{name}: GEROME-B on {system.title}")
-    cf = canonical_form(system)
+    cf = canonical_form(system, progress=say)
     say(f"{name}: the named blocks on the explicit G, J, K_c, K_q (exact rational functions)")
     form = cf.explicit(params)
     say(f"{name}: {len(form.computed)} named blocks in closed form")
