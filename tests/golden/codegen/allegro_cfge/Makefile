@@ -6,6 +6,7 @@ LDLIBS = -lm
 all: liballegro_cfge.so test_allegro_cfge
 
 allegro_cfge.o: allegro_cfge.c allegro_cfge.h
+	@echo "compiling allegro_cfge.c: the evaluator, 13924 CasADi instructions (the longest step)"
 	$(CC) $(CFLAGS) -fPIC -c -o $@ allegro_cfge.c
 
 liballegro_cfge.so: allegro_cfge.o
@@ -18,6 +19,7 @@ test_allegro_cfge: test_allegro_cfge.c allegro_cfge.o
 RUN ?=
 
 check: test_allegro_cfge
+	@echo "running test_allegro_cfge: the reference instance against Python's values, bad instances refused, a batch of two"
 	$(RUN) ./test_allegro_cfge
 
 bench_allegro_cfge: bench_allegro_cfge.c allegro_cfge.o

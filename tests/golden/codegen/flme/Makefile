@@ -6,6 +6,7 @@ LDLIBS = -lm
 all: libflme.so test_flme
 
 flme.o: flme.c flme.h
+	@echo "compiling flme.c: the evaluator, 45893 CasADi instructions (the longest step)"
 	$(CC) $(CFLAGS) -fPIC -c -o $@ flme.c
 
 libflme.so: flme.o
@@ -18,6 +19,7 @@ test_flme: test_flme.c flme.o
 RUN ?=
 
 check: test_flme
+	@echo "running test_flme: the reference instance against Python's values, bad instances refused, a batch of two"
 	$(RUN) ./test_flme
 
 bench_flme: bench_flme.c flme.o

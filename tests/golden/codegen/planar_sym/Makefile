@@ -6,6 +6,7 @@ LDLIBS = -lm
 all: libplanar_sym.so test_planar_sym
 
 planar_sym.o: planar_sym.c planar_sym.h
+	@echo "compiling planar_sym.c: the evaluator, 3278 CasADi instructions (the longest step)"
 	$(CC) $(CFLAGS) -fPIC -c -o $@ planar_sym.c
 
 libplanar_sym.so: planar_sym.o
@@ -18,6 +19,7 @@ test_planar_sym: test_planar_sym.c planar_sym.o
 RUN ?=
 
 check: test_planar_sym
+	@echo "running test_planar_sym: the reference instance against Python's values, bad instances refused, a batch of two"
 	$(RUN) ./test_planar_sym
 
 bench_planar_sym: bench_planar_sym.c planar_sym.o

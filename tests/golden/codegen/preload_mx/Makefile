@@ -6,6 +6,7 @@ LDLIBS = -lm
 all: libpreload_mx.so test_preload_mx
 
 preload_mx.o: preload_mx.c preload_mx.h
+	@echo "compiling preload_mx.c: the evaluator, 286 CasADi instructions (the longest step)"
 	$(CC) $(CFLAGS) -fPIC -c -o $@ preload_mx.c
 
 libpreload_mx.so: preload_mx.o
@@ -18,6 +19,7 @@ test_preload_mx: test_preload_mx.c preload_mx.o
 RUN ?=
 
 check: test_preload_mx
+	@echo "running test_preload_mx: the reference instance against Python's values, bad instances refused, a batch of two"
 	$(RUN) ./test_preload_mx
 
 bench_preload_mx: bench_preload_mx.c preload_mx.o
