@@ -614,7 +614,8 @@ def progress(value, name: str = "progress"):
     asked).
 
     Raises:
-        ParameterError: naming ``name``: anything but None or a callable (True, a number, text).
+        ParameterError: naming ``name``: anything but None or a callable (True, a number, text),
+            or a callable that cannot take one argument (``lambda: None``).
 
     Example:
         >>> say = progress(print)
@@ -631,4 +632,13 @@ def progress(value, name: str = "progress"):
     if not callable(value):
         raise ParameterError(f"{name}: expected None or a callable taking one line of text (print), got "
                              f"{type(value).__name__} {_shown(value)}")
+    import inspect
+
+    try:
+        inspect.signature(value).bind("a line")
+    except TypeError:  # refused now, not at the first stage, after the work has begun
+        raise ParameterError(f"{name}: expected a callable taking one line of text (print), got {_shown(value)}, "
+                             f"which cannot take one argument") from None
+    except ValueError:  # a builtin without a signature (print has one): taken as it is
+        pass
     return value

@@ -251,7 +251,12 @@ def tell(line: str) -> None:
 def stage(line: str) -> None:
     """The command line's progress (``checks.progress``): each named stage on a line of its own on
     standard error, ``progress: ...``, as the stage begins, whether standard error is a terminal,
-    a file or a pipe (standard output, the result, never holds one); silent where ``tell`` is."""
+    a file or a pipe (standard output, the result, never holds one); silent where ``tell`` is.
+    Standard output is flushed first, so that both on one pipe (``2>&1``) keep their order."""
+    try:
+        sys.stdout.flush()
+    except (OSError, ValueError, AttributeError):  # its own failure is the result's to report, not a stage's
+        pass
     tell(f"progress: {line}")
 
 
