@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import keyword
 import re
+import warnings
 from pathlib import Path
 
 import casadi as ca
@@ -17,10 +18,13 @@ import numpy as np
 
 from fundamental.checks import IDENTIFIER, MAX_IDENTIFIER, MAX_MAGNITUDE, arguments, identifier
 from fundamental.checks import progress as check_progress
+from fundamental.core.dense import numeric_canonical_form
+from fundamental.core.gerome import check_inputs
+from fundamental.core.maps import Maps
 from fundamental.core.params import random_params
 from fundamental.core.sizes import size_values
 from fundamental.core.tolerance import ACCURACY_RTOL, C_PIVOT_RTOL, RESIDUAL_RTOL, STRUCTURE_RTOL, SYMMETRY_RTOL
-from fundamental.errors import ParameterError
+from fundamental.errors import ParameterError, SingularPivot
 from fundamental.templating import render
 from fundamental.version import __version__
 
@@ -265,26 +269,9 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
             before any work.
     """
     say = check_progress(progress)
-    name = check_name(default_name(cf, kinematics) if name is None else name)
-    chosen = force_stage.options(forces, cone, facets, kinematics, tuple(cf.inputs), mu=mu, f_min=f_min,
-                                 torsion=torsion, f_max=f_max)
-    if chosen is not None:
-        force_stage.check_name(name)
-    if chosen is not None:
-        outputs, blocks = force_stage.needs(outputs, blocks, chosen["equilibrium"], chosen["command"])
-    if kinematics is not None:
-        sizes = posture.sizes_of(cf, kinematics, sizes)
-    elif blocks:
-        raise ParameterError("blocks: outputs of the posture kinematics; pass kinematics= too")
-    if sizes is None:
-        raise ParameterError("sizes: required (an integer for every size symbol), unless kinematics give them")
-    size_values(cf.system, sizes)  # sizes that do not fit the system fail here, before any work
-    resolved = graph.resolve_structure(cf.system, structure)
-    if kinematics is None:  # sizes whose C could not be built (a posture's sizes are its robot's)
-        graph.check_elements(cf.system, sizes, "sizes", cf, resolved, outputs)
-    blocks = tuple(blocks)
-    produced = posture.check(cf, kinematics, resolved, blocks) if kinematics is not None else []
-    out = check_out_dir(out_dir, force, written_files(name, chosen is not None, kinematics is not None))
+    name, chosen, outputs, blocks, sizes, resolved, produced, out = _request(
+        cf, sizes, structure, outputs, name, out_dir, force, kinematics, blocks,
+        dict(forces=forces, cone=cone, facets=facets, mu=mu, f_min=f_min, torsion=torsion, f_max=f_max))
     if kinematics is not None:
         fn, spec = posture.build(cf, sizes, resolved, outputs, shape, name, kinematics, produced, blocks, say)
         say(f"the test program's reference instance (seed {seed})")
@@ -294,7 +281,8 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
         say(f"the test program's reference instance (seed {seed})")
         params = test_instance(cf, spec, resolved, seed)
         expected = graph.reference_values(cf, spec, params)
-    say(f"CasADi writing the C of {fn.n_instructions()} instructions ({graph.SHAPE_WORDS[spec.shape]})")
+    say(f"CasADi writing the C of {fn.n_instructions()} instructions (flattened scalar code)" if spec.shape == "sx"
+        else f"CasADi writing the C ({graph.SHAPE_WORDS[spec.shape]})")  # other shapes count kernel calls
     core, top = core_source(fn, f"{name}_", spec.shape)
     command = command or (f"codegen.generate(cf, sizes={dict(sizes)}, structure={structure}, "
                           f"outputs={outputs!r}, name={name!r}, shape={shape!r})")
@@ -352,6 +340,57 @@ def generate(cf, sizes: dict | None = None, structure: dict | None = None, outpu
     rendered["README.md"] = render("README.md.j2", **ctx, memory=memory)
     return write_atomically(out, rendered, manifest(cf, spec, list(rendered), resolved, work, command,
                                                     work + packed + scratch, stage))
+
+
+def _request(form, sizes, structure, outputs, name, out_dir, force, kinematics, blocks, stage: dict) -> tuple:
+    """Every check of ``generate`` before its work, on the canonical form or (``check_request``) on
+    a stand-in that knows the system, its inputs and outputs only: (name, force stage, outputs,
+    blocks, sizes, structure, produced blocks, folder)."""
+    name = check_name(default_name(form, kinematics) if name is None else name)
+    chosen = force_stage.options(stage["forces"], stage["cone"], stage["facets"], kinematics, tuple(form.inputs),
+                                 **{k: stage[k] for k in ("mu", "f_min", "torsion", "f_max")})
+    if chosen is not None:
+        force_stage.check_name(name)
+        outputs, blocks = force_stage.needs(outputs, blocks, chosen["equilibrium"], chosen["command"])
+    if kinematics is not None:
+        sizes = posture.sizes_of(form, kinematics, sizes)
+    elif blocks:
+        raise ParameterError("blocks: outputs of the posture kinematics; pass kinematics= too")
+    if sizes is None:
+        raise ParameterError("sizes: required (an integer for every size symbol), unless kinematics give them")
+    size_values(form.system, sizes)  # sizes that do not fit the system fail here, before any work
+    resolved = graph.resolve_structure(form.system, structure)
+    derived = form if hasattr(form, "poly") else None  # a stand-in has no maps: its outputs are resolved alone
+    if kinematics is None:  # sizes whose C could not be built (a posture's sizes are its robot's)
+        graph.check_elements(form.system, sizes, "sizes", derived, resolved, outputs)
+    if derived is None:
+        graph.resolve_outputs(form, outputs)
+    blocks = tuple(blocks)
+    produced = posture.check(form, kinematics, resolved, blocks) if kinematics is not None else []
+    out = check_out_dir(out_dir, force, written_files(name, chosen is not None, kinematics is not None))
+    return name, chosen, outputs, blocks, sizes, resolved, produced, out
+
+
+def check_request(system, inputs=None, sizes=None, structure=None, outputs="named", name=None, out_dir=None,
+                  force=False, kinematics=None, blocks=(), seed: int = 0, **stage) -> None:
+    """What ``generate`` would refuse of these arguments, refused from ``system`` and its ``inputs``
+    alone (``stage``: forces, cone, facets, mu, f_min, torsion, f_max), so that the command line
+    refuses before the derivation and its stages: with kinematics, a posture whose whole system is
+    singular at the test program's posture too (one dense solve: two fingertips leave a sphere free
+    to turn). What needs the maps (their element count, a singular pivot) is left to ``generate``."""
+    form = Maps()
+    form.system, form.inputs = system, check_inputs(system, inputs)
+    form.outputs = tuple(v for v in system.variable_names if v not in form.inputs)
+    stage = {k: stage.get(k) for k in ("forces", "cone", "facets", "mu", "f_min", "torsion", "f_max")}
+    _request(form, sizes, structure, outputs, name, out_dir, force, kinematics, blocks, stage)
+    if kinematics is not None:
+        at = {**kinematics.parameters, **kinematics.numeric(**posture.test_posture(kinematics, seed))}
+        with warnings.catch_warnings():  # the verdict only: an inaccurate solve is generate's to tell
+            warnings.simplefilter("ignore")
+            try:
+                numeric_canonical_form(system, {k: v for k, v in at.items() if k in system.parameters}, form.inputs)
+            except SingularPivot as e:
+                raise SingularPivot(f"the test posture (seed {seed}): {e}", e.block, e.rank, e.size) from None
 
 
 def estimate_scratch(spec) -> int:

@@ -23,8 +23,6 @@ import sympy as sp
 from fundamental import forms
 from fundamental.core.algebra import BlockEvaluator
 from fundamental.core.expr import Atom
-from fundamental.core.gerome import check_inputs
-from fundamental.core.maps import Maps
 from fundamental.core.sizes import size_values
 from fundamental.errors import ModelError, ParameterError
 from fundamental.forms import Prod, Sum
@@ -224,16 +222,6 @@ def resolve_outputs(cf, outputs) -> list:
     if len(set(pairs)) != len(pairs):
         raise ParameterError(f"outputs {outputs} name a map twice")
     return pairs
-
-
-def check_outputs(system, inputs, outputs) -> list:
-    """``resolve_outputs`` before the derivation: the maps of a canonical form of ``system`` on
-    ``inputs`` (None: the model's) follow from the inputs alone, so that a bad ``outputs`` is
-    refused before the work (the command line derives only then)."""
-    form = Maps()
-    form.system, form.inputs = system, check_inputs(system, inputs)
-    form.outputs = tuple(v for v in system.variable_names if v not in form.inputs)
-    return resolve_outputs(form, outputs)
 
 
 # -- factorizations as SX kernels ---------------------------------------------------------

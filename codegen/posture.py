@@ -133,17 +133,24 @@ def block_name(block: str) -> str:
     return f"block_{block}"
 
 
-def test_values(cf, spec, kinematics, seed: int) -> tuple[dict, dict]:
-    """The test program's inputs (a posture near the reference, by seed) and its expected
-    outputs, by the numeric path: the blocks from pinocchio or the screws, the maps from the
-    symbolic canonical form on them."""
+def test_posture(kinematics, seed: int) -> dict:
+    """The test program's posture: the reference moved by the seed's perturbation (the forces stay
+    those of the reference)."""
     rng = np.random.default_rng(seed)
     given = {}
     for i in kinematics.inputs:
         v = np.array(kinematics.reference[i.name], dtype=float)
-        if i.name != "f_0":  # the posture moves; the forces stay those of the reference
+        if i.name != "f_0":
             v = v + PERTURBATION * rng.standard_normal(v.shape)
         given[i.name] = v
+    return given
+
+
+def test_values(cf, spec, kinematics, seed: int) -> tuple[dict, dict]:
+    """The test program's inputs (a posture near the reference, by seed) and its expected
+    outputs, by the numeric path: the blocks from pinocchio or the screws, the maps from the
+    symbolic canonical form on them."""
+    given = test_posture(kinematics, seed)
     params = {**kinematics.parameters, **kinematics.numeric(**given)}
     values = kinematics.evaluator_params([i.name for i in spec.inputs], **given)
     maps = cf.evaluate({k: v for k, v in params.items() if k in cf.system.parameters})

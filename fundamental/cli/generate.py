@@ -29,9 +29,9 @@ from .common import (
 def cmd_codegen(args) -> int:
     """``fundamental codegen``: generate a C evaluator."""
     import codegen
-    from codegen.emit import check_name
+    from codegen.emit import check_name, check_request
     from codegen.folder import check_out_dir
-    from codegen.graph import check_elements, check_outputs
+    from codegen.graph import check_elements
 
     if args.name is not None:
         try:
@@ -72,19 +72,19 @@ def cmd_codegen(args) -> int:
     sizes, structure = parse_sizes(args.sizes) if args.sizes else None, parse_structure(args.structure)
     blocks = tuple(names(args.blocks, "--blocks") or ())
     check_out_dir(args.out, args.force)  # before the derivation: a bad folder costs nothing
-    if posture:
-        system, model = _posture_model(args)
-    else:
-        system = model_system(args)
-        check_elements(system, sizes, "--sizes", structure=structure)  # C that could not be built: before the derivation
-    check_outputs(system, input_names(args), args.outputs)
-    files.folder(args.out, "--out")  # made now: a folder that cannot be made is refused before the work
     kinematics = None
     if posture:
         from ..robots.posture import posture_blocks
 
-        stage(f"the posture kinematics of {args.robot or args.example}")
-        kinematics = posture_blocks(model)
+        system, model = _posture_model(args)
+        kinematics = posture_blocks(model)  # untold: what generate refuses of a posture evaluator needs it
+    else:
+        system = model_system(args)
+        check_elements(system, sizes, "--sizes", structure=structure)  # C that could not be built: before the derivation
+    check_request(system, input_names(args), sizes, structure, args.outputs, args.name, args.out, args.force,
+                  kinematics, blocks, forces=args.forces, cone=args.cone, facets=args.facets, mu=args.mu,
+                  f_max=args.f_max, seed=args.seed)  # generate's refusals, before the derivation and its stages
+    files.folder(args.out, "--out")  # made now: a folder that cannot be made is refused before the work
     cf = canonical_form(system, input_names(args), progress=stage)
     command = "fundamental " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["codegen"] else None
     out = codegen.generate(cf, sizes=sizes, structure=structure,

@@ -4,9 +4,12 @@ a refusal comes alone, before any stage; the printer never fails a run (standard
 a broken pipe); the library prints nothing unless asked."""
 
 import io
+import os
 import re
+import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +21,8 @@ from fundamental.cli import main
 from fundamental.cli.common import stage
 
 POLICIES = ("displacement_method", "force_method", "identity_first", "primitive_first")
+#: the tree under test, for the subprocesses
+ENV = {**os.environ, "PYTHONPATH": str(Path(F.__file__).resolve().parents[1])}
 
 
 def _derivation(columns: int) -> list:
@@ -113,15 +118,16 @@ def test_codegen_tells_its_stages_writes_what_the_api_writes_and_its_makefile_sa
     lines = made.stdout.splitlines()
     said = [i for i, line in enumerate(lines) if line.startswith(("compiling rigid.c: the evaluator",
                                                                   "running test_rigid: the reference instance"))]
+    assert re.fullmatch(r"compiling rigid.c: the evaluator, \d+ kB of C \(the longest step\)", lines[said[0]])
     assert len(said) == 2 and "-o rigid.o rigid.c" in lines[said[0] + 1] and lines[said[1] + 1] == "./test_rigid"
     assert lines[-2] == "PASS: 0 failure(s)"
 
 
-def test_a_posture_evaluator_tells_the_kinematics_first(tmp_path, capsys):
+def test_a_posture_evaluator_tells_the_lowering_composed_with_the_kinematics(tmp_path, capsys):
     out_dir = tmp_path / "p"
     assert main(["codegen", "grasp", "--example", "precision-grasp", "--out", str(out_dir)]) == 0
     err = capsys.readouterr().err
-    _in_order(_stages(err), ["the posture kinematics of precision-grasp"] + _derivation(6) + [  # elastic: 6 dependents
+    _in_order(_stages(err), _derivation(6) + [  # the elastic FGE: 6 dependents
         r"lowering the canonical form to CasADi \(flattened scalar code\), composed with the grasp kinematics",
         r"the test program's reference instance \(seed 0\)",
         r"CasADi writing the C of \d+ instructions \(flattened scalar code\)",
@@ -162,6 +168,11 @@ def test_a_humanoid_study_tells_itself_after_the_robot_line(capsys):
      "output u:nothing is not a map"),
     (["codegen", "grasp", "--example", "precision-grasp", "--out", "/proc/fundamental-progress/never"],
      "cannot make"),
+    (["codegen", "grasp", "--example", "precision-grasp", "--blocks", "G_b", "--out", "never"],
+     "blocks: ['G_b'] are not produced"),
+    (["codegen", "grasp", "--example", "precision-grasp", "--sizes", "n_c=5", "--out", "never"], "n_c=5 given"),
+    (["codegen", "humanoid", "--robot", "talos", "--structure", "G_b=zero", "--out", "never"],
+     "computed from the posture and cannot be declared"),
     (["humanoid", "stance", "--contacts", "wings"], "wings"),
 ])
 def test_a_refusal_comes_alone_before_any_stage(argv, message, capsys, tmp_path, monkeypatch):
@@ -193,10 +204,10 @@ def test_a_command_runs_to_its_end_without_standard_error(how, tmp_path):
     """``2>&-`` and ``2> >(head -c 0)``: the result on stdout, whole, and exit 0."""
     argv = [sys.executable, "-m", "fundamental", "derive", "grasp", "--levels", "rigid"]
     if how == "closed":
-        r = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, timeout=300,
-                           preexec_fn=lambda: __import__("os").close(2))
+        r = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, timeout=300, env=ENV,
+                           preexec_fn=lambda: os.close(2))
     else:
-        p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
         p.stderr.close()  # the reader leaves before the first stage
         out = p.stdout.read()
         p.wait(timeout=300)
@@ -205,7 +216,28 @@ def test_a_command_runs_to_its_end_without_standard_error(how, tmp_path):
     assert r.stdout == F.canonical_form(F.models.grasp("rigid")).text() + "\n"
 
 
-@pytest.mark.parametrize("value", [True, 1.0, float("nan"), 1 + 2j, "print", b"x", [print]])
+def test_ctrl_c_mid_derivation_leaves_the_stages_then_the_one_line(tmp_path):
+    """SIGINT after the first stage of derive humanoid-box (35 s): exit 130, the stages told so
+    far, then the interruption's line; nothing on standard output."""
+    p = subprocess.Popen([sys.executable, "-m", "fundamental", "derive", "humanoid-box"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=ENV,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # a background shell ignores it
+    try:
+        first = p.stderr.readline()
+        p.send_signal(signal.SIGINT)
+        out, rest = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+    lines = [first.rstrip("\n")] + rest.splitlines()
+    assert p.returncode == 130 and out == "", (p.returncode, lines)
+    assert first.startswith("progress: pivot order 1 of 4") and all(line.startswith("progress: ") for line in lines[:-1])
+    assert lines[-1] == "error: interrupted; files are written whole or not at all"
+
+
+@pytest.mark.parametrize("value", [True, 1.0, float("nan"), 1 + 2j, "print", b"x", [print], lambda: None],
+                         ids=["True", "1.0", "nan", "complex", "text", "bytes", "list", "no-argument"])
 def test_the_library_refuses_a_progress_that_is_not_a_callable(value, tmp_path):
     import codegen
 

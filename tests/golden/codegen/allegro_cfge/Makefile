@@ -6,7 +6,7 @@ LDLIBS = -lm
 all: liballegro_cfge.so test_allegro_cfge
 
 allegro_cfge.o: allegro_cfge.c allegro_cfge.h
-	@echo "compiling allegro_cfge.c: the evaluator, 13924 CasADi instructions (the longest step)"
+	@echo "compiling allegro_cfge.c: the evaluator, 346 kB of C (the longest step)"
 	$(CC) $(CFLAGS) -fPIC -c -o $@ allegro_cfge.c
 
 liballegro_cfge.so: allegro_cfge.o

@@ -6,7 +6,7 @@ LDLIBS = -lm
 all: libflme.so test_flme
 
 flme.o: flme.c flme.h
-	@echo "compiling flme.c: the evaluator, 45893 CasADi instructions (the longest step)"
+	@echo "compiling flme.c: the evaluator, 1151 kB of C (the longest step)"
 	$(CC) $(CFLAGS) -fPIC -c -o $@ flme.c
 
 libflme.so: flme.o

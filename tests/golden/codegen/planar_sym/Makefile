@@ -6,7 +6,7 @@ LDLIBS = -lm
 all: libplanar_sym.so test_planar_sym
 
 planar_sym.o: planar_sym.c planar_sym.h
-	@echo "compiling planar_sym.c: the evaluator, 3278 CasADi instructions (the longest step)"
+	@echo "compiling planar_sym.c: the evaluator, 80 kB of C (the longest step)"
 	$(CC) $(CFLAGS) -fPIC -c -o $@ planar_sym.c
 
 libplanar_sym.so: planar_sym.o

@@ -6,7 +6,7 @@ LDLIBS = -lm
 all: libpreload_mx.so test_preload_mx
 
 preload_mx.o: preload_mx.c preload_mx.h
-	@echo "compiling preload_mx.c: the evaluator, 286 CasADi instructions (the longest step)"
+	@echo "compiling preload_mx.c: the evaluator, 177 kB of C (the longest step)"
 	$(CC) $(CFLAGS) -fPIC -c -o $@ preload_mx.c
 
 libpreload_mx.so: preload_mx.o
