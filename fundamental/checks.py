@@ -599,3 +599,115 @@ def friction(value, name: str) -> float:
             ``MAX_CONTACT_FRICTION``.
     """
     return real_scalar(value, name, low=0.0, high=MAX_CONTACT_FRICTION, low_open=True)
+
+
+#: the commands a symbol's LaTeX may use: math alphabets and accents (each takes one argument),
+#: Greek letters and a few symbols. An allow-list, not a deny-list: TeX builds a command from
+#: characters (``\csname input\endcsname``, ``^^5cinput``, ``\scantokens``), engines and packages
+#: add readers (``\pdffiledump``, ``\lstinputlisting``), so no list of what is dangerous is ever
+#: complete, while what names a symbol is small and known. All are LaTeX's, amsmath's or amssymb's.
+LATEX_ARGUMENT_COMMANDS = frozenset(
+    "mathbf mathrm mathit mathsf mathtt mathcal mathfrak mathbb mathnormal boldsymbol operatorname "
+    "hat widehat tilde widetilde bar overline underline vec dot ddot check breve acute grave mathring".split())
+LATEX_GREEK = frozenset(
+    "alpha beta gamma delta epsilon varepsilon zeta eta theta vartheta iota kappa varkappa lambda mu nu xi pi "
+    "varpi rho varrho sigma varsigma tau upsilon phi varphi chi psi omega Gamma Delta Theta Lambda Xi Pi Sigma "
+    "Upsilon Phi Psi Omega varGamma varDelta varTheta varLambda varXi varPi varSigma varUpsilon varPhi varPsi "
+    "varOmega".split())
+LATEX_SYMBOL_COMMANDS = LATEX_GREEK | frozenset(
+    "prime star ast dagger ddagger ell hbar imath jmath infty nabla partial top bot perp circ bullet "
+    "cdot times sharp flat natural aleph Re Im emptyset varnothing".split())
+#: commands refused with the reason that they read or write files, run programs or redefine TeX
+LATEX_DANGEROUS = re.compile(
+    r"input|include|write|openin|openout|read|immediate|catcode|def|let|csname|expandafter|scantokens|special|"
+    r"directlua|luaexec|usepackage|RequirePackage|documentclass|newcommand|renewcommand|providecommand|"
+    r"lccode|uccode|mathcode|file|ShellEscape|shipout|output|every|newread|newwrite|begin|end|import|verbatim|"
+    r"listing|minted|jobname|pdf|latelua|loop|global|aftergroup|afterassignment|lowercase|uppercase")
+_LATEX_CHARACTERS = re.compile(r"[A-Za-z0-9 \\{}_^'()\[\]+\-*/,.;:!?|=]*")
+_LATEX_TOKEN = re.compile(r"\\[A-Za-z]+|\\.|.", re.S)
+MAX_LATEX_SYMBOL = 200  # characters: the longest symbol a paper writes, with its alphabets and accents
+
+
+def _latex_tokens(value: str, name: str) -> list:
+    """The tokens of ``value`` (commands, control symbols, characters), each command allowed."""
+    tokens = _LATEX_TOKEN.findall(value)
+    for t in tokens:
+        if t.startswith("\\") and t[1:] not in LATEX_ARGUMENT_COMMANDS | LATEX_SYMBOL_COMMANDS | {",", ";", ":", "!", " "}:
+            if LATEX_DANGEROUS.search(t[1:]):
+                raise ParameterError(f"{name}: {t} could read or write files, run programs or redefine TeX; refused")
+            others = sorted(LATEX_SYMBOL_COMMANDS - LATEX_GREEK)
+            raise ParameterError(f"{name}: {t} is not a command a symbol's LaTeX may use; the allowed are the "
+                                 f"alphabets and accents {' '.join(sorted(LATEX_ARGUMENT_COMMANDS))}, the Greek "
+                                 f"letters, and {' '.join(others)}")
+    return [t for t in tokens if t != " "]
+
+
+def latex_math(value, name: str, max_len: int = MAX_LATEX_SYMBOL) -> str:
+    r"""A symbol in LaTeX math, as a paper writes one (``\mathbf{K}_{\mathrm{c}}``,
+    ``\mathcal{C}``, ``\tilde{\sigma}'``), safe to print inside any formula: ASCII letters,
+    digits and ``{}_^'()[]+-*/,.;:!?|=``; only the commands ``LATEX_ARGUMENT_COMMANDS`` (each
+    with its argument) and ``LATEX_SYMBOL_COMMANDS``; braces balanced; every ``_`` and ``^``
+    with its argument, at most one of each per base (TeX refuses a double subscript).
+
+    Raises:
+        ParameterError: naming ``name``: not text, empty, longer than ``max_len``, a character
+            outside that set (``%`` would comment the rest of the formula out, ``$`` and ``&``
+            leave math or the alignment, ``^^`` spells any character), unbalanced braces, or a
+            command outside the lists (one that reads or writes files or runs programs is named so).
+    """
+    text(value, name, max_len)
+    if not _LATEX_CHARACTERS.fullmatch(value):
+        bad = next(c for c in value if not _LATEX_CHARACTERS.fullmatch(c))
+        raise ParameterError(f"{name}: the character {bad!r} is not one a symbol's LaTeX may hold (ASCII letters, "
+                             "digits, spaces and {}_^'()[]+-*/,.;:!?|= only; write \\kappa for a Greek letter)")
+    if "^^" in value:
+        raise ParameterError(f"{name}: '^^' spells a character by its code in TeX (^^5c is a backslash); refused")
+    tokens = _latex_tokens(value, name)
+    groups, i = [(set(), False)], 0  # per open group: the scripts its current base has, whether it is an argument
+    while i < len(tokens):
+        t, (scripts, _) = tokens[i], groups[-1]
+        if t == "{":
+            groups.append((set(), i > 0 and (tokens[i - 1] in "_^" or tokens[i - 1][1:] in LATEX_ARGUMENT_COMMANDS)))
+        elif t == "}":
+            if len(groups) == 1:
+                raise ParameterError(f"{name}: unbalanced braces in {_shown(value)} (a '}}' closes nothing)")
+            _, argument = groups.pop()
+            if not argument:
+                groups[-1][0].clear()  # a group of its own is a new base
+        elif t in "_^'":
+            if t in scripts or (t == "'" and "^" in scripts):
+                raise ParameterError(f"{name}: a double {'subscript' if t == '_' else 'superscript'} in "
+                                     f"{_shown(value)}; group the base in braces")
+            if t != "'" and (i + 1 == len(tokens) or tokens[i + 1] in ("_", "^", "}", "'")):
+                raise ParameterError(f"{name}: {t!r} without its argument in {_shown(value)}")
+            scripts.add(t)
+            if t != "'" and tokens[i + 1] != "{":
+                i += 1  # a one-token argument
+        else:
+            if t[1:] in LATEX_ARGUMENT_COMMANDS and (i + 1 == len(tokens) or tokens[i + 1] in ("_", "^", "}", "'")):
+                raise ParameterError(f"{name}: {t} without its argument in {_shown(value)}")
+            scripts.clear()
+        i += 1
+    depth = len(groups) - 1
+    if depth:
+        raise ParameterError(f"{name}: unbalanced braces in {_shown(value)} ({depth} '{{' not closed)")
+    return value
+
+
+#: a symbol's name in plain text: a letter, then letters, digits or '_', then primes (the
+#: plain-text formulas separate symbols by spaces and operators, so a name holds neither)
+SYMBOL_TEXT = re.compile(r"[^\W\d_]\w*'*\Z")
+
+
+def symbol_text(value, name: str, max_len: int = 64) -> str:
+    """A symbol's name in plain-text formulas (``K_c``, ``Kc``, ``κ_c``, ``C'``).
+
+    Raises:
+        ParameterError: naming ``name``: not text, empty, longer than ``max_len``, or not a
+            letter followed by letters, digits, underscores and primes.
+    """
+    text(value, name, max_len)
+    if not SYMBOL_TEXT.match(value):
+        raise ParameterError(f"{name}: expected a symbol's name in plain text (a letter, then letters, digits or _, "
+                             f"then primes), got {_shown(value)}")
+    return value
