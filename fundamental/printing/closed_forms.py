@@ -18,7 +18,7 @@ from functools import reduce
 import sympy as sp
 
 from ..checks import arguments
-from .documents import LATEX_BUDGET, SOURCE_WIDTH, TEXT_WIDTH, _display, broken, tex_text, width, wrap
+from .documents import LATEX_BUDGET, SOURCE_WIDTH, TEXT_WIDTH, THEORY, _display, broken, tex_text, width, wrap
 
 SHARED_LENGTH = 20   # a factor used by two entries is named beyond this many characters
 LONG_LENGTH = 40     # any factor is named beyond this many characters
@@ -226,6 +226,6 @@ def latex_document(form, command: str) -> str:
     tex = latex_lines(blocks)
     defs = len(blocks.definitions)
     return render_template("closed_forms.tex.j2", version=__version__, command=command,
-                           title=tex_text(form.system.title),
+                           title=tex_text(form.system.title), theory=tex_text(THEORY),
                            symbols=", ".join(_tex(s) for s in form.symbols.values()),
                            parameters=latex_lines(params), definitions=tex[:defs], blocks=tex[defs:])

@@ -50,6 +50,9 @@ def _pieces(latex: str) -> list:
     return out
 
 
+#: the theory the documents follow, by its name: a paper's reader has no repository paths
+THEORY = "the theory of canonical forms in the fundamental toolkit's documentation"
+
 SOURCE_WIDTH = 160   # characters per line of LaTeX or Markdown source
 TEXT_WIDTH = 160     # characters per line of a plain-text derivation
 
@@ -180,7 +183,7 @@ def document(cf, fmt: str) -> str:
     if fmt == "latex":
         return _align(defs + maps) if defs else _align(maps)
     lines = ["# Canonical form", "", f"{head}.", "",
-             "Maps are M[a, b] = d a / d b (docs/theory/canonical-forms.md); named intermediates are the inverses "
+             f"Maps are M[a, b] = d a / d b, with the signs of {THEORY}; named intermediates are the inverses "
              "of the composite pivots of GEROME-B.", ""]
     if defs:
         lines += ["## Definitions", ""] + [_display(d) for d in defs] + [""]
@@ -219,5 +222,6 @@ def latex_document(cf, command: str = "fundamental derive ...") -> str:
 
     return render_template(
         "derivation.tex.j2", version=__version__, command=command, title=tex_text(cf.system.title),
+        theory=tex_text(THEORY),
         inputs=", ".join(cf.system.variable(i).tex() for i in cf.inputs),
         definitions=definition_lines(cf, "latex"), maps=map_lines(cf, "latex"))
