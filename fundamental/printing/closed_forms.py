@@ -131,15 +131,31 @@ def _is_identity(rows, common) -> bool:
         for i, row in enumerate(rows) for j, x in enumerate(row))
 
 
-def _tex_matrix(rows, common) -> str:
+def _cell(tex: str) -> str:
+    r"""A matrix cell as a display shows it: a bmatrix sets its cells in text style, where a
+    fraction shrinks to script size. ``\displaystyle`` (not ``\dfrac``) sets the cell as the
+    same entry is set outside the matrix: its fraction full size, a fraction nested in it one
+    step smaller, as TeX's display rules make it, so nested fractions stay readable instead of
+    every level at full size."""
+    return f"\\displaystyle {tex}" if "\\frac" in tex else tex
+
+
+def _tex_matrix(rows, common, markdown: bool = False) -> str:
     if _is_identity(rows, common):
         return f"I_{{{len(rows)}}}"
-    body = r" \\ ".join(" & ".join("0" if x is None else _tex(x.expr(common)) for x in row) for row in rows)
-    return r"\begin{bmatrix} " + body + r" \end{bmatrix}"
+    cells = [["0" if x is None else _cell(_tex(x.expr(common))) for x in row] for row in rows]
+    # display-size fractions fill their rows to the edges, so rows of them touch: a gap between rows.
+    # TeX's \\[1ex] only deepens a row's strut (no room where a cell is deeper), so LaTeX gets a
+    # \noalign skip; MathJax and KaTeX know no \noalign, and there \\[1ex] does add the room
+    gap = r" \\ "
+    if any("\\frac" in c for row in cells for c in row):
+        gap = r" \\[1ex] " if markdown else r" \\ \noalign{\vskip 1ex} "
+    return r"\begin{bmatrix} " + gap.join(" & ".join(row) for row in cells) + r" \end{bmatrix}"
 
 
-def latex_lines(forms: ClosedForms) -> list:
-    """``align*`` entries: the named factors, then every block (whole, or entry by entry)."""
+def latex_lines(forms: ClosedForms, markdown: bool = False) -> list:
+    """``align*`` entries: the named factors, then every block (whole, or entry by entry);
+    ``markdown``: for MathJax and KaTeX (``_tex_matrix``)."""
     out = [broken(_tex(s), "&=", _tex(f)) for s, f in forms.definitions]
     for name, symbol, shape, rows in forms.blocks:
         lhs = _lhs_tex(name, symbol)
@@ -149,7 +165,7 @@ def latex_lines(forms: ClosedForms) -> list:
         head = "" if front == 1 else _tex(front) + " "
         widest = max(sum(width(_tex(x.expr(common))) + 3 if x else 4 for x in row) for row in rows)
         if width(lhs + head) + widest <= LATEX_BUDGET:
-            out.append(wrap(f"{lhs} &= {head}{_tex_matrix(rows, common)}{tag}", SOURCE_WIDTH, "    "))
+            out.append(wrap(f"{lhs} &= {head}{_tex_matrix(rows, common, markdown)}{tag}", SOURCE_WIDTH, "    "))
             continue
         cells = [(i, j, x) for i, row in enumerate(rows) for j, x in enumerate(row) if x is not None]
         out.append(f"{lhs} &\\in \\mathbb{{R}}^{{{shape[0]} \\times {shape[1]}}},"
@@ -202,9 +218,9 @@ def document(form, fmt: str) -> str:
         return "\n".join(out) + "\n"
     if fmt == "latex":
         return "\\begin{align*}\n" + " \\\\\n".join(latex_lines(params) + latex_lines(blocks)) + "\n\\end{align*}\n"
-    defs, tex = len(blocks.definitions), latex_lines(blocks)
+    defs, tex = len(blocks.definitions), latex_lines(blocks, markdown=True)
     lines = ["# Closed forms", "", _head(form) + ".", "", "## Parameters", ""]
-    lines += [_display(t) for t in latex_lines(params)] + [""]
+    lines += [_display(t) for t in latex_lines(params, markdown=True)] + [""]
     if defs:
         lines += ["## Named factors", "", _RULE, ""] + [_display(t) for t in tex[:defs]] + [""]
     lines += ["## Named blocks", ""] + [_display(t) for t in tex[defs:]]

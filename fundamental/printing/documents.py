@@ -24,9 +24,9 @@ LATEX_BUDGET = 80
 
 
 def width(latex: str) -> int:
-    """Roughly how many characters a LaTeX formula shows: delimiters' sizing commands show
-    nothing, every other command one glyph, braces and scripts' carets nothing."""
-    s = re.sub(r"\\(left|right|bigl|bigr|quad)\b", "", latex)
+    r"""Roughly how many characters a LaTeX formula shows: delimiters' sizing commands and
+    ``\displaystyle`` show nothing, every other command one glyph, braces and scripts' carets nothing."""
+    s = re.sub(r"\\(left|right|bigl|bigr|quad|displaystyle)\b", "", latex)
     s = re.sub(r"\\[A-Za-z]+", "x", s)
     return len(re.sub(r"[{}^_&]", "", s))
 
