@@ -37,22 +37,23 @@ class ExplicitForm(NumericForm):
         pairs = {pq: n for n, pq in self.system.named_blocks.items()}
         self.computed = [pairs[pq] for pq in self._maps if pq in pairs]
 
-    def text(self) -> str:
-        """Parameters, named factors and named blocks as plain text."""
-        return closed_forms.document(self, "text")
+    def text(self, notation=None) -> str:
+        """Parameters, named factors and named blocks as plain text; ``notation`` (a TOML or
+        JSON file, its mapping: ``printing.notation``) renames the symbols, as in every printer here."""
+        return closed_forms.document(self, "text", notation)
 
-    def latex(self) -> str:
+    def latex(self, notation=None) -> str:
         r"""Parameters, named factors and named blocks as one LaTeX ``align*`` (a fragment to
         ``\input``; ``latex_document`` gives a complete document)."""
-        return closed_forms.document(self, "latex")
+        return closed_forms.document(self, "latex", notation)
 
-    def latex_document(self, command: str = "fundamental example NAME --symbolic") -> str:
+    def latex_document(self, command: str = "fundamental example NAME --symbolic", notation=None) -> str:
         """A complete LaTeX document (``pdflatex`` compiles it as it is)."""
-        return closed_forms.latex_document(self, command)
+        return closed_forms.latex_document(self, command, notation)
 
-    def markdown(self) -> str:
+    def markdown(self, notation=None) -> str:
         """A Markdown document with ``$$`` displays."""
-        return closed_forms.document(self, "markdown")
+        return closed_forms.document(self, "markdown", notation)
 
     def __str__(self):
         return self.text()
@@ -74,22 +75,23 @@ class CanonicalForm(Derivation):
         head = f"GEROME-B on {self.system.title}, inputs ({', '.join(self.inputs)}), policy {self.policy}"
         return "\n".join([head] + [s.line(forms.text) for s in self.steps])
 
-    def text(self) -> str:
-        """Definitions, then every map ``M[a, b] = ...``, as plain text."""
-        return printing.document(self, "text")
+    def text(self, notation=None) -> str:
+        """Definitions, then every map ``M[a, b] = ...``, as plain text; ``notation`` (a TOML
+        or JSON file, its mapping: ``printing.notation``) renames the symbols, as in every printer here."""
+        return printing.document(self, "text", notation)
 
-    def latex(self) -> str:
+    def latex(self, notation=None) -> str:
         r"""Definitions and maps as one LaTeX ``align*`` environment: a fragment to ``\input``
         in a document that loads ``amsmath`` (``latex_document`` gives a complete one)."""
-        return printing.document(self, "latex")
+        return printing.document(self, "latex", notation)
 
-    def markdown(self) -> str:
+    def markdown(self, notation=None) -> str:
         """Definitions and maps as a Markdown document with ``$$`` displays."""
-        return printing.document(self, "markdown")
+        return printing.document(self, "markdown", notation)
 
-    def latex_document(self, command: str = "fundamental derive ...") -> str:
+    def latex_document(self, command: str = "fundamental derive ...", notation=None) -> str:
         r"""A complete LaTeX document (``latex`` is the ``align*`` fragment to ``\input``)."""
-        return printing.latex_document(self, command)
+        return printing.latex_document(self, command, notation)
 
     def explicit(self, matrices: dict, simplify: bool = True, pairs=None) -> ExplicitForm:
         """The maps on explicit parameters (``core.derivation.Derivation.explicit``), printable.

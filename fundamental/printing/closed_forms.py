@@ -12,21 +12,68 @@ listed entry by entry (its non-zero entries, ``(C_g)_{13} = ...``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import reduce
 
 import sympy as sp
+from sympy.printing.str import StrPrinter
 
+from .. import checks
 from ..checks import arguments
-from .documents import LATEX_BUDGET, SOURCE_WIDTH, TEXT_WIDTH, THEORY, _display, broken, tex_text, width, wrap
+from .documents import (
+    LATEX_BUDGET,
+    SOURCE_WIDTH,
+    TEXT_WIDTH,
+    THEORY,
+    _display,
+    broken,
+    symbol_tex,
+    tex_text,
+    width,
+    wrap,
+)
+from .notation import read_notation
 
 SHARED_LENGTH = 20   # a factor used by two entries is named beyond this many characters
 LONG_LENGTH = 40     # any factor is named beyond this many characters
 
 
-def _tex(e) -> str:
-    r"""LaTeX as a paper writes it: ``\sin\theta``, not ``\sin{\left(\theta \right)}``."""
-    return sp.latex(e, fold_func_brackets=True)
+def _tex(e, names: dict | None = None) -> str:
+    r"""LaTeX as a paper writes it: ``\sin\theta``, not ``\sin{\left(\theta \right)}``;
+    ``names`` (Symbol -> LaTeX) in place of the symbols' own."""
+    return sp.latex(e, fold_func_brackets=True, symbol_names=names or {})
+
+
+class _TextPrinter(StrPrinter):
+    """SymPy's plain text with some symbols' names replaced (a notation's [text])."""
+
+    def __init__(self, names: dict):
+        super().__init__()
+        self.names = names
+
+    def _print_Symbol(self, expr):  # noqa: N802 (SymPy's dispatch name)
+        return self.names.get(expr.name, expr.name)
+
+
+@dataclass
+class Names:
+    """How a closed form's symbols print: a notation's renames, by name (none by default)."""
+    tex: dict = field(default_factory=dict)
+    text: dict = field(default_factory=dict)
+    symbols: dict = field(default_factory=dict)  # name -> SymPy Symbol of the scalars and named factors
+
+    def latex(self, e) -> str:
+        """An expression in LaTeX with the renamed symbols."""
+        return _tex(e, {s: self.tex[n] for n, s in self.symbols.items() if n in self.tex})
+
+    def plain(self, e) -> str:
+        """An expression in plain text with the renamed symbols."""
+        return _TextPrinter(self.text).doprint(e) if self.text else sp.sstr(e)
+
+    def block(self, name: str, symbol: str | None) -> str:
+        """A block's left-hand side in LaTeX: its symbol (``C_{g}``), else its name (``K_{c}``)."""
+        key = symbol or name
+        return self.tex.get(key) or (symbol_tex(symbol) if symbol else _tex(sp.Symbol(name)))
 
 
 def _factors(e) -> tuple:
@@ -117,13 +164,6 @@ def _front(common: dict):
     return common.get(sp.S.One, sp.S.One) * sp.Mul(*(b ** k for b, k in common.items() if b != sp.S.One))
 
 
-def _lhs_tex(name, symbol) -> str:
-    if not symbol:
-        return _tex(sp.Symbol(name))
-    head, _, sub = symbol.partition("_")
-    return f"{head}_{{{sub}}}" if sub else head
-
-
 def _is_identity(rows, common) -> bool:
     """Whether the block is its common factor times the identity (``K_c = k_c I``)."""
     return len(rows) == len(rows[0]) > 1 and all(
@@ -140,10 +180,10 @@ def _cell(tex: str) -> str:
     return f"\\displaystyle {tex}" if "\\frac" in tex else tex
 
 
-def _tex_matrix(rows, common, markdown: bool = False) -> str:
+def _tex_matrix(rows, common, names: Names, markdown: bool = False) -> str:
     if _is_identity(rows, common):
         return f"I_{{{len(rows)}}}"
-    cells = [["0" if x is None else _cell(_tex(x.expr(common))) for x in row] for row in rows]
+    cells = [["0" if x is None else _cell(names.latex(x.expr(common))) for x in row] for row in rows]
     # display-size fractions fill their rows to the edges, so rows of them touch: a gap between rows.
     # TeX's \\[1ex] only deepens a row's strut (no room where a cell is deeper), so LaTeX gets a
     # \noalign skip; MathJax and KaTeX know no \noalign, and there \\[1ex] does add the room
@@ -153,42 +193,45 @@ def _tex_matrix(rows, common, markdown: bool = False) -> str:
     return r"\begin{bmatrix} " + gap.join(" & ".join(row) for row in cells) + r" \end{bmatrix}"
 
 
-def latex_lines(forms: ClosedForms, markdown: bool = False) -> list:
+def latex_lines(forms: ClosedForms, names: Names | None = None, markdown: bool = False) -> list:
     """``align*`` entries: the named factors, then every block (whole, or entry by entry);
     ``markdown``: for MathJax and KaTeX (``_tex_matrix``)."""
-    out = [broken(_tex(s), "&=", _tex(f)) for s, f in forms.definitions]
+    names = names or Names()
+    out = [broken(names.latex(s), "&=", names.latex(f)) for s, f in forms.definitions]
     for name, symbol, shape, rows in forms.blocks:
-        lhs = _lhs_tex(name, symbol)
+        lhs = names.block(name, symbol)
         tag = f" && \\text{{{tex_text(name.replace('_', ' '))}}}" if symbol else ""
         common = ClosedForms.common(rows)
         front = _front(common)
-        head = "" if front == 1 else _tex(front) + " "
-        widest = max(sum(width(_tex(x.expr(common))) + 3 if x else 4 for x in row) for row in rows)
+        head = "" if front == 1 else names.latex(front) + " "
+        widest = max(sum(width(names.latex(x.expr(common))) + 3 if x else 4 for x in row) for row in rows)
         if width(lhs + head) + widest <= LATEX_BUDGET:
-            out.append(wrap(f"{lhs} &= {head}{_tex_matrix(rows, common, markdown)}{tag}", SOURCE_WIDTH, "    "))
+            out.append(wrap(f"{lhs} &= {head}{_tex_matrix(rows, common, names, markdown)}{tag}", SOURCE_WIDTH, "    "))
             continue
         cells = [(i, j, x) for i, row in enumerate(rows) for j, x in enumerate(row) if x is not None]
         out.append(f"{lhs} &\\in \\mathbb{{R}}^{{{shape[0]} \\times {shape[1]}}},"
                    f" \\text{{non-zero entries:}}{tag}")
         for i, j, x in cells:
-            entry = broken(f"\\left({lhs}\\right)_{{{i + 1}{j + 1}}}", "&=", _tex(x.expr()))
+            entry = broken(f"\\left({lhs}\\right)_{{{i + 1}{j + 1}}}", "&=", names.latex(x.expr()))
             out.append("\n".join(wrap(line, SOURCE_WIDTH, "    ") for line in entry.split("\n")))
     return out
 
 
-def text_lines(forms: ClosedForms) -> list:
+def text_lines(forms: ClosedForms, names: Names | None = None) -> list:
     """Plain-text lines: ``Delta_1 = ...``, then each block as its common factor and rows."""
-    out = [wrap(f"{s} = {sp.sstr(f)}", TEXT_WIDTH, "      ") for s, f in forms.definitions]
+    names = names or Names()
+    out = [wrap(f"{names.plain(s)} = {names.plain(f)}", TEXT_WIDTH, "      ") for s, f in forms.definitions]
     for name, symbol, _shape, rows in forms.blocks:
         common = ClosedForms.common(rows)
         front = _front(common)
-        lhs = f"{name} {symbol}" if symbol else name
+        shown = names.text.get(symbol or name, symbol or name)
+        lhs = f"{name} {shown}" if symbol else shown
         if _is_identity(rows, common):
-            out.append(f"{lhs} = {'' if front == 1 else sp.sstr(front) + ' * '}I_{len(rows)}")
+            out.append(f"{lhs} = {'' if front == 1 else names.plain(front) + ' * '}I_{len(rows)}")
             continue
-        out.append(f"{lhs} =" + ("" if front == 1 else f" {sp.sstr(front)} *"))
+        out.append(f"{lhs} =" + ("" if front == 1 else f" {names.plain(front)} *"))
         for row in rows:
-            out.append(wrap("  [" + ", ".join("0" if x is None else sp.sstr(x.expr(common)) for x in row) + "]",
+            out.append(wrap("  [" + ", ".join("0" if x is None else names.plain(x.expr(common)) for x in row) + "]",
                             TEXT_WIDTH, "      "))
     return out
 
@@ -201,47 +244,75 @@ def _parts(form) -> tuple:
     return params, blocks
 
 
-def _head(form) -> str:
-    return f"{form.system.title}; symbols {', '.join(form.symbols)}"
+def _head(form, names: Names) -> str:
+    return f"{form.system.title}; symbols {', '.join(names.text.get(s, s) for s in form.symbols)}"
+
+
+def symbols(form, blocks: ClosedForms) -> dict:
+    """Every symbol an explicit form's documents print, name -> its LaTeX: the parameters'
+    blocks, the named blocks' symbols, the scalars and the named factors (what a notation may
+    rename)."""
+    out = {k: _tex(sp.Symbol(k)) for k in form.parameters}
+    out.update({s: symbol_tex(s) for _, s, _, _ in blocks.blocks if s})
+    out.update({n: _tex(x) for n, x in form.symbols.items()})
+    out.update({str(s): _tex(s) for s, _ in blocks.definitions})
+    return out
+
+
+def _names(form, blocks: ClosedForms, notation) -> Names:
+    nota = read_notation(notation)
+    if nota is None:
+        return Names()
+    tex, text = nota.resolve(symbols(form, blocks))
+    return Names(tex, text, {**form.symbols, **{str(s): s for s, _ in blocks.definitions}})
 
 
 @arguments()
-def document(form, fmt: str) -> str:
-    """An explicit form (``canonical.ExplicitForm``) as text, LaTeX (``align*``) or Markdown."""
+def document(form, fmt: str, notation=None) -> str:
+    """An explicit form (``canonical.ExplicitForm``) as text, LaTeX (``align*``) or Markdown;
+    ``notation`` (a TOML or JSON file, its mapping or a ``Notation``: ``printing.notation``)
+    renames the symbols, its [latex] in LaTeX and Markdown, its [text] in text."""
+    fmt = checks.choice(fmt, "fmt", ("text", "latex", "markdown"))
     params, blocks = _parts(form)
+    names = _names(form, blocks, notation)
     if fmt == "text":
         indent = lambda x: "  " + x.replace("\n", "\n  ")  # noqa: E731
-        out = [_head(form), "", "parameters:"] + [indent(x) for x in text_lines(params)]
+        out = [_head(form, names), "", "parameters:"] + [indent(x) for x in text_lines(params, names)]
+        lines = text_lines(blocks, names)
         if blocks.definitions:
-            out += ["", "named factors:"] + [indent(x) for x in text_lines(blocks)[:len(blocks.definitions)]]
-        out += ["", "named blocks:"] + [indent(x) for x in text_lines(blocks)[len(blocks.definitions):]]
+            out += ["", "named factors:"] + [indent(x) for x in lines[:len(blocks.definitions)]]
+        out += ["", "named blocks:"] + [indent(x) for x in lines[len(blocks.definitions):]]
         return "\n".join(out) + "\n"
     if fmt == "latex":
-        return "\\begin{align*}\n" + " \\\\\n".join(latex_lines(params) + latex_lines(blocks)) + "\n\\end{align*}\n"
-    defs, tex = len(blocks.definitions), latex_lines(blocks, markdown=True)
-    lines = ["# Closed forms", "", _head(form) + ".", "", "## Parameters", ""]
-    lines += [_display(t) for t in latex_lines(params, markdown=True)] + [""]
+        return ("\\begin{align*}\n" + " \\\\\n".join(latex_lines(params, names) + latex_lines(blocks, names))
+                + "\n\\end{align*}\n")
+    defs, tex = len(blocks.definitions), latex_lines(blocks, names, markdown=True)
+    lines = ["# Closed forms", "", _head(form, names) + ".", "", "## Parameters", ""]
+    lines += [_display(t) for t in latex_lines(params, names, markdown=True)] + [""]
     if defs:
-        lines += ["## Named factors", "", _RULE, ""] + [_display(t) for t in tex[:defs]] + [""]
+        rule = _RULE.format(names=", ".join(names.text.get(str(s), str(s)) for s, _ in blocks.definitions[:2]))
+        lines += ["## Named factors", "", rule, ""] + [_display(t) for t in tex[:defs]] + [""]
     lines += ["## Named blocks", ""] + [_display(t) for t in tex[defs:]]
     return "\n".join(lines) + "\n"
 
 
 _RULE = ("Factors of more than one term that several entries share, or that are long, are named once "
-         "(Delta_1, Delta_2, ... in the order the blocks use them).")
+         "({names}, ... in the order the blocks use them).")
 
 
 @arguments()
-def latex_document(form, command: str) -> str:
+def latex_document(form, command: str, notation=None) -> str:
     """A standalone LaTeX document of the parameters, named factors and named blocks
-    (``templates/closed_forms.tex.j2``)."""
+    (``templates/closed_forms.tex.j2``); ``notation`` renames the symbols (as in ``document``)."""
     from ..templating import render as render_template
     from ..version import __version__
 
     params, blocks = _parts(form)
-    tex = latex_lines(blocks)
+    names = _names(form, blocks, notation)
+    tex = latex_lines(blocks, names)
     defs = len(blocks.definitions)
     return render_template("closed_forms.tex.j2", version=__version__, command=command,
                            title=tex_text(form.system.title), theory=tex_text(THEORY),
-                           symbols=", ".join(_tex(s) for s in form.symbols.values()),
-                           parameters=latex_lines(params), definitions=tex[:defs], blocks=tex[defs:])
+                           symbols=", ".join(names.latex(s) for s in form.symbols.values()),
+                           parameters=latex_lines(params, names), definitions=tex[:defs], blocks=tex[defs:],
+                           factors=", ".join(names.latex(s) for s, _ in blocks.definitions[:2]))

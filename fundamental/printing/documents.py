@@ -13,11 +13,11 @@ import re
 
 from .. import checks
 from ..checks import arguments
-from ..forms import TEXT, render
-from .styles import LATEX, LATEX_BREAKABLE
+from ..forms import render
+from .notation import read_notation
+from .styles import atoms, latex_style, text_style
 from .subexpressions import needed, printed
 
-STYLES = {"text": TEXT, "latex": LATEX}
 # Displayed characters per LaTeX line: the standalone document is landscape A4 with 2 cm margins
 # (about 730 pt of text width) at 10 pt, some 7 pt a character with the spacing of operators.
 LATEX_BUDGET = 80
@@ -104,26 +104,44 @@ def broken(lhs: str, relation: str, body: str, tag: str = "") -> str:
     return f"{lhs} {relation} {lines[0]}{tag}" + "".join(f" \\\\\n  &\\quad {line}" for line in lines[1:])
 
 
-def _latex(lhs: str, relation: str, node, before: str = "", after: str = "", tag: str = "") -> str:
+def _latex(lhs: str, relation: str, node, before: str = "", after: str = "", tag: str = "", names=None) -> str:
     """A formula on one line when it fits, else with fixed-size parentheses, broken into lines."""
-    one = f"{before}{render(node, LATEX)}{after}"
+    one = f"{before}{render(node, latex_style(names))}{after}"
     if width(lhs + one) <= LATEX_BUDGET:
         return wrap(f"{lhs} {relation} {one}{tag}", SOURCE_WIDTH, "    ")
     left, right = (before.replace("\\left(", "\\bigl("), after.replace("\\right)", "\\bigr)"))
-    entry = broken(lhs, relation, f"{left}{render(node, LATEX_BREAKABLE)}{right}", tag)
+    entry = broken(lhs, relation, f"{left}{render(node, latex_style(names, breakable=True))}{right}", tag)
     return "\n".join(wrap(line, SOURCE_WIDTH, "    ") for line in entry.split("\n"))
 
 
-def _var_tex(cf, name):
-    return cf.system.variable(name).tex()
+def symbol_tex(symbol: str) -> str:
+    """A named block's symbol in LaTeX: ``C_g`` -> ``C_{g}``."""
+    head, _, sub = symbol.partition("_")
+    return f"{head}_{{{sub}}}" if sub else head
 
 
-@arguments()
-def definition_lines(cf, fmt: str, for_maps=None) -> list:
-    """One line per definition, in dependency order, in ``fmt`` (text or latex): a named
-    intermediate ``C := (X)^-1``, or a repeated sub-expression ``X_1 := ...``
-    (``printing.subexpressions``); with ``for_maps`` (output, input) pairs, only those the
-    maps use, directly or through other definitions."""
+def symbols(cf) -> dict:
+    """Every symbol a derivation's documents print, name -> its LaTeX: the blocks, the named
+    intermediates and sub-expressions, the variables and the named blocks' symbols (the names
+    a notation may rename)."""
+    definitions, trees = printed(cf)
+    out = {}
+    for node in [d.body for d in definitions] + [t for t in trees.values() if t is not None]:
+        out.update({n: s.tex() for n, s in atoms(node).items()})
+    out.update({d.sym.name: d.sym.tex() for d in definitions})
+    out.update({v: cf.system.variable(v).tex() for v in (*cf.outputs, *cf.inputs)})
+    out.update({s: symbol_tex(s) for n in cf.names if (s := cf.system.block_symbols.get(n))})
+    return out
+
+
+def names(cf, notation) -> tuple[dict, dict]:
+    """(name -> LaTeX, name -> text) a notation gives a derivation's symbols (none without one)."""
+    nota = read_notation(notation)
+    return nota.resolve(symbols(cf)) if nota else ({}, {})
+
+
+def _definition_lines(cf, fmt: str, for_maps, renames: tuple) -> list:
+    tex, text = renames
     out = []
     definitions, trees = printed(cf)
     if for_maps is not None:
@@ -131,38 +149,56 @@ def definition_lines(cf, fmt: str, for_maps=None) -> list:
     for d in definitions:
         if fmt == "latex":
             before, after = ("\\left(", "\\right)^{-1}") if d.inverse else ("", "")
-            out.append(_latex(d.sym.tex(), "&:=", d.body, before, after))
+            out.append(_latex(tex.get(d.sym.name, d.sym.tex()), "&:=", d.body, before, after, names=tex))
         else:
-            body = render(d.body, STYLES[fmt])
-            out.append(wrap(f"{d.sym.name} := ({body})^-1" if d.inverse else f"{d.sym.name} := {body}",
-                            TEXT_WIDTH, " " * 6))
+            body = render(d.body, text_style(text))
+            sym = text.get(d.sym.name, d.sym.name)
+            out.append(wrap(f"{sym} := ({body})^-1" if d.inverse else f"{sym} := {body}", TEXT_WIDTH, " " * 6))
     return out
 
 
 @arguments()
-def map_lines(cf, fmt: str) -> list:
-    """One line per map, the named ones first, annotated with their physical names."""
-    names = {cf.system.named_blocks[n]: n for n in cf.names}
+def definition_lines(cf, fmt: str, for_maps=None, notation=None) -> list:
+    """One line per definition, in dependency order, in ``fmt`` (text or latex): a named
+    intermediate ``C := (X)^-1``, or a repeated sub-expression ``X_1 := ...``
+    (``printing.subexpressions``); with ``for_maps`` (output, input) pairs, only those the
+    maps use, directly or through other definitions. ``notation`` (a TOML or JSON file, its
+    mapping or a ``Notation``: ``printing.notation``) renames the symbols."""
+    fmt = checks.choice(fmt, "fmt", ("text", "latex"))
+    return _definition_lines(cf, fmt, for_maps, names(cf, notation))
+
+
+def _map_lines(cf, fmt: str, renames: tuple) -> list:
+    tex, text = renames
+    physical = {cf.system.named_blocks[n]: n for n in cf.names}
     pairs = [(o, i) for o in cf.outputs for i in cf.inputs]
-    pairs.sort(key=lambda pr: pr not in names)
+    pairs.sort(key=lambda pr: pr not in physical)
     trees = printed(cf)[1]
+    var_tex = lambda v: tex.get(v, cf.system.variable(v).tex())  # noqa: E731
     out = []
     for o, i in pairs:
-        name = names.get((o, i))
+        name = physical.get((o, i))
+        symbol = cf.system.block_symbols.get(name) if name else None
         if fmt == "latex":
-            lhs = f"\\frac{{\\partial {_var_tex(cf, o)}}}{{\\partial {_var_tex(cf, i)}}}"
-            symbol = cf.system.block_symbols.get(name) if name else None
+            lhs = f"\\frac{{\\partial {var_tex(o)}}}{{\\partial {var_tex(i)}}}"
             if symbol:
-                head, _, sub = symbol.partition("_")
-                lhs = (f"{head}_{{{sub}}}" if sub else head) + " = " + lhs
+                lhs = tex.get(symbol, symbol_tex(symbol)) + " = " + lhs
             tag = f" && \\text{{{name.replace('_', ' ')}}}" if name else ""
-            out.append(_latex(lhs, "&=", trees[o, i], tag=tag))
+            out.append(_latex(lhs, "&=", trees[o, i], tag=tag, names=tex))
         else:
-            body = render(trees[o, i], STYLES[fmt])
-            lhs = f"M[{o}, {i}]"
-            tag = f"   # {name} {cf.system.block_symbols.get(name, '')}".rstrip() if name else ""
+            body = render(trees[o, i], text_style(text))
+            lhs = f"M[{text.get(o, o)}, {text.get(i, i)}]"
+            tag = f"   # {name} {text.get(symbol, symbol) if symbol else ''}".rstrip() if name else ""
             out.append(wrap(f"{lhs} = {body}{tag}", TEXT_WIDTH, " " * 6))
     return out
+
+
+@arguments()
+def map_lines(cf, fmt: str, notation=None) -> list:
+    """One line per map, the named ones first, annotated with their physical names;
+    ``notation`` renames the symbols (as in ``definition_lines``)."""
+    fmt = checks.choice(fmt, "fmt", ("text", "latex"))
+    return _map_lines(cf, fmt, names(cf, notation))
 
 
 def _align(lines) -> str:
@@ -170,12 +206,15 @@ def _align(lines) -> str:
 
 
 @arguments()
-def document(cf, fmt: str) -> str:
-    """The whole canonical form as one document in ``fmt``: text, latex or markdown."""
+def document(cf, fmt: str, notation=None) -> str:
+    """The whole canonical form as one document in ``fmt``: text, latex or markdown;
+    ``notation`` (a TOML or JSON file, its mapping or a ``Notation``: ``printing.notation``)
+    renames the symbols, its [latex] in LaTeX and Markdown, its [text] in text."""
     fmt = checks.choice(fmt, "fmt", ("text", "latex", "markdown"))
-    head = f"{cf.system.title}; inputs ({', '.join(cf.inputs)})"
+    renames = names(cf, notation)
+    head = f"{cf.system.title}; inputs ({', '.join(renames[1].get(i, i) for i in cf.inputs)})"
     style = "text" if fmt == "text" else "latex"
-    defs, maps = definition_lines(cf, style), map_lines(cf, style)
+    defs, maps = _definition_lines(cf, style, None, renames), _map_lines(cf, style, renames)
     if fmt == "text":
         indent = lambda x: "  " + x.replace("\n", "\n  ")  # noqa: E731
         return "\n".join([head, "", "definitions:"] + [indent(d) for d in defs] +
@@ -199,9 +238,11 @@ def _display(line: str) -> str:
 
 
 @arguments()
-def notebook_latex(cf) -> str:
-    """The definitions and maps as one ``aligned`` display, for Jupyter's LaTeX rendering."""
-    lines = definition_lines(cf, "latex") + map_lines(cf, "latex")
+def notebook_latex(cf, notation=None) -> str:
+    """The definitions and maps as one ``aligned`` display, for Jupyter's LaTeX rendering;
+    ``notation`` renames the symbols (as in ``document``)."""
+    renames = names(cf, notation)
+    lines = _definition_lines(cf, "latex", None, renames) + _map_lines(cf, "latex", renames)
     return "$\\displaystyle \\begin{aligned}" + " \\\\ ".join(lines) + "\\end{aligned}$"
 
 
@@ -215,13 +256,16 @@ def tex_text(text: str) -> str:
 
 
 @arguments()
-def latex_document(cf, command: str = "fundamental derive ...") -> str:
-    """A standalone LaTeX document of the definitions and maps (templates/derivation.tex.j2)."""
+def latex_document(cf, command: str = "fundamental derive ...", notation=None) -> str:
+    """A standalone LaTeX document of the definitions and maps (templates/derivation.tex.j2);
+    ``notation`` renames the symbols (as in ``document``)."""
     from ..templating import render as render_template
     from ..version import __version__
 
+    renames = names(cf, notation)
+    tex = renames[0]
     return render_template(
         "derivation.tex.j2", version=__version__, command=command, title=tex_text(cf.system.title),
         theory=tex_text(THEORY),
-        inputs=", ".join(cf.system.variable(i).tex() for i in cf.inputs),
-        definitions=definition_lines(cf, "latex"), maps=map_lines(cf, "latex"))
+        inputs=", ".join(tex.get(i, cf.system.variable(i).tex()) for i in cf.inputs),
+        definitions=_definition_lines(cf, "latex", None, renames), maps=_map_lines(cf, "latex", renames))
