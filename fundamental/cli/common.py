@@ -199,6 +199,21 @@ def model_system(args):
     return system
 
 
+def notation_arg(p: argparse.ArgumentParser):
+    """The --notation flag of a command that prints formulas."""
+    p.add_argument("--notation", metavar="FILE",
+                   help="a TOML or JSON file renaming symbols to a paper's own: [latex] K_c = '\\mathbf{K}_{c}' "
+                        "(LaTeX and Markdown), [text] K_c = \"Kc\" (plain text)")
+
+
+def notation(args):
+    """The --notation file read and checked before any work (``printing.notation``), or None;
+    its names are checked against the symbols when the formulas are printed."""
+    from ..printing.notation import read_notation
+
+    return read_notation(args.notation, "--notation")
+
+
 def file_target(path: str, flag: str, force: bool = False) -> Path | None:
     """Where a --latex / --markdown / --plot file goes, checked before any work (``files.target``):
     None for "-" (standard output)."""

@@ -7,7 +7,19 @@ import sys
 
 from ..analysis.verification import DEFAULT_TOL
 from ..errors import FundamentalError
-from .common import COUNT, FRACTION, SEED, build_form, emit, file_target, model_args, parse_sizes, run_compare
+from .common import (
+    COUNT,
+    FRACTION,
+    SEED,
+    build_form,
+    emit,
+    file_target,
+    model_args,
+    notation,
+    notation_arg,
+    parse_sizes,
+    run_compare,
+)
 
 
 def cmd_derive(args) -> int:
@@ -20,18 +32,19 @@ def cmd_derive(args) -> int:
     if latex and markdown and latex.resolve() == markdown.resolve():
         raise FundamentalError(f"--latex, --markdown: the same file {latex}; the second would replace the first")
     sizes = parse_sizes(args.sizes) if args.sizes else None
+    names = notation(args)
     # a document on standard output ('-') is all that goes there: the text for people goes to stderr
     say = sys.stderr if latex is None or markdown is None else sys.stdout
     system, cf = build_form(args)
-    print(cf.text(), file=say)
+    print(cf.text(names), file=say)  # checks the notation's names against the form's: before any file is written
     if args.trace:
         print(file=say)
         print(cf.trace(), file=say)
     if latex is not False:
         from ..printing import latex_document
-        emit(latex, latex_document(cf, "fundamental " + " ".join(sys.argv[1:])), "LaTeX", say)
+        emit(latex, latex_document(cf, "fundamental " + " ".join(sys.argv[1:]), names), "LaTeX", say)
     if markdown is not False:
-        emit(markdown, cf.markdown(), "Markdown", say)
+        emit(markdown, cf.markdown(names), "Markdown", say)
     if args.check:
         print(file=say)
         return run_compare(cf, args.check, args.seed, sizes, args.tol, say=say)
@@ -53,6 +66,7 @@ def add(sub):
                         "report goes to stderr)")
     d.add_argument("--markdown", metavar="FILE", help="write the formulas as Markdown (- for stdout: then the text report goes to stderr)")
     d.add_argument("--force", action="store_true", help="replace an existing --latex / --markdown file")
+    notation_arg(d)
     d.add_argument("--trace", action="store_true", help="print the pivot plan (step, column, row, pivot)")
     d.add_argument("--check", type=COUNT, default=0, metavar="N",
                    help="then compare against the dense numeric solve on N random instances")

@@ -6,7 +6,7 @@ import sys
 import textwrap
 
 from ..core.tolerance import RANK_RTOL
-from .common import FRACTION, out_dir, plot_target
+from .common import FRACTION, notation, notation_arg, out_dir, plot_target
 
 
 def cmd_example(args) -> int:
@@ -14,15 +14,16 @@ def cmd_example(args) -> int:
     from ..studies.grasp_report import run_example, symbolic_example, write_symbolic
 
     out = out_dir(args.out, force=args.force)
+    names = notation(args)
     if args.symbolic:
         form = symbolic_example(args.name, progress=lambda line: print(line, file=sys.stderr, flush=True))
         if out is None:
-            sys.stdout.write(form.text())
+            sys.stdout.write(form.text(names))
             return 0
-        for path in write_symbolic(form, out, "fundamental " + " ".join(sys.argv[1:])):
+        for path in write_symbolic(form, out, "fundamental " + " ".join(sys.argv[1:]), names):
             print(f"wrote {path}")
         return 0
-    print(run_example(args.name, out))
+    print(run_example(args.name, out, names))
     if args.out:
         print(f"wrote {args.out}/report.md and its figures")
     return 0
@@ -93,6 +94,7 @@ def add(sub):
                    help="the entry-level symbolic model: the named blocks in closed form in the example's symbols "
                         "(with --out: closed-forms.tex, a complete document; closed-forms-fragment.tex, "
                         "an align* to \\input; closed-forms.md)")
+    notation_arg(e)
     e.set_defaults(func=cmd_example)
 
     t = sub.add_parser("tasks", help="every named manipulation task of an example: feasible, dimension, basis")

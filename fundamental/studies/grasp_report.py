@@ -15,6 +15,8 @@ from ..canonical import canonical_form, numeric_canonical_form
 from ..core.tolerance import numeric_rank as rank  # scale-aware: singular values above 1e-9 of the largest
 from ..errors import ModelError, ParameterError
 from ..printing import definition_lines, map_lines
+from ..printing.documents import symbols
+from ..printing.notation import read_notation
 from ..robots.hands import Grasp
 from . import examples
 
@@ -66,26 +68,41 @@ def _matrix(a: np.ndarray) -> str:
     return np.array2string(a, precision=4, suppress_small=True, max_line_width=120)
 
 
-def summary(analyses: list) -> str:
-    """The Markdown report of the analyses of one example (its variants side by side)."""
+def _notations(analyses: list, notation) -> list:
+    """The notation for each analysis (its symbols' renames), every name checked against the
+    symbols of all of them: a variant without synergies prints no S, its sibling does."""
+    nota = read_notation(notation)
+    if nota is None:
+        return [None] * len(analyses)
+    printed = [symbols(a.cf) for a in analyses]
+    nota.resolve({k: v for p in printed for k, v in p.items()})
+    return [nota.only(p) for p in printed]
+
+
+def summary(analyses: list, notation=None) -> str:
+    """The Markdown report of the analyses of one example (its variants side by side);
+    ``notation`` (a TOML or JSON file, its mapping: ``printing.notation``) renames the symbols of
+    its formulas by its [text] table."""
     if not isinstance(analyses, (list, tuple)) or not analyses or not all(isinstance(a, Analysis) for a in analyses):
         raise ParameterError("analyses: expected a non-empty list of Analysis (grasp_report.analyse)")
+    notations = _notations(analyses, notation)
     first = analyses[0]
     lines = [f"# {first.grasp.name}", ""]
-    for a in analyses:
+    for a, nota in zip(analyses, notations, strict=True):
+        shown = nota.text if nota else {}
         lines += [f"## {a.label}: {a.cf.system.title}", "",
                   f"n_c = {a.grasp.n_c}, n_q = {a.grasp.n_q}, inputs ({', '.join(a.cf.inputs)}); "
                   f"units: {examples.UNITS.get(first.grasp.name, examples.UNITS['default'])}", "",
                   "Every parameter of the model, as it went into the results below:", "", "```"]
         for k in a.cf.system.parameters:
-            lines += [f"{k} =", _matrix(a.params[k])]
+            lines += [f"{shown.get(k, k)} =", _matrix(a.params[k])]
         if "Q" in a.params:  # the preload terms come from the reference contact forces
             lines += ["f_0 (reference contact forces, in the contact frames; Q and U follow from them) =",
                       _matrix(a.grasp.preload_forces())]
         lines += ["```", "", "Named blocks (symbolic, then on these numbers):", "", "```"]
         named = [a.cf.system.named_blocks[n] for n in a.cf.names]
-        lines += definition_lines(a.cf, "text", for_maps=named)
-        lines += [m for m in map_lines(a.cf, "text") if "#" in m]
+        lines += definition_lines(a.cf, "text", for_maps=named, notation=nota)
+        lines += [m for m in map_lines(a.cf, "text", notation=nota) if "#" in m]
         for name in a.numeric.names:
             lines += [f"{name} =", _matrix(a.numeric.named(name))]
         lines += ["```", "", f"symbolic against the dense numeric solve: worst relative error {a.worst_error:.1e}", ""]
@@ -99,15 +116,17 @@ def summary(analyses: list) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_example(name: str, out_dir=None) -> str:
+def run_example(name: str, out_dir=None, notation=None) -> str:
     """The whole pipeline for a named example; writes report.md and a figure into ``out_dir``
-    (only if given) and returns the summary text."""
+    (only if given) and returns the summary text; ``notation`` renames the symbols of its
+    formulas (``summary``)."""
     if not isinstance(name, str) or name not in examples.EXAMPLES:
         raise ModelError(f"unknown example {name!r}; examples are {sorted(examples.EXAMPLES)}")
+    notation = read_notation(notation)  # the file is read and checked before the work
     out = None if out_dir is None else files.folder(out_dir, "out_dir")  # checked before the work
     variants = examples.VARIANTS.get(name, {"": {}})
     analyses = [analyse(examples.load(name, **kwargs), label or name) for label, kwargs in variants.items()]
-    text = summary(analyses)
+    text = summary(analyses, notation)
     if out is not None:
         images = []
         for a in analyses:
@@ -140,9 +159,10 @@ def symbolic_example(name: str, progress=None):
 SYMBOLIC_FILES = ("closed-forms.tex", "closed-forms-fragment.tex", "closed-forms.md")
 
 
-def write_symbolic(form, out_dir, command: str) -> list:
+def write_symbolic(form, out_dir, command: str, notation=None) -> list:
     r"""Write the closed forms into ``out_dir``: a complete LaTeX document, the ``align*``
-    fragment to ``\input`` in a paper, and Markdown. Returns the paths."""
+    fragment to ``\input`` in a paper, and Markdown; ``notation`` renames their symbols
+    (``printing.notation``). Returns the paths."""
+    texts = (form.latex_document(command, notation), form.latex(notation), form.markdown(notation))  # all, then write
     out = files.folder(out_dir, "out_dir")
-    texts = (form.latex_document(command), form.latex(), form.markdown())
     return [files.write(out / f, t) for f, t in zip(SYMBOLIC_FILES, texts, strict=True)]
