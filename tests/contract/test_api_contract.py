@@ -243,6 +243,8 @@ OVERRIDES = {
     "fundamental.checks.reading_folder:value": lambda: os.path.dirname(__file__),
     "fundamental.checks.figure_format:value": lambda: "figure.png",
     "fundamental.checks.figure_format:name": lambda: "value",
+    "fundamental.checks.latex_math:value": lambda: "x",
+    "fundamental.checks.symbol_text:value": lambda: "x",
     **{f"fundamental.checks.{f}:name": lambda: "value" for f in ("real_array", "real_scalar", "positive", "count",
                                                                   "flag", "text", "choice", "identifier", "file_name",
                                                                   "path_text", "reading_file", "reading_folder",
