@@ -124,3 +124,38 @@ def test_cli_prints_the_text_without_out(capsys):
     out = capsys.readouterr().out
     assert "grasp_compliance C_g =" in out and "Delta_1 =" in out and "K_c = k_c * I_4" in out
     assert "⎢" not in out  # no terminal pretty-print
+
+
+def _matrix(form, block: str) -> str:
+    """The body of a block's bmatrix in the LaTeX fragment."""
+    entry = next(e for e in form.latex().split(" \\\\\n") if e.startswith(block + " &= "))
+    return re.search(r"\\begin\{bmatrix\}(.*)\\end\{bmatrix\}", entry, re.S).group(1)
+
+
+def test_every_fraction_in_a_matrix_cell_is_set_in_display_style():
+    *_, form = explicit("precision")
+    body = _matrix(form, "C_{g}")
+    rows = re.split(r"\\\\(?: \\noalign\{\\vskip 1ex\})?", body)
+    cells = [c.strip() for row in rows for c in row.split("&")]
+    assert len(cells) == 9 and sum("\\frac" in c for c in cells) == 5  # C_g: 3 x 3, zeros off the cross
+    assert all(c.startswith("\\displaystyle ") for c in cells if "\\frac" in c)
+    assert not any("displaystyle" in c for c in cells if "\\frac" not in c)
+    assert "\\displaystyle" in form.markdown() and "\\noalign" not in form.markdown()  # MathJax: \\[1ex]
+
+
+@needs_tex
+def test_tex_sets_the_printed_matrix_taller_than_in_text_style(tmp_path):
+    """Measured by TeX: the printed C_g against the same matrix as a bmatrix sets it by default
+    (text style, no room between rows); display-size fractions make it at least a third taller."""
+    *_, form = explicit("precision")
+    printed = _matrix(form, "C_{g}")
+    plain = re.sub(r"\\noalign\{\\vskip 1ex\}|\\displaystyle ", "", printed)
+    measure = "".join(f"\\sbox\\B{{$\\displaystyle \\begin{{bmatrix}}{m}\\end{{bmatrix}}$}}"
+                      f"\\typeout{{SIZE {name} \\the\\dimexpr\\ht\\B+\\dp\\B\\relax}}\n"
+                      for name, m in (("printed", printed), ("plain", plain)))
+    doc = ("\\documentclass{article}\n\\usepackage{amsmath}\n\\newsavebox\\B\n\\begin{document}\n"
+           f"{measure}\\end{{document}}\n")
+    rc, errors, _ = compile_tex(tmp_path, "measure", doc)
+    assert rc == 0 and not errors, errors
+    size = dict(re.findall(r"SIZE (\w+) ([0-9.]+)pt", (tmp_path / "measure.log").read_text()))
+    assert float(size["printed"]) > 4 / 3 * float(size["plain"]), size

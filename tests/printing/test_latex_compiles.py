@@ -11,6 +11,8 @@ import pytest
 from golden import canonical, systems
 
 from fundamental.printing import latex_document
+from fundamental.printing.documents import symbols
+from fundamental.printing.notation import read_notation
 
 PDFLATEX = shutil.which("pdflatex")
 needs_tex = pytest.mark.skipif(PDFLATEX is None, reason="no TeX engine (.ci/run installs texlive)")
@@ -61,3 +63,78 @@ def test_the_align_fragment_compiles_when_input_into_a_paper(key, tmp_path):
              "\\allowdisplaybreaks\n\\begin{document}\n\\input{maps}\n\\end{document}\n")
     rc, errors, overfull = compile_tex(tmp_path, "paper", paper)
     assert rc == 0 and not errors and not overfull, (errors, overfull)
+
+
+# a paper's notation: alphabets, accents, Greek letters, a prime and a top-level superscript
+# (K_q^{-1} then needs braces: K^{\star}^{-1} is TeX's double superscript)
+NOTATION = """\
+[latex]
+K_c = '\\mathbf{K}_{\\mathrm{c}}'
+K_q = 'K^{\\star}'
+J = "J'"
+G = '\\boldsymbol{\\Gamma}'
+C_g = '\\mathcal{C}'
+C_u = '\\tilde{C}_{u}'
+w_e = '\\hat{\\boldsymbol{w}}_{e}'
+sigma_r = '\\bar{\\sigma}_{\\mathrm{ref}}'
+theta = '\\vartheta'
+k_c = '\\kappa_{c}'
+Delta_1 = '\\mathfrak{D}'
+"""
+
+
+@needs_tex
+@pytest.mark.parametrize("key", ["grasp-elastic-no-preload-spatial", "grasp-soft_synergy_elastic-preload-spatial"])
+def test_a_document_printed_with_a_notation_file_compiles(key, tmp_path):
+    (tmp_path / "paper.toml").write_text(NOTATION)
+    cf = canonical(key)
+    nota = read_notation(str(tmp_path / "paper.toml")).only(symbols(cf))  # the closed forms' scalars: not a derivation's
+    doc = latex_document(cf, f"fundamental derive {key} --notation paper.toml", nota)
+    assert r"\mathbf{K}_{\mathrm{c}}" in doc and "K_{c}" not in doc and r"{K^{\star}}" in doc  # {K^{\star}}^{-1} in elastic
+    rc, errors, overfull = compile_tex(tmp_path, "derivation", doc)
+    assert rc == 0 and not errors, errors
+    assert not overfull, f"{len(overfull)} overfull lines, the widest {max(overfull):.0f} pt too wide"
+
+
+@needs_tex
+def test_the_closed_forms_printed_with_a_notation_file_compile(tmp_path):
+    from fundamental.studies.grasp_report import symbolic_example, write_symbolic
+
+    (tmp_path / "paper.toml").write_text(NOTATION)
+    form = symbolic_example("precision-grasp")
+    nota = read_notation(str(tmp_path / "paper.toml")).only(("K_c", "C_g", "theta", "k_c", "Delta_1", "G", "J"))
+    paths = write_symbolic(form, tmp_path / "closed", "fundamental example precision-grasp --symbolic", nota)
+    doc = paths[0].read_text()
+    assert r"\mathfrak{D}" in doc and r"\vartheta" in doc and "\\theta" not in doc
+    rc, errors, overfull = compile_tex(tmp_path / "closed", "closed-forms", doc)
+    assert rc == 0 and not errors and not overfull, (errors, overfull)
+
+
+def _body(tex: str) -> list:
+    """The lines of a LaTeX text that TeX reads, each without its comment."""
+    return [re.sub(r"(?<!\\)%.*", "", line) for line in tex.splitlines()]
+
+
+def test_no_repository_path_in_any_latex_the_toolkit_writes(tmp_path, monkeypatch):
+    """The LaTeX outputs (derive --latex, the align* fragment, the notebook's, example --symbolic's
+    document and fragment) and every LaTeX template: a docs/ or .md path means nothing in a
+    paper, except on a comment line."""
+    from fundamental.cli import main
+    from fundamental.printing import notebook_latex
+    from fundamental.templating import template_dir
+
+    monkeypatch.chdir(tmp_path)
+    outputs = {}
+    assert main(["derive", "grasp", "--levels", "elastic", "--no-preload", "--latex", "derive.tex"]) == 0
+    assert main(["derive", "humanoid", "--joints", "rigid", "--no-geometric", "--latex", "humanoid.tex"]) == 0
+    assert main(["example", "precision-grasp", "--symbolic", "--out", "closed"]) == 0
+    for p in [tmp_path / "derive.tex", tmp_path / "humanoid.tex", *sorted((tmp_path / "closed").glob("*.tex"))]:
+        outputs[p.name] = p.read_text()
+    cf = canonical("grasp-elastic-no-preload-spatial")
+    outputs.update({"fragment": cf.latex(), "notebook": notebook_latex(cf)})
+    outputs.update({p.name: p.read_text() for p in template_dir().glob("*.tex.j2")})
+    assert len(outputs) == 8
+    for name, tex in outputs.items():
+        bad = [line for line in _body(tex) if re.search(r"docs/|\.md\b", line)]
+        assert not bad, (name, bad)
+    assert "docs/theory/canonical-forms.md" in outputs["derive.tex"]  # on its comment line: the test reads comments out
