@@ -1,7 +1,7 @@
 """The ``fundamental`` command.
 
     fundamental derive grasp [--levels L] [--no-preload] [--inputs a,b] [--latex F] [--markdown F]
-                             [--trace] [--check N]
+                             [--notation F] [--trace] [--check N]
     fundamental compare grasp [--levels L] [--no-preload] --random N --seed S [--sizes n_c=9,...]
                               [--backend c]
     fundamental codegen grasp [--levels L] [--no-preload] --sizes n_c=12,n_q=16,n_s=2 --out DIR

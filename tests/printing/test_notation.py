@@ -7,6 +7,7 @@ refused by name, and the command line exits 2 with one line, writing nothing."""
 import json
 import os
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -319,3 +320,16 @@ def test_the_latex_document_takes_the_notation():
     cf = canonical("elastic", False)
     doc = latex_document(cf, "x", notation={"latex": {"w_e": r"\omega_{e}"}})
     assert "inputs $\\omega_{e}, q_{r}$" in doc and "w_{e}" not in doc
+
+
+@pytest.mark.parametrize("page", ["README.md", "docs/getting-started.md"])
+def test_the_documented_notation_files_work(page, tmp_path):
+    """The TOML examples of the README and the getting-started guide rename what they say."""
+    text = (Path(__file__).resolve().parents[2] / page).read_text()
+    blocks = re.findall(r"```toml\n(.*?)```", text, re.S)
+    assert blocks
+    cf = canonical("soft_synergy_elastic", False)
+    for i, block in enumerate(blocks):
+        (tmp_path / f"{i}.toml").write_text(block)
+        tex = cf.latex(notation=str(tmp_path / f"{i}.toml"))
+        assert r"\mathcal{C} = \frac{\partial u}" in tex and r"\mathbf{K}_{\mathrm{c}}" in tex and "K_{c}" not in tex
