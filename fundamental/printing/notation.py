@@ -162,7 +162,7 @@ def _parse(path: Path, label: str):
         raise ParameterError(f"{label}: not valid {what}: {' '.join(str(e).split())}") from None
 
 
-def _from_mapping(data, label: str) -> Notation:
+def _from_mapping(data, label: str, empty: bool = False) -> Notation:
     if not isinstance(data, dict):
         raise ParameterError(f"{label}: expected tables [latex] and [text], got {type(data).__name__}")
     stray = [k for k in data if k not in TABLES]
@@ -186,7 +186,7 @@ def _from_mapping(data, label: str) -> Notation:
             check(value, f"{label}: [{table}] {key}")
         _distinct(label, table, names, names)
         tables[table] = dict(names)
-    if not tables["latex"] and not tables["text"]:
+    if not (tables["latex"] or tables["text"] or empty):
         raise ParameterError(f"{label}: renames nothing; give symbols under [latex] or [text]")
     return Notation(tables["latex"], tables["text"], label)
 
@@ -202,8 +202,10 @@ def read_notation(value, name: str = "notation") -> Notation | None:
             [text]; a value that is not a string, is empty, is not safe LaTeX (``checks.latex_math``)
             or a plain name (``checks.symbol_text``); two symbols given the same string.
     """
-    if value is None or isinstance(value, Notation):
+    if value is None:
         return value
+    if isinstance(value, Notation):  # checked again: one built by hand has not been (one of a report's may be empty)
+        return _from_mapping({"latex": value.latex, "text": value.text}, str(value.label), empty=True)
     if isinstance(value, dict):
         return _from_mapping(value, name)
     if isinstance(value, (str, os.PathLike)):

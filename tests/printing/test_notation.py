@@ -20,7 +20,7 @@ import fundamental as F
 from fundamental.cli import main
 from fundamental.core.expr import Atom, Poly, Sym
 from fundamental.printing import latex, latex_document
-from fundamental.printing.notation import MAX_NOTATION_BYTES, read_notation
+from fundamental.printing.notation import MAX_NOTATION_BYTES, Notation, read_notation
 
 # renamed to LaTeX the independent reader (tests/latex_parse.py) tokenizes: a command with a subscript
 LATEX_NAMES = {"K_c": r"\kappa_{c}", "K_q": r"\kappa_{q}", "G": r"\Gamma", "J": r"\Psi_{h}", "C_u": r"\Xi_{u}",
@@ -207,6 +207,8 @@ BAD_VALUES = [
     ({"latex": {}, "text": {}}, r"renames nothing"),
     (3, r"expected a TOML or JSON file, a mapping"),
     ([("K_c", "A")], r"expected a TOML or JSON file, a mapping"),
+    (Notation({"K_c": r"\input{x}"}), r"\[latex\] K_c: \\input could"),  # built by hand: checked all the same
+    (Notation({}, {"K_c": "K c"}), r"\[text\] K_c: expected a symbol's name"),
     (1 + 2j, r"expected a real value"),
     (float("nan"), r"expected a finite number"),
 ]
