@@ -647,7 +647,8 @@ def latex_math(value, name: str, max_len: int = MAX_LATEX_SYMBOL) -> str:
     ``\mathcal{C}``, ``\tilde{\sigma}'``), safe to print inside any formula: ASCII letters,
     digits and ``{}_^'()[]+-*/,.;:!?|=``; only the commands ``LATEX_ARGUMENT_COMMANDS`` (each
     with its argument) and ``LATEX_SYMBOL_COMMANDS``; braces balanced; every ``_`` and ``^``
-    with its argument, at most one of each per base (TeX refuses a double subscript).
+    with its argument, at most one of each per base (TeX refuses a double subscript); at least
+    one letter, digit or symbol shown.
 
     Raises:
         ParameterError: naming ``name``: not text, empty, longer than ``max_len``, a character
@@ -691,6 +692,8 @@ def latex_math(value, name: str, max_len: int = MAX_LATEX_SYMBOL) -> str:
     depth = len(groups) - 1
     if depth:
         raise ParameterError(f"{name}: unbalanced braces in {_shown(value)} ({depth} '{{' not closed)")
+    if not any(t.isalnum() or t[1:] in LATEX_SYMBOL_COMMANDS for t in tokens):  # '\,' or '\mathbf{}' alone
+        raise ParameterError(f"{name}: {_shown(value)} shows no letter, digit or symbol")
     return value
 
 

@@ -188,6 +188,8 @@ BAD_VALUES = [
     ({"latex": {"K_c": "K_"}}, r"\[latex\] K_c: '_' without its argument"),
     ({"latex": {"K_c": r"\mathbf"}}, r"\[latex\] K_c: \\mathbf without its argument"),
     ({"latex": {"K_c": ""}}, r"\[latex\] K_c: empty"),
+    ({"latex": {"K_c": r"\, \;"}}, r"\[latex\] K_c: '\\\\, \\\\;' shows no letter, digit or symbol"),
+    ({"latex": {"K_c": r"\mathbf{}"}}, r"\[latex\] K_c: .* shows no letter"),
     ({"latex": {"K_c": "   "}}, r"\[latex\] K_c: empty"),
     ({"latex": {"K_c": "x" * 201}}, r"\[latex\] K_c: expected at most 200 characters"),
     ({"latex": {"K_c": 3}}, r"\[latex\] K_c: expected a string, got int 3"),
