@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -36,13 +36,15 @@ class Parameter:
     A number lies in ``low .. high`` (both included), above ``low`` if ``positive``, and within
     ``checks.MAX_MAGNITUDE`` in magnitude (the cap on every number of the API); a positive one
     (a stiffness, a friction coefficient) has a finite reciprocal. A design whose values leave
-    the range is refused before any instance runs (every instance would be an error row)."""
+    the range is refused before any instance runs (every instance would be an error row).
+    ``unit``: what a figure's axis says its values are in ("1": dimensionless; None: names)."""
     default: float | str
     meaning: str
     choices: tuple = ()
     low: float = -math.inf
     high: float = math.inf
     positive: bool = False
+    unit: str | None = "1"
 
     def span(self) -> str:
         """The range in words ("" for any number)."""
@@ -62,13 +64,17 @@ class Parameter:
 @dataclass(frozen=True)
 class Problem:
     """A sweepable problem: parameters, metrics (name -> meaning), the default metric, and
-    whether a generated evaluator can run its instances (``codegen``: ``sweep(evaluator=...)``)."""
+    whether a generated evaluator can run its instances (``codegen``: ``sweep(evaluator=...)``);
+    each metric's unit (``units``, name -> unit; "1" dimensionless) and the metrics that take
+    integer values (``integers``: ranks, dimensions, flags), for the figure."""
     name: str
     parameters: dict
     metrics: dict
     main: str
     evaluate: object  # (instances: list[dict], metrics: list, evaluator) -> list[dict]
     generated: bool = False
+    units: dict | None = None
+    integers: tuple = ()
 
 
 INACCURATE = 5  # the generated C's code: outputs written, its accuracy estimate above its tolerance
@@ -222,28 +228,36 @@ def _task_metrics() -> dict:
             for name in named_tasks(grasp("soft_synergy_elastic", n_w=3))}
 
 
+#: the unit of the grasp compliance C_g's eigenvalues and trace: those of its blocks (C_g takes a
+#: wrench, in N and N m, to a twist, in m and rad), in SI
+COMPLIANCE_SI = "SI: m/N, 1/N and rad/(N m) by block"
+
 PROBLEMS = {
     "allegro-compliance": Problem(
         "allegro-compliance",
-        {"flexion": Parameter(0.5, "flexion of the index, middle and ring joints 1-3 (rad)"),
-         "k_c": Parameter(1000.0, "contact stiffness (N/m)", low=0.0, positive=True),
-         "k_q": Parameter(1.0, "joint stiffness (N m/rad)", low=0.0, positive=True),
-         "squeeze": Parameter(1.0, "preload squeeze on each fingertip normal (N)")},
+        {"flexion": Parameter(0.5, "flexion of the index, middle and ring joints 1-3 (rad)", unit="rad"),
+         "k_c": Parameter(1000.0, "contact stiffness (N/m)", low=0.0, positive=True, unit="N/m"),
+         "k_q": Parameter(1.0, "joint stiffness (N m/rad)", low=0.0, positive=True, unit="N m/rad"),
+         "squeeze": Parameter(1.0, "preload squeeze on each fingertip normal (N)", unit="N")},
         {"compliance_min_eig": "smallest eigenvalue of C_g (m/N or rad/(N m))",
          "compliance_max_eig": "largest eigenvalue of C_g", "compliance_trace": "trace of C_g",
          "compliance_logdet": "log |det C_g| (the compliance ellipsoid's log-volume, up to a constant)",
          "rank_R_f": "rank of the controllable internal forces"},
-        "compliance_max_eig", _allegro, generated=True),
+        "compliance_max_eig", _allegro, generated=True,
+        units={"compliance_min_eig": COMPLIANCE_SI, "compliance_max_eig": COMPLIANCE_SI,
+               "compliance_trace": COMPLIANCE_SI, "compliance_logdet": "1, of C_g in SI units", "rank_R_f": "1"},
+        integers=("rank_R_f",)),
     "talos-push": Problem(
         "talos-push",
         {"crouch": Parameter(1.0, "half-sitting leg flexion scaled by this (1: half sitting; 0.3 .. 1.6)",
                              low=0.3, high=1.6),
          "mu": Parameter(0.5, "foot friction coefficient", low=0.0, positive=True),
          "contacts": Parameter("feet", "the contacts beside the hands: sole corners (feet) or 6-D soles (soles), "
-                               "+knees against a support in front, +torso against a wall behind", PUSH_CONTACTS)},
+                               "+knees against a support in front, +torso against a wall behind", PUSH_CONTACTS,
+                               unit=None)},
         {"push": "largest forward push per hand (N), rigid-body set, exact cones",
          "tipping": "1 if tipping binds the push, 0 if slipping does"},
-        "push", _push),
+        "push", _push, units={"push": "N", "tipping": "1"}, integers=("tipping",)),
     "precision-tasks": Problem(
         "precision-tasks",
         {"n_s": Parameter(2.0, "columns of the random synergy matrix (1 to 4; a random value is rounded)",
@@ -258,7 +272,8 @@ def problem(name: str) -> Problem:
         raise ParameterError(f"problem: unknown sweep problem {name!r}; problems are {sorted(PROBLEMS)}")
     p = PROBLEMS[name]
     if p.metrics is None:  # the task names come from the model: built on first use
-        p = PROBLEMS[name] = Problem(p.name, p.parameters, _task_metrics(), p.main, p.evaluate, p.generated)
+        metrics = _task_metrics()  # dimensions of tasks: integers, without a unit
+        p = PROBLEMS[name] = replace(p, metrics=metrics, units=dict.fromkeys(metrics, "1"), integers=tuple(metrics))
     return p
 
 

@@ -528,7 +528,9 @@ def _finish(design, prob, metrics, target, parts):
         files.write(target / "results.csv", table.to_csv(index=False), "the results")
         from .. import figures
 
-        figures.sweep(table, design, prob.main if prob.main in metrics else metrics[0], target / "figure.png")
+        metric = prob.main if prob.main in metrics else metrics[0]
+        units = {**{name: par.unit for name, par in prob.parameters.items()}, **(prob.units or {})}
+        figures.sweep(table, design, metric, target / "figure.png", units=units, integer=metric in prob.integers)
     return table
 
 
