@@ -94,17 +94,24 @@ def stance_report(stance) -> str:
     return "\n".join(lines)
 
 
+#: the unit of each objective's value: the largest smallest margin (N), the squared norm of the
+#: forces (N^2), the barrier's sum of 1/(2 s^2) over the margins s in N (N^-2)
+OBJECTIVE_UNITS = {"margin": "N", "min_norm": "N^2", "barrier": "N^-2"}
+
+
 def forces_report(stance, objectives=("margin", "min_norm", "barrier"), cones=("exact", "inner"), facets=4) -> str:
-    """Rigid-body and compliance-aware optima side by side, per objective and cone model."""
-    lines = ["| objective | cones | set | status | value | smallest margin (N) | solver | max abs q_r (rad) |",
-             "|---|---|---|---|---|---|---|---|"]
+    """Rigid-body and compliance-aware optima side by side, per objective and cone model; the
+    value's unit is the objective's (``OBJECTIVE_UNITS``)."""
+    lines = ["| objective | cones | set | status | value | unit of the value | smallest margin (N) | solver "
+             "| max abs q_r (rad) |", "|---|---|---|---|---|---|---|---|---|"]
     for objective in objectives:
         for cone in cones:
             for r in side_by_side(stance, objective, cone, facets).values():
                 value = f"{r.value:.6g}" if r.value is not None else "-"
                 margin = f"{r.margin:.4g}" if r.margin is not None else "-"
                 q_r = f"{np.abs(r.q_r).max():.3g}" if r.q_r is not None else "-"
-                lines.append(f"| {objective} | {r.cone} | {r.set} | {r.status} | {value} | {margin} | {r.solver} | {q_r} |")
+                lines.append(f"| {objective} | {r.cone} | {r.set} | {r.status} | {value} | {OBJECTIVE_UNITS[objective]} "
+                             f"| {margin} | {r.solver} | {q_r} |")
     return "\n".join(lines)
 
 
