@@ -726,8 +726,8 @@ def manifold_path(eqs, path, friction, out):
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.2), layout="constrained")
     for k, n in enumerate(_pose_names(eqs)):
         axes[0].plot(t, u[:, k], "-o", ms=3, label=f"u {n}")
-    for i in range(fn.shape[1]):
-        axes[1].plot(t, fn[:, i], "-o", ms=3, label=f"normal force, contact {i}")
+    for i in range(fn.shape[1]):  # one dash per contact: a symmetric grasp's equal forces stay apart
+        axes[1].plot(t, fn[:, i], ("-", "--", "-.")[i % 3], marker="o", ms=3, label=f"normal force, contact {i}")
         if friction is not None:
             m = np.array([eqs.friction_margins(e.forces, friction)[i] for e in path.equilibria])
             axes[1].plot(t, m, ":", label=f"friction margin, contact {i}")
