@@ -25,3 +25,17 @@ napoleon_numpy_docstring = False
 
 html_theme = "furo"
 html_title = f"fundamental {__version__}"
+
+# -- the gallery (docs/gallery.md): every figure the commands write, drawn as the build starts
+exclude_patterns.append("_gallery")  # its page is included by gallery.md, not a page of its own
+
+
+def setup(app):
+    """Draw the gallery's figures when the builder starts (docs/gallery.py)."""
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("fundamental_docs_gallery", Path(__file__).with_name("gallery.py"))
+    gallery = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gallery)
+    app.connect("builder-inited", gallery.draw)
