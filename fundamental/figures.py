@@ -126,16 +126,17 @@ def _semilogy(ax, x, y, **kw) -> None:
     of the largest (round-off, or an exact zero) is drawn at that floor, as an open triangle
     labelled so, not hundreds of decades further down."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    top = float(np.nanmax(np.abs(y), initial=0.0))
+    finite = np.isfinite(y)  # NaN and inf are not drawn (a singular FGM's condition is inf)
+    top = float(np.abs(y[finite]).max(initial=0.0))
     if not top > 0:  # nothing above zero: a log axis has nothing to show
-        ax.plot(x, y, **kw)
+        ax.plot(x, np.where(finite, y, np.nan), **kw)
         return
     floor = ROUND_OFF * top
-    line, = ax.semilogy(x, np.maximum(y, floor), **kw)
-    low = ~(y >= floor)
+    line, = ax.semilogy(x, np.where(finite, np.maximum(y, floor), np.nan), **kw)
+    low = finite & (y < floor)
     if low.any():
-        ax.semilogy(x[low], np.full(low.sum(), floor), "v", mfc="none", color=line.get_color(),
-                    label=f"below {ROUND_OFF:g} of the largest (round-off), drawn there")
+        ax.semilogy(x[low], np.full(low.sum(), floor), "v", mfc="none", color=line.get_color(), ls="none",
+                    label=f"below {ROUND_OFF:g} of the largest (round-off or zero), drawn there")
 
 
 # -- grasps -------------------------------------------------------------------------------------
@@ -634,12 +635,14 @@ def sweep(table, design, metric: str, path, units: dict | None = None, integer: 
     checks.choice(metric, "metric", [c for c in table.columns if c != "status"])
     units = _column_units(units)
     integer = checks.flag(integer, "integer")
+    ok = table[table["status"] == "ok"]
+    if integer:
+        _integers(ok[metric], metric)
 
     def label(column):
         return f"{column} ({units[column]})" if units.get(column) else column
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
-    ok = table[table["status"] == "ok"]
     axes = list(design.grid)
     if len(axes) == 2 and not design.random:
         _sweep_map(fig, ax, ok, design, axes, metric, label(metric), integer)
@@ -648,12 +651,11 @@ def sweep(table, design, metric: str, path, units: dict | None = None, integer: 
         ax.plot(ok[axes[0]], ok[metric], "-o")
         ax.set(xlabel=label(axes[0]), ylabel=label(metric))
         if integer:
-            from matplotlib.ticker import MaxNLocator
-            ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+            _integer_ticks(ax.yaxis, np.unique(ok[metric].dropna().to_numpy(float)))
     elif integer:  # one bar per value: a histogram's bins would split the integers' scale in fractions
-        values, counts = np.unique(np.round(ok[metric].dropna().to_numpy(float)).astype(int), return_counts=True)
+        values, counts = np.unique(ok[metric].dropna().to_numpy(float), return_counts=True)
         ax.bar(values, counts, width=0.6, color="tab:blue")
-        ax.set_xticks(values)
+        _integer_ticks(ax.xaxis, values)
         ax.set(xlabel=label(metric), ylabel=f"instances ({ONE})")
     else:
         ax.hist(ok[metric].dropna(), bins=30, color="tab:blue")
@@ -661,6 +663,30 @@ def sweep(table, design, metric: str, path, units: dict | None = None, integer: 
     failed = int((table["status"] != "ok").sum())
     ax.set_title(f"{design.problem}: {metric} over {len(table)} instances" + (f" ({failed} failed)" if failed else ""))
     save(fig, path)
+
+
+#: an integer metric over at most this many values gets a tick (a colour, on a map) per value
+MAX_INTEGER_TICKS = 20
+
+
+def _integers(values, metric: str) -> None:
+    """Refuse a metric said to be ``integer`` whose values are not whole numbers: a bar per
+    value would round them (before any drawing)."""
+    v = values.dropna().to_numpy(float)
+    odd = v[np.isfinite(v) & (v != np.round(v))]
+    if odd.size or not np.all(np.isfinite(v)):
+        shown = odd[0] if odd.size else v[~np.isfinite(v)][0]
+        raise ParameterError(f"integer: the metric {metric} is drawn as integers, but takes the value {shown:g}")
+
+
+def _integer_ticks(axis, values) -> None:
+    """Ticks at an integer quantity's values, or (more than ``MAX_INTEGER_TICKS``) at integers."""
+    from matplotlib.ticker import MaxNLocator
+
+    if len(values) <= MAX_INTEGER_TICKS:
+        axis.set_ticks(values)
+    else:
+        axis.set_major_locator(MaxNLocator(integer=True))
 
 
 def _sweep_map(fig, ax, ok, design, axes, metric, metric_label, integer):
@@ -674,10 +700,13 @@ def _sweep_map(fig, ax, ok, design, axes, metric, metric_label, integer):
     at = [v if all(isinstance(t, float) for t in v) else list(range(len(v))) for v in (x, y)]
     norm, ticks = None, None
     finite = grid[np.isfinite(grid)]
-    if integer and finite.size:
+    if integer and finite.size and finite.max() - finite.min() < MAX_INTEGER_TICKS:  # a colour per value
         from matplotlib.colors import BoundaryNorm
-        lo, hi = int(np.round(finite.min())), int(np.round(finite.max()))
+        lo, hi = int(finite.min()), int(finite.max())
         norm, ticks = BoundaryNorm(np.arange(lo - 0.5, hi + 1.5), 256), list(range(lo, hi + 1))
+    elif integer:
+        from matplotlib.ticker import MaxNLocator
+        ticks = MaxNLocator(integer=True)
     im = ax.pcolormesh(at[0], at[1], grid, shading="nearest", cmap="viridis", norm=norm)
     for values, positions, set_ticks in ((x, at[0], ax.set_xticks), (y, at[1], ax.set_yticks)):
         if positions is not values:

@@ -507,3 +507,52 @@ def test_the_sweep_figure_refuses_units_that_are_not_a_dict_of_text(units, tmp_p
     with pytest.raises(FundamentalError, match="units"):
         figures.sweep(table, design, metric, tmp_path / "s.png", units=units)
     assert not (tmp_path / "s.png").exists()
+
+
+def test_the_sweep_figure_refuses_an_integer_metric_with_a_fraction(tmp_path):
+    """A bar per value would round 2.5 to a value the data do not have: refused, naming the flag."""
+    table, design, metric, units, _ = _sweep_tables()[3]
+    table.loc[0, metric] = 2.5
+    with pytest.raises(FundamentalError, match=r"integer: the metric dim_internal .* 2\.5"):
+        figures.sweep(table, design, metric, tmp_path / "s.png", units=units, integer=True)
+    assert not (tmp_path / "s.png").exists()
+
+
+def test_an_integer_metric_over_a_wide_range_is_drawn_quickly_and_reviewed(tmp_path, reviewed):
+    """A count from 0 to 5000: no tick (no colour) per value, integer ticks; bars and map alike."""
+    import time
+
+    import pandas as pd
+
+    from fundamental.sweeps import Design
+
+    rng = np.random.default_rng(1)
+    counts = rng.integers(0, 5001, 300).astype(float)
+    random = Design("precision-tasks", random={"n_s": (0.6, 4.4)}, samples=300)
+    grid = Design("talos-push", grid={"mu": (0.2, 0.5, 0.8), "crouch": (0.6, 1.0)})
+    start = time.perf_counter()
+    figures.sweep(pd.DataFrame({"n_s": 1.0, "dim_internal": counts, "status": "ok"}), random, "dim_internal",
+                  tmp_path / "a.png", units={"n_s": "1", "dim_internal": "1"}, integer=True)
+    figures.sweep(pd.DataFrame({"mu": [0.2, 0.5, 0.8] * 2, "crouch": [0.6] * 3 + [1.0] * 3, "tipping": counts[:6],
+                                "status": "ok"}), grid, "tipping", tmp_path / "b.png",
+                  units={"mu": "1", "crouch": "1", "tipping": "1"}, integer=True)
+    assert time.perf_counter() - start < 20
+    _clean(reviewed)
+
+
+def test_an_infinite_or_missing_condition_number_is_left_out_of_the_log_axis(tmp_path, reviewed):
+    """A singular FGM's condition is inf, a moved state's NaN: neither is drawn (nor taken for
+    the largest value that sets the round-off floor)."""
+    import dataclasses
+
+    from fundamental.manifold import Path as Continuation
+
+    eqs, path, _, _ = _manifold_records()
+    ref = path.equilibria[0]
+    states = [dataclasses.replace(ref, condition=c) for c in (50.0, np.inf, np.nan, 80.0)]
+    figures.manifold_path(eqs, Continuation([0.0, 0.3, 0.6, 1.0], states, path.events, "complete"), None,
+                          tmp_path / "p.png")
+    ax = reviewed[-1][3].axes[2]
+    shown = np.concatenate([ln.get_ydata() for ln in ax.lines if ln.get_transform().contains_branch(ax.transData)])
+    assert sorted(shown[np.isfinite(shown)]) == [50.0, 80.0]
+    _clean(reviewed)
