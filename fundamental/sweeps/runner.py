@@ -37,7 +37,8 @@ at most 256).
 
 Outputs: ``results.parquet`` and ``results.csv`` (one row per instance: index, every parameter,
 every metric, status, error) and ``figure.png`` (the main metric: a heat map over two grid
-axes, a curve over one, else a histogram).
+axes, a curve over one, else its distribution, a bar per value for an integer metric; the
+axes in the problem's units).
 """
 
 from __future__ import annotations
