@@ -556,3 +556,28 @@ def test_an_infinite_or_missing_condition_number_is_left_out_of_the_log_axis(tmp
     shown = np.concatenate([ln.get_ydata() for ln in ax.lines if ln.get_transform().contains_branch(ax.transData)])
     assert sorted(shown[np.isfinite(shown)]) == [50.0, 80.0]
     _clean(reviewed)
+
+
+# -- the gallery's hook ------------------------------------------------------------------------------------
+def test_the_gallery_captions_every_figure_with_the_command_that_wrote_it(tmp_path, monkeypatch):
+    """docs/gallery.py's builder-inited hook on two of its commands (a folder's, a file's): every
+    figure written is on the page, captioned with its command; a second run into the same source
+    folder is refused; a command that fails fails the build, naming it."""
+    from types import SimpleNamespace
+
+    two = (("Grasp examples", "example precision-grasp --out DIR"), ("Tasks", "taxonomy precision-grasp --plot FILE"))
+    monkeypatch.setattr(GALLERY, "COMMANDS", two)
+    GALLERY.draw(SimpleNamespace(srcdir=str(tmp_path)))
+    written = sorted(p.relative_to(tmp_path).as_posix() for p in (tmp_path / "_gallery").rglob("*.png"))
+    assert len(written) == 3  # the example's two variants and the labyrinth
+    text = (tmp_path / "_gallery" / "figures.md").read_text()
+    figures_on_page = [line.split(" ", 1)[1] for line in text.splitlines() if line.startswith("```{figure}")]
+    assert figures_on_page == written
+    assert text.count("`fundamental example precision-grasp --out DIR` writes `precision-grasp-") == 2
+    assert "`fundamental taxonomy precision-grasp --plot FILE` writes FILE" in text
+    assert text.index("## Grasp examples") < text.index("## Tasks")
+    with pytest.raises(RuntimeError, match="exists"):
+        GALLERY.draw(SimpleNamespace(srcdir=str(tmp_path)))
+    monkeypatch.setattr(GALLERY, "COMMANDS", (("Broken", "example no-such-example --out DIR"),))
+    with pytest.raises(RuntimeError, match="no-such-example"):
+        GALLERY.draw(SimpleNamespace(srcdir=str(tmp_path / "other")))
