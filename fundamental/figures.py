@@ -175,12 +175,16 @@ def _unit(v) -> np.ndarray | None:
 
 def _phalanx_normal(grasp, ct, towards) -> np.ndarray | None:
     """The normal of the link a planar contact lies on (its segment at the reference), turned
-    ``towards`` the object; None for a link that is not a segment between joints (a belt)."""
-    chain = next((c for c in grasp.chains if c.name == ct.chain), None)
-    if chain is None or ct.link is None or any(j.kind != "revolute" for j in chain.joints):
+    ``towards`` the object (for a belt, a chain of prismatic joints on a phalanx: the phalanx's);
+    None for a link that is not a segment between revolute joints."""
+    by_name = {c.name: c for c in grasp.chains}
+    chain, link = by_name.get(ct.chain), ct.link
+    if chain is not None and chain.parent is not None and all(j.kind == "prismatic" for j in chain.joints):
+        chain, link = by_name.get(chain.parent[0]), chain.parent[1]
+    if chain is None or link is None or any(j.kind != "revolute" for j in chain.joints):
         return None
     pts = _chain_points(grasp, chain) + [np.asarray(ct.position, dtype=float)[:2]]
-    d = _unit(pts[ct.link + 1] - pts[ct.link]) if ct.link + 1 < len(pts) else None
+    d = _unit(pts[link + 1] - pts[link]) if link + 1 < len(pts) else None
     if d is None:
         return None
     n = np.array([-d[1], d[0]])
@@ -229,11 +233,17 @@ def _object_2d(ax, shape, centre, plt, **kw) -> None:
 
 
 def _hand_2d(ax, grasp, **kw) -> None:
-    """The planar fingers at the reference: links from joint to joint, up to the fingertip."""
+    """The planar fingers at the reference: links from joint to joint, up to the fingertip (a
+    chain of prismatic joints only, a belt on a phalanx, is that phalanx: not drawn again)."""
     for chain in grasp.chains:
+        if all(j.kind == "prismatic" for j in chain.joints):
+            continue
         pts = _chain_points(grasp, chain)
+        last = len(chain.joints) - 1
+        on_last = {chain.name} | {c.name for c in grasp.chains if c.parent is not None and tuple(c.parent) ==
+                                  (chain.name, last)}  # the fingertip, or a belt on it
         tips = [np.asarray(ct.position, dtype=float)[:2] for ct in grasp.contacts
-                if ct.chain == chain.name and ct.link == len(chain.joints) - 1]
+                if ct.chain in on_last and (ct.chain != chain.name or ct.link == last)]
         xy = np.array(pts + tips[:1])
         ax.plot(xy[:, 0], xy[:, 1], "-o", color="tab:blue", label="links and joints", **kw)
 

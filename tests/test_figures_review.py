@@ -230,16 +230,21 @@ def _expected_normal(grasp, i) -> np.ndarray:
     return n if n @ (centre - p) > 0 else -n
 
 
-@pytest.mark.parametrize("name, normal_axis", [("precision-grasp", "x_c"), ("power-grasp", "y_c")])
+@pytest.mark.parametrize("name, normal_axis", [("precision-grasp", "x_c"), ("power-grasp", "y_c"),
+                                               ("gripper with belts", "y_c")])
 def test_contact_frames_are_labelled_by_the_geometry(name, normal_axis, tmp_path, reviewed):
     """The precision grasp's frames are aligned with the palm: at its side contacts x_c is along
     the normal, y_c along the tangent (the defect: y was labelled the normal). The power grasp's
-    y_c is the phalanx's normal at each corner."""
+    y_c is the phalanx's normal at each corner; so is the gripper's, whose contacts are the power
+    grasp's on belts that slide along the phalanges (its geometry: the power grasp's)."""
     from fundamental.studies import examples
+    from fundamental.studies.grasp_report import analyse
 
-    grasp = examples.load(name)
+    grasp = examples.load(name) if name != "gripper with belts" else examples.power_grasp()
     assert all(ct.link is not None for ct in grasp.contacts) and np.allclose(grasp.chains[0].q_ref, 0)
-    figures.grasp_figure(_analysis(name), tmp_path / "g.png")
+    drawn = _analysis(name) if name != "gripper with belts" else analyse(examples.active_surface_gripper("all"))
+    assert [ct.position for ct in drawn.grasp.contacts] == [ct.position for ct in grasp.contacts]
+    figures.grasp_figure(drawn, tmp_path / "g.png")
     ax, labels = _frame_panel(reviewed)
     tangent_axis = {"x_c": "y_c", "y_c": "x_c"}[normal_axis]
     assert f"contact frame {normal_axis}: along the contact normal" in labels
