@@ -23,19 +23,20 @@ autodoc_typehints = "none"  # the Google-style Args sections say what each argum
 napoleon_google_docstring = True
 napoleon_numpy_docstring = False
 
-html_theme = "furo"
-html_title = f"fundamental {__version__}"
 
-# -- the gallery (docs/gallery.md): every figure the commands write, drawn as the build starts
-exclude_patterns.append("_gallery")  # its page is included by gallery.md, not a page of its own
-
-
-def setup(app):
-    """Draw the gallery's figures when the builder starts (docs/gallery.py)."""
-    import importlib.util
+def _gallery() -> str:
+    """docs/gallery.py, a Sphinx extension of its own (Sphinx does not put this folder on the path)."""
+    import sys
     from pathlib import Path
 
-    spec = importlib.util.spec_from_file_location("fundamental_docs_gallery", Path(__file__).with_name("gallery.py"))
-    gallery = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(gallery)
-    app.connect("builder-inited", gallery.draw)
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    return "gallery"
+
+
+# the gallery (docs/gallery.md): every figure the commands write, drawn as the build starts; its
+# figures and their page go to _gallery/, which gallery.md includes (not a page of its own)
+extensions.append(_gallery())
+exclude_patterns.append("_gallery")
+
+html_theme = "furo"
+html_title = f"fundamental {__version__}"

@@ -4,10 +4,11 @@
 folder and FILE for a file; tests/test_figures_review.py runs the same list through the figure
 review, so a command added here is reviewed, and a figure command missing here fails there.
 
-``draw`` is connected to Sphinx's ``builder-inited`` event (docs/conf.py): it runs the commands
-in the build's source folder (docs/build.py assembles it in a temporary folder), their figures
-into ``_gallery/``, and writes ``_gallery/figures.md``, which docs/gallery.md includes: one
-figure per file, captioned with the command that made it. A command that fails fails the build.
+A Sphinx extension (docs/conf.py adds it): ``draw``, on the ``builder-inited`` event, runs
+the commands in the build's source folder (docs/build.py assembles it in a temporary folder),
+their figures into ``_gallery/``, and writes ``_gallery/figures.md``, which docs/gallery.md
+includes: one figure per file, captioned with the command that made it. A command that fails
+fails the build.
 """
 
 from __future__ import annotations
@@ -109,3 +110,9 @@ def draw(app) -> None:
             raise RuntimeError(f"the gallery's command `fundamental {command}` wrote no figure")
         entries.append((group, command, [(p.relative_to(src).as_posix(), p.name) for p in made]))
     files.write(root / "figures.md", page(entries), "the gallery's page")
+
+
+def setup(app) -> dict:
+    """The extension: ``draw`` when the builder starts."""
+    app.connect("builder-inited", draw)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}
