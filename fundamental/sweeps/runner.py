@@ -37,7 +37,8 @@ at most 256).
 
 Outputs: ``results.parquet`` and ``results.csv`` (one row per instance: index, every parameter,
 every metric, status, error) and ``figure.png`` (the main metric: a heat map over two grid
-axes, a curve over one, else a histogram).
+axes, a curve over one, else its distribution, a bar per value for an integer metric; the
+axes in the problem's units).
 """
 
 from __future__ import annotations
@@ -528,7 +529,9 @@ def _finish(design, prob, metrics, target, parts):
         files.write(target / "results.csv", table.to_csv(index=False), "the results")
         from .. import figures
 
-        figures.sweep(table, design, prob.main if prob.main in metrics else metrics[0], target / "figure.png")
+        metric = prob.main if prob.main in metrics else metrics[0]
+        units = {**{name: par.unit for name, par in prob.parameters.items()}, **(prob.units or {})}
+        figures.sweep(table, design, metric, target / "figure.png", units=units, integer=metric in prob.integers)
     return table
 
 
