@@ -18,6 +18,11 @@ that content, is rebuilt in place; its files the new site no longer has are remo
 folder (another project's site, a file edited or added) needs --force, and even then only the
 site's files are written: nothing else there is removed. A link, a device or a FIFO anywhere
 under DIR is refused before the build.
+
+The formulas are typeset by MathJax 2, copied from Debian's ``libjs-mathjax``
+(/usr/share/javascript/mathjax) into the site, so that the pages read offline; without it the
+build stops, naming the package (never a CDN). The stages go to standard error, one line each
+(a line per notebook executed); the last line on standard output names the index.html to open.
 """
 
 from __future__ import annotations
@@ -35,6 +40,12 @@ ROOT = Path(__file__).resolve().parent.parent
 #: the build's record of the files it wrote into DIR: what makes a folder "a site this script built"
 MANIFEST = ".fundamental-site.json"
 FORMAT = "fundamental documentation site, version 1"
+#: Debian's libjs-mathjax (MathJax 2), and what of it the site serves: the loader, the combined
+#: configuration docs/conf.py names, its input, element and CommonHTML output code, the extensions
+#: TeX loads on demand, the TeX web fonts and the English messages
+MATHJAX = Path("/usr/share/javascript/mathjax")
+MATHJAX_PARTS = ("MathJax.js", "config/TeX-AMS_CHTML.js", "extensions", "jax/input/TeX", "jax/element",
+                 "jax/output/CommonHTML", "fonts/HTML-CSS/TeX/woff", "localization/en")
 
 
 def _read(path: Path) -> bytes | None:
@@ -147,6 +158,43 @@ def _install(site: Path, out: Path, recorded: dict) -> int:
     return len(built)
 
 
+def _stage(text: str) -> None:
+    """A progress line on standard error (the build takes minutes with the notebooks executed)."""
+    print(text, file=sys.stderr, flush=True)
+
+
+def _check_mathjax() -> None:
+    """Refuse to build without the local MathJax: the site would show raw TeX offline."""
+    from fundamental.errors import FundamentalError
+
+    missing = [part for part in MATHJAX_PARTS if not (MATHJAX / part).exists()]
+    if missing:
+        raise FundamentalError(f"MathJax 2 is not installed ({MATHJAX / missing[0]} is missing): the site serves "
+                               "its own copy so that its formulas typeset offline; install it with "
+                               "`apt-get install libjs-mathjax`")
+
+
+def _assemble(src: Path, executed: str | None) -> str | None:
+    """Lay out the sources in ``src``: docs/, notebooks/ beside it (from ``executed`` if given),
+    MathJax in _static/mathjax. Returns why it cannot, or None."""
+    shutil.copytree(ROOT / "docs", src, ignore=shutil.ignore_patterns("_build"))
+    shutil.copytree(ROOT / "notebooks", src / "notebooks", ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+    for part in MATHJAX_PARTS:  # copied, not linked: the site must hold the files themselves
+        if (MATHJAX / part).is_dir():
+            shutil.copytree(MATHJAX / part, src / "_static" / "mathjax" / part)
+        else:
+            (src / "_static" / "mathjax" / part).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(MATHJAX / part, src / "_static" / "mathjax" / part)
+    if executed:  # every notebook must have been executed: none is shown without outputs
+        names = sorted(p.name for p in (ROOT / "notebooks").glob("*.ipynb"))
+        missing = [n for n in names if not (Path(executed) / n).is_file()]
+        if missing:
+            return f"--executed {executed}: no executed copy of {missing}"
+        for n in names:
+            shutil.copyfile(Path(executed) / n, src / "notebooks" / n)
+    return None
+
+
 def main(argv=None) -> int:
     """Assemble the sources, run Sphinx with warnings as errors into a temporary folder and, if
     it succeeds, copy the site into --out; the exit status is Sphinx's (2 for a refusal)."""
@@ -169,6 +217,7 @@ def main(argv=None) -> int:
         if args.executed:  # before --out, whose check may create DIR: a refusal leaves nothing behind
             from fundamental.checks import reading_folder
             reading_folder(args.executed, "--executed")
+        _check_mathjax()
         recorded = _check_out(out, args.force)
     except FundamentalError as e:
         print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
@@ -177,28 +226,27 @@ def main(argv=None) -> int:
 
     with tempfile.TemporaryDirectory(prefix="fundamental-docs-") as tmp:
         src, site = Path(tmp) / "src", Path(tmp) / "html"
-        shutil.copytree(ROOT / "docs", src, ignore=shutil.ignore_patterns("_build"))
-        shutil.copytree(ROOT / "notebooks", src / "notebooks", ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
-        if args.executed:  # every notebook must have been executed: none is shown without outputs
-            names = sorted(p.name for p in (ROOT / "notebooks").glob("*.ipynb"))
-            missing = [n for n in names if not (Path(args.executed) / n).is_file()]
-            if missing:
-                print(f"--executed {args.executed}: no executed copy of {missing}", file=sys.stderr)
-                return 2
-            for n in names:
-                shutil.copyfile(Path(args.executed) / n, src / "notebooks" / n)
+        _stage(f"assembling the sources (docs/, notebooks/, MathJax from {MATHJAX}) in {tmp}")
+        refusal = _assemble(src, args.executed)
+        if refusal:
+            print(f"error: {refusal}", file=sys.stderr)
+            return 2
         options = ["-D", "nb_execution_mode=off"] if args.no_execute or args.executed else []
+        notebooks = ("as executed in " + args.executed if args.executed else
+                     "without outputs" if args.no_execute else "executed now, one line each")
+        _stage(f"building the site with Sphinx, warnings as errors; the notebooks {notebooks}")
         status = build_main(["-W", "--keep-going", "-q", "-b", "html", "-d", str(Path(tmp) / "doctrees"),
                              *options, str(src), str(site)])
         if status != 0:
             print(f"the build failed (Sphinx's status {status}); {out} is left as it was", file=sys.stderr)
             return status
+        _stage(f"copying the site into {out}")
         try:
             count = _install(site, out, recorded)
         except FundamentalError as e:
             print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
             return 2
-    print(f"wrote the site ({count} files) to {out}; open {out / 'index.html'}")
+    print(f"wrote the site ({count} files): open {(out / 'index.html').resolve()}")
     return 0
 
 

@@ -147,6 +147,7 @@ def test_a_link_anywhere_under_the_folder_is_refused_before_the_build(where, for
         link.unlink()
     link.symlink_to(victim)
     _not_built(monkeypatch)
+    capsys.readouterr()  # the first build's progress lines
     assert BUILD.main(["--out", str(out), "--no-execute", *(["--force"] if force else [])]) == 2
     err = capsys.readouterr().err.strip()
     assert f"holds a symbolic link '{where}'" in err and len(err.splitlines()) == 1, err
@@ -192,3 +193,42 @@ def test_a_missing_executed_folder_leaves_no_out_folder(tmp_path, capsys):
     out = tmp_path / "new"
     assert BUILD.main(["--executed", str(tmp_path / "nonexistent"), "--out", str(out)]) == 2
     assert capsys.readouterr().err.startswith("error: --executed") and not out.exists()
+
+
+# -- what the build says and what it needs (issue 24) ----------------------------------------------
+def test_the_build_says_each_stage_and_ends_with_the_page_to_open(tmp_path, monkeypatch, capsys):
+    out = _built(tmp_path, monkeypatch)
+    captured = capsys.readouterr()
+    stages = captured.err.splitlines()
+    assert [s.split()[0] for s in stages] == ["assembling", "building", "copying"], stages
+    assert "without outputs" in stages[1] and str(out) in stages[2]
+    assert captured.out.splitlines() == [f"wrote the site (5 files): open {(out / 'index.html').resolve()}"]
+
+
+def test_the_site_serves_its_own_mathjax(tmp_path, monkeypatch):
+    """The assembled sources hold MathJax itself, file for file as Debian ships it."""
+    seen = {}
+
+    def build_main(argv):
+        src = Path(argv[-2])
+        seen.update({p.relative_to(src / "_static" / "mathjax").as_posix(): p.read_bytes()
+                     for p in (src / "_static" / "mathjax").rglob("*") if p.is_file()})
+        return 1  # nothing to install: the sources were the point
+    monkeypatch.setattr("sphinx.cmd.build.build_main", build_main)
+    assert BUILD.main(["--out", str(tmp_path / "html"), "--no-execute"]) == 1
+    assert seen["MathJax.js"] == (BUILD.MATHJAX / "MathJax.js").read_bytes()
+    assert seen["config/TeX-AMS_CHTML.js"] == (BUILD.MATHJAX / "config" / "TeX-AMS_CHTML.js").read_bytes()
+    fonts = {n for n in seen if n.startswith("fonts/HTML-CSS/TeX/woff/")}
+    assert fonts == {f"fonts/HTML-CSS/TeX/woff/{p.name}" for p in (BUILD.MATHJAX / "fonts/HTML-CSS/TeX/woff").iterdir()}
+    assert "MathJax_Main-Regular.woff" in {n.rsplit("/", 1)[-1] for n in fonts}
+
+
+def test_without_libjs_mathjax_the_build_stops_in_one_line(tmp_path, monkeypatch, capsys):
+    """Never a site whose formulas need a CDN: the build refuses before any work, naming the package."""
+    monkeypatch.setattr(BUILD, "MATHJAX", tmp_path / "no-mathjax")
+    _not_built(monkeypatch)
+    out = tmp_path / "html"
+    assert BUILD.main(["--out", str(out), "--no-execute"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "apt-get install libjs-mathjax" in err, err
+    assert err.startswith("error: MathJax 2 is not installed") and not out.exists()
