@@ -5,8 +5,6 @@ executed."""
 
 import hashlib
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -14,10 +12,8 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_the_site_builds_with_warnings_as_errors(tmp_path):
-    out = tmp_path / "html"
-    r = subprocess.run([sys.executable, str(ROOT / "docs" / "build.py"), "--no-execute", "--out", str(out)],
-                       capture_output=True, text=True, timeout=600)
+def test_the_site_builds_with_warnings_as_errors(docs_site):
+    out, r = docs_site  # the session's build (conftest.py), which tests/test_docs_browser.py reads too
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     pages = {p.relative_to(out).as_posix() for p in out.rglob("*.html")}
     assert {"index.html", "getting-started.html", "api.html", "theory/fge.html", "theory/gerome.html",
@@ -29,6 +25,9 @@ def test_the_site_builds_with_warnings_as_errors(tmp_path):
     written = {p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()} - {".fundamental-site.json"}
     assert set(manifest) == written
     assert all(manifest[n] == [hashlib.sha256((out / n).read_bytes()).hexdigest()] for n in written)
+    # where the site is, last (its own line on stdout), after a line per stage on stderr
+    assert r.stdout.splitlines() == [f"wrote the site ({len(written)} files): open {(out / 'index.html').resolve()}"]
+    assert [line.split()[0] for line in r.stderr.splitlines()] == ["assembling", "building", "copying"], r.stderr
 
 
 def test_every_theory_page_and_notebook_is_in_the_site():
