@@ -68,6 +68,10 @@ def _marker(previous, token):
     return MARK.fullmatch(previous.content.strip())
 
 
+def _name(path: Path) -> str:
+    return path.relative_to(ROOT).as_posix() if path.is_relative_to(ROOT) else path.name
+
+
 def blocks(path: Path) -> list[Block]:
     """Every shell and Python block of ``path``, in order, with its marker."""
     found, previous = [], None
@@ -77,7 +81,7 @@ def blocks(path: Path) -> list[Block]:
             kind = "python" if lang in ("python", "py") else "shell" if lang in SHELLS else None
             mark = _marker(previous, token)
             if kind:
-                found.append(Block(path.relative_to(ROOT).as_posix(), token.map[0] + 1, kind, token.content, lang,
+                found.append(Block(_name(path), token.map[0] + 1, kind, token.content, lang,
                                    mark and mark["kind"], mark["why"].strip() if mark else ""))
         if token.level == 0 or token.type in ("fence", "html_block"):
             previous = token
@@ -87,20 +91,28 @@ def blocks(path: Path) -> list[Block]:
 ALL = [b for path in SOURCES for b in blocks(path)]
 
 
-def commands(block: Block) -> list[str]:
-    """The shell lines a reader would run: continuations joined, a console block's prompts
-    taken, installs dropped (``pip install X && cmd`` keeps ``cmd``)."""
+def _lines(block: Block) -> list[str]:
+    """The shell lines a reader types: continuations joined, a console block's prompts taken."""
     lines = block.code.replace("\\\n", " ").splitlines()
     if block.lang == "console":
         lines = [line[2:] for line in lines if line.startswith("$ ")]
+    return [line for line in lines if line.strip() and not line.strip().startswith("#")]
+
+
+def commands(block: Block) -> list[str]:
+    """What of ``block`` runs: its lines with the installs dropped (``pip install X && cmd`` keeps ``cmd``)."""
     kept = []
-    for line in lines:
+    for line in _lines(block):
         parts = line.split("&&")
         while parts and INSTALL.match(parts[0]):
             parts.pop(0)
-        if parts and parts[0].strip() and not parts[0].strip().startswith("#"):
+        if parts and parts[0].strip():
             kept.append("&&".join(parts).strip())
     return kept
+
+
+def installs(block: Block) -> bool:
+    return any(INSTALL.match(part) for line in _lines(block) for part in line.split("&&"))
 
 
 def _tier(b: Block, slow: bool):
@@ -145,6 +157,9 @@ def test_the_docs_have_blocks_of_each_kind():
     assert {("README.md", "shell"), ("README.md", "python"), ("docs/getting-started.md", "shell"),
             ("docs/getting-started.md", "python")} <= kinds, kinds
     assert len([b for b in ALL if b.path == "README.md" and b.kind == "python"]) >= 7
+    empty = [str(b) for b in ALL if not b.mark and not (commands(b) if b.kind == "shell" else b.code.strip())
+             and not (b.kind == "shell" and installs(b))]
+    assert not empty, f"blocks with nothing to run: {empty}"
 
 
 @pytest.mark.parametrize("block", SHELL_RUNS)
@@ -152,7 +167,7 @@ def test_shell_block_runs(block: Block, tmp_path):
     work = _checkout(tmp_path / "checkout")
     script = "set -e\n" + "\n".join(commands(block)) + "\n"
     r = subprocess.run(["bash", "-c", script], cwd=work, env=_environment(tmp_path), capture_output=True,
-                       text=True, timeout=1500, stdin=subprocess.DEVNULL)
+                       text=True, timeout=1500 if block.mark == "slow" else 600, stdin=subprocess.DEVNULL)
     assert r.returncode == 0, _failed(f"{block}:\n{script}", r)
 
 
@@ -187,7 +202,7 @@ def test_python_blocks_run_in_one_namespace(path: str, tmp_path):
 def left_out() -> list[tuple[str, str]]:
     """(block, reason) for every block not run in the default tier."""
     return [(str(b), f"{b.mark}: {b.why}" if b.mark else f"skip: {INSTALLS}") for b in ALL
-            if b.mark or b.kind == "shell" and not commands(b)]  # ALL is in the order of the files
+            if b.mark or b.kind == "shell" and not commands(b) and installs(b)]  # in the order of the files
 
 
 def test_the_blocks_left_out_and_why(capsys):
@@ -201,18 +216,74 @@ def test_the_blocks_left_out_and_why(capsys):
     assert any(INSTALLS in why for _, why in listed)  # the install blocks are seen as such
 
 
+def stray_markers(path: Path) -> list[str]:
+    """The comments that mention a snippet but are no marker of the block below them."""
+    bad, tokens = [], _tokens(path)
+    for token, following in itertools.zip_longest(tokens, tokens[1:]):
+        if token.type == "html_block" and "snippet" in token.content:
+            if not MARK.fullmatch(token.content.strip()) or following is None or following.type != "fence" \
+                    or following.map[0] != token.map[1]:
+                bad.append(f"{_name(path)}:{token.map[0] + 1}: {token.content.strip()}")
+    return bad
+
+
 def test_every_marker_stands_right_before_a_block():
     """A marker with a typo, or a blank line between it and its fence, would run the block
     (or leave it out) unseen: each is refused here."""
-    bad = []
-    for path in SOURCES:
-        tokens = _tokens(path)
-        for token, following in itertools.zip_longest(tokens, tokens[1:]):
-            if token.type == "html_block" and "snippet" in token.content:
-                if not MARK.fullmatch(token.content.strip()) or following is None or following.type != "fence" \
-                        or following.map[0] != token.map[1]:
-                    bad.append(f"{path.relative_to(ROOT)}:{token.map[0] + 1}: {token.content.strip()}")
+    bad = [line for path in SOURCES for line in stray_markers(path)]
     assert not bad, bad
+
+
+CRAFTED = """# A page
+
+<!-- snippet: skip (a reason (with parentheses)) -->
+```sh
+never run
+```
+
+<!-- snippet: slow (a minute) -->
+```bash
+pip install . && fundamental example precision-grasp
+pip install '.[test]'
+make -C gen \\
+    check
+```
+
+<!-- snippet: skp (a typo) -->
+```
+echo typo
+```
+
+<!-- snippet: skip (a blank line below) -->
+
+```console
+$ echo one
+one
+$ pip install x
+```
+
+```python
+x = 1
+```
+
+```text
+not a snippet
+```
+"""
+
+
+def test_the_extraction_on_a_page_made_for_it(tmp_path):
+    """The reading of markers, prompts, continuations and installs, on a page whose answer is known."""
+    page = tmp_path / "page.md"
+    page.write_text(CRAFTED)
+    found = blocks(page)
+    assert [(b.line, b.kind, b.lang, b.mark, b.why) for b in found] == [
+        (4, "shell", "sh", "skip", "a reason (with parentheses)"), (9, "shell", "bash", "slow", "a minute"),
+        (17, "shell", "", None, ""), (23, "shell", "console", None, ""), (29, "python", "python", None, "")]
+    assert commands(found[1]) == ["fundamental example precision-grasp", "make -C gen      check"]
+    assert installs(found[1]) and not installs(found[2]) and commands(found[3]) == ["echo one"]
+    assert stray_markers(page) == ["page.md:16: <!-- snippet: skp (a typo) -->",
+                                   "page.md:21: <!-- snippet: skip (a blank line below) -->"]
 
 
 def test_no_indented_code_block():
