@@ -46,8 +46,11 @@ html_title = f"fundamental {__version__}"
 
 def _progress(app, docname, source):
     """One line on stderr per notebook as its execution starts: an executed build takes minutes."""
-    if app.config.nb_execution_mode != "off" and app.env.doc2path(docname).suffix == ".ipynb":
-        print(f"  executing {docname}.ipynb", file=sys.stderr, flush=True)
+    if app.config.nb_execution_mode == "off" or app.env.doc2path(docname).suffix != ".ipynb":
+        return
+    notebooks = [d for d in app.env.found_docs if app.env.doc2path(d).suffix == ".ipynb"]
+    _progress.count = getattr(_progress, "count", 0) + 1
+    print(f"  executing {docname}.ipynb ({_progress.count} of {len(notebooks)})", file=sys.stderr, flush=True)
 
 
 def _mathjax2_only(app):
