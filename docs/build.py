@@ -227,7 +227,11 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="fundamental-docs-") as tmp:
         src, site = Path(tmp) / "src", Path(tmp) / "html"
         _stage(f"assembling the sources (docs/, notebooks/, MathJax from {MATHJAX}) in {tmp}")
-        refusal = _assemble(src, args.executed)
+        try:
+            refusal = _assemble(src, args.executed)
+        except OSError as e:  # an unreadable file among the sources or MathJax's: one line, not a traceback
+            refusal = "assembling the sources: " + " ".join(
+                (f"{e.filename}: {e.strerror.lower()}" if e.strerror else str(e)).split())
         if refusal:
             print(f"error: {refusal}", file=sys.stderr)
             return 2

@@ -5,6 +5,7 @@ executed."""
 
 import hashlib
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -231,3 +232,23 @@ def test_without_libjs_mathjax_the_build_stops_in_one_line(tmp_path, monkeypatch
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "apt-get install libjs-mathjax" in err, err
     assert err.startswith("error: MathJax 2 is not installed") and not out.exists()
+
+
+def test_a_mathjax_file_that_cannot_be_copied_is_one_line(tmp_path, monkeypatch, capsys):
+    """A broken MathJax installation (a dangling link among its files) stops the build in one
+    line, not a traceback, before Sphinx runs; --out is left as it was."""
+    fake = tmp_path / "mathjax"
+    for part in BUILD.MATHJAX_PARTS:
+        copy = shutil.copytree if (BUILD.MATHJAX / part).is_dir() else shutil.copyfile
+        (fake / part).parent.mkdir(parents=True, exist_ok=True)
+        copy(BUILD.MATHJAX / part, fake / part)
+    (fake / "extensions" / "gone.js").symlink_to(tmp_path / "nowhere.js")
+    monkeypatch.setattr(BUILD, "MATHJAX", fake)
+    _not_built(monkeypatch)
+    out = tmp_path / "html"
+    out.mkdir()
+    assert BUILD.main(["--out", str(out), "--no-execute"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[0].startswith("assembling") and len(err) == 2, err
+    assert err[1].startswith("error: assembling the sources:") and "gone.js" in err[1], err
+    assert list(out.iterdir()) == []
