@@ -31,7 +31,8 @@ pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not instal
 #: no network at all: every host name fails to resolve and the proxy is a closed port
 OFFLINE = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-extensions", "--proxy-server=127.0.0.1:9",
            "--host-resolver-rules=MAP * ~NOTFOUND", "--virtual-time-budget=20000"]
-PAGES = ["index.html", "theory/manifold.html", "api.html", "notebooks/09_humanoid_controllability.html"]
+PAGES = ["index.html", "theory/manifold.html", "api.html", "notebooks/09_humanoid_controllability.html",
+         "notebooks/01_symbolic_core.html"]  # 01: with its outputs (.ci/run), canonical forms in LaTeX
 #: TeX a reader should never see: MathJax's delimiters, an environment, a $-delimited formula
 RAW_TEX = re.compile(r"\\\(|\\\)|\\\[|\\\]|\\begin\{|\$\$|\$[^$\s][^$\n]*\$")
 
