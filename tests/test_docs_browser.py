@@ -135,7 +135,7 @@ def test_every_internal_link_and_image_resolves(site, name):
             broken.append(f"{url}: no file {path}")
         elif anchor and path.suffix == ".html" and anchor not in _ids(path):
             broken.append(f"{url}: no id {anchor!r} in {path.relative_to(site.resolve())}")
-    assert not broken, f"{name}: {broken}"
+    assert not broken, f"{name}: {sorted(set(broken))}"
 
 
 #: added to a copy of a page: once MathJax has finished, every one of its web fonts (the faces it
