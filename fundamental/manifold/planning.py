@@ -25,9 +25,10 @@ import numpy as np
 from .. import checks
 from ..checks import arguments
 from ..core.params import check_values
-from ..errors import ConvergenceError, ParameterError
+from ..errors import ConvergenceError, FundamentalError, NonFiniteResult, ParameterError
 from ..robots import kinematics as K
 from ..robots.hands import rot_z
+from .constraint import check_constraint, default_constraint
 from .equations import Equilibrium, EquilibriumEquations
 from .newton import _columns, check_equilibrium, check_pose, hold, tolerance
 
@@ -64,13 +65,22 @@ def _right_jacobian(phi) -> np.ndarray:
 
 
 class _Chart:
-    """Ambient coordinates of an equilibrium: pose chart, unknown joints and synergies, controls."""
+    """Ambient coordinates of an equilibrium: pose chart, unknown joints and synergies, controls.
+    A chart point sits in a constraint's point (``constraint``'s docstring) at ``index``; the
+    other entries stay the start's (the joints of a rigid hand, the inputs the planner does not
+    move)."""
 
-    def __init__(self, eqs: EquilibriumEquations, controls: list, inputs: dict):
+    def __init__(self, eqs: EquilibriumEquations, controls: list, inputs: dict, constraint=None):
         self.eqs, self.cols, self.inputs = eqs, _columns(eqs, controls), inputs
         self.R_ref = eqs.pose_ref[:3, :3]
         self.n_z = eqs.n_unknowns - eqs.n_w
         self.dim = eqs.n_w + self.n_z + len(self.cols)
+        self.constraint = constraint
+        n_w, n_q, n_s = eqs.n_w, eqs.n_q, eqs.n_s
+        at = n_w + n_q + n_s
+        self.index = np.array([*range(n_w), *(range(n_w, n_w + n_q) if eqs.elastic_joints else ()),
+                               *(range(n_w + n_q, at) if eqs.elastic_synergy else ()), *(at + c for c in self.cols)])
+        self.base = np.concatenate([np.zeros(n_w), eqs.q_ref, np.zeros(n_s), eqs.input_vector(inputs)])
         self._last = None
 
     def encode(self, eq: Equilibrium) -> np.ndarray:
@@ -86,21 +96,26 @@ class _Chart:
         x = eqs.input_vector(eq.inputs)
         return np.concatenate([pose, *rest, x[self.cols]])
 
-    def decode(self, x) -> Equilibrium:
-        eqs, x = self.eqs, np.asarray(x, dtype=float)
+    def point(self, x) -> np.ndarray:
+        """The constraint's point of chart coordinates x."""
+        p = self.base.copy()
+        p[self.index] = x
+        return p
+
+    def state(self, point) -> Equilibrium:
+        """The state at a constraint's point (the pose by pinocchio's exp3)."""
+        eqs, point = self.eqs, np.asarray(point, dtype=float)
         if eqs.planar:
-            pose = K.pose(rot_z(x[2]), [x[0], x[1], 0.0])
+            pose = K.pose(rot_z(point[2]), [point[0], point[1], 0.0])
         else:
-            pose = K.pose(self.R_ref @ _rodrigues(x[3:6]), x[:3])
-        at = eqs.n_w
-        q, sigma = eqs.q_ref.copy(), np.zeros(eqs.n_s)
-        if eqs.elastic_joints:
-            q, at = x[at:at + eqs.n_q], at + eqs.n_q
-        if eqs.elastic_synergy:
-            sigma, at = x[at:at + eqs.n_s], at + eqs.n_s
-        v = eqs.input_vector(self.inputs)
-        v[self.cols] = x[at:]
-        return Equilibrium(pose, q, sigma, eqs.input_dict(v))
+            pose = K.pose(self.R_ref @ _rodrigues(point[3:6]), point[:3])
+        n_w, n_q, n_s = eqs.n_w, eqs.n_q, eqs.n_s
+        q = point[n_w:n_w + n_q].copy() if eqs.elastic_joints else eqs.q_ref.copy()
+        sigma = point[n_w + n_q:n_w + n_q + n_s].copy() if eqs.elastic_synergy else np.zeros(n_s)
+        return Equilibrium(pose, q, sigma, eqs.input_dict(point[n_w + n_q + n_s:]))
+
+    def decode(self, x) -> Equilibrium:
+        return self.state(self.point(x))
 
     def pose_jacobian(self, x) -> np.ndarray:
         """d(body twist)/d(chart coordinates) of the object."""
@@ -112,23 +127,34 @@ class _Chart:
         out[:3, :3], out[3:, 3:] = R.T, _right_jacobian(x[3:6])
         return out
 
-    def _values(self, x) -> dict:
-        """The equations at x, kept for the next call: OMPL asks for the function and the
-        Jacobian at the same point one after the other."""
+    def equations(self, point) -> tuple:
+        """(r, dr/d(point), f) by the CasADi equations themselves (``EquilibriumEquations``) and
+        pinocchio's chart: what an injected constraint is checked against."""
+        eqs = self.eqs
+        v = eqs._evaluate(self.state(point))
+        n_w, n_q, n_s, n = eqs.n_w, eqs.n_q, eqs.n_s, eqs.n_unknowns
+        cols, at = [v["A"][:, :n_w] @ self.pose_jacobian(point[:n_w])], n_w
+        for elastic, k in ((eqs.elastic_joints, n_q), (eqs.elastic_synergy, n_s)):
+            cols.append(v["A"][:, at:at + k] if elastic else np.zeros((n, k)))
+            at += k if elastic else 0
+        return v["r"], np.hstack([*cols, v["B"]]), v["f"]
+
+    def _values(self, x) -> tuple:
+        """The constraint at x, kept for the next call: OMPL asks for the function, the Jacobian
+        and (the validity check) the forces at the same point one after the other."""
         x = np.array(x, dtype=float)
         if self._last is None or not np.array_equal(self._last[0], x):
-            self._last = (x, self.eqs._evaluate(self.decode(x)))  # a state OMPL made from the chart
+            self._last = (x, self.constraint(self.point(x)))
         return self._last[1]
 
     def function(self, x):
-        return self._values(x)["r"]
+        return self._values(x)[0]
 
     def jacobian(self, x):
-        v = self._values(x)
-        n_w = self.eqs.n_w
-        A = v["A"].copy()
-        A[:, :n_w] = A[:, :n_w] @ self.pose_jacobian(x)
-        return np.hstack([A, v["B"][:, self.cols]])
+        return self._values(x)[1][:, self.index]
+
+    def forces(self, x):
+        return self._values(x)[2]
 
 
 class _Validity:
@@ -137,27 +163,43 @@ class _Validity:
     def __init__(self, eqs, chart, friction, joint_limits):
         self.eqs, self.chart, self.friction = eqs, chart, friction
         self.limits = joint_limits
+        self.normals = eqs.normals()  # made once: each call builds the contact frames again
 
     def margin(self, eq: Equilibrium, forces=None) -> float:
-        """The smallest margin (negative: invalid), in the forces' units for the cones."""
+        """The smallest margin (negative: invalid; NaN: not computed), in the forces' units for
+        the cones."""
         f = self.eqs._evaluate(eq)["f"] if forces is None else forces
-        parts = [self.eqs.normal_forces(f).min()]
-        if self.friction is not None:
-            parts.append(self.eqs.friction_margins(f, self.friction).min())
+        return self._margin(eq.q, eq.inputs.get("p"), f)
+
+    def at(self, x) -> bool:
+        """Whether the state at chart coordinates x is valid, with the constraint's forces."""
+        eqs, p = self.eqs, self.chart.point(x)
+        q = p[eqs.n_w:eqs.n_w + eqs.n_q]
+        inputs = p[eqs.n_w + eqs.n_q + eqs.n_s:]
+        return bool(self._margin(q, inputs[-eqs.n_p:] if eqs.vsa is not None else None, self.chart.forces(x)) >= 0)
+
+    def _margin(self, q, p, f) -> float:
+        parts = []
+        for rows, n in self.normals:
+            fc = f[rows]
+            fn = fc @ n
+            parts.append(fn)
+            if self.friction is not None:
+                parts.append(self.friction * fn - np.linalg.norm(fc - fn * n) if len(rows) > 1 else fn)
         if self.limits is not None:
             lo, hi = self.limits
-            parts.append(min(np.min(eq.q - lo), np.min(hi - eq.q)))
+            parts += [np.min(q - lo), np.min(hi - q)]
         vsa = self.eqs.vsa
         if vsa is not None:
-            p = vsa.p_ref + eq.inputs["p"]
-            parts.append(min(np.min(p - vsa.lower), np.min(vsa.upper - p)))
-        return float(min(parts))
+            p = vsa.p_ref + p
+            parts += [np.min(p - vsa.lower), np.min(vsa.upper - p)]
+        return float(np.min(parts))  # np.min: a NaN anywhere is the answer, never skipped
 
 
 @arguments()
 def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None, friction: float | None = None,
          joint_limits=None, controls=None, time_limit: float = 10.0, seed: int = 1, tol: float | None = None,
-         delta: float = 0.05, manifold_space: str = "atlas") -> PlannedPath:
+         delta: float = 0.05, manifold_space: str = "atlas", constraint=None) -> PlannedPath:
     """Plan a motion of the held object from ``start``'s pose to ``goal_pose`` (4 x 4, palm frame)
     through equilibria that keep the contact forces in their friction cones (``friction``),
     the joints within ``joint_limits`` ((lower, upper), each n_q) and the stiffness inputs in
@@ -167,9 +209,18 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
     (default the command; add ``p`` to move the stiffness inputs too); the others, the external
     wrench among them, stay at the start's.
 
+    ``constraint``: what OMPL evaluates the equations by, a ``manifold.constraint.Constraint``
+    (point -> residual, Jacobian, forces; generated C, say: ``codegen.compile_function`` of
+    ``manifold.constraint.chart_function(eqs)``); by default CasADi's virtual machine. It is
+    checked against the CasADi equations at the start and at the goal before planning, and every
+    state of the path is verified by them after: a state that fails is reported (``status``
+    "unverified"), never passed.
+
     Raises:
         ParameterError: a bad goal, limits or tolerance; a start that is not an equilibrium or is
-            invalid; a goal pose no equilibrium reaches, or whose equilibrium is invalid.
+            invalid; a goal pose no equilibrium reaches, or whose equilibrium is invalid; a
+            constraint that is not one, raises, or disagrees with the equations (named).
+        NonFiniteResult: the constraint returned a non-finite value while planning.
     """
     from ompl import base as ob
     from ompl import geometric as og
@@ -185,12 +236,17 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
     if manifold_space not in ("atlas", "projected"):
         raise ParameterError(f"manifold_space: 'atlas' or 'projected', got {manifold_space!r}")
     seed = checks.count(seed, "seed", least=1, most=2**32 - 1)  # OMPL's seeds
+    if constraint is not None:
+        check_constraint(eqs, constraint, {}, None, 0.0)  # its kind only, before any work
     limits = _joint_limits(eqs, joint_limits)
     tol = tolerance(eqs, tol) * 100  # OMPL projects to this; ours converges well below it
     start = start or eqs.reference()
     check_equilibrium(eqs, start)
     controls = controls or [eqs.command]  # the stiffness inputs stay: they shape forces, not the motion
     chart = _Chart(eqs, controls, start.inputs)
+    constraint = constraint if constraint is not None else default_constraint(eqs)
+    a = chart.encode(start)
+    check_constraint(eqs, constraint, {"the start": chart.point(a)}, chart.equations, tol)
     valid = _Validity(eqs, chart, friction, limits)
     if valid.margin(start) < 0:
         raise ParameterError(f"{eqs.grasp.name}: the start violates the friction cones, the joint limits or the "
@@ -202,19 +258,73 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
     if valid.margin(goal) < 0:
         raise ParameterError(f"{eqs.grasp.name}: at the goal pose the equilibrium violates the friction cones, the "
                              f"joint limits or the stiffness range (smallest margin {valid.margin(goal):.3g})")
+    b = chart.encode(goal)
+    chart.constraint = check_constraint(eqs, constraint, {"the goal": chart.point(b)}, chart.equations, tol)
     ou.setLogLevel(ou.LOG_WARN)
     _seed(ou, int(seed))
-    a, b = chart.encode(start), chart.encode(goal)
+    guard = _Guard(constraint.name)
+    states, status, seconds = _solve(ob, og, eqs, chart, valid, guard, (a, b, limits), tol, delta, manifold_space,
+                                     time_limit)
+    guard.raise_failure()
+    return _result(eqs, chart, valid, states, status, seconds, tol)
+
+
+class _Guard:
+    """Catches what OMPL's callbacks raise (a constraint that fails, Ctrl-C) or return that is not
+    finite: the first is kept, the planner told to stop (``stop``), and it is raised once OMPL
+    has returned and released its objects; an exception must not unwind through OMPL's C++."""
+
+    def __init__(self, name: str):
+        self.name, self.failure = name, None
+
+    def call(self, fn, *args):
+        """fn(*args), or None after a failure (kept)."""
+        if self.failure is not None:
+            return None
+        try:
+            out = fn(*args)
+        except BaseException as e:  # KeyboardInterrupt too: raised again after OMPL returns
+            self.failure = e
+            return None
+        if isinstance(out, np.ndarray) and not np.all(np.isfinite(out)):
+            self.failure = NonFiniteResult(f"constraint {self.name}: a non-finite value at a point the planner made "
+                                           f"(its entries {np.flatnonzero(~np.isfinite(out))[:8].tolist()})")
+            return None
+        return out
+
+    def stop(self) -> bool:
+        """Whether the planner must stop (a failure kept). Ctrl-C here is kept too."""
+        try:
+            return self.failure is not None
+        except BaseException as e:
+            self.failure = e
+            return True
+
+    def raise_failure(self):
+        """Raise the failure kept, if any: Ctrl-C as itself, the constraint's as named errors."""
+        e = self.failure
+        if e is None:
+            return
+        if isinstance(e, (KeyboardInterrupt, SystemExit, FundamentalError)):
+            raise e
+        raise ParameterError(f"constraint {self.name}: raised {type(e).__name__} while planning: {e}") from e
+
+
+def _solve(ob, og, eqs, chart, valid, guard, ends, tol, delta, manifold_space, time_limit) -> tuple:
+    """OMPL's RRT-Connect from a to b on the constrained space: (states, status, seconds)."""
+    a, b, limits = ends
 
     class Equilibria(ob.Constraint):
         def __init__(self):
             super().__init__(chart.dim, eqs.n_unknowns, tol)
 
         def function(self, x, out):
-            out[:] = chart.function(x)
+            r = guard.call(chart.function, x)
+            out[:] = np.nan if r is None else r  # NaN: OMPL's projection fails, and the planner stops
 
         def jacobian(self, x, out):
-            out[:, :] = chart.jacobian(x)
+            J = guard.call(chart.jacobian, x)
+            out[:, :] = np.nan if J is None else J
 
     space = ob.RealVectorStateSpace(chart.dim)
     bounds = ob.RealVectorBounds(chart.dim)
@@ -228,7 +338,7 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
     css.setDelta(delta)
     csi = ob.ConstrainedSpaceInformation(css)
     setup = og.SimpleSetup(csi)
-    setup.setStateValidityChecker(lambda s: valid.margin(chart.decode([s[i] for i in range(chart.dim)])) >= 0)
+    setup.setStateValidityChecker(lambda s: bool(guard.call(valid.at, [s[i] for i in range(chart.dim)])))
     s0, s1 = css.allocState(), css.allocState()
     s0.copy(a.tolist())
     s1.copy(b.tolist())
@@ -239,18 +349,20 @@ def plan(eqs: EquilibriumEquations, goal_pose, start: Equilibrium | None = None,
     planner = og.RRTConnect(csi)
     planner.setRange(float(1.5 * np.linalg.norm(b - a)))  # long extensions: the direct geodesic is tried early
     setup.setPlanner(planner)
+    until = ob.plannerOrTerminationCondition(ob.timedPlannerTerminationCondition(float(time_limit)),
+                                             ob.PlannerTerminationCondition(guard.stop))
     began = time.perf_counter()
-    status = str(setup.solve(float(time_limit)))
+    status = str(setup.solve(until))
     seconds = time.perf_counter() - began
     states = []
-    if status == "Exact solution":
+    if status == "Exact solution" and guard.failure is None:
         setup.simplifySolution(1.0)
         path = setup.getSolutionPath()
         path.interpolate()
         states = [[path.getState(i)[j] for j in range(chart.dim)] for i in range(path.getStateCount())]
-    del setup, planner, csi, css, constraint, space, s0, s1
+    del setup, planner, csi, css, constraint, space, s0, s1, until
     gc.collect()
-    return _result(eqs, chart, valid, states, status, seconds, tol)
+    return states, status, seconds
 
 
 _SEEDED = []  # OMPL takes one seed per process, before its first random number
