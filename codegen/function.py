@@ -45,7 +45,7 @@ def source_of(fn: ca.Function) -> str:
     return cg.dump()
 
 
-@arguments()
+@arguments(paths=("work_dir",))
 def compile_function(fn, work_dir) -> "CompiledFunction":
     """``fn`` (a ``casadi.Function`` whose name is a C identifier) compiled in ``work_dir`` (a
     folder, made if missing, kept as a cache: a later call with the same function reuses the
@@ -142,4 +142,4 @@ class CompiledFunction:
                      for b, (_, shape) in zip(self._out, self.outputs, strict=True))
 
 
-__all__ = ["compile_function", "CompiledFunction"]
+__all__ = ["compile_function"]

@@ -3,6 +3,7 @@ grasp on its equilibrium manifold."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 from .. import files
@@ -11,7 +12,7 @@ from .common import count_type, floats, groups, integers, out_dir, real_type
 
 MANIFOLD_ONLY = {"equilibrium": ("set",), "path": ("set", "friction"),
                  "regulation": ("friction", "scale", "entries", "eigenvalues", "directions", "values"),
-                 "plan": ("friction", "rotate", "move", "seed", "time")}
+                 "plan": ("friction", "rotate", "move", "seed", "time", "constraint")}
 
 
 MANIFOLD_FLAGS = sorted({f for flags in MANIFOLD_ONLY.values() for f in flags})
@@ -50,8 +51,27 @@ def cmd_manifold(args) -> int:
     elif args.action == "regulation":
         print(mr.regulation_report(eqs, *target, args.friction, out))
     else:
-        print(mr.plan_report(eqs, goal, args.friction, 1 if args.seed is None else args.seed, args.time or 10.0, out))
+        with _constraint(eqs, args.constraint) as constraint:
+            print(mr.plan_report(eqs, goal, args.friction, 1 if args.seed is None else args.seed, args.time or 10.0,
+                                 out, constraint))
     return 0
+
+
+@contextlib.contextmanager
+def _constraint(eqs, kind):
+    """The planner's constraint: None (CasADi's virtual machine, the planner's default) or, with
+    ``c``, the constraint's function compiled to C in a temporary folder, removed after."""
+    if kind != "c":
+        yield None
+        return
+    import tempfile
+
+    import codegen
+
+    from ..manifold import chart_function
+
+    with tempfile.TemporaryDirectory(prefix="fundamental-plan-") as work:
+        yield codegen.compile_function(chart_function(eqs), work)
 
 
 def _manifold_inputs(eqs, items, default_step: float) -> dict:
@@ -124,6 +144,9 @@ def add(sub):
                    help="plan: OMPL's seed (default 1)")
     m.add_argument("--time", type=real_type(0.0, 600.0, low_open=True),
                    help="plan: OMPL's time limit (default 10 s)")
+    m.add_argument("--constraint", choices=["casadi", "c"],
+                   help="plan: evaluate the equations by CasADi (default) or by their C, compiled first (some "
+                        "seconds; every state is verified by CasADi either way)")
     m.add_argument("--out", metavar="DIR", help="write the figure there (a new or empty folder)")
     m.add_argument("--force", action="store_true", help="write into a folder that is not empty")
     m.set_defaults(func=cmd_manifold)

@@ -12,7 +12,8 @@ from .equations import Equilibrium, EquilibriumEquations
 from .newton import hold, solve
 
 __all__ = ["Equilibrium", "EquilibriumEquations", "solve", "hold", "trace", "Path", "Event"]
+from .constraint import chart_function  # noqa: E402
 from .planning import PlannedPath, plan  # noqa: E402
 from .regulation import Regulation, regulate  # noqa: E402
 
-__all__ += ["Regulation", "regulate", "plan", "PlannedPath"]
+__all__ += ["Regulation", "regulate", "plan", "PlannedPath", "chart_function"]

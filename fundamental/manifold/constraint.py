@@ -20,6 +20,7 @@ from typing import Protocol, runtime_checkable
 import casadi as ca
 import numpy as np
 
+from ..checks import arguments
 from ..errors import ParameterError
 from .equations import EquilibriumEquations
 
@@ -81,6 +82,7 @@ def _pose(eqs: EquilibriumEquations, chart):
     return H, ca.diagcat(R.T, Jr)
 
 
+@arguments()
 def chart_function(eqs: EquilibriumEquations) -> ca.Function:
     """The constraint as a CasADi function ``point -> (r, jacobian, f)`` (dense outputs), named by
     ``function_name``: the equations' residual at the point, its Jacobian from the FGM (the

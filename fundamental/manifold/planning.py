@@ -284,7 +284,7 @@ class _Guard:
         try:
             out = fn(*args)
         except BaseException as e:  # KeyboardInterrupt too: raised again after OMPL returns
-            self.failure = e
+            self.failure = e.with_traceback(None)  # its frames would keep OMPL's objects alive past the plan
             return None
         if isinstance(out, np.ndarray) and not np.all(np.isfinite(out)):
             self.failure = NonFiniteResult(f"constraint {self.name}: a non-finite value at a point the planner made "
@@ -343,8 +343,7 @@ def _solve(ob, og, eqs, chart, valid, guard, ends, tol, delta, manifold_space, t
     s0.copy(a.tolist())
     s1.copy(b.tolist())
     if manifold_space == "atlas":
-        css.anchorChart(s0)
-        css.anchorChart(s1)
+        _anchor(css, (s0, s1), guard, eqs.grasp.name)
     setup.setStartAndGoalStates(s0, s1)
     planner = og.RRTConnect(csi)
     planner.setRange(float(1.5 * np.linalg.norm(b - a)))  # long extensions: the direct geodesic is tried early
@@ -352,7 +351,7 @@ def _solve(ob, og, eqs, chart, valid, guard, ends, tol, delta, manifold_space, t
     until = ob.plannerOrTerminationCondition(ob.timedPlannerTerminationCondition(float(time_limit)),
                                              ob.PlannerTerminationCondition(guard.stop))
     began = time.perf_counter()
-    status = str(setup.solve(until))
+    status = "Not solved" if guard.failure is not None else str(setup.solve(until))
     seconds = time.perf_counter() - began
     states = []
     if status == "Exact solution" and guard.failure is None:
@@ -363,6 +362,18 @@ def _solve(ob, og, eqs, chart, valid, guard, ends, tol, delta, manifold_space, t
     del setup, planner, csi, css, constraint, space, s0, s1, until
     gc.collect()
     return states, status, seconds
+
+
+def _anchor(css, states, guard, name: str):
+    """The atlas's charts at the start and the goal; OMPL's refusal (a failure of the constraint
+    there, or a manifold degenerate there) kept by the guard, raised after OMPL's objects go."""
+    try:
+        for s in states:
+            css.anchorChart(s)
+    except RuntimeError as e:
+        if guard.failure is None:
+            guard.failure = ParameterError(f"{name}: OMPL cannot make a chart of the manifold at the start or the "
+                                           f"goal ({str(e).split(': ', 1)[-1]})")
 
 
 _SEEDED = []  # OMPL takes one seed per process, before its first random number

@@ -107,14 +107,17 @@ def goal_pose(eqs: EquilibriumEquations, rotate: float, move) -> np.ndarray:
 
 
 def plan_report(eqs: EquilibriumEquations, goal: np.ndarray, friction, seed: int, time_limit: float,
-                out: Path | None) -> str:
-    """An OMPL plan to the goal pose: its states, residuals and friction margins."""
+                out: Path | None, constraint=None) -> str:
+    """An OMPL plan to the goal pose: its states, residuals and friction margins (``constraint``:
+    the planner's, ``manifold.plan``'s)."""
     seed = checks.seed(seed, "seed")
     time_limit = checks.positive(time_limit, "time_limit", high=MAX_TIME_LIMIT)
-    res = plan(eqs, goal, friction=friction, seed=seed, time_limit=time_limit)
+    res = plan(eqs, goal, friction=friction, seed=seed, time_limit=time_limit, constraint=constraint)
     lines = [f"{eqs.grasp.name}: planned motion of the object to u = {_vec(eqs.twist(eqs.pose_ref, goal))} "
              f"(body twist from the reference)",
-             f"OMPL: {res.status} in {res.seconds:.2f} s (seed {seed}), {len(res.equilibria)} states"]
+             f"OMPL: {res.status} in {res.seconds:.2f} s (seed {seed}), {len(res.equilibria)} states",
+             f"constraint: {'CasADi' if constraint is None else 'compiled ' + constraint.name}, every state verified "
+             f"by the CasADi equations"]
     if res.equilibria:
         mid = res.equilibria[len(res.equilibria) // 2]
         lines += [f"largest equilibrium residual on the path {res.residuals.max():.2e} (tolerance {res.tolerance:.1e})",
