@@ -11,9 +11,16 @@ twist, 16 joints, 2 synergies; 24 inputs: w_e, sigma_r, 16 stiffness inputs):
 2. the solver: one Newton step (LU of the 24 x 24 FGM) and the predictor's maps -FGM^-1 B;
 3. one Newton correction, one continuation step, and a full compliance regulation run (C_g's
    (0, 0) and (1, 1) entries to 0.8 of their values), with the time spent in the blocks
-   (calls to ``evaluate``) against the rest (the solver and Python).
+   (calls to ``evaluate``) against the rest (the solver and Python);
+4. planning (``manifold.plan``) on the plain Allegro grasp (22 unknowns, 44 ambient
+   coordinates): the sphere turned by 0.05 rad about z and by 0.3 rad about y (about z no
+   equilibrium holds it past about 0.1 rad), the constraint by CasADi's virtual machine and by
+   its C (``codegen.compile_function``), alternated round by round; medians of the whole call
+   (goal equilibrium, checks, OMPL, the CasADi verification of every state) and of OMPL's
+   solve alone. The compile is a one-time cost, reported apart; its folder is kept under
+   ``--work DIR`` (a cache: a second run compiles nothing).
 
-    python benchmarks/manifold.py [--repeat 21]
+    python benchmarks/manifold.py [--repeat 21] [--plans 7] [--work DIR] [--only plan]
 """
 
 from __future__ import annotations
@@ -35,6 +42,7 @@ from fundamental.manifold.continuation import _advance
 from fundamental.studies.examples import with_variable_stiffness
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from accuracy_cost import vector_flags  # noqa: E402
 from timing import median_time as median  # noqa: E402
 
 
@@ -90,12 +98,61 @@ def posture_maps(tmp: Path, rep: int):
     return c_loop_time(out, "allegro_syn", params, rep)
 
 
+def planning(work: Path, rounds: int, rep: int):
+    """Section 4: plans with the CasADi and the C constraint, side by side."""
+    from scipy.spatial.transform import Rotation
+
+    import codegen
+    from fundamental.manifold import chart_function, plan
+    from fundamental.manifold.constraint import default_constraint
+
+    eqs = EquilibriumEquations(F.examples.load("allegro-sphere"))
+    vm = default_constraint(eqs)
+    t = time.perf_counter()
+    c = codegen.compile_function(chart_function(eqs), work)
+    print(f"\n4. planning, Allegro ({eqs.n_unknowns} unknowns); CPU vector flags: {vector_flags()}")
+    print(f"  the C constraint: {vm.function.n_instructions()} instructions, compiled and loaded in "
+          f"{time.perf_counter() - t:.2f} s (a one-time cost; under {work}, reused when there) with "
+          f"{' '.join(codegen.function.FLAGS)}")
+    point = np.zeros(vm.function.size1_in(0))
+    point[6:22] = eqs.q_ref
+    base = median(lambda: vm(point), rep, 5)
+    print(row("one constraint call (r, Jacobian, f): CasADi VM", base, base))
+    print(row("one constraint call: C", median(lambda: c(point), rep, 20), base))
+    for axis, angle in (("z", 0.05), ("y", 0.3)):
+        g = eqs.pose_ref.copy()
+        g[:3, :3] = Rotation.from_rotvec(angle * np.eye(3)["xyz".index(axis)]).as_matrix() @ g[:3, :3]
+        times = {"CasADi VM": [], "C": []}
+        for _ in range(rounds):  # alternated: both see the same stretch of OMPL's random stream
+            for label, constraint in (("CasADi VM", None), ("C", c)):
+                t = time.perf_counter()
+                out = plan(eqs, g, friction=1.0, time_limit=60, constraint=constraint)
+                times[label].append((time.perf_counter() - t, out.seconds, out.solved, len(out.equilibria)))
+        base = None
+        for label, runs in times.items():
+            whole, solve = np.median([r[0] for r in runs]), np.median([r[1] for r in runs])
+            base = base or (whole, solve)
+            print(f"  plan {angle} rad about {axis}, {label:9s}: whole call {whole:6.3f} s ({base[0] / whole:5.2f}x), "
+                  f"OMPL's solve {solve:6.3f} s ({base[1] / solve:5.2f}x); {sum(r[2] for r in runs)}/{rounds} solved "
+                  f"and verified, median {np.median([r[3] for r in runs]):.0f} states")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeat", type=int, default=21)
+    ap.add_argument("--plans", type=int, default=7, help="rounds of plans per case (section 4)")
+    ap.add_argument("--work", help="the folder the C constraint is compiled in, kept (default: a temporary one)")
+    ap.add_argument("--only", choices=["plan"], help="run section 4 only")
     args = ap.parse_args()
     rep = args.repeat
     warnings.simplefilter("ignore")
+    if args.work:
+        planning(Path(args.work), args.plans, rep)
+    else:
+        with tempfile.TemporaryDirectory(prefix="fundamental-bench-plan-") as tmp:
+            planning(Path(tmp), args.plans, rep)
+    if args.only:
+        return
     eqs = EquilibriumEquations(with_variable_stiffness(F.examples.load("allegro-sphere", synergies="two")))
     t = time.perf_counter()
     start = solve(eqs, {"sigma_r": [0.05, -0.03], "p": 0.2 * np.ones(16)})

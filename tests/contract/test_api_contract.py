@@ -218,6 +218,8 @@ OVERRIDES = {
         "precision-grasp", synergies=np.eye(4)[:, :2]),
     "fundamental.robots.hand_motion.move_along_synergies:grasp": lambda: __import__("fundamental").examples.load(
         "precision-grasp", synergies=np.eye(4)[:, :2]),
+    "codegen.compile_function:fn": lambda: __import__("fundamental.manifold", fromlist=["x"]).chart_function(_eqs()),
+    "codegen.compile_function:work_dir": lambda: "work",
     "fundamental.checks.real_array:value": lambda: [1.0],
     "fundamental.checks.bounded_array:value": lambda: [1.0],
     "fundamental.checks.real_scalar:value": lambda: 1.0,
