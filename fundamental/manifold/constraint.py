@@ -158,6 +158,8 @@ def _outputs(constraint, point, where: str, shapes: dict) -> list:
     out = []
     for (key, shape), a in zip(shapes.items(), got, strict=True):
         try:
+            if np.iscomplexobj(a) or np.asarray(a).dtype == bool:  # numpy would drop the imaginary part silently
+                raise TypeError
             a = np.asarray(a, dtype=float)
         except (TypeError, ValueError):
             raise ParameterError(f"constraint {constraint.name}: its {key} at {where} is not real numbers "
