@@ -1,11 +1,17 @@
-"""Closing a hand on an object: each finger moves along a direction in joint space until one of
-its links touches the object, then stops; the others go on (docs/theory/quality.md).
+"""Closing a hand on an object along a direction in joint space (docs/theory/quality.md).
 
-The links are capsules: the segments between a finger's joint origins and its tip, with a
-radius. A finger's contact is where its first link reaches the object (the distance found by
-stepping, then bisection to ``tol``). The contacts become hard-finger contacts on the object's
-surface with the z axis along the inward normal, and ``Closure.grasp()`` the grasp whose FGE
-``canonical_form`` reads.
+``contacts="links"`` (the default): the whole hand closes on its own geometry (a URDF hand's
+collision shapes, a chain's capsules; ``robots.link_geometry``). A joint stops when a piece it
+carries touches the object: the joints proximal to a touching link stop, the distal ones go on
+until their own links touch, a joint limit or s_max. Each piece in touch is a contact (a
+fingertip, a phalanx or the palm), found by conservative advancement: s steps by the pieces'
+distances over a bound on their speed, so no step passes through the object.
+
+``contacts="tips"`` (the closing of before, kept for comparison): each finger stops at its first
+touch, its links capsules, found by fixed steps then bisection to ``tol``.
+
+The contacts become hard-finger contacts on the object's surface with the z axis along the
+inward normal, and ``Closure.grasp()`` the grasp whose FGE ``canonical_form`` reads.
 
 Hands: chains of screws that carry their link points (``robots.dh`` builds them), or a URDF hand
 with the tip frames of its fingers (its kinematics are pinocchio's).
@@ -13,6 +19,7 @@ with the tip frames of its fingers (its kinematics are pinocchio's).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,7 +27,7 @@ import numpy as np
 from .. import checks
 from ..checks import arguments
 from ..core.params import stiffness_matrix
-from ..errors import ModelError, ParameterError
+from ..errors import AccuracyWarning, ModelError, ParameterError
 from . import kinematics as K
 from .hands import Chain, ChainSet, Grasp, GraspContact
 
@@ -31,6 +38,10 @@ MAX_S = 1e6
 #: bisections refine a touch from a step of s_max / steps to tol; 200 halve any float interval to
 #: adjacent floats, so the loop ends even when tol is below the spacing of floats near s
 MAX_BISECTIONS = 200
+#: the most advancement steps of one closing on the links (each costs a distance per nearby piece)
+MAX_ADVANCES = 20_000
+#: the ways of closing: the whole hand on its links, or each finger to its first touch
+CONTACTS = ("links", "tips")
 
 
 @arguments()
@@ -44,13 +55,25 @@ class Finger:
 
 @dataclass
 class FingerContact:
-    """Where a finger touched: the closing parameter s, the link (0-based joint index on the
-    finger), the contact point on the object's surface and the inward normal there."""
+    """Where the hand touched: the finger ("palm" for the palm), the closing parameter s, the link
+    (0-based joint index on the finger; None on the palm), the contact point on the object's
+    surface, the object's outward unit normal there (the contact frame's z is its opposite, the
+    inward normal), the kind ("fingertip", "phalanx" or "palm"), the contact model, the contact
+    frame (z inward), and (links) the piece of geometry and the URDF frame it is attached to."""
     finger: str
     s: float
-    link: int
+    link: int | None
     point: np.ndarray
     normal: np.ndarray
+    kind: str = "fingertip"
+    model: str = "hard_finger"
+    frame: np.ndarray = None
+    piece: str | None = None
+    body: str | None = None
+
+    def __post_init__(self):
+        if self.frame is None:
+            self.frame = K.frame_with_z(-np.asarray(self.normal, dtype=float))
 
 
 @dataclass
@@ -63,6 +86,7 @@ class Closure:
     contacts: list
     missed: list
     fingers: list
+    converged: bool = True  # False: MAX_ADVANCES ran out before every piece stopped (warned)
 
     def grasp(self, k_c=1000.0, k_q=1.0, synergies=None, k_sigma=1.0, squeeze=1.0, name="closed grasp") -> Grasp:
         """The grasp of the contacts made (hard fingers, the preload the internal force nearest to
@@ -77,30 +101,31 @@ class Closure:
         if len(self.contacts) < 2:
             raise ModelError(f"{name}: the hand closed with {len(self.contacts)} contact(s) "
                              f"({[c.finger for c in self.contacts]}); a grasp needs at least two")
-        frames = [K.frame_with_z(-c.normal) for c in self.contacts]
+        frames = [c.frame for c in self.contacts]
         centre = self.obj.centre
         if isinstance(self.hand, ChainSet):
             chains = self.hand.at(self.q).chains
             contacts = [GraspContact(c.finger, c.link, tuple(c.point[:2] if self.planar else c.point),
-                                     float(np.arctan2(c.normal[0], -c.normal[1])) if self.planar else R, "hard_finger",
+                                     float(np.arctan2(c.normal[0], -c.normal[1])) if self.planar else R, c.model,
                                      k_c) for c, R in zip(self.contacts, frames, strict=True)]
             g = Grasp(chains, contacts, object_position=tuple(centre[:2] if self.planar else centre),
                       planar=self.planar, joint_stiffness=k_q, synergies=synergies,
                       synergy_stiffness=k_sigma if synergies is not None else None, name=name)
         else:
             hand = self.hand.at(self.q)
-            contacts = [GraspContact(_link_frame(hand, f, c.link), position=tuple(c.point), frame=R,
-                                     model="hard_finger", stiffness=k_c)
+            contacts = [GraspContact(c.body or _link_frame(hand, f, c.link), position=tuple(c.point), frame=R,
+                                     model=c.model, stiffness=k_c)
                         for c, R, f in zip(self.contacts, frames, [self._finger(c.finger) for c in self.contacts],
                                            strict=True)]
             g = Grasp(None, contacts, object_position=tuple(centre), joint_stiffness=k_q, synergies=synergies,
                       synergy_stiffness=k_sigma if synergies is not None else None, name=name, hand=hand)
         g.squeeze(squeeze)
         g.object_shape = _shape(self.obj, self.planar)
+        g.contact_kinds = [c.kind for c in self.contacts]
         return g
 
-    def _finger(self, name) -> Finger:
-        return next(f for f in self.fingers if f.name == name)
+    def _finger(self, name) -> Finger | None:
+        return next((f for f in self.fingers if f.name == name), None)
 
 
 GRASP_OPTIONS = ("k_c", "k_q", "synergies", "k_sigma", "squeeze", "name")
@@ -240,29 +265,38 @@ def closing_arguments(hand, obj, direction, s_max=2.0, steps=80, link_radius=0.0
 
 @arguments()
 def close(hand, obj, direction, s_max: float = 2.0, steps: int = 80, link_radius: float = 0.0, tips=None,
-          tol: float = 1e-9) -> Closure:
+          tol: float = 1e-9, contacts: str = "links") -> Closure:
     """Close ``hand`` (a ChainSet, a list of Chains with their ``planar`` flag via ChainSet, or a URDF
-    hand with ``tips``) on ``obj`` along ``direction`` (n_q: a synergy column or joint directions),
-    q(s) = q_ref + s direction for s in [0, s_max]; each finger stops at its first touch.
+    hand with ``tips``, the tip frames naming its fingers) on ``obj`` along ``direction`` (n_q: a
+    synergy column or joint directions), q(s) = q_ref + s direction for s in [0, s_max].
 
-    ``steps`` (at most ``MAX_STEPS``) samples of s locate each finger's first touch, then at most
-    ``MAX_BISECTIONS`` bisections refine it to ``tol``.
+    ``contacts="links"``: the whole hand closes on its own geometry (a URDF hand's collision
+    shapes; capsules of ``link_radius`` on a chain); a joint stops when a link it carries touches,
+    the distal joints go on; a URDF joint also stops at its limit; every touching piece is a
+    contact (fingertip, phalanx or palm), to ``tol`` in s by conservative advancement (at most
+    ``MAX_ADVANCES`` steps: past them, an AccuracyWarning and ``Closure.converged`` False).
+    ``contacts="tips"``: each finger stops at its first touch, found by ``steps`` (at most
+    ``MAX_STEPS``) samples of s, then at most ``MAX_BISECTIONS`` bisections to ``tol``.
 
     Raises:
-        ParameterError: an argument refused by ``closing_arguments`` (named).
+        ParameterError: an argument refused by ``closing_arguments`` (named), or ``contacts``
+            other than "links" and "tips".
         ModelError: a link already intersects the object at the start, no finger reaches it, or
             the hand has no link geometry.
     """
+    contacts = checks.choice(contacts, "contacts", CONTACTS)
     hand, d, s_max, steps, link_radius, tips, tol = closing_arguments(hand, obj, direction, s_max, steps,
                                                                       link_radius, tips, tol)
     fingers = _fingers(hand, tips)
+    if contacts == "links":
+        return _close_links(hand, obj, fingers, d, s_max, link_radius, tol)
     q0 = hand.q_ref.copy()
     for f in fingers:
         dist, link, _ = _clearance(obj, _segments(hand, f, q0), link_radius)
         if dist < 0:
             raise ModelError(f"closing: the object already intersects link {link} of finger {f.name} at the start "
                              f"posture (by {-dist:.3g}); start from an open hand")
-    q, contacts, missed = q0.copy(), [], []
+    q, found_contacts, missed = q0.copy(), [], []
     for f in fingers:
         found = _first_touch(hand, obj, f, q0, d, s_max, steps, link_radius, tol)
         if found is None:
@@ -271,11 +305,145 @@ def close(hand, obj, direction, s_max: float = 2.0, steps: int = 80, link_radius
             continue
         s, link, point, normal = found
         q[f.joints] = q0[f.joints] + s * d[f.joints]
-        contacts.append(FingerContact(f.name, s, link, point, normal))
-    if not contacts:
+        found_contacts.append(FingerContact(f.name, s, link, point, normal))
+    if not found_contacts:
         raise ModelError(f"closing: no finger reaches the object within s <= {s_max} (the nearest stays "
                          f"{min(_clearance(obj, _segments(hand, f, q), link_radius)[0] for f in fingers):.3g} away)")
-    return Closure(hand, hand.planar if isinstance(hand, ChainSet) else False, obj, q, contacts, missed, fingers)
+    return Closure(hand, hand.planar if isinstance(hand, ChainSet) else False, obj, q, found_contacts, missed, fingers)
+
+
+# -- closing on the links: conservative advancement ----------------------------------------------
+class _Advance:
+    """The state of a whole-hand closing: the posture at s, the joints still moving, and per piece
+    its last distance (at s_eval, the speed bound then) and, once it touches, its contact."""
+
+    def __init__(self, hand, obj, fingers, d, s_max, radius, tol):
+        from . import link_geometry
+
+        self.q0, self.d, self.s_max, self.tol = hand.q_ref.copy(), d, s_max, tol
+        self.geo = link_geometry.for_hand(hand, fingers, radius, self.q0, d, s_max)
+        self.target = (obj.collision_shape(), obj.collision_placement())
+        self.obj, self.size = obj, float(np.max(obj.size))
+        self.moving = np.zeros(hand.n_q, bool)
+        for f in fingers:
+            self.moving[f.joints] = d[f.joints] != 0
+        self.low, self.high = _limits(hand)
+        self.q, self.s = self.q0.copy(), 0.0
+        n = len(self.geo.pieces)
+        self.d_eval, self.s_eval, self.v_eval = np.full(n, np.inf), np.zeros(n), np.zeros(n)
+        self.near, self.touched = [None] * n, {}
+
+    def speeds(self) -> np.ndarray:
+        return self.geo.speeds(self.d, self.moving)
+
+    def evaluate(self, k, speed):
+        k = int(k)
+        self.near[k] = self.geo.distance(k, self.target)
+        self.d_eval[k], self.s_eval[k], self.v_eval[k] = self.near[k].distance, self.s, speed
+
+    def gap(self, speed) -> float:
+        """Touching: within tol of s at the piece's speed bound (or tol times the object's size, for
+        a piece that does not move)."""
+        return self.tol * max(speed, self.size)
+
+    def start(self):
+        """Every piece at s = 0: an overlap is refused, a piece already touching is a contact."""
+        self.geo.place(self.q)
+        v = self.speeds()
+        for k, piece in enumerate(self.geo.pieces):
+            self.evaluate(k, v[k])
+            if self.d_eval[k] < -self.gap(v[k]):
+                where = "the palm" if piece.finger is None else f"link {piece.link} of finger {piece.finger}"
+                raise ModelError(f"closing: the object already intersects {where} ({piece.name}) at the start posture "
+                                 f"(by {-self.d_eval[k]:.3g}); start from an open hand, the object clear of the palm")
+        self.touch(range(len(v)), v)
+
+    def touch(self, evaluated, v):
+        """The evaluated pieces within their gap touch: the joints that carry them stop."""
+        for k in evaluated:
+            if k not in self.touched and self.d_eval[k] <= self.gap(v[k]):
+                self.touched[k] = (self.s, self.near[k])
+                self.moving[self.geo.pieces[k].joints] = False
+
+    def step(self) -> bool:
+        """One advancement; False when nothing moves any more (or s_max is reached)."""
+        at_limit = self.moving & (((self.d > 0) & (self.q >= self.high)) | ((self.d < 0) & (self.q <= self.low)))
+        self.moving[at_limit] = False
+        v = self.speeds()
+        live = np.array([k not in self.touched and v[k] > 0 for k in range(len(v))], bool)
+        if not live.any() or self.s >= self.s_max:
+            return False
+        # the distance of a piece not evaluated at s is at least its last one less its speed bound times the way since
+        ahead = np.where(live, (self.d_eval - self.v_eval * (self.s - self.s_eval)) / np.where(live, v, 1.0), np.inf)
+        stale = live & (self.s_eval < self.s) & (ahead <= 4 * max(ahead[live].min(), 0.0))
+        for k in np.flatnonzero(stale):  # the nearest pieces again, at s (the far ones cannot touch soon)
+            self.evaluate(k, v[k])
+            ahead[k] = self.d_eval[k] / v[k]
+        before = self.moving.copy()
+        self.touch(np.flatnonzero(stale), v)
+        if not np.array_equal(before, self.moving):
+            return True  # a piece touched: its joints stopped; the speeds change
+        dq = np.where(self.moving, self.d, 0.0)
+        to_limit = np.where(dq > 0, (self.high - self.q) / np.where(dq > 0, dq, 1.0),
+                            np.where(dq < 0, (self.low - self.q) / np.where(dq < 0, dq, 1.0), np.inf))
+        ds = min(ahead[live].min(), to_limit.min(), self.s_max - self.s)
+        self.s = min(self.s + max(ds, 0.0), self.s_max)
+        q = self.q0 + self.s * self.d
+        q = np.where(self.d > 0, np.minimum(q, np.maximum(self.high, self.q0)), np.maximum(q, np.minimum(self.low, self.q0)))
+        self.q = np.where(self.moving, q, self.q)
+        self.geo.place(self.q)
+        return True
+
+    def contacts(self) -> list:
+        """The touching pieces as contacts on the object's surface, with its normal there."""
+        out = []
+        for k, (s, near) in sorted(self.touched.items()):
+            piece = self.geo.pieces[k]
+            point, normal = _on_surface(self.obj, near, self.size)
+            out.append(FingerContact(piece.finger or "palm", s, piece.link, point, normal, self.geo.kind(k, near),
+                                     piece=piece.name, body=piece.frame))
+        return out
+
+
+def _close_links(hand, obj, fingers, d, s_max, radius, tol) -> Closure:
+    run = _Advance(hand, obj, fingers, d, s_max, radius, tol)
+    run.start()
+    converged = False
+    for _ in range(MAX_ADVANCES):
+        if not run.step():
+            converged = True
+            break
+    if not converged:
+        warnings.warn(f"closing: {MAX_ADVANCES} advancement steps ran out at s = {run.s:.6g} before every link "
+                      f"stopped; the contacts found so far are returned (Closure.converged is False)",
+                      AccuracyWarning, stacklevel=3)
+    contacts = run.contacts()
+    if not contacts:
+        raise ModelError(f"closing: no finger reaches the object within s <= {s_max} (its nearest link stays "
+                         f"{np.min(run.d_eval):.3g} away when the hand stops)")
+    reached = {c.finger for c in contacts}
+    missed = [f.name for f in fingers if f.name not in reached]
+    return Closure(hand, hand.planar if isinstance(hand, ChainSet) else False, obj, run.q, contacts, missed, fingers,
+                   converged)
+
+
+def _on_surface(obj, near, size) -> tuple[np.ndarray, np.ndarray]:
+    """The contact point and the outward normal from the object's own geometry: at a point just
+    outside, along coal's normal from the object's nearest point (an edge's or a corner's normal
+    is the direction to the link, as coal finds it)."""
+    n = near.normal
+    outside = near.on_object - 1e-6 * size * n if np.all(np.isfinite(n)) and np.linalg.norm(n) > 0.5 else near.on_link
+    normal = obj.normal(outside)
+    return outside - obj.distance(outside) * normal, normal
+
+
+def _limits(hand) -> tuple[np.ndarray, np.ndarray]:
+    """The joints' limits: a URDF's (none where it gives none), none on a chain of screws."""
+    if isinstance(hand, ChainSet):
+        return np.full(hand.n_q, -np.inf), np.full(hand.n_q, np.inf)
+    low, high = np.array(hand.model.lowerPositionLimit, float), np.array(hand.model.upperPositionLimit, float)
+    bad = ~np.isfinite(low) | ~np.isfinite(high) | (low >= high)  # a URDF without limits gives 0, 0 or huge ones
+    return np.where(bad, -np.inf, low), np.where(bad, np.inf, high)
 
 
 def _first_touch(hand, obj, finger, q0, d, s_max, steps, radius, tol):

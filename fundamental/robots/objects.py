@@ -1,7 +1,8 @@
 """Primitive objects for grasp synthesis: sphere, cylinder, box, each with a pose in the palm frame.
 
 Each gives the signed distance of a point (negative inside), the outward normal at the surface
-point nearest to it, and the signed distance of a capsule (a link: a segment with a radius).
+point nearest to it, the signed distance of a capsule (a link: a segment with a radius), and
+its shape and placement for coal's distance queries (``collision_shape``, ``collision_placement``).
 Planar grasps use the sphere as a circle and the box as a rectangle in the plane z = 0.
 
 Objects are immutable: their fields are checked once, at construction, so they are frozen
@@ -99,6 +100,12 @@ class Primitive:
     def _local(self, p) -> np.ndarray:
         return self.pose[:3, :3].T @ (p - self.pose[:3, 3])
 
+    def collision_placement(self):
+        """The pose as coal's ``Transform3s`` (the shape's frame is the object frame)."""
+        import coal
+
+        return coal.Transform3s(np.array(self.pose[:3, :3]), np.array(self.pose[:3, 3]))
+
 
 @arguments()
 @dataclass(frozen=True)
@@ -118,6 +125,12 @@ class Sphere(Primitive):
     def local_distance(self, x) -> float:
         """The signed distance in the object frame."""
         return math.hypot(*x) - self.radius  # hypot: no square underflows (a 1e-300 sphere) or overflows
+
+    def collision_shape(self):
+        """The same sphere as a coal shape."""
+        import coal
+
+        return coal.Sphere(self.radius)
 
     def capsule_distance(self, a, b, radius: float) -> tuple[float, float]:
         """In closed form: the centre's distance to the segment, less both radii."""
@@ -144,6 +157,12 @@ class Cylinder(Primitive):
         """Its dimensions."""
         return np.array([self.radius, self.height])
 
+    def collision_shape(self):
+        """The same cylinder as a coal shape (coal's is about z and centred too)."""
+        import coal
+
+        return coal.Cylinder(self.radius, self.height)
+
     def local_distance(self, x) -> float:
         """The signed distance in the object frame (the exact one of a capped cylinder)."""
         d = np.array([np.hypot(x[0], x[1]) - self.radius, abs(x[2]) - self.height / 2])
@@ -162,6 +181,12 @@ class Box(Primitive):
         if not np.all(s > 0) or s.max() > checks.MAX_LENGTH:
             raise ParameterError(f"size: three side lengths in (0, {checks.MAX_LENGTH:g}], got {s.tolist()}")
         _set(self, "size", _frozen(s))
+
+    def collision_shape(self):
+        """The same box as a coal shape (coal takes the full side lengths)."""
+        import coal
+
+        return coal.Box(*(float(x) for x in self.size))
 
     def local_distance(self, x) -> float:
         """The signed distance in the object frame (exact, also inside)."""

@@ -120,6 +120,7 @@ class UrdfHand(FrameLookup):
         self._check_axes()
         self.n_q = self.model.nv
         self.path = None if xml is not None else Path(str(urdf))
+        self.xml = xml  # the collision geometry of an XML hand is read from the same text
         self._set_reference(np.zeros(self.n_q) if q_ref is None else q_ref)
 
     def _check_lengths(self):
