@@ -371,11 +371,11 @@ class _Advance:
         self.moving[at_limit] = False
         v = self.speeds()
         live = np.array([k not in self.touched and v[k] > 0 for k in range(len(v))], bool)
-        if not live.any() or self.s >= self.s_max:
-            return False
+        if not self.moving.any() or self.s >= self.s_max:
+            return False  # a joint that carries no piece goes on to its limit or s_max
         # the distance of a piece not evaluated at s is at least its last one less its speed bound times the way since
         ahead = np.where(live, (self.d_eval - self.v_eval * (self.s - self.s_eval)) / np.where(live, v, 1.0), np.inf)
-        stale = live & (self.s_eval < self.s) & (ahead <= 4 * max(ahead[live].min(), 0.0))
+        stale = live & (self.s_eval < self.s) & (ahead <= 4 * max(ahead.min(), 0.0))
         for k in np.flatnonzero(stale):  # the nearest pieces again, at s (the far ones cannot touch soon)
             self.evaluate(k, v[k])
             ahead[k] = self.d_eval[k] / v[k]
@@ -386,7 +386,7 @@ class _Advance:
         dq = np.where(self.moving, self.d, 0.0)
         to_limit = np.where(dq > 0, (self.high - self.q) / np.where(dq > 0, dq, 1.0),
                             np.where(dq < 0, (self.low - self.q) / np.where(dq < 0, dq, 1.0), np.inf))
-        ds = min(ahead[live].min(), to_limit.min(), self.s_max - self.s)
+        ds = min(ahead.min(), to_limit.min(), self.s_max - self.s)
         self.s = min(self.s + max(ds, 0.0), self.s_max)
         q = self.q0 + self.s * self.d
         q = np.where(self.d > 0, np.minimum(q, np.maximum(self.high, self.q0)), np.maximum(q, np.minimum(self.low, self.q0)))
