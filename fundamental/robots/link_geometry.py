@@ -163,7 +163,7 @@ def _collision_model(hand):
             geom = pin.buildGeomFromUrdfString(hand.model, hand.xml, pin.COLLISION)
         else:
             dirs = [str(p) for p in hand.path.parents][:4]  # package:// roots: the URDF's folders upwards
-            geom = pin.buildGeomFromUrdf(hand.model, str(hand.path), pin.COLLISION, dirs)
+            geom = pin.buildGeomFromUrdf(hand.model, str(hand.path), pin.COLLISION, package_dirs=dirs)
     except Exception as e:  # pinocchio raises plain ValueError/RuntimeError (a mesh it cannot find)
         raise ModelError(f"closing on the links: the URDF's collision geometry does not load: {e}") from None
     hand._collision = geom

@@ -155,7 +155,7 @@ def test_urdf_piece_distances_match_coal_and_the_fingertip_sphere_closed_form():
     geo.place(q)
     path = example_robot_path(HANDS["allegro_right_hand"])
     model = pin.buildModelFromUrdf(str(path))
-    gm = pin.buildGeomFromUrdf(model, str(path), pin.COLLISION, [str(path.parents[2])])
+    gm = pin.buildGeomFromUrdf(model, str(path), pin.COLLISION, package_dirs=[str(path.parents[2])])
     data, gdata = model.createData(), gm.createData()
     pin.updateGeometryPlacements(model, data, gm, gdata, q)
     target = (ball.collision_shape(), ball.collision_placement())
