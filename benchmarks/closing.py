@@ -57,8 +57,8 @@ def main(argv=None):
         kw = dict(s_max=1.6, tips=list(ALLEGRO_TIPS))
         tips = close(hand, obj, d, link_radius=0.012, contacts="tips", **kw)
         links = close(hand, obj, d, contacts="links", **kw)  # the collision model is read here, once per hand
-        t_tips = median(lambda: close(hand, obj, d, link_radius=0.012, contacts="tips", **kw), args.repeat)
-        t_links = median(lambda: close(hand, obj, d, contacts="links", **kw), args.repeat)
+        t_tips = median(lambda o=obj, k=kw: close(hand, o, d, link_radius=0.012, contacts="tips", **k), args.repeat)
+        t_links = median(lambda o=obj, k=kw: close(hand, o, d, contacts="links", **k), args.repeat)
         kinds = ",".join(c.kind[0] for c in links.contacts)
         verdict = "met" if t_links <= GOAL else "not met"
         print(f"  {name:10s} {t_tips:12.3f} s {t_links:10.3f} s {t_tips / t_links:7.1f}x   {len(tips.contacts)} / "

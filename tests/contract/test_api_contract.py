@@ -33,7 +33,7 @@ SURFACE = ["fundamental", "fundamental.manifold", "fundamental.sweeps", "fundame
            "fundamental.analysis.taxonomy", "fundamental.analysis.manipulability", "fundamental.analysis.quality",
            "fundamental.analysis.synergies", "fundamental.analysis.verification", "fundamental.analysis.coincidence",
            "fundamental.figures", "fundamental.studies.examples", "fundamental.robots.objects",
-           "fundamental.robots.closing", "fundamental.robots.dh", "fundamental.robots.mapping",
+           "fundamental.robots.closing", "fundamental.robots.link_geometry", "fundamental.robots.dh", "fundamental.robots.mapping",
            "fundamental.robots.hand_motion", "fundamental.studies.grasp_planner", "fundamental.studies.sample_hands",
            "fundamental.checks", "fundamental.files"]
 
@@ -372,6 +372,10 @@ EXEMPT = {
     "fundamental.studies.grasp_planner.Candidate": "a result record the planner builds",
     "fundamental.robots.closing.Closure": "a result record close() builds",
     "fundamental.robots.closing.FingerContact": "a result record close() builds",
+    **{f"fundamental.robots.link_geometry.{n}": "close()'s link geometry, built on the arguments closing_arguments "
+       "checked" for n in ("LinkGeometry", "UrdfGeometry", "CapsuleGeometry", "for_hand")},
+    "fundamental.robots.link_geometry.Piece": "a record for_hand() builds",
+    "fundamental.robots.link_geometry.Proximity": "a result record LinkGeometry.distance() builds",
     "fundamental.robots.mapping.SynergyMapping": "a result record map_synergies() builds",
     "fundamental.robots.mapping.VirtualSphere": "a result record virtual_sphere() builds",
     "fundamental.NumericForm": "a result record evaluate() builds",
