@@ -387,6 +387,11 @@ class _Advance:
         to_limit = np.where(dq > 0, (self.high - self.q) / np.where(dq > 0, dq, 1.0),
                             np.where(dq < 0, (self.low - self.q) / np.where(dq < 0, dq, 1.0), np.inf))
         ds = min(ahead.min(), to_limit.min(), self.s_max - self.s)
+        if self.s + max(ds, 0.0) == self.s and live.any():  # tol below the spacing of floats near s: touching
+            k = int(np.argmin(ahead))
+            self.touched[k] = (self.s, self.near[k])
+            self.moving[self.geo.pieces[k].joints] = False
+            return True
         self.s = min(self.s + max(ds, 0.0), self.s_max)
         q = self.q0 + self.s * self.d
         q = np.where(self.d > 0, np.minimum(q, np.maximum(self.high, self.q0)), np.maximum(q, np.minimum(self.low, self.q0)))

@@ -203,15 +203,13 @@ class CapsuleGeometry(LinkGeometry):
 
     def place(self, q):
         """Every capsule's ends at posture q (the chain's screws, as ``hands.Chain`` moves its points)."""
-        from . import kinematics as K
-
         ends = {}
         for chain in self.hand.chains:
             g, pts = np.eye(4), []
             off = self.hand.offset[chain.name]
             for i, (joint, p) in enumerate(zip(chain.joints, chain.points[:-1], strict=True)):
                 pts.append((g @ np.append(p, 1.0))[:3])
-                g = g @ K.exp_twist(joint.screw(self.hand.planar), q[off + i])
+                g = g @ _unit_screw_exp(joint.screw(self.hand.planar), q[off + i])
             pts.append((g @ np.append(chain.points[-1], 1.0))[:3])
             ends[chain.name] = pts
         self._ends = [(ends[p.finger][p.link], ends[p.finger][p.link + 1]) for p in self.pieces]
@@ -231,6 +229,22 @@ class CapsuleGeometry(LinkGeometry):
         axis_point = near.on_link - self.radius * near.normal  # the capsule's axis, below its surface point
         t = (axis_point - a) @ (b - a) / ((b - a) @ (b - a))
         return "fingertip" if t > 1 - 1e-6 else "phalanx"
+
+
+def _unit_screw_exp(xi, theta: float) -> np.ndarray:
+    """exp(hat(xi) theta) in closed form for a unit screw xi = (v, w): Rodrigues' rotation and
+    (I - R)(w x v) + w w^T v theta for |w| = 1, a translation v theta for w = 0 (a matrix
+    exponential per joint and step was most of a chain's closing time)."""
+    v, w = np.asarray(xi[:3], float), np.asarray(xi[3:], float)
+    g = np.eye(4)
+    if not np.any(w):
+        g[:3, 3] = v * theta
+        return g
+    W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    R = np.eye(3) + np.sin(theta) * W + (1 - np.cos(theta)) * W @ W
+    g[:3, :3] = R
+    g[:3, 3] = (np.eye(3) - R) @ np.cross(w, v) + w * (w @ v) * theta
+    return g
 
 
 def _z_to(u: np.ndarray) -> np.ndarray:

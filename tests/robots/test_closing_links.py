@@ -86,6 +86,19 @@ def test_the_tips_closing_stops_the_finger_at_its_first_touch():
     assert len(closure.contacts) == 1 and abs(closure.contacts[0].s - theta1) < 1e-8
 
 
+def test_the_closed_form_screw_exponential_is_the_matrix_exponential():
+    """Rodrigues' formula for the capsules' placements against scipy's expm of the twist."""
+    from fundamental.robots import kinematics as K
+
+    rng = np.random.default_rng(2)
+    for _ in range(10):
+        xi = K.revolute(rng.standard_normal(3), rng.standard_normal(3))
+        theta = rng.uniform(-4, 4)
+        assert np.allclose(link_geometry._unit_screw_exp(xi, theta), K.exp_twist(xi, theta), atol=1e-12)
+    xi = K.prismatic(rng.standard_normal(3))
+    assert np.allclose(link_geometry._unit_screw_exp(xi, 0.7), K.exp_twist(xi, 0.7), atol=1e-12)
+
+
 def _capsule_vs_coal(geo, k, obj):
     """coal.distance on the same capsule, built here from its ends."""
     import coal
@@ -266,6 +279,8 @@ def test_hostile_closing_on_links():
         close(hand, Sphere(pose=[CX, CY, 50.0], radius=RC), [-1.0, -1.0])
     with pytest.raises(ModelError, match="already intersects link 0 of finger f"):
         close(hand, Sphere(pose=[0.0, 1.0, 0.0], radius=0.5), [-1.0, -1.0])
+    tiny = close(hand, ball, [-1.0, -1.0], link_radius=RL, tol=1e-300)  # below the float spacing: ends, converged
+    assert [c.link for c in tiny.contacts] == [0, 1] and tiny.converged
     huge = close(hand, ball, [-1e6, -1e6], s_max=1.0)  # a huge direction: the steps shrink with it
     assert len(huge.contacts) == 2 and huge.converged
 
