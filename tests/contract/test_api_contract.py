@@ -33,7 +33,7 @@ SURFACE = ["fundamental", "fundamental.manifold", "fundamental.sweeps", "fundame
            "fundamental.analysis.taxonomy", "fundamental.analysis.manipulability", "fundamental.analysis.quality",
            "fundamental.analysis.synergies", "fundamental.analysis.verification", "fundamental.analysis.coincidence",
            "fundamental.figures", "fundamental.studies.examples", "fundamental.robots.objects",
-           "fundamental.robots.closing", "fundamental.robots.dh", "fundamental.robots.mapping",
+           "fundamental.robots.closing", "fundamental.robots.link_geometry", "fundamental.robots.dh", "fundamental.robots.mapping",
            "fundamental.robots.hand_motion", "fundamental.studies.grasp_planner", "fundamental.studies.sample_hands",
            "fundamental.checks", "fundamental.files"]
 
@@ -218,6 +218,8 @@ OVERRIDES = {
         "precision-grasp", synergies=np.eye(4)[:, :2]),
     "fundamental.robots.hand_motion.move_along_synergies:grasp": lambda: __import__("fundamental").examples.load(
         "precision-grasp", synergies=np.eye(4)[:, :2]),
+    "codegen.compile_function:fn": lambda: __import__("fundamental.manifold", fromlist=["x"]).chart_function(_eqs()),
+    "codegen.compile_function:work_dir": lambda: "work",
     "fundamental.checks.real_array:value": lambda: [1.0],
     "fundamental.checks.bounded_array:value": lambda: [1.0],
     "fundamental.checks.real_scalar:value": lambda: 1.0,
@@ -243,6 +245,8 @@ OVERRIDES = {
     "fundamental.checks.reading_folder:value": lambda: os.path.dirname(__file__),
     "fundamental.checks.figure_format:value": lambda: "figure.png",
     "fundamental.checks.figure_format:name": lambda: "value",
+    "fundamental.checks.latex_math:value": lambda: "x",
+    "fundamental.checks.symbol_text:value": lambda: "x",
     "fundamental.checks.progress:value": lambda: print,  # no kind of HOSTILE: tests/cli/test_progress.py attacks it
     **{f"fundamental.checks.{f}:name": lambda: "value" for f in ("real_array", "real_scalar", "positive", "count",
                                                                   "flag", "text", "choice", "identifier", "file_name",
@@ -371,6 +375,10 @@ EXEMPT = {
     "fundamental.studies.grasp_planner.Candidate": "a result record the planner builds",
     "fundamental.robots.closing.Closure": "a result record close() builds",
     "fundamental.robots.closing.FingerContact": "a result record close() builds",
+    **{f"fundamental.robots.link_geometry.{n}": "close()'s link geometry, built on the arguments closing_arguments "
+       "checked" for n in ("LinkGeometry", "UrdfGeometry", "CapsuleGeometry", "for_hand")},
+    "fundamental.robots.link_geometry.Piece": "a record for_hand() builds",
+    "fundamental.robots.link_geometry.Proximity": "a result record LinkGeometry.distance() builds",
     "fundamental.robots.mapping.SynergyMapping": "a result record map_synergies() builds",
     "fundamental.robots.mapping.VirtualSphere": "a result record virtual_sphere() builds",
     "fundamental.NumericForm": "a result record evaluate() builds",
