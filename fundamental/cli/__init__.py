@@ -20,6 +20,9 @@
                          [--set NAME=v1,v2,...] [--friction MU] [--scale S --entries i,j;k,l | --eigenvalues ...]
                          [--rotate A --move x,y --seed S --time T] [--out DIR]
 
+    fundamental grasp-plan HAND OBJECT [--size a,b,c] [--pose x,y,z[,rx,ry,rz]] [--samples N] [--seed S]
+                           [--index epsilon|isotropy|...] [--mu MU] [--synergies K] [--compare-human] [--out DIR]
+
 Exit codes: 0 success, 1 a comparison above its tolerance, 2 bad input.
 """
 
@@ -30,10 +33,10 @@ import warnings
 
 from ..errors import FundamentalError
 from ..version import __version__
-from . import derive, examples, generate, humanoid, manifold, quality, sweep
+from . import derive, examples, generate, grasp_plan, humanoid, manifold, quality, sweep
 from .common import Parser, check_every_flag
 
-COMMANDS = (derive, generate, examples, humanoid, quality, manifold, sweep)  # in the order of --help
+COMMANDS = (derive, generate, examples, humanoid, quality, grasp_plan, manifold, sweep)  # in the order of --help
 
 
 def parser() -> Parser:

@@ -1,0 +1,397 @@
+"""Grasp synthesis a user runs (``fundamental grasp-plan``): a named hand, a named object of given
+size and pose, the planner's ranked grasps (``studies.grasp_planner``), the contact forces of the
+best ones, and the human hand's synergies mapped to the Allegro hand and measured against the
+human hand on the same object (docs/theory/quality.md).
+
+The hands start open and close along a direction in joint space, each finger stopping at its
+first touch (``robots.closing``, reached only through ``plan_grasps`` here):
+
+* ``paradigmatic``: SynGrasp's human hand at Santello's mean posture opened by 1.5 along its
+  first synergy S_1; it closes along -S_1.
+* ``allegro``: the Allegro right hand, flat; it closes the three fingers' flexion joints and half
+  the thumb's (``allegro_synergies`` gives its two synergies).
+
+``synergies=k`` closes along the hand's first k synergies: the closing direction projected on
+their span, S_k S_k^+ d, and the grasp actuated by them (its forces are those the synergies can
+change).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import checks
+from ..analysis import quality as Q
+from ..errors import FundamentalError, ParameterError
+
+OBJECTS = ("sphere", "cylinder", "box")
+#: what --size gives, per object
+SIZE_NAMES = {"sphere": ("radius",), "cylinder": ("radius", "height"), "box": ("x side", "y side", "z side")}
+#: the grasps a report draws: the few best
+FIGURES = 3
+#: the human hand's mapped synergies the comparison closes the robot along, unless told
+COMPARE_SYNERGIES = 2
+
+
+@dataclass
+class HandSetup:
+    """A hand ready to close: the open hand, its closing direction (n_q), its synergies (n_q x n_s
+    or None), the nominal object centre (palm frame, m), the default object sizes (m) and the
+    options ``robots.closing.close`` takes for it."""
+    name: str
+    hand: object
+    direction: np.ndarray
+    synergies: np.ndarray | None
+    centre: np.ndarray
+    sizes: dict
+    close_options: dict = field(default_factory=dict)
+
+
+def _paradigmatic() -> HandSetup:
+    from . import examples
+
+    g = examples.load("paradigmatic-hand", synergies=15)
+    S = g.synergies
+    # the first synergy opens the hand as it grows: open by 1.5, close back along -S_1
+    return HandSetup("paradigmatic", g.hand.at(g.q_ref + 1.5 * S[:, 0]), -S[:, 0], S,
+                     np.asarray(g.object_position, dtype=float),
+                     {"sphere": (0.022,), "cylinder": (0.02, 0.08), "box": (0.035, 0.035, 0.035)},
+                     {"s_max": 3.0, "link_radius": 0.004, "steps": 30, "tol": 1e-5})
+
+
+def _allegro_joint(hand, j: int) -> int:
+    return hand.model.joints[hand.model.getJointId(f"joint_{j}.0")].idx_v
+
+
+def _allegro() -> HandSetup:
+    from ..robots.urdf import UrdfHand
+    from .examples import ALLEGRO_TIPS, allegro_synergies
+
+    with warnings.catch_warnings():  # example-robot-data's URDF warnings: not the user's concern
+        warnings.simplefilter("ignore")
+        hand = UrdfHand(robot="allegro_right_hand")
+    d = np.zeros(hand.n_q)
+    for finger in (0, 4, 8):
+        for k in (1, 2, 3):
+            d[_allegro_joint(hand, finger + k)] = 1.0
+    for j in (12, 13, 14, 15):
+        d[_allegro_joint(hand, j)] = 0.5
+    return HandSetup("allegro", hand, d, allegro_synergies(hand), np.array([0.06, 0.0, 0.08]),
+                     {"sphere": (0.04,), "cylinder": (0.04, 0.2), "box": (0.06, 0.06, 0.06)},
+                     {"s_max": 1.6, "link_radius": 0.012, "tips": list(ALLEGRO_TIPS), "steps": 30, "tol": 1e-5})
+
+
+HANDS = {"paradigmatic": _paradigmatic, "allegro": _allegro}
+
+
+def hand_setup(name: str) -> HandSetup:
+    """The named hand (``HANDS``), open, with its closing direction and defaults."""
+    return HANDS[checks.choice(name, "hand", HANDS)]()
+
+
+def rotation(r) -> np.ndarray:
+    """The rotation matrix of a rotation vector r (axis times angle, rad): Rodrigues' formula."""
+    r = np.asarray(r, dtype=float)
+    a = float(np.linalg.norm(r))
+    if a == 0.0:
+        return np.eye(3)
+    k = r / a
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+
+
+def object_pose(setup: HandSetup, pose=None, name: str = "pose") -> np.ndarray:
+    """The object's 4 x 4 placement in the palm frame: ``pose`` as x,y,z (m) or x,y,z,rx,ry,rz
+    (a rotation vector in rad, at most pi long), or a 4 x 4 rigid transform; default the hand's
+    nominal centre, unturned."""
+    if pose is None:
+        g = np.eye(4)
+        g[:3, 3] = setup.centre
+        return g
+    p = checks.real_array(pose, name, ndim=(1, 2))
+    if p.shape == (6,):
+        r = checks.point(p[3:], f"{name} rotation (rad)")
+        if np.linalg.norm(r) > np.pi:
+            raise ParameterError(f"{name}: a rotation vector of at most pi rad, got {np.linalg.norm(r):.6g} rad")
+        g = np.eye(4)
+        g[:3, :3], g[:3, 3] = rotation(r), checks.point(p[:3], f"{name} position (m)")
+        return g
+    if p.shape not in ((3,), (4, 4)):
+        raise ParameterError(f"{name}: expected x,y,z or x,y,z,rx,ry,rz (3 or 6 numbers) or a 4 x 4 rigid "
+                             f"transform, got shape {p.shape}")
+    return checks.placement(p, name)
+
+
+def make_object(setup: HandSetup, kind: str, size=None, pose=None, names=("object", "size", "pose")):
+    """The object ``kind`` (``OBJECTS``) of ``size`` (``SIZE_NAMES``: m; default the hand's) at
+    ``pose`` (``object_pose``). ``names``: how the errors call the three arguments."""
+    from ..robots.objects import Box, Cylinder, Sphere
+
+    kind = checks.choice(kind, names[0], OBJECTS)
+    want = SIZE_NAMES[kind]
+    s = np.asarray(setup.sizes[kind] if size is None else checks.real_array(size, names[1], ndim=1), dtype=float)
+    if s.shape != (len(want),):
+        raise ParameterError(f"{names[1]}: a {kind} takes {len(want)} value(s) ({', '.join(want)}), got shape {s.shape}")
+    for v, what in zip(s, want, strict=True):
+        checks.real_scalar(v, f"{names[1]} {what} (m)", low=0.0, high=checks.MAX_LENGTH, low_open=True)
+    g = object_pose(setup, pose, names[2])
+    if kind == "sphere":
+        return Sphere(pose=g, radius=float(s[0]))
+    if kind == "cylinder":
+        return Cylinder(pose=g, radius=float(s[0]), height=float(s[1]))
+    return Box(pose=g, size=s)
+
+
+def synergy_basis(setup: HandSetup, k: int, name: str = "synergies"):
+    """The hand's first k synergies (n_q x k; None for k = 0)."""
+    most = 0 if setup.synergies is None else setup.synergies.shape[1]
+    k = checks.count(k, name, least=0, most=checks.MAX_COUNT)
+    if k > most:
+        raise ParameterError(f"{name}: the {setup.name} hand has {most} synergies"
+                             f"{'' if most else ' (close it by joints: 0)'}, asked for {k}")
+    return setup.synergies[:, :k] if k else None
+
+
+def closing_direction(setup: HandSetup, S) -> np.ndarray:
+    """The hand's closing direction, or its projection S S^+ d on the span of the synergies S."""
+    if S is None:
+        return setup.direction
+    d = S @ np.linalg.lstsq(S, setup.direction, rcond=None)[0]
+    if not np.abs(d).max() > 1e-9 * np.abs(setup.direction).max():
+        raise ParameterError(f"synergies: the {setup.name} hand's closing motion has no component along its first "
+                             f"{S.shape[1]} synergies")
+    return d
+
+
+@dataclass
+class Plan:
+    """A plan: the hand, the object, the index, mu, the synergies used and the ranked candidates
+    (``grasp_planner.Candidate``: best first, the rejected last with their reason)."""
+    setup: HandSetup
+    obj: object
+    index: str
+    mu: float
+    synergies: np.ndarray | None
+    candidates: list
+
+    @property
+    def accepted(self) -> list:
+        """The candidates with a finite index, best first."""
+        return [c for c in self.candidates if np.isfinite(c.quality)]
+
+
+def _plan(setup, obj, direction, S, samples, seed, index, mu, progress, spread=0.005, turn=0.15) -> list:
+    """The one place this module closes hands: the planner, with the hand's closing options."""
+    from .grasp_planner import plan_grasps
+
+    with warnings.catch_warnings():  # rank-deficient grasps are rejected in words by the planner
+        warnings.simplefilter("ignore")
+        return plan_grasps(setup.hand, obj, direction, samples=samples, seed=seed, index=index, mu=mu,
+                           spread=spread, turn=turn, progress=progress,
+                           grasp_options={"synergies": S} if S is not None else None, **setup.close_options)
+
+
+def plan(hand: str, kind: str, size=None, pose=None, samples: int = 8, seed: int = 0, index: str = "epsilon",
+         mu: float = 0.5, synergies: int = 0, progress: bool = True) -> Plan:
+    """Sample ``samples`` object poses about ``pose``, close ``hand`` on each and rank the grasps by
+    ``index`` (``analysis.quality.INDICES``). Everything is checked before the first sample.
+
+    Raises:
+        ParameterError: an unknown hand, object or index; a size of the wrong count or not
+            positive; a pose that is not x,y,z[,rx,ry,rz] or a rigid transform; samples, seed, mu
+            out of range; more synergies than the hand has.
+    """
+    setup = hand_setup(hand)
+    return ranked(setup, make_object(setup, kind, size, pose), synergy_basis(setup, synergies), samples, seed,
+                  index, mu, progress)
+
+
+def ranked(setup: HandSetup, obj, S, samples: int = 8, seed: int = 0, index: str = "epsilon", mu: float = 0.5,
+           progress: bool = True) -> Plan:
+    """``plan`` on a hand, an object and synergies already built (``hand_setup``, ``make_object``,
+    ``synergy_basis``)."""
+    index = checks.choice(index, "index", Q.INDICES)
+    candidates = _plan(setup, obj, closing_direction(setup, S), S, samples, seed, index, mu, progress)
+    return Plan(setup, obj, index, mu, S, candidates)
+
+
+# -- what a plan reports -------------------------------------------------------------------------
+def _fingers(c) -> str:
+    return " ".join(k.finger for k in c.closure.contacts) if c.closure is not None else ""
+
+
+def table(p: Plan) -> str:
+    """The ranked grasps, then the rejected samples with their reasons."""
+    lines = [f"{p.setup.name} hand, {type(p.obj).__name__.lower()} {np.round(p.obj.size, 4).tolist()} m, "
+             f"ranked by {p.index} (mu {p.mu:g}); {len(p.accepted)} of {len(p.candidates)} samples grasp",
+             f"{'rank':>4} {'sample':>6} {p.index:>22} {'contacts':>8}  fingers"]
+    for rank, c in enumerate(p.accepted, 1):
+        lines.append(f"{rank:>4} {c.sample:>6} {c.quality:>22.6g} {len(c.closure.contacts):>8}  {_fingers(c)}")
+    rejected = [c for c in p.candidates if not np.isfinite(c.quality)]
+    if rejected:
+        lines.append("rejected:")
+        lines += [f"{'-':>4} {c.sample:>6}  {c.reason}" for c in rejected]
+    return "\n".join(lines)
+
+
+def _rotvec(R) -> np.ndarray:
+    """The rotation vector of a rotation matrix (angle below pi)."""
+    a = float(np.arccos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)))
+    if a < 1e-12:
+        return np.zeros(3)
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return a * w / (2 * np.sin(a))
+
+
+def _csv(rows, header) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    return buf.getvalue()
+
+
+def grasps_csv(p: Plan) -> str:
+    """grasps.csv: a row per sample in the ranked order, the object's pose (m, rad) and why a
+    rejected one was rejected."""
+    rows = []
+    for rank, c in enumerate(p.candidates, 1):
+        ok = np.isfinite(c.quality)
+        pose = np.r_[c.pose[:3, 3], _rotvec(c.pose[:3, :3])]
+        rows.append([rank if ok else "", c.sample, repr(float(c.quality)) if ok else "",
+                     len(c.closure.contacts) if c.closure is not None else 0, _fingers(c),
+                     *(repr(float(v)) for v in pose), c.reason])
+    return _csv(rows, ["rank", "sample", p.index, "contacts", "fingers", "x", "y", "z", "rx", "ry", "rz", "reason"])
+
+
+def contacts_csv(p: Plan) -> str:
+    """contacts.csv: each contact of each grasp: its point on the object and its inward normal
+    (palm frame, m), and the object's centre; enough to rebuild the grasp matrix."""
+    rows = []
+    for c in p.candidates:
+        if c.closure is None:
+            continue
+        o = c.closure.obj.centre
+        for k in c.closure.contacts:
+            rows.append([c.sample, k.finger, *(repr(float(v)) for v in (*k.point, *(-k.normal), *o))])
+    return _csv(rows, ["sample", "finger", "px", "py", "pz", "nx", "ny", "nz", "ox", "oy", "oz"])
+
+
+def contact_forces(grasp, mu: float):
+    """The contact forces of a grasp's force optimization: the smallest ||f|| within the friction
+    cones (mu) that the actuation can reach from the preload (``forces.ForceTracker`` on R_f of
+    the canonical form, docs/theory/forces.md); None with the reason when there is none."""
+    from ..analysis.forces import ForceTracker
+    from ..analysis.verification import numeric_canonical_form
+    from ..robots.embedded import grasp_force_contacts
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        R_f = numeric_canonical_form(grasp.system(), grasp.parameters()).named("controllable_internal_forces")
+    res = ForceTracker(list(grasp_force_contacts(grasp, mu=mu)), "min_norm", "exact").solve(
+        grasp.preload_forces(), R_f, grasp.grasp_matrix())
+    return (res.f, "") if res.ok else (None, f"{res.status}: {res.detail}")
+
+
+def write_report(p: Plan, out, say=None) -> list:
+    """Write grasps.csv, contacts.csv and a 3-D figure of each of the ``FIGURES`` best grasps (the
+    contact forces of ``contact_forces``; the preload where the optimization finds none) into the
+    checked folder ``out``; returns the paths."""
+    from .. import figures, files
+
+    written = [files.write(out / "grasps.csv", grasps_csv(p), "grasp table"),
+               files.write(out / "contacts.csv", contacts_csv(p), "contact table")]
+    for rank, c in enumerate(p.accepted[:FIGURES], 1):
+        if say:
+            say(f"forces and figure of grasp {rank} (sample {c.sample})")
+        f, why = contact_forces(c.grasp, p.mu)
+        what = "optimal contact forces (min ||f||)" if f is not None else "preload forces (no optimum: " + why[:40] + ")"
+        path = out / f"grasp_{rank}.png"
+        figures.hand_figure(c.grasp, path, obj=c.closure.obj, forces=f,
+                            title=f"{p.setup.name}, rank {rank} (sample {c.sample}): {p.index} {c.quality:.3g}, "
+                                  f"{what}")
+        written.append(path)
+    return written
+
+
+# -- from the human hand to the robot ------------------------------------------------------------
+@dataclass
+class Comparison:
+    """The human hand and the Allegro hand closed on the same object along the same synergies
+    (the robot's mapped through virtual spheres): the mapping, each hand's candidate (nominal
+    pose) and their quality indices."""
+    mapping: object
+    human: object
+    robot: object
+    human_indices: dict
+    robot_indices: dict
+    objects: tuple
+
+
+def mapped_synergies(k: int = COMPARE_SYNERGIES):
+    """(human setup, Allegro setup, SynergyMapping): the human hand's first k synergies mapped to
+    the Allegro hand at both hands' open postures (``robots.mapping.map_synergies``)."""
+    from ..robots.mapping import map_synergies
+
+    human, robot = hand_setup("paradigmatic"), hand_setup("allegro")
+    S = synergy_basis(human, k)
+    if S is None:
+        raise ParameterError("synergies: the comparison maps at least one synergy, got 0")
+    return human, robot, map_synergies(human.hand, S, robot.hand, robot_tips=robot.close_options["tips"])
+
+
+def _indices(c, mu) -> dict:
+    if c.grasp is None or c.reason:  # no grasp, or one whose contacts cannot balance every wrench
+        return {name: float("nan") for name in Q.INDICES}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return Q.indices(c.grasp, mu=mu)
+
+
+def compare_human(kind: str, size=None, mu: float = 0.5, synergies: int = COMPARE_SYNERGIES,
+                  progress: bool = True) -> Comparison:
+    """Close the human hand along -S_1 and the Allegro hand along the same combination of the
+    mapped synergies (S_r c, c the human's closing direction in synergy coordinates) on the same
+    object (``kind``, ``size``: the human's default unless given; the robot's scaled by the
+    mapping's radius ratio k), each at its hand's nominal centre, and compute every quality index
+    of both grasps."""
+    human, robot, m = mapped_synergies(synergies)
+    obj_h = make_object(human, kind, size)
+    # the same object scaled as the mapping scales the motions (k = r_robot / r_human), at the
+    # robot's nominal centre
+    obj_r = make_object(robot, kind, m.scale * np.asarray(obj_h.size))
+    c = np.linalg.lstsq(human.synergies[:, :synergies], human.direction, rcond=None)[0]
+    d_r = m.S_robot @ c
+    d_r = d_r / np.abs(d_r).max()  # a unit joint speed: the robot's s_max reads in rad
+    out = []
+    for setup, obj, d, S in ((human, obj_h, human.direction, human.synergies[:, :synergies]),
+                             (robot, obj_r, d_r, m.S_robot)):
+        out.append(_plan(setup, obj, d, S, 1, 0, "epsilon", mu, progress, spread=0.0, turn=0.0)[0])
+    return Comparison(m, out[0], out[1], _indices(out[0], mu), _indices(out[1], mu), (obj_h, obj_r))
+
+
+def comparison_table(c: Comparison) -> str:
+    """Both hands' quality indices side by side, with their contacts and the mapping's scale."""
+    def state(cand):
+        return cand.reason or f"{len(cand.closure.contacts)} contacts ({_fingers(cand)})"
+
+    lines = [f"the human hand's first {c.mapping.S_robot.shape[1]} synergies mapped to the Allegro hand "
+             f"(virtual spheres, radius ratio k = {c.mapping.scale:.4g}); "
+             f"{type(c.objects[0]).__name__.lower()} {np.round(c.objects[0].size, 4).tolist()} m",
+             f"  human:   {state(c.human)}", f"  Allegro: {state(c.robot)}",
+             f"{'index':>24} {'human':>14} {'Allegro':>14}"]
+    for name in Q.INDICES:
+        lines.append(f"{name:>24} {c.human_indices[name]:>14.6g} {c.robot_indices[name]:>14.6g}")
+    return "\n".join(lines)
+
+
+def comparison_csv(c: Comparison) -> str:
+    """comparison.csv: a row per index, the human's and the Allegro's value."""
+    return _csv([[n, repr(float(c.human_indices[n])), repr(float(c.robot_indices[n]))] for n in Q.INDICES],
+                ["index", "human", "allegro"])
+
