@@ -25,6 +25,7 @@ COMMANDS = (
     ("Grasp examples", "example power-grasp --out DIR"),
     ("Grasp examples", "example allegro-sphere --out DIR"),
     ("Grasp examples", "example paradigmatic-hand --out DIR"),
+    ("Grasp synthesis", "grasp-plan allegro cylinder --samples 3 --out DIR"),
     ("Tasks and designs", "taxonomy precision-grasp --plot FILE"),
     ("Tasks and designs", "design --plot FILE"),
     ("Humanoids", "humanoid push --out DIR"),

@@ -96,7 +96,7 @@ def test_the_gallery_runs_every_command_that_writes_figures():
     assert {c[1] for c in commands if c[0] == "humanoid"} == {"push", "slope", "controllability"}
     assert {c[2] for c in commands if c[0] == "manifold"} == {"path", "regulation", "plan"}
     assert {c[1] for c in commands if c[0] == "sweep"} == set(PROBLEMS)
-    assert {c[0] for c in commands} >= {"taxonomy", "design"}
+    assert {c[0] for c in commands} >= {"taxonomy", "design", "grasp-plan"}
     shapes = [(c.count("--grid"), c.count("--random")) for c in commands if c[0] == "sweep"]
     assert sorted(shapes) == [(0, 1), (1, 0), (2, 0)]
 

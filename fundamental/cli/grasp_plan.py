@@ -48,14 +48,16 @@ def cmd_grasp_plan(args) -> int:
 
     setup, obj, S = _request(args)
     out = out_dir(args.out, force=args.force)
+    if out is not None:  # made now: a folder that cannot be made is refused before the closing starts
+        from .. import files
+
+        out = files.folder(out, "--out")
     if args.compare_human:
         _stage(f"mapping {S.shape[1]} synergies to the Allegro hand, closing both hands")
         c = GS.compare_human(args.object, obj.size, args.mu, S.shape[1], progress=True)
         text = GS.comparison_table(c)
         print(text)
         if out is not None:
-            from .. import files
-
             files.write(out / "comparison.csv", GS.comparison_csv(c), "comparison table")
             files.write(out / "comparison.txt", text + "\n", "comparison report")
             print(f"wrote comparison.csv, comparison.txt to {out}", file=sys.stderr)

@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import checks
 from ..analysis import quality as Q
-from ..errors import FundamentalError, ParameterError
+from ..errors import ParameterError
 
 OBJECTS = ("sphere", "cylinder", "box")
 #: what --size gives, per object
@@ -304,17 +304,17 @@ def write_report(p: Plan, out, say=None) -> list:
     checked folder ``out``; returns the paths."""
     from .. import figures, files
 
+    out = files.folder(out, "--out")
     written = [files.write(out / "grasps.csv", grasps_csv(p), "grasp table"),
                files.write(out / "contacts.csv", contacts_csv(p), "contact table")]
     for rank, c in enumerate(p.accepted[:FIGURES], 1):
         if say:
             say(f"forces and figure of grasp {rank} (sample {c.sample})")
         f, why = contact_forces(c.grasp, p.mu)
-        what = "optimal contact forces (min ||f||)" if f is not None else "preload forces (no optimum: " + why[:40] + ")"
+        what = "min-norm forces" if f is not None else "preload (no optimum)"  # why: in the table's terms
         path = out / f"grasp_{rank}.png"
         figures.hand_figure(c.grasp, path, obj=c.closure.obj, forces=f,
-                            title=f"{p.setup.name}, rank {rank} (sample {c.sample}): {p.index} {c.quality:.3g}, "
-                                  f"{what}")
+                            title=f"rank {rank}: {p.index} {c.quality:.3g}, {what}")
         written.append(path)
     return written
 

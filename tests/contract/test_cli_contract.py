@@ -31,9 +31,10 @@ BASE = {
     "quality": ["quality", "precision-grasp"],
     "manifold": ["manifold", "precision-grasp", "equilibrium"],
     "sweep": ["sweep", "precision-tasks", "--scheduler", "serial"],
+    "grasp-plan": ["grasp-plan", "allegro", "sphere", "--samples", "1"],
 }
 #: the positionals, in BASE's order, that the flag test replaces
-POSITIONAL_AT = {"model": 1, "name": 1, "example": 1, "problem": 1, "action": 2}
+POSITIONAL_AT = {"model": 1, "name": 1, "example": 1, "problem": 1, "action": 2, "hand": 1, "object": 2}
 PATH_FLAGS = {"--out", "--latex", "--markdown", "--plot", "--evaluator"}
 NUMERIC_HOSTILE = ["nan", "inf", "-inf", "1e308", "99999999999999999999", "-99999999999999999999", "abc", "", "1+2j"]
 TEXT_HOSTILE = ["", ",", "nan", "x" * 300, "1e999"]

@@ -1,0 +1,158 @@
+"""``fundamental grasp-plan``: the ranked table checked against the grasp matrix rebuilt here
+from the written contacts (numpy only), the --out contents parsed back and their figures
+reviewed, bad input refused with exit 2 and one line, and the mapped synergies checked by
+finite differences of the fingertips against the mapping's defining property."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from fundamental import figures
+from fundamental.cli import main
+from tests.figure_review import review
+
+
+def _rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _grasp_matrix(contacts) -> np.ndarray:
+    """G of hard-finger contacts in the palm frame: [I; [p - o]x] per contact (the contact frames'
+    rotations leave its singular values as they are)."""
+    blocks = []
+    for c in contacts:
+        p = np.array([float(c[k]) for k in ("px", "py", "pz")])
+        o = np.array([float(c[k]) for k in ("ox", "oy", "oz")])
+        d = p - o
+        blocks.append(np.vstack([np.eye(3), [[0, -d[2], d[1]], [d[2], 0, -d[0]], [-d[1], d[0], 0]]]))
+    return np.hstack(blocks)
+
+
+def test_the_table_ranks_by_the_index_of_the_written_grasps(tmp_path, capsys, monkeypatch):
+    seen = []
+    monkeypatch.setattr(figures, "_review", lambda fig, path: seen.append((path, review(fig))))
+    out = tmp_path / "plan"
+    code = main(["grasp-plan", "allegro", "cylinder", "--samples", "3", "--seed", "2", "--index",
+                 "min_singular_value_G", "--out", str(out)])
+    printed = capsys.readouterr().out
+    assert code == 0
+    grasps, contacts = _rows(out / "grasps.csv"), _rows(out / "contacts.csv")
+    ranked = [g for g in grasps if g["rank"]]
+    assert ranked and [int(g["rank"]) for g in ranked] == list(range(1, len(ranked) + 1))
+    values = []
+    for g in ranked:
+        mine = [c for c in contacts if c["sample"] == g["sample"]]
+        assert len(mine) == int(g["contacts"])
+        sigma = np.linalg.svd(_grasp_matrix(mine), compute_uv=False).min()
+        assert float(g["min_singular_value_G"]) == pytest.approx(sigma, rel=1e-9)
+        values.append(sigma)
+    assert values == sorted(values, reverse=True)
+    # the printed table: the same samples in the same order, rejected ones after
+    lines = [line.split() for line in printed.splitlines()[2:] if line.split() and line.split()[0].isdigit()]
+    assert [row[1] for row in lines] == [g["sample"] for g in ranked]
+    pngs = sorted(out.glob("grasp_*.png"))
+    assert len(pngs) == min(3, len(ranked)) and all(p.stat().st_size > 0 for p in pngs)
+    assert sorted(str(p) for p, _ in seen) == sorted(str(p) for p in pngs)
+    assert all(not problems for _, problems in seen), seen
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["allegro", "sphere", "--size", "0"], "--size"),
+    (["allegro", "sphere", "--size", "0.01,0.02"], "--size: a sphere takes 1"),
+    (["allegro", "box", "--size", "0.1,0.1"], "--size: a box takes 3"),
+    (["allegro", "sphere", "--size", "nan"], "--size"),
+    (["allegro", "sphere", "--pose", "0.1,0.2"], "--pose"),
+    (["allegro", "sphere", "--pose", "0,0,0.1,4,0,0"], "--pose: a rotation vector of at most pi"),
+    (["allegro", "sphere", "--samples", "-3"], "--samples"),
+    (["allegro", "sphere", "--seed", "-1"], "--seed"),
+    (["allegro", "sphere", "--synergies", "3"], "--synergies: the allegro hand has 2"),
+    (["allegro", "sphere", "--index", "grip"], "--index"),
+    (["allegro", "sphere", "--compare-human"], "--compare-human"),
+    (["allegro", "ball"], "object"),
+    (["lefty", "sphere"], "hand"),
+])
+def test_bad_input_exits_2_with_one_line(argv, words, capsys):
+    assert main(["grasp-plan", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:") and words in err[0], err
+
+
+def test_out_refuses_a_symlink_a_file_and_a_foreign_folder(tmp_path, capsys):
+    (tmp_path / "victim").write_text("keep")
+    (tmp_path / "link").symlink_to(tmp_path / "victim")
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "mine.txt").write_text("the user's")
+    for target in ("link", "victim", "full"):
+        assert main(["grasp-plan", "allegro", "sphere", "--samples", "1", "--out", str(tmp_path / target)]) == 2
+        assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert (tmp_path / "victim").read_text() == "keep" and sorted(p.name for p in (tmp_path / "full").iterdir()) == [
+        "mine.txt"]
+
+
+def _sphere_model(points) -> np.ndarray:
+    """The 3 n x 7 fingertip velocities of a virtual sphere's (v, w, rho), built here."""
+    o = points.mean(axis=0)
+    r = np.linalg.norm(points - o, axis=1).mean()
+    rows = []
+    for p in points:
+        d = p - o
+        rows.append(np.hstack([np.eye(3), -np.array([[0, -d[2], d[1]], [d[2], 0, -d[0]], [-d[1], d[0], 0]]),
+                               (d / r)[:, None]]))
+    return np.vstack(rows), r
+
+
+def _fd_jacobian(tips, q, eps=1e-6) -> np.ndarray:
+    p0 = tips(q).ravel()
+    return np.column_stack([(tips(q + eps * e).ravel() - p0) / eps for e in np.eye(len(q))])
+
+
+def test_the_mapped_synergies_are_the_least_squares_solve_of_finite_differences():
+    """The mapping's defining solve redone from forward kinematics alone: fingertip Jacobians by
+    finite differences, the virtual spheres built here, S_r = J_r^+ A_r diag(k, 1, k) A_h^+ J_h S_h.
+    (At the Allegro's flat start J_r loses rank, so the robot's sphere moves as the scaled human
+    one only in least squares: the comparison's table shows what that costs.)"""
+    from fundamental.robots.kinematics import exp_twist
+    from fundamental.studies.grasp_synthesis import mapped_synergies
+
+    human, robot, m = mapped_synergies(2)
+    tips = robot.close_options["tips"]
+
+    def human_tips(q):
+        out = []
+        for c in human.hand.at(q).chains:  # forward kinematics of each chain to its last link point
+            g = np.eye(4)
+            for joint, qk in zip(c.joints, c.q_ref, strict=True):
+                g = g @ exp_twist(joint.screw(False), qk)
+            out.append((g @ np.append(c.points[-1], 1.0))[:3])
+        return np.array(out)
+
+    def robot_tips(q):
+        return np.array([robot.hand.at(q).frame_pose(t)[:3, 3] for t in tips])
+
+    qh, qr = human.hand.q_ref, robot.hand.q_ref
+    A_h, r_h = _sphere_model(human_tips(qh))
+    A_r, r_r = _sphere_model(robot_tips(qr))
+    k = r_r / r_h
+    assert k == pytest.approx(m.scale, rel=1e-12)
+    J_h, J_r = _fd_jacobian(human_tips, qh), _fd_jacobian(robot_tips, qr)
+    target = A_r @ np.diag([k, k, k, 1, 1, 1, k]) @ np.linalg.pinv(A_h) @ J_h @ human.synergies[:, :2]
+    S_r = np.linalg.pinv(J_r, rcond=1e-6) @ target
+    assert np.allclose(S_r, m.S_robot, rtol=0, atol=1e-4 * np.abs(m.S_robot).max())
+    # the residual the rank loss leaves: the robot's fingertips reach the target only in part
+    assert np.linalg.norm(J_r @ S_r - target) > 1e-3 * np.linalg.norm(target)
+
+
+def test_compare_human_tabulates_both_hands(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    assert main(["grasp-plan", "paradigmatic", "sphere", "--compare-human", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    rows = _rows(out / "comparison.csv")
+    from fundamental.analysis.quality import INDICES
+    assert [r["index"] for r in rows] == list(INDICES)
+    for r in rows:  # the printed table holds the written numbers
+        assert any(line.split()[0] == r["index"] for line in printed.splitlines() if line.split())
+    assert float(rows[[r["index"] for r in rows].index("epsilon")]["human"]) > 0
