@@ -175,6 +175,22 @@ def rigid_transform(value, name: str, atol: float = RIGID_TOL) -> np.ndarray:
     return g
 
 
+def rotation(value, name: str, atol: float = RIGID_TOL) -> np.ndarray:
+    """A 3 x 3 rotation matrix: finite, orthonormal to ``atol``, determinant +1 (a reflection would
+    turn a right hand into a left one).
+
+    Raises:
+        ParameterError: naming ``name``, with the shape or the defect.
+    """
+    R = real_array(value, name, shape=(3, 3))
+    off = float(np.abs(R.T @ R - np.eye(3)).max())
+    if off > atol:
+        raise ParameterError(f"{name}: a rotation is orthonormal (R^T R - I off by {off:.1e})")
+    if np.linalg.det(R) < 0:
+        raise ParameterError(f"{name}: the matrix has determinant -1 (a reflection), not a rotation")
+    return R
+
+
 def placement(value, name: str) -> np.ndarray:
     """A rigid placement as a 4 x 4 transformation: a position (3 values) or a rigid transform."""
     g = real_array(value, name, ndim=(1, 2))

@@ -12,15 +12,22 @@ J_h S_h sigma, hence the sphere by A_h^+ J_h S_h sigma. The robot's fingertips r
 motion on its own sphere, with the translation and the size change scaled by the ratio of the
 radii k = r_r / r_h (the rotation is not scaled), and its joints follow by least squares:
 
-    S_r = J_r^+ A_r diag(k I, I, k) A_h^+ J_h S_h.
+    S_r = J_r^+ A_r diag(k R, R, k) A_h^+ J_h S_h.
+
+R turns the human palm frame's vectors into the robot's: the two hands' palm frames point their
+axes differently (the paradigmatic hand's fingers run along y with the palm facing -z, the
+Allegro's along z with the palm facing +x), and a motion that curls the human fingers toward
+the palm is a rotation about the human x axis but about the Allegro's -y axis. With R = I
+across such frames the human closing maps to a sideways sweep of the robot's fingers.
 
 When J_r has full row rank (the robot's fingertips can move independently) the robot's sphere
-then moves exactly as the scaled human one.
+then moves exactly as the scaled, turned human one; at a posture where J_r loses rank (the
+Allegro flat: its fingertips cannot move toward the palm independently) only in least squares.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -117,13 +124,14 @@ def virtual_sphere(points) -> VirtualSphere:
 @dataclass
 class SynergyMapping:
     """The robot synergy matrix S_r and what it came from: the two virtual spheres, the scale k,
-    and the human and robot fingertip Jacobians."""
+    the human and robot fingertip Jacobians and the rotation R between the palm frames."""
     S_robot: np.ndarray
     human: VirtualSphere
     robot: VirtualSphere
     scale: float
     J_human: np.ndarray
     J_robot: np.ndarray
+    rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
 
     def human_motion(self, S_human) -> np.ndarray:
         """The human sphere's motion per synergy (7 x n_s)."""
@@ -135,20 +143,30 @@ class SynergyMapping:
         return np.linalg.lstsq(self.robot.model(), self.J_robot @ self.S_robot, rcond=None)[0]
 
 
+def sphere_map(scale: float, R) -> np.ndarray:
+    """diag(k R, R, k): a human sphere motion (v, w, rho) as the robot's, the translation and the
+    growth scaled by k, the translation and the rotation turned by R."""
+    M = np.zeros((7, 7))
+    M[:3, :3], M[3:6, 3:6], M[6, 6] = scale * R, R, scale
+    return M
+
+
 @arguments()
-def map_synergies(human, S_human, robot, human_tips=None, robot_tips=None) -> SynergyMapping:
+def map_synergies(human, S_human, robot, human_tips=None, robot_tips=None, rotation=None) -> SynergyMapping:
     """Map the human hand's synergies S_human (n_qh x n_s) to the robot hand through their
-    virtual spheres (``human``/``robot``: ChainSets, or URDF hands with their tip frames)."""
+    virtual spheres (``human``/``robot``: ChainSets, or URDF hands with their tip frames), at each
+    hand's reference posture. ``rotation``: R (3 x 3), the robot palm frame's coordinates of the
+    human palm frame's axes (default I: the two frames point alike)."""
     human, human_tips = _hand(human, human_tips, "human", "human_tips")
     robot, robot_tips = _hand(robot, robot_tips, "robot", "robot_tips")
     S_h = checks.real_array(S_human, "S_human", shape=(human.n_q, None))
     if S_h.shape[1] < 1:
         raise ParameterError(f"S_human: expected shape ({human.n_q}, n_s) with n_s >= 1, got {S_h.shape}")
+    R = np.eye(3) if rotation is None else checks.rotation(rotation, "rotation")
     ph, Jh = fingertips(human, human_tips)
     pr, Jr = fingertips(robot, robot_tips)
     sh, sr = virtual_sphere(ph), virtual_sphere(pr)
     k = sr.radius / sh.radius
-    M = np.diag([k, k, k, 1.0, 1.0, 1.0, k])
     motion = np.linalg.lstsq(sh.model(), Jh @ S_h, rcond=None)[0]
-    S_r = np.linalg.lstsq(Jr, sr.model() @ M @ motion, rcond=None)[0]
-    return SynergyMapping(S_r, sh, sr, k, Jh, Jr)
+    S_r = np.linalg.lstsq(Jr, sr.model() @ sphere_map(k, R) @ motion, rcond=None)[0]
+    return SynergyMapping(S_r, sh, sr, k, Jh, Jr, R)

@@ -14,6 +14,16 @@ first touch (``robots.closing``, reached only through ``plan_grasps`` here):
 ``synergies=k`` closes along the hand's first k synergies: the closing direction projected on
 their span, S_k S_k^+ d, and the grasp actuated by them (its forces are those the synergies can
 change).
+
+The human-to-robot comparison (``compare_human``) starts the Allegro from a pre-grasp instead
+(``allegro_pregrasp``: the fingers flexed by ``PREGRASP_FLEXION``, the thumb turned into
+opposition, ``PREGRASP_THUMB``): flat, its fingertip Jacobian has rank 5 of 12 (the fingertips
+cannot move toward the palm independently) and the mapping holds only in least squares; at the
+pre-grasp it has full rank 12 and the robot's virtual sphere moves exactly as the scaled human
+one. The two palm frames point their axes differently (``HandSetup.frame``); the mapping turns
+the human motion into the robot's frame (``robots.mapping.map_synergies``' rotation), and the
+robot's object is the human's scaled by k and placed, and turned, as the human's is relative to
+the human's virtual sphere.
 """
 
 from __future__ import annotations
@@ -36,13 +46,19 @@ SIZE_NAMES = {"sphere": ("radius",), "cylinder": ("radius", "height"), "box": ("
 FIGURES = 3
 #: the human hand's mapped synergies the comparison closes the robot along, unless told
 COMPARE_SYNERGIES = 2
+#: the Allegro pre-grasp of the comparison: the flexion (rad) of the three fingers' joints 1-3,
+#: and the thumb's joints 12-15 (12: into opposition, 13: toward the palm)
+PREGRASP_FLEXION = 0.6
+PREGRASP_THUMB = (1.4, 0.5, 0.2, 0.2)
 
 
 @dataclass
 class HandSetup:
     """A hand ready to close: the open hand, its closing direction (n_q), its synergies (n_q x n_s
-    or None), the nominal object centre (palm frame, m), the default object sizes (m) and the
-    options ``robots.closing.close`` takes for it."""
+    or None), the nominal object centre (palm frame, m), the default object sizes (m), the
+    options ``robots.closing.close`` takes for it and its hand frame: a rotation whose columns are,
+    in the palm frame, the axis across the fingers (index to little), the axis along them (wrist
+    to fingertips) and the back of the hand (their cross product: away from the grasped object)."""
     name: str
     hand: object
     direction: np.ndarray
@@ -50,6 +66,7 @@ class HandSetup:
     centre: np.ndarray
     sizes: dict
     close_options: dict = field(default_factory=dict)
+    frame: np.ndarray = field(default_factory=lambda: np.eye(3))
 
 
 def _paradigmatic() -> HandSetup:
@@ -57,33 +74,58 @@ def _paradigmatic() -> HandSetup:
 
     g = examples.load("paradigmatic-hand", synergies=15)
     S = g.synergies
-    # the first synergy opens the hand as it grows: open by 1.5, close back along -S_1
+    # the first synergy opens the hand as it grows: open by 1.5, close back along -S_1; fingers
+    # along +y (index at -x, little at +x), the palm facing -z: its hand frame is the palm frame
     return HandSetup("paradigmatic", g.hand.at(g.q_ref + 1.5 * S[:, 0]), -S[:, 0], S,
                      np.asarray(g.object_position, dtype=float),
                      {"sphere": (0.022,), "cylinder": (0.02, 0.08), "box": (0.035, 0.035, 0.035)},
-                     {"s_max": 3.0, "link_radius": 0.004, "steps": 30, "tol": 1e-5})
+                     {"s_max": 3.0, "link_radius": 0.004, "steps": 30, "tol": 1e-5}, np.eye(3))
 
 
 def _allegro_joint(hand, j: int) -> int:
     return hand.model.joints[hand.model.getJointId(f"joint_{j}.0")].idx_v
 
 
-def _allegro() -> HandSetup:
+#: the Allegro's hand frame in its palm frame: fingers along +z, index at +y and ring at -y (the
+#: across axis is -y), the palm facing +x (the back of the hand is -x)
+ALLEGRO_FRAME = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def _allegro(q=None, name: str = "allegro") -> HandSetup:
     from ..robots.urdf import UrdfHand
     from .examples import ALLEGRO_TIPS, allegro_synergies
 
     with warnings.catch_warnings():  # example-robot-data's URDF warnings: not the user's concern
         warnings.simplefilter("ignore")
-        hand = UrdfHand(robot="allegro_right_hand")
+        hand = UrdfHand(robot="allegro_right_hand", q_ref=q)
     d = np.zeros(hand.n_q)
     for finger in (0, 4, 8):
         for k in (1, 2, 3):
             d[_allegro_joint(hand, finger + k)] = 1.0
     for j in (12, 13, 14, 15):
         d[_allegro_joint(hand, j)] = 0.5
-    return HandSetup("allegro", hand, d, allegro_synergies(hand), np.array([0.06, 0.0, 0.08]),
+    return HandSetup(name, hand, d, allegro_synergies(hand), np.array([0.06, 0.0, 0.08]),
                      {"sphere": (0.04,), "cylinder": (0.04, 0.2), "box": (0.06, 0.06, 0.06)},
-                     {"s_max": 1.6, "link_radius": 0.012, "tips": list(ALLEGRO_TIPS), "steps": 30, "tol": 1e-5})
+                     {"s_max": 1.6, "link_radius": 0.012, "tips": list(ALLEGRO_TIPS), "steps": 30, "tol": 1e-5},
+                     ALLEGRO_FRAME.copy())
+
+
+def allegro_pregrasp() -> HandSetup:
+    """The Allegro hand at the comparison's pre-grasp: the index, middle and ring fingers' joints
+    1-3 at ``PREGRASP_FLEXION``, the thumb's joints 12-15 at ``PREGRASP_THUMB`` (turned to face
+    the fingers); its closing options and frame as the flat hand's."""
+    from ..robots.urdf import UrdfHand
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        flat = UrdfHand(robot="allegro_right_hand")
+    q = np.zeros(flat.n_q)
+    for finger in (0, 4, 8):
+        for k in (1, 2, 3):
+            q[_allegro_joint(flat, finger + k)] = PREGRASP_FLEXION
+    for j, v in zip((12, 13, 14, 15), PREGRASP_THUMB, strict=True):
+        q[_allegro_joint(flat, j)] = v
+    return _allegro(q, "allegro pre-grasp")
 
 
 HANDS = {"paradigmatic": _paradigmatic, "allegro": _allegro}
@@ -333,16 +375,26 @@ class Comparison:
     objects: tuple
 
 
+def frame_rotation(human: HandSetup, robot: HandSetup) -> np.ndarray:
+    """R = F_r F_h^T: the robot palm frame's coordinates of the human palm frame's axes, each
+    hand's frame ``HandSetup.frame`` taken onto the other's."""
+    return robot.frame @ human.frame.T
+
+
 def mapped_synergies(k: int = COMPARE_SYNERGIES):
     """(human setup, Allegro setup, SynergyMapping): the human hand's first k synergies mapped to
-    the Allegro hand at both hands' open postures (``robots.mapping.map_synergies``)."""
+    the Allegro hand, the human open (``hand_setup``), the Allegro at its pre-grasp
+    (``allegro_pregrasp``), the human motion turned into the Allegro's frame
+    (``robots.mapping.map_synergies``)."""
     from ..robots.mapping import map_synergies
 
-    human, robot = hand_setup("paradigmatic"), hand_setup("allegro")
+    human = hand_setup("paradigmatic")
     S = synergy_basis(human, k)
     if S is None:
         raise ParameterError("synergies: the comparison maps at least one synergy, got 0")
-    return human, robot, map_synergies(human.hand, S, robot.hand, robot_tips=robot.close_options["tips"])
+    robot = allegro_pregrasp()
+    return human, robot, map_synergies(human.hand, S, robot.hand, robot_tips=robot.close_options["tips"],
+                                       rotation=frame_rotation(human, robot))
 
 
 def _indices(c, mu) -> dict:
@@ -355,16 +407,20 @@ def _indices(c, mu) -> dict:
 
 def compare_human(kind: str, size=None, mu: float = 0.5, synergies: int = COMPARE_SYNERGIES,
                   progress: bool = True) -> Comparison:
-    """Close the human hand along -S_1 and the Allegro hand along the same combination of the
-    mapped synergies (S_r c, c the human's closing direction in synergy coordinates) on the same
-    object (``kind``, ``size``: the human's default unless given; the robot's scaled by the
-    mapping's radius ratio k), each at its hand's nominal centre, and compute every quality index
-    of both grasps."""
+    """Close the human hand along -S_1 and the Allegro hand, from its pre-grasp, along the same
+    combination of the mapped synergies (S_r c, c the human's closing direction in synergy
+    coordinates) on the same object (``kind``, ``size``: the human's default unless given), the
+    human's at its nominal centre, and compute every quality index of both grasps. The robot's
+    object is the human's as the mapping carries it: scaled by the radius ratio k, and placed (and
+    turned) relative to the robot's virtual sphere as the human's is to the human's,
+    o_r = c_r + k R (o_h - c_h)."""
     human, robot, m = mapped_synergies(synergies)
     obj_h = make_object(human, kind, size)
-    # the same object scaled as the mapping scales the motions (k = r_robot / r_human), at the
-    # robot's nominal centre
-    obj_r = make_object(robot, kind, m.scale * np.asarray(obj_h.size))
+    R = m.rotation
+    g = np.eye(4)
+    g[:3, :3] = R @ obj_h.pose[:3, :3]
+    g[:3, 3] = m.robot.centre + m.scale * R @ (obj_h.pose[:3, 3] - m.human.centre)
+    obj_r = make_object(robot, kind, m.scale * np.asarray(obj_h.size), g)
     c = np.linalg.lstsq(human.synergies[:, :synergies], human.direction, rcond=None)[0]
     d_r = m.S_robot @ c
     d_r = d_r / np.abs(d_r).max()  # a unit joint speed: the robot's s_max reads in rad
@@ -380,10 +436,13 @@ def comparison_table(c: Comparison) -> str:
     def state(cand):
         return cand.reason or f"{len(cand.closure.contacts)} contacts ({_fingers(cand)})"
 
-    lines = [f"the human hand's first {c.mapping.S_robot.shape[1]} synergies mapped to the Allegro hand "
-             f"(virtual spheres, radius ratio k = {c.mapping.scale:.4g}); "
-             f"{type(c.objects[0]).__name__.lower()} {np.round(c.objects[0].size, 4).tolist()} m",
-             f"  human:   {state(c.human)}", f"  Allegro: {state(c.robot)}",
+    def size(obj):
+        return f"{type(obj).__name__.lower()} {np.round(obj.size, 4).tolist()} m"
+
+    lines = [f"the human hand's first {c.mapping.S_robot.shape[1]} synergies mapped to the Allegro hand at its "
+             f"pre-grasp (virtual spheres, radius ratio k = {c.mapping.scale:.4g})",
+             f"  human:   {size(c.objects[0])}, {state(c.human)}",
+             f"  Allegro: {size(c.objects[1])}, {state(c.robot)}",
              f"{'index':>24} {'human':>14} {'Allegro':>14}"]
     for name in Q.INDICES:
         lines.append(f"{name:>24} {c.human_indices[name]:>14.6g} {c.robot_indices[name]:>14.6g}")

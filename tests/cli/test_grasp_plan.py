@@ -110,11 +110,17 @@ def _fd_jacobian(tips, q, eps=1e-6) -> np.ndarray:
     return np.column_stack([(tips(q + eps * e).ravel() - p0) / eps for e in np.eye(len(q))])
 
 
+#: the Allegro palm frame's coordinates of the paradigmatic hand's palm axes, read off the two
+#: models: human x (index to little) is the Allegro's -y (index at +y, ring at -y), human y (along
+#: the fingers) its +z, human z (the back of the hand) its -x (the Allegro's palm faces +x)
+HUMAN_TO_ALLEGRO = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
 def test_the_mapped_synergies_are_the_least_squares_solve_of_finite_differences():
     """The mapping's defining solve redone from forward kinematics alone: fingertip Jacobians by
-    finite differences, the virtual spheres built here, S_r = J_r^+ A_r diag(k, 1, k) A_h^+ J_h S_h.
-    (At the Allegro's flat start J_r loses rank, so the robot's sphere moves as the scaled human
-    one only in least squares: the comparison's table shows what that costs.)"""
+    finite differences at the human's open posture and the Allegro's pre-grasp, the virtual
+    spheres built here, S_r = J_r^+ A_r diag(k R, R, k) A_h^+ J_h S_h. At the pre-grasp J_r has full
+    row rank, so the robot's fingertips reach the target exactly (flat, its rank is 5)."""
     from fundamental.robots.kinematics import exp_twist
     from fundamental.studies.grasp_synthesis import mapped_synergies
 
@@ -133,17 +139,51 @@ def test_the_mapped_synergies_are_the_least_squares_solve_of_finite_differences(
     def robot_tips(q):
         return np.array([robot.hand.at(q).frame_pose(t)[:3, 3] for t in tips])
 
+    R = HUMAN_TO_ALLEGRO
+    flat = robot_tips(np.zeros(robot.hand.n_q))  # index, middle, ring, thumb
+    across = flat[2] - flat[0]
+    assert R @ [1, 0, 0] == pytest.approx(across / np.linalg.norm(across), abs=1e-3)
+    assert np.linalg.matrix_rank(_fd_jacobian(robot_tips, np.zeros(robot.hand.n_q)), tol=1e-4) == 5
     qh, qr = human.hand.q_ref, robot.hand.q_ref
+    assert not np.allclose(qr, 0)  # the pre-grasp, not the flat hand
     A_h, r_h = _sphere_model(human_tips(qh))
     A_r, r_r = _sphere_model(robot_tips(qr))
     k = r_r / r_h
     assert k == pytest.approx(m.scale, rel=1e-12)
     J_h, J_r = _fd_jacobian(human_tips, qh), _fd_jacobian(robot_tips, qr)
-    target = A_r @ np.diag([k, k, k, 1, 1, 1, k]) @ np.linalg.pinv(A_h) @ J_h @ human.synergies[:, :2]
+    assert np.linalg.matrix_rank(J_r, tol=1e-4) == 12
+    M = np.zeros((7, 7))
+    M[:3, :3], M[3:6, 3:6], M[6, 6] = k * R, R, k
+    target = A_r @ M @ np.linalg.pinv(A_h) @ J_h @ human.synergies[:, :2]
     S_r = np.linalg.pinv(J_r, rcond=1e-6) @ target
     assert np.allclose(S_r, m.S_robot, rtol=0, atol=1e-4 * np.abs(m.S_robot).max())
-    # the residual the rank loss leaves: the robot's fingertips reach the target only in part
-    assert np.linalg.norm(J_r @ S_r - target) > 1e-3 * np.linalg.norm(target)
+    assert np.linalg.norm(J_r @ S_r - target) < 1e-6 * np.linalg.norm(target)
+
+
+@pytest.mark.parametrize("kind", ["sphere", "cylinder"])
+def test_the_allegro_grasps_what_the_human_grasps(kind):
+    """From its pre-grasp, along the mapped synergies, the Allegro touches the scaled object with
+    at least 3 fingertips, each contact on the object's surface (the distance from the axis or the
+    centre computed here), and the grasp's indices are finite; its G's smallest singular value
+    is rebuilt here from the contacts."""
+    from fundamental.studies.grasp_synthesis import compare_human
+
+    c = compare_human(kind, progress=False)
+    human_obj, robot_obj = c.objects
+    assert robot_obj.size == pytest.approx(c.mapping.scale * np.asarray(human_obj.size), rel=1e-12)
+    contacts = c.robot.closure.contacts
+    assert len(contacts) >= 3 and not c.robot.reason
+    o, axis = robot_obj.pose[:3, 3], robot_obj.pose[:3, 2]
+    for k in contacts:
+        d = np.asarray(k.point) - o
+        radial = d - (d @ axis) * axis if kind == "cylinder" else d
+        assert np.linalg.norm(radial) == pytest.approx(robot_obj.size[0], abs=2e-4)
+    assert all(np.isfinite(v) for v in c.robot_indices.values()), c.robot_indices
+    rows = [{"px": p[0], "py": p[1], "pz": p[2], "ox": o[0], "oy": o[1], "oz": o[2]}
+            for p in (k.point for k in contacts)]
+    sigma = np.linalg.svd(_grasp_matrix(rows), compute_uv=False).min()
+    assert c.robot_indices["min_singular_value_G"] == pytest.approx(sigma, rel=1e-6)
+    assert c.robot_indices["epsilon"] > 0  # the contacts balance every wrench
 
 
 def test_compare_human_tabulates_both_hands(tmp_path, capsys):
