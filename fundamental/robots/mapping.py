@@ -143,7 +143,7 @@ class SynergyMapping:
         return np.linalg.lstsq(self.robot.model(), self.J_robot @ self.S_robot, rcond=None)[0]
 
 
-def sphere_map(scale: float, R) -> np.ndarray:
+def _sphere_map(scale: float, R) -> np.ndarray:
     """diag(k R, R, k): a human sphere motion (v, w, rho) as the robot's, the translation and the
     growth scaled by k, the translation and the rotation turned by R."""
     M = np.zeros((7, 7))
@@ -168,5 +168,5 @@ def map_synergies(human, S_human, robot, human_tips=None, robot_tips=None, rotat
     sh, sr = virtual_sphere(ph), virtual_sphere(pr)
     k = sr.radius / sh.radius
     motion = np.linalg.lstsq(sh.model(), Jh @ S_h, rcond=None)[0]
-    S_r = np.linalg.lstsq(Jr, sr.model() @ sphere_map(k, R) @ motion, rcond=None)[0]
+    S_r = np.linalg.lstsq(Jr, sr.model() @ _sphere_map(k, R) @ motion, rcond=None)[0]
     return SynergyMapping(S_r, sh, sr, k, Jh, Jr, R)

@@ -131,6 +131,12 @@ def allegro_pregrasp() -> HandSetup:
 HANDS = {"paradigmatic": _paradigmatic, "allegro": _allegro}
 
 
+def _checked_setup(setup, name: str = "setup") -> HandSetup:
+    if not isinstance(setup, HandSetup):
+        raise ParameterError(f"{name}: expected a HandSetup (hand_setup() builds one), got {type(setup).__name__}")
+    return setup
+
+
 def hand_setup(name: str) -> HandSetup:
     """The named hand (``HANDS``), open, with its closing direction and defaults."""
     return HANDS[checks.choice(name, "hand", HANDS)]()
@@ -138,7 +144,7 @@ def hand_setup(name: str) -> HandSetup:
 
 def rotation(r) -> np.ndarray:
     """The rotation matrix of a rotation vector r (axis times angle, rad): Rodrigues' formula."""
-    r = np.asarray(r, dtype=float)
+    r = checks.point(r, "r")
     a = float(np.linalg.norm(r))
     if a == 0.0:
         return np.eye(3)
@@ -151,6 +157,7 @@ def object_pose(setup: HandSetup, pose=None, name: str = "pose") -> np.ndarray:
     """The object's 4 x 4 placement in the palm frame: ``pose`` as x,y,z (m) or x,y,z,rx,ry,rz
     (a rotation vector in rad, at most pi long), or a 4 x 4 rigid transform; default the hand's
     nominal centre, unturned."""
+    setup = _checked_setup(setup)
     if pose is None:
         g = np.eye(4)
         g[:3, 3] = setup.centre
@@ -169,11 +176,14 @@ def object_pose(setup: HandSetup, pose=None, name: str = "pose") -> np.ndarray:
     return checks.placement(p, name)
 
 
-def make_object(setup: HandSetup, kind: str, size=None, pose=None, names=("object", "size", "pose")):
+def make_object(setup: HandSetup, kind: str, size=None, pose=None, names=("kind", "size", "pose")):
     """The object ``kind`` (``OBJECTS``) of ``size`` (``SIZE_NAMES``: m; default the hand's) at
     ``pose`` (``object_pose``). ``names``: how the errors call the three arguments."""
     from ..robots.objects import Box, Cylinder, Sphere
 
+    setup = _checked_setup(setup)
+    if not (isinstance(names, (tuple, list)) and len(names) == 3 and all(isinstance(n, str) for n in names)):
+        raise ParameterError(f"names: the three arguments' names (object, size, pose), got {type(names).__name__}")
     kind = checks.choice(kind, names[0], OBJECTS)
     want = SIZE_NAMES[kind]
     s = np.asarray(setup.sizes[kind] if size is None else checks.real_array(size, names[1], ndim=1), dtype=float)
@@ -189,8 +199,9 @@ def make_object(setup: HandSetup, kind: str, size=None, pose=None, names=("objec
     return Box(pose=g, size=s)
 
 
-def synergy_basis(setup: HandSetup, k: int, name: str = "synergies"):
+def synergy_basis(setup: HandSetup, k: int, name: str = "k"):
     """The hand's first k synergies (n_q x k; None for k = 0)."""
+    setup = _checked_setup(setup)
     most = 0 if setup.synergies is None else setup.synergies.shape[1]
     k = checks.count(k, name, least=0, most=checks.MAX_COUNT)
     if k > most:
@@ -201,8 +212,10 @@ def synergy_basis(setup: HandSetup, k: int, name: str = "synergies"):
 
 def closing_direction(setup: HandSetup, S) -> np.ndarray:
     """The hand's closing direction, or its projection S S^+ d on the span of the synergies S."""
+    setup = _checked_setup(setup)
     if S is None:
         return setup.direction
+    S = checks.real_array(S, "S", shape=(setup.hand.n_q, None))
     d = S @ np.linalg.lstsq(S, setup.direction, rcond=None)[0]
     if not np.abs(d).max() > 1e-9 * np.abs(setup.direction).max():
         raise ParameterError(f"synergies: the {setup.name} hand's closing motion has no component along its first "
@@ -249,7 +262,7 @@ def plan(hand: str, kind: str, size=None, pose=None, samples: int = 8, seed: int
             out of range; more synergies than the hand has.
     """
     setup = hand_setup(hand)
-    return ranked(setup, make_object(setup, kind, size, pose), synergy_basis(setup, synergies), samples, seed,
+    return ranked(setup, make_object(setup, kind, size, pose), synergy_basis(setup, synergies, "synergies"), samples, seed,
                   index, mu, progress)
 
 
@@ -257,6 +270,7 @@ def ranked(setup: HandSetup, obj, S, samples: int = 8, seed: int = 0, index: str
            progress: bool = True) -> Plan:
     """``plan`` on a hand, an object and synergies already built (``hand_setup``, ``make_object``,
     ``synergy_basis``)."""
+    setup = _checked_setup(setup)
     index = checks.choice(index, "index", Q.INDICES)
     candidates = _plan(setup, obj, closing_direction(setup, S), S, samples, seed, index, mu, progress)
     return Plan(setup, obj, index, mu, S, candidates)
@@ -331,6 +345,11 @@ def contact_forces(grasp, mu: float):
     from ..analysis.forces import ForceTracker
     from ..analysis.verification import numeric_canonical_form
     from ..robots.embedded import grasp_force_contacts
+    from ..robots.hands import Grasp
+
+    if not isinstance(grasp, Grasp):
+        raise ParameterError(f"grasp: expected a Grasp, got {type(grasp).__name__}")
+    mu = checks.friction(mu, "mu")
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -378,6 +397,7 @@ class Comparison:
 def frame_rotation(human: HandSetup, robot: HandSetup) -> np.ndarray:
     """R = F_r F_h^T: the robot palm frame's coordinates of the human palm frame's axes, each
     hand's frame ``HandSetup.frame`` taken onto the other's."""
+    human, robot = _checked_setup(human, "human"), _checked_setup(robot, "robot")
     return robot.frame @ human.frame.T
 
 
@@ -386,12 +406,15 @@ def mapped_synergies(k: int = COMPARE_SYNERGIES):
     the Allegro hand, the human open (``hand_setup``), the Allegro at its pre-grasp
     (``allegro_pregrasp``), the human motion turned into the Allegro's frame
     (``robots.mapping.map_synergies``)."""
+    human = hand_setup("paradigmatic")
+    return _mapped(human, synergy_basis(human, k, "k"), "k")
+
+
+def _mapped(human: HandSetup, S, name: str):
     from ..robots.mapping import map_synergies
 
-    human = hand_setup("paradigmatic")
-    S = synergy_basis(human, k)
     if S is None:
-        raise ParameterError("synergies: the comparison maps at least one synergy, got 0")
+        raise ParameterError(f"{name}: the comparison maps at least one synergy, got 0")
     robot = allegro_pregrasp()
     return human, robot, map_synergies(human.hand, S, robot.hand, robot_tips=robot.close_options["tips"],
                                        rotation=frame_rotation(human, robot))
@@ -414,8 +437,11 @@ def compare_human(kind: str, size=None, mu: float = 0.5, synergies: int = COMPAR
     object is the human's as the mapping carries it: scaled by the radius ratio k, and placed (and
     turned) relative to the robot's virtual sphere as the human's is to the human's,
     o_r = c_r + k R (o_h - c_h)."""
-    human, robot, m = mapped_synergies(synergies)
-    obj_h = make_object(human, kind, size)
+    human = hand_setup("paradigmatic")
+    obj_h = make_object(human, kind, size)  # checked before the mapping
+    S_h = synergy_basis(human, synergies, "synergies")
+    mu, progress = checks.friction(mu, "mu"), checks.flag(progress, "progress")
+    human, robot, m = _mapped(human, S_h, "synergies")
     R = m.rotation
     g = np.eye(4)
     g[:3, :3] = R @ obj_h.pose[:3, :3]

@@ -35,7 +35,7 @@ SURFACE = ["fundamental", "fundamental.manifold", "fundamental.sweeps", "fundame
            "fundamental.figures", "fundamental.studies.examples", "fundamental.robots.objects",
            "fundamental.robots.closing", "fundamental.robots.dh", "fundamental.robots.mapping",
            "fundamental.robots.hand_motion", "fundamental.studies.grasp_planner", "fundamental.studies.sample_hands",
-           "fundamental.checks", "fundamental.files"]
+           "fundamental.studies.grasp_synthesis", "fundamental.checks", "fundamental.files"]
 
 HOSTILE = {
     "float": [math.nan, math.inf, -math.inf, True, 1 + 2j, "3", None, 1e308],
@@ -131,6 +131,12 @@ def _paradigmatic():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return examples.load("paradigmatic-hand", synergies=2)
+
+
+@functools.lru_cache(maxsize=None)
+def _setup():
+    from fundamental.studies.grasp_synthesis import hand_setup
+    return hand_setup("allegro")
 
 
 @functools.lru_cache(maxsize=None)
@@ -237,6 +243,7 @@ OVERRIDES = {
     "fundamental.checks.point:value": lambda: [0.0, 0.0, 0.0],
     "fundamental.checks.placement:value": lambda: [0.0, 0.0, 0.0],
     "fundamental.checks.rigid_transform:value": lambda: np.eye(4),
+    "fundamental.checks.rotation:value": lambda: np.eye(3),
     "fundamental.checks.seed:value": lambda: 0,
     "fundamental.checks.number_text:value": lambda: "1.5",
     "fundamental.checks.reading_file:value": lambda: __file__,
@@ -248,7 +255,7 @@ OVERRIDES = {
     **{f"fundamental.checks.{f}:name": lambda: "value" for f in ("real_array", "real_scalar", "positive", "count",
                                                                   "flag", "text", "choice", "identifier", "file_name",
                                                                   "path_text", "reading_file", "reading_folder",
-                                                                  "number_text", "bounded_array")},
+                                                                  "number_text", "bounded_array", "rotation")},
     **{f"fundamental.files.{f}:name": lambda: "path" for f in ("target", "out_folder", "folder")},
     # the constructors of models and hands, from the precision grasp, a spatial one and the TALOS stance
     **{f"fundamental.BlockSystem:{f}": (lambda f=f: getattr(_precision().system(), f))
@@ -304,6 +311,20 @@ OVERRIDES = {
     "fundamental.robots.mapping.map_synergies:human": lambda: _paradigmatic().hand,
     "fundamental.robots.mapping.map_synergies:robot": lambda: _paradigmatic().hand,
     "fundamental.robots.mapping.map_synergies:S_human": lambda: _paradigmatic().synergies,
+    # grasp synthesis: the flat Allegro hand's setup, a sphere, its first synergy
+    **{f"fundamental.studies.grasp_synthesis.{f}:setup": _setup
+       for f in ("object_pose", "make_object", "synergy_basis", "closing_direction", "ranked")},
+    **{f"fundamental.studies.grasp_synthesis.frame_rotation:{f}": _setup for f in ("human", "robot")},
+    **{f"fundamental.studies.grasp_synthesis.{f}:S": lambda: _setup().synergies[:, :1]
+       for f in ("closing_direction", "ranked")},
+    **{f"fundamental.studies.grasp_synthesis.{f}:kind": lambda: "sphere"
+       for f in ("make_object", "plan", "compare_human")},
+    "fundamental.studies.grasp_synthesis.ranked:obj": lambda: __import__(
+        "fundamental.studies.grasp_synthesis", fromlist=["x"]).make_object(_setup(), "sphere"),
+    "fundamental.studies.grasp_synthesis.plan:hand": lambda: "allegro",
+    "fundamental.studies.grasp_synthesis.hand_setup:name": lambda: "allegro",
+    "fundamental.studies.grasp_synthesis.synergy_basis:k": lambda: 1,
+    "fundamental.studies.grasp_synthesis.rotation:r": lambda: np.array([0.1, 0.0, 0.0]),
     # the figures: the results they draw, small
     "fundamental.figures.grasp_figure_3d:analysis": lambda: _analysis(spatial=True),
     "fundamental.figures.hand_figure:grasp": _spatial,
@@ -382,6 +403,16 @@ EXEMPT = {
     "fundamental.analysis.forces.tangents": "inside the optimizers' loops, on normals constraints() checked",
     "fundamental.figures.pyplot": "takes no arguments",
     "fundamental.studies.examples.paradigmatic_hand": "takes no arguments",
+    "fundamental.studies.grasp_synthesis.allegro_pregrasp": "takes no arguments",
+    "fundamental.studies.grasp_synthesis.HandSetup": "a record hand_setup() builds",
+    "fundamental.studies.grasp_synthesis.Plan": "a result record plan() builds",
+    "fundamental.studies.grasp_synthesis.Comparison": "a result record compare_human() builds",
+    **{f"fundamental.studies.grasp_synthesis.{f}": "formats a Plan that plan() built from checked arguments"
+       for f in ("table", "grasps_csv", "contacts_csv")},
+    **{f"fundamental.studies.grasp_synthesis.{f}": "formats a Comparison compare_human() built from checked "
+                                                   "arguments" for f in ("comparison_table", "comparison_csv")},
+    "fundamental.studies.grasp_synthesis.write_report": "writes a Plan plan() built; its folder goes through "
+                                                        "files.folder (the refusals: tests/cli/test_grasp_plan.py)",
 }
 MODULE_EXEMPT = {"fundamental.errors": "exception classes"}
 
