@@ -186,6 +186,30 @@ def test_the_allegro_grasps_what_the_human_grasps(kind):
     assert c.robot_indices["epsilon"] > 0  # the contacts balance every wrench
 
 
+@pytest.mark.parametrize("kind", ["sphere", "cylinder", "box"])
+def test_the_allegro_closing_stays_within_its_joint_limits(kind):
+    """Along the mapped direction a joint at its URDF limit stops (the thumb's joint 15 reaches its
+    lower limit): every joint of the returned closing, and of the grasp built on it, lies within
+    the limits of a pinocchio model built here from the URDF, matched by joint name."""
+    import pinocchio as pin
+
+    from fundamental.robots.urdf import HANDS, example_robot_path
+    from fundamental.studies.grasp_synthesis import compare_human
+
+    model = pin.buildModelFromUrdf(str(example_robot_path(HANDS["allegro_right_hand"])))
+    limits = {model.names[j]: (model.lowerPositionLimit[model.joints[j].idx_q],
+                               model.upperPositionLimit[model.joints[j].idx_q]) for j in range(1, model.njoints)}
+    c = compare_human(kind, progress=False)
+    hand = c.robot.closure.hand
+    for q in (c.robot.closure.q, c.robot.grasp.q_ref):
+        for j in range(1, hand.model.njoints):
+            name = hand.model.names[j]
+            low, high = limits[name]
+            v = q[hand.model.joints[j].idx_q]
+            assert low - 1e-12 <= v <= high + 1e-12, (kind, name, v, low, high)
+    assert len(c.robot.closure.contacts) >= 3
+
+
 def test_compare_human_tabulates_both_hands(tmp_path, capsys):
     out = tmp_path / "cmp"
     assert main(["grasp-plan", "paradigmatic", "sphere", "--compare-human", "--out", str(out)]) == 0
