@@ -8,7 +8,8 @@ fingertip, a phalanx or the palm), found by conservative advancement: s steps by
 distances over a bound on their speed, so no step passes through the object.
 
 ``contacts="tips"`` (the closing of before, kept for comparison): each finger stops at its first
-touch, its links capsules, found by fixed steps then bisection to ``tol``.
+touch, its links capsules, found by fixed steps then bisection to ``tol``; a URDF joint stops
+at its limit on the way (the others of the finger go on).
 
 The contacts become hard-finger contacts on the object's surface with the z axis along the
 inward normal, and ``Closure.grasp()`` the grasp whose FGE ``canonical_form`` reads.
@@ -276,7 +277,8 @@ def close(hand, obj, direction, s_max: float = 2.0, steps: int = 80, link_radius
     contact (fingertip, phalanx or palm), to ``tol`` in s by conservative advancement (at most
     ``MAX_ADVANCES`` steps: past them, an AccuracyWarning and ``Closure.converged`` False).
     ``contacts="tips"``: each finger stops at its first touch, found by ``steps`` (at most
-    ``MAX_STEPS``) samples of s, then at most ``MAX_BISECTIONS`` bisections to ``tol``.
+    ``MAX_STEPS``) samples of s, then at most ``MAX_BISECTIONS`` bisections to ``tol``; a URDF
+    joint stops at its limit on the way.
 
     Raises:
         ParameterError: an argument refused by ``closing_arguments`` (named), or ``contacts``
@@ -297,14 +299,15 @@ def close(hand, obj, direction, s_max: float = 2.0, steps: int = 80, link_radius
             raise ModelError(f"closing: the object already intersects link {link} of finger {f.name} at the start "
                              f"posture (by {-dist:.3g}); start from an open hand")
     q, found_contacts, missed = q0.copy(), [], []
+    limits = _limits(hand)
     for f in fingers:
-        found = _first_touch(hand, obj, f, q0, d, s_max, steps, link_radius, tol)
+        found = _first_touch(hand, obj, f, q0, d, s_max, steps, link_radius, tol, limits)
         if found is None:
-            q[f.joints] = q0[f.joints] + s_max * d[f.joints]
+            q[f.joints] = _stopped(q0, s_max, d, *limits)[f.joints]
             missed.append(f.name)
             continue
         s, link, point, normal = found
-        q[f.joints] = q0[f.joints] + s * d[f.joints]
+        q[f.joints] = _stopped(q0, s, d, *limits)[f.joints]
         found_contacts.append(FingerContact(f.name, s, link, point, normal))
     if not found_contacts:
         raise ModelError(f"closing: no finger reaches the object within s <= {s_max} (the nearest stays "
@@ -393,9 +396,7 @@ class _Advance:
             self.moving[self.geo.pieces[k].joints] = False
             return True
         self.s = min(self.s + max(ds, 0.0), self.s_max)
-        q = self.q0 + self.s * self.d
-        q = np.where(self.d > 0, np.minimum(q, np.maximum(self.high, self.q0)), np.maximum(q, np.minimum(self.low, self.q0)))
-        self.q = np.where(self.moving, q, self.q)
+        self.q = np.where(self.moving, _stopped(self.q0, self.s, self.d, self.low, self.high), self.q)
         self.geo.place(self.q)
         return True
 
@@ -451,11 +452,19 @@ def _limits(hand) -> tuple[np.ndarray, np.ndarray]:
     return np.where(bad, -np.inf, low), np.where(bad, np.inf, high)
 
 
-def _first_touch(hand, obj, finger, q0, d, s_max, steps, radius, tol):
-    """(s, link, surface point, outward normal) of the finger's first touch, or None."""
+def _stopped(q0, s, d, low, high) -> np.ndarray:
+    """q0 + s d with each joint stopped at the limit it moves toward (one that starts beyond it
+    stays where it starts)."""
+    q = q0 + s * d
+    return np.where(d > 0, np.minimum(q, np.maximum(high, q0)), np.maximum(q, np.minimum(low, q0)))
+
+
+def _first_touch(hand, obj, finger, q0, d, s_max, steps, radius, tol, limits):
+    """(s, link, surface point, outward normal) of the finger's first touch, or None; a joint at
+    its limit (``limits``: low, high) stops there while the others go on."""
     def at(s):
         q = q0.copy()
-        q[finger.joints] = q0[finger.joints] + s * d[finger.joints]
+        q[finger.joints] = _stopped(q0, s, d, *limits)[finger.joints]
         return _clearance(obj, _segments(hand, finger, q), radius), q
 
     lo = 0.0

@@ -309,3 +309,24 @@ def test_a_urdf_link_without_collision_geometry_is_not_a_contact_and_a_hand_with
     with pytest.raises(ModelError, match="no <collision> geometry"):
         close(UrdfHand(xml=urdf(set())),
               Sphere(pose=[0.0, 0.0, 0.07], radius=0.03), [1.0, -1.0], tips=["tip0", "tip1"])
+
+
+def test_the_tips_closing_stops_a_joint_at_its_urdf_limit():
+    """contacts="tips" on a URDF: a finger that closes away from the object stops at its joint's
+    upper limit (0.5 rad, written in the URDF here), not at s_max times its speed (2 rad); the
+    finger that reaches the object touches it within its limits."""
+    link = ('<link name="{n}"><collision><origin xyz="0 0 0.05"/><geometry><box size="0.02 0.02 0.1"/>'
+            '</geometry></collision></link>')
+    joint = ('<joint name="j{i}" type="revolute"><parent link="{p}"/><child link="{c}"/><origin xyz="{x} 0 0"/>'
+             '<axis xyz="0 1 0"/><limit lower="-0.5" upper="0.5" effort="1" velocity="1"/></joint>')
+    tip = '<joint name="t{i}" type="fixed"><parent link="{p}"/><child link="{c}"/><origin xyz="0 0 0.1"/></joint>'
+    parts = ['<robot name="r">', '<link name="palm"/>']
+    for i, x in ((0, -0.05), (1, 0.05)):
+        parts += [link.format(n=f"l{i}"), f'<link name="tip{i}"/>', joint.format(i=i, p="palm", c=f"l{i}", x=x),
+                  tip.format(i=i, p=f"l{i}", c=f"tip{i}")]
+    hand = UrdfHand(xml="".join(parts) + "</robot>")
+    closure = close(hand, Sphere(pose=[0.0, 0.0, 0.07], radius=0.03), [1.0, 1.0], tips=["tip0", "tip1"],
+                    contacts="tips")
+    assert [c.finger for c in closure.contacts] == ["tip0"] and closure.missed == ["tip1"]
+    assert closure.q[1] == 0.5  # away from the sphere, to its limit
+    assert 0.0 < closure.q[0] < 0.5
