@@ -7,15 +7,16 @@ from __future__ import annotations
 import sys
 
 from ..errors import FundamentalError
-from .common import CONTACT_FRICTION, SEED, count_type, floats, out_dir
+from .common import CONTACT_FRICTION, SEED, count_type, floats, out_dir, stage
 
 #: the most poses the command samples (the planner's own bound)
 MAX_SAMPLES = 10_000
 
 
 def _stage(text: str):
-    """A stage of the work, on stderr (stdout keeps the results)."""
-    print(f"grasp-plan: {text}", file=sys.stderr, flush=True)
+    """A stage of the work, on stderr (stdout keeps the results): the command line's one stage line
+    (``common.stage``)."""
+    stage(text)
 
 
 def _request(args):
