@@ -41,6 +41,8 @@ HEALTH = ("pivots", "residuals", "conditioning")
 # ratio: a diagonal stiffness's max(d) / min(d), its condition number (no factorization).
 ESTIMATORS = ("cholesky", "qr", "lu", "plu", "ratio")
 SHAPES = ("sx", "mx", "kernel", "auto")
+#: the code shapes in words, for the stages of a generation
+SHAPE_WORDS = {"sx": "flattened scalar code", "mx": "kernel calls", "kernel": "loop kernels"}
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
+from fundamental.checks import progress
 from fundamental.errors import ParameterError
 
 from . import graph
@@ -107,15 +108,22 @@ LARGE = "kernel"  # auto's shape past the limit
 
 
 def build(cf, sizes: dict, structure: dict, outputs, shape: str, name: str, kinematics, produced: list,
-          blocks) -> tuple:
+          blocks, say=None) -> tuple:
     """The composed function and Spec in the requested shape; ``auto`` flattens unless the
-    composed code exceeds ``POSTURE_SX_LIMIT`` instructions."""
+    composed code exceeds ``POSTURE_SX_LIMIT`` instructions. ``say`` is told each lowering."""
     if shape not in graph.SHAPES:
         raise ParameterError(f"shape must be one of {graph.SHAPES}, got {shape!r}")
-    first = shape if shape in ("mx", "kernel") else "sx"
-    fn, spec = compose(*graph.build(cf, sizes, structure, outputs, first, name), kinematics, produced, blocks)
+    say = progress(say)
+
+    def composed(to):
+        say(f"lowering the canonical form to CasADi ({graph.SHAPE_WORDS[to]}), composed with the {kinematics.kind} "
+            "kinematics")
+        return compose(*graph.build(cf, sizes, structure, outputs, to, name), kinematics, produced, blocks)
+
+    fn, spec = composed(shape if shape in ("mx", "kernel") else "sx")
     if shape == "auto" and fn.n_instructions() > POSTURE_SX_LIMIT:
-        fn, spec = compose(*graph.build(cf, sizes, structure, outputs, LARGE, name), kinematics, produced, blocks)
+        say(f"flattened it is {fn.n_instructions()} instructions, over {POSTURE_SX_LIMIT}")
+        fn, spec = composed(LARGE)
     return fn, spec
 
 
@@ -125,17 +133,24 @@ def block_name(block: str) -> str:
     return f"block_{block}"
 
 
-def test_values(cf, spec, kinematics, seed: int) -> tuple[dict, dict]:
-    """The test program's inputs (a posture near the reference, by seed) and its expected
-    outputs, by the numeric path: the blocks from pinocchio or the screws, the maps from the
-    symbolic canonical form on them."""
+def test_posture(kinematics, seed: int) -> dict:
+    """The test program's posture: the reference moved by the seed's perturbation (the forces stay
+    those of the reference)."""
     rng = np.random.default_rng(seed)
     given = {}
     for i in kinematics.inputs:
         v = np.array(kinematics.reference[i.name], dtype=float)
-        if i.name != "f_0":  # the posture moves; the forces stay those of the reference
+        if i.name != "f_0":
             v = v + PERTURBATION * rng.standard_normal(v.shape)
         given[i.name] = v
+    return given
+
+
+def test_values(cf, spec, kinematics, seed: int) -> tuple[dict, dict]:
+    """The test program's inputs (a posture near the reference, by seed) and its expected
+    outputs, by the numeric path: the blocks from pinocchio or the screws, the maps from the
+    symbolic canonical form on them."""
+    given = test_posture(kinematics, seed)
     params = {**kinematics.parameters, **kinematics.numeric(**given)}
     values = kinematics.evaluator_params([i.name for i in spec.inputs], **given)
     maps = cf.evaluate({k: v for k, v in params.items() if k in cf.system.parameters})

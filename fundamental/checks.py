@@ -729,4 +729,46 @@ def symbol_text(value, name: str, max_len: int = 64) -> str:
     if not SYMBOL_TEXT.match(value):
         raise ParameterError(f"{name}: expected a symbol's name in plain text (a letter, then letters, digits or _, "
                              f"then primes), got {_shown(value)}")
+
+
+def _silent(line: str) -> None:
+    """The progress of a caller that did not ask for it."""
+
+
+def progress(value, name: str = "progress"):
+    """The one way the toolkit tells the named stages of a long computation: a function that can
+    run for seconds takes ``progress=None`` or a callable of one line of text (``print``; the
+    command line's prints each line on standard error), and calls it as each stage begins, once
+    its arguments are checked, so that a refusal comes before any stage. Returns the callable to
+    call: ``value`` itself, or for None one that does nothing (the library prints nothing unless
+    asked).
+
+    Raises:
+        ParameterError: naming ``name``: anything but None or a callable (True, a number, text),
+            or a callable that cannot take one argument (``lambda: None``).
+
+    Example:
+        >>> say = progress(print)
+        >>> say("pivot order 1 of 4")
+        pivot order 1 of 4
+        >>> progress(None)("nothing is printed")
+        >>> progress(float("nan"))
+        Traceback (most recent call last):
+        ...
+        fundamental.errors.ParameterError: progress: expected None or a callable taking one line of text (print), got float nan
+    """
+    if value is None:
+        return _silent
+    if not callable(value):
+        raise ParameterError(f"{name}: expected None or a callable taking one line of text (print), got "
+                             f"{type(value).__name__} {_shown(value)}")
+    import inspect
+
+    try:
+        inspect.signature(value).bind("a line")
+    except TypeError:  # refused now, not at the first stage, after the work has begun
+        raise ParameterError(f"{name}: expected a callable taking one line of text (print), got {_shown(value)}, "
+                             f"which cannot take one argument") from None
+    except ValueError:  # a builtin without a signature (print has one): taken as it is
+        pass
     return value

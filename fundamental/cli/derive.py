@@ -19,6 +19,7 @@ from .common import (
     notation_arg,
     parse_sizes,
     run_compare,
+    stage,
 )
 
 
@@ -35,15 +36,18 @@ def cmd_derive(args) -> int:
     names = notation(args)
     # a document on standard output ('-') is all that goes there: the text for people goes to stderr
     say = sys.stderr if latex is None or markdown is None else sys.stdout
-    system, cf = build_form(args)
+    system, cf = build_form(args, sizes if args.check else None)
+    stage("printing the maps")
     print(cf.text(names), file=say)  # checks the notation's names against the form's: before any file is written
     if args.trace:
         print(file=say)
         print(cf.trace(), file=say)
     if latex is not False:
         from ..printing import latex_document
+        stage("writing the LaTeX document")
         emit(latex, latex_document(cf, "fundamental " + " ".join(sys.argv[1:]), names), "LaTeX", say)
     if markdown is not False:
+        stage("writing the Markdown document")
         emit(markdown, cf.markdown(names), "Markdown", say)
     if args.check:
         print(file=say)
@@ -53,9 +57,9 @@ def cmd_derive(args) -> int:
 
 def cmd_compare(args) -> int:
     """``fundamental compare``: symbolic maps against the dense solve on random instances."""
-    _, cf = build_form(args)
-    return run_compare(cf, args.random, args.seed, parse_sizes(args.sizes) if args.sizes else None, args.tol,
-                        args.backend)
+    sizes = parse_sizes(args.sizes) if args.sizes else None
+    _, cf = build_form(args, sizes or {}, args.backend)
+    return run_compare(cf, args.random, args.seed, sizes, args.tol, args.backend)
 
 
 def add(sub):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 
+from .. import files
 from ..canonical import canonical_form
 from ..errors import FundamentalError
 from ..robots.embedded import GRASP_F_MIN, GRASP_MU
@@ -21,13 +22,14 @@ from .common import (
     names,
     parse_sizes,
     parse_structure,
+    stage,
 )
 
 
 def cmd_codegen(args) -> int:
     """``fundamental codegen``: generate a C evaluator."""
     import codegen
-    from codegen.emit import check_name
+    from codegen.emit import check_name, check_request
     from codegen.folder import check_out_dir
     from codegen.graph import check_elements
 
@@ -75,18 +77,21 @@ def cmd_codegen(args) -> int:
         from ..robots.posture import posture_blocks
 
         system, model = _posture_model(args)
-        kinematics = posture_blocks(model)
-        cf = canonical_form(system, input_names(args))
+        kinematics = posture_blocks(model)  # untold: what generate refuses of a posture evaluator needs it
     else:
         system = model_system(args)
         check_elements(system, sizes, "--sizes", structure=structure)  # C that could not be built: before the derivation
-        cf = canonical_form(system, input_names(args))
+    check_request(system, input_names(args), sizes, structure, args.outputs, args.name, args.out, args.force,
+                  kinematics, blocks, forces=args.forces, cone=args.cone, facets=args.facets, mu=args.mu,
+                  f_max=args.f_max, seed=args.seed)  # generate's refusals, before the derivation and its stages
+    files.folder(args.out, "--out")  # made now: a folder that cannot be made is refused before the work
+    cf = canonical_form(system, input_names(args), progress=stage)
     command = "fundamental " + " ".join(sys.argv[1:]) if sys.argv[1:2] == ["codegen"] else None
     out = codegen.generate(cf, sizes=sizes, structure=structure,
                            outputs=args.outputs, name=args.name, out_dir=args.out, shape=args.shape,
                            seed=args.seed, force=args.force, command=command, kinematics=kinematics, blocks=blocks,
                            forces=args.forces, cone=args.cone, facets=args.facets, mu=args.mu,
-                           f_max=args.f_max)
+                           f_max=args.f_max, progress=stage)
     meta = codegen.read_manifest(out)
     name = meta["name"]
     print(f"wrote {name}.h, {name}.c, test_{name}.c, CMakeLists.txt, Makefile, README.md"

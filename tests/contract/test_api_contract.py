@@ -254,6 +254,7 @@ OVERRIDES = {
     "fundamental.checks.figure_format:name": lambda: "value",
     "fundamental.checks.latex_math:value": lambda: "x",
     "fundamental.checks.symbol_text:value": lambda: "x",
+    "fundamental.checks.progress:value": lambda: print,  # no kind of HOSTILE: tests/cli/test_progress.py attacks it
     **{f"fundamental.checks.{f}:name": lambda: "value" for f in ("real_array", "real_scalar", "positive", "count",
                                                                   "flag", "text", "choice", "identifier", "file_name",
                                                                   "path_text", "reading_file", "reading_folder",
