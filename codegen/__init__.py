@@ -2,7 +2,7 @@
 
     codegen.generate(cf, sizes=..., structure=..., outputs=..., name=..., out_dir=...)
     ev = codegen.load(out_dir); ev(params).named("controllable_internal_forces")
-    f = codegen.compile_function(casadi_function, work_dir); f(*inputs)   # any CasADi function in C
+    f = codegen.compile_function(casadi_function, work_dir); outs = f(x, p)   # any CasADi function in C: one array per input
 
 ``graph`` lowers a canonical form to a CasADi function (solves, never inverses); ``emit``
 writes the C sources from the templates; ``build`` compiles and loads them (``toolchain``: the
