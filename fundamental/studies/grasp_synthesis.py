@@ -58,7 +58,8 @@ class HandSetup:
     or None), the nominal object centre (palm frame, m), the default object sizes (m), the
     options ``robots.closing.close`` takes for it and its hand frame: a rotation whose columns are,
     in the palm frame, the axis across the fingers (index to little), the axis along them (wrist
-    to fingertips) and the back of the hand (their cross product: away from the grasped object)."""
+    to fingertips) and the back of the hand (their cross product: away from the grasped object).
+    ``centres``: an object kind's own nominal centre where ``centre`` does not suit it."""
     name: str
     hand: object
     direction: np.ndarray
@@ -67,6 +68,7 @@ class HandSetup:
     sizes: dict
     close_options: dict = field(default_factory=dict)
     frame: np.ndarray = field(default_factory=lambda: np.eye(3))
+    centres: dict = field(default_factory=dict)
 
 
 def _paradigmatic() -> HandSetup:
@@ -104,10 +106,13 @@ def _allegro(q=None, name: str = "allegro") -> HandSetup:
             d[_allegro_joint(hand, finger + k)] = 1.0
     for j in (12, 13, 14, 15):
         d[_allegro_joint(hand, j)] = 0.5
+    # the box: benchmarks/closing.py's, long along the fingers and nearer the palm than the sphere,
+    # so the three fingers wrap it with phalanges and fingertips (a cube of 6 cm at the sphere's
+    # centre is touched by one fingertip only)
     return HandSetup(name, hand, d, allegro_synergies(hand), np.array([0.06, 0.0, 0.08]),
-                     {"sphere": (0.04,), "cylinder": (0.04, 0.2), "box": (0.06, 0.06, 0.06)},
+                     {"sphere": (0.04,), "cylinder": (0.04, 0.2), "box": (0.06, 0.06, 0.2)},
                      {"s_max": 1.6, "link_radius": 0.012, "tips": list(ALLEGRO_TIPS), "steps": 30, "tol": 1e-5},
-                     ALLEGRO_FRAME.copy())
+                     ALLEGRO_FRAME.copy(), {"box": np.array([0.07, 0.0, 0.07])})
 
 
 def allegro_pregrasp() -> HandSetup:
@@ -153,14 +158,14 @@ def rotation(r) -> np.ndarray:
     return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
 
 
-def object_pose(setup: HandSetup, pose=None, name: str = "pose") -> np.ndarray:
+def object_pose(setup: HandSetup, pose=None, name: str = "pose", kind: str | None = None) -> np.ndarray:
     """The object's 4 x 4 placement in the palm frame: ``pose`` as x,y,z (m) or x,y,z,rx,ry,rz
     (a rotation vector in rad, at most pi long), or a 4 x 4 rigid transform; default the hand's
-    nominal centre, unturned."""
+    nominal centre (for the object ``kind``: ``HandSetup.centres``), unturned."""
     setup = _checked_setup(setup)
     if pose is None:
         g = np.eye(4)
-        g[:3, 3] = setup.centre
+        g[:3, 3] = setup.centres.get(kind, setup.centre)
         return g
     p = checks.real_array(pose, name, ndim=(1, 2))
     if p.shape == (6,):
@@ -191,7 +196,7 @@ def make_object(setup: HandSetup, kind: str, size=None, pose=None, names=("kind"
         raise ParameterError(f"{names[1]}: a {kind} takes {len(want)} value(s) ({', '.join(want)}), got shape {s.shape}")
     for v, what in zip(s, want, strict=True):
         checks.real_scalar(v, f"{names[1]} {what} (m)", low=0.0, high=checks.MAX_LENGTH, low_open=True)
-    g = object_pose(setup, pose, names[2])
+    g = object_pose(setup, pose, names[2], kind)
     if kind == "sphere":
         return Sphere(pose=g, radius=float(s[0]))
     if kind == "cylinder":

@@ -60,6 +60,49 @@ def test_the_table_ranks_by_the_index_of_the_written_grasps(tmp_path, capsys, mo
     assert all(not problems for _, problems in seen), seen
 
 
+def _epsilon(contacts, mu=0.5, k=8) -> float:
+    """Ferrari and Canny's epsilon rebuilt here from the written contacts: each contact's force
+    cone about its inward normal as a k-edge inner pyramid of unit normal force (the first tangent
+    n x e_1, or n x e_2 for a normal near e_1), each edge's wrench (f, (p - o) x f) with the moments
+    divided by the largest |p - o|, and the distance from 0 to the boundary of their convex hull
+    (SciPy's Qhull, directly): the least offset of its facet planes."""
+    from scipy.spatial import ConvexHull
+
+    p = np.array([[float(c[a]) for a in ("px", "py", "pz")] for c in contacts])
+    o = np.array([[float(c[a]) for a in ("ox", "oy", "oz")] for c in contacts])
+    n = np.array([[float(c[a]) for a in ("nx", "ny", "nz")] for c in contacts])
+    scale = np.linalg.norm(p - o, axis=1).max()
+    wrenches = []
+    for pi, oi, ni in zip(p, o, n, strict=True):
+        ni = ni / np.linalg.norm(ni)
+        t1 = np.cross(ni, [1.0, 0.0, 0.0] if abs(ni[0]) < 0.9 else [0.0, 1.0, 0.0])
+        t1 /= np.linalg.norm(t1)
+        t2 = np.cross(ni, t1)
+        for a in 2 * np.pi * np.arange(k) / k:
+            f = ni + mu * (np.cos(a) * t1 + np.sin(a) * t2)
+            wrenches.append(np.r_[f, np.cross(pi - oi, f) / scale])
+    hull = ConvexHull(np.array(wrenches))
+    return float(-hull.equations[:, -1].max()) if np.all(hull.equations[:, -1] < 0) else 0.0
+
+
+@pytest.mark.parametrize("hand", ["allegro"])
+def test_the_default_box_is_grasped(hand, tmp_path, capsys):
+    """At its default box size and pose and the default samples, the hand ranks a grasp of at
+    least 3 contacts whose epsilon, rebuilt here from contacts.csv, is positive and the one
+    written."""
+    out = tmp_path / "box"
+    assert main(["grasp-plan", hand, "box", "--out", str(out)]) == 0
+    capsys.readouterr()
+    grasps, contacts = _rows(out / "grasps.csv"), _rows(out / "contacts.csv")
+    best = [g for g in grasps if g["rank"] == "1"]
+    assert best, grasps
+    mine = [c for c in contacts if c["sample"] == best[0]["sample"]]
+    assert len(mine) == int(best[0]["contacts"]) >= 3
+    eps = _epsilon(mine)
+    assert eps > 1e-3
+    assert float(best[0]["epsilon"]) == pytest.approx(eps, rel=1e-6)
+
+
 @pytest.mark.parametrize("argv, words", [
     (["allegro", "sphere", "--size", "0"], "--size"),
     (["allegro", "sphere", "--size", "0.01,0.02"], "--size: a sphere takes 1"),
