@@ -24,7 +24,7 @@ from ..core.params import check_values, stiffness_matrix
 from ..errors import ParameterError
 from ..robots import kinematics as K
 from ..robots.closing import MAX_SQUEEZE
-from ..robots.dh import dh, rot_x, rot_z, trans
+from ..robots.dh import dh, rot_z, trans
 from ..robots.hands import Chain, Grasp, GraspContact
 
 SYNERGY_FILE = Path(__file__).resolve().parents[1] / "data" / "human_hand_synergies.json"
@@ -97,21 +97,35 @@ def paradigmatic_chains(q_ref=None) -> list:
     return chains
 
 
+def _frame(x, y, z, origin) -> np.ndarray:
+    """The homogeneous frame of axes ``x``, ``y``, ``z`` (a right-handed triad) at ``origin``."""
+    g = np.eye(4)
+    g[:3, 0], g[:3, 1], g[:3, 2], g[:3, 3] = x, y, z, origin
+    return g
+
+
 @arguments()
 def three_fingered_chains(q_ref=None, radius=0.05, length=0.05) -> list:
     """A three-fingered gripper (Barrett-like, our layout): three fingers at 120 degrees on a circle
     of ``radius`` in the palm plane, each pointing up (+z); the first has two flexion joints, the
-    other two a spread joint about the palm normal first. Links of ``length``."""
+    other two a spread joint about the palm normal first. Links of ``length``. The flexion axes are
+    tangent to the circle: a positive flexion turns the finger inward, toward the palm's centre
+    (the z axis); the spread turns a finger about its own base's vertical."""
     q_ref = _q_ref(q_ref, 8)
     radius, length = checks.length(radius, "radius"), checks.length(length, "length")
+    up = np.array([0.0, 0.0, 1.0])
     chains, at = [], 0
     for k, angle in enumerate((0.0, 2 * np.pi / 3, -2 * np.pi / 3)):
-        # the finger's frame: x up the finger, z along the flexion axis (tangent to the circle)
-        base = rot_z(angle) @ trans(radius) @ rot_z(np.pi / 2) @ rot_x(np.pi / 2) @ rot_z(np.pi / 2)
-        rows = [[0.0, length, 0.0, 0.0], [0.0, length, 0.0, 0.0]]
-        if k:
-            rows = [[-np.pi / 2, 0.0, 0.0, 0.0]] + rows
-            base = base @ rot_x(np.pi / 2)
+        inward = -np.array([np.cos(angle), np.sin(angle), 0.0])
+        axis = np.cross(up, inward)  # tangent to the circle; positive about it turns up toward inward
+        origin = -radius * inward
+        if k:  # the spread about the palm normal (frame 0: z up); then x_1 inward, z_1 the flexion
+            # axis (alpha = -pi/2), and the finger's first link turned up by theta_2 = -pi/2
+            base = _frame(inward, axis, up, origin)
+            rows = [[-np.pi / 2, 0.0, 0.0, 0.0], [0.0, length, -np.pi / 2, 0.0], [0.0, length, 0.0, 0.0]]
+        else:  # the finger's frame: x up the finger, y inward, z along the flexion axis
+            base = _frame(up, inward, axis, origin)
+            rows = [[0.0, length, 0.0, 0.0], [0.0, length, 0.0, 0.0]]
         n = len(rows)
         chains.append(dh(f"finger{k + 1}", rows, base=base, q_ref=q_ref[at:at + n]))
         at += n

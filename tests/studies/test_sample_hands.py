@@ -171,6 +171,34 @@ def test_the_three_fingered_gripper():
     assert g.n_q == 8 and np.abs(g.grasp_matrix() @ g.preload_forces()).max() < 1e-12
 
 
+def test_the_three_fingered_gripper_flexes_inward_and_spreads_about_the_palm_normal():
+    """The docstring's layout, from plane geometry: finger k's base at radius r and angle a_k; its
+    first flexion by q (the rest straight) turns the straight finger (2 links of L) in the plane of
+    the base's radius and the vertical, the tip at base + 2L (sin q inward + cos q up); the second
+    flexion bends the last link alone; the spread by s turns the straight finger about the
+    vertical through its base, which leaves the tip where it is, and the flexed tip sideways."""
+    r, L, q = 0.05, 0.05, 0.4
+    up = np.array([0.0, 0.0, 1.0])
+    for k, a in enumerate((0.0, 2 * np.pi / 3, -2 * np.pi / 3)):
+        radial = np.array([np.cos(a), np.sin(a), 0.0])
+        base = r * radial
+        flex = [0, 3, 6][k]  # finger k's first flexion joint in q_ref (fingers 2, 3: after the spread)
+        for j, want in ((flex, base + 2 * L * (-np.sin(q) * radial + np.cos(q) * up)),
+                        (flex + 1, base + L * up + L * (-np.sin(q) * radial + np.cos(q) * up))):
+            q_ref = np.zeros(8)
+            q_ref[j] = q
+            assert np.allclose(SH._tip(SH.three_fingered_chains(q_ref)[k]), want, atol=1e-12)
+        if k:  # the spread, then the flexion: the bent tip turned by s about the base's vertical
+            s = 0.3
+            q_ref = np.zeros(8)
+            q_ref[flex - 1], q_ref[flex] = s, q
+            c, sn = np.cos(s), np.sin(s)
+            inward = -radial
+            turned = c * inward + sn * np.cross(up, inward)  # inward turned by s about +z
+            want = base + 2 * L * (np.sin(q) * turned + np.cos(q) * up)
+            assert np.allclose(SH._tip(SH.three_fingered_chains(q_ref)[k]), want, atol=1e-12)
+
+
 def test_the_hand_figure_draws_fingers_object_and_forces(tmp_path):
     from fundamental.robots.objects import Box
 
