@@ -10,6 +10,10 @@ first touch (``robots.closing``, reached only through ``plan_grasps`` here):
   first synergy S_1; it closes along -S_1.
 * ``allegro``: the Allegro right hand, flat; it closes the three fingers' flexion joints and half
   the thumb's (``allegro_synergies`` gives its two synergies).
+* ``three-fingered``: ``sample_hands.three_fingered_chains``, straight up; it closes the flexion
+  joints of the three fingers inward (the spreads stay), on an object centred between them.
+  (The modular hand is not offered: its fingers all curl one way and nothing opposes them; its
+  grasps have epsilon 0.)
 
 ``synergies=k`` closes along the hand's first k synergies: the closing direction projected on
 their span, S_k S_k^+ d, and the grasp actuated by them (its forces are those the synergies can
@@ -133,7 +137,22 @@ def allegro_pregrasp() -> HandSetup:
     return _allegro(q, "allegro pre-grasp")
 
 
-HANDS = {"paradigmatic": _paradigmatic, "allegro": _allegro}
+def _three_fingered() -> HandSetup:
+    from ..robots.hands import ChainSet
+    from .sample_hands import three_fingered_chains
+
+    # fingers on a circle of 5 cm, 10 cm long, pointing up (+z); their flexions turn them inward:
+    # the object on the axis at 7 cm, within the fingertips' reach, clear of the straight fingers.
+    # Its hand frame (the comparison's only): across the fingers x, along them z, their cross product -y
+    d = np.array([1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0])
+    return HandSetup("three-fingered", ChainSet(three_fingered_chains(), False), d, None,
+                     np.array([0.0, 0.0, 0.07]),
+                     {"sphere": (0.035,), "cylinder": (0.03, 0.12), "box": (0.05, 0.05, 0.05)},
+                     {"s_max": 2.0, "link_radius": 0.008, "steps": 30, "tol": 1e-5},
+                     np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]))
+
+
+HANDS = {"paradigmatic": _paradigmatic, "allegro": _allegro, "three-fingered": _three_fingered}
 
 
 def _checked_setup(setup, name: str = "setup") -> HandSetup:

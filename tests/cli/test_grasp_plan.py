@@ -85,13 +85,14 @@ def _epsilon(contacts, mu=0.5, k=8) -> float:
     return float(-hull.equations[:, -1].max()) if np.all(hull.equations[:, -1] < 0) else 0.0
 
 
-@pytest.mark.parametrize("hand", ["allegro"])
-def test_the_default_box_is_grasped(hand, tmp_path, capsys):
-    """At its default box size and pose and the default samples, the hand ranks a grasp of at
-    least 3 contacts whose epsilon, rebuilt here from contacts.csv, is positive and the one
-    written."""
-    out = tmp_path / "box"
-    assert main(["grasp-plan", hand, "box", "--out", str(out)]) == 0
+@pytest.mark.parametrize("hand, kind", [("allegro", "box"), ("three-fingered", "sphere"),
+                                        ("three-fingered", "cylinder"), ("three-fingered", "box")])
+def test_the_default_box_is_grasped(hand, kind, tmp_path, capsys):
+    """At its default object size and pose (a box; the three-fingered gripper's sphere and
+    cylinder too) and the default samples, the hand ranks a grasp of at least 3 contacts whose
+    epsilon, rebuilt here from contacts.csv, is positive and the one written."""
+    out = tmp_path / kind
+    assert main(["grasp-plan", hand, kind, "--out", str(out)]) == 0
     capsys.readouterr()
     grasps, contacts = _rows(out / "grasps.csv"), _rows(out / "contacts.csv")
     best = [g for g in grasps if g["rank"] == "1"]
