@@ -10,6 +10,10 @@ first touch (``robots.closing``, reached only through ``plan_grasps`` here):
   first synergy S_1; it closes along -S_1.
 * ``allegro``: the Allegro right hand, flat; it closes the three fingers' flexion joints and half
   the thumb's (``allegro_synergies`` gives its two synergies).
+* ``three-fingered``: ``sample_hands.three_fingered_chains``, straight up; it closes the flexion
+  joints of the three fingers inward (the spreads stay), on an object centred between them.
+  (The modular hand is not offered: its fingers all curl one way and nothing opposes them; its
+  grasps have epsilon 0.)
 
 ``synergies=k`` closes along the hand's first k synergies: the closing direction projected on
 their span, S_k S_k^+ d, and the grasp actuated by them (its forces are those the synergies can
@@ -58,7 +62,8 @@ class HandSetup:
     or None), the nominal object centre (palm frame, m), the default object sizes (m), the
     options ``robots.closing.close`` takes for it and its hand frame: a rotation whose columns are,
     in the palm frame, the axis across the fingers (index to little), the axis along them (wrist
-    to fingertips) and the back of the hand (their cross product: away from the grasped object)."""
+    to fingertips) and the back of the hand (their cross product: away from the grasped object).
+    ``centres``: an object kind's own nominal centre where ``centre`` does not suit it."""
     name: str
     hand: object
     direction: np.ndarray
@@ -67,6 +72,7 @@ class HandSetup:
     sizes: dict
     close_options: dict = field(default_factory=dict)
     frame: np.ndarray = field(default_factory=lambda: np.eye(3))
+    centres: dict = field(default_factory=dict)
 
 
 def _paradigmatic() -> HandSetup:
@@ -104,10 +110,13 @@ def _allegro(q=None, name: str = "allegro") -> HandSetup:
             d[_allegro_joint(hand, finger + k)] = 1.0
     for j in (12, 13, 14, 15):
         d[_allegro_joint(hand, j)] = 0.5
+    # the box: benchmarks/closing.py's, long along the fingers and nearer the palm than the sphere,
+    # so the three fingers wrap it with phalanges and fingertips (a cube of 6 cm at the sphere's
+    # centre is touched by one fingertip only)
     return HandSetup(name, hand, d, allegro_synergies(hand), np.array([0.06, 0.0, 0.08]),
-                     {"sphere": (0.04,), "cylinder": (0.04, 0.2), "box": (0.06, 0.06, 0.06)},
+                     {"sphere": (0.04,), "cylinder": (0.04, 0.2), "box": (0.06, 0.06, 0.2)},
                      {"s_max": 1.6, "link_radius": 0.012, "tips": list(ALLEGRO_TIPS), "steps": 30, "tol": 1e-5},
-                     ALLEGRO_FRAME.copy())
+                     ALLEGRO_FRAME.copy(), {"box": np.array([0.07, 0.0, 0.07])})
 
 
 def allegro_pregrasp() -> HandSetup:
@@ -128,7 +137,22 @@ def allegro_pregrasp() -> HandSetup:
     return _allegro(q, "allegro pre-grasp")
 
 
-HANDS = {"paradigmatic": _paradigmatic, "allegro": _allegro}
+def _three_fingered() -> HandSetup:
+    from ..robots.hands import ChainSet
+    from .sample_hands import three_fingered_chains
+
+    # fingers on a circle of 5 cm, 10 cm long, pointing up (+z); their flexions turn them inward:
+    # the object on the axis at 7 cm, within the fingertips' reach, clear of the straight fingers.
+    # Its hand frame (the comparison's only): across the fingers x, along them z, their cross product -y
+    d = np.array([1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0])
+    return HandSetup("three-fingered", ChainSet(three_fingered_chains(), False), d, None,
+                     np.array([0.0, 0.0, 0.07]),
+                     {"sphere": (0.035,), "cylinder": (0.03, 0.12), "box": (0.05, 0.05, 0.05)},
+                     {"s_max": 2.0, "link_radius": 0.008, "steps": 30, "tol": 1e-5},
+                     np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]))
+
+
+HANDS = {"paradigmatic": _paradigmatic, "allegro": _allegro, "three-fingered": _three_fingered}
 
 
 def _checked_setup(setup, name: str = "setup") -> HandSetup:
@@ -153,14 +177,14 @@ def rotation(r) -> np.ndarray:
     return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
 
 
-def object_pose(setup: HandSetup, pose=None, name: str = "pose") -> np.ndarray:
+def object_pose(setup: HandSetup, pose=None, name: str = "pose", kind: str | None = None) -> np.ndarray:
     """The object's 4 x 4 placement in the palm frame: ``pose`` as x,y,z (m) or x,y,z,rx,ry,rz
     (a rotation vector in rad, at most pi long), or a 4 x 4 rigid transform; default the hand's
-    nominal centre, unturned."""
+    nominal centre (for the object ``kind``: ``HandSetup.centres``), unturned."""
     setup = _checked_setup(setup)
     if pose is None:
         g = np.eye(4)
-        g[:3, 3] = setup.centre
+        g[:3, 3] = setup.centres.get(kind, setup.centre)
         return g
     p = checks.real_array(pose, name, ndim=(1, 2))
     if p.shape == (6,):
@@ -191,7 +215,7 @@ def make_object(setup: HandSetup, kind: str, size=None, pose=None, names=("kind"
         raise ParameterError(f"{names[1]}: a {kind} takes {len(want)} value(s) ({', '.join(want)}), got shape {s.shape}")
     for v, what in zip(s, want, strict=True):
         checks.real_scalar(v, f"{names[1]} {what} (m)", low=0.0, high=checks.MAX_LENGTH, low_open=True)
-    g = object_pose(setup, pose, names[2])
+    g = object_pose(setup, pose, names[2], kind)
     if kind == "sphere":
         return Sphere(pose=g, radius=float(s[0]))
     if kind == "cylinder":
