@@ -230,15 +230,17 @@ def _clearance(obj, pts, radius) -> tuple[float, int, float]:
 
 
 @arguments()
-def closing_arguments(hand, obj, direction, s_max=2.0, steps=80, link_radius=0.0, tips=None, tol=1e-9) -> tuple:
+def closing_arguments(hand, obj, direction, s_max=2.0, steps=80, link_radius=0.0, tips=None, tol=1e-9,
+                      palm=None) -> tuple:
     """The arguments of ``close``, checked and in the form it uses: (hand as a ChainSet or a URDF
-    hand, direction, s_max, steps, link_radius, tips, tol). The planner checks them once, before
-    its samples.
+    hand, direction, s_max, steps, link_radius, tips, tol, palm). The planner checks them once,
+    before its samples.
 
     Raises:
         ParameterError: naming the argument (``hand``, ``obj``, ``direction``, ``s_max``, ``steps``,
-            ``link_radius``, ``tips``, ``tol``) and what it expected.
+            ``link_radius``, ``tips``, ``tol``, ``palm``) and what it expected.
     """
+    from .link_geometry import Palm
     from .objects import Primitive
     from .urdf import UrdfHand
 
@@ -261,12 +263,16 @@ def closing_arguments(hand, obj, direction, s_max=2.0, steps=80, link_radius=0.0
             raise ParameterError("tips: only for a URDF hand (a chain of screws ends at its last link point)")
     else:
         tips = hand.frames(tips, "tips")
-    return hand, d, s_max, steps, link_radius, tips, tol
+        if palm is not None:
+            raise ParameterError("palm: only for a chain of screws (a URDF hand's palm is its collision geometry)")
+    if palm is not None and not isinstance(palm, Palm):
+        raise ParameterError(f"palm: expected a robots.link_geometry.Palm or None, got {type(palm).__name__}")
+    return hand, d, s_max, steps, link_radius, tips, tol, palm
 
 
 @arguments()
 def close(hand, obj, direction, s_max: float = 2.0, steps: int = 80, link_radius: float = 0.0, tips=None,
-          tol: float = 1e-9, contacts: str = "links") -> Closure:
+          tol: float = 1e-9, contacts: str = "links", palm=None) -> Closure:
     """Close ``hand`` (a ChainSet, a list of Chains with their ``planar`` flag via ChainSet, or a URDF
     hand with ``tips``, the tip frames naming its fingers) on ``obj`` along ``direction`` (n_q: a
     synergy column or joint directions), q(s) = q_ref + s direction for s in [0, s_max].
@@ -276,7 +282,10 @@ def close(hand, obj, direction, s_max: float = 2.0, steps: int = 80, link_radius
     the distal joints go on; a URDF joint also stops at its limit; every touching piece is a
     contact (fingertip, phalanx or palm), to ``tol`` in s by conservative advancement (at most
     ``MAX_ADVANCES`` steps: past them, an AccuracyWarning and ``Closure.converged`` False).
-    ``contacts="tips"``: each finger stops at its first touch, found by ``steps`` (at most
+    ``palm`` (a chain only: ``link_geometry.Palm``): a box that never moves, a contact where the
+    object touches it at the start (within tol times the object's size); with ``palm.rest`` the
+    object is first set down on it (moved along its top face's normal by their distance:
+    ``Closure.obj`` is the object as set down). ``contacts="tips"``: each finger stops at its first touch, found by ``steps`` (at most
     ``MAX_STEPS``) samples of s, then at most ``MAX_BISECTIONS`` bisections to ``tol``; a URDF
     joint stops at its limit on the way.
 
@@ -287,11 +296,13 @@ def close(hand, obj, direction, s_max: float = 2.0, steps: int = 80, link_radius
             the hand has no link geometry.
     """
     contacts = checks.choice(contacts, "contacts", CONTACTS)
-    hand, d, s_max, steps, link_radius, tips, tol = closing_arguments(hand, obj, direction, s_max, steps,
-                                                                      link_radius, tips, tol)
+    hand, d, s_max, steps, link_radius, tips, tol, palm = closing_arguments(hand, obj, direction, s_max, steps,
+                                                                            link_radius, tips, tol, palm)
     fingers = _fingers(hand, tips)
     if contacts == "links":
-        return _close_links(hand, obj, fingers, d, s_max, link_radius, tol)
+        return _close_links(hand, obj, fingers, d, s_max, link_radius, tol, palm)
+    if palm is not None:
+        raise ParameterError("palm: only when closing on the links (contacts='links')")
     q0 = hand.q_ref.copy()
     for f in fingers:
         dist, link, _ = _clearance(obj, _segments(hand, f, q0), link_radius)
@@ -320,11 +331,13 @@ class _Advance:
     """The state of a whole-hand closing: the posture at s, the joints still moving, and per piece
     its last distance (at s_eval, the speed bound then) and, once it touches, its contact."""
 
-    def __init__(self, hand, obj, fingers, d, s_max, radius, tol):
+    def __init__(self, hand, obj, fingers, d, s_max, radius, tol, palm=None):
         from . import link_geometry
 
         self.q0, self.d, self.s_max, self.tol = hand.q_ref.copy(), d, s_max, tol
-        self.geo = link_geometry.for_hand(hand, fingers, radius, self.q0, d, s_max)
+        self.geo = link_geometry.for_hand(hand, fingers, radius, self.q0, d, s_max, palm)
+        if palm is not None and palm.rest:
+            obj = _set_down(obj, self.geo, len(self.geo.pieces) - 1, palm.up, tol * float(np.max(obj.size)))
         self.target = (obj.collision_shape(), obj.collision_placement())
         self.obj, self.size = obj, float(np.max(obj.size))
         self.moving = np.zeros(hand.n_q, bool)
@@ -411,8 +424,23 @@ class _Advance:
         return out
 
 
-def _close_links(hand, obj, fingers, d, s_max, radius, tol) -> Closure:
-    run = _Advance(hand, obj, fingers, d, s_max, radius, tol)
+def _set_down(obj, geo, k, up, gap):
+    """The object moved along ``up`` until piece k (the palm) is within ``gap`` of it: by their
+    signed distance, again while the nearest feature changes (an object over the box's edge)."""
+    import dataclasses
+
+    for _ in range(8):
+        dist = geo.distance(k, (obj.collision_shape(), obj.collision_placement())).distance
+        if abs(dist) <= gap / 2:
+            return obj
+        pose = obj.pose.copy()
+        pose[:3, 3] = pose[:3, 3] - dist * up
+        obj = dataclasses.replace(obj, pose=pose)
+    return obj
+
+
+def _close_links(hand, obj, fingers, d, s_max, radius, tol, palm=None) -> Closure:
+    run = _Advance(hand, obj, fingers, d, s_max, radius, tol, palm)
     run.start()
     converged = False
     for _ in range(MAX_ADVANCES):
@@ -429,7 +457,7 @@ def _close_links(hand, obj, fingers, d, s_max, radius, tol) -> Closure:
                          f"{np.min(run.d_eval):.3g} away when the hand stops)")
     reached = {c.finger for c in contacts}
     missed = [f.name for f in fingers if f.name not in reached]
-    return Closure(hand, hand.planar if isinstance(hand, ChainSet) else False, obj, run.q, contacts, missed, fingers,
+    return Closure(hand, hand.planar if isinstance(hand, ChainSet) else False, run.obj, run.q, contacts, missed, fingers,
                    converged)
 
 

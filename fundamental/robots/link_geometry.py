@@ -1,6 +1,7 @@
 """A hand's links as convex pieces with one distance interface, for closing (docs/theory/quality.md):
 a URDF hand's own collision geometry (pinocchio's ``GeometryModel``, coal's shapes), or the
-capsules of a chain of screws (the segments between its link points, with a radius).
+capsules of a chain of screws (the segments between its link points, with a radius), with an
+optional palm (``Palm``: a box fixed in the palm frame; a URDF hand's palm is its own geometry).
 
 The interface (``LinkGeometry``): ``place(q)`` puts every piece at posture q; ``distance(k, target)``
 is piece k's signed distance to the object, the nearest points on both and coal's normal (from
@@ -43,6 +44,39 @@ class Piece:
     revolute: np.ndarray
     levers: np.ndarray
     tip: bool
+
+
+@dataclass
+class Palm:
+    """A chain hand's palm: a box of half extents ``half`` (m, its own axes) at the placement
+    ``pose`` (4 x 4, palm frame). It never moves (no joint carries it), so, as a URDF palm, it is a
+    contact only where the object touches it at the start; ``rest``: the closing first sets the
+    object down on it (``robots.closing``: moved along the box's +z axis, its top face's normal,
+    by its distance, so it rests on the top face); otherwise the object must be placed on it,
+    within the closing's tolerance, to be held by it."""
+    half: np.ndarray
+    pose: np.ndarray
+    rest: bool = True
+
+    def __post_init__(self):
+        from .. import checks
+
+        self.half = checks.real_array(self.half, "palm half extents (m)", shape=(3,))
+        for v in self.half:
+            checks.real_scalar(v, "palm half extents (m)", low=0.0, high=checks.MAX_LENGTH, low_open=True)
+        self.pose = checks.placement(self.pose, "palm pose")
+        self.rest = checks.flag(self.rest, "palm rest")
+
+    @property
+    def up(self) -> np.ndarray:
+        """The top face's outward normal (the box's +z axis, palm frame)."""
+        return self.pose[:3, 2].copy()
+
+    def coal(self):
+        """(coal's Box, its Transform3s)."""
+        import coal
+
+        return coal.Box(*(2 * self.half)), coal.Transform3s(np.array(self.pose[:3, :3]), np.array(self.pose[:3, 3]))
 
 
 @dataclass
@@ -174,7 +208,7 @@ class CapsuleGeometry(LinkGeometry):
     """A chain-of-screws hand's links as capsules: link k of a finger is the segment from its
     k-th link point to the next, of ``radius``."""
 
-    def __init__(self, hand, fingers, radius, q0, d, s_max):
+    def __init__(self, hand, fingers, radius, q0, d, s_max, palm: Palm | None = None):
         import coal
 
         self.hand, self.radius, self._request = hand, radius, _request()
@@ -182,6 +216,11 @@ class CapsuleGeometry(LinkGeometry):
         self.pieces, self._ends = [], []
         for chain, f in zip(hand.chains, fingers, strict=True):
             self.pieces += self._chain_pieces(chain, f, q0, d, s_max)
+        self.palm = palm
+        if palm is not None:  # the last piece: no joint moves it (its speed bound is 0)
+            self._palm_shape = palm.coal()
+            none = np.zeros(0, dtype=int)
+            self.pieces.append(Piece("palm", None, None, None, none, np.zeros(0, bool), np.zeros(0), False))
         self.place(q0)
 
     def _chain_pieces(self, chain, f, q0, d, s_max) -> list:
@@ -212,9 +251,12 @@ class CapsuleGeometry(LinkGeometry):
                 g = g @ _unit_screw_exp(joint.screw(self.hand.planar), q[off + i])
             pts.append((g @ np.append(chain.points[-1], 1.0))[:3])
             ends[chain.name] = pts
-        self._ends = [(ends[p.finger][p.link], ends[p.finger][p.link + 1]) for p in self.pieces]
+        self._ends = [(ends[p.finger][p.link], ends[p.finger][p.link + 1]) for p in self.pieces
+                      if p.finger is not None]
 
     def _shape(self, k):
+        if self.pieces[k].finger is None:
+            return self._palm_shape
         a, b = self._ends[k]
         axis = b - a
         length = float(np.linalg.norm(axis))
@@ -223,6 +265,8 @@ class CapsuleGeometry(LinkGeometry):
     def kind(self, k: int, near: Proximity) -> str:
         """A capsule's contact is its finger's tip when it is the last link's, at its distal end cap."""
         piece = self.pieces[k]
+        if piece.finger is None:
+            return "palm"
         if not piece.tip:
             return "phalanx"
         a, b = self._ends[k]
@@ -254,10 +298,11 @@ def _z_to(u: np.ndarray) -> np.ndarray:
     return K.frame_with_z(u)
 
 
-def for_hand(hand, fingers, radius, q0, d, s_max) -> LinkGeometry:
-    """The pieces of ``hand``: its URDF collision geometry, or capsules of ``radius`` on a chain."""
+def for_hand(hand, fingers, radius, q0, d, s_max, palm: Palm | None = None) -> LinkGeometry:
+    """The pieces of ``hand``: its URDF collision geometry, or capsules of ``radius`` on a chain
+    (and its ``palm``, if given)."""
     from .hands import ChainSet
 
     if isinstance(hand, ChainSet):
-        return CapsuleGeometry(hand, fingers, radius, q0, d, s_max)
+        return CapsuleGeometry(hand, fingers, radius, q0, d, s_max, palm)
     return UrdfGeometry(hand, fingers, q0, d, s_max)

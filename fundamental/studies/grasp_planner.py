@@ -24,7 +24,7 @@ SMALLER_IS_BETTER = {"uniformity"}
 MAX_SAMPLES = 10_000
 #: the largest friction coefficient taken (a cone this wide is a half-space to 1e-6 rad)
 MAX_MU = 1e6
-CLOSE_OPTIONS = ("s_max", "steps", "link_radius", "tips", "tol")
+CLOSE_OPTIONS = ("s_max", "steps", "link_radius", "tips", "tol", "palm")
 
 
 def _options(given, known, what) -> dict:
@@ -110,6 +110,7 @@ def _try(i, hand, obj, direction, index, mu, facets, grasp_options, close_option
     cand = Candidate(i, obj.pose)
     try:
         cand.closure = close(hand, obj, direction, **close_options)
+        cand.pose = cand.closure.obj.pose  # the object as the closing held it (set down on a palm)
         with warnings.catch_warnings():  # a rank-deficient G is refused below, in words
             warnings.simplefilter("ignore")
             cand.grasp = cand.closure.grasp(**grasp_options)

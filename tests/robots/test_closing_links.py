@@ -330,3 +330,62 @@ def test_the_tips_closing_stops_a_joint_at_its_urdf_limit():
     assert [c.finger for c in closure.contacts] == ["tip0"] and closure.missed == ["tip1"]
     assert closure.q[1] == 0.5  # away from the sphere, to its limit
     assert 0.0 < closure.q[0] < 0.5
+
+
+def _modular_with_palm():
+    from fundamental.studies.grasp_synthesis import modular_palm
+    from fundamental.studies.sample_hands import modular_chains
+
+    chains = modular_chains()
+    return ChainSet(chains, False), modular_palm(chains)
+
+
+def test_a_chain_palm_is_coal_s_box_and_a_sphere_above_it_is_at_its_closed_form_distance():
+    """The palm piece's distance to a sphere over its top face is coal's own distance between the
+    same box and sphere, and the closed form: centre height - half thickness - radius, from the
+    box's centre (here the palm: 1 cm thick, its top face at z = 0)."""
+    import coal
+
+    hand, palm = _modular_with_palm()
+    geo = link_geometry.for_hand(hand, __import__("fundamental.robots.closing", fromlist=["x"])._fingers(hand, None),
+                                 0.008, hand.q_ref, np.ones(9), 2.0, palm)
+    k = len(geo.pieces) - 1
+    assert geo.pieces[k].finger is None and geo.pieces[k].name == "palm"
+    for h, r in ((0.05, 0.02), (0.031, 0.03), (0.2, 0.01)):
+        ball = Sphere(pose=np.array([[1, 0, 0, 0.01], [0, 1, 0, 0.05], [0, 0, 1, h], [0, 0, 0, 1.0]]), radius=r)
+        near = geo.distance(k, (ball.collision_shape(), ball.collision_placement()))
+        box = coal.Box(0.16, 0.22, 0.01)  # the palm's sides: the row 8 cm + 2 x 2 cm, 2 cm behind to 10 cm ahead
+        at = coal.Transform3s(np.eye(3), np.array([0.0, 0.04, -0.005]))
+        own = coal.distance(box, at, coal.Sphere(r), coal.Transform3s(np.eye(3), np.array([0.01, 0.05, h])),
+                            coal.DistanceRequest(), coal.DistanceResult())
+        assert near.distance == pytest.approx(own, abs=1e-12)
+        assert near.distance == pytest.approx((h - -0.005) - 0.005 - r, abs=1e-9)
+        assert geo.kind(k, near) == "palm"
+    assert geo.speeds(np.ones(9), np.ones(9, bool))[k] == 0.0  # no joint moves it
+
+
+def test_the_palm_holds_an_object_set_down_on_it_and_gives_a_force_closure():
+    """Closing the modular hand over a sphere above its palm: the sphere is set down on the palm
+    (its centre at the radius above the top face, z = 0), the palm is a contact there with the
+    normal -z, and the fingers over it; with friction 0.5 the grasp's epsilon is positive."""
+    from fundamental.analysis import quality as Q
+
+    hand, palm = _modular_with_palm()
+    ball = Sphere(pose=np.array([[1, 0, 0, 0.0], [0, 1, 0, 0.05], [0, 0, 1, 0.06], [0, 0, 0, 1.0]]), radius=0.035)
+    closure = close(hand, ball, np.ones(9), s_max=2.0, link_radius=0.008, tol=1e-5, palm=palm)
+    assert closure.obj.centre[2] == pytest.approx(0.035, abs=1e-6)
+    on_palm = [c for c in closure.contacts if c.kind == "palm"]
+    assert len(on_palm) == 1 and on_palm[0].finger == "palm"
+    np.testing.assert_allclose(on_palm[0].point, [0.0, 0.05, 0.0], atol=1e-6)
+    np.testing.assert_allclose(on_palm[0].normal, [0.0, 0.0, -1.0], atol=1e-6)
+    assert {c.finger for c in closure.contacts} >= {"finger2", "palm"}
+    assert Q.indices(closure.grasp(), mu=0.5, which=["epsilon"])["epsilon"] > 0
+
+
+def test_a_palm_that_is_not_a_palm_is_refused_naming_it():
+    hand, _ = _modular_with_palm()
+    ball = Sphere(pose=np.array([[1, 0, 0, 0.0], [0, 1, 0, 0.05], [0, 0, 1, 0.06], [0, 0, 0, 1.0]]), radius=0.035)
+    with pytest.raises(ParameterError, match="^palm: expected"):
+        close(hand, ball, np.ones(9), palm="box")
+    with pytest.raises(ParameterError, match="palm half extents"):
+        link_geometry.Palm([0.1, -0.1, 0.1], np.eye(4))
