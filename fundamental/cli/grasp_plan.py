@@ -80,7 +80,8 @@ def add(sub):
 
     g = sub.add_parser("grasp-plan", help="rank the grasps of a hand closing on an object (docs/theory/quality.md)")
     g.add_argument("hand", choices=sorted(HANDS), help="paradigmatic: SynGrasp's human hand; allegro: the Allegro "
-                                                      "right hand; three-fingered: the sample gripper")
+                                                      "right hand; three-fingered: the sample gripper; modular: "
+                                                      "the modular sample hand on a palm")
     g.add_argument("object", choices=OBJECTS)
     g.add_argument("--size", help="the object's dimensions in m: radius (sphere), radius,height (cylinder), three "
                                   "sides (box); default the hand's")

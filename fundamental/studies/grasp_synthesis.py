@@ -12,8 +12,10 @@ first touch (``robots.closing``, reached only through ``plan_grasps`` here):
   the thumb's (``allegro_synergies`` gives its two synergies).
 * ``three-fingered``: ``sample_hands.three_fingered_chains``, straight up; it closes the flexion
   joints of the three fingers inward (the spreads stay), on an object centred between them.
-  (The modular hand is not offered: its fingers all curl one way and nothing opposes them; its
-  grasps have epsilon 0.)
+* ``modular``: ``sample_hands.modular_chains`` (three fingers in a row along x, straight up,
+  curling toward +y) on a palm (``robots.link_geometry.Palm``: a 1 cm plate under the finger
+  bases, spanning their row and reaching forward, +y, under the curl); the object is set down on
+  the palm in front of the fingers and they curl over it: a power grasp, the palm opposing them.
 
 ``synergies=k`` closes along the hand's first k synergies: the closing direction projected on
 their span, S_k S_k^+ d, and the grasp actuated by them (its forces are those the synergies can
@@ -63,7 +65,8 @@ class HandSetup:
     options ``robots.closing.close`` takes for it and its hand frame: a rotation whose columns are,
     in the palm frame, the axis across the fingers (index to little), the axis along them (wrist
     to fingertips) and the back of the hand (their cross product: away from the grasped object).
-    ``centres``: an object kind's own nominal centre where ``centre`` does not suit it."""
+    ``centres``: an object kind's own nominal centre where ``centre`` does not suit it (or its
+    whole nominal placement, 4 x 4: a cylinder lying down)."""
     name: str
     hand: object
     direction: np.ndarray
@@ -152,7 +155,44 @@ def _three_fingered() -> HandSetup:
                      np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]))
 
 
-HANDS = {"paradigmatic": _paradigmatic, "allegro": _allegro, "three-fingered": _three_fingered}
+#: the modular hand's palm: its thickness, its margin beyond the outer finger bases (x), how far
+#: it reaches behind them (-y) and in front of them (+y, where the fingers curl); m
+MODULAR_PALM = {"thickness": 0.01, "margin": 0.02, "behind": 0.02, "front": 0.1}
+
+
+def modular_palm(chains) -> object:
+    """The modular hand's palm (``MODULAR_PALM``): a box under the chains' common base plane (the
+    finger bases' z), as wide as their row plus the margin, from behind them to the front."""
+    from ..robots.link_geometry import Palm
+
+    bases = np.array([c.joints[0].point for c in chains], float)
+    lo, hi = bases.min(axis=0), bases.max(axis=0)
+    t, m = MODULAR_PALM["thickness"], MODULAR_PALM["margin"]
+    y0, y1 = lo[1] - MODULAR_PALM["behind"], hi[1] + MODULAR_PALM["front"]
+    g = np.eye(4)
+    g[:3, 3] = ((lo[0] + hi[0]) / 2, (y0 + y1) / 2, lo[2] - t / 2)
+    return Palm(np.array([(hi[0] - lo[0]) / 2 + m, (y1 - y0) / 2, t / 2]), g, rest=True)
+
+
+def _modular() -> HandSetup:
+    from ..robots.hands import ChainSet
+    from .sample_hands import modular_chains
+
+    # three fingers of three 3 cm modules, 4 cm apart, every joint flexing: the object on the palm
+    # 5 cm in front of the finger row (clear of the straight fingers' 8 mm capsules), set down on it
+    # by the closing; the cylinder lies along the row and the box is as long as it (standing, a
+    # 5 cm cube or the cylinder is touched by one or two fingers only: epsilon 0).
+    # Hand frame: across the fingers x, along them z, their cross product -y
+    chains = modular_chains()
+    lying = np.array([[0.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 0.05], [-1.0, 0.0, 0.0, 0.03], [0.0, 0.0, 0.0, 1.0]])
+    return HandSetup("modular", ChainSet(chains, False), np.ones(9), None, np.array([0.0, 0.05, 0.035]),
+                     {"sphere": (0.035,), "cylinder": (0.03, 0.12), "box": (0.1, 0.05, 0.05)},
+                     {"s_max": 2.0, "link_radius": 0.008, "steps": 30, "tol": 1e-5, "palm": modular_palm(chains)},
+                     np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]),
+                     {"cylinder": lying, "box": np.array([0.0, 0.05, 0.025])})
+
+
+HANDS = {"paradigmatic": _paradigmatic, "allegro": _allegro, "three-fingered": _three_fingered, "modular": _modular}
 
 
 def _checked_setup(setup, name: str = "setup") -> HandSetup:
@@ -183,8 +223,11 @@ def object_pose(setup: HandSetup, pose=None, name: str = "pose", kind: str | Non
     nominal centre (for the object ``kind``: ``HandSetup.centres``), unturned."""
     setup = _checked_setup(setup)
     if pose is None:
+        c = np.asarray(setup.centres.get(kind, setup.centre), dtype=float)
+        if c.shape == (4, 4):
+            return c.copy()
         g = np.eye(4)
-        g[:3, 3] = setup.centres.get(kind, setup.centre)
+        g[:3, 3] = c
         return g
     p = checks.real_array(pose, name, ndim=(1, 2))
     if p.shape == (6,):

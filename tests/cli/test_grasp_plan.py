@@ -86,10 +86,11 @@ def _epsilon(contacts, mu=0.5, k=8) -> float:
 
 
 @pytest.mark.parametrize("hand, kind", [("allegro", "box"), ("three-fingered", "sphere"),
-                                        ("three-fingered", "cylinder"), ("three-fingered", "box")])
+                                        ("three-fingered", "cylinder"), ("three-fingered", "box"),
+                                        ("modular", "sphere"), ("modular", "cylinder"), ("modular", "box")])
 def test_the_default_box_is_grasped(hand, kind, tmp_path, capsys):
-    """At its default object size and pose (a box; the three-fingered gripper's sphere and
-    cylinder too) and the default samples, the hand ranks a grasp of at least 3 contacts whose
+    """At its default object size and pose (a box; the three-fingered gripper's and the modular
+    hand's sphere and cylinder too; the modular hand's with its palm) and the default samples, the hand ranks a grasp of at least 3 contacts whose
     epsilon, rebuilt here from contacts.csv, is positive and the one written."""
     out = tmp_path / kind
     assert main(["grasp-plan", hand, kind, "--out", str(out)]) == 0
