@@ -168,8 +168,11 @@ def c_block_errors(cf, out, exact, n):
 SCALES = [(1e-6, 1e6), (1e6, 1e-6), (1e9, 1e-3), (1e-3, 1e9), (1.0, 1e12), (1e12, 1.0)]
 
 
-@pytest.mark.parametrize("stack, preload", [("soft_synergy_elastic", True), ("soft_synergy_elastic", False),
-                                            ("elastic", True)])
+# every scale on the fullest stack in the default run; the two other stacks at every scale in the slow
+# tier (a C folder each: a minute of the default run's CPU)
+@pytest.mark.parametrize("stack, preload", [("soft_synergy_elastic", True),
+                                            pytest.param("soft_synergy_elastic", False, marks=pytest.mark.slow),
+                                            pytest.param("elastic", True, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("k_c, k_q", SCALES)
 def test_every_path_is_within_its_estimate_or_flagged(stack, preload, k_c, k_q, tmp_path):
     system, cf = derived("grasp", tuple(sorted(dict(levels=stack, preload=preload).items())))

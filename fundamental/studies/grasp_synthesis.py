@@ -163,8 +163,12 @@ MODULAR_PALM = {"thickness": 0.01, "margin": 0.02, "behind": 0.02, "front": 0.1}
 def modular_palm(chains) -> object:
     """The modular hand's palm (``MODULAR_PALM``): a box under the chains' common base plane (the
     finger bases' z), as wide as their row plus the margin, from behind them to the front."""
+    from ..robots.hands import Chain
     from ..robots.link_geometry import Palm
 
+    if not isinstance(chains, (list, tuple)) or not chains or not all(isinstance(c, Chain) for c in chains):
+        raise ParameterError(f"chains: expected a non-empty list of Chain (sample_hands.modular_chains() gives one), "
+                             f"got {type(chains).__name__}")
     bases = np.array([c.joints[0].point for c in chains], float)
     lo, hi = bases.min(axis=0), bases.max(axis=0)
     t, m = MODULAR_PALM["thickness"], MODULAR_PALM["margin"]
@@ -222,6 +226,8 @@ def object_pose(setup: HandSetup, pose=None, name: str = "pose", kind: str | Non
     (a rotation vector in rad, at most pi long), or a 4 x 4 rigid transform; default the hand's
     nominal centre (for the object ``kind``: ``HandSetup.centres``), unturned."""
     setup = _checked_setup(setup)
+    if kind is not None:
+        kind = checks.choice(kind, "kind", OBJECTS)
     if pose is None:
         c = np.asarray(setup.centres.get(kind, setup.centre), dtype=float)
         if c.shape == (4, 4):

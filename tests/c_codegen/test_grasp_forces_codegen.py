@@ -96,6 +96,7 @@ def conic(tmp_path_factory):
                                  **({"f_max": F_MAX} if o == "margin" else {})) for o, c in CONIC}
 
 
+@pytest.mark.slow  # a minute to generate and compile the Allegro's interior point folders (TALOS's are in the default run)
 @pytest.mark.parametrize("objective, cone", CONIC)
 def test_the_interior_point_matches_the_python_tracker_on_200_random_postures(conic, objective, cone):
     """As the humanoid's (test_cone_forces_codegen): min_norm's forces compared (to 1e-6, or the C's

@@ -58,7 +58,10 @@ def check_case(tmp_path, stack, preload, dims, structure, outputs):
         assert_blocks_close([(pq, got.map(*pq), dense.map(*pq)) for pq in got.pairs()], 1e-12)
 
 
-@pytest.mark.parametrize("case", CASES, ids=[f"{c[0]}-{'x'.join(map(str, c[2]))}" for c in CASES])
+# the diagonal cases at Allegro's sizes and twice them are in the slow tier, beside four times them
+# (the kernels' structures, dense, symmetric, zero and adaptive, stay in the default run)
+@pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.slow) if c[3] is DIAGONAL else c for c in CASES],
+                         ids=[f"{c[0]}-{'x'.join(map(str, c[2]))}" for c in CASES])
 def test_kernel_maps_equal_the_mx_shape_and_a_dense_solve(tmp_path, case):
     check_case(tmp_path, *case)
 

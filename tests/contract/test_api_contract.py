@@ -174,6 +174,7 @@ FIXTURES = {
     "start": lambda: _eqs().reference(),
     "pose": lambda: _eqs().reference().pose,
     "goal_pose": lambda: _eqs().reference().pose,
+    "half": lambda: np.array([0.05, 0.05, 0.005]),  # a Palm's half extents (m)
     "chains": lambda: __import__("fundamental.studies.sample_hands", fromlist=["x"]).three_fingered_chains(),
     "points": lambda: np.array([[1.0, 0, 0], [0, 1.0, 0], [-1.0, 0, 0], [0, 0, 1.0]]),
     "sigma": lambda: np.zeros(2),
