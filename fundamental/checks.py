@@ -166,13 +166,21 @@ def rigid_transform(value, name: str, atol: float = RIGID_TOL) -> np.ndarray:
         raise ParameterError(f"{name}: coordinates of at most {MAX_LENGTH:g} in magnitude, got {np.abs(g).max():g}")
     if np.abs(g[3] - [0.0, 0.0, 0.0, 1.0]).max() > atol:
         raise ParameterError(f"{name}: a rigid transformation ends with the row (0, 0, 0, 1), got {g[3].tolist()}")
-    R = g[:3, :3]
+    defect = _rotation_defect(g[:3, :3], atol)
+    if defect:
+        raise ParameterError(f"{name}: {defect}: not a rigid pose")
+    return g
+
+
+def _rotation_defect(R: np.ndarray, atol: float) -> str | None:
+    """What keeps the finite 3 x 3 ``R`` from being a rotation (None if nothing): not orthonormal to
+    ``atol``, or a reflection (a reflection would turn a right hand into a left one)."""
     off = float(np.abs(R.T @ R - np.eye(3)).max())
     if off > atol:
-        raise ParameterError(f"{name}: the rotation is not orthonormal (R^T R - I off by {off:.1e}): not a rigid pose")
+        return f"the rotation is not orthonormal (R^T R - I off by {off:.1e})"
     if np.linalg.det(R) < 0:
-        raise ParameterError(f"{name}: the rotation has determinant -1 (a reflection): not a rigid pose")
-    return g
+        return "the rotation has determinant -1 (a reflection)"
+    return None
 
 
 def rotation(value, name: str, atol: float = RIGID_TOL) -> np.ndarray:
@@ -183,11 +191,9 @@ def rotation(value, name: str, atol: float = RIGID_TOL) -> np.ndarray:
         ParameterError: naming ``name``, with the shape or the defect.
     """
     R = real_array(value, name, shape=(3, 3))
-    off = float(np.abs(R.T @ R - np.eye(3)).max())
-    if off > atol:
-        raise ParameterError(f"{name}: a rotation is orthonormal (R^T R - I off by {off:.1e})")
-    if np.linalg.det(R) < 0:
-        raise ParameterError(f"{name}: the matrix has determinant -1 (a reflection), not a rotation")
+    defect = _rotation_defect(R, atol)
+    if defect:
+        raise ParameterError(f"{name}: {defect}, not a rotation")
     return R
 
 
