@@ -14,12 +14,10 @@ import sys
 import warnings
 from pathlib import Path
 
-import numpy as np
-
 from fundamental.robots.closing import close
 from fundamental.robots.objects import Box, Cylinder, Sphere
 from fundamental.robots.urdf import UrdfHand
-from fundamental.studies.examples import ALLEGRO_TIPS
+from fundamental.studies.examples import ALLEGRO_TIPS, allegro_closing_direction
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from accuracy_cost import vector_flags  # noqa: E402
@@ -37,13 +35,7 @@ def allegro():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         hand = UrdfHand(robot="allegro_right_hand")
-    direction = np.zeros(16)
-    for finger in (0, 4, 8):
-        for k in (1, 2, 3):
-            direction[hand.model.joints[hand.model.getJointId(f"joint_{finger + k}.0")].idx_v] = 1.0
-    for joint in (12, 13, 14, 15):
-        direction[hand.model.joints[hand.model.getJointId(f"joint_{joint}.0")].idx_v] = 0.5
-    return hand, direction
+    return hand, allegro_closing_direction(hand)
 
 
 def main(argv=None):

@@ -125,6 +125,24 @@ def active_surface_gripper(belts: str | None = "all", k_belt=10.0, synergies=Non
 ALLEGRO_TIPS = ("link_3.0_tip", "link_7.0_tip", "link_11.0_tip", "link_15.0_tip")  # index, middle, ring, thumb
 
 
+def _allegro_joint(hand, joint: int) -> int:
+    """The velocity index of the Allegro hand's ``joint_{joint}.0``."""
+    return hand.model.joints[hand.model.getJointId(f"joint_{joint}.0")].idx_v
+
+
+@arguments(types={"hand": "UrdfHand"})
+def allegro_closing_direction(hand) -> np.ndarray:
+    """The Allegro hand's closing direction in joint space (our choice): the three flexion joints
+    of index, middle and ring at 1, the thumb's four joints at 0.5."""
+    d = np.zeros(hand.n_q)
+    for finger in (0, 4, 8):
+        for k in (1, 2, 3):
+            d[_allegro_joint(hand, finger + k)] = 1.0
+    for joint in (12, 13, 14, 15):
+        d[_allegro_joint(hand, joint)] = 0.5
+    return d
+
+
 @arguments(types={"hand": "UrdfHand"})
 def allegro_synergies(hand) -> np.ndarray:
     """Two postural synergies for the Allegro hand (our choice): S1 closes the fingers (the
@@ -134,7 +152,7 @@ def allegro_synergies(hand) -> np.ndarray:
     S = np.zeros((hand.n_q, 2))
 
     def col(joint):
-        return hand.model.joints[hand.model.getJointId(f"joint_{joint}.0")].idx_v
+        return _allegro_joint(hand, joint)
     for finger in (0, 4, 8):
         for k in (1, 2, 3):
             S[col(finger + k), 0] = 1.0

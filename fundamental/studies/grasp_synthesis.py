@@ -91,10 +91,6 @@ def _paradigmatic() -> HandSetup:
                      {"s_max": 3.0, "link_radius": 0.004, "steps": 30, "tol": 1e-5}, np.eye(3))
 
 
-def _allegro_joint(hand, j: int) -> int:
-    return hand.model.joints[hand.model.getJointId(f"joint_{j}.0")].idx_v
-
-
 #: the Allegro's hand frame in its palm frame: fingers along +z, index at +y and ring at -y (the
 #: across axis is -y), the palm facing +x (the back of the hand is -x)
 ALLEGRO_FRAME = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
@@ -102,17 +98,12 @@ ALLEGRO_FRAME = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 def _allegro(q=None, name: str = "allegro") -> HandSetup:
     from ..robots.urdf import UrdfHand
-    from .examples import ALLEGRO_TIPS, allegro_synergies
+    from .examples import ALLEGRO_TIPS, allegro_closing_direction, allegro_synergies
 
     with warnings.catch_warnings():  # example-robot-data's URDF warnings: not the user's concern
         warnings.simplefilter("ignore")
         hand = UrdfHand(robot="allegro_right_hand", q_ref=q)
-    d = np.zeros(hand.n_q)
-    for finger in (0, 4, 8):
-        for k in (1, 2, 3):
-            d[_allegro_joint(hand, finger + k)] = 1.0
-    for j in (12, 13, 14, 15):
-        d[_allegro_joint(hand, j)] = 0.5
+    d = allegro_closing_direction(hand)
     # the box: benchmarks/closing.py's, long along the fingers and nearer the palm than the sphere,
     # so the three fingers wrap it with phalanges and fingertips (a cube of 6 cm at the sphere's
     # centre is touched by one fingertip only)
@@ -127,6 +118,7 @@ def allegro_pregrasp() -> HandSetup:
     1-3 at ``PREGRASP_FLEXION``, the thumb's joints 12-15 at ``PREGRASP_THUMB`` (turned to face
     the fingers); its closing options and frame as the flat hand's."""
     from ..robots.urdf import UrdfHand
+    from .examples import _allegro_joint
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

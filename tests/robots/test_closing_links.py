@@ -17,7 +17,7 @@ from fundamental.robots.closing import close
 from fundamental.robots.hands import Chain, ChainSet, revolute
 from fundamental.robots.objects import Box, Cylinder, Sphere
 from fundamental.robots.urdf import UrdfHand
-from fundamental.studies.examples import ALLEGRO_TIPS
+from fundamental.studies.examples import ALLEGRO_TIPS, allegro_closing_direction
 
 L1, L2, CX, CY, RC, RL = 2.0, 2.0, 1.5, 1.2, 0.8, 0.1
 
@@ -142,13 +142,7 @@ def allegro():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         hand = UrdfHand(robot="allegro_right_hand")
-    direction = np.zeros(16)
-    for finger in (0, 4, 8):
-        for k in (1, 2, 3):
-            direction[hand.model.joints[hand.model.getJointId(f"joint_{finger + k}.0")].idx_v] = 1.0
-    for joint in (12, 13, 14, 15):
-        direction[hand.model.joints[hand.model.getJointId(f"joint_{joint}.0")].idx_v] = 0.5
-    return hand, direction
+    return hand, allegro_closing_direction(hand)
 
 
 def test_urdf_piece_distances_match_coal_and_the_fingertip_sphere_closed_form():

@@ -12,7 +12,7 @@ from fundamental.analysis import quality as Q
 from fundamental.errors import ParameterError
 from fundamental.robots.objects import Cylinder, Sphere
 from fundamental.robots.urdf import UrdfHand
-from fundamental.studies.examples import ALLEGRO_TIPS
+from fundamental.studies.examples import ALLEGRO_TIPS, allegro_closing_direction
 from fundamental.studies.grasp_planner import plan_grasps
 
 
@@ -41,12 +41,7 @@ def test_the_allegro_hand_closes_on_a_cylinder():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         hand = UrdfHand(robot="allegro_right_hand")
-        direction = np.zeros(16)
-        for finger in (0, 4, 8):
-            for k in (1, 2, 3):
-                direction[hand.model.joints[hand.model.getJointId(f"joint_{finger + k}.0")].idx_v] = 1.0
-        for joint in (12, 13, 14, 15):
-            direction[hand.model.joints[hand.model.getJointId(f"joint_{joint}.0")].idx_v] = 0.5
+        direction = allegro_closing_direction(hand)
         options = dict(seed=1, index="min_singular_value_G", spread=0.005, turn=0.1, progress=False,
                        tips=list(ALLEGRO_TIPS), s_max=1.6, link_radius=0.012)
         out = plan_grasps(hand, Sphere(pose=[0.08, 0.0, 0.09], radius=0.05), direction, samples=4, **options)
